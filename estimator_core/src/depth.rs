@@ -1,0 +1,356 @@
+//! Depth images as ROS carries them (`depth_image_proc/depth_traits.h`):
+//! `16UC1` is millimetres with 0 invalid, `32FC1` is metres with non-finite invalid.
+//!
+//! [`DepthView`] borrows the pixels (a ROS message buffer, a numpy array) without copying;
+//! [`DepthImage`] owns them. Both read as metres with `None` for invalid pixels.
+
+use serde::{Deserialize, Serialize};
+
+use crate::{Error, Result};
+
+/// A depth image encoding.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum Encoding {
+    /// `16UC1` (or `mono16`): unsigned millimetres, 0 = no measurement.
+    Millimetres16,
+    /// `32FC1`: metres, NaN / ±inf = no measurement.
+    Metres32,
+}
+
+impl Encoding {
+    /// Parses a `sensor_msgs/Image` encoding string.
+    pub fn from_ros(encoding: &str) -> Result<Self> {
+        match encoding {
+            "16UC1" | "mono16" => Ok(Self::Millimetres16),
+            "32FC1" => Ok(Self::Metres32),
+            other => Err(Error::UnknownEncoding(other.to_owned())),
+        }
+    }
+
+    /// The `sensor_msgs/Image` encoding string.
+    pub fn ros_name(self) -> &'static str {
+        match self {
+            Self::Millimetres16 => "16UC1",
+            Self::Metres32 => "32FC1",
+        }
+    }
+
+    pub fn bytes_per_pixel(self) -> usize {
+        match self {
+            Self::Millimetres16 => 2,
+            Self::Metres32 => 4,
+        }
+    }
+}
+
+impl std::fmt::Display for Encoding {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.ros_name())
+    }
+}
+
+/// Borrowed pixels, row-major, no padding.
+#[derive(Debug, Clone, Copy)]
+pub enum DepthPixels<'a> {
+    Millimetres(&'a [u16]),
+    Metres(&'a [f32]),
+}
+
+/// A borrowed depth image.
+#[derive(Debug, Clone, Copy)]
+pub struct DepthView<'a> {
+    width: u32,
+    height: u32,
+    pixels: DepthPixels<'a>,
+}
+
+fn check_size(width: u32, height: u32, actual: usize) -> Result<()> {
+    if width == 0 || height == 0 {
+        return Err(Error::ZeroSize { width, height });
+    }
+    let expected = width as usize * height as usize;
+    if actual != expected {
+        return Err(Error::WrongLength { width, height, expected, actual });
+    }
+    Ok(())
+}
+
+/// Metres of a 16UC1 pixel, `None` for 0.
+#[inline]
+fn mm_to_m(mm: u16) -> Option<f32> {
+    (mm != 0).then(|| f32::from(mm) / 1000.0)
+}
+
+/// Metres of a 32FC1 pixel, `None` for non-finite and non-positive values.
+#[inline]
+fn valid_m(m: f32) -> Option<f32> {
+    (m.is_finite() && m > 0.0).then_some(m)
+}
+
+impl<'a> DepthView<'a> {
+    pub fn new(width: u32, height: u32, pixels: DepthPixels<'a>) -> Result<Self> {
+        let len = match pixels {
+            DepthPixels::Millimetres(p) => p.len(),
+            DepthPixels::Metres(p) => p.len(),
+        };
+        check_size(width, height, len)?;
+        Ok(Self { width, height, pixels })
+    }
+
+    pub fn millimetres(width: u32, height: u32, pixels: &'a [u16]) -> Result<Self> {
+        Self::new(width, height, DepthPixels::Millimetres(pixels))
+    }
+
+    pub fn metres(width: u32, height: u32, pixels: &'a [f32]) -> Result<Self> {
+        Self::new(width, height, DepthPixels::Metres(pixels))
+    }
+
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    pub fn encoding(&self) -> Encoding {
+        match self.pixels {
+            DepthPixels::Millimetres(_) => Encoding::Millimetres16,
+            DepthPixels::Metres(_) => Encoding::Metres32,
+        }
+    }
+
+    pub fn pixels(&self) -> DepthPixels<'a> {
+        self.pixels
+    }
+
+    /// Depth in metres at integer pixel `(x, y)`; `None` outside the image or where invalid.
+    #[inline]
+    pub fn depth_m(&self, x: i64, y: i64) -> Option<f32> {
+        if x < 0 || y < 0 || x >= i64::from(self.width) || y >= i64::from(self.height) {
+            return None;
+        }
+        let index = y as usize * self.width as usize + x as usize;
+        match self.pixels {
+            DepthPixels::Millimetres(p) => mm_to_m(p[index]),
+            DepthPixels::Metres(p) => valid_m(p[index]),
+        }
+    }
+
+    /// Number of valid pixels.
+    pub fn valid_count(&self) -> usize {
+        match self.pixels {
+            DepthPixels::Millimetres(p) => p.iter().filter(|&&mm| mm != 0).count(),
+            DepthPixels::Metres(p) => p.iter().filter(|&&m| valid_m(m).is_some()).count(),
+        }
+    }
+
+    /// Median of the valid depths in the `(2r+1)²` window around pixel `(x, y)`, if at least
+    /// `min_valid` of them are valid. Robust to the holes and flying pixels at hand edges.
+    pub fn median_depth_m(&self, x: i64, y: i64, radius_px: i64, min_valid: usize) -> Option<f32> {
+        let mut values = Vec::with_capacity(((2 * radius_px + 1) * (2 * radius_px + 1)) as usize);
+        for yy in y - radius_px..=y + radius_px {
+            for xx in x - radius_px..=x + radius_px {
+                values.extend(self.depth_m(xx, yy));
+            }
+        }
+        if values.len() < min_valid.max(1) {
+            return None;
+        }
+        let mid = values.len() / 2;
+        let (_, median, _) = values.select_nth_unstable_by(mid, f32::total_cmp);
+        Some(*median)
+    }
+}
+
+/// Owned pixels.
+#[derive(Debug, Clone, PartialEq)]
+pub enum DepthData {
+    Millimetres(Vec<u16>),
+    Metres(Vec<f32>),
+}
+
+/// An owned depth image.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DepthImage {
+    width: u32,
+    height: u32,
+    data: DepthData,
+}
+
+impl DepthImage {
+    pub fn new(width: u32, height: u32, data: DepthData) -> Result<Self> {
+        let len = match &data {
+            DepthData::Millimetres(p) => p.len(),
+            DepthData::Metres(p) => p.len(),
+        };
+        check_size(width, height, len)?;
+        Ok(Self { width, height, data })
+    }
+
+    /// From the fields of a `sensor_msgs/Image`: rows of `step` bytes, little- or big-endian.
+    pub fn from_ros_bytes(
+        encoding: &str,
+        width: u32,
+        height: u32,
+        step: usize,
+        is_bigendian: bool,
+        bytes: &[u8],
+    ) -> Result<Self> {
+        let encoding = Encoding::from_ros(encoding)?;
+        if width == 0 || height == 0 {
+            return Err(Error::ZeroSize { width, height });
+        }
+        let bpp = encoding.bytes_per_pixel();
+        let row_bytes = width as usize * bpp;
+        if step < row_bytes {
+            return Err(Error::BadStep { encoding, step, width, bytes_per_pixel: bpp });
+        }
+        let needed = step * (height as usize - 1) + row_bytes;
+        if bytes.len() < needed || bytes.len() > step * height as usize {
+            return Err(Error::WrongLength {
+                width,
+                height,
+                expected: step * height as usize / bpp,
+                actual: bytes.len() / bpp,
+            });
+        }
+        let rows = (0..height as usize).map(|r| &bytes[r * step..r * step + row_bytes]);
+        let data = match encoding {
+            Encoding::Millimetres16 => DepthData::Millimetres(
+                rows.flat_map(|row| row.chunks_exact(2))
+                    .map(|b| {
+                        let b = [b[0], b[1]];
+                        if is_bigendian { u16::from_be_bytes(b) } else { u16::from_le_bytes(b) }
+                    })
+                    .collect(),
+            ),
+            Encoding::Metres32 => DepthData::Metres(
+                rows.flat_map(|row| row.chunks_exact(4))
+                    .map(|b| {
+                        let b = [b[0], b[1], b[2], b[3]];
+                        if is_bigendian { f32::from_be_bytes(b) } else { f32::from_le_bytes(b) }
+                    })
+                    .collect(),
+            ),
+        };
+        Self::new(width, height, data)
+    }
+
+    pub fn view(&self) -> DepthView<'_> {
+        let pixels = match &self.data {
+            DepthData::Millimetres(p) => DepthPixels::Millimetres(p),
+            DepthData::Metres(p) => DepthPixels::Metres(p),
+        };
+        DepthView { width: self.width, height: self.height, pixels }
+    }
+
+    pub fn data(&self) -> &DepthData {
+        &self.data
+    }
+
+    pub fn into_data(self) -> DepthData {
+        self.data
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sixteen_bit_is_millimetres_with_zero_invalid() {
+        let px = [0u16, 1000, 3500, 65535];
+        let view = DepthView::millimetres(2, 2, &px).unwrap();
+        assert_eq!(view.depth_m(0, 0), None);
+        assert_eq!(view.depth_m(1, 0), Some(1.0));
+        assert_eq!(view.depth_m(0, 1), Some(3.5));
+        assert_eq!(view.valid_count(), 3);
+        assert_eq!(view.encoding(), Encoding::Millimetres16);
+    }
+
+    #[test]
+    fn float_is_metres_with_non_finite_invalid() {
+        let px = [f32::NAN, 1.25, f32::INFINITY, f32::NEG_INFINITY, 0.0, 2.0];
+        let view = DepthView::metres(3, 2, &px).unwrap();
+        assert_eq!(view.depth_m(0, 0), None);
+        assert_eq!(view.depth_m(1, 0), Some(1.25));
+        assert_eq!(view.depth_m(2, 0), None);
+        assert_eq!(view.depth_m(0, 1), None);
+        assert_eq!(view.depth_m(1, 1), None, "zero depth is no measurement");
+        assert_eq!(view.valid_count(), 2);
+    }
+
+    #[test]
+    fn outside_the_image_is_invalid() {
+        let px = [1000u16; 4];
+        let view = DepthView::millimetres(2, 2, &px).unwrap();
+        for (x, y) in [(-1, 0), (0, -1), (2, 0), (0, 2)] {
+            assert_eq!(view.depth_m(x, y), None);
+        }
+    }
+
+    #[test]
+    fn wrong_length_and_zero_size_are_errors() {
+        let px = [0u16; 5];
+        assert_eq!(
+            DepthView::millimetres(2, 2, &px).unwrap_err(),
+            Error::WrongLength { width: 2, height: 2, expected: 4, actual: 5 }
+        );
+        assert_eq!(DepthView::metres(0, 2, &[]).unwrap_err(), Error::ZeroSize { width: 0, height: 2 });
+        assert!(DepthImage::new(3, 3, DepthData::Metres(vec![0.0; 8])).is_err());
+    }
+
+    #[test]
+    fn unknown_encodings_are_errors() {
+        for name in ["rgb8", "16SC1", "32FC3", ""] {
+            assert_eq!(Encoding::from_ros(name).unwrap_err(), Error::UnknownEncoding(name.into()));
+        }
+        let err = DepthImage::from_ros_bytes("bgr8", 1, 1, 3, false, &[0, 0, 0]).unwrap_err();
+        assert!(err.to_string().contains("bgr8"), "{err}");
+    }
+
+    #[test]
+    fn ros_bytes_respect_step_and_endianness() {
+        // 2×2 16UC1 with 2 bytes of row padding, big-endian.
+        let bytes = [0x03, 0xE8, 0x00, 0x00, 0xAA, 0xAA, 0x07, 0xD0, 0x0B, 0xB8, 0xAA, 0xAA];
+        let img = DepthImage::from_ros_bytes("16UC1", 2, 2, 6, true, &bytes).unwrap();
+        assert_eq!(img.data(), &DepthData::Millimetres(vec![1000, 0, 2000, 3000]));
+        // 32FC1 little-endian, no padding.
+        let bytes: Vec<u8> = [1.5f32, f32::NAN].iter().flat_map(|v| v.to_le_bytes()).collect();
+        let img = DepthImage::from_ros_bytes("32FC1", 2, 1, 8, false, &bytes).unwrap();
+        assert_eq!(img.view().depth_m(0, 0), Some(1.5));
+        assert_eq!(img.view().depth_m(1, 0), None);
+    }
+
+    #[test]
+    fn ros_bytes_of_the_wrong_size_are_errors() {
+        let short = [0u8; 7];
+        assert!(matches!(
+            DepthImage::from_ros_bytes("16UC1", 2, 2, 4, false, &short),
+            Err(Error::WrongLength { .. })
+        ));
+        assert!(matches!(
+            DepthImage::from_ros_bytes("16UC1", 2, 2, 3, false, &[0u8; 8]),
+            Err(Error::BadStep { .. })
+        ));
+        assert!(matches!(
+            DepthImage::from_ros_bytes("32FC1", 0, 2, 0, false, &[]),
+            Err(Error::ZeroSize { .. })
+        ));
+    }
+
+    #[test]
+    fn median_depth_ignores_holes_and_outliers() {
+        #[rustfmt::skip]
+        let px = [
+            0,    1000, 1002,
+            998,  5000, 1001,
+            0,    999,  0,
+        ];
+        let view = DepthView::millimetres(3, 3, &px).unwrap();
+        let m = view.median_depth_m(1, 1, 1, 3).unwrap();
+        assert!((m - 1.001).abs() < 1e-6, "{m}");
+        assert_eq!(view.median_depth_m(1, 1, 1, 7), None, "too few valid pixels");
+    }
+}

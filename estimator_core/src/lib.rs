@@ -1,0 +1,36 @@
+//! # estimator_core
+//!
+//! The pure core of hand_orientation: everything between a depth image with a rough hand
+//! position and a hand orientation, with no ROS, no Python and no file formats.
+//!
+//! ```text
+//!  tracker guess (3D, camera frame)
+//!        │ PinholeCamera::project            (thesis eq. 4.2)
+//!        ▼
+//!  pixel ──► CropBox (fixed px | metric) ──► crop_into: 64×64 metres, NaN invalid
+//!                                                  │ mirror_crop (right hands)
+//!                                                  │ DepthWindow (pose stage: 0.27 m ± window)
+//!                                                  ▼
+//!                                          networks (later) ──► HandKeypoints / quaternion
+//!                                                  │ mirror_rotation, camera_from_hand (ray)
+//!                                                  ▼
+//!                                          camera_from_hand: Rotation3
+//! ```
+//!
+//! Frames: the camera frame is the ROS optical frame (x right, y down, z forward). The hand
+//! frame `R = [x y z]` maps hand → camera (see [`geometry::HandKeypoints::frame`]). Units are
+//! metres and radians; degrees only in reports.
+
+pub mod assets;
+pub mod crop;
+pub mod depth;
+mod error;
+pub mod geometry;
+pub mod metrics;
+pub mod normalize;
+
+pub use crop::{crop, crop_into, mirror_crop, CropBox, CROP_LEN, CROP_SIZE};
+pub use depth::{DepthData, DepthImage, DepthPixels, DepthView, Encoding};
+pub use error::{Error, Result};
+pub use geometry::{HandKeypoints, PinholeCamera, Side, MIN_DEPTH_M};
+pub use normalize::DepthWindow;

@@ -1,0 +1,74 @@
+//! `sensor_msgs` ↔ `estimator_core`.
+
+use estimator_core::{DepthImage, PinholeCamera};
+
+use crate::msg::sensor_msgs::{CameraInfo, Image};
+
+/// What can be wrong with a message.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    #[error("camera_info of frame {frame_id:?}: {source}")]
+    CameraInfo { frame_id: String, source: estimator_core::Error },
+    #[error("depth image of frame {frame_id:?}: {source}")]
+    Image { frame_id: String, source: estimator_core::Error },
+}
+
+/// Intrinsics from `K` (rectified images: the depth stream of openni / openni2 drivers).
+pub fn camera_from_info(info: &CameraInfo) -> Result<PinholeCamera, Error> {
+    PinholeCamera::from_camera_info_k(&info.K, info.width, info.height)
+        .map_err(|source| Error::CameraInfo { frame_id: info.header.frame_id.clone(), source })
+}
+
+/// A `16UC1` / `32FC1` image as a depth image (one copy, honouring `step` and endianness).
+pub fn depth_from_image(image: &Image) -> Result<DepthImage, Error> {
+    DepthImage::from_ros_bytes(
+        &image.encoding,
+        image.width,
+        image.height,
+        image.step as usize,
+        image.is_bigendian != 0,
+        &image.data,
+    )
+    .map_err(|source| Error::Image { frame_id: image.header.frame_id.clone(), source })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn depth_msg(encoding: &str, width: u32, height: u32, step: u32, data: Vec<u8>) -> Image {
+        let mut image = Image { encoding: encoding.into(), width, height, step, data, ..Default::default() };
+        image.header.frame_id = "camera_depth_optical_frame".into();
+        image
+    }
+
+    #[test]
+    fn camera_info_k_gives_the_intrinsics() {
+        let mut info = CameraInfo { width: 640, height: 480, ..Default::default() };
+        info.K = [570.3, 0.0, 319.5, 0.0, 570.3, 239.5, 0.0, 0.0, 1.0];
+        let cam = camera_from_info(&info).unwrap();
+        assert_eq!((cam.fx, cam.cx, cam.cy, cam.width), (570.3, 319.5, 239.5, 640));
+    }
+
+    #[test]
+    fn an_uncalibrated_camera_info_is_an_error_naming_the_frame() {
+        let mut info = CameraInfo { width: 640, height: 480, ..Default::default() };
+        info.header.frame_id = "cam".into();
+        let err = camera_from_info(&info).unwrap_err();
+        assert!(err.to_string().contains("\"cam\""), "{err}");
+    }
+
+    #[test]
+    fn sixteen_bit_images_convert() {
+        let data = [1000u16, 0, 2000, 3500].iter().flat_map(|v| v.to_le_bytes()).collect();
+        let depth = depth_from_image(&depth_msg("16UC1", 2, 2, 4, data)).unwrap();
+        assert_eq!(depth.view().depth_m(1, 1), Some(3.5));
+        assert_eq!(depth.view().depth_m(1, 0), None);
+    }
+
+    #[test]
+    fn colour_images_are_an_error_naming_the_encoding() {
+        let err = depth_from_image(&depth_msg("rgb8", 1, 1, 3, vec![0, 0, 0])).unwrap_err();
+        assert!(err.to_string().contains("rgb8"), "{err}");
+    }
+}

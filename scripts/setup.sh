@@ -1,0 +1,78 @@
+#!/usr/bin/env bash
+# One-time (idempotent) set-up of everything hand_orientation needs on Debian 12, as root.
+#
+#   bash scripts/setup.sh          # install what is missing; quick when all is there
+#
+# Steps: Debian packages (libtorch, OpenBLAS, ROS 1, Python), the project venv (.venv, made from
+# Debian's /usr/bin/python3 with system site packages so rospy and torch import beside our
+# module), and the hand mesh asset. Each step names itself; the first failure stops the script
+# with that step's name.
+set -euo pipefail
+
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+step="start"
+trap 'echo "setup.sh: FAILED at step: ${step}" >&2' ERR
+
+say() { step="$1"; echo "==> ${step}"; }
+
+# ---------------------------------------------------------------------------------------------
+say "debian packages"
+packages=(
+    # libtorch for tch 0.10.3, and the BLAS it must not run without (4.5 → 173 GFLOP/s)
+    libtorch-dev libopenblas0-pthread
+    # ROS 1 from Debian: master, client libraries, bags, tf, messages, tools, viewer
+    ros-core-dev python3-rospy python3-rosbag python3-roslz4 python3-tf2-ros ros-tf2-msgs
+    ros-sensor-msgs ros-geometry-msgs ros-visualization-msgs ros-std-msgs rosbash
+    python3-genpy python3-genmsg catkin rviz
+    # Python side: venv, numpy, torch (for the Python reference benchmark), headless X
+    python3-venv python3-numpy python3-torch xvfb
+    # build tools
+    build-essential pkg-config clang
+)
+missing=()
+for p in "${packages[@]}"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]})); then
+    echo "installing: ${missing[*]}"
+    if [[ $(id -u) -ne 0 ]]; then
+        echo "setup.sh: not root; run: sudo apt-get install ${missing[*]}" >&2
+        false
+    fi
+    export DEBIAN_FRONTEND=noninteractive
+    apt-get update -q
+    apt-get install -y -q --no-install-recommends "${missing[@]}"
+else
+    echo "all ${#packages[@]} packages present"
+fi
+
+# ---------------------------------------------------------------------------------------------
+say "python venv (.venv)"
+venv="${root}/.venv"
+if [[ ! -x "${venv}/bin/python" ]]; then
+    /usr/bin/python3 -m venv --system-site-packages "${venv}"
+fi
+if ! "${venv}/bin/python" -c "import maturin, pytest" 2>/dev/null \
+    && ! { [[ -x "${venv}/bin/maturin" ]] && "${venv}/bin/python" -c "import pytest" 2>/dev/null; }; then
+    "${venv}/bin/pip" install -q "maturin>=1.5,<2" "pytest>=7"
+fi
+"${venv}/bin/python" -c "import rospy, rosbag, tf2_ros, numpy, torch" \
+    || { echo "the venv cannot import rospy/rosbag/tf2_ros/numpy/torch" >&2; false; }
+
+# ---------------------------------------------------------------------------------------------
+say "hand mesh asset"
+# Vendored (see estimator_core/assets/PROVENANCE.md): the npm tarball it comes from is 93 MB.
+mesh="${root}/estimator_core/assets/left.glb"
+mesh_sha256="bc67783144944ea1cda54d9247885825ea5fb9d4651469fe7d00be517a5c2b87"
+echo "${mesh_sha256}  ${mesh}" | sha256sum --check --quiet \
+    || { echo "hand mesh ${mesh} is missing or not the vendored file" >&2; false; }
+echo "hand mesh ok (${mesh#"${root}/"})"
+
+# ---------------------------------------------------------------------------------------------
+say "rust toolchain"
+command -v cargo >/dev/null || { echo "cargo not found (rustup toolchain expected)" >&2; false; }
+if ! cargo clippy --version >/dev/null 2>&1; then
+    rustup component add clippy
+fi
+
+echo "==> setup complete"

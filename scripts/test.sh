@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# Runs every test of hand_orientation: set-up check, clippy, Rust unit / property / integration
+# tests, the Python extension built into .venv and its pytest suite.
+#
+#   bash scripts/test.sh
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "${root}"
+
+bash scripts/setup.sh
+venv="${root}/.venv"
+export PYO3_PYTHON="${venv}/bin/python"
+
+echo "==> clippy"
+cargo clippy --workspace --all-targets --quiet -- -D warnings
+
+echo "==> cargo test"
+# default-members: everything but py_ext, whose cdylib links against the interpreter that loads it
+cargo test --quiet
+
+echo "==> python extension (maturin develop --release into .venv)"
+VIRTUAL_ENV="${venv}" PATH="${venv}/bin:${PATH}" \
+    maturin develop --quiet --release --manifest-path py_ext/Cargo.toml
+
+echo "==> pytest"
+"${venv}/bin/python" -m pytest -q tests/python

@@ -1,0 +1,4 @@
+//! The one integration-test binary of the workspace (`cargo test -p integration_tests`).
+
+mod libtorch;
+mod ros_to_crop;
