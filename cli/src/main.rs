@@ -4,6 +4,8 @@ use anyhow::Result;
 use clap::{Parser, Subcommand};
 
 mod doctor;
+mod draw;
+mod synth;
 
 #[derive(Debug, Parser)]
 #[command(name = "hand_orientation", version, about = "Hand orientation from depth images")]
@@ -16,10 +18,13 @@ struct Cli {
 enum Command {
     /// Check the installation: libtorch and its BLAS (measured), ROS, the hand mesh, the core.
     Doctor(doctor::Args),
+    /// Render synthetic depth frames of hands with exact labels and a preview sheet.
+    Synth(synth::Args),
 }
 
 fn main() -> Result<()> {
     match Cli::parse().command {
         Command::Doctor(args) => doctor::run(&args),
+        Command::Synth(args) => synth::run(&args),
     }
 }

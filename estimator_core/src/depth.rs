@@ -145,10 +145,12 @@ impl<'a> DepthView<'a> {
         }
     }
 
-    /// Median of the valid depths in the `(2r+1)²` window around pixel `(x, y)`, if at least
-    /// `min_valid` of them are valid. Robust to the holes and flying pixels at hand edges.
-    pub fn median_depth_m(&self, x: i64, y: i64, radius_px: i64, min_valid: usize) -> Option<f32> {
-        let mut values = Vec::with_capacity(((2 * radius_px + 1) * (2 * radius_px + 1)) as usize);
+    /// The `q`-quantile (0 = nearest, 0.5 = median) of the valid depths in the `(2r+1)²`
+    /// window around pixel `(x, y)`, if at least `min_valid` of them are valid. Robust to the
+    /// holes and flying pixels at hand edges; a low quantile prefers the foreground.
+    pub fn quantile_depth_m(&self, x: i64, y: i64, radius_px: i64, min_valid: usize, q: f64) -> Option<f32> {
+        let side = (2 * radius_px + 1).max(1) as usize;
+        let mut values = Vec::with_capacity(side * side);
         for yy in y - radius_px..=y + radius_px {
             for xx in x - radius_px..=x + radius_px {
                 values.extend(self.depth_m(xx, yy));
@@ -157,9 +159,9 @@ impl<'a> DepthView<'a> {
         if values.len() < min_valid.max(1) {
             return None;
         }
-        let mid = values.len() / 2;
-        let (_, median, _) = values.select_nth_unstable_by(mid, f32::total_cmp);
-        Some(*median)
+        let k = ((values.len() - 1) as f64 * q.clamp(0.0, 1.0)).round() as usize;
+        let (_, value, _) = values.select_nth_unstable_by(k, f32::total_cmp);
+        Some(*value)
     }
 }
 
@@ -252,6 +254,20 @@ impl DepthImage {
     pub fn into_data(self) -> DepthData {
         self.data
     }
+
+    /// As 16UC1 millimetres (rounded; invalid and out-of-range → 0), as a Kinect driver sends.
+    pub fn to_millimetres(&self) -> Vec<u16> {
+        match &self.data {
+            DepthData::Millimetres(p) => p.clone(),
+            DepthData::Metres(p) => p
+                .iter()
+                .map(|&m| match valid_m(m) {
+                    Some(m) if m * 1000.0 < 65535.5 => (m * 1000.0).round() as u16,
+                    _ => 0,
+                })
+                .collect(),
+        }
+    }
 }
 
 #[cfg(test)]
@@ -341,6 +357,12 @@ mod tests {
     }
 
     #[test]
+    fn metres_convert_to_millimetres_with_invalid_as_zero() {
+        let img = DepthImage::new(4, 1, DepthData::Metres(vec![1.2344, f32::NAN, 70.0, 0.8])).unwrap();
+        assert_eq!(img.to_millimetres(), vec![1234, 0, 0, 800]);
+    }
+
+    #[test]
     fn median_depth_ignores_holes_and_outliers() {
         #[rustfmt::skip]
         let px = [
@@ -349,8 +371,9 @@ mod tests {
             0,    999,  0,
         ];
         let view = DepthView::millimetres(3, 3, &px).unwrap();
-        let m = view.median_depth_m(1, 1, 1, 3).unwrap();
+        let m = view.quantile_depth_m(1, 1, 1, 3, 0.5).unwrap();
         assert!((m - 1.001).abs() < 1e-6, "{m}");
-        assert_eq!(view.median_depth_m(1, 1, 1, 7), None, "too few valid pixels");
+        assert_eq!(view.quantile_depth_m(1, 1, 1, 7, 0.5), None, "too few valid pixels");
+        assert_eq!(view.quantile_depth_m(1, 1, 1, 1, 0.0), Some(0.998), "nearest");
     }
 }

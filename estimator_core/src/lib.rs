@@ -28,6 +28,8 @@ mod error;
 pub mod geometry;
 pub mod metrics;
 pub mod normalize;
+pub mod preprocess;
+pub mod synth;
 
 pub use crop::{crop, crop_into, mirror_crop, CropBox, CROP_LEN, CROP_SIZE};
 pub use depth::{DepthData, DepthImage, DepthPixels, DepthView, Encoding};

@@ -1,0 +1,286 @@
+//! The network inputs of both stages, built from a depth image — the one implementation that
+//! the runtime pipeline and the training-data generator share.
+//!
+//! ```text
+//!  localization: tracker guess (3D) ─project─► box (metric side at the guess depth, or fixed px)
+//!                ─crop─► window around the guess depth ─mirror (right)─► 64×64
+//!  pose:         centre pixel ─hand depth (low quantile around it)─► 0.24 m box
+//!                ─crop─► thesis window (0.27 m, 0.1–0.4 m, else 1.0) ─mirror (right)─► 64×64
+//! ```
+
+use nalgebra::{Point2, Point3, Rotation3};
+use serde::{Deserialize, Serialize};
+
+use crate::crop::{crop_into, mirror_crop, CropBox, CROP_LEN};
+use crate::geometry::{camera_from_ray, mirror_rotation};
+use crate::{DepthView, DepthWindow, Error, PinholeCamera, Result, Side};
+
+/// How the localization stage sizes its box around the tracker's guess.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LocalizationBox {
+    /// A box of this physical side at the guess depth (★ DESIGN §2).
+    Metric { side_m: f64 },
+    /// The thesis's constant pixel box.
+    Fixed { side_px: f64 },
+}
+
+/// Parameters of both stages' inputs.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Preprocess {
+    pub localization_box: LocalizationBox,
+    /// Localization depth window around the guess depth: ±0.45 m kept, the rest background.
+    pub localization_window: DepthWindow,
+    /// Side of the pose stage's box (thesis: 0.24 m).
+    pub pose_side_m: f64,
+    pub pose_window: DepthWindow,
+    /// Radius of the window the hand depth is read from (m), and its quantile.
+    pub hand_depth_radius_m: f64,
+    pub hand_depth_quantile: f64,
+}
+
+impl Default for Preprocess {
+    fn default() -> Self {
+        Self {
+            // 0.5 m is the thesis's 200 px box at 1.43 m, the middle of its 0.8–3.5 m range
+            localization_box: LocalizationBox::Metric { side_m: 0.5 },
+            localization_window: DepthWindow { center_m: 0.5, near_m: 0.05, far_m: 0.95, background: 1.0 },
+            pose_side_m: 0.24,
+            pose_window: DepthWindow::THESIS_POSE,
+            hand_depth_radius_m: 0.012,
+            hand_depth_quantile: 0.3,
+        }
+    }
+}
+
+/// One stage's 64×64 input with the box it was cut from.
+#[derive(Debug, Clone)]
+pub struct StageInput {
+    pub pixels: Vec<f32>,
+    pub crop_box: CropBox,
+    /// The depth the window is relative to (m).
+    pub reference_depth_m: f64,
+    pub side: Side,
+}
+
+impl StageInput {
+    /// Network-output crop coordinates → image pixel (undoing the mirror of right hands).
+    pub fn crop_to_image(&self, crop_xy: &Point2<f64>) -> Point2<f64> {
+        let unmirrored = match self.side {
+            Side::Left => *crop_xy,
+            Side::Right => crate::crop::mirror_crop_point(crop_xy),
+        };
+        self.crop_box.to_image(&unmirrored)
+    }
+
+    /// Image pixel → crop coordinates as the network sees them (mirrored for right hands).
+    pub fn image_to_crop(&self, pixel: &Point2<f64>) -> Point2<f64> {
+        let p = self.crop_box.to_crop(pixel);
+        match self.side {
+            Side::Left => p,
+            Side::Right => crate::crop::mirror_crop_point(&p),
+        }
+    }
+}
+
+impl StageInput {
+    /// A camera-frame hand rotation as the pose network sees it: relative to the ray through the
+    /// crop centre (when `ray_relative`), then to the crop's in-plane rotation, then mirrored
+    /// for right hands (`S·R·S`).
+    pub fn rotation_to_network(&self, camera: &PinholeCamera, camera_from_hand: &Rotation3<f64>, ray_relative: bool) -> Rotation3<f64> {
+        let ray = self.ray_rotation(camera, ray_relative);
+        let in_crop = self.crop_box.camera_from_crop().inverse() * ray.inverse() * camera_from_hand;
+        match self.side {
+            Side::Left => in_crop,
+            Side::Right => mirror_rotation(&in_crop),
+        }
+    }
+
+    /// The inverse of [`Self::rotation_to_network`]: a network rotation back to the camera frame.
+    pub fn rotation_from_network(&self, camera: &PinholeCamera, network: &Rotation3<f64>, ray_relative: bool) -> Rotation3<f64> {
+        let in_crop = match self.side {
+            Side::Left => *network,
+            Side::Right => mirror_rotation(network),
+        };
+        self.ray_rotation(camera, ray_relative) * self.crop_box.camera_from_crop() * in_crop
+    }
+
+    fn ray_rotation(&self, camera: &PinholeCamera, ray_relative: bool) -> Rotation3<f64> {
+        if ray_relative {
+            camera_from_ray(camera, &self.crop_box.center_px)
+        } else {
+            Rotation3::identity()
+        }
+    }
+
+    /// A camera-frame keypoint as the keypoint network's label (thesis eq. 4.3): crop
+    /// coordinates x, y (mirrored for right hands) and the depth in the input's window units.
+    pub fn keypoint_to_network(&self, camera: &PinholeCamera, window: &DepthWindow, p_in_camera: &Point3<f64>) -> Result<[f64; 3]> {
+        let c = self.image_to_crop(&camera.project(p_in_camera)?);
+        Ok([c.x, c.y, p_in_camera.z - self.reference_depth_m + f64::from(window.center_m)])
+    }
+
+    /// The inverse of [`Self::keypoint_to_network`].
+    pub fn keypoint_from_network(&self, camera: &PinholeCamera, window: &DepthWindow, k: &[f64; 3]) -> Point3<f64> {
+        let pixel = self.crop_to_image(&Point2::new(k[0], k[1]));
+        camera.unproject(&pixel, k[2] - f64::from(window.center_m) + self.reference_depth_m)
+    }
+}
+
+impl Preprocess {
+    /// The localization box around a guess at `guess_px` with depth `guess_depth_m`.
+    pub fn localization_box(&self, camera: &PinholeCamera, guess_px: Point2<f64>, guess_depth_m: f64) -> Result<CropBox> {
+        match self.localization_box {
+            LocalizationBox::Metric { side_m } => CropBox::metric(camera, guess_px, side_m, guess_depth_m),
+            LocalizationBox::Fixed { side_px } => CropBox::fixed(guess_px, side_px),
+        }
+    }
+
+    /// The localization stage's input for a tracker guess in the camera frame.
+    pub fn localization_input(
+        &self,
+        depth: &DepthView<'_>,
+        camera: &PinholeCamera,
+        guess_in_camera: &Point3<f64>,
+        side: Side,
+    ) -> Result<StageInput> {
+        let guess_px = camera.project(guess_in_camera)?;
+        if !camera.contains(&guess_px) {
+            return Err(Error::CropOutsideImage { u: guess_px.x, v: guess_px.y, width: camera.width, height: camera.height });
+        }
+        let crop_box = self.localization_box(camera, guess_px, guess_in_camera.z)?;
+        Ok(self.cut(depth, crop_box, guess_in_camera.z, &self.localization_window, side))
+    }
+
+    /// Depth of the hand at `pixel`: a low quantile of the valid depths within
+    /// `hand_depth_radius_m` of it (the foreground hand, not the background beside it).
+    pub fn hand_depth_m(&self, depth: &DepthView<'_>, camera: &PinholeCamera, pixel: &Point2<f64>, approx_depth_m: f64) -> Result<f64> {
+        let radius_px = (camera.focal_px() * self.hand_depth_radius_m / approx_depth_m.max(0.1)).round().max(1.0) as i64;
+        depth
+            .quantile_depth_m(pixel.x.round() as i64, pixel.y.round() as i64, radius_px, 3, self.hand_depth_quantile)
+            .map(f64::from)
+            .ok_or(Error::BadDepth { depth_m: f64::NAN })
+    }
+
+    /// The pose stage's input around the hand centre `center_px` at hand depth `hand_depth_m`.
+    pub fn pose_input(
+        &self,
+        depth: &DepthView<'_>,
+        camera: &PinholeCamera,
+        center_px: Point2<f64>,
+        hand_depth_m: f64,
+        side: Side,
+    ) -> Result<StageInput> {
+        let crop_box = CropBox::metric(camera, center_px, self.pose_side_m, hand_depth_m)?;
+        Ok(self.cut(depth, crop_box, hand_depth_m, &self.pose_window, side))
+    }
+
+    /// Crop, window and mirror: the common tail of both stages (also used with augmented boxes).
+    pub fn cut(&self, depth: &DepthView<'_>, crop_box: CropBox, reference_depth_m: f64, window: &DepthWindow, side: Side) -> StageInput {
+        let mut pixels = vec![0.0; CROP_LEN];
+        crop_into(depth, &crop_box, &mut pixels);
+        window.apply(&mut pixels, reference_depth_m as f32);
+        if side == Side::Right {
+            mirror_crop(&mut pixels);
+        }
+        StageInput { pixels, crop_box, reference_depth_m, side }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{DepthData, DepthImage};
+    use approx::assert_relative_eq;
+
+    fn wall(depth_m: f32) -> DepthImage {
+        DepthImage::new(640, 480, DepthData::Metres(vec![depth_m; 640 * 480])).unwrap()
+    }
+
+    #[test]
+    fn crop_coordinates_of_right_hands_are_mirrored_and_map_back() {
+        let cam = PinholeCamera::xtion_vga();
+        let img = wall(2.0);
+        let pre = Preprocess::default();
+        for side in [Side::Left, Side::Right] {
+            let input = pre.pose_input(&img.view(), &cam, Point2::new(300.0, 200.0), 2.0, side).unwrap();
+            let p = Point2::new(310.0, 195.0);
+            let c = input.image_to_crop(&p);
+            assert_eq!(c.x > 0.0, side == Side::Left, "{side}: right of centre stays right only for left hands");
+            assert_relative_eq!(input.crop_to_image(&c), p, epsilon = 1e-9);
+        }
+    }
+
+    #[test]
+    fn network_rotations_and_keypoints_round_trip_for_every_variant() {
+        let cam = PinholeCamera::xtion_vga();
+        let img = wall(2.0);
+        let pre = Preprocess::default();
+        let r = Rotation3::from_euler_angles(0.4, -1.1, 2.0);
+        let p = Point3::new(0.55, -0.3, 1.93);
+        for side in [Side::Left, Side::Right] {
+            for ray_relative in [false, true] {
+                let mut input = pre.pose_input(&img.view(), &cam, Point2::new(600.0, 40.0), 2.0, side).unwrap();
+                input.crop_box = input.crop_box.rotated(0.7);
+                let net = input.rotation_to_network(&cam, &r, ray_relative);
+                assert_relative_eq!(input.rotation_from_network(&cam, &net, ray_relative), r, epsilon = 1e-12);
+                let k = input.keypoint_to_network(&cam, &pre.pose_window, &p).unwrap();
+                assert_relative_eq!(input.keypoint_from_network(&cam, &pre.pose_window, &k), p, epsilon = 1e-9);
+            }
+        }
+    }
+
+    #[test]
+    fn a_right_hand_and_its_mirror_image_give_the_same_network_rotation() {
+        // A right hand at pixel u and the mirror image of the scene (a left hand at W−1−u with
+        // the mirrored rotation) must look identical to the network, labels included.
+        let cam = PinholeCamera::xtion_vga();
+        let img = wall(2.0);
+        let pre = Preprocess::default();
+        let r_right = Rotation3::from_euler_angles(0.3, 0.9, -0.5);
+        let (u, v) = (500.0, 120.0);
+        let right = pre.pose_input(&img.view(), &cam, Point2::new(u, v), 2.0, Side::Right).unwrap();
+        let left = pre.pose_input(&img.view(), &cam, Point2::new(2.0 * cam.cx - u, v), 2.0, Side::Left).unwrap();
+        let r_left = mirror_rotation(&r_right);
+        for ray_relative in [false, true] {
+            assert_relative_eq!(
+                right.rotation_to_network(&cam, &r_right, ray_relative),
+                left.rotation_to_network(&cam, &r_left, ray_relative),
+                epsilon = 1e-12
+            );
+        }
+    }
+
+    #[test]
+    fn a_guess_behind_the_camera_or_off_the_image_is_an_error() {
+        let cam = PinholeCamera::xtion_vga();
+        let img = wall(2.0);
+        let pre = Preprocess::default();
+        assert!(matches!(
+            pre.localization_input(&img.view(), &cam, &Point3::new(0.0, 0.0, -1.0), Side::Left),
+            Err(Error::BehindCamera { .. })
+        ));
+        assert!(matches!(
+            pre.localization_input(&img.view(), &cam, &Point3::new(5.0, 0.0, 1.0), Side::Left),
+            Err(Error::CropOutsideImage { .. })
+        ));
+    }
+
+    #[test]
+    fn hand_depth_prefers_the_foreground_and_fails_on_holes() {
+        let cam = PinholeCamera::xtion_vga();
+        let mut m = vec![3.0f32; 640 * 480];
+        for y in 230..250 {
+            for x in 300..306 {
+                m[y * 640 + x] = 1.0; // a finger, narrower than the depth window
+            }
+        }
+        let img = DepthImage::new(640, 480, DepthData::Metres(m)).unwrap();
+        let pre = Preprocess::default();
+        let d = pre.hand_depth_m(&img.view(), &cam, &Point2::new(303.0, 240.0), 1.0).unwrap();
+        assert_relative_eq!(d, 1.0);
+        let holes = wall(f32::NAN);
+        assert!(pre.hand_depth_m(&holes.view(), &cam, &Point2::new(303.0, 240.0), 1.0).is_err());
+    }
+}

@@ -1,0 +1,271 @@
+//! The skinned WebXR hand (see `assets/PROVENANCE.md`), posed by linear-blend skinning.
+//!
+//! The glTF file stores all 25 joints flat under the armature; the kinematic chains
+//! (wrist → metacarpal → proximal → intermediate → distal → tip, the thumb without an
+//! intermediate) are rebuilt here from the WebXR joint names. Joint axes follow the WebXR Hand
+//! Input spec: a bone runs along its joint's −z, +y points out of the back of the hand, so
+//! flexion is a rotation about the joint's x axis and spread one about its y axis.
+
+use nalgebra::{Matrix4, Point3, Rotation3, Vector3};
+
+use crate::geometry::HandKeypoints;
+
+/// The fingers, in the order their joints are listed.
+pub const FINGERS: [&str; 5] = ["thumb", "index-finger", "middle-finger", "ring-finger", "pinky-finger"];
+
+/// Joints of a long finger from its root; the thumb has no intermediate phalanx.
+const FINGER_JOINTS: [&str; 5] = ["metacarpal", "phalanx-proximal", "phalanx-intermediate", "phalanx-distal", "tip"];
+
+/// Why the embedded mesh could not be used (only a corrupted build can hit this).
+#[derive(Debug, thiserror::Error)]
+pub enum MeshError {
+    #[error("hand mesh is not a readable glTF binary: {0}")]
+    Gltf(#[from] gltf::Error),
+    #[error("hand mesh lacks {0}")]
+    Missing(String),
+}
+
+/// Joint rotations of one articulation, in each joint's own frame (radians).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct JointAngles {
+    /// `(joint name, rotation about x = flexion, rotation about y = spread / opposition, about z = roll)`
+    pub rotations: Vec<(String, Vector3<f64>)>,
+}
+
+/// The hand mesh with its skeleton, ready to be posed.
+#[derive(Debug, Clone)]
+pub struct HandModel {
+    rest_vertices: Vec<Point3<f64>>,
+    skin_joints: Vec<[u16; 4]>,
+    skin_weights: Vec<[f64; 4]>,
+    triangles: Vec<[u32; 3]>,
+    names: Vec<String>,
+    parent: Vec<Option<usize>>,
+    rest_global: Vec<Matrix4<f64>>,
+    inverse_bind: Vec<Matrix4<f64>>,
+}
+
+/// A posed hand: vertex and joint positions in the model frame.
+#[derive(Debug, Clone)]
+pub struct PosedHand {
+    pub vertices: Vec<Point3<f64>>,
+    pub joints: Vec<Point3<f64>>,
+}
+
+impl HandModel {
+    /// Loads the mesh compiled into the library.
+    pub fn embedded() -> Result<Self, MeshError> {
+        Self::from_glb(crate::assets::HAND_MESH_GLB)
+    }
+
+    pub fn from_glb(bytes: &[u8]) -> Result<Self, MeshError> {
+        let gltf = gltf::Gltf::from_slice(bytes)?;
+        let missing = |what: &str| MeshError::Missing(what.to_owned());
+        let blob = gltf.blob.as_deref().ok_or_else(|| missing("its binary chunk"))?;
+        // Everything lives in the GLB's own binary chunk.
+        let buffer = |b: gltf::Buffer<'_>| matches!(b.source(), gltf::buffer::Source::Bin).then_some(blob);
+        let doc = &gltf.document;
+        let skin = doc.skins().next().ok_or_else(|| missing("a skin"))?;
+        let mesh = doc.meshes().next().ok_or_else(|| missing("a mesh"))?;
+        let primitive = mesh.primitives().next().ok_or_else(|| missing("a primitive"))?;
+        let reader = primitive.reader(buffer);
+        let rest_vertices: Vec<Point3<f64>> = reader
+            .read_positions()
+            .ok_or_else(|| missing("vertex positions"))?
+            .map(|p| Point3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2])))
+            .collect();
+        let skin_joints: Vec<[u16; 4]> =
+            reader.read_joints(0).ok_or_else(|| missing("JOINTS_0"))?.into_u16().collect();
+        let skin_weights: Vec<[f64; 4]> = reader
+            .read_weights(0)
+            .ok_or_else(|| missing("WEIGHTS_0"))?
+            .into_f32()
+            .map(|w| {
+                let sum: f32 = w.iter().sum();
+                w.map(|x| f64::from(x / sum))
+            })
+            .collect();
+        let indices: Vec<u32> = reader.read_indices().ok_or_else(|| missing("indices"))?.into_u32().collect();
+        let triangles = indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
+        let skin_reader = skin.reader(buffer);
+        let inverse_bind: Vec<Matrix4<f64>> = skin_reader
+            .read_inverse_bind_matrices()
+            .ok_or_else(|| missing("inverse bind matrices"))?
+            .map(|m| Matrix4::from_fn(|r, c| f64::from(m[c][r])))
+            .collect();
+        let names: Vec<String> = skin.joints().map(|j| j.name().unwrap_or_default().to_owned()).collect();
+        // Joints are siblings under the armature, which has no transform: node TRS = armature space.
+        let rest_global: Vec<Matrix4<f64>> = skin
+            .joints()
+            .map(|j| Matrix4::from_fn(|r, c| f64::from(j.transform().matrix()[c][r])))
+            .collect();
+        let index_of = |name: &str| names.iter().position(|n| n == name);
+        let wrist = index_of("wrist").ok_or_else(|| missing("joint wrist"))?;
+        let mut parent = vec![None; names.len()];
+        for finger in FINGERS {
+            let mut previous = wrist;
+            for joint in FINGER_JOINTS {
+                if let Some(j) = index_of(&format!("{finger}-{joint}")) {
+                    parent[j] = Some(previous);
+                    previous = j;
+                }
+            }
+        }
+        let model = Self { rest_vertices, skin_joints, skin_weights, triangles, names, parent, rest_global, inverse_bind };
+        for name in Self::keypoint_joints() {
+            model.joint(name).ok_or_else(|| missing(&format!("joint {name}")))?;
+        }
+        Ok(model)
+    }
+
+    fn keypoint_joints() -> [&'static str; 5] {
+        [
+            "wrist",
+            "index-finger-phalanx-proximal",
+            "pinky-finger-phalanx-proximal",
+            "middle-finger-phalanx-proximal",
+            "ring-finger-phalanx-proximal",
+        ]
+    }
+
+    /// Index of a joint by its WebXR name.
+    pub fn joint(&self, name: &str) -> Option<usize> {
+        self.names.iter().position(|n| n == name)
+    }
+
+    pub fn joint_names(&self) -> &[String] {
+        &self.names
+    }
+
+    pub fn triangles(&self) -> &[[u32; 3]] {
+        &self.triangles
+    }
+
+    pub fn vertex_count(&self) -> usize {
+        self.rest_vertices.len()
+    }
+
+    /// Skins the mesh with `angles` applied at their joints (children follow their parents).
+    pub fn pose(&self, angles: &JointAngles) -> PosedHand {
+        let n = self.names.len();
+        let mut local_rotation = vec![Matrix4::identity(); n];
+        for (name, xyz) in &angles.rotations {
+            if let Some(j) = self.joint(name) {
+                let r = Rotation3::from_axis_angle(&Vector3::x_axis(), xyz.x)
+                    * Rotation3::from_axis_angle(&Vector3::y_axis(), xyz.y)
+                    * Rotation3::from_axis_angle(&Vector3::z_axis(), xyz.z);
+                local_rotation[j] = r.to_homogeneous();
+            }
+        }
+        // Parents come before children along every chain, so one pass in chain order works.
+        let mut posed: Vec<Option<Matrix4<f64>>> = vec![None; n];
+        fn resolve(m: &HandModel, j: usize, rot: &[Matrix4<f64>], posed: &mut [Option<Matrix4<f64>>]) -> Matrix4<f64> {
+            if let Some(g) = posed[j] {
+                return g;
+            }
+            let g = match m.parent[j] {
+                None => m.rest_global[j] * rot[j],
+                Some(p) => {
+                    let parent_posed = resolve(m, p, rot, posed);
+                    let rest_local = m.rest_global[p].try_inverse().unwrap_or_else(Matrix4::identity) * m.rest_global[j];
+                    parent_posed * rest_local * rot[j]
+                }
+            };
+            posed[j] = Some(g);
+            g
+        }
+        let skinning: Vec<Matrix4<f64>> =
+            (0..n).map(|j| resolve(self, j, &local_rotation, &mut posed) * self.inverse_bind[j]).collect();
+        let vertices = self
+            .rest_vertices
+            .iter()
+            .zip(self.skin_joints.iter().zip(&self.skin_weights))
+            .map(|(v, (joints, weights))| {
+                let h = v.to_homogeneous();
+                let mut out = Vector3::zeros();
+                for (&j, &w) in joints.iter().zip(weights) {
+                    if w > 0.0 {
+                        out += (skinning[j as usize] * h).xyz() * w;
+                    }
+                }
+                Point3::from(out)
+            })
+            .collect();
+        let joints = posed
+            .iter()
+            .map(|g| {
+                let g = g.unwrap_or_else(Matrix4::identity);
+                Point3::new(g[(0, 3)], g[(1, 3)], g[(2, 3)])
+            })
+            .collect();
+        PosedHand { vertices, joints }
+    }
+}
+
+impl PosedHand {
+    /// Wrist, index root and pinkie root (DESIGN §4), from the skeleton: points inside the hand.
+    pub fn keypoints(&self, model: &HandModel) -> HandKeypoints {
+        let at = |name: &str| model.joint(name).map_or_else(Point3::origin, |j| self.joints[j]);
+        HandKeypoints {
+            wrist: at("wrist"),
+            index_root: at("index-finger-phalanx-proximal"),
+            pinkie_root: at("pinky-finger-phalanx-proximal"),
+        }
+    }
+
+    /// The hand centre: midpoint of the middle- and ring-finger roots.
+    pub fn center(&self, model: &HandModel) -> Point3<f64> {
+        let at = |name: &str| model.joint(name).map_or_else(Point3::origin, |j| self.joints[j]);
+        nalgebra::center(&at("middle-finger-phalanx-proximal"), &at("ring-finger-phalanx-proximal"))
+    }
+
+    /// Position of a named joint.
+    pub fn joint(&self, model: &HandModel, name: &str) -> Option<Point3<f64>> {
+        model.joint(name).map(|j| self.joints[j])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Side;
+
+    #[test]
+    fn the_embedded_mesh_loads_with_its_skeleton() {
+        let m = HandModel::embedded().unwrap();
+        assert_eq!(m.vertex_count(), 1360);
+        assert_eq!(m.joint_names().len(), 25);
+        assert_eq!(m.triangles().len(), 6942 / 3);
+    }
+
+    #[test]
+    fn the_rest_pose_reproduces_the_bind_pose() {
+        let m = HandModel::embedded().unwrap();
+        let posed = m.pose(&JointAngles::default());
+        let max = posed.vertices.iter().zip(&m.rest_vertices).map(|(a, b)| (a - b).norm()).fold(0.0, f64::max);
+        assert!(max < 1e-5, "rest pose moved a vertex by {max} m");
+    }
+
+    #[test]
+    fn rest_keypoints_span_a_human_hand_and_the_palm_faces_the_flexion() {
+        let m = HandModel::embedded().unwrap();
+        let rest = m.pose(&JointAngles::default());
+        let kp = rest.keypoints(&m);
+        let knuckle_width = (kp.index_root - kp.pinkie_root).norm();
+        let palm_length = (nalgebra::center(&kp.index_root, &kp.pinkie_root) - kp.wrist).norm();
+        assert!((0.05..0.10).contains(&knuckle_width), "{knuckle_width}");
+        assert!((0.06..0.12).contains(&palm_length), "{palm_length}");
+        // Flexing the index finger's knuckle (positive rotation about x, see flexion in
+        // `articulation`) must move its tip out of the palm side, along +z of the hand frame.
+        let frame = kp.frame(Side::Left).unwrap();
+        let palm_normal = frame.matrix().column(2).into_owned();
+        let tip = |p: &PosedHand| p.joint(&m, "index-finger-tip").unwrap();
+        let mut angles = JointAngles::default();
+        angles.rotations.push(("index-finger-phalanx-proximal".into(), Vector3::new(super::super::articulation::FLEX_SIGN * 1.2, 0.0, 0.0)));
+        let flexed = m.pose(&angles);
+        let moved = tip(&flexed) - tip(&rest);
+        assert!(moved.dot(&palm_normal) > 0.03, "tip moved {moved:?}, palm normal {palm_normal:?}");
+        // The knuckles themselves stay: the labels do not depend on the articulation.
+        assert!((flexed.keypoints(&m).index_root - kp.index_root).norm() < 1e-9);
+    }
+}

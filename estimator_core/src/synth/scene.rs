@@ -1,0 +1,297 @@
+//! One random scene: a posed hand on its arm and body, in a room, seen by a depth camera.
+//!
+//! ```text
+//!   camera_depth_optical_frame (x right, y down, z forward)
+//!     ├── hand      camera_from_model = placement of the skinned mesh (mirrored for right hands)
+//!     ├── forearm   wrist → elbow, elliptic like a real forearm, bent at the wrist
+//!     ├── upper arm elbow → shoulder, away from the camera
+//!     ├── torso     a box hanging from the shoulder
+//!     └── room      wall, floor, sometimes a table and an occluding object
+//! ```
+
+use nalgebra::{Isometry3, Point3, Rotation3, Translation3, Unit, UnitQuaternion, Vector3};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal, StandardNormal};
+use serde::{Deserialize, Serialize};
+
+use super::articulation::{sample_angles, PoseClass};
+use super::hand_model::HandModel;
+use super::noise::KinectNoise;
+use super::raster::{DepthBuffer, Viewport};
+use super::shapes::{self, Mesh};
+use crate::geometry::{mirror_point, quaternion_to_xyzw, HandKeypoints, Side};
+use crate::{DepthData, DepthImage, PinholeCamera};
+
+/// Object ids in the z-buffer.
+pub mod object {
+    pub const HAND: u8 = 1;
+    pub const ARM: u8 = 2;
+    pub const BODY: u8 = 3;
+    pub const ROOM: u8 = 4;
+    pub const OCCLUDER: u8 = 5;
+}
+
+/// How hand orientations are drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum OrientationSampler {
+    /// Uniform over SO(3): every orientation equally often (the thesis balanced its data so).
+    Uniform,
+    /// A person facing the camera: fingers mostly up and forward, any forearm roll.
+    Natural,
+}
+
+/// What scenes look like. `Default` is an Xtion at VGA with the DESIGN §3 noise model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SceneConfig {
+    pub camera: PinholeCamera,
+    pub min_distance_m: f64,
+    pub max_distance_m: f64,
+    pub orientation: OrientationSampler,
+    pub noise: KinectNoise,
+    /// σ per axis of the simulated tracker's hand position error (m).
+    pub tracker_sigma_m: f64,
+    /// Offset of the tracker's hand point from the hand centre towards the wrist (m).
+    pub tracker_wrist_bias_m: f64,
+    /// Hand size varies uniformly within ±this fraction.
+    pub hand_scale_spread: f64,
+    pub right_hand_probability: f64,
+    pub table_probability: f64,
+    pub occluder_probability: f64,
+    /// The hand centre projects at least this far inside the image border (px; may be negative).
+    pub border_margin_px: f64,
+}
+
+impl Default for SceneConfig {
+    fn default() -> Self {
+        Self {
+            camera: PinholeCamera::xtion_vga(),
+            min_distance_m: 0.8,
+            max_distance_m: 3.5,
+            orientation: OrientationSampler::Uniform,
+            noise: KinectNoise::default(),
+            tracker_sigma_m: 0.03,
+            tracker_wrist_bias_m: 0.02,
+            hand_scale_spread: 0.15,
+            right_hand_probability: 0.5,
+            table_probability: 0.35,
+            occluder_probability: 0.15,
+            border_margin_px: 8.0,
+        }
+    }
+}
+
+/// The exact labels of the scene's hand, in the camera frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct HandLabel {
+    pub side: Side,
+    pub pose_class: PoseClass,
+    pub scale: f64,
+    /// Wrist, index root, pinkie root (skeleton joints, inside the hand).
+    pub keypoints: HandKeypoints,
+    /// Midpoint of the middle- and ring-finger roots.
+    pub center: Point3<f64>,
+    /// Hand frame `R = [x y z]` (hand → camera).
+    pub camera_from_hand: Rotation3<f64>,
+    /// Where the simulated openni_tracker reports the hand.
+    pub tracker_guess: Point3<f64>,
+}
+
+impl HandLabel {
+    pub fn quaternion_xyzw(&self) -> [f64; 4] {
+        quaternion_to_xyzw(&UnitQuaternion::from_rotation_matrix(&self.camera_from_hand))
+    }
+}
+
+/// A sampled scene, ready to render (deterministic in its seed).
+#[derive(Debug, Clone)]
+pub struct Scene {
+    pub camera: PinholeCamera,
+    pub noise: KinectNoise,
+    pub hand: HandLabel,
+    meshes: Vec<(Mesh, u8)>,
+    noise_seed: u64,
+}
+
+/// A unit vector uniformly distributed on the sphere.
+fn random_direction(rng: &mut impl Rng) -> Vector3<f64> {
+    loop {
+        let v = Vector3::new(rng.sample(StandardNormal), rng.sample(StandardNormal), rng.sample(StandardNormal));
+        if let Some(v) = v.try_normalize(1e-6) {
+            return v;
+        }
+    }
+}
+
+/// A rotation uniformly distributed over SO(3) (normalised 4-D Gaussian).
+pub fn uniform_rotation(rng: &mut impl Rng) -> Rotation3<f64> {
+    loop {
+        let q = nalgebra::Quaternion::new(
+            rng.sample(StandardNormal),
+            rng.sample(StandardNormal),
+            rng.sample(StandardNormal),
+            rng.sample(StandardNormal),
+        );
+        if q.norm() > 1e-6 {
+            return UnitQuaternion::from_quaternion(q).to_rotation_matrix();
+        }
+    }
+}
+
+/// Fingers mostly up and towards the camera, forearm roll anywhere.
+fn natural_rotation(rng: &mut impl Rng) -> Rotation3<f64> {
+    let y = Vector3::new(rng.gen_range(-0.7..0.7), -rng.gen_range(0.1..1.0), -rng.gen_range(-0.4..0.9)).normalize();
+    let helper = Vector3::x() - y * y.x;
+    let x0 = helper.try_normalize(1e-6).unwrap_or_else(|| Vector3::z());
+    let roll = Rotation3::from_axis_angle(&Unit::new_normalize(y), rng.gen_range(-std::f64::consts::PI..std::f64::consts::PI));
+    let x = roll * x0;
+    Rotation3::from_matrix_unchecked(nalgebra::Matrix3::from_columns(&[x, y, x.cross(&y)]))
+}
+
+impl Scene {
+    /// Samples scene `seed` with one hand. Pure function of `(seed, config, model)`.
+    pub fn sample(seed: u64, config: &SceneConfig, model: &HandModel) -> Self {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let cam = config.camera;
+        let side = if rng.gen::<f64>() < config.right_hand_probability { Side::Right } else { Side::Left };
+        let pose_class = PoseClass::sample(&mut rng);
+        let angles = sample_angles(pose_class, &mut rng);
+        let scale = 1.0 + rng.gen_range(-config.hand_scale_spread..=config.hand_scale_spread);
+
+        // Pose the mesh in model space; mirror it for a right hand.
+        let posed = model.pose(&angles);
+        let mirror = |p: &Point3<f64>| if side == Side::Right { mirror_point(p) } else { *p };
+        let model_keypoints = posed.keypoints(model).map(mirror);
+        let model_center = mirror(&posed.center(model));
+        let model_from_hand = model_keypoints.frame(side).unwrap_or_else(|_| Rotation3::identity());
+
+        // Where the hand is and how it is turned.
+        let distance = rng.gen_range(config.min_distance_m..=config.max_distance_m);
+        let m = config.border_margin_px;
+        let pixel = nalgebra::Point2::new(
+            rng.gen_range(m..f64::from(cam.width) - m),
+            rng.gen_range(m..f64::from(cam.height) - m),
+        );
+        let center = Point3::from(cam.ray(&pixel) * distance);
+        let camera_from_hand = match config.orientation {
+            OrientationSampler::Uniform => uniform_rotation(&mut rng),
+            OrientationSampler::Natural => natural_rotation(&mut rng),
+        };
+        let rotation = camera_from_hand * model_from_hand.inverse();
+        let camera_from_model = Isometry3::from_parts(
+            Translation3::from(center.coords - rotation * model_center.coords * scale),
+            UnitQuaternion::from_rotation_matrix(&rotation),
+        );
+        let place = |p: &Point3<f64>| camera_from_model * Point3::from(p.coords * scale);
+        let keypoints = model_keypoints.map(place);
+
+        let mut meshes = Vec::new();
+        let mut hand_mesh = Mesh {
+            vertices: posed.vertices.iter().map(|v| place(&mirror(v))).collect(),
+            triangles: model.triangles().to_vec(),
+        };
+        if side == Side::Right {
+            // a mirror turns the winding inside out; keep normals pointing out of the skin
+            hand_mesh.triangles.iter_mut().for_each(|t| t.swap(1, 2));
+        }
+        meshes.push((hand_mesh, object::HAND));
+
+        // Forearm: from just inside the wrist towards the elbow, bent at the wrist.
+        let hand_x = camera_from_hand * Vector3::x();
+        let hand_y = camera_from_hand * Vector3::y();
+        let hand_z = camera_from_hand * Vector3::z();
+        let bend = Rotation3::from_axis_angle(&Unit::new_normalize(hand_x), rng.gen_range(-0.6..0.6))
+            * Rotation3::from_axis_angle(&Unit::new_normalize(hand_z), rng.gen_range(-0.3..0.3));
+        let forearm_dir = bend * -hand_y;
+        let wrist = keypoints.wrist;
+        let forearm_start = wrist - forearm_dir * 0.012 * scale;
+        let elbow = wrist + forearm_dir * 0.26 * scale;
+        let across = bend * hand_x;
+        meshes.push((shapes::limb(forearm_start, elbow, across, (0.027 * scale, 0.017 * scale), (0.042, 0.037)), object::ARM));
+        let upper_dir = Vector3::new(rng.gen_range(-0.5..0.5), rng.gen_range(-0.8..0.3), rng.gen_range(0.3..1.0)).normalize();
+        let shoulder = elbow + upper_dir * 0.29;
+        meshes.push((shapes::limb(elbow, shoulder, Vector3::x(), (0.042, 0.04), (0.05, 0.05)), object::ARM));
+        let toward_midline = if side == Side::Left { 1.0 } else { -1.0 };
+        let yaw = Rotation3::from_axis_angle(&Vector3::y_axis(), rng.gen_range(-0.7..0.7));
+        let torso_center = shoulder + yaw * Vector3::new(toward_midline * 0.19, 0.26, 0.06);
+        meshes.push((shapes::cuboid(torso_center, Vector3::new(0.18, 0.3, 0.11), &yaw), object::BODY));
+        let head_center = torso_center + yaw * Vector3::new(0.0, -0.42, 0.0);
+        meshes.push((shapes::sphere(head_center, 0.1), object::BODY));
+
+        // Room.
+        let wall_tilt = Rotation3::from_axis_angle(&Unit::new_normalize(random_direction(&mut rng)), rng.gen_range(0.0..0.45));
+        let wall_z = center.z + rng.gen_range(0.4..2.5);
+        meshes.push((shapes::plane(Point3::new(0.0, 0.0, wall_z), wall_tilt * -Vector3::z(), 12.0), object::ROOM));
+        let pitch = Rotation3::from_axis_angle(&Vector3::x_axis(), rng.gen_range(-0.35..0.35));
+        let floor_y = rng.gen_range(0.9..1.5f64).max(center.y + 0.4);
+        meshes.push((shapes::plane(Point3::new(0.0, floor_y, center.z), pitch * -Vector3::y(), 12.0), object::ROOM));
+        if rng.gen::<f64>() < config.table_probability {
+            let top = center.y + rng.gen_range(0.08..0.35);
+            let table_center = Point3::new(center.x + rng.gen_range(-0.3..0.3), top + 0.02, center.z + rng.gen_range(-0.1..0.3));
+            meshes.push((shapes::cuboid(table_center, Vector3::new(0.6, 0.02, 0.4), &Rotation3::identity()), object::ROOM));
+        }
+        if rng.gen::<f64>() < config.occluder_probability {
+            let lateral = Vector3::new(rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0), 0.0).normalize() * rng.gen_range(0.06..0.15);
+            let at = center + lateral - center.coords.normalize() * rng.gen_range(0.05..0.3);
+            let mesh = if rng.gen::<bool>() {
+                shapes::sphere(at, rng.gen_range(0.03..0.08))
+            } else {
+                let half = Vector3::new(rng.gen_range(0.02..0.08), rng.gen_range(0.02..0.08), rng.gen_range(0.02..0.08));
+                shapes::cuboid(at, half, &uniform_rotation(&mut rng))
+            };
+            meshes.push((mesh, object::OCCLUDER));
+        }
+
+        // The tracker's guess: nearer the wrist than the true centre, with a few cm of error.
+        let towards_wrist = (keypoints.wrist - center).try_normalize(1e-9).unwrap_or_else(Vector3::zeros);
+        let err = Normal::new(0.0, config.tracker_sigma_m.max(1e-9)).unwrap_or_else(|_| Normal::new(0.0, 1e-9).expect("tiny normal"));
+        let tracker_guess = center
+            + towards_wrist * config.tracker_wrist_bias_m
+            + Vector3::new(err.sample(&mut rng), err.sample(&mut rng), err.sample(&mut rng));
+
+        let hand = HandLabel {
+            side,
+            pose_class,
+            scale,
+            keypoints,
+            center,
+            camera_from_hand: model_keypoints.map(place).frame(side).unwrap_or(camera_from_hand),
+            tracker_guess,
+        };
+        Self { camera: cam, noise: config.noise, hand, meshes, noise_seed: rng.gen() }
+    }
+
+    /// The exact z-buffer of `viewport`.
+    pub fn rasterize(&self, viewport: Viewport) -> DepthBuffer {
+        let mut buffer = DepthBuffer::new(self.camera, viewport);
+        for (mesh, id) in &self.meshes {
+            buffer.mesh(&mesh.vertices, &mesh.triangles, *id);
+        }
+        buffer
+    }
+
+    /// The sensor's image of `viewport` as a full-size 32FC1 image (`NaN` outside the viewport
+    /// and where the sensor measures nothing), and the exact z-buffer it came from.
+    pub fn render(&self, viewport: Viewport) -> (DepthImage, DepthBuffer) {
+        let buffer = self.rasterize(viewport);
+        let mut rng = ChaCha8Rng::seed_from_u64(self.noise_seed);
+        let noisy = self.noise.apply(&buffer, &mut rng);
+        let (w, h) = (self.camera.width as usize, self.camera.height as usize);
+        let mut metres = vec![f32::NAN; w * h];
+        let vw = viewport.width();
+        for (row, chunk) in noisy.chunks_exact(vw.max(1)).enumerate() {
+            let start = (viewport.y0 as usize + row) * w + viewport.x0 as usize;
+            metres[start..start + vw].copy_from_slice(chunk);
+        }
+        let image = DepthImage::new(self.camera.width, self.camera.height, DepthData::Metres(metres))
+            .unwrap_or_else(|_| unreachable!("the buffer has the camera's size"));
+        (image, buffer)
+    }
+
+    /// The whole frame.
+    pub fn render_frame(&self) -> (DepthImage, DepthBuffer) {
+        self.render(Viewport::full(&self.camera))
+    }
+}
