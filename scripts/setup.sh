@@ -26,6 +26,8 @@ packages=(
     python3-genpy python3-genmsg catkin rviz
     # Python side: venv, numpy, torch (for the Python reference benchmark), headless X
     python3-venv python3-numpy python3-torch xvfb
+    # the font report plots are labelled with
+    fonts-dejavu-core
     # build tools
     build-essential pkg-config clang
 )

@@ -122,6 +122,22 @@ pub fn run(args: &Args) -> Result<()> {
     Ok(())
 }
 
+/// The frame (half size) with the hand's axes, beside a close-up of the hand.
+pub fn preview_tile(scene: &Scene, metres: &[f32]) -> RgbImage {
+    let cam = scene.camera;
+    let hand = &scene.hand;
+    let mut frame = RgbImage::from_fn(cam.width, cam.height, |x, y| draw::colour_depth(metres[(y * cam.width + x) as usize], 0.5, 5.0));
+    draw::hand_overlay(&mut frame, &cam, hand, nalgebra::Point2::origin(), 1.0);
+    let frame = image::imageops::resize(&frame, cam.width / 2, cam.height / 2, image::imageops::FilterType::Triangle);
+    // The hand up close: a 0.3 m window, colours spanning ±0.25 m around the hand.
+    let z = hand.center.z as f32;
+    let side_px = cam.focal_px() * 0.3 / f64::from(z);
+    let center = cam.project(&hand.center).unwrap_or_else(|_| nalgebra::Point2::new(cam.cx, cam.cy));
+    let (mut close, origin, scale) = draw::zoom(metres, &cam, center, side_px, cam.height / 2, (z - 0.25, z + 0.25));
+    draw::hand_overlay(&mut close, &cam, hand, origin, scale);
+    draw::beside(&frame, &close)
+}
+
 fn render_one(i: u64, args: &Args, config: &SceneConfig, model: &HandModel, depth_dir: &Path) -> Result<(FrameLabel, Option<RgbImage>)> {
     let seed = item_seed(args.seed, i);
     let scene = Scene::sample(seed, config, model);
@@ -163,19 +179,6 @@ fn render_one(i: u64, args: &Args, config: &SceneConfig, model: &HandModel, dept
         tracker_guess_px: px(&hand.tracker_guess),
         valid_hand_pixels,
     };
-    let tile = ((i as usize) < args.preview).then(|| {
-        let mut frame = RgbImage::from_fn(cam.width, cam.height, |x, y| {
-            draw::colour_depth(metres[(y * cam.width + x) as usize], 0.5, 5.0)
-        });
-        draw::hand_overlay(&mut frame, &cam, hand, nalgebra::Point2::origin(), 1.0);
-        let frame = image::imageops::resize(&frame, cam.width / 2, cam.height / 2, image::imageops::FilterType::Triangle);
-        // The hand up close: a 0.3 m window, colours spanning ±0.25 m around the hand.
-        let z = hand.center.z as f32;
-        let side_px = cam.focal_px() * 0.3 / f64::from(z);
-        let center = cam.project(&hand.center).unwrap_or_else(|_| nalgebra::Point2::new(cam.cx, cam.cy));
-        let (mut close, origin, scale) = draw::zoom(metres, &cam, center, side_px, cam.height / 2, (z - 0.25, z + 0.25));
-        draw::hand_overlay(&mut close, &cam, hand, origin, scale);
-        draw::beside(&frame, &close)
-    });
+    let tile = ((i as usize) < args.preview).then(|| preview_tile(&scene, metres));
     Ok((label, tile))
 }

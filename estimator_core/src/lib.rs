@@ -27,7 +27,9 @@ pub mod depth;
 mod error;
 pub mod geometry;
 pub mod metrics;
+pub mod model;
 pub mod normalize;
+pub mod pipeline;
 pub mod preprocess;
 pub mod synth;
 

@@ -3,19 +3,21 @@
 //! Terms, in the order the sensor produces them, each switchable:
 //! 1. **lateral jitter** — the correlation window misplaces depth edges by ≈ 0.8 px: each pixel
 //!    reads the z-buffer at a Gaussian-jittered position;
-//! 2. **IR shadow** — the projector sits `baseline_m` to the camera's +x; surfaces it cannot
+//! 2. **correlation window** — disparity comes from matching a window of the speckle
+//!    pattern, so structures under ~2 px (a finger at 3 m) vanish and corners round off: a
+//!    3×3 median of the depth (empty pixels count as far);
+//! 3. **IR shadow** — the projector sits `baseline_m` to the camera's +x; surfaces it cannot
 //!    light (beside the left of foreground edges) return nothing. Exact for a rectified pair:
 //!    a row scan in projector coordinates `u_p = u − f·b/z`;
-//! 3. **grazing dropouts** — the speckle pattern smears on surfaces seen edge-on;
-//! 4. **edge dropouts** — pixels next to a depth discontinuity are often lost;
-//! 5. **axial noise** — σ_z(z, θ) = 0.0012 + 0.0019·(z − 0.4)² + 0.0001/√z · θ²/(π/2 − θ)²
+//! 4. **grazing dropouts** — the speckle pattern smears on surfaces seen edge-on;
+//! 5. **edge dropouts** — pixels next to a depth discontinuity are often lost;
+//! 6. **axial noise** — σ_z(z, θ) = 0.0012 + 0.0019·(z − 0.4)² + 0.0001/√z · θ²/(π/2 − θ)²
 //!    m (Nguyen, Izadi, Lovell 2012), plus rare isolated dropouts;
-//! 6. **disparity quantisation** — the sensor reports disparity in 1/8 px:
+//! 7. **disparity quantisation** — the sensor reports disparity in 1/8 px:
 //!    `z = f·b / (round(8·f·b/z)/8)`, steps of ≈ z²/(8·f·b);
-//! 7. **range** — depths outside `[min_range_m, max_range_m]` are invalid.
+//! 8. **range** — depths outside `[min_range_m, max_range_m]` are invalid.
 
 use rand::Rng;
-use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
 use super::raster::DepthBuffer;
@@ -26,6 +28,7 @@ use super::raster::DepthBuffer;
 pub struct KinectNoise {
     pub lateral_jitter: bool,
     pub lateral_sigma_px: f64,
+    pub window_median: bool,
     pub ir_shadow: bool,
     pub baseline_m: f64,
     pub grazing_dropout: bool,
@@ -51,6 +54,7 @@ impl Default for KinectNoise {
         Self {
             lateral_jitter: true,
             lateral_sigma_px: 0.8,
+            window_median: true,
             ir_shadow: true,
             baseline_m: 0.075,
             grazing_dropout: true,
@@ -75,6 +79,7 @@ impl KinectNoise {
     pub fn clean() -> Self {
         Self {
             lateral_jitter: false,
+            window_median: false,
             ir_shadow: false,
             grazing_dropout: false,
             edge_dropout: false,
@@ -103,17 +108,23 @@ impl KinectNoise {
         // 1. lateral jitter: where the sensor reads each pixel's depth from
         let mut source: Vec<usize> = (0..w * h).collect();
         if self.lateral_jitter && self.lateral_sigma_px > 0.0 {
-            let normal = Normal::new(0.0, self.lateral_sigma_px).unwrap_or_else(|_| Normal::new(0.0, 1.0).expect("unit normal"));
+            // The jitter is rounded to whole pixels anyway: draw the rounded Gaussian offsets
+            // (−3..=3 px per axis) from their exact probabilities, 16 bits of randomness each.
+            let cdf = rounded_gaussian_cdf(self.lateral_sigma_px);
+            let offset = |bits: u64| cdf.iter().position(|&c| (bits & 0xFFFF) < c).unwrap_or(cdf.len()) as i64 - 3;
             for (i, s) in source.iter_mut().enumerate() {
-                let (x, y) = ((i % w) as f64, (i / w) as f64);
-                let (jx, jy) = (normal.sample(rng), normal.sample(rng));
-                if let Some(j) = at((x + jx).round() as i64, (y + jy).round() as i64) {
+                let (x, y) = ((i % w) as i64, (i / w) as i64);
+                let bits: u64 = rng.gen();
+                if let Some(j) = at(x + offset(bits), y + offset(bits >> 16)) {
                     *s = j;
                 }
             }
         }
         let mut out: Vec<f32> = source.iter().map(|&s| buffer.depth[s]).collect();
         let cos: Vec<f32> = source.iter().map(|&s| buffer.cos_incidence[s]).collect();
+        if self.window_median {
+            out = median3x3(&out, w, h);
+        }
         // 2. IR shadow: scan each row from the projector's side (+x); a point whose projector
         // coordinate lies right of one already seen is hidden from the projector.
         if self.ir_shadow {
@@ -177,7 +188,9 @@ impl KinectNoise {
                     *z = f32::NAN;
                     continue;
                 }
-                let theta = f64::from(cos[i]).clamp(0.0, 1.0).acos();
+                // the angular term is below 0.02 mm for incidence under 25°: skip its acos there
+                let c = f64::from(cos[i]).clamp(0.0, 1.0);
+                let theta = if c < 0.9 { c.acos() } else { 0.0 };
                 let sigma = Self::axial_sigma_m(zm, theta);
                 zm += sigma * rng.sample::<f64, _>(rand_distr::StandardNormal);
             }
@@ -196,7 +209,77 @@ impl KinectNoise {
     }
 }
 
+/// Cumulative probabilities (in 1/65536) of a N(0, σ²) offset rounded to −3..=2 px; the
+/// remainder is +3.
+fn rounded_gaussian_cdf(sigma: f64) -> [u64; 6] {
+    // Φ by the Abramowitz–Stegun 7.1.26 erf approximation (|error| < 1.5e-7)
+    let phi = |x: f64| {
+        let z = x / (sigma * std::f64::consts::SQRT_2);
+        let t = 1.0 / (1.0 + 0.3275911 * z.abs());
+        let poly = t * (0.254829592 + t * (-0.284496736 + t * (1.421413741 + t * (-1.453152027 + t * 1.061405429))));
+        let erf = 1.0 - poly * (-z * z).exp();
+        0.5 * (1.0 + erf.copysign(z))
+    };
+    std::array::from_fn(|k| (phi(k as f64 - 3.0 + 0.5) * 65536.0).round() as u64)
+}
+
+/// 3×3 median (edge pixels use the window's part inside the image); `INFINITY` = empty.
+///
+/// Interior pixels use the exact separable form: with each window column sorted into
+/// (low, mid, high), the median is `med3(max of lows, med3 of mids, min of highs)`.
+fn median3x3(src: &[f32], w: usize, h: usize) -> Vec<f32> {
+    let mut out = src.to_vec();
+    if w < 3 || h < 3 {
+        return median3x3_border(src, w, h, out, |_, _| true);
+    }
+    let (mut lo, mut mid, mut hi) = (vec![0f32; w], vec![0f32; w], vec![0f32; w]);
+    for y in 1..h - 1 {
+        for x in 0..w {
+            let (a, b, c) = (src[(y - 1) * w + x], src[y * w + x], src[(y + 1) * w + x]);
+            let (a, b) = (a.min(b), a.max(b));
+            let (b, c) = (b.min(c), b.max(c));
+            let (a, b) = (a.min(b), a.max(b));
+            (lo[x], mid[x], hi[x]) = (a, b, c);
+        }
+        for x in 1..w - 1 {
+            let l = lo[x - 1].max(lo[x]).max(lo[x + 1]);
+            let m = med3(mid[x - 1], mid[x], mid[x + 1]);
+            let u = hi[x - 1].min(hi[x]).min(hi[x + 1]);
+            out[y * w + x] = med3(l, m, u);
+        }
+    }
+    median3x3_border(src, w, h, out, |x, y| x == 0 || y == 0 || x + 1 == w || y + 1 == h)
+}
+
+#[inline]
+fn med3(a: f32, b: f32, c: f32) -> f32 {
+    a.max(b).min(a.min(b).max(c))
+}
+
+/// The median of the in-image part of the window, at the pixels `which` selects.
+fn median3x3_border(src: &[f32], w: usize, h: usize, mut out: Vec<f32>, which: impl Fn(usize, usize) -> bool) -> Vec<f32> {
+    let mut window = [0f32; 9];
+    for y in 0..h {
+        for x in 0..w {
+            if !which(x, y) {
+                continue;
+            }
+            let mut n = 0;
+            for yy in y.saturating_sub(1)..(y + 2).min(h) {
+                for xx in x.saturating_sub(1)..(x + 2).min(w) {
+                    window[n] = src[yy * w + xx];
+                    n += 1;
+                }
+            }
+            let (_, m, _) = window[..n].select_nth_unstable_by(n / 2, f32::total_cmp);
+            out[y * w + x] = *m;
+        }
+    }
+    out
+}
+
 #[cfg(test)]
+#[allow(clippy::float_cmp)] // medians return input values exactly
 mod tests {
     use super::*;
     use crate::synth::raster::Viewport;
@@ -275,6 +358,35 @@ mod tests {
         let expected = cam.fx * 0.075 * (1.0 / z_box - 1.0 / z_wall);
         assert!(shadow.iter().all(|&x| x < box_left), "shadow right of the box");
         assert!((shadow.len() as f64 - expected).abs() <= 2.0, "{} vs {expected}", shadow.len());
+    }
+
+    #[test]
+    fn the_separable_median_agrees_with_sorting_every_window() {
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let (w, h) = (13, 9);
+        let src: Vec<f32> = (0..w * h).map(|_| if rng.gen::<f64>() < 0.2 { f32::INFINITY } else { rng.gen::<f32>() }).collect();
+        let fast = median3x3(&src, w, h);
+        let slow = median3x3_border(&src, w, h, src.clone(), |_, _| true);
+        assert_eq!(fast, slow);
+    }
+
+    #[test]
+    fn rounded_jitter_has_the_gaussian_probabilities() {
+        let cdf = rounded_gaussian_cdf(0.8);
+        // P(offset = 0) = P(|N(0, 0.8²)| < 0.5) = 0.468
+        let p0 = (cdf[3] - cdf[2]) as f64 / 65536.0;
+        assert!((p0 - 0.468).abs() < 0.002, "{p0}");
+        assert!(cdf.windows(2).all(|w| w[0] <= w[1]));
+        let p_tail = 1.0 - cdf[5] as f64 / 65536.0;
+        assert!(p_tail < 0.001, "{p_tail}");
+    }
+
+    #[test]
+    fn the_correlation_window_erases_one_pixel_structures() {
+        let src: Vec<f32> = (0..25).map(|i| if i % 5 == 2 { 1.0 } else { 2.0 }).collect(); // a 1 px line
+        assert!(median3x3(&src, 5, 5).iter().all(|&z| z == 2.0));
+        let wide: Vec<f32> = (0..25).map(|i| if (1..4).contains(&(i % 5)) { 1.0 } else { 2.0 }).collect();
+        assert_eq!(median3x3(&wide, 5, 5)[12], 1.0, "a 3 px structure survives");
     }
 
     #[test]

@@ -57,7 +57,7 @@ impl Default for SampleConfig {
         Self {
             scene: SceneConfig::default(),
             preprocess: Preprocess::default(),
-            samples_per_scene: 4,
+            samples_per_scene: 8,
             rotation_range_rad: std::f64::consts::PI,
             pose_translation_sigma_px: 2.0,
             depth_shift_m: 0.02,
@@ -97,7 +97,7 @@ pub struct Sample {
 }
 
 /// Valid hand pixels of a rendered viewport.
-fn visible_hand_pixels(image: &DepthImage, buffer: &super::raster::DepthBuffer) -> usize {
+pub fn visible_hand_pixels(image: &DepthImage, buffer: &super::raster::DepthBuffer) -> usize {
     let view = image.view();
     let vp = buffer.viewport;
     let mut count = 0;

@@ -144,7 +144,7 @@ pub fn uniform_rotation(rng: &mut impl Rng) -> Rotation3<f64> {
 fn natural_rotation(rng: &mut impl Rng) -> Rotation3<f64> {
     let y = Vector3::new(rng.gen_range(-0.7..0.7), -rng.gen_range(0.1..1.0), -rng.gen_range(-0.4..0.9)).normalize();
     let helper = Vector3::x() - y * y.x;
-    let x0 = helper.try_normalize(1e-6).unwrap_or_else(|| Vector3::z());
+    let x0 = helper.try_normalize(1e-6).unwrap_or_else(Vector3::z);
     let roll = Rotation3::from_axis_angle(&Unit::new_normalize(y), rng.gen_range(-std::f64::consts::PI..std::f64::consts::PI));
     let x = roll * x0;
     Rotation3::from_matrix_unchecked(nalgebra::Matrix3::from_columns(&[x, y, x.cross(&y)]))
@@ -215,7 +215,9 @@ impl Scene {
         meshes.push((shapes::limb(elbow, shoulder, Vector3::x(), (0.042, 0.04), (0.05, 0.05)), object::ARM));
         let toward_midline = if side == Side::Left { 1.0 } else { -1.0 };
         let yaw = Rotation3::from_axis_angle(&Vector3::y_axis(), rng.gen_range(-0.7..0.7));
-        let torso_center = shoulder + yaw * Vector3::new(toward_midline * 0.19, 0.26, 0.06);
+        let mut torso_center = shoulder + yaw * Vector3::new(toward_midline * 0.19, 0.26, 0.06);
+        // A body is never in front of its own hand: keep the torso's front ≥ 10 cm behind it.
+        torso_center.z = torso_center.z.max(center.z + 0.1 + 0.11);
         meshes.push((shapes::cuboid(torso_center, Vector3::new(0.18, 0.3, 0.11), &yaw), object::BODY));
         let head_center = torso_center + yaw * Vector3::new(0.0, -0.42, 0.0);
         meshes.push((shapes::sphere(head_center, 0.1), object::BODY));

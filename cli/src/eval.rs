@@ -1,0 +1,296 @@
+//! `hand_orientation eval`: the experiments of thesis chapter 5 on held-out synthetic data,
+//! for every head, plus the end-to-end pipeline and the ablations; JSON, Markdown and PNG.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use estimator_core::metrics::{geodesic_angle_rad, localization_error_px, orientation_error_rad};
+use estimator_core::model::{Head, HeadOutput, StageNet};
+use estimator_core::pipeline::{model_file, Estimator, HandGuess};
+use estimator_core::synth::samples::visible_hand_pixels;
+use estimator_core::synth::{item_seed, HandModel, Sample, SampleConfig, SampleStream, Scene, Stage, Viewport};
+use estimator_core::{HandKeypoints, CROP_SIZE};
+use nalgebra::{Point2, Rotation3};
+use rayon::prelude::*;
+use serde_json::{json, Value};
+
+use crate::plot;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// Folder with localization.ot and pose_<head>.ot (and ablation/ for the ablations).
+    #[arg(long, default_value = "models")]
+    pub models: PathBuf,
+    /// Write all figures as JSON here.
+    #[arg(long)]
+    pub json: PathBuf,
+    /// Write the Markdown report here (plots go beside it).
+    #[arg(long)]
+    pub report: Option<PathBuf>,
+    /// Test samples per experiment (per shift, end to end, each ablation arm).
+    #[arg(long, default_value_t = 1000)]
+    pub samples: usize,
+    /// Held-out seed (training seeds are < 1000).
+    #[arg(long, default_value_t = 1_000_000)]
+    pub seed: u64,
+}
+
+pub const SHIFTS: [u32; 5] = [0, 4, 8, 12, 16];
+
+/// Test samples: one per scene, no augmentation, optional fixed diagonal shift.
+fn test_set(config: &SampleConfig, stage: Stage, seed: u64, n: usize, shift: Option<f64>, model: &HandModel) -> Vec<Sample> {
+    let config = SampleConfig { samples_per_scene: 1, test_shift_px: shift, ..config.clone() };
+    SampleStream::new(config, stage, seed, model).next_batch(n)
+}
+
+fn inputs(samples: &[Sample]) -> Vec<f32> {
+    samples.iter().flat_map(|s| s.input.pixels.iter().copied()).collect()
+}
+
+/// Camera-frame rotations a pose network predicts for `samples`.
+fn predict_rotations(net: &StageNet, samples: &[Sample]) -> Result<Vec<Rotation3<f64>>> {
+    let head = net.meta.head.context("not a pose model")?;
+    let raw = net.infer(&inputs(samples))?;
+    let cam = SampleConfig::default().scene.camera;
+    let window = net.meta.preprocess.pose_window;
+    let n = head.outputs() as usize;
+    Ok(samples
+        .iter()
+        .enumerate()
+        .map(|(k, s)| match head.decode(&raw[k * n..(k + 1) * n], window.center_m) {
+            HeadOutput::Rotation(r) => s.input.rotation_from_network(&cam, &r, net.meta.ray_relative),
+            HeadOutput::Keypoints(v) => {
+                let at = |j: usize| s.input.keypoint_from_network(&cam, &window, &[v[3 * j], v[3 * j + 1], v[3 * j + 2]]);
+                HandKeypoints { wrist: at(0), index_root: at(1), pinkie_root: at(2) }.frame(s.meta.side).unwrap_or_else(|_| Rotation3::identity())
+            }
+        })
+        .collect())
+}
+
+fn mean(v: &[f64]) -> f64 {
+    if v.is_empty() { f64::NAN } else { v.iter().sum::<f64>() / v.len() as f64 }
+}
+
+fn median(v: &[f64]) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    s.get(s.len() / 2).copied().unwrap_or(f64::NAN)
+}
+
+fn sigma(v: &[f64]) -> f64 {
+    let m = mean(v);
+    (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / v.len().max(1) as f64).sqrt()
+}
+
+/// Errors (degrees) of predictions against the samples' truth: thesis metric and geodesic.
+fn errors_deg(pred: &[Rotation3<f64>], samples: &[Sample]) -> (Vec<f64>, Vec<f64>) {
+    pred.iter()
+        .zip(samples)
+        .map(|(r, s)| (orientation_error_rad(r, &s.meta.camera_from_hand).to_degrees(), geodesic_angle_rad(r, &s.meta.camera_from_hand).to_degrees()))
+        .unzip()
+}
+
+fn summary(thesis: &[f64], geodesic: &[f64]) -> Value {
+    json!({ "mean_deg": mean(thesis), "median_deg": median(thesis), "geodesic_mean_deg": mean(geodesic), "samples": thesis.len() })
+}
+
+/// Mean error of the samples falling in each group of `key` (edges `edges`).
+fn grouped(errors: &[f64], keys: &[f64], edges: &[f64]) -> Vec<Value> {
+    edges
+        .windows(2)
+        .map(|w| {
+            let e: Vec<f64> = errors.iter().zip(keys).filter(|(_, &k)| k >= w[0] && k < w[1]).map(|(e, _)| *e).collect();
+            json!({ "from": w[0], "to": w[1], "mean_deg": mean(&e), "samples": e.len() })
+        })
+        .collect()
+}
+
+pub fn run(args: &Args) -> Result<()> {
+    let model = HandModel::embedded()?;
+    let base = SampleConfig::default();
+    let plots_dir = args.report.as_ref().and_then(|r| r.parent().map(Path::to_path_buf)).unwrap_or_else(|| PathBuf::from("."));
+    let mut out = json!({ "synthetic": true, "command": std::env::args().collect::<Vec<_>>().join(" "), "seed": args.seed, "samples": args.samples });
+
+    // --- localization ---
+    let loc = StageNet::load(&args.models.join(model_file(None)), Stage::Localization, None)?;
+    let loc_json = eval_localization(&loc, &base, args.seed + 1, args.samples, &model)?;
+    let loc_errors: Vec<f64> = loc_json["errors_px"].as_array().map(|a| a.iter().filter_map(Value::as_f64).collect()).unwrap_or_default();
+    out["localization"] = loc_json;
+    if args.report.is_some() {
+        plot::histogram(&plots_dir.join("eval_localization_hist.png"), "Localization error (synthetic test set)", "error (image px, eq. 5.1)", 1.0, 30.0, &[("metric box".into(), loc_errors)])?;
+    }
+    if let Some(l) = out["localization"].as_object_mut() {
+        l.remove("errors_px");
+    }
+
+    // --- pose stage, every head, every shift ---
+    let heads: Vec<(Head, StageNet)> = Head::ALL
+        .iter()
+        .filter_map(|&h| StageNet::load(&args.models.join(model_file(Some(h))), Stage::Pose, Some(h)).ok().map(|n| (h, n)))
+        .collect();
+    anyhow::ensure!(!heads.is_empty(), "no pose models in {}", args.models.display());
+    let mut orientation = serde_json::Map::new();
+    let mut by_shift_series: Vec<plot::Series> = Vec::new();
+    let mut distance_series = Vec::new();
+    let mut palm_series = Vec::new();
+    let mut hist5 = Vec::new();
+    let mut shifts_hist = Vec::new();
+    let distance_edges: Vec<f64> = (0..=10).map(|k| 0.8 + 0.27 * f64::from(k)).collect();
+    let palm_edges: Vec<f64> = (0..=18).map(|k| 10.0 * f64::from(k)).collect();
+    let sets: Vec<(u32, Vec<Sample>)> = SHIFTS
+        .iter()
+        .map(|&s| (s, test_set(&base, Stage::Pose, args.seed + 10 + u64::from(s), args.samples, Some(f64::from(s)), &model)))
+        .collect();
+    for (head, net) in &heads {
+        let mut h = serde_json::Map::new();
+        let mut series = Vec::new();
+        for (shift, samples) in &sets {
+            let pred = predict_rotations(net, samples)?;
+            let (thesis, geo) = errors_deg(&pred, samples);
+            series.push((f64::from(*shift), mean(&thesis)));
+            h.insert(format!("shift_{shift}"), summary(&thesis, &geo));
+            if *head == Head::Quaternion {
+                shifts_hist.push((format!("shift {shift} px"), thesis.clone()));
+            }
+            if *shift == 0 || *shift == 12 {
+                let palm: Vec<f64> = samples.iter().map(|s| s.meta.palm_angle_rad.to_degrees()).collect();
+                let g = grouped(&thesis, &palm, &palm_edges);
+                palm_series.push((format!("{} shift {shift}", head.name()), g.iter().map(|v| ((v["from"].as_f64().unwrap_or(0.0)) + 5.0, v["mean_deg"].as_f64().unwrap_or(f64::NAN))).collect::<Vec<_>>()));
+                h.insert(format!("by_palm_angle_shift_{shift}"), Value::Array(g));
+            }
+            if *shift == 0 {
+                let dist: Vec<f64> = samples.iter().map(|s| s.meta.distance_m).collect();
+                let g = grouped(&thesis, &dist, &distance_edges);
+                distance_series.push((head.name().to_string(), g.iter().map(|v| ((v["from"].as_f64().unwrap_or(0.0) + v["to"].as_f64().unwrap_or(0.0)) / 2.0, v["mean_deg"].as_f64().unwrap_or(f64::NAN))).collect::<Vec<_>>()));
+                h.insert("by_distance".into(), Value::Array(g));
+                let beyond_3: Vec<f64> = thesis.iter().zip(&dist).filter(|(_, &d)| d > 3.0).map(|(e, _)| *e).collect();
+                h.insert("beyond_3m_mean_deg".into(), json!(mean(&beyond_3)));
+                hist5.push((head.name().to_string(), thesis));
+            }
+        }
+        by_shift_series.push((head.name().to_string(), series));
+        orientation.insert(head.name().into(), Value::Object(h));
+    }
+    out["orientation"] = Value::Object(orientation);
+    if args.report.is_some() {
+        plot::lines(&plots_dir.join("eval_shift.png"), "Orientation error vs centre shift (thesis fig. 5.5)", "shift (image px, diagonal)", "mean error (deg, eq. 5.5)", &by_shift_series, false)?;
+        plot::lines(&plots_dir.join("eval_palm_angle.png"), "Error by hand orientation (thesis fig. 5.6)", "angle between hand z and camera z (deg)", "mean error (deg)", &palm_series, false)?;
+        plot::lines(&plots_dir.join("eval_distance.png"), "Error by distance, shift 0 (thesis fig. 5.9)", "distance (m)", "mean error (deg)", &distance_series, false)?;
+        plot::histogram(&plots_dir.join("eval_hist_5deg.png"), "Error histogram, shift 0, 5° bins (thesis fig. 5.7)", "error (deg)", 5.0, 120.0, &hist5)?;
+        plot::histogram(&plots_dir.join("eval_hist_10deg.png"), "Error histogram, shift 0, 10° bins (thesis fig. 5.7)", "error (deg)", 10.0, 120.0, &hist5)?;
+        plot::histogram(&plots_dir.join("eval_hist_shifts.png"), "Quaternion head, all shifts (thesis fig. 5.8)", "error (deg)", 10.0, 120.0, &shifts_hist)?;
+    }
+
+    // --- end to end ---
+    let estimator = Estimator::new(loc, heads.into_iter().map(|(_, n)| n).collect())?;
+    out["end_to_end"] = eval_end_to_end(&estimator, &base, args.seed + 100, args.samples, &model)?;
+
+    // --- ablations ---
+    let ablation_dir = args.models.join("ablation");
+    if ablation_dir.is_dir() {
+        out["ablation"] = eval_ablations(&ablation_dir, &base, args.seed + 200, args.samples, &model)?;
+    }
+
+    if let Some(dir) = args.json.parent() {
+        std::fs::create_dir_all(dir).ok();
+    }
+    std::fs::write(&args.json, serde_json::to_string_pretty(&out)? + "\n").with_context(|| format!("writing {}", args.json.display()))?;
+    if let Some(report) = &args.report {
+        std::fs::write(report, crate::eval_report::markdown(&out, args)).with_context(|| format!("writing {}", report.display()))?;
+        println!("report: {}", report.display());
+    }
+    println!("{}", crate::eval_report::headline(&out));
+    Ok(())
+}
+
+fn eval_localization(net: &StageNet, base: &SampleConfig, seed: u64, n: usize, model: &HandModel) -> Result<Value> {
+    let config = SampleConfig { preprocess: net.meta.preprocess, ..base.clone() };
+    let samples = test_set(&config, Stage::Localization, seed, n, None, model);
+    let raw = net.infer(&inputs(&samples))?;
+    let mut image_px = Vec::with_capacity(samples.len());
+    let mut crop_px = Vec::with_capacity(samples.len());
+    for (k, s) in samples.iter().enumerate() {
+        let p = s.input.crop_to_image(&Point2::new(f64::from(raw[2 * k]), f64::from(raw[2 * k + 1])));
+        let e = localization_error_px(&p, &s.meta.center_px);
+        image_px.push(e);
+        crop_px.push(e * CROP_SIZE as f64 / s.input.crop_box.size_px.x);
+    }
+    let within = 100.0 * image_px.iter().filter(|&&e| e <= 8.0).count() as f64 / image_px.len().max(1) as f64;
+    Ok(json!({
+        "mean_px": mean(&image_px), "sigma_px": sigma(&image_px), "median_px": median(&image_px),
+        "within_8px_pct": within, "mean_crop_px": mean(&crop_px), "samples": image_px.len(),
+        "box": format!("{:?}", net.meta.preprocess.localization_box), "errors_px": image_px,
+    }))
+}
+
+fn eval_end_to_end(estimator: &Estimator, base: &SampleConfig, seed: u64, n: usize, model: &HandModel) -> Result<Value> {
+    let config = &base.scene;
+    let mut per_head: BTreeMap<&'static str, (Vec<f64>, Vec<f64>)> = BTreeMap::new();
+    let mut center_px = Vec::new();
+    let (mut attempted, mut failed) = (0usize, 0usize);
+    let mut index = 0u64;
+    while attempted < n {
+        // render a chunk of scenes in parallel, estimate them one frame at a time
+        let chunk: Vec<_> = (index..index + 64)
+            .into_par_iter()
+            .filter_map(|i| {
+                let scene = Scene::sample(item_seed(seed, i), config, model);
+                let cam = scene.camera;
+                let guess_px = cam.project(&scene.hand.tracker_guess).ok().filter(|p| cam.contains(p))?;
+                let r = cam.focal_px() * 0.75 / scene.hand.tracker_guess.z + 70.0;
+                let (image, buffer) = scene.render(Viewport::around(&cam, guess_px.x - r, guess_px.y - r, guess_px.x + r + 60.0, guess_px.y + r));
+                (visible_hand_pixels(&image, &buffer) >= base.min_hand_pixels).then_some((scene, image))
+            })
+            .collect();
+        index += 64;
+        for (scene, image) in chunk {
+            if attempted >= n {
+                break;
+            }
+            attempted += 1;
+            let guess = HandGuess { side: scene.hand.side, position_in_camera: scene.hand.tracker_guess };
+            match estimator.estimate(&image.view(), &scene.camera, &[guess]).into_iter().next() {
+                Some(Ok(est)) => {
+                    if let Ok(true_px) = scene.camera.project(&scene.hand.center) {
+                        center_px.push(localization_error_px(&est.center_px, &true_px));
+                    }
+                    for h in &est.heads {
+                        let e = per_head.entry(h.head.name()).or_default();
+                        e.0.push(orientation_error_rad(&h.camera_from_hand, &scene.hand.camera_from_hand).to_degrees());
+                        e.1.push(geodesic_angle_rad(&h.camera_from_hand, &scene.hand.camera_from_hand).to_degrees());
+                    }
+                }
+                _ => failed += 1,
+            }
+        }
+    }
+    let mut v = json!({ "center_mean_px": mean(&center_px), "center_within_8px_pct": 100.0 * center_px.iter().filter(|&&e| e <= 8.0).count() as f64 / center_px.len().max(1) as f64, "failed_pct": 100.0 * failed as f64 / attempted.max(1) as f64, "samples": attempted });
+    for (name, (thesis, geo)) in per_head {
+        v[name] = summary(&thesis, &geo);
+    }
+    Ok(v)
+}
+
+fn eval_ablations(dir: &Path, base: &SampleConfig, seed: u64, n: usize, model: &HandModel) -> Result<Value> {
+    let mut out = serde_json::Map::new();
+    let pose_set = test_set(base, Stage::Pose, seed, n, Some(0.0), model);
+    for name in ["pose_quaternion_ray", "pose_quaternion_camera", "pose_quaternion_clean"] {
+        let path = dir.join(format!("{name}.ot"));
+        if let Ok(net) = StageNet::load(&path, Stage::Pose, Some(Head::Quaternion)) {
+            let (thesis, geo) = errors_deg(&predict_rotations(&net, &pose_set)?, &pose_set);
+            out.insert(name.into(), summary(&thesis, &geo));
+        }
+    }
+    for name in ["localization_metric", "localization_fixed"] {
+        let path = dir.join(format!("{name}.ot"));
+        if let Ok(net) = StageNet::load(&path, Stage::Localization, None) {
+            let mut v = eval_localization(&net, base, seed + 1, n, model)?;
+            if let Some(o) = v.as_object_mut() {
+                o.remove("errors_px");
+            }
+            out.insert(name.into(), v);
+        }
+    }
+    Ok(Value::Object(out))
+}

@@ -1,0 +1,86 @@
+//! Line charts and histograms as PNG (plotters, labelled with Debian's DejaVu Sans).
+
+use std::path::Path;
+use std::sync::OnceLock;
+
+use anyhow::{anyhow, Context, Result};
+use plotters::prelude::*;
+
+const FONT: &str = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
+pub const PALETTE: [RGBColor; 6] = [RGBColor(31, 119, 180), RGBColor(255, 127, 14), RGBColor(44, 160, 44), RGBColor(214, 39, 40), RGBColor(148, 103, 189), RGBColor(140, 86, 75)];
+
+fn font() -> Result<()> {
+    static DONE: OnceLock<Result<(), String>> = OnceLock::new();
+    DONE.get_or_init(|| {
+        let bytes = std::fs::read(FONT).map_err(|e| format!("{FONT}: {e} (Debian package fonts-dejavu-core)"))?;
+        plotters::style::register_font("sans-serif", FontStyle::Normal, Box::leak(bytes.into_boxed_slice()))
+            .map_err(|_| format!("{FONT} is not a usable font"))
+    })
+    .clone()
+    .map_err(|e| anyhow!(e))
+}
+
+/// A named series of (x, y) points.
+pub type Series = (String, Vec<(f64, f64)>);
+
+/// Lines with markers; `y_max` fixes the axis (0 → from the data).
+pub fn lines(path: &Path, title: &str, x_label: &str, y_label: &str, series: &[Series], log_y: bool) -> Result<()> {
+    font()?;
+    let root = BitMapBackend::new(path, (800, 500)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let xs = series.iter().flat_map(|(_, p)| p.iter().map(|q| q.0));
+    let ys: Vec<f64> = series.iter().flat_map(|(_, p)| p.iter().map(|q| q.1)).filter(|y| y.is_finite()).collect();
+    let (x0, x1) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)));
+    let y1 = ys.iter().copied().fold(0.0f64, f64::max) * 1.1 + 1e-9;
+    let y0 = if log_y { ys.iter().copied().filter(|&y| y > 0.0).fold(f64::INFINITY, f64::min) * 0.8 } else { 0.0 };
+    let mut builder = ChartBuilder::on(&root);
+    builder.caption(title, ("sans-serif", 22)).margin(12).x_label_area_size(40).y_label_area_size(60);
+    macro_rules! draw {
+        ($chart:expr) => {{
+            let mut chart = $chart;
+            chart.configure_mesh().x_desc(x_label).y_desc(y_label).label_style(("sans-serif", 14)).draw()?;
+            for (i, (name, points)) in series.iter().enumerate() {
+                let colour = PALETTE[i % PALETTE.len()];
+                chart
+                    .draw_series(LineSeries::new(points.iter().copied().filter(|p| p.1.is_finite()), colour.stroke_width(2)))?
+                    .label(name.as_str())
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2)));
+                if points.len() <= 40 {
+                    chart.draw_series(points.iter().filter(|p| p.1.is_finite()).map(|&p| Circle::new(p, 3, colour.filled())))?;
+                }
+            }
+            chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).label_font(("sans-serif", 14)).draw()?;
+        }};
+    }
+    if log_y {
+        draw!(builder.build_cartesian_2d(x0..x1, (y0..y1).log_scale())?);
+    } else {
+        draw!(builder.build_cartesian_2d(x0..x1, y0..y1)?);
+    }
+    root.present().with_context(|| format!("writing {}", path.display()))?;
+    Ok(())
+}
+
+/// Histograms of several value sets with shared bins of `bin` width from 0 to `max`, as
+/// fractions, drawn as step lines so they can overlap.
+pub fn histogram(path: &Path, title: &str, x_label: &str, bin: f64, max: f64, sets: &[(String, Vec<f64>)]) -> Result<()> {
+    let bins = (max / bin).ceil() as usize;
+    let series: Vec<Series> = sets
+        .iter()
+        .map(|(name, values)| {
+            let mut counts = vec![0usize; bins];
+            for &v in values {
+                counts[((v / bin) as usize).min(bins - 1)] += 1;
+            }
+            let n = values.len().max(1) as f64;
+            let mut pts = Vec::with_capacity(2 * bins);
+            for (k, &c) in counts.iter().enumerate() {
+                let f = c as f64 / n;
+                pts.push((k as f64 * bin, f));
+                pts.push(((k + 1) as f64 * bin, f));
+            }
+            (name.clone(), pts)
+        })
+        .collect();
+    lines(path, title, x_label, "fraction", &series, false)
+}

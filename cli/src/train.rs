@@ -1,0 +1,253 @@
+//! `hand_orientation train`: one stage network on on-the-fly synthetic samples.
+//!
+//! Data come from a generator thread (its own one-thread rayon pool) while libtorch trains on
+//! the other core; Adam with weight decay and a cosine schedule; checkpoints every
+//! `--checkpoint-every` steps and at the time limit, `--resume` continues from the last one
+//! (weights, step, data-stream position; Adam's moments restart).
+
+use std::fs::OpenOptions;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::mpsc;
+use std::time::Instant;
+
+use anyhow::{bail, Context, Result};
+use estimator_core::model::{Head, ModelMeta, StageNet};
+use estimator_core::preprocess::{LocalizationBox, Preprocess};
+use estimator_core::synth::{HandModel, KinectNoise, Sample, SampleConfig, SampleStream, Stage};
+use estimator_core::{CROP_LEN, CROP_SIZE};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::{Deserialize, Serialize};
+use tch::nn::{ModuleT, OptimizerConfig};
+use tch::Tensor;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Target {
+    Localization,
+    Keypoint,
+    Quaternion,
+    Rot6d,
+}
+
+impl Target {
+    pub fn stage_head(self) -> (Stage, Option<Head>) {
+        match self {
+            Target::Localization => (Stage::Localization, None),
+            Target::Keypoint => (Stage::Pose, Some(Head::Keypoint)),
+            Target::Quaternion => (Stage::Pose, Some(Head::Quaternion)),
+            Target::Rot6d => (Stage::Pose, Some(Head::Rot6d)),
+        }
+    }
+}
+
+#[derive(Debug, Clone, clap::Args, Serialize, Deserialize)]
+pub struct Args {
+    /// Which network.
+    #[arg(long, value_enum)]
+    pub stage: Target,
+    /// Weights file to write (`.ot`; metadata goes beside it as `.json`).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Training steps (the schedule's length).
+    #[arg(long, default_value_t = 4000)]
+    pub steps: u64,
+    #[arg(long, default_value_t = 64)]
+    pub batch: usize,
+    /// Peak learning rate (Adam).
+    #[arg(long, default_value_t = 2e-3)]
+    pub lr: f64,
+    #[arg(long, default_value_t = 1e-4)]
+    pub weight_decay: f64,
+    /// Seed of the training data stream and the initial weights. Training seeds are < 1000;
+    /// evaluation uses seeds from 1 000 000 on.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Stop (with a checkpoint) after this many minutes even if steps remain.
+    #[arg(long)]
+    pub minutes: Option<f64>,
+    #[arg(long, default_value_t = 250)]
+    pub checkpoint_every: u64,
+    /// Continue from the checkpoint at `--out`.
+    #[arg(long)]
+    pub resume: bool,
+    /// Pose labels relative to the camera instead of the ray through the crop (ablation).
+    #[arg(long)]
+    pub camera_relative: bool,
+    /// The thesis's fixed 200 px localization box instead of the 0.5 m metric box (ablation).
+    #[arg(long)]
+    pub fixed_box: bool,
+    /// Train on clean depth, every noise term off (ablation).
+    #[arg(long)]
+    pub clean: bool,
+    /// libtorch intra-op threads (the data generator uses one more).
+    #[arg(long, default_value_t = 1)]
+    pub threads: i32,
+}
+
+impl Args {
+    pub fn sample_config(&self) -> SampleConfig {
+        let mut c = SampleConfig { ray_relative: !self.camera_relative, ..SampleConfig::default() };
+        if self.fixed_box {
+            c.preprocess = Preprocess { localization_box: LocalizationBox::Fixed { side_px: 200.0 }, ..c.preprocess };
+        }
+        if self.clean {
+            c.scene.noise = KinectNoise::clean();
+        }
+        c
+    }
+}
+
+/// Where a run stands, saved with each checkpoint.
+#[derive(Debug, Serialize, Deserialize)]
+struct Progress {
+    step: u64,
+    stream_position: u64,
+    elapsed_s: f64,
+    args: Args,
+}
+
+fn sidecar(out: &Path, suffix: &str) -> PathBuf {
+    let stem = out.file_stem().and_then(|s| s.to_str()).unwrap_or("model");
+    out.with_file_name(format!("{stem}.{suffix}"))
+}
+
+/// Inputs `[n, 1, 64, 64]` and targets `[n, k]` of a batch.
+fn tensors(samples: &[Sample], head: Option<Head>, center_m: f32) -> Result<(Tensor, Tensor)> {
+    let n = samples.len() as i64;
+    let mut pixels = Vec::with_capacity(samples.len() * CROP_LEN);
+    for s in samples {
+        pixels.extend_from_slice(&s.input.pixels);
+    }
+    let x = Tensor::f_of_slice(&pixels)?.f_view([n, 1, CROP_SIZE as i64, CROP_SIZE as i64])?;
+    let (targets, k) = match head {
+        None => (samples.iter().flat_map(|s| s.center_target).collect::<Vec<f32>>(), 2),
+        Some(h) => {
+            let kps: Vec<[f32; 9]> = samples.iter().map(|s| s.keypoints_target).collect();
+            let rots: Vec<_> = samples.iter().map(|s| s.rotation_target).collect();
+            (h.targets(&kps, &rots, center_m), h.outputs())
+        }
+    };
+    Ok((x, Tensor::f_of_slice(&targets)?.f_view([n, k])?))
+}
+
+/// The loss of a stage on a batch.
+pub fn loss(net: &StageNet, x: &Tensor, y: &Tensor, train: bool) -> Tensor {
+    let out = net.net.forward_t(x, train);
+    match net.meta.head {
+        None => out.mse_loss(y, tch::Reduction::Mean),
+        Some(h) => h.loss(&out, y),
+    }
+}
+
+pub fn run(args: &Args) -> Result<()> {
+    let (stage, head) = args.stage.stage_head();
+    let config = args.sample_config();
+    let progress_path = sidecar(&args.out, "train.json");
+    let loss_path = sidecar(&args.out, "loss.csv");
+    tch::set_num_threads(args.threads);
+    tch::manual_seed(args.seed as i64);
+
+    let mut meta = ModelMeta::new(stage, head, config.preprocess, config.ray_relative);
+    let (mut net, mut step, mut position, mut elapsed_before) = if args.resume {
+        let text = std::fs::read_to_string(&progress_path).with_context(|| format!("--resume: reading {}", progress_path.display()))?;
+        let p: Progress = serde_json::from_str(&text).with_context(|| format!("parsing {}", progress_path.display()))?;
+        let mut net = StageNet::load(&args.out, stage, head)?;
+        net.vs.unfreeze();
+        println!("resuming {} at step {} ({:.0} s trained)", args.out.display(), p.step, p.elapsed_s);
+        (net, p.step, p.stream_position, p.elapsed_s)
+    } else {
+        meta.training = serde_json::json!({});
+        if let Some(dir) = args.out.parent() {
+            std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        }
+        std::fs::write(&loss_path, "step,loss,lr,elapsed_s\n").with_context(|| format!("writing {}", loss_path.display()))?;
+        (StageNet::new(meta), 0, 0, 0.0)
+    };
+    if step >= args.steps {
+        bail!("{} is already trained for {} steps (of {})", args.out.display(), step, args.steps);
+    }
+
+    // Data generator: one thread, its own one-thread rayon pool, a short queue.
+    let (tx, rx) = mpsc::sync_channel::<(Vec<Sample>, u64)>(3);
+    let gen_config = config.clone();
+    let batch = args.batch;
+    let seed = args.seed;
+    std::thread::spawn(move || {
+        let Ok(model) = HandModel::embedded() else { return };
+        let Ok(pool) = rayon::ThreadPoolBuilder::new().num_threads(1).build() else { return };
+        pool.install(|| {
+            let mut stream = SampleStream::new(gen_config, stage, seed, &model);
+            stream.seek(position);
+            loop {
+                let samples = stream.next_batch(batch);
+                if tx.send((samples, stream.position())).is_err() {
+                    break;
+                }
+            }
+        });
+    });
+
+    let mut opt = tch::nn::Adam { wd: args.weight_decay, ..Default::default() }.build(&net.vs, args.lr)?;
+    let window = config.preprocess.pose_window.center_m;
+    let bar = ProgressBar::new(args.steps);
+    bar.set_style(ProgressStyle::with_template("{bar:30} {pos}/{len} steps  {msg}  {per_sec}  eta {eta}")?);
+    bar.set_position(step);
+    let start = Instant::now();
+    let mut log = OpenOptions::new().append(true).create(true).open(&loss_path)?;
+    let mut smoothed = f64::NAN;
+    while step < args.steps {
+        let (samples, pos) = rx.recv().context("the data generator stopped")?;
+        position = pos;
+        let (x, y) = tensors(&samples, head, window)?;
+        let warmup = 100.0;
+        let t = step as f64 / args.steps as f64;
+        let lr = args.lr * (step as f64 / warmup).min(1.0) * (0.05 + 0.95 * 0.5 * (1.0 + (std::f64::consts::PI * t).cos()));
+        opt.set_lr(lr);
+        let l = loss(&net, &x, &y, true);
+        opt.backward_step(&l);
+        let value = l.f_double_value(&[])?;
+        if !value.is_finite() {
+            bail!("loss became {value} at step {step}; lower --lr");
+        }
+        smoothed = if smoothed.is_nan() { value } else { 0.98 * smoothed + 0.02 * value };
+        step += 1;
+        let elapsed = elapsed_before + start.elapsed().as_secs_f64();
+        if step % 10 == 0 {
+            writeln!(log, "{step},{value:.6},{lr:.3e},{elapsed:.1}")?;
+            bar.set_message(format!("loss {smoothed:.4}"));
+        }
+        bar.set_position(step);
+        let out_of_time = args.minutes.is_some_and(|m| elapsed - elapsed_before >= m * 60.0);
+        if step % args.checkpoint_every == 0 || step == args.steps || out_of_time {
+            checkpoint(&mut net, args, &progress_path, step, position, elapsed)?;
+        }
+        if out_of_time {
+            bar.abandon_with_message(format!("time limit: stopped at step {step}, resume with --resume"));
+            return Ok(());
+        }
+    }
+    elapsed_before += start.elapsed().as_secs_f64();
+    bar.finish_with_message(format!("loss {smoothed:.4}"));
+    println!("trained {} for {step} steps in {elapsed_before:.0} s; final smoothed loss {smoothed:.5}", args.out.display());
+    Ok(())
+}
+
+/// Saves weights, metadata (with how they were trained) and the run's progress.
+fn checkpoint(net: &mut StageNet, args: &Args, progress_path: &Path, step: u64, position: u64, elapsed: f64) -> Result<()> {
+    net.meta.training = serde_json::json!({
+        "command": std::env::args().collect::<Vec<_>>().join(" "),
+        "seed": args.seed,
+        "steps": step,
+        "batch": args.batch,
+        "lr": args.lr,
+        "weight_decay": args.weight_decay,
+        "noise_in_training": !args.clean,
+        "wall_time_s": elapsed.round(),
+        "libtorch_threads": args.threads,
+    });
+    net.save(&args.out)?;
+    let p = Progress { step, stream_position: position, elapsed_s: elapsed, args: args.clone() };
+    std::fs::write(progress_path, serde_json::to_string_pretty(&p)? + "\n").with_context(|| format!("writing {}", progress_path.display()))?;
+    Ok(())
+}

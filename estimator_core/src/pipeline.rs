@@ -1,0 +1,285 @@
+//! The estimator: tracker guesses in, hand centres and orientations out (thesis ch. 4).
+//!
+//! ```text
+//!  guesses ──localization_input (each)──► one batched forward ──► centre px (un-mirrored)
+//!          ──hand depth at the centre──► pose_input (each) ──► one batched forward per head
+//!          ──► camera_from_hand per head (un-mirrored, ray-relative undone), keypoints
+//! ```
+//! A hand whose input cannot be built (behind the camera, off the image, no valid depth at the
+//! centre) gets an error of its own; the other hands of the frame are still estimated.
+
+use std::path::Path;
+
+use nalgebra::{Point2, Point3, Rotation3};
+
+use crate::metrics::geodesic_angle_rad;
+use crate::model::{Head, HeadOutput, ModelError, StageNet};
+use crate::preprocess::StageInput;
+use crate::synth::Stage;
+use crate::{DepthView, HandKeypoints, PinholeCamera, Side};
+
+/// A tracker's rough hand position.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HandGuess {
+    pub side: Side,
+    pub position_in_camera: Point3<f64>,
+}
+
+/// One head's answer.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HeadEstimate {
+    pub head: Head,
+    pub camera_from_hand: Rotation3<f64>,
+    /// The keypoint head's keypoints in the camera frame.
+    pub keypoints: Option<HandKeypoints>,
+}
+
+/// Everything estimated for one hand.
+#[derive(Debug, Clone)]
+pub struct HandEstimate {
+    pub side: Side,
+    /// Refined hand centre in image pixels, and in the camera frame (at the hand's surface depth).
+    pub center_px: Point2<f64>,
+    pub center_in_camera: Point3<f64>,
+    pub heads: Vec<HeadEstimate>,
+    /// The largest geodesic angle between two heads' rotations (0 with one head).
+    pub disagreement_rad: f64,
+    pub pose_input: StageInput,
+}
+
+impl HandEstimate {
+    /// The answer of `head`, if it was run.
+    pub fn head(&self, head: Head) -> Option<&HeadEstimate> {
+        self.heads.iter().find(|h| h.head == head)
+    }
+}
+
+/// Why a hand got no estimate.
+#[derive(Debug, thiserror::Error)]
+pub enum EstimateError {
+    #[error(transparent)]
+    Input(#[from] crate::Error),
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    #[error("{model} network failed: {reason}")]
+    Inference { model: String, reason: String },
+    #[error("no pose model loaded")]
+    NoPoseModel,
+}
+
+fn inference_failed(net: &StageNet, e: &ModelError) -> EstimateError {
+    EstimateError::Inference { model: net.meta.kind(), reason: e.to_string() }
+}
+
+/// The two stages with their networks.
+#[derive(Debug)]
+pub struct Estimator {
+    localization: StageNet,
+    pose: Vec<StageNet>,
+}
+
+/// File name of a model inside a model folder: the localization net, or a pose head's.
+pub fn model_file(head: Option<Head>) -> String {
+    match head {
+        None => "localization.ot".into(),
+        Some(h) => format!("pose_{}.ot", h.name()),
+    }
+}
+
+impl Estimator {
+    /// Loads `localization.ot` and `pose_<head>.ot` for each head from `dir`.
+    pub fn load(dir: &Path, heads: &[Head]) -> Result<Self, ModelError> {
+        let localization = StageNet::load(&dir.join(model_file(None)), Stage::Localization, None)?;
+        let pose = heads
+            .iter()
+            .map(|&h| StageNet::load(&dir.join(model_file(Some(h))), Stage::Pose, Some(h)))
+            .collect::<Result<Vec<_>, _>>()?;
+        Self::new(localization, pose)
+    }
+
+    /// From loaded networks; the pose heads must share their preprocessing.
+    pub fn new(localization: StageNet, pose: Vec<StageNet>) -> Result<Self, ModelError> {
+        if let Some(first) = pose.first() {
+            for p in &pose[1..] {
+                if p.meta.preprocess != first.meta.preprocess {
+                    return Err(ModelError::Mismatch {
+                        path: "pose models".into(),
+                        found: format!("{} with other preprocessing", p.meta.kind()),
+                        expected: format!("the preprocessing of {}", first.meta.kind()),
+                    });
+                }
+            }
+        }
+        Ok(Self { localization, pose })
+    }
+
+    pub fn heads(&self) -> Vec<Head> {
+        self.pose.iter().filter_map(|p| p.meta.head).collect()
+    }
+
+    /// Stage 1 for all guesses: the refined centre pixel of each (or why not).
+    pub fn localize(&self, depth: &DepthView<'_>, camera: &PinholeCamera, guesses: &[HandGuess]) -> Vec<Result<Point2<f64>, EstimateError>> {
+        let pre = &self.localization.meta.preprocess;
+        let inputs: Vec<Result<StageInput, EstimateError>> = guesses
+            .iter()
+            .map(|g| pre.localization_input(depth, camera, &g.position_in_camera, g.side).map_err(EstimateError::from))
+            .collect();
+        let ok: Vec<&StageInput> = inputs.iter().filter_map(|r| r.as_ref().ok()).collect();
+        let raw = if ok.is_empty() {
+            Ok(Vec::new())
+        } else {
+            let pixels: Vec<f32> = ok.iter().flat_map(|i| i.pixels.iter().copied()).collect();
+            self.localization.infer(&pixels)
+        };
+        let raw = match raw {
+            Ok(r) => r,
+            Err(e) => return guesses.iter().map(|_| Err(inference_failed(&self.localization, &e))).collect(),
+        };
+        let mut k = 0;
+        inputs
+            .into_iter()
+            .map(|r| {
+                r.map(|input| {
+                    let p = input.crop_to_image(&Point2::new(f64::from(raw[2 * k]), f64::from(raw[2 * k + 1])));
+                    k += 1;
+                    p
+                })
+            })
+            .collect()
+    }
+
+    /// Stage 2 for hands with known centre pixels.
+    pub fn orient(
+        &self,
+        depth: &DepthView<'_>,
+        camera: &PinholeCamera,
+        hands: &[(Side, Point2<f64>, f64)],
+    ) -> Vec<Result<HandEstimate, EstimateError>> {
+        let Some(first) = self.pose.first() else { return hands.iter().map(|_| Err(EstimateError::NoPoseModel)).collect() };
+        let pre = first.meta.preprocess;
+        let inputs: Vec<Result<(StageInput, f64), EstimateError>> = hands
+            .iter()
+            .map(|&(side, center_px, approx_depth_m)| {
+                let depth_m = pre.hand_depth_m(depth, camera, &center_px, approx_depth_m)?;
+                Ok((pre.pose_input(depth, camera, center_px, depth_m, side)?, depth_m))
+            })
+            .collect();
+        let ok: Vec<&StageInput> = inputs.iter().filter_map(|r| r.as_ref().ok().map(|(i, _)| i)).collect();
+        let pixels: Vec<f32> = ok.iter().flat_map(|i| i.pixels.iter().copied()).collect();
+        let mut per_head = Vec::with_capacity(self.pose.len());
+        for net in &self.pose {
+            let raw = if ok.is_empty() { Ok(Vec::new()) } else { net.infer(&pixels) };
+            match raw {
+                Ok(raw) => per_head.push(raw),
+                Err(e) => return hands.iter().map(|_| Err(inference_failed(net, &e))).collect(),
+            }
+        }
+        let window = pre.pose_window;
+        let mut k = 0;
+        inputs
+            .into_iter()
+            .map(|r| {
+                let (input, depth_m) = r?;
+                let mut heads = Vec::with_capacity(self.pose.len());
+                for (net, raw) in self.pose.iter().zip(&per_head) {
+                    let Some(head) = net.meta.head else { continue };
+                    let n = head.outputs() as usize;
+                    let out = head.decode(&raw[k * n..(k + 1) * n], window.center_m);
+                    heads.push(match out {
+                        HeadOutput::Rotation(r) => HeadEstimate { head, camera_from_hand: input.rotation_from_network(camera, &r, net.meta.ray_relative), keypoints: None },
+                        HeadOutput::Keypoints(v) => {
+                            let at = |j: usize| input.keypoint_from_network(camera, &window, &[v[3 * j], v[3 * j + 1], v[3 * j + 2]]);
+                            let kp = HandKeypoints { wrist: at(0), index_root: at(1), pinkie_root: at(2) };
+                            let r = kp.frame(input.side).unwrap_or_else(|_| Rotation3::identity());
+                            HeadEstimate { head, camera_from_hand: r, keypoints: Some(kp) }
+                        }
+                    });
+                }
+                k += 1;
+                let mut disagreement_rad: f64 = 0.0;
+                for a in &heads {
+                    for b in &heads {
+                        disagreement_rad = disagreement_rad.max(geodesic_angle_rad(&a.camera_from_hand, &b.camera_from_hand));
+                    }
+                }
+                let center_px = input.crop_box.center_px;
+                Ok(HandEstimate {
+                    side: input.side,
+                    center_px,
+                    center_in_camera: camera.unproject(&center_px, depth_m),
+                    heads,
+                    disagreement_rad,
+                    pose_input: input,
+                })
+            })
+            .collect()
+    }
+
+    /// Both stages for every guess of one frame: two batched forwards plus one per extra head.
+    pub fn estimate(&self, depth: &DepthView<'_>, camera: &PinholeCamera, guesses: &[HandGuess]) -> Vec<Result<HandEstimate, EstimateError>> {
+        let centers = self.localize(depth, camera, guesses);
+        let hands: Vec<(Side, Point2<f64>, f64)> = guesses
+            .iter()
+            .zip(&centers)
+            .filter_map(|(g, c)| c.as_ref().ok().map(|px| (g.side, *px, g.position_in_camera.z)))
+            .collect();
+        // `orient` answers each located hand in order
+        let mut oriented = self.orient(depth, camera, &hands).into_iter();
+        centers
+            .into_iter()
+            .map(|c| match c {
+                Ok(_) => oriented.next().unwrap_or(Err(EstimateError::NoPoseModel)),
+                Err(e) => Err(e),
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::ModelMeta;
+    use crate::preprocess::Preprocess;
+    use crate::synth::{HandModel, Scene, SceneConfig};
+
+    fn estimator() -> Estimator {
+        tch::manual_seed(3);
+        let pre = Preprocess::default();
+        let loc = StageNet::new(ModelMeta::new(Stage::Localization, None, pre, true));
+        let pose = Head::ALL.iter().map(|&h| StageNet::new(ModelMeta::new(Stage::Pose, Some(h), pre, true))).collect();
+        Estimator::new(loc, pose).unwrap()
+    }
+
+    #[test]
+    fn every_hand_gets_an_answer_or_its_own_error_and_batching_changes_nothing() {
+        let model = HandModel::embedded().unwrap();
+        let scene = Scene::sample(42, &SceneConfig::default(), &model);
+        let (image, _) = scene.render_frame();
+        let cam = scene.camera;
+        let good = HandGuess { side: scene.hand.side, position_in_camera: scene.hand.tracker_guess };
+        let behind = HandGuess { side: Side::Left, position_in_camera: Point3::new(0.0, 0.0, -1.0) };
+        let est = estimator();
+        let both = est.estimate(&image.view(), &cam, &[good, behind, good]);
+        assert_eq!(both.len(), 3);
+        let first = both[0].as_ref().unwrap();
+        assert_eq!(first.heads.len(), 3);
+        assert!(matches!(both[1], Err(EstimateError::Input(crate::Error::BehindCamera { .. }))));
+        let alone = est.estimate(&image.view(), &cam, &[good]).remove(0).unwrap();
+        for (a, b) in first.heads.iter().zip(&alone.heads) {
+            assert!(geodesic_angle_rad(&a.camera_from_hand, &b.camera_from_hand) < 1e-5, "batching changed {:?}", a.head);
+        }
+        assert!(first.heads[1].keypoints.is_some() == (first.heads[1].head == Head::Keypoint));
+    }
+
+    #[test]
+    fn pose_heads_with_different_preprocessing_are_refused() {
+        let pre = Preprocess::default();
+        let other = Preprocess { pose_side_m: 0.3, ..pre };
+        let loc = StageNet::new(ModelMeta::new(Stage::Localization, None, pre, true));
+        let pose = vec![
+            StageNet::new(ModelMeta::new(Stage::Pose, Some(Head::Quaternion), pre, true)),
+            StageNet::new(ModelMeta::new(Stage::Pose, Some(Head::Rot6d), other, true)),
+        ];
+        assert!(Estimator::new(loc, pose).is_err());
+    }
+}

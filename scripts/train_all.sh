@@ -1,0 +1,39 @@
+#!/usr/bin/env bash
+# Trains every shipped model and the ablation models, one after the other, on this machine's
+# 2 cores (never in CI). Resumable: re-running continues unfinished runs from their checkpoints.
+#
+#   bash scripts/train_all.sh            # models/ (shipped) and models/ablation/
+#
+# Budgets were chosen to fit one 180-minute session (≈ 0.3 s per step of 64 on 2 cores).
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "${root}"
+cargo build --quiet --release -p hand_orientation_cli
+bin=./target/release/hand_orientation
+
+run() { # out steps seed args...
+    local out=$1 steps=$2 seed=$3
+    shift 3
+    if [[ -f "${out%.ot}.train.json" ]] && grep -q "\"step\": ${steps}," "${out%.ot}.train.json"; then
+        echo "done already: ${out}"
+        return
+    fi
+    local resume=()
+    [[ -f "${out%.ot}.train.json" ]] && resume=(--resume)
+    echo "==> ${out} (${steps} steps, seed ${seed}) $*"
+    "${bin}" train --out "${out}" --steps "${steps}" --seed "${seed}" --threads 2 "${resume[@]}" "$@"
+}
+
+# shipped models: 2200 steps × 64 samples each
+run models/pose_quaternion.ot 2200 1 --stage quaternion
+run models/localization.ot 2200 2 --stage localization
+run models/pose_rot6d.ot 2200 3 --stage rot6d
+run models/pose_keypoint.ot 2200 4 --stage keypoint
+
+# ablations: both arms of each comparison at the same short budget (800 steps)
+run models/ablation/pose_quaternion_ray.ot 800 11 --stage quaternion
+run models/ablation/pose_quaternion_camera.ot 800 12 --stage quaternion --camera-relative
+run models/ablation/pose_quaternion_clean.ot 800 13 --stage quaternion --clean
+run models/ablation/localization_metric.ot 800 14 --stage localization
+run models/ablation/localization_fixed.ot 800 15 --stage localization --fixed-box
+echo "==> all trained"
