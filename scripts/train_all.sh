@@ -25,15 +25,15 @@ run() { # out steps seed args...
 }
 
 # shipped models: 2200 steps × 64 samples each
-run models/pose_quaternion.ot 2200 1 --stage quaternion
 run models/localization.ot 2200 2 --stage localization
+run models/pose_quaternion.ot 2200 1 --stage quaternion
 run models/pose_rot6d.ot 2200 3 --stage rot6d
 run models/pose_keypoint.ot 2200 4 --stage keypoint
 
-# ablations: both arms of each comparison at the same short budget (800 steps)
-run models/ablation/pose_quaternion_ray.ot 800 11 --stage quaternion
-run models/ablation/pose_quaternion_camera.ot 800 12 --stage quaternion --camera-relative
-run models/ablation/pose_quaternion_clean.ot 800 13 --stage quaternion --clean
-run models/ablation/localization_metric.ot 800 14 --stage localization
-run models/ablation/localization_fixed.ot 800 15 --stage localization --fixed-box
+# ablations: both arms of each comparison at the same short budget (500 steps)
+run models/ablation/pose_quaternion_ray.ot 500 11 --stage quaternion
+run models/ablation/pose_quaternion_camera.ot 500 12 --stage quaternion --camera-relative
+run models/ablation/pose_quaternion_clean.ot 500 13 --stage quaternion --clean
+run models/ablation/localization_metric.ot 500 14 --stage localization
+run models/ablation/localization_fixed.ot 500 15 --stage localization --fixed-box
 echo "==> all trained"

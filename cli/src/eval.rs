@@ -34,6 +34,9 @@ pub struct Args {
     /// Held-out seed (training seeds are < 1000).
     #[arg(long, default_value_t = 1_000_000)]
     pub seed: u64,
+    /// Leave out the ablation models (CI's quick check).
+    #[arg(long)]
+    pub skip_ablations: bool,
 }
 
 pub const SHIFTS: [u32; 5] = [0, 4, 8, 12, 16];
@@ -188,10 +191,13 @@ pub fn run(args: &Args) -> Result<()> {
 
     // --- ablations ---
     let ablation_dir = args.models.join("ablation");
-    if ablation_dir.is_dir() {
+    if ablation_dir.is_dir() && !args.skip_ablations {
         out["ablation"] = eval_ablations(&ablation_dir, &base, args.seed + 200, args.samples, &model)?;
     }
 
+    if args.report.is_some() {
+        plot_losses(&args.models, &plots_dir)?;
+    }
     if let Some(dir) = args.json.parent() {
         std::fs::create_dir_all(dir).ok();
     }
@@ -293,4 +299,33 @@ fn eval_ablations(dir: &Path, base: &SampleConfig, seed: u64, n: usize, model: &
         }
     }
     Ok(Value::Object(out))
+}
+
+/// Training loss curves of every model in `models` (running mean over 50 steps).
+fn plot_losses(models: &Path, out_dir: &Path) -> Result<()> {
+    let mut series: Vec<plot::Series> = Vec::new();
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(models)?.filter_map(|e| e.ok().map(|e| e.path())).collect();
+    entries.sort();
+    for path in entries.iter().filter(|p| p.to_string_lossy().ends_with(".loss.csv")) {
+        let text = std::fs::read_to_string(path)?;
+        let rows: Vec<(f64, f64)> = text
+            .lines()
+            .skip(1)
+            .filter_map(|l| {
+                let mut it = l.split(',');
+                Some((it.next()?.parse().ok()?, it.next()?.parse().ok()?))
+            })
+            .collect();
+        let smoothed: Vec<(f64, f64)> = rows
+            .windows(50.min(rows.len().max(1)))
+            .step_by(10)
+            .map(|w| (w[w.len() - 1].0, w.iter().map(|r| r.1).sum::<f64>() / w.len() as f64))
+            .collect();
+        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("?").trim_end_matches(".loss.csv").to_string();
+        series.push((name, smoothed));
+    }
+    if !series.is_empty() {
+        plot::lines(&out_dir.join("train_loss.png"), "Training loss (running mean of 50 steps)", "step", "loss", &series, true)?;
+    }
+    Ok(())
 }

@@ -29,6 +29,7 @@ pub fn markdown(out: &Value, args: &Args) -> String {
     let _ = writeln!(md, "**All figures are on held-out synthetic data** (seeds from {} on; training used seeds < 1000), rendered by `estimator_core::synth` with the Kinect noise model — not on a real sensor. The thesis's figures, on real Xtion data, are in brackets. Regenerate with:\n\n    cargo run --release -p hand_orientation_cli -- {}\n", args.seed, cmd.trim_start_matches("hand_orientation "));
 
     let l = &out["localization"];
+    let _ = writeln!(md, "Training curves of the shipped models (commands and budgets in [models/README.md](../models/README.md)):\n\n![training loss](train_loss.png)\n");
     let _ = writeln!(md, "## Localization stage ({} test samples, {})\n", l["samples"], l["box"].as_str().unwrap_or(""));
     let _ = writeln!(md, "| mean (image px) | σ | median | ≤ 8 px | mean (64² crop px) |\n|---|---|---|---|---|");
     let _ = writeln!(md, "| {} [4.2] | {} [2.6] | {} | {} % [92.2 %] | {} |\n", f(&l["mean_px"]), f(&l["sigma_px"]), f(&l["median_px"]), f(&l["within_8px_pct"]), f(&l["mean_crop_px"]));

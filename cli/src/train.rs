@@ -142,6 +142,9 @@ pub fn loss(net: &StageNet, x: &Tensor, y: &Tensor, train: bool) -> Tensor {
 
 pub fn run(args: &Args) -> Result<()> {
     let (stage, head) = args.stage.stage_head();
+    if args.seed >= 1_000_000 {
+        bail!("--seed {} is in the held-out range (≥ 1 000 000) that evaluation uses; train with seeds < 1000", args.seed);
+    }
     let config = args.sample_config();
     let progress_path = sidecar(&args.out, "train.json");
     let loss_path = sidecar(&args.out, "loss.csv");
@@ -213,8 +216,8 @@ pub fn run(args: &Args) -> Result<()> {
         smoothed = if smoothed.is_nan() { value } else { 0.98 * smoothed + 0.02 * value };
         step += 1;
         let elapsed = elapsed_before + start.elapsed().as_secs_f64();
+        writeln!(log, "{step},{value:.6},{lr:.3e},{elapsed:.1}")?;
         if step % 10 == 0 {
-            writeln!(log, "{step},{value:.6},{lr:.3e},{elapsed:.1}")?;
             bar.set_message(format!("loss {smoothed:.4}"));
         }
         bar.set_position(step);

@@ -40,3 +40,71 @@ fn synth_with_a_bad_output_folder_fails_with_a_clear_message() {
     let stderr = String::from_utf8_lossy(&run.stderr);
     assert!(stderr.contains("/proc/definitely/not/writable"), "{stderr}");
 }
+
+fn losses(csv: &std::path::Path) -> Vec<f64> {
+    std::fs::read_to_string(csv).unwrap().lines().skip(1).map(|l| l.split(',').nth(1).unwrap().parse().unwrap()).collect()
+}
+
+#[test]
+fn a_short_training_lowers_the_loss_and_resumes_where_it_stopped() {
+    let dir = std::env::temp_dir().join(format!("train_cli_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = dir.join("localization.ot");
+    let train = |steps: &str, extra: &[&str]| {
+        let run = cli()
+            .args(["train", "--stage", "localization", "--batch", "32", "--lr", "3e-3", "--seed", "900", "--steps", steps, "--out"])
+            .arg(&out)
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    };
+    train("30", &["--checkpoint-every", "10"]);
+    let l = losses(&dir.join("localization.loss.csv"));
+    assert_eq!(l.len(), 30);
+    let first: f64 = l[..5].iter().sum::<f64>() / 5.0;
+    let last: f64 = l[25..].iter().sum::<f64>() / 5.0;
+    assert!(last < 0.7 * first, "loss did not fall: {first:.4} → {last:.4}");
+    // a longer schedule resumes from step 30
+    train("40", &["--resume"]);
+    assert_eq!(losses(&dir.join("localization.loss.csv")).len(), 40);
+    let meta = std::fs::read_to_string(dir.join("localization.json")).unwrap();
+    assert!(meta.contains("\"steps\": 40"), "{meta}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// The committed models on a small held-out set (seed never trained on) stay under the
+/// thresholds in models/thresholds.json, a little looser than docs/evaluation.md's figures.
+#[test]
+fn the_committed_models_stay_under_their_thresholds() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let thresholds: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(root.join("models/thresholds.json")).unwrap()).unwrap();
+    let json = std::env::temp_dir().join(format!("eval_ci_{}.json", std::process::id()));
+    let run = cli()
+        .args(["eval", "--samples", "300", "--seed", "2000000", "--skip-ablations", "--models"])
+        .arg(root.join("models"))
+        .arg("--json")
+        .arg(&json)
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let got: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let mut failures = Vec::new();
+    for (pointer, limit) in thresholds["max"].as_object().unwrap() {
+        let value = got.pointer(pointer).and_then(serde_json::Value::as_f64).unwrap_or(f64::NAN);
+        let limit = limit.as_f64().unwrap();
+        if value.is_nan() || value > limit {
+            failures.push(format!("{pointer} = {value:.2} > {limit}"));
+        }
+    }
+    for (pointer, limit) in thresholds["min"].as_object().unwrap() {
+        let value = got.pointer(pointer).and_then(serde_json::Value::as_f64).unwrap_or(f64::NAN);
+        let limit = limit.as_f64().unwrap();
+        if value.is_nan() || value < limit {
+            failures.push(format!("{pointer} = {value:.2} < {limit}"));
+        }
+    }
+    std::fs::remove_file(&json).ok();
+    assert!(failures.is_empty(), "regressions: {failures:#?}");
+}

@@ -48,8 +48,9 @@ impl Default for Preprocess {
             localization_window: DepthWindow { center_m: 0.5, near_m: 0.05, far_m: 0.95, background: 1.0 },
             pose_side_m: 0.24,
             pose_window: DepthWindow::THESIS_POSE,
-            hand_depth_radius_m: 0.012,
-            hand_depth_quantile: 0.3,
+            // wide and low: a centre estimate a few px off the hand still reads the hand's depth
+            hand_depth_radius_m: 0.02,
+            hand_depth_quantile: 0.25,
         }
     }
 }

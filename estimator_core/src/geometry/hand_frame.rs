@@ -145,30 +145,27 @@ mod tests {
         }
     }
 
+    /// Angle (degrees) between the hand's z and the camera's z, for both sides.
+    fn palm_angles_deg(palm_towards_camera: bool) -> [f64; 2] {
+        [Side::Left, Side::Right].map(|side| {
+            let kp = upright_left_hand(palm_towards_camera);
+            let kp = if side == Side::Right { kp.mirrored() } else { kp };
+            let z_hand = kp.frame(side).unwrap().matrix().column(2).into_owned();
+            angle_between(&z_hand, &Vector3::z()).to_degrees()
+        })
+    }
+
     #[test]
-    fn palm_facing_the_camera_points_z_away_from_the_camera_view() {
-        for side in [Side::Left, Side::Right] {
-            let mut kp = upright_left_hand(true);
-            if side == Side::Right {
-                kp = kp.mirrored();
-            }
-            let r = kp.frame(side).unwrap();
-            let z_hand = r.matrix().column(2).into_owned();
-            let deg = angle_between(&z_hand, &Vector3::z()).to_degrees();
+    fn palm_facing_the_camera_points_z_at_the_camera() {
+        for deg in palm_angles_deg(true) {
             assert_relative_eq!(deg, 180.0, epsilon = 1e-6);
         }
     }
 
     #[test]
     fn back_of_the_hand_facing_the_camera_points_z_along_the_view() {
-        for side in [Side::Left, Side::Right] {
-            let mut kp = upright_left_hand(false);
-            if side == Side::Right {
-                kp = kp.mirrored();
-            }
-            let r = kp.frame(side).unwrap();
-            let z_hand = r.matrix().column(2).into_owned();
-            assert_relative_eq!(angle_between(&z_hand, &Vector3::z()).to_degrees(), 0.0, epsilon = 1e-6);
+        for deg in palm_angles_deg(false) {
+            assert_relative_eq!(deg, 0.0, epsilon = 1e-6);
         }
     }
 

@@ -59,8 +59,9 @@ impl Default for SampleConfig {
             preprocess: Preprocess::default(),
             samples_per_scene: 8,
             rotation_range_rad: std::f64::consts::PI,
-            pose_translation_sigma_px: 2.0,
-            depth_shift_m: 0.02,
+            // the pose stage must tolerate the localization stage's errors (thesis fig. 5.5)
+            pose_translation_sigma_px: 5.0,
+            depth_shift_m: 0.04,
             test_shift_px: None,
             ray_relative: true,
             min_hand_pixels: 30,
