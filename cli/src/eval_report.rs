@@ -79,6 +79,31 @@ pub fn markdown(out: &Value, args: &Args) -> String {
         }
     }
 
+    let _ = writeln!(md, "\n## Where the targets stand\n\n| target (issue #4) | best head | met |\n|---|---|---|");
+    let best = |field: &dyn Fn(&Value) -> f64| -> (String, f64) {
+        ["quaternion", "keypoint", "rot6d"]
+            .iter()
+            .filter_map(|h| {
+                let v = field(&Value::String((*h).into()));
+                v.is_finite().then(|| ((*h).to_string(), v))
+            })
+            .fold(("—".into(), f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a })
+    };
+    let o = &out["orientation"];
+    let targets: [(&str, f64, (String, f64)); 4] = [
+        ("orientation ≤ 12° at 0 px", 12.0, best(&|h| o[h.as_str().unwrap_or("")]["shift_0"]["mean_deg"].as_f64().unwrap_or(f64::NAN))),
+        ("orientation ≤ 18° at 12 px", 18.0, best(&|h| o[h.as_str().unwrap_or("")]["shift_12"]["mean_deg"].as_f64().unwrap_or(f64::NAN))),
+        ("end to end ≤ 15°", 15.0, best(&|h| e[h.as_str().unwrap_or("")]["mean_deg"].as_f64().unwrap_or(f64::NAN))),
+        ("beyond 3 m ≤ 18°", 18.0, best(&|h| o[h.as_str().unwrap_or("")]["beyond_3m_mean_deg"].as_f64().unwrap_or(f64::NAN))),
+    ];
+    let loc_mean = l["mean_px"].as_f64().unwrap_or(f64::NAN);
+    let loc_within = l["within_8px_pct"].as_f64().unwrap_or(f64::NAN);
+    let _ = writeln!(md, "| localization ≤ 3.0 px and ≥ 95 % ≤ 8 px | {loc_mean:.1} px, {loc_within:.1} % | {} |", if loc_mean <= 3.0 && loc_within >= 95.0 { "yes" } else { "no" });
+    for (what, limit, (head, value)) in targets {
+        let _ = writeln!(md, "| {what} | {head} {value:.1}° | {} |", if value <= limit { "yes" } else { "no" });
+    }
+    let _ = writeln!(md, "\nWhat limits the figures: the training budget of one 180-minute session on 2 CPU cores — each network saw about 141 000 samples (2200 steps of 64), 0.2 % of the thesis's 300 000 iterations of 256, and the pose losses are still falling when their schedules end (the localization loss flattens in the last third, where the learning rate has decayed). The steep rise with the centre shift has a second cause: shifts are in image pixels, and for the far half of the 0.8–3.5 m range a 12 px shift moves the 0.24 m box by a third of its width (the thesis's hands were mostly nearer). What would close the gap: many times longer training (`train --resume` with a longer `--steps`, over several sessions or on a GPU machine), then a centre jitter in training that scales with the box size instead of a constant σ = 5 px.");
+
     if let Some(a) = out["ablation"].as_object() {
         let _ = writeln!(md, "\n## Ablations (both arms trained with the same short budget; see models/README.md)\n");
         let _ = writeln!(md, "| comparison | arm | result |\n|---|---|---|");

@@ -1,4 +1,5 @@
 //! The `hand_orientation` command as a user runs it.
+#![allow(clippy::unwrap_used)] // test helpers outside #[test] functions
 
 use std::process::Command;
 

@@ -272,9 +272,9 @@ mod tests {
     fn hand_depth_prefers_the_foreground_and_fails_on_holes() {
         let cam = PinholeCamera::xtion_vga();
         let mut m = vec![3.0f32; 640 * 480];
-        for y in 230..250 {
-            for x in 300..306 {
-                m[y * 640 + x] = 1.0; // a finger, narrower than the depth window
+        for y in 220..260 {
+            for x in 298..308 {
+                m[y * 640 + x] = 1.0; // a hand part, much narrower than the 2 cm depth window
             }
         }
         let img = DepthImage::new(640, 480, DepthData::Metres(m)).unwrap();
