@@ -77,4 +77,31 @@ if ! cargo clippy --version >/dev/null 2>&1; then
     rustup component add clippy
 fi
 
-echo "==> setup complete"
+# ---------------------------------------------------------------------------------------------
+say "python ros messages (genpy)"
+# hand_orientation_msgs for rospy, rostopic and rosbag, without a catkin build: Debian's genpy
+# generates them into build/python, which the venv (.pth) and scripts/env.sh put on the path.
+msgs_src="${root}/msg/hand_orientation_msgs/msg"
+msgs_out="${root}/build/python/hand_orientation_msgs"
+if [[ ! -f "${msgs_out}/msg/__init__.py" ]] || [[ -n "$(find "${msgs_src}" -newer "${msgs_out}/msg/__init__.py")" ]]; then
+    rm -rf "${msgs_out}"
+    mkdir -p "${msgs_out}/msg"
+    for m in "${msgs_src}"/*.msg; do
+        /usr/bin/python3 /usr/lib/genpy/genmsg_py.py -p hand_orientation_msgs \
+            -Ihand_orientation_msgs:"${msgs_src}" -Istd_msgs:/usr/share/std_msgs/msg \
+            -Igeometry_msgs:/usr/share/geometry_msgs/msg -o "${msgs_out}/msg" "${m}"
+    done
+    /usr/bin/python3 /usr/lib/genpy/genmsg_py.py --initpy -p hand_orientation_msgs -o "${msgs_out}/msg"
+    touch "${msgs_out}/__init__.py"
+fi
+site="$("${venv}/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')"
+echo "${root}/build/python" > "${site}/hand_orientation_msgs.pth"
+"${venv}/bin/python" -c "from hand_orientation_msgs.msg import HandOrientationArray" \
+    || { echo "generated messages do not import" >&2; false; }
+echo "hand_orientation_msgs for Python in ${msgs_out#"${root}/"}"
+
+# ---------------------------------------------------------------------------------------------
+say "build (release): hand_orientation, hand_orientation_node, hand_orientation_sim"
+(cd "${root}" && cargo build --quiet --release -p hand_orientation_cli -p ros_bridge --bins)
+
+echo "==> setup complete; for a shell with the ROS packages and tools:  source scripts/env.sh"

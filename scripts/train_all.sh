@@ -4,7 +4,9 @@
 #
 #   bash scripts/train_all.sh            # models/ (shipped) and models/ablation/
 #
-# Budgets were chosen to fit one 180-minute session (≈ 0.3 s per step of 64 on 2 cores).
+# Budgets: session 1 trained every model for 2200 steps (≈ 0.3 s per step of 64 on 2 cores);
+# session 2 resumed localization, quaternion and rot6d to 6000 steps (a warm restart of the
+# cosine schedule). THREADS sets libtorch's threads (default 2).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "${root}"
@@ -21,13 +23,13 @@ run() { # out steps seed args...
     local resume=()
     [[ -f "${out%.ot}.train.json" ]] && resume=(--resume)
     echo "==> ${out} (${steps} steps, seed ${seed}) $*"
-    "${bin}" train --out "${out}" --steps "${steps}" --seed "${seed}" --threads 2 "${resume[@]}" "$@"
+    "${bin}" train --out "${out}" --steps "${steps}" --seed "${seed}" --threads "${THREADS:-2}" "${resume[@]}" "$@"
 }
 
-# shipped models: 2200 steps × 64 samples each
-run models/localization.ot 2200 2 --stage localization
-run models/pose_quaternion.ot 2200 1 --stage quaternion
-run models/pose_rot6d.ot 2200 3 --stage rot6d
+# shipped models: batches of 64 samples
+run models/localization.ot 6000 2 --stage localization
+run models/pose_rot6d.ot 6000 3 --stage rot6d
+run models/pose_quaternion.ot 6000 1 --stage quaternion
 run models/pose_keypoint.ot 2200 4 --stage keypoint
 
 # ablations: both arms of each comparison at the same short budget (500 steps)

@@ -4,13 +4,14 @@ use anyhow::Result;
 use clap::{Parser, Subcommand};
 
 mod doctor;
-mod draw;
 mod synth;
 mod synth_report;
 mod train;
 mod eval;
 mod eval_report;
 mod plot;
+mod replay;
+mod sim_bag;
 
 #[derive(Debug, Parser)]
 #[command(name = "hand_orientation", version, about = "Hand orientation from depth images")]
@@ -31,6 +32,10 @@ enum Command {
     Train(train::Args),
     /// Evaluate the models on held-out synthetic data: JSON, Markdown report, plots.
     Eval(eval::Args),
+    /// Record the simulated Kinect + openni_tracker world into a bag (with ground truth).
+    SimBag(sim_bag::Args),
+    /// Replay a bag through the estimator without roscore; accuracy where it has ground truth.
+    Replay(replay::Args),
 }
 
 fn main() -> Result<()> {
@@ -40,5 +45,7 @@ fn main() -> Result<()> {
         Command::SynthReport(args) => synth_report::run(&args),
         Command::Train(args) => train::run(&args),
         Command::Eval(args) => eval::run(&args),
+        Command::SimBag(args) => sim_bag::run(&args),
+        Command::Replay(args) => replay::run(&args),
     }
 }

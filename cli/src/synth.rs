@@ -14,7 +14,7 @@ use nalgebra::Point3;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::draw;
+use ros_bridge::draw;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -133,7 +133,7 @@ pub fn preview_tile(scene: &Scene, metres: &[f32]) -> RgbImage {
     let z = hand.center.z as f32;
     let side_px = cam.focal_px() * 0.3 / f64::from(z);
     let center = cam.project(&hand.center).unwrap_or_else(|_| nalgebra::Point2::new(cam.cx, cam.cy));
-    let (mut close, origin, scale) = draw::zoom(metres, &cam, center, side_px, cam.height / 2, (z - 0.25, z + 0.25));
+    let (mut close, origin, scale) = draw::zoom(&estimator_core::DepthView::metres(cam.width, cam.height, metres).expect("the camera's size"), center, side_px, cam.height / 2, (z - 0.25, z + 0.25));
     draw::hand_overlay(&mut close, &cam, hand, origin, scale);
     draw::beside(&frame, &close)
 }

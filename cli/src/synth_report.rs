@@ -14,7 +14,7 @@ use image::{Rgb, RgbImage};
 use nalgebra::{Point2, Vector3};
 use rayon::prelude::*;
 
-use crate::draw;
+use ros_bridge::draw;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -167,7 +167,7 @@ pub fn run(args: &Args) -> Result<()> {
                 let z = scene.hand.center.z as f32;
                 let cam = scene.camera;
                 let center = cam.project(&scene.hand.center).unwrap_or_else(|_| Point2::new(cam.cx, cam.cy));
-                draw::zoom(m, &cam, center, cam.focal_px() * 0.35 / f64::from(z), 240, (z - 0.3, z + 0.3)).0
+                draw::zoom(&estimator_core::DepthView::metres(cam.width, cam.height, m).expect("the camera's size"), center, cam.focal_px() * 0.35 / f64::from(z), 240, (z - 0.3, z + 0.3)).0
             };
             draw::beside(&tile(&clean_config), &tile(&config))
         })

@@ -197,6 +197,8 @@ pub fn run(args: &Args) -> Result<()> {
     bar.set_style(ProgressStyle::with_template("{bar:30} {pos}/{len} steps  {msg}  {per_sec}  eta {eta}")?);
     bar.set_position(step);
     let start = Instant::now();
+    // Adam's moments are not checkpointed, so a resumed run warms up again from where it resumed.
+    let warmup_from = step;
     let mut log = OpenOptions::new().append(true).create(true).open(&loss_path)?;
     let mut smoothed = f64::NAN;
     while step < args.steps {
@@ -205,7 +207,7 @@ pub fn run(args: &Args) -> Result<()> {
         let (x, y) = tensors(&samples, head, window)?;
         let warmup = 100.0;
         let t = step as f64 / args.steps as f64;
-        let lr = args.lr * (step as f64 / warmup).min(1.0) * (0.05 + 0.95 * 0.5 * (1.0 + (std::f64::consts::PI * t).cos()));
+        let lr = args.lr * ((step - warmup_from) as f64 / warmup).min(1.0) * (0.05 + 0.95 * 0.5 * (1.0 + (std::f64::consts::PI * t).cos()));
         opt.set_lr(lr);
         let l = loss(&net, &x, &y, true);
         opt.backward_step(&l);

@@ -17,12 +17,22 @@ pub fn orientation_error_rad(predicted: &Rotation3<f64>, truth: &Rotation3<f64>)
 
 /// The geodesic distance on SO(3): the angle of the rotation taking one frame to the other.
 pub fn geodesic_angle_rad(predicted: &Rotation3<f64>, truth: &Rotation3<f64>) -> f64 {
-    predicted.rotation_to(truth).angle()
+    // nalgebra's `angle()` takes acos of the trace unclamped: NaN for rotations a rounding
+    // error apart
+    let r = predicted.rotation_to(truth);
+    ((r.matrix().trace() - 1.0) / 2.0).clamp(-1.0, 1.0).acos()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn equal_rotations_are_zero_apart_not_nan() {
+        let r = Rotation3::from_euler_angles(0.3, -1.2, 2.9);
+        let again = Rotation3::from_matrix_unchecked(*r.matrix() * (1.0 + 1e-15));
+        assert!(geodesic_angle_rad(&r, &again) < 1e-6);
+    }
     use crate::geometry::tests::arb_rotation;
     use approx::assert_relative_eq;
     use nalgebra::Vector3;

@@ -78,6 +78,28 @@ pub struct Estimator {
     pose: Vec<StageNet>,
 }
 
+/// The head published when none is chosen: the best of the shipped heads on held-out data
+/// (docs/evaluation.md).
+pub const DEFAULT_HEAD: Head = Head::Rot6d;
+
+/// The shipped models: `$HAND_ORIENTATION_MODELS` if set, else this checkout's `models/`.
+pub fn shipped_models_dir() -> std::path::PathBuf {
+    match std::env::var_os("HAND_ORIENTATION_MODELS") {
+        Some(dir) => dir.into(),
+        None => Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join("models"),
+    }
+}
+
+/// Parses a comma-separated list of heads, or "all".
+pub fn parse_heads(list: &str) -> Result<Vec<Head>, String> {
+    if list.trim() == "all" {
+        return Ok(Head::ALL.to_vec());
+    }
+    list.split(',')
+        .map(|h| Head::from_name(h.trim()).ok_or_else(|| format!("unknown head {h:?} (keypoint, quaternion, rot6d or all)")))
+        .collect()
+}
+
 /// File name of a model inside a model folder: the localization net, or a pose head's.
 pub fn model_file(head: Option<Head>) -> String {
     match head {

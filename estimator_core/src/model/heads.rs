@@ -27,6 +27,11 @@ impl Head {
         }
     }
 
+    /// The head called `name` ("keypoint", "quaternion", "rot6d").
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|h| h.name() == name)
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             Head::Keypoint => "keypoint",

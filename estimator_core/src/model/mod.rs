@@ -13,3 +13,8 @@ mod net;
 
 pub use heads::{Head, HeadOutput};
 pub use net::{ModelError, ModelMeta, Network, StageNet};
+
+/// libtorch's intra-op threads for inference (process-wide).
+pub fn set_threads(n: i32) {
+    tch::set_num_threads(n.max(1));
+}

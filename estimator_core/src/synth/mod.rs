@@ -8,11 +8,13 @@ pub use hand_model::{HandModel, JointAngles, PosedHand};
 pub mod raster;
 pub mod shapes;
 pub mod noise;
+pub mod people;
 pub mod scene;
 
 pub use noise::KinectNoise;
 pub use raster::{DepthBuffer, Viewport};
-pub use scene::{HandLabel, OrientationSampler, Scene, SceneConfig};
+pub use people::{SimConfig, SimHand, SimWorld};
+pub use scene::{HandLabel, OrientationSampler, PlacedHand, Scene, SceneConfig};
 
 /// The seed of item `index` of the stream `stream_seed` (SplitMix64: neighbouring indices and
 /// neighbouring streams give unrelated seeds).

@@ -16,7 +16,7 @@ use rand_distr::{Distribution, Normal, StandardNormal};
 use serde::{Deserialize, Serialize};
 
 use super::articulation::{sample_angles, PoseClass};
-use super::hand_model::HandModel;
+use super::hand_model::{HandModel, JointAngles};
 use super::noise::KinectNoise;
 use super::raster::{DepthBuffer, Viewport};
 use super::shapes::{self, Mesh};
@@ -150,6 +150,68 @@ fn natural_rotation(rng: &mut impl Rng) -> Rotation3<f64> {
     Rotation3::from_matrix_unchecked(nalgebra::Matrix3::from_columns(&[x, y, x.cross(&y)]))
 }
 
+/// A skinned hand posed and placed in the camera frame, with its exact labels.
+#[derive(Debug, Clone)]
+pub struct PlacedHand {
+    pub mesh: Mesh,
+    pub keypoints: HandKeypoints,
+    pub center: Point3<f64>,
+    /// The hand frame of the placed keypoints (equal to the requested rotation up to rounding).
+    pub camera_from_hand: Rotation3<f64>,
+}
+
+impl PlacedHand {
+    /// Poses `model` with `angles`, mirrors it for a right hand, scales it and puts its centre
+    /// at `center` with the hand frame turned to `camera_from_hand`.
+    pub fn new(model: &HandModel, angles: &JointAngles, side: Side, scale: f64, center: Point3<f64>, camera_from_hand: Rotation3<f64>) -> Self {
+        let posed = model.pose(angles);
+        let mirror = |p: &Point3<f64>| if side == Side::Right { mirror_point(p) } else { *p };
+        let model_keypoints = posed.keypoints(model).map(mirror);
+        let model_center = mirror(&posed.center(model));
+        let model_from_hand = model_keypoints.frame(side).unwrap_or_else(|_| Rotation3::identity());
+        let rotation = camera_from_hand * model_from_hand.inverse();
+        let camera_from_model = Isometry3::from_parts(
+            Translation3::from(center.coords - rotation * model_center.coords * scale),
+            UnitQuaternion::from_rotation_matrix(&rotation),
+        );
+        let place = |p: &Point3<f64>| camera_from_model * Point3::from(p.coords * scale);
+        let keypoints = model_keypoints.map(place);
+        let mut mesh = Mesh { vertices: posed.vertices.iter().map(|v| place(&mirror(v))).collect(), triangles: model.triangles().to_vec() };
+        if side == Side::Right {
+            // a mirror turns the winding inside out; keep normals pointing out of the skin
+            mesh.triangles.iter_mut().for_each(|t| t.swap(1, 2));
+        }
+        let camera_from_hand = keypoints.frame(side).unwrap_or(camera_from_hand);
+        Self { mesh, keypoints, center, camera_from_hand }
+    }
+}
+
+/// The exact z-buffer of `meshes` (with their object ids) in `viewport`.
+pub fn rasterize_meshes(camera: &PinholeCamera, meshes: &[(Mesh, u8)], viewport: Viewport) -> DepthBuffer {
+    let mut buffer = DepthBuffer::new(*camera, viewport);
+    for (mesh, id) in meshes {
+        buffer.mesh(&mesh.vertices, &mesh.triangles, *id);
+    }
+    buffer
+}
+
+/// The sensor's image of `meshes` in `viewport`, as a full-size 32FC1 image (`NaN` outside the
+/// viewport and where the sensor measures nothing), and the exact z-buffer it came from.
+pub fn render_meshes(camera: &PinholeCamera, noise: &KinectNoise, meshes: &[(Mesh, u8)], noise_seed: u64, viewport: Viewport) -> (DepthImage, DepthBuffer) {
+    let buffer = rasterize_meshes(camera, meshes, viewport);
+    let mut rng = ChaCha8Rng::seed_from_u64(noise_seed);
+    let noisy = noise.apply(&buffer, &mut rng);
+    let (w, h) = (camera.width as usize, camera.height as usize);
+    let mut metres = vec![f32::NAN; w * h];
+    let vw = viewport.width();
+    for (row, chunk) in noisy.chunks_exact(vw.max(1)).enumerate() {
+        let start = (viewport.y0 as usize + row) * w + viewport.x0 as usize;
+        metres[start..start + vw].copy_from_slice(chunk);
+    }
+    let image = DepthImage::new(camera.width, camera.height, DepthData::Metres(metres)).unwrap_or_else(|_| unreachable!("the buffer has the camera's size"));
+    (image, buffer)
+}
+
 impl Scene {
     /// Samples scene `seed` with one hand. Pure function of `(seed, config, model)`.
     pub fn sample(seed: u64, config: &SceneConfig, model: &HandModel) -> Self {
@@ -159,13 +221,6 @@ impl Scene {
         let pose_class = PoseClass::sample(&mut rng);
         let angles = sample_angles(pose_class, &mut rng);
         let scale = 1.0 + rng.gen_range(-config.hand_scale_spread..=config.hand_scale_spread);
-
-        // Pose the mesh in model space; mirror it for a right hand.
-        let posed = model.pose(&angles);
-        let mirror = |p: &Point3<f64>| if side == Side::Right { mirror_point(p) } else { *p };
-        let model_keypoints = posed.keypoints(model).map(mirror);
-        let model_center = mirror(&posed.center(model));
-        let model_from_hand = model_keypoints.frame(side).unwrap_or_else(|_| Rotation3::identity());
 
         // Where the hand is and how it is turned.
         let distance = rng.gen_range(config.min_distance_m..=config.max_distance_m);
@@ -179,24 +234,9 @@ impl Scene {
             OrientationSampler::Uniform => uniform_rotation(&mut rng),
             OrientationSampler::Natural => natural_rotation(&mut rng),
         };
-        let rotation = camera_from_hand * model_from_hand.inverse();
-        let camera_from_model = Isometry3::from_parts(
-            Translation3::from(center.coords - rotation * model_center.coords * scale),
-            UnitQuaternion::from_rotation_matrix(&rotation),
-        );
-        let place = |p: &Point3<f64>| camera_from_model * Point3::from(p.coords * scale);
-        let keypoints = model_keypoints.map(place);
-
-        let mut meshes = Vec::new();
-        let mut hand_mesh = Mesh {
-            vertices: posed.vertices.iter().map(|v| place(&mirror(v))).collect(),
-            triangles: model.triangles().to_vec(),
-        };
-        if side == Side::Right {
-            // a mirror turns the winding inside out; keep normals pointing out of the skin
-            hand_mesh.triangles.iter_mut().for_each(|t| t.swap(1, 2));
-        }
-        meshes.push((hand_mesh, object::HAND));
+        let placed = PlacedHand::new(model, &angles, side, scale, center, camera_from_hand);
+        let keypoints = placed.keypoints;
+        let mut meshes = vec![(placed.mesh, object::HAND)];
 
         // Forearm: from just inside the wrist towards the elbow, bent at the wrist.
         let hand_x = camera_from_hand * Vector3::x();
@@ -259,7 +299,7 @@ impl Scene {
             scale,
             keypoints,
             center,
-            camera_from_hand: model_keypoints.map(place).frame(side).unwrap_or(camera_from_hand),
+            camera_from_hand: placed.camera_from_hand,
             tracker_guess,
         };
         Self { camera: cam, noise: config.noise, hand, meshes, noise_seed: rng.gen() }
@@ -267,29 +307,13 @@ impl Scene {
 
     /// The exact z-buffer of `viewport`.
     pub fn rasterize(&self, viewport: Viewport) -> DepthBuffer {
-        let mut buffer = DepthBuffer::new(self.camera, viewport);
-        for (mesh, id) in &self.meshes {
-            buffer.mesh(&mesh.vertices, &mesh.triangles, *id);
-        }
-        buffer
+        rasterize_meshes(&self.camera, &self.meshes, viewport)
     }
 
     /// The sensor's image of `viewport` as a full-size 32FC1 image (`NaN` outside the viewport
     /// and where the sensor measures nothing), and the exact z-buffer it came from.
     pub fn render(&self, viewport: Viewport) -> (DepthImage, DepthBuffer) {
-        let buffer = self.rasterize(viewport);
-        let mut rng = ChaCha8Rng::seed_from_u64(self.noise_seed);
-        let noisy = self.noise.apply(&buffer, &mut rng);
-        let (w, h) = (self.camera.width as usize, self.camera.height as usize);
-        let mut metres = vec![f32::NAN; w * h];
-        let vw = viewport.width();
-        for (row, chunk) in noisy.chunks_exact(vw.max(1)).enumerate() {
-            let start = (viewport.y0 as usize + row) * w + viewport.x0 as usize;
-            metres[start..start + vw].copy_from_slice(chunk);
-        }
-        let image = DepthImage::new(self.camera.width, self.camera.height, DepthData::Metres(metres))
-            .unwrap_or_else(|_| unreachable!("the buffer has the camera's size"));
-        (image, buffer)
+        render_meshes(&self.camera, &self.noise, &self.meshes, self.noise_seed, viewport)
     }
 
     /// The whole frame.

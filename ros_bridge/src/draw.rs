@@ -1,9 +1,9 @@
 //! Pictures of depth: colour maps, projected hand axes, contact sheets.
 
 use estimator_core::synth::HandLabel;
-use estimator_core::PinholeCamera;
+use estimator_core::{DepthView, PinholeCamera};
 use image::{Rgb, RgbImage};
-use nalgebra::{Point2, Point3};
+use nalgebra::{Point2, Point3, Rotation3};
 
 /// A perceptual rainbow (near = warm, far = cool); invalid pixels are black.
 pub fn colour_depth(depth_m: f32, near_m: f32, far_m: f32) -> Rgb<u8> {
@@ -56,13 +56,7 @@ pub const AXIS_COLOURS: [Rgb<u8>; 3] = [Rgb([255, 40, 40]), Rgb([40, 230, 40]), 
 /// drawn into an image whose pixel `q` shows camera pixel `origin + q / scale`.
 pub fn hand_overlay(img: &mut RgbImage, camera: &PinholeCamera, hand: &HandLabel, origin: Point2<f64>, scale: f64) {
     let project = |p: &Point3<f64>| camera.project(p).ok().map(|q| Point2::from((q - origin) * scale));
-    let Some(c) = project(&hand.center) else { return };
-    for (k, colour) in AXIS_COLOURS.iter().enumerate() {
-        let tip = hand.center + hand.camera_from_hand.matrix().column(k).into_owned() * 0.08;
-        if let Some(t) = project(&tip) {
-            line(img, c, t, *colour, 2);
-        }
-    }
+    axes_overlay(img, camera, &hand.center, &hand.camera_from_hand, origin, scale, 2);
     for p in [hand.keypoints.wrist, hand.keypoints.index_root, hand.keypoints.pinkie_root] {
         if let Some(q) = project(&p) {
             dot(img, q, Rgb([255, 255, 255]), 1);
@@ -75,11 +69,31 @@ pub fn hand_overlay(img: &mut RgbImage, camera: &PinholeCamera, hand: &HandLabel
     }
 }
 
+/// A rotation's axes (8 cm long, x red, y green, z blue) at `center`, drawn into an image whose
+/// pixel `q` shows camera pixel `origin + q / scale`.
+pub fn axes_overlay(
+    img: &mut RgbImage,
+    camera: &PinholeCamera,
+    center: &Point3<f64>,
+    camera_from_hand: &Rotation3<f64>,
+    origin: Point2<f64>,
+    scale: f64,
+    thickness: i64,
+) {
+    let project = |p: &Point3<f64>| camera.project(p).ok().map(|q| Point2::from((q - origin) * scale));
+    let Some(c) = project(center) else { return };
+    for (k, colour) in AXIS_COLOURS.iter().enumerate() {
+        let tip = center + camera_from_hand.matrix().column(k).into_owned() * 0.08;
+        if let Some(t) = project(&tip) {
+            line(img, c, t, *colour, thickness);
+        }
+    }
+}
+
 /// A square window of the depth image, `side_px` wide around `center`, enlarged to `size` px
 /// by nearest neighbour (so the sensor's pixels stay visible); returns it with its origin and scale.
 pub fn zoom(
-    metres: &[f32],
-    camera: &PinholeCamera,
+    depth: &DepthView<'_>,
     center: Point2<f64>,
     side_px: f64,
     size: u32,
@@ -90,11 +104,41 @@ pub fn zoom(
     let img = RgbImage::from_fn(size, size, |x, y| {
         let u = (origin.x + (f64::from(x) + 0.5) / scale).floor() as i64;
         let v = (origin.y + (f64::from(y) + 0.5) / scale).floor() as i64;
-        let inside = u >= 0 && v >= 0 && u < i64::from(camera.width) && v < i64::from(camera.height);
-        let z = if inside { metres[(v * i64::from(camera.width) + u) as usize] } else { f32::NAN };
-        colour_depth(z, near_far.0, near_far.1)
+        colour_depth(depth.depth_m(u, v).unwrap_or(f32::NAN), near_far.0, near_far.1)
     });
     (img, origin, scale)
+}
+
+/// One hand for [`estimates_sheet`].
+#[derive(Debug, Clone, Copy)]
+pub struct SheetHand {
+    pub center: Point3<f64>,
+    pub camera_from_hand: Rotation3<f64>,
+    pub tracker_guess: Point3<f64>,
+    /// Side of the pose crop's box (image px).
+    pub box_px: f64,
+}
+
+/// The node's debug image: per hand a close-up of the depth around the estimated centre (the
+/// pose crop's box) with the estimated axes (x red, y green, z blue) and the tracker's guess.
+pub fn estimates_sheet(depth: &DepthView<'_>, camera: &PinholeCamera, hands: &[SheetHand]) -> RgbImage {
+    let tiles: Vec<RgbImage> = hands
+        .iter()
+        .map(|SheetHand { center, camera_from_hand: rotation, tracker_guess: guess, box_px: side_px }| {
+            let px = camera.project(center).unwrap_or_else(|_| Point2::new(camera.cx, camera.cy));
+            let z = center.z as f32;
+            let (mut tile, origin, scale) = zoom(depth, px, side_px * 1.25, 192, (z - 0.2, z + 0.2));
+            axes_overlay(&mut tile, camera, center, rotation, origin, scale, 2);
+            if let Ok(g) = camera.project(guess) {
+                let g = Point2::from((g - origin) * scale);
+                let w = Rgb([255, 0, 255]);
+                line(&mut tile, g - nalgebra::Vector2::new(5.0, 0.0), g + nalgebra::Vector2::new(5.0, 0.0), w, 1);
+                line(&mut tile, g - nalgebra::Vector2::new(0.0, 5.0), g + nalgebra::Vector2::new(0.0, 5.0), w, 1);
+            }
+            tile
+        })
+        .collect();
+    sheet(&tiles, tiles.len().clamp(1, 4))
 }
 
 /// Places `b` to the right of `a` (same height).

@@ -1,0 +1,332 @@
+//! `hand_orientation replay BAG`: the node's processing, offline — tf from the bag, no roscore.
+//!
+//! Every depth image is processed when it is reached in the bag, with the tf and camera_info
+//! seen before it, exactly as the live node would have processed it. Where the bag carries
+//! ground truth (`/hand_orientation_sim/ground_truth`), the accuracy is reported.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{bail, Context, Result};
+use clap::Args as ClapArgs;
+use estimator_core::metrics::{geodesic_angle_rad, localization_error_px, orientation_error_rad};
+use estimator_core::pipeline::{parse_heads, shipped_models_dir, Estimator, DEFAULT_HEAD};
+use estimator_core::model::Head;
+use nalgebra::{Point2, Point3, Rotation3, UnitQuaternion};
+use ros_bridge::bag::{read_messages, BagWriter};
+use ros_bridge::msg::geometry_msgs::Quaternion;
+use ros_bridge::msg::hand_orientation_msgs::HandOrientationArray;
+use ros_bridge::msg::sensor_msgs::{CameraInfo, Image};
+use ros_bridge::msg::tf2_msgs::TFMessage;
+use ros_bridge::processor::{FrameProcessor, ProcessorConfig, TrackerConfig};
+use ros_bridge::tf::{nanos, TfBuffer};
+use serde_json::json;
+
+#[derive(Debug, Clone, ClapArgs)]
+pub struct Args {
+    /// The bag to replay.
+    pub bag: PathBuf,
+    /// Model folder (default: the shipped models).
+    #[arg(long)]
+    pub models: Option<PathBuf>,
+    /// The head whose rotation is published.
+    #[arg(long, default_value = DEFAULT_HEAD.name())]
+    pub head: String,
+    /// Heads to run: comma-separated, or "all".
+    #[arg(long, default_value = "all")]
+    pub heads: String,
+    /// Depth image topic (default: the bag's sensor_msgs/Image topic ending in depth/image_raw or depth/image).
+    #[arg(long)]
+    pub image_topic: Option<String>,
+    /// CameraInfo topic (default: beside the image topic).
+    #[arg(long)]
+    pub info_topic: Option<String>,
+    #[arg(long, default_value = "/hand_orientation_sim/ground_truth")]
+    pub truth_topic: String,
+    /// Tracker tf tolerance (s).
+    #[arg(long, default_value_t = 0.1)]
+    pub tolerance: f64,
+    /// Temporal filter: fraction of the previous estimate kept (0 = off).
+    #[arg(long, default_value_t = 0.0)]
+    pub smoothing: f64,
+    /// Write the summary (and per-frame results) as JSON.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Write the input plus our results (/hand_orientation/hands, /tf, markers) as a bag.
+    #[arg(long)]
+    pub out_bag: Option<PathBuf>,
+    /// Print only the summary.
+    #[arg(long)]
+    pub quiet: bool,
+    /// libtorch threads.
+    #[arg(long, default_value_t = 1)]
+    pub threads: i32,
+}
+
+fn rotation(q: &Quaternion) -> Rotation3<f64> {
+    UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q.w, q.x, q.y, q.z)).to_rotation_matrix()
+}
+
+fn mean(v: &[f64]) -> Option<f64> {
+    (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+}
+
+fn median(v: &[f64]) -> Option<f64> {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    (!s.is_empty()).then(|| s[s.len() / 2])
+}
+
+fn pick_image_topic(types: &HashMap<String, String>) -> Result<String> {
+    let mut images: Vec<&String> = types.iter().filter(|(_, t)| t.as_str() == "sensor_msgs/Image").map(|(n, _)| n).collect();
+    images.sort();
+    images
+        .iter()
+        .find(|t| t.ends_with("depth/image_raw") || t.ends_with("depth/image"))
+        .or(images.first())
+        .map(|t| t.to_string())
+        .context("the bag has no sensor_msgs/Image topic")
+}
+
+/// Accuracy of a frame's results against its ground truth.
+#[derive(Debug, Default)]
+struct Accuracy {
+    orientation_deg: Vec<f64>,
+    geodesic_deg: Vec<f64>,
+    center_px: Vec<f64>,
+    center_m: Vec<f64>,
+    tracker_px: Vec<f64>,
+    confidence_and_error: Vec<(f64, f64)>,
+    matched: usize,
+    truth_hands_in_view: usize,
+}
+
+pub fn run(args: &Args) -> Result<()> {
+    let head = Head::from_name(&args.head).with_context(|| format!("unknown --head {:?}", args.head))?;
+    let mut heads = parse_heads(&args.heads).map_err(anyhow::Error::msg)?;
+    if !heads.contains(&head) {
+        heads.push(head);
+    }
+    tch::set_num_threads(args.threads);
+    let models = args.models.clone().unwrap_or_else(shipped_models_dir);
+    let estimator = Estimator::load(&models, &heads)?;
+    let messages = read_messages(&args.bag)?;
+    let types: HashMap<String, String> = messages.iter().map(|m| (m.topic.clone(), m.tp.clone())).collect();
+    let image_topic = match &args.image_topic {
+        Some(t) => t.clone(),
+        None => pick_image_topic(&types)?,
+    };
+    let info_topic = args.info_topic.clone().unwrap_or_else(|| match image_topic.rsplit_once('/') {
+        Some((ns, _)) => format!("{ns}/camera_info"),
+        None => "camera_info".into(),
+    });
+    if !types.contains_key(&image_topic) {
+        bail!("{}: no topic {image_topic}", args.bag.display());
+    }
+    let config = ProcessorConfig { head, smoothing: args.smoothing, tracker: TrackerConfig { tolerance_s: args.tolerance, ..Default::default() }, ..Default::default() };
+    let mut processor = FrameProcessor::new(config);
+    let mut tf = TfBuffer::default();
+    let mut info: Option<CameraInfo> = None;
+    // ground truth by image stamp
+    let mut truth: HashMap<i64, HandOrientationArray> = HashMap::new();
+    for m in messages.iter().filter(|m| m.topic == args.truth_topic) {
+        let t: HandOrientationArray = m.decode(&args.bag)?;
+        truth.insert(nanos(&t.header.stamp), t);
+    }
+    let mut out_bag = match &args.out_bag {
+        Some(p) => Some(BagWriter::create(p, true)?),
+        None => None,
+    };
+
+    let mut acc = Accuracy::default();
+    let mut frames = 0usize;
+    let mut dropped_frames = 0usize;
+    let mut hands_total = 0usize;
+    let mut latencies = Vec::new();
+    let mut per_frame = Vec::new();
+    let mut previous: HashMap<String, Rotation3<f64>> = HashMap::new();
+    let mut jitter_deg = Vec::new();
+    let mut skipped_reasons: HashMap<String, usize> = HashMap::new();
+    let started = Instant::now();
+    // The live node waits up to the tolerance for the tracker's answer to a frame (published
+    // after the frame): the replay feeds tf up to that far ahead of each image.
+    let tf_messages: Vec<&ros_bridge::bag::BagMessage> = messages.iter().filter(|m| m.topic.trim_start_matches('/') == "tf").collect();
+    let mut tf_fed = 0usize;
+    let lookahead_ns = (args.tolerance * 1e9) as i64;
+    for m in &messages {
+        if let Some(w) = out_bag.as_mut() {
+            w.write_raw(&m.topic, &m.tp, &m.md5, &m.definition, m.time_ns, &m.data)?;
+        }
+        match m.topic.as_str() {
+            "/tf" | "tf" => {}
+            "/tf_static" | "tf_static" => tf.insert_all(&m.decode::<TFMessage>(&args.bag)?, true),
+            t if t == info_topic => info = Some(m.decode(&args.bag)?),
+            t if t == image_topic => {
+                let image: Image = m.decode(&args.bag)?;
+                frames += 1;
+                let stamp = nanos(&image.header.stamp);
+                let ready_by = stamp.max(m.time_ns) + lookahead_ns;
+                // tf recorded before this image, then what the node would wait for
+                while let Some(t) = tf_messages.get(tf_fed).filter(|t| t.time_ns <= m.time_ns) {
+                    tf.insert_all(&t.decode::<TFMessage>(&args.bag)?, false);
+                    tf_fed += 1;
+                }
+                while let Some(t) = tf_messages.get(tf_fed).filter(|t| t.time_ns <= ready_by && !processor.tracker_ready(&tf, stamp)) {
+                    tf.insert_all(&t.decode::<TFMessage>(&args.bag)?, false);
+                    tf_fed += 1;
+                }
+                let output = match processor.process(&estimator, &image, info.as_ref(), &tf, Instant::now()) {
+                    Ok(o) => o,
+                    Err(e) => {
+                        dropped_frames += 1;
+                        eprintln!("frame {frames}: dropped: {e}");
+                        continue;
+                    }
+                };
+                for s in output.skipped.iter().filter(|s| !s.expected) {
+                    *skipped_reasons.entry(s.reason.clone()).or_default() += 1;
+                }
+                latencies.push(output.array.latency_ms);
+                hands_total += output.array.hands.len();
+                let truth_frame = truth.get(&stamp);
+                let mut frame_json = Vec::new();
+                for h in &output.array.hands {
+                    let r = rotation(&h.orientation);
+                    if let Some(prev) = previous.insert(h.tracker_frame.clone(), r) {
+                        jitter_deg.push(geodesic_angle_rad(&prev, &r).to_degrees());
+                    }
+                    let mut entry = json!({
+                        "tracker_frame": h.tracker_frame, "side": h.side, "user": h.user_id,
+                        "center": [h.center.x, h.center.y, h.center.z], "center_px": [h.center_u, h.center_v],
+                        "orientation_xyzw": [h.orientation.x, h.orientation.y, h.orientation.z, h.orientation.w],
+                        "confidence": h.confidence, "disagreement_deg": h.disagreement_deg,
+                    });
+                    if let Some(t) = truth_frame.and_then(|t| t.hands.iter().find(|t| t.tracker_frame == h.tracker_frame)) {
+                        let e = orientation_error_rad(&r, &rotation(&t.orientation)).to_degrees();
+                        let px = localization_error_px(&Point2::new(h.center_u, h.center_v), &Point2::new(t.center_u, t.center_v));
+                        acc.orientation_deg.push(e);
+                        acc.geodesic_deg.push(geodesic_angle_rad(&r, &rotation(&t.orientation)).to_degrees());
+                        acc.center_px.push(px);
+                        acc.center_m.push((Point3::new(h.center.x, h.center.y, h.center.z) - Point3::new(t.center.x, t.center.y, t.center.z)).norm());
+                        acc.confidence_and_error.push((h.confidence, e));
+                        acc.matched += 1;
+                        entry["orientation_error_deg"] = json!(e);
+                        entry["center_error_px"] = json!(px);
+                    }
+                    if !args.quiet {
+                        let q = &h.orientation;
+                        let err = entry.get("orientation_error_deg").and_then(serde_json::Value::as_f64).map(|e| format!("  error {e:5.1}°")).unwrap_or_default();
+                        println!(
+                            "frame {frames:4} {:>14}: centre ({:6.3}, {:6.3}, {:6.3}) m  q_xyzw ({:6.3}, {:6.3}, {:6.3}, {:6.3})  conf {:.2}{err}",
+                            h.tracker_frame, h.center.x, h.center.y, h.center.z, q.x, q.y, q.z, q.w, h.confidence
+                        );
+                    }
+                    frame_json.push(entry);
+                }
+                if let Some(t) = truth_frame {
+                    let camera = info.as_ref().and_then(|i| ros_bridge::camera_from_info(i).ok());
+                    for th in &t.hands {
+                        let in_view = camera.is_some_and(|c| c.contains(&Point2::new(th.center_u, th.center_v)));
+                        if in_view {
+                            acc.truth_hands_in_view += 1;
+                            let g = &th.tracker_position;
+                            if let Some(px) = camera.and_then(|c| c.project(&Point3::new(g.x, g.y, g.z)).ok()) {
+                                acc.tracker_px.push(localization_error_px(&px, &Point2::new(th.center_u, th.center_v)));
+                            }
+                        }
+                    }
+                }
+                per_frame.push(json!({ "stamp_ns": stamp, "hands": frame_json, "latency_ms": output.array.latency_ms }));
+                if let Some(w) = out_bag.as_mut() {
+                    w.write("/hand_orientation/hands", m.time_ns, &output.array)?;
+                    w.write("/tf", m.time_ns, &TFMessage { transforms: output.transforms })?;
+                    w.write("/hand_orientation/markers", m.time_ns, &output.markers)?;
+                }
+            }
+            _ => {}
+        }
+    }
+    if frames == 0 {
+        bail!("{}: no messages on {image_topic}", args.bag.display());
+    }
+    let wall_s = started.elapsed().as_secs_f64();
+    let summary = json!({
+        "bag": args.bag.display().to_string(),
+        "models": models.display().to_string(),
+        "head": head.name(),
+        "heads": heads.iter().map(|h| h.name()).collect::<Vec<_>>(),
+        "smoothing": args.smoothing,
+        "frames": frames,
+        "dropped_frames": dropped_frames,
+        "hands": hands_total,
+        "truth_hands_in_view": acc.truth_hands_in_view,
+        "matched_hands": acc.matched,
+        "orientation_mean_deg": mean(&acc.orientation_deg),
+        "orientation_median_deg": median(&acc.orientation_deg),
+        "geodesic_mean_deg": mean(&acc.geodesic_deg),
+        "center_mean_px": mean(&acc.center_px),
+        "center_mean_m": mean(&acc.center_m),
+        "tracker_center_mean_px": mean(&acc.tracker_px),
+        "confidence_error_spearman": spearman(&acc.confidence_and_error),
+        "frame_to_frame_rotation_deg": mean(&jitter_deg),
+        "latency_ms_mean": mean(&latencies),
+        "skipped": skipped_reasons,
+        "wall_s": wall_s,
+    });
+    println!(
+        "replayed {frames} frames ({dropped_frames} dropped), {hands_total} hand estimates ({} matched to ground truth of {} hands in view); orientation_mean_deg={} center_mean_px={} (tracker guess {} px); frame-to-frame rotation {} deg; {:.1} ms per frame",
+        acc.matched,
+        acc.truth_hands_in_view,
+        fmt(mean(&acc.orientation_deg)),
+        fmt(mean(&acc.center_px)),
+        fmt(mean(&acc.tracker_px)),
+        fmt(mean(&jitter_deg)),
+        mean(&latencies).unwrap_or(f64::NAN)
+    );
+    if let Some(path) = &args.json {
+        let mut full = summary.clone();
+        full["per_frame"] = json!(per_frame);
+        write_json(path, &full)?;
+    }
+    if let (Some(w), Some(p)) = (out_bag, &args.out_bag) {
+        w.finish()?;
+        println!("wrote {}", p.display());
+    }
+    Ok(())
+}
+
+fn fmt(v: Option<f64>) -> String {
+    v.map_or("n/a".into(), |v| format!("{v:.2}"))
+}
+
+fn write_json(path: &Path, value: &serde_json::Value) -> Result<()> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)?;
+    }
+    std::fs::write(path, serde_json::to_string_pretty(value)? + "\n").with_context(|| format!("writing {}", path.display()))
+}
+
+/// Rank correlation of confidence with error (negative: confident estimates are better).
+fn spearman(pairs: &[(f64, f64)]) -> Option<f64> {
+    if pairs.len() < 3 {
+        return None;
+    }
+    let ranks = |v: Vec<f64>| {
+        let mut idx: Vec<usize> = (0..v.len()).collect();
+        idx.sort_by(|a, b| v[*a].total_cmp(&v[*b]));
+        let mut r = vec![0.0; v.len()];
+        for (rank, i) in idx.into_iter().enumerate() {
+            r[i] = rank as f64;
+        }
+        r
+    };
+    let a = ranks(pairs.iter().map(|p| p.0).collect());
+    let b = ranks(pairs.iter().map(|p| p.1).collect());
+    let n = a.len() as f64;
+    let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
+    let cov: f64 = a.iter().zip(&b).map(|(x, y)| (x - ma) * (y - mb)).sum();
+    let va: f64 = a.iter().map(|x| (x - ma).powi(2)).sum();
+    let vb: f64 = b.iter().map(|y| (y - mb).powi(2)).sum();
+    (va > 0.0 && vb > 0.0).then(|| cov / (va * vb).sqrt())
+}

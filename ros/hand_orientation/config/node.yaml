@@ -1,0 +1,15 @@
+# hand_orientation_node's private parameters with their defaults (load with rosparam).
+head: rot6d                 # whose rotation is published: rot6d | quaternion | keypoint
+heads: all                  # heads run (comma-separated or "all"): disagreement, confidence, keypoints
+# models: <checkout>/models   (default: the shipped models)
+tolerance: 0.1              # s: newest tracker tf may be this far from the image stamp
+queue_size: 1               # depth images queued; 1 drops old frames when processing is slow
+threads: 1                  # libtorch threads
+smoothing: 0.0              # temporal filter on SO(3): fraction of the previous estimate kept (0 = off)
+tracker_parent: openni_depth_frame
+hand_frame_pattern: "{side}_hand_{user}"
+max_users: 15
+hand_frames: []             # explicit tracker frames instead of the pattern
+swap_sides: false           # exchange left and right (trackers that mirror the user)
+frame_suffix: _orientation
+cameras: [""]               # namespaces of depth cameras served by this one process

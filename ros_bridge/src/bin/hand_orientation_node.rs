@@ -1,0 +1,246 @@
+//! `hand_orientation_node`: hand orientations from depth images, next to openni_tracker.
+//!
+//! ```text
+//!  <cam>/depth/image_raw ─┐                          ┌─► /tf  <tracker frame>_orientation
+//!  <cam>/depth/camera_info┼─► FrameProcessor ────────┼─► ~hands       HandOrientationArray
+//!  /tf, /tf_static ───────┘   (one model, shared)    ├─► ~markers     MarkerArray
+//!                                                    └─► ~debug_image (only while subscribed)
+//! ```
+//! Private parameters (defaults): `~models` (the shipped models), `~head` (rot6d), `~heads`
+//! ("all"), `~tolerance` (0.1 s), `~queue_size` (1: a slow frame drops the older ones),
+//! `~threads` (1), `~smoothing` (0 = off), `~tracker_parent` (openni_depth_frame),
+//! `~hand_frame_pattern` ("{side}_hand_{user}"), `~hand_frames` ([]), `~max_users` (15),
+//! `~swap_sides` (false), `~frame_suffix` ("_orientation"), `~cameras` ([""]: the node's own
+//! namespace; several namespaces share one model, each with its own topics under `~<ns>/`).
+//!
+//! A bad frame (wrong encoding, size not matching camera_info, no valid depth) or a hand that
+//! cannot be estimated (missing or stale tf, out of view, behind the camera) is logged at most
+//! every few seconds and dropped; the node keeps running.
+
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use estimator_core::model::{set_threads, Head};
+use estimator_core::pipeline::{parse_heads, shipped_models_dir, Estimator, DEFAULT_HEAD};
+use ros_bridge::draw::{estimates_sheet, SheetHand};
+use ros_bridge::msg::hand_orientation_msgs::HandOrientationArray;
+use ros_bridge::msg::sensor_msgs::{CameraInfo, Image};
+use ros_bridge::msg::tf2_msgs::TFMessage;
+use ros_bridge::msg::visualization_msgs::MarkerArray;
+use ros_bridge::processor::{FrameProcessor, ProcessorConfig, TrackerConfig};
+use ros_bridge::ros_error;
+use ros_bridge::tf::TfBuffer;
+use rosrust::{ros_err, ros_info, ros_info_throttle, ros_warn_throttle};
+
+fn param<T: serde::de::DeserializeOwned>(name: &str, default: T) -> T {
+    let Some(p) = rosrust::param(name) else { return default };
+    if !p.exists().unwrap_or(false) {
+        return default;
+    }
+    match p.get::<T>() {
+        Ok(v) => v,
+        Err(e) => {
+            rosrust::ros_warn!("parameter {name} has the wrong type ({e}); using the default");
+            default
+        }
+    }
+}
+
+#[allow(missing_debug_implementations)] // rosrust's publishers have no Debug
+struct Camera {
+    name: String,
+    info: Arc<Mutex<Option<CameraInfo>>>,
+    processor: Mutex<FrameProcessor>,
+    hands: rosrust::Publisher<HandOrientationArray>,
+    markers: rosrust::Publisher<MarkerArray>,
+    debug: rosrust::Publisher<Image>,
+    frames: AtomicU64,
+    dropped: AtomicU64,
+}
+
+fn join(ns: &str, topic: &str) -> String {
+    if ns.is_empty() {
+        topic.to_string()
+    } else {
+        format!("{}/{topic}", ns.trim_end_matches('/'))
+    }
+}
+
+fn private(ns: &str, topic: &str) -> String {
+    if ns.is_empty() {
+        format!("~{topic}")
+    } else {
+        format!("~{}/{topic}", ns.trim_matches('/'))
+    }
+}
+
+fn handle_image(camera: &Camera, estimator: &Mutex<Estimator>, tf: &Mutex<TfBuffer>, tf_pub: &rosrust::Publisher<TFMessage>, image: &Image) {
+    let received = Instant::now();
+    camera.frames.fetch_add(1, Ordering::Relaxed);
+    let info = camera.info.lock().map(|i| i.clone()).unwrap_or(None);
+    // wait (at most the tolerance) for the tracker's answer to this frame
+    let stamp = ros_bridge::tf::nanos(&image.header.stamp);
+    let wait = camera.processor.lock().map(|p| p.config.tracker.tolerance_s).unwrap_or(0.0);
+    while received.elapsed().as_secs_f64() < wait {
+        let ready = match (tf.lock(), camera.processor.lock()) {
+            (Ok(tf), Ok(p)) => p.tracker_ready(&tf, stamp),
+            _ => true,
+        };
+        if ready {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(3));
+    }
+    let output = {
+        let (Ok(estimator), Ok(tf), Ok(mut processor)) = (estimator.lock(), tf.lock(), camera.processor.lock()) else {
+            ros_err!("a previous frame panicked; dropping this one");
+            return;
+        };
+        processor.process(&estimator, image, info.as_ref(), &tf, received)
+    };
+    let output = match output {
+        Ok(o) => o,
+        Err(e) => {
+            camera.dropped.fetch_add(1, Ordering::Relaxed);
+            ros_warn_throttle!(5.0, "{}: dropped a depth frame: {e}", camera.name);
+            return;
+        }
+    };
+    // a stale frame of a user who left is expected and not logged
+    for s in output.skipped.iter().filter(|s| !s.expected) {
+        ros_warn_throttle!(5.0, "{}: no estimate for {}: {}", camera.name, s.frame, s.reason);
+    }
+    if output.array.hands.is_empty() && output.skipped.iter().all(|s| s.expected) {
+        ros_info_throttle!(10.0, "{}: no tracked hands (waiting for tracker frames on /tf)", camera.name);
+    }
+    if !output.transforms.is_empty() {
+        if let Err(e) = tf_pub.send(TFMessage { transforms: output.transforms }) {
+            ros_warn_throttle!(5.0, "publishing tf failed: {e}");
+        }
+    }
+    if camera.debug.subscriber_count() > 0 {
+        if let Ok((depth, cam)) = FrameProcessor::frame_inputs(image, info.as_ref()) {
+            let hands: Vec<_> = output
+                .array
+                .hands
+                .iter()
+                .zip(&output.estimates)
+                .map(|(h, e)| {
+                    let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(h.orientation.w, h.orientation.x, h.orientation.y, h.orientation.z));
+                    let g = &h.tracker_position;
+                    SheetHand {
+                        center: nalgebra::Point3::new(h.center.x, h.center.y, h.center.z),
+                        camera_from_hand: q.to_rotation_matrix(),
+                        tracker_guess: nalgebra::Point3::new(g.x, g.y, g.z),
+                        box_px: e.pose_input.crop_box.size_px.x,
+                    }
+                })
+                .collect();
+            let sheet = estimates_sheet(&depth.view(), &cam, &hands);
+            let msg = Image {
+                header: output.array.header.clone(),
+                height: sheet.height(),
+                width: sheet.width(),
+                encoding: "rgb8".into(),
+                is_bigendian: 0,
+                step: sheet.width() * 3,
+                data: sheet.into_raw(),
+            };
+            camera.debug.send(msg).ok();
+        }
+    }
+    if let Err(e) = camera.hands.send(output.array) {
+        ros_warn_throttle!(5.0, "publishing hands failed: {e}");
+    }
+    camera.markers.send(output.markers).ok();
+    let frames = camera.frames.load(Ordering::Relaxed);
+    ros_info_throttle!(60.0, "{}: {frames} frames, {} dropped", camera.name, camera.dropped.load(Ordering::Relaxed));
+}
+
+fn run() -> Result<()> {
+    rosrust::init("hand_orientation_node");
+    let head_name: String = param("~head", DEFAULT_HEAD.name().to_string());
+    let head = Head::from_name(&head_name).with_context(|| format!("~head: unknown head {head_name:?} (keypoint, quaternion, rot6d)"))?;
+    let mut heads = parse_heads(&param("~heads", "all".to_string())).map_err(|e| anyhow::anyhow!("~heads: {e}"))?;
+    if !heads.contains(&head) {
+        heads.push(head);
+    }
+    let models: String = param("~models", shipped_models_dir().display().to_string());
+    set_threads(param("~threads", 1));
+    let estimator = Estimator::load(std::path::Path::new(&models), &heads).with_context(|| format!("loading the models from {models}"))?;
+    let estimator = Arc::new(Mutex::new(estimator));
+    let tracker = TrackerConfig {
+        parent: param("~tracker_parent", "openni_depth_frame".to_string()),
+        pattern: param("~hand_frame_pattern", "{side}_hand_{user}".to_string()),
+        max_users: param("~max_users", 15u8),
+        frames: param("~hand_frames", Vec::<String>::new()),
+        swap_sides: param("~swap_sides", false),
+        tolerance_s: param("~tolerance", 0.1),
+    };
+    let config = ProcessorConfig {
+        tracker,
+        head,
+        frame_suffix: param("~frame_suffix", "_orientation".to_string()),
+        smoothing: param("~smoothing", 0.0f64).clamp(0.0, 0.99),
+        ..Default::default()
+    };
+    let queue: usize = param("~queue_size", 1usize).max(1);
+
+    let tf = Arc::new(Mutex::new(TfBuffer::default()));
+    let tf_dynamic = {
+        let tf = Arc::clone(&tf);
+        rosrust::subscribe("/tf", 200, move |m: TFMessage| {
+            if let Ok(mut tf) = tf.lock() {
+                tf.insert_all(&m, false);
+            }
+        })
+        .map_err(ros_error)?
+    };
+    let tf_static = {
+        let tf = Arc::clone(&tf);
+        rosrust::subscribe("/tf_static", 200, move |m: TFMessage| {
+            if let Ok(mut tf) = tf.lock() {
+                tf.insert_all(&m, true);
+            }
+        })
+        .map_err(ros_error)?
+    };
+    let tf_pub = Arc::new(rosrust::publish::<TFMessage>("/tf", 100).map_err(ros_error)?);
+
+    let cameras: Vec<String> = param("~cameras", vec![String::new()]);
+    let mut keep = Vec::new();
+    for ns in &cameras {
+        let info = Arc::new(Mutex::new(None));
+        let camera = Arc::new(Camera {
+            name: if ns.is_empty() { "camera".into() } else { ns.clone() },
+            info: Arc::clone(&info),
+            processor: Mutex::new(FrameProcessor::new(config.clone())),
+            hands: rosrust::publish(&private(ns, "hands"), 10).map_err(ros_error)?,
+            markers: rosrust::publish(&private(ns, "markers"), 10).map_err(ros_error)?,
+            debug: rosrust::publish(&private(ns, "debug_image"), 2).map_err(ros_error)?,
+            frames: AtomicU64::new(0),
+            dropped: AtomicU64::new(0),
+        });
+        keep.push(rosrust::subscribe(&join(ns, "depth/camera_info"), 1, move |m: CameraInfo| {
+            if let Ok(mut i) = info.lock() {
+                *i = Some(m);
+            }
+        })
+        .map_err(ros_error)?);
+        let (estimator, tf, tf_pub, cam) = (Arc::clone(&estimator), Arc::clone(&tf), Arc::clone(&tf_pub), Arc::clone(&camera));
+        keep.push(rosrust::subscribe(&join(ns, "depth/image_raw"), queue, move |m: Image| handle_image(&cam, &estimator, &tf, &tf_pub, &m)).map_err(ros_error)?);
+        ros_info!("{}: depth from {}, head {} (of {:?}), models {models}", camera.name, join(ns, "depth/image_raw"), head.name(), heads.iter().map(|h| h.name()).collect::<Vec<_>>());
+    }
+    rosrust::spin();
+    drop((tf_dynamic, tf_static, keep));
+    Ok(())
+}
+
+fn main() {
+    if let Err(e) = run() {
+        eprintln!("hand_orientation_node: {e:#}");
+        std::process::exit(1);
+    }
+}

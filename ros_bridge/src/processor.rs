@@ -1,0 +1,408 @@
+//! One depth frame in, everything the node publishes out — shared by the live node and the
+//! offline replay, so a bag replayed gives what the node would have published.
+//!
+//! ```text
+//!  Image + CameraInfo ──check──► DepthImage, PinholeCamera
+//!  TfBuffer ──tracker frames at the image stamp──► HandGuess per hand (in the image frame)
+//!  Estimator::estimate (all hands batched) ──► [temporal filter] ──► HandOrientationArray,
+//!                                                                    tf frames, markers
+//! ```
+
+use std::collections::HashMap;
+use std::time::Instant;
+
+use estimator_core::model::Head;
+use estimator_core::pipeline::{Estimator, HandEstimate, HandGuess};
+use estimator_core::{DepthImage, PinholeCamera, Side};
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion};
+
+use crate::msg::geometry_msgs::{Point, Quaternion, TransformStamped};
+use crate::msg::hand_orientation_msgs::{HandOrientation, HandOrientationArray, HeadResult};
+use crate::msg::std_msgs::{ColorRGBA, Header};
+use crate::msg::visualization_msgs::{Marker, MarkerArray};
+use crate::tf::{frame_id, nanos, LookupError, Nanos, TfBuffer};
+use crate::{camera_from_info, depth_from_image};
+
+/// The openni_tracker conventions, and what to do with them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrackerConfig {
+    /// Parent of the tracker's hand frames (openni_tracker: `openni_depth_frame`).
+    pub parent: String,
+    /// Hand frame names with `{side}` (left / right) and `{user}` (1..=max_users).
+    pub pattern: String,
+    pub max_users: u8,
+    /// An explicit list of hand frames instead of the pattern (side from "left"/"right" in the name).
+    pub frames: Vec<String>,
+    /// Exchange left and right (for trackers that mirror the user).
+    pub swap_sides: bool,
+    /// How far (s) the newest tracker transform may be from the image stamp.
+    pub tolerance_s: f64,
+}
+
+impl Default for TrackerConfig {
+    fn default() -> Self {
+        Self {
+            parent: "openni_depth_frame".into(),
+            pattern: "{side}_hand_{user}".into(),
+            max_users: 15,
+            frames: Vec::new(),
+            swap_sides: false,
+            tolerance_s: 0.1,
+        }
+    }
+}
+
+/// One tracker hand frame.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct TrackerFrame {
+    pub name: String,
+    pub side: Side,
+    pub user: u8,
+}
+
+impl TrackerConfig {
+    /// Every frame the tracker may publish.
+    pub fn candidates(&self) -> Vec<TrackerFrame> {
+        let flip = |s: Side| if self.swap_sides { s.mirrored() } else { s };
+        if !self.frames.is_empty() {
+            return self
+                .frames
+                .iter()
+                .filter_map(|f| {
+                    let side = if f.contains("left") {
+                        Side::Left
+                    } else if f.contains("right") {
+                        Side::Right
+                    } else {
+                        return None;
+                    };
+                    let user = f.rsplit('_').next().and_then(|u| u.parse().ok()).unwrap_or(0);
+                    Some(TrackerFrame { name: frame_id(f).to_string(), side: flip(side), user })
+                })
+                .collect();
+        }
+        let mut out = Vec::new();
+        for user in 1..=self.max_users {
+            for side in [Side::Left, Side::Right] {
+                let name = self.pattern.replace("{side}", side.as_str()).replace("{user}", &user.to_string());
+                out.push(TrackerFrame { name, side: flip(side), user });
+            }
+        }
+        out
+    }
+}
+
+/// Everything that shapes the output besides the networks.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ProcessorConfig {
+    pub tracker: TrackerConfig,
+    /// The head whose rotation is published (must be loaded).
+    pub head: Head,
+    /// Appended to the tracker frame's name for the published frame.
+    pub frame_suffix: String,
+    /// Temporal filter on SO(3) and the centre: 0 = off; `s` in (0, 1) keeps `s` of the previous
+    /// estimate each frame (exponential smoothing by slerp).
+    pub smoothing: f64,
+    /// Marker lifetime (s): markers of a lost hand disappear after it.
+    pub marker_lifetime_s: f64,
+}
+
+impl Default for ProcessorConfig {
+    fn default() -> Self {
+        Self {
+            tracker: TrackerConfig::default(),
+            head: estimator_core::pipeline::DEFAULT_HEAD,
+            frame_suffix: "_orientation".into(),
+            smoothing: 0.0,
+            marker_lifetime_s: 0.25,
+        }
+    }
+}
+
+/// A frame that could not be used at all.
+#[derive(Debug, thiserror::Error)]
+pub enum FrameError {
+    #[error(transparent)]
+    Image(#[from] crate::Error),
+    #[error("no camera_info received yet")]
+    NoCameraInfo,
+    #[error("image is {image_w}×{image_h} but camera_info says {info_w}×{info_h}")]
+    SizeMismatch { image_w: u32, image_h: u32, info_w: u32, info_h: u32 },
+    #[error("the depth image has no valid pixel")]
+    NoValidDepth,
+    #[error("camera_info frame {info:?} differs from the image's {image:?}")]
+    FrameMismatch { info: String, image: String },
+}
+
+/// A hand of the tracker that got no estimate this frame, and why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Skipped {
+    pub frame: String,
+    pub reason: String,
+    /// Expected (a user who left: their frames are simply old) rather than a fault.
+    pub expected: bool,
+}
+
+/// What one frame produced.
+#[derive(Debug)]
+pub struct FrameOutput {
+    pub array: HandOrientationArray,
+    pub transforms: Vec<TransformStamped>,
+    pub markers: MarkerArray,
+    /// The estimates behind `array.hands`, in the same order (for the debug image).
+    pub estimates: Vec<HandEstimate>,
+    pub skipped: Vec<Skipped>,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Filtered {
+    stamp: Nanos,
+    rotation: UnitQuaternion<f64>,
+    center: Point3<f64>,
+}
+
+/// Frame processing state for one camera: the configuration and the temporal filter.
+#[derive(Debug)]
+pub struct FrameProcessor {
+    pub config: ProcessorConfig,
+    filtered: HashMap<String, Filtered>,
+}
+
+fn point(p: &Point3<f64>) -> Point {
+    Point { x: p.x, y: p.y, z: p.z }
+}
+
+fn quaternion(q: &UnitQuaternion<f64>) -> Quaternion {
+    Quaternion { x: q.i, y: q.j, z: q.k, w: q.w }
+}
+
+/// The confidence in [0, 1]: how much of the pose crop holds depth inside the hand's window
+/// (a hand fills about a quarter of it), times how well the heads agree (1 with one head).
+pub fn confidence(estimate: &HandEstimate) -> f64 {
+    let px = &estimate.pose_input.pixels;
+    let foreground = px.iter().filter(|v| **v < 1.0).count() as f64 / px.len().max(1) as f64;
+    let agreement = (-estimate.disagreement_rad / 45f64.to_radians()).exp();
+    (foreground / 0.25).min(1.0) * agreement
+}
+
+impl FrameProcessor {
+    pub fn new(config: ProcessorConfig) -> Self {
+        Self { config, filtered: HashMap::new() }
+    }
+
+    /// Whether every current tracker frame has a transform at or after `stamp` — openni_tracker
+    /// publishes a frame's hands after the frame, so the node waits (up to the tolerance) for
+    /// them and interpolates instead of extrapolating. Frames older than the tolerance belong to
+    /// users who are gone and are not waited for.
+    pub fn tracker_ready(&self, tf: &TfBuffer, stamp: Nanos) -> bool {
+        let t = &self.config.tracker;
+        let tolerance = (t.tolerance_s * 1e9) as Nanos;
+        t.candidates().iter().all(|f| match tf.latest(&f.name) {
+            Some((parent, newest)) => (!t.parent.is_empty() && parent != t.parent) || newest >= stamp || newest < stamp - tolerance,
+            None => true,
+        })
+    }
+
+    /// The tracker hands that have a transform into `image_frame` at `stamp`, as guesses.
+    pub fn guesses(&self, tf: &TfBuffer, image_frame: &str, stamp: Nanos) -> (Vec<(TrackerFrame, HandGuess)>, Vec<Skipped>) {
+        let t = &self.config.tracker;
+        let mut found = Vec::new();
+        let mut skipped = Vec::new();
+        for frame in t.candidates() {
+            let Some((parent, _)) = tf.latest(&frame.name) else { continue };
+            if !t.parent.is_empty() && parent != t.parent {
+                continue;
+            }
+            match tf.lookup(image_frame, &frame.name, stamp, t.tolerance_s) {
+                Ok(image_from_hand) => {
+                    let p = image_from_hand * Point3::origin();
+                    found.push((frame.clone(), HandGuess { side: frame.side, position_in_camera: p }));
+                }
+                Err(e) => {
+                    // a stale tracker frame of its own is a user who is no longer tracked
+                    let expected = matches!(&e, LookupError::Stale { child, .. } if *child == frame.name);
+                    skipped.push(Skipped { frame: frame.name.clone(), reason: e.to_string(), expected });
+                }
+            }
+        }
+        (found, skipped)
+    }
+
+    /// Checks and converts the image pair.
+    pub fn frame_inputs(
+        image: &crate::msg::sensor_msgs::Image,
+        info: Option<&crate::msg::sensor_msgs::CameraInfo>,
+    ) -> Result<(DepthImage, PinholeCamera), FrameError> {
+        let info = info.ok_or(FrameError::NoCameraInfo)?;
+        let camera = camera_from_info(info)?;
+        if camera.width != image.width || camera.height != image.height {
+            return Err(FrameError::SizeMismatch { image_w: image.width, image_h: image.height, info_w: info.width, info_h: info.height });
+        }
+        if !info.header.frame_id.is_empty() && !image.header.frame_id.is_empty() && frame_id(&info.header.frame_id) != frame_id(&image.header.frame_id) {
+            return Err(FrameError::FrameMismatch { info: info.header.frame_id.clone(), image: image.header.frame_id.clone() });
+        }
+        let depth = depth_from_image(image)?;
+        if depth.view().valid_count() == 0 {
+            return Err(FrameError::NoValidDepth);
+        }
+        Ok((depth, camera))
+    }
+
+    /// Estimates every tracked hand of one frame. `received` is when the image arrived (for
+    /// the latency field).
+    pub fn process(
+        &mut self,
+        estimator: &Estimator,
+        image: &crate::msg::sensor_msgs::Image,
+        info: Option<&crate::msg::sensor_msgs::CameraInfo>,
+        tf: &TfBuffer,
+        received: Instant,
+    ) -> Result<FrameOutput, FrameError> {
+        let (depth, camera) = Self::frame_inputs(image, info)?;
+        let image_frame = frame_id(&image.header.frame_id).to_string();
+        let stamp = nanos(&image.header.stamp);
+        let (found, mut skipped) = self.guesses(tf, &image_frame, stamp);
+        let guesses: Vec<HandGuess> = found.iter().map(|(_, g)| *g).collect();
+        let results = if guesses.is_empty() { Vec::new() } else { estimator.estimate(&depth.view(), &camera, &guesses) };
+
+        let header = Header { seq: 0, stamp: image.header.stamp, frame_id: image_frame.clone() };
+        let mut hands = Vec::new();
+        let mut estimates = Vec::new();
+        let mut transforms = Vec::new();
+        for ((frame, guess), result) in found.iter().zip(results) {
+            let estimate = match result {
+                Ok(e) => e,
+                Err(e) => {
+                    skipped.push(Skipped { frame: frame.name.clone(), reason: e.to_string(), expected: false });
+                    continue;
+                }
+            };
+            let Some(selected) = estimate.head(self.config.head) else {
+                skipped.push(Skipped { frame: frame.name.clone(), reason: format!("head {} is not loaded", self.config.head.name()), expected: false });
+                continue;
+            };
+            let raw_rotation = UnitQuaternion::from_rotation_matrix(&selected.camera_from_hand);
+            let (rotation, center) = self.filter(&frame.name, stamp, raw_rotation, estimate.center_in_camera);
+            let child = format!("{}{}", frame.name, self.config.frame_suffix);
+            transforms.push(TransformStamped {
+                header: header.clone(),
+                child_frame_id: child.clone(),
+                transform: crate::tf::transform_msg(&Isometry3::from_parts(Translation3::from(center.coords), rotation)),
+            });
+            let keypoints = estimate
+                .heads
+                .iter()
+                .find_map(|h| h.keypoints)
+                .map(|k| vec![point(&k.wrist), point(&k.index_root), point(&k.pinkie_root)])
+                .unwrap_or_default();
+            hands.push(HandOrientation {
+                side: frame.side.as_str().into(),
+                user_id: frame.user,
+                tracker_frame: frame.name.clone(),
+                frame: child,
+                tracker_position: point(&guess.position_in_camera),
+                center: point(&center),
+                center_u: estimate.center_px.x,
+                center_v: estimate.center_px.y,
+                orientation: quaternion(&rotation),
+                head: self.config.head.name().into(),
+                keypoints,
+                heads: estimate
+                    .heads
+                    .iter()
+                    .map(|h| HeadResult { head: h.head.name().into(), orientation: quaternion(&UnitQuaternion::from_rotation_matrix(&h.camera_from_hand)) })
+                    .collect(),
+                disagreement_deg: estimate.disagreement_rad.to_degrees(),
+                confidence: confidence(&estimate),
+            });
+            estimates.push(estimate);
+        }
+        let markers = self.markers(&header, &hands);
+        let array = HandOrientationArray { header, hands, latency_ms: received.elapsed().as_secs_f64() * 1e3 };
+        Ok(FrameOutput { array, transforms, markers, estimates, skipped })
+    }
+
+    /// Exponential smoothing on SO(3) (slerp) and of the centre, per tracker frame; restarts
+    /// after a gap of more than half a second.
+    fn filter(&mut self, key: &str, stamp: Nanos, rotation: UnitQuaternion<f64>, center: Point3<f64>) -> (UnitQuaternion<f64>, Point3<f64>) {
+        let s = self.config.smoothing;
+        if s <= 0.0 {
+            return (rotation, center);
+        }
+        let next = match self.filtered.get(key) {
+            Some(prev) if (stamp - prev.stamp).abs() < 500_000_000 => Filtered {
+                stamp,
+                rotation: prev.rotation.try_slerp(&rotation, 1.0 - s, 1e-9).unwrap_or(rotation),
+                center: Point3::from(prev.center.coords * s + center.coords * (1.0 - s)),
+            },
+            _ => Filtered { stamp, rotation, center },
+        };
+        self.filtered.insert(key.to_string(), next);
+        (next.rotation, next.center)
+    }
+
+    /// Axes arrows (x red, y green, z blue, 10 cm) per hand and the keypoints as spheres.
+    fn markers(&self, header: &Header, hands: &[HandOrientation]) -> MarkerArray {
+        let colours = [(1.0, 0.15, 0.15), (0.15, 0.9, 0.15), (0.25, 0.35, 1.0)];
+        let lifetime = rosrust::Duration::from_nanos((self.config.marker_lifetime_s * 1e9) as i64);
+        let mut markers = Vec::new();
+        for h in hands {
+            let q = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(h.orientation.w, h.orientation.x, h.orientation.y, h.orientation.z));
+            let c = Point3::new(h.center.x, h.center.y, h.center.z);
+            let id_base = i32::from(h.user_id) * 20 + if h.side == "left" { 0 } else { 10 };
+            for (k, (r, g, b)) in colours.iter().enumerate() {
+                let axis = q * nalgebra::Vector3::ith(k, 1.0);
+                markers.push(Marker {
+                    header: header.clone(),
+                    ns: "hand_axes".into(),
+                    id: id_base + k as i32,
+                    type_: i32::from(Marker::ARROW),
+                    action: i32::from(Marker::ADD),
+                    points: vec![point(&c), point(&(c + axis * 0.1))],
+                    scale: crate::msg::geometry_msgs::Vector3 { x: 0.01, y: 0.02, z: 0.0 },
+                    color: ColorRGBA { r: *r, g: *g, b: *b, a: 1.0 },
+                    lifetime,
+                    pose: identity_pose(),
+                    ..Default::default()
+                });
+            }
+            if !h.keypoints.is_empty() {
+                markers.push(Marker {
+                    header: header.clone(),
+                    ns: "hand_keypoints".into(),
+                    id: id_base,
+                    type_: i32::from(Marker::SPHERE_LIST),
+                    action: i32::from(Marker::ADD),
+                    points: h.keypoints.clone(),
+                    scale: crate::msg::geometry_msgs::Vector3 { x: 0.015, y: 0.015, z: 0.015 },
+                    color: ColorRGBA { r: 1.0, g: 1.0, b: 1.0, a: 1.0 },
+                    lifetime,
+                    pose: identity_pose(),
+                    ..Default::default()
+                });
+            }
+        }
+        MarkerArray { markers }
+    }
+}
+
+fn identity_pose() -> crate::msg::geometry_msgs::Pose {
+    crate::msg::geometry_msgs::Pose { position: Point::default(), orientation: Quaternion { x: 0.0, y: 0.0, z: 0.0, w: 1.0 } }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn candidates_follow_openni_tracker_names_and_explicit_lists() {
+        let c = TrackerConfig::default().candidates();
+        assert_eq!(c.len(), 30);
+        assert_eq!(c[0], TrackerFrame { name: "left_hand_1".into(), side: Side::Left, user: 1 });
+        assert_eq!(c[3], TrackerFrame { name: "right_hand_2".into(), side: Side::Right, user: 2 });
+        let swapped = TrackerConfig { swap_sides: true, ..Default::default() }.candidates();
+        assert_eq!(swapped[0].side, Side::Right);
+        let listed = TrackerConfig { frames: vec!["/mocap_left_hand_7".into(), "nonsense".into()], ..Default::default() }.candidates();
+        assert_eq!(listed, vec![TrackerFrame { name: "mocap_left_hand_7".into(), side: Side::Left, user: 7 }]);
+    }
+}

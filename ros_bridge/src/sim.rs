@@ -1,0 +1,192 @@
+//! What a Kinect + openni driver + openni_tracker would publish for a simulated world: the
+//! messages of one frame, shared by the simulator node and the bag writer.
+//!
+//! ```text
+//!  camera_link ─(0, −0.02, 0)─► camera_depth_frame ─(rpy −π/2, 0, −π/2)─► camera_depth_optical_frame
+//!                                  └─identity─► openni_depth_frame ─► left_hand_1, right_hand_1, …
+//! ```
+//! The static values are rgbd_launch's (`kinect_frames.launch`). openni_tracker publishes its
+//! joints under `openni_depth_frame` (x forward, y left, z up) with a constant rotation
+//! (`setEulerZYX(π/2, 0, π/2)` applied to NiTE's identity hand orientation: hand z forward, y up)
+//! and `now()` stamps.
+
+use estimator_core::synth::{HandModel, SimHand, SimWorld};
+use estimator_core::PinholeCamera;
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion};
+
+use crate::msg::geometry_msgs::{Point, Quaternion, TransformStamped};
+use crate::msg::hand_orientation_msgs::{HandOrientation, HandOrientationArray};
+use crate::msg::sensor_msgs::{CameraInfo, Image, RegionOfInterest};
+use crate::msg::std_msgs::Header;
+use crate::msg::tf2_msgs::TFMessage;
+use crate::tf::{ros_time, transform_msg, Nanos};
+
+pub const CAMERA_LINK: &str = "camera_link";
+pub const DEPTH_FRAME: &str = "camera_depth_frame";
+pub const OPTICAL_FRAME: &str = "camera_depth_optical_frame";
+pub const TRACKER_FRAME: &str = "openni_depth_frame";
+
+/// Topics, as the openni driver and our simulator name them (relative to the namespace).
+pub const IMAGE_TOPIC: &str = "camera/depth/image_raw";
+pub const INFO_TOPIC: &str = "camera/depth/camera_info";
+pub const TRUTH_TOPIC: &str = "hand_orientation_sim/ground_truth";
+
+/// `camera_depth_frame` from `camera_depth_optical_frame`.
+pub fn depth_from_optical() -> UnitQuaternion<f64> {
+    // static_transform_publisher yaw −π/2, pitch 0, roll −π/2
+    UnitQuaternion::from_euler_angles(-std::f64::consts::FRAC_PI_2, 0.0, -std::f64::consts::FRAC_PI_2)
+}
+
+/// The constant rotation openni_tracker gives every hand frame.
+pub fn tracker_hand_rotation() -> UnitQuaternion<f64> {
+    UnitQuaternion::from_euler_angles(std::f64::consts::FRAC_PI_2, 0.0, std::f64::consts::FRAC_PI_2)
+}
+
+fn stamped(parent: &str, child: &str, stamp: Nanos, iso: &Isometry3<f64>) -> TransformStamped {
+    TransformStamped { header: Header { seq: 0, stamp: ros_time(stamp), frame_id: parent.into() }, child_frame_id: child.into(), transform: transform_msg(iso) }
+}
+
+/// The static camera and tracker frames (for `/tf_static`).
+pub fn static_transforms(stamp: Nanos) -> TFMessage {
+    TFMessage {
+        transforms: vec![
+            stamped(CAMERA_LINK, DEPTH_FRAME, stamp, &Isometry3::from_parts(Translation3::new(0.0, -0.02, 0.0), UnitQuaternion::identity())),
+            stamped(DEPTH_FRAME, OPTICAL_FRAME, stamp, &Isometry3::from_parts(Translation3::identity(), depth_from_optical())),
+            stamped(DEPTH_FRAME, TRACKER_FRAME, stamp, &Isometry3::identity()),
+        ],
+    }
+}
+
+/// `sensor_msgs/CameraInfo` of a distortion-free pinhole camera.
+pub fn camera_info(camera: &PinholeCamera, header: Header) -> CameraInfo {
+    CameraInfo {
+        header,
+        height: camera.height,
+        width: camera.width,
+        distortion_model: "plumb_bob".into(),
+        D: vec![0.0; 5],
+        K: [camera.fx, 0.0, camera.cx, 0.0, camera.fy, camera.cy, 0.0, 0.0, 1.0],
+        R: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+        P: [camera.fx, 0.0, camera.cx, 0.0, 0.0, camera.fy, camera.cy, 0.0, 0.0, 0.0, 1.0, 0.0],
+        binning_x: 0,
+        binning_y: 0,
+        roi: RegionOfInterest::default(),
+    }
+}
+
+/// A 16UC1 image (millimetres, 0 = no reading), little-endian.
+pub fn depth_image_16uc1(millimetres: &[u16], width: u32, height: u32, header: Header) -> Image {
+    Image {
+        header,
+        height,
+        width,
+        encoding: "16UC1".into(),
+        is_bigendian: 0,
+        step: width * 2,
+        data: millimetres.iter().flat_map(|v| v.to_le_bytes()).collect(),
+    }
+}
+
+fn point(p: &Point3<f64>) -> Point {
+    Point { x: p.x, y: p.y, z: p.z }
+}
+
+/// One simulated frame, as ROS messages.
+#[derive(Debug)]
+pub struct SimFrame {
+    pub image: Image,
+    pub info: CameraInfo,
+    /// The tracker's hand frames (and, if asked for, `<frame>_truth` frames).
+    pub tracker: TFMessage,
+    pub truth: HandOrientationArray,
+    pub hands: Vec<SimHand>,
+}
+
+/// How the simulator stamps what it publishes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimTiming {
+    /// Image stamp (capture time).
+    pub image_stamp: Nanos,
+    /// Tracker tf stamp: openni_tracker stamps `now()` when it publishes, after the capture.
+    pub tracker_stamp: Nanos,
+}
+
+/// The tracker's frame name of a simulated hand.
+pub fn tracker_frame_name(hand: &SimHand) -> String {
+    format!("{}_hand_{}", hand.label.side.as_str(), hand.user)
+}
+
+/// Renders `world` at `t` and wraps it as the driver and the tracker would.
+pub fn sim_frame(world: &SimWorld, model: &HandModel, t: f64, frame: u64, timing: SimTiming, truth_frames: bool) -> SimFrame {
+    let camera = world.config.camera;
+    let (depth, hands) = world.frame(t, frame, model);
+    let header = Header { seq: frame as u32, stamp: ros_time(timing.image_stamp), frame_id: OPTICAL_FRAME.into() };
+    let image = depth_image_16uc1(&depth.to_millimetres(), camera.width, camera.height, header.clone());
+    let info = camera_info(&camera, header.clone());
+    let depth_from_optical = depth_from_optical();
+    let mut transforms = Vec::new();
+    let mut truth = Vec::new();
+    for h in &hands {
+        let name = tracker_frame_name(h);
+        // openni_depth_frame coincides with camera_depth_frame (x forward, y left, z up)
+        let p = depth_from_optical * h.label.tracker_guess;
+        transforms.push(stamped(TRACKER_FRAME, &name, timing.tracker_stamp, &Isometry3::from_parts(Translation3::from(p.coords), tracker_hand_rotation())));
+        let q = UnitQuaternion::from_rotation_matrix(&h.label.camera_from_hand);
+        if truth_frames {
+            transforms.push(stamped(OPTICAL_FRAME, &format!("{name}_truth"), timing.image_stamp, &Isometry3::from_parts(Translation3::from(h.label.center.coords), q)));
+        }
+        let k = &h.label.keypoints;
+        let px = camera.project(&h.label.center).unwrap_or_else(|_| nalgebra::Point2::new(f64::NAN, f64::NAN));
+        truth.push(HandOrientation {
+            side: h.label.side.as_str().into(),
+            user_id: h.user,
+            tracker_frame: name.clone(),
+            frame: format!("{name}_orientation"),
+            tracker_position: point(&h.label.tracker_guess),
+            center: point(&h.label.center),
+            center_u: px.x,
+            center_v: px.y,
+            orientation: Quaternion { x: q.i, y: q.j, z: q.k, w: q.w },
+            head: "truth".into(),
+            keypoints: vec![point(&k.wrist), point(&k.index_root), point(&k.pinkie_root)],
+            heads: Vec::new(),
+            disagreement_deg: 0.0,
+            confidence: 1.0,
+        });
+    }
+    let truth = HandOrientationArray { header, hands: truth, latency_ms: 0.0 };
+    SimFrame { image, info, tracker: TFMessage { transforms }, truth, hands }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::tf::TfBuffer;
+    use estimator_core::synth::SimConfig;
+    use nalgebra::Vector3;
+
+    #[test]
+    fn the_tracker_frames_come_back_to_the_guess_in_the_optical_frame() {
+        let model = HandModel::embedded().unwrap();
+        let world = SimWorld::new(1, SimConfig::default());
+        let timing = SimTiming { image_stamp: 10_000_000_000, tracker_stamp: 10_020_000_000 };
+        let f = sim_frame(&world, &model, 0.5, 15, timing, true);
+        let mut tf = TfBuffer::default();
+        tf.insert_all(&static_transforms(0), true);
+        tf.insert_all(&f.tracker, false);
+        for h in &f.hands {
+            let name = tracker_frame_name(h);
+            let optical_from_hand = tf.lookup(OPTICAL_FRAME, &name, timing.image_stamp, 0.05).unwrap();
+            let p = optical_from_hand * Point3::origin();
+            assert!((p - h.label.tracker_guess).norm() < 1e-9);
+            // openni_tracker's constant hand axes are NiTE's: z forward, y up (x to the left)
+            let z_in_optical = optical_from_hand.rotation * Vector3::z();
+            let y_in_optical = optical_from_hand.rotation * Vector3::y();
+            assert!((z_in_optical - Vector3::z()).norm() < 1e-9, "{z_in_optical}");
+            assert!((y_in_optical + Vector3::y()).norm() < 1e-9, "{y_in_optical}");
+        }
+        assert_eq!(f.image.data.len(), 640 * 480 * 2);
+        assert_eq!(f.truth.hands.len(), 4);
+        assert_eq!(crate::camera_from_info(&f.info).unwrap(), world.config.camera);
+    }
+}

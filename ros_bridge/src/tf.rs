@@ -1,0 +1,300 @@
+//! A small tf buffer: what the node and the replay need of tf2, nothing more.
+//!
+//! It stores, per child frame, its parent and a time-ordered history of transforms (static ones
+//! without time), and answers `lookup(target, source, t)` along the tree through the frames'
+//! common ancestor. Each dynamic link is interpolated (translation linearly, rotation by slerp)
+//! when `t` lies between two samples; otherwise the nearest sample is used if it is within the
+//! tolerance — openni_tracker stamps its frames with `now()` rather than with the image's time,
+//! so the newest tracker transform is usually a few tens of milliseconds away from the image.
+
+use std::collections::HashMap;
+
+use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
+
+use crate::msg::geometry_msgs::TransformStamped;
+
+/// Nanoseconds since the epoch (ROS time).
+pub type Nanos = i64;
+
+/// rosrust time → nanoseconds.
+pub fn nanos(t: &rosrust::Time) -> Nanos {
+    i64::from(t.sec) * 1_000_000_000 + i64::from(t.nsec)
+}
+
+/// Nanoseconds → rosrust time.
+pub fn ros_time(ns: Nanos) -> rosrust::Time {
+    let ns = ns.max(0);
+    rosrust::Time { sec: (ns / 1_000_000_000) as u32, nsec: (ns % 1_000_000_000) as u32 }
+}
+
+/// tf frame ids without the leading `/` of old publishers.
+pub fn frame_id(s: &str) -> &str {
+    s.trim_start_matches('/')
+}
+
+/// Why a lookup failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LookupError {
+    #[error("frame {0:?} is unknown to tf")]
+    Unknown(String),
+    #[error("frames {target:?} and {from:?} are not connected in the tf tree")]
+    NotConnected { target: String, from: String },
+    #[error("transform {parent:?} → {child:?} is stale: the nearest is {age_s:.3} s from the requested time (tolerance {tolerance_s:.3} s)")]
+    Stale { parent: String, child: String, age_s: f64, tolerance_s: f64 },
+}
+
+#[derive(Debug, Clone)]
+struct Link {
+    parent: String,
+    /// (stamp, parent_from_child), sorted by stamp; one entry with stamp 0 for static links.
+    history: Vec<(Nanos, Isometry3<f64>)>,
+    is_static: bool,
+}
+
+/// Transforms by child frame.
+#[derive(Debug, Clone)]
+pub struct TfBuffer {
+    links: HashMap<String, Link>,
+    cache_ns: Nanos,
+}
+
+impl Default for TfBuffer {
+    fn default() -> Self {
+        Self::new(10.0)
+    }
+}
+
+/// `geometry_msgs/Transform` → isometry (a zero quaternion becomes the identity).
+pub fn isometry(t: &crate::msg::geometry_msgs::Transform) -> Isometry3<f64> {
+    let q = Quaternion::new(t.rotation.w, t.rotation.x, t.rotation.y, t.rotation.z);
+    let rotation = if q.norm() > 1e-9 { UnitQuaternion::from_quaternion(q) } else { UnitQuaternion::identity() };
+    Isometry3::from_parts(Translation3::new(t.translation.x, t.translation.y, t.translation.z), rotation)
+}
+
+/// Isometry → `geometry_msgs/Transform`.
+pub fn transform_msg(iso: &Isometry3<f64>) -> crate::msg::geometry_msgs::Transform {
+    use crate::msg::geometry_msgs::{Quaternion as Q, Vector3};
+    let t = iso.translation.vector;
+    let q = iso.rotation.quaternion();
+    crate::msg::geometry_msgs::Transform {
+        translation: Vector3 { x: t.x, y: t.y, z: t.z },
+        rotation: Q { x: q.i, y: q.j, z: q.k, w: q.w },
+    }
+}
+
+fn interpolate(a: &Isometry3<f64>, b: &Isometry3<f64>, s: f64) -> Isometry3<f64> {
+    let t = a.translation.vector.lerp(&b.translation.vector, s);
+    let r = a.rotation.try_slerp(&b.rotation, s, 1e-9).unwrap_or(a.rotation);
+    Isometry3::from_parts(Translation3::from(t), r)
+}
+
+impl TfBuffer {
+    /// A buffer keeping `cache_s` seconds of history per dynamic link.
+    pub fn new(cache_s: f64) -> Self {
+        Self { links: HashMap::new(), cache_ns: (cache_s * 1e9) as Nanos }
+    }
+
+    /// Adds one transform (from `/tf` if `is_static` is false, `/tf_static` otherwise).
+    pub fn insert(&mut self, t: &TransformStamped, is_static: bool) {
+        let child = frame_id(&t.child_frame_id).to_string();
+        let parent = frame_id(&t.header.frame_id).to_string();
+        if child.is_empty() || parent.is_empty() || child == parent {
+            return;
+        }
+        let iso = isometry(&t.transform);
+        let stamp = nanos(&t.header.stamp);
+        let link = self.links.entry(child).or_insert_with(|| Link { parent: parent.clone(), history: Vec::new(), is_static });
+        if link.parent != parent || link.is_static != is_static {
+            // re-parented (or static ↔ dynamic): the old history no longer applies
+            *link = Link { parent, history: Vec::new(), is_static };
+        }
+        if is_static {
+            link.history = vec![(0, iso)];
+            return;
+        }
+        let at = link.history.partition_point(|(s, _)| *s <= stamp);
+        if at > 0 && link.history[at - 1].0 == stamp {
+            link.history[at - 1].1 = iso;
+        } else {
+            link.history.insert(at, (stamp, iso));
+        }
+        let newest = link.history.last().map_or(stamp, |(s, _)| *s);
+        let keep_from = link.history.partition_point(|(s, _)| *s < newest - self.cache_ns);
+        // keep at least two samples so a slow publisher can still be interpolated
+        link.history.drain(..keep_from.min(link.history.len().saturating_sub(2)));
+    }
+
+    /// Every transform of a `tf2_msgs/TFMessage`.
+    pub fn insert_all(&mut self, msg: &crate::msg::tf2_msgs::TFMessage, is_static: bool) {
+        for t in &msg.transforms {
+            self.insert(t, is_static);
+        }
+    }
+
+    /// Whether tf has heard of `frame` (as a child or a parent).
+    pub fn knows(&self, frame: &str) -> bool {
+        self.links.contains_key(frame) || self.links.values().any(|l| l.parent == frame)
+    }
+
+    /// The parent of `frame` and the stamp of its newest transform (0 for static links).
+    pub fn latest(&self, frame: &str) -> Option<(&str, Nanos)> {
+        let link = self.links.get(frame)?;
+        Some((link.parent.as_str(), link.history.last()?.0))
+    }
+
+    /// Child frames (sorted) whose parent is `parent`.
+    pub fn children_of(&self, parent: &str) -> Vec<&str> {
+        let mut v: Vec<&str> = self.links.iter().filter(|(_, l)| l.parent == parent).map(|(c, _)| c.as_str()).collect();
+        v.sort_unstable();
+        v
+    }
+
+    fn link_at(&self, child: &str, link: &Link, time: Nanos, tolerance_ns: Nanos) -> Result<Isometry3<f64>, LookupError> {
+        let h = &link.history;
+        if link.is_static {
+            return Ok(h[0].1);
+        }
+        let at = h.partition_point(|(s, _)| *s <= time);
+        if at > 0 && at < h.len() {
+            let (t0, a) = &h[at - 1];
+            let (t1, b) = &h[at];
+            let s = (time - t0) as f64 / (t1 - t0).max(1) as f64;
+            return Ok(interpolate(a, b, s));
+        }
+        // outside the history: the nearest end, if close enough
+        let (stamp, iso) = if at == 0 { &h[0] } else { &h[h.len() - 1] };
+        let age = (time - stamp).abs();
+        if age <= tolerance_ns {
+            Ok(*iso)
+        } else {
+            Err(LookupError::Stale {
+                parent: link.parent.clone(),
+                child: child.to_string(),
+                age_s: age as f64 * 1e-9,
+                tolerance_s: tolerance_ns as f64 * 1e-9,
+            })
+        }
+    }
+
+    /// Frames from `frame` up to its root, with each link's `parent_from_child` at `time`.
+    fn chain(&self, frame: &str, time: Nanos, tolerance_ns: Nanos) -> Result<Vec<(String, Isometry3<f64>)>, LookupError> {
+        let mut out = vec![(frame.to_string(), Isometry3::identity())];
+        let mut current = frame.to_string();
+        // the root has no link; a cycle (a broken publisher) is cut after 64 links
+        while let Some(link) = self.links.get(&current) {
+            let parent_from_child = self.link_at(&current, link, time, tolerance_ns)?;
+            current = link.parent.clone();
+            out.push((current.clone(), parent_from_child));
+            if out.len() > 64 {
+                break;
+            }
+        }
+        Ok(out)
+    }
+
+    /// `target_from_source` at `time`: links without a sample within `tolerance_s` of `time`
+    /// (and not bracketing it) are stale.
+    pub fn lookup(&self, target: &str, source: &str, time: Nanos, tolerance_s: f64) -> Result<Isometry3<f64>, LookupError> {
+        let (target, source) = (frame_id(target), frame_id(source));
+        if target == source {
+            return Ok(Isometry3::identity());
+        }
+        for f in [target, source] {
+            if !self.knows(f) {
+                return Err(LookupError::Unknown(f.to_string()));
+            }
+        }
+        let tolerance_ns = (tolerance_s * 1e9) as Nanos;
+        let up_source = self.chain(source, time, tolerance_ns)?;
+        let up_target = self.chain(target, time, tolerance_ns)?;
+        // root_from_x for every frame of each chain
+        let accumulate = |chain: &[(String, Isometry3<f64>)]| {
+            let mut from_frame: Vec<(String, Isometry3<f64>)> = Vec::with_capacity(chain.len());
+            // x_from_source, going up: ancestor_k_from_source
+            let mut acc = Isometry3::identity();
+            for (name, parent_from_child) in chain {
+                acc = parent_from_child * acc;
+                from_frame.push((name.clone(), acc));
+            }
+            from_frame
+        };
+        let s = accumulate(&up_source);
+        let t = accumulate(&up_target);
+        for (name, ancestor_from_source) in &s {
+            if let Some((_, ancestor_from_target)) = t.iter().find(|(n, _)| n == name) {
+                return Ok(ancestor_from_target.inverse() * ancestor_from_source);
+            }
+        }
+        Err(LookupError::NotConnected { target: target.to_string(), from: source.to_string() })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::msg::geometry_msgs::{Quaternion as Q, Transform, Vector3};
+    use crate::msg::std_msgs::Header;
+    use approx::assert_relative_eq;
+    use nalgebra::{Point3, Vector3 as V};
+
+    fn stamped(parent: &str, child: &str, t_ns: Nanos, xyz: [f64; 3], yaw: f64) -> TransformStamped {
+        let q = UnitQuaternion::from_axis_angle(&V::z_axis(), yaw);
+        TransformStamped {
+            header: Header { seq: 0, stamp: ros_time(t_ns), frame_id: parent.into() },
+            child_frame_id: child.into(),
+            transform: Transform {
+                translation: Vector3 { x: xyz[0], y: xyz[1], z: xyz[2] },
+                rotation: Q { x: q.i, y: q.j, z: q.k, w: q.w },
+            },
+        }
+    }
+
+    const S: Nanos = 1_000_000_000;
+
+    #[test]
+    fn chains_through_a_common_ancestor_and_inverts() {
+        let mut tf = TfBuffer::default();
+        tf.insert(&stamped("base", "cam", 0, [1.0, 0.0, 0.0], std::f64::consts::FRAC_PI_2), true);
+        tf.insert(&stamped("/base", "/hand", 10 * S, [1.0, 1.0, 0.0], 0.0), false);
+        let cam_from_hand = tf.lookup("cam", "hand", 10 * S, 0.1).unwrap();
+        // hand sits at base (1, 1, 0); cam at base (1, 0, 0) turned 90° about z: hand is at cam +x
+        assert_relative_eq!(cam_from_hand * Point3::origin(), Point3::new(1.0, 0.0, 0.0), epsilon = 1e-12);
+        let hand_from_cam = tf.lookup("hand", "cam", 10 * S, 0.1).unwrap();
+        assert_relative_eq!((hand_from_cam * cam_from_hand).translation.vector.norm(), 0.0, epsilon = 1e-12);
+        assert_eq!(tf.children_of("base"), vec!["cam", "hand"]);
+    }
+
+    #[test]
+    fn interpolates_between_samples_and_uses_the_nearest_within_tolerance() {
+        let mut tf = TfBuffer::default();
+        tf.insert(&stamped("w", "h", 10 * S, [0.0, 0.0, 0.0], 0.0), false);
+        tf.insert(&stamped("w", "h", 11 * S, [1.0, 0.0, 0.0], 1.0), false);
+        let mid = tf.lookup("w", "h", 10 * S + S / 4, 0.0).unwrap();
+        assert_relative_eq!(mid.translation.vector.x, 0.25, epsilon = 1e-9);
+        assert_relative_eq!(mid.rotation.angle(), 0.25, epsilon = 1e-9);
+        // 50 ms after the newest: fine with 0.1 s of tolerance, stale with 0.01 s
+        let late = 11 * S + S / 20;
+        assert_relative_eq!(tf.lookup("w", "h", late, 0.1).unwrap().translation.vector.x, 1.0);
+        assert!(matches!(tf.lookup("w", "h", late, 0.01), Err(LookupError::Stale { .. })));
+    }
+
+    #[test]
+    fn unknown_and_disconnected_frames_are_errors() {
+        let mut tf = TfBuffer::default();
+        tf.insert(&stamped("a", "b", 0, [0.0; 3], 0.0), true);
+        tf.insert(&stamped("c", "d", 0, [0.0; 3], 0.0), true);
+        assert_eq!(tf.lookup("a", "x", 0, 1.0), Err(LookupError::Unknown("x".into())));
+        assert!(matches!(tf.lookup("b", "d", 0, 1.0), Err(LookupError::NotConnected { .. })));
+    }
+
+    #[test]
+    fn old_history_is_dropped_but_two_samples_stay() {
+        let mut tf = TfBuffer::new(1.0);
+        for k in 0..100 {
+            tf.insert(&stamped("w", "h", k * S / 10, [k as f64, 0.0, 0.0], 0.0), false);
+        }
+        assert!(tf.lookup("w", "h", 2 * S, 0.0).is_err());
+        assert!(tf.lookup("w", "h", 9 * S, 0.0).is_ok());
+        assert_eq!(tf.latest("h"), Some(("w", 99 * S / 10)));
+    }
+}
