@@ -23,7 +23,7 @@ packages=(
     # ROS 1 from Debian: master, client libraries, bags, tf, messages, tools, viewer
     ros-core-dev python3-rospy python3-rosbag python3-roslz4 python3-tf2-ros ros-tf2-msgs
     ros-sensor-msgs ros-geometry-msgs ros-visualization-msgs ros-std-msgs rosbash
-    python3-genpy python3-genmsg catkin rviz
+    python3-genpy python3-genmsg python3-sensor-msgs python3-visualization-msgs catkin rviz
     # Python side: venv, numpy, torch (for the Python reference benchmark), headless X
     python3-venv python3-numpy python3-torch xvfb
     # the font report plots are labelled with

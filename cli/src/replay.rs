@@ -147,6 +147,9 @@ pub fn run(args: &Args) -> Result<()> {
     let mut per_frame = Vec::new();
     let mut previous: HashMap<String, Rotation3<f64>> = HashMap::new();
     let mut jitter_deg = Vec::new();
+    // the truth's own frame-to-frame rotation: what the estimates' jitter is to be compared with
+    let mut truth_previous: HashMap<String, Rotation3<f64>> = HashMap::new();
+    let mut truth_motion_deg = Vec::new();
     let mut skipped_reasons: HashMap<String, usize> = HashMap::new();
     let started = Instant::now();
     // The live node waits up to the tolerance for the tracker's answer to a frame (published
@@ -225,6 +228,12 @@ pub fn run(args: &Args) -> Result<()> {
                     frame_json.push(entry);
                 }
                 if let Some(t) = truth_frame {
+                    for th in &t.hands {
+                        let r = rotation(&th.orientation);
+                        if let Some(prev) = truth_previous.insert(th.tracker_frame.clone(), r) {
+                            truth_motion_deg.push(geodesic_angle_rad(&prev, &r).to_degrees());
+                        }
+                    }
                     let camera = info.as_ref().and_then(|i| ros_bridge::camera_from_info(i).ok());
                     for th in &t.hands {
                         let in_view = camera.is_some_and(|c| c.contains(&Point2::new(th.center_u, th.center_v)));
@@ -270,6 +279,7 @@ pub fn run(args: &Args) -> Result<()> {
         "tracker_center_mean_px": mean(&acc.tracker_px),
         "confidence_error_spearman": spearman(&acc.confidence_and_error),
         "frame_to_frame_rotation_deg": mean(&jitter_deg),
+        "truth_frame_to_frame_rotation_deg": mean(&truth_motion_deg),
         "latency_ms_mean": mean(&latencies),
         "skipped": skipped_reasons,
         "wall_s": wall_s,

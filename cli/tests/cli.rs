@@ -109,3 +109,86 @@ fn the_committed_models_stay_under_their_thresholds() {
     std::fs::remove_file(&json).ok();
     assert!(failures.is_empty(), "regressions: {failures:#?}");
 }
+
+fn repo() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn replay_json(bag: &std::path::Path, extra: &[&str]) -> serde_json::Value {
+    let json = std::env::temp_dir().join(format!("replay_{}_{}.json", std::process::id(), bag.file_stem().unwrap().to_string_lossy()));
+    let run = cli().arg("replay").arg(bag).args(["--quiet", "--json"]).arg(&json).args(extra).output().unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap()
+}
+
+#[test]
+fn replay_reports_accuracy_on_the_demo_bag_and_writes_a_bag_that_rosbag_reads() {
+    let out_bag = std::env::temp_dir().join(format!("replay_out_{}.bag", std::process::id()));
+    let r = replay_json(&repo().join("bags/demo.bag"), &["--out-bag", out_bag.to_str().unwrap()]);
+    assert_eq!(r["frames"], 60);
+    assert_eq!(r["dropped_frames"], 0);
+    assert!(r["hands"].as_u64().unwrap() >= 200, "{r}");
+    assert_eq!(r["hands"], r["matched_hands"]);
+    // stage 1 must improve on the tracker's guess; random rotations would be ≈ 90° off
+    assert!(r["center_mean_px"].as_f64().unwrap() < r["tracker_center_mean_px"].as_f64().unwrap(), "{r}");
+    assert!(r["orientation_mean_deg"].as_f64().unwrap() < 60.0, "{r}");
+    assert_eq!(r["per_frame"].as_array().unwrap().len(), 60);
+    let info = Command::new("rosbag").arg("info").arg(&out_bag).output().unwrap();
+    let text = String::from_utf8_lossy(&info.stdout);
+    assert!(info.status.success() && text.contains("/hand_orientation/hands") && text.contains("visualization_msgs/MarkerArray"), "{text}");
+    std::fs::remove_file(&out_bag).unwrap();
+}
+
+#[test]
+fn sim_bag_is_a_pure_function_of_its_seed() {
+    let dir = std::env::temp_dir().join(format!("simbag_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let make = |name: &str, seed: &str| {
+        let path = dir.join(name);
+        let run = cli().args(["sim-bag", "--seconds", "0.4", "--rate", "5", "--people", "1", "--seed", seed, "--out"]).arg(&path).output().unwrap();
+        assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+        std::fs::read(path).unwrap()
+    };
+    let (a, b, c) = (make("a.bag", "3"), make("b.bag", "3"), make("c.bag", "4"));
+    assert_eq!(a, b);
+    assert_ne!(a, c);
+    let info = Command::new("rosbag").arg("info").arg(dir.join("a.bag")).output().unwrap();
+    let text = String::from_utf8_lossy(&info.stdout);
+    assert!(text.contains("/camera/depth/image_raw") && text.contains("2 msgs"), "{text}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn replay_of_a_truncated_or_foreign_file_fails_naming_it() {
+    let dir = std::env::temp_dir().join(format!("badbag_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bytes = std::fs::read(repo().join("bags/demo.bag")).unwrap();
+    let cut = dir.join("cut.bag");
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+    let text = dir.join("text.bag");
+    std::fs::write(&text, "hello").unwrap();
+    for bag in [&cut, &text, &dir.join("missing.bag")] {
+        let run = cli().arg("replay").arg(bag).output().unwrap();
+        let err = String::from_utf8_lossy(&run.stderr);
+        assert!(!run.status.success());
+        assert!(err.contains(&*bag.file_name().unwrap().to_string_lossy()), "{err}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn replay_reads_a_bag_written_by_pythons_rosbag_with_lz4_chunks() {
+    let copy = std::env::temp_dir().join(format!("pycopy_{}.bag", std::process::id()));
+    let script = "import rosbag, sys\n\
+                  with rosbag.Bag(sys.argv[1]) as src, rosbag.Bag(sys.argv[2], 'w', compression='lz4') as dst:\n    \
+                  for topic, msg, t in src.read_messages(raw=True):\n        \
+                  dst.write(topic, msg, t, raw=True)\n";
+    let run = Command::new("/usr/bin/python3").args(["-c", script]).arg(repo().join("bags/demo.bag")).arg(&copy).output().unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let ours = replay_json(&repo().join("bags/demo.bag"), &["--heads", "rot6d"]);
+    let theirs = replay_json(&copy, &["--heads", "rot6d"]);
+    for key in ["frames", "hands", "orientation_mean_deg", "center_mean_px"] {
+        assert_eq!(ours[key], theirs[key], "{key}");
+    }
+    std::fs::remove_file(&copy).unwrap();
+}

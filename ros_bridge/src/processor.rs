@@ -134,10 +134,25 @@ pub enum FrameError {
     FrameMismatch { info: String, image: String },
 }
 
+impl FrameError {
+    /// The variant, for throttling logs per kind of problem.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Self::Image(_) => "image",
+            Self::NoCameraInfo => "no_camera_info",
+            Self::SizeMismatch { .. } => "size",
+            Self::NoValidDepth => "no_depth",
+            Self::FrameMismatch { .. } => "frame_id",
+        }
+    }
+}
+
 /// A hand of the tracker that got no estimate this frame, and why.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Skipped {
     pub frame: String,
+    /// What went wrong, for throttling logs per kind: "tf", "input", "model" or "head".
+    pub kind: &'static str,
     pub reason: String,
     /// Expected (a user who left: their frames are simply old) rather than a fault.
     pub expected: bool,
@@ -221,7 +236,7 @@ impl FrameProcessor {
                 Err(e) => {
                     // a stale tracker frame of its own is a user who is no longer tracked
                     let expected = matches!(&e, LookupError::Stale { child, .. } if *child == frame.name);
-                    skipped.push(Skipped { frame: frame.name.clone(), reason: e.to_string(), expected });
+                    skipped.push(Skipped { frame: frame.name.clone(), kind: "tf", reason: e.to_string(), expected });
                 }
             }
         }
@@ -273,12 +288,16 @@ impl FrameProcessor {
             let estimate = match result {
                 Ok(e) => e,
                 Err(e) => {
-                    skipped.push(Skipped { frame: frame.name.clone(), reason: e.to_string(), expected: false });
+                    let kind = match &e {
+                        estimator_core::pipeline::EstimateError::Input(_) => "input",
+                        _ => "model",
+                    };
+                    skipped.push(Skipped { frame: frame.name.clone(), kind, reason: e.to_string(), expected: false });
                     continue;
                 }
             };
             let Some(selected) = estimate.head(self.config.head) else {
-                skipped.push(Skipped { frame: frame.name.clone(), reason: format!("head {} is not loaded", self.config.head.name()), expected: false });
+                skipped.push(Skipped { frame: frame.name.clone(), kind: "head", reason: format!("head {} is not loaded", self.config.head.name()), expected: false });
                 continue;
             };
             let raw_rotation = UnitQuaternion::from_rotation_matrix(&selected.camera_from_hand);

@@ -32,7 +32,7 @@ use ros_bridge::msg::visualization_msgs::MarkerArray;
 use ros_bridge::processor::{FrameProcessor, ProcessorConfig, TrackerConfig};
 use ros_bridge::ros_error;
 use ros_bridge::tf::TfBuffer;
-use rosrust::{ros_err, ros_info, ros_info_throttle, ros_warn_throttle};
+use rosrust::{ros_err, ros_info, ros_info_throttle, ros_warn, ros_warn_throttle};
 
 fn param<T: serde::de::DeserializeOwned>(name: &str, default: T) -> T {
     let Some(p) = rosrust::param(name) else { return default };
@@ -48,6 +48,25 @@ fn param<T: serde::de::DeserializeOwned>(name: &str, default: T) -> T {
     }
 }
 
+/// Logs each kind of problem at most once per period (rosrust's throttle is per source line,
+/// which would hide a second kind of bad input behind the first).
+#[derive(Debug, Default)]
+struct Throttle(Mutex<std::collections::HashMap<String, Instant>>);
+
+impl Throttle {
+    fn due(&self, key: &str, period_s: f64) -> bool {
+        let Ok(mut last) = self.0.lock() else { return true };
+        let now = Instant::now();
+        match last.get(key) {
+            Some(t) if now.duration_since(*t).as_secs_f64() < period_s => false,
+            _ => {
+                last.insert(key.to_string(), now);
+                true
+            }
+        }
+    }
+}
+
 #[allow(missing_debug_implementations)] // rosrust's publishers have no Debug
 struct Camera {
     name: String,
@@ -58,6 +77,7 @@ struct Camera {
     debug: rosrust::Publisher<Image>,
     frames: AtomicU64,
     dropped: AtomicU64,
+    throttle: Throttle,
 }
 
 fn join(ns: &str, topic: &str) -> String {
@@ -103,17 +123,28 @@ fn handle_image(camera: &Camera, estimator: &Mutex<Estimator>, tf: &Mutex<TfBuff
     let output = match output {
         Ok(o) => o,
         Err(e) => {
-            camera.dropped.fetch_add(1, Ordering::Relaxed);
-            ros_warn_throttle!(5.0, "{}: dropped a depth frame: {e}", camera.name);
+            let dropped = camera.dropped.fetch_add(1, Ordering::Relaxed) + 1;
+            if camera.throttle.due(e.kind(), 5.0) {
+                ros_warn!("{}: dropped a depth frame: {e} ({dropped} dropped so far)", camera.name);
+            }
             return;
         }
     };
-    // a stale frame of a user who left is expected and not logged
-    for s in output.skipped.iter().filter(|s| !s.expected) {
-        ros_warn_throttle!(5.0, "{}: no estimate for {}: {}", camera.name, s.frame, s.reason);
+    for s in &output.skipped {
+        // one key per frame and kind of problem: the reason without its numbers
+        let shape: String = s.reason.chars().filter(|c| !c.is_ascii_digit() && !matches!(c, '.' | '-')).collect();
+        let key = format!("{}/{}/{shape}", s.frame, s.kind);
+        if s.expected {
+            // the stale frame of a user openni_tracker no longer tracks: normal, said quietly
+            if camera.throttle.due(&key, 30.0) {
+                ros_info!("{}: skipping {} (user no longer tracked?): {}", camera.name, s.frame, s.reason);
+            }
+        } else if camera.throttle.due(&key, 5.0) {
+            ros_warn!("{}: no estimate for {}: {}", camera.name, s.frame, s.reason);
+        }
     }
-    if output.array.hands.is_empty() && output.skipped.iter().all(|s| s.expected) {
-        ros_info_throttle!(10.0, "{}: no tracked hands (waiting for tracker frames on /tf)", camera.name);
+    if output.array.hands.is_empty() && output.skipped.is_empty() && camera.throttle.due("no_hands", 10.0) {
+        ros_info!("{}: no tracker hand frames on /tf (is openni_tracker running?)", camera.name);
     }
     if !output.transforms.is_empty() {
         if let Err(e) = tf_pub.send(TFMessage { transforms: output.transforms }) {
@@ -222,6 +253,7 @@ fn run() -> Result<()> {
             debug: rosrust::publish(&private(ns, "debug_image"), 2).map_err(ros_error)?,
             frames: AtomicU64::new(0),
             dropped: AtomicU64::new(0),
+            throttle: Throttle::default(),
         });
         keep.push(rosrust::subscribe(&join(ns, "depth/camera_info"), 1, move |m: CameraInfo| {
             if let Ok(mut i) = info.lock() {

@@ -1,0 +1,142 @@
+//! The node with real ROS: its own roscore, `rosbag play` of the demo bag, the simulator by
+//! `roslaunch`, a Python tf2_ros listener checking every published frame against ground truth,
+//! and bad input between good frames.
+
+use std::time::Duration;
+
+use integration_tests::ros_procs::{release_bin, repo_root, RosCore};
+
+fn json_line(output: &str) -> serde_json::Value {
+    let line = output.lines().rev().find(|l| l.trim_start().starts_with('{')).unwrap_or_else(|| panic!("no JSON line in:\n{output}"));
+    serde_json::from_str(line).unwrap_or_else(|e| panic!("{e}: {line}"))
+}
+
+fn node_args() -> Vec<&'static str> {
+    vec!["depth/image_raw:=/camera/depth/image_raw", "depth/camera_info:=/camera/depth/camera_info", "__name:=hand_orientation"]
+}
+
+/// The replay's figures for the demo bag (the same processing, offline).
+fn replay_demo() -> serde_json::Value {
+    let out = std::env::temp_dir().join(format!("ho_replay_{}.json", std::process::id()));
+    let status = std::process::Command::new(release_bin("hand_orientation"))
+        .args(["replay", "bags/demo.bag", "--quiet", "--json"])
+        .arg(&out)
+        .current_dir(repo_root())
+        .status()
+        .unwrap();
+    assert!(status.success());
+    serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap()
+}
+
+#[test]
+fn a_played_bag_gives_orientation_frames_that_a_tf2_listener_finds_and_checks() {
+    let core = RosCore::start("bag");
+    let mut node = core.spawn("node", release_bin("hand_orientation_node"), &node_args());
+    node.wait_for("depth from", Duration::from_secs(30));
+    let checker = core.spawn("checker", "/usr/bin/python3", &["tests/ros/tf_checker.py", "--seconds", "60", "--idle", "3"]);
+    std::thread::sleep(Duration::from_secs(2));
+    let mut play = core.spawn("play", "rosbag", &["play", "-d", "1", "bags/demo.bag"]);
+    assert!(play.wait(Duration::from_secs(60)).success(), "{}", play.output());
+    let mut checker = checker;
+    checker.wait(Duration::from_secs(60));
+    let live = json_line(&checker.output());
+    let offline = replay_demo();
+    let truth_hands = live["truth_hands"].as_u64().unwrap();
+    let found = live["found"].as_u64().unwrap();
+    assert_eq!(truth_hands, 240, "ground truth of 60 frames × 4 hands: {live}");
+    // every hand the replay estimates should be a tf frame live, give or take a late frame
+    let expected = offline["matched_hands"].as_u64().unwrap();
+    assert!(found as f64 >= 0.85 * expected as f64, "live found {found} frames, the replay estimates {expected}: {live}\n{}", node.output());
+    let live_error = live["orientation_mean_deg"].as_f64().unwrap();
+    let offline_error = offline["orientation_mean_deg"].as_f64().unwrap();
+    // the same processing: live and offline agree (tf timing differs a little); random
+    // rotations would be ≈ 90° off
+    assert!((live_error - offline_error).abs() < 8.0, "live {live_error:.1}° vs replay {offline_error:.1}°");
+    assert!(live_error < 60.0, "{live}");
+    assert!(live["center_mean_m"].as_f64().unwrap() < 0.05, "{live}");
+    assert!(node.is_running());
+}
+
+#[test]
+fn the_simulator_and_the_node_by_roslaunch_answer_rostopic_and_tf2() {
+    let core = RosCore::start("sim");
+    let mut launch = core.spawn("roslaunch", "roslaunch", &["hand_orientation", "sim_demo.launch", "rviz:=false", "rate:=10"]);
+    launch.wait_for("depth from", Duration::from_secs(60));
+    let (ok, echo) = core.run("timeout", &["20", "rostopic", "echo", "-n", "1", "/hand_orientation/hands"]);
+    assert!(ok && echo.contains("tracker_frame: \"left_hand_1\"") || echo.contains("tracker_frame: \"right_hand_"), "rostopic echo:\n{echo}\n{}", launch.output());
+    let (ok, show) = core.run("rosmsg", &["show", "hand_orientation_msgs/HandOrientationArray"]);
+    assert!(ok && show.contains("hand_orientation_msgs/HandOrientation[] hands"), "{show}");
+    let mut checker = core.spawn("checker", "/usr/bin/python3", &["tests/ros/tf_checker.py", "--seconds", "8", "--idle", "3"]);
+    checker.wait(Duration::from_secs(40));
+    let live = json_line(&checker.output());
+    let found = live["found"].as_u64().unwrap();
+    let seen = live["truth_hands"].as_u64().unwrap();
+    assert!(seen >= 40, "{live}");
+    assert!(found as f64 >= 0.6 * seen as f64, "{live}\n{}", launch.output());
+    assert!(live["orientation_mean_deg"].as_f64().unwrap() < 65.0, "{live}");
+    assert!(launch.is_running());
+}
+
+#[test]
+fn bad_input_is_logged_and_dropped_and_good_frames_are_still_answered() {
+    let core = RosCore::start("bad");
+    // started the way a ROS user starts it
+    let mut args = vec!["hand_orientation", "hand_orientation_node"];
+    args.extend(node_args());
+    let mut node = core.spawn("node", "rosrun", &args);
+    node.wait_for("depth from", Duration::from_secs(30));
+    let mut feeder = core.spawn("feeder", "/usr/bin/python3", &["tests/ros/bad_input.py", "bags/demo.bag"]);
+    assert!(feeder.wait(Duration::from_secs(60)).success(), "{}", feeder.output());
+    let result = json_line(&feeder.output());
+    let log = node.output();
+    assert_eq!(result["first_good"], 1, "{result}\n{log}");
+    assert!(result["with_hands_after"].as_u64().unwrap() >= result["with_hands_before_recovery"].as_u64().unwrap() + 2, "{result}\n{log}");
+    for expected in ["unsupported depth encoding \"rgb8\"", "camera_info says 640×480", "no valid pixel", "behind the camera", "outside the 640×480 image", "is stale"] {
+        assert!(log.contains(expected), "the node's log lacks {expected:?}:\n{log}");
+    }
+    assert!(node.is_running(), "{log}");
+}
+
+#[test]
+fn rosrust_and_genpy_agree_on_our_message_md5sums() {
+    use rosrust::Message;
+    let root = repo_root();
+    for (name, ours) in [
+        ("HandOrientationArray", ros_bridge::msg::hand_orientation_msgs::HandOrientationArray::md5sum()),
+        ("HandOrientation", ros_bridge::msg::hand_orientation_msgs::HandOrientation::md5sum()),
+        ("HeadResult", ros_bridge::msg::hand_orientation_msgs::HeadResult::md5sum()),
+    ] {
+        let out = std::process::Command::new("/usr/bin/python3")
+            .args(["-c", &format!("from hand_orientation_msgs.msg import {name}; print({name}._md5sum)")])
+            .env("PYTHONPATH", root.join("build/python"))
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert_eq!(String::from_utf8_lossy(&out.stdout).trim(), ours, "{name}: genpy and rosrust differ");
+    }
+}
+
+#[test]
+fn the_message_package_builds_in_a_catkin_workspace_with_debians_catkin() {
+    let ws = std::env::temp_dir().join(format!("ho_catkin_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&ws);
+    std::fs::create_dir_all(ws.join("src")).unwrap();
+    let copied = std::process::Command::new("cp").arg("-r").arg(repo_root().join("msg/hand_orientation_msgs")).arg(ws.join("src")).status().unwrap();
+    assert!(copied.success());
+    // Debian's catkin runs with Debian's Python (the first python3 on PATH may lack catkin_pkg)
+    let out = std::process::Command::new("catkin_make")
+        .arg("-C")
+        .arg(&ws)
+        .arg("-DPYTHON_EXECUTABLE=/usr/bin/python3")
+        .current_dir(&ws)
+        .env("PWD", &ws)
+        .env("PATH", format!("/usr/bin:{}", std::env::var("PATH").unwrap_or_default()))
+        .output()
+        .unwrap();
+    let log = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(out.status.success(), "{log}");
+    let header = ws.join("devel/include/hand_orientation_msgs/HandOrientationArray.h");
+    let text = std::fs::read_to_string(&header).unwrap_or_else(|e| panic!("{}: {e}\n{log}", header.display()));
+    assert!(text.contains("struct HandOrientationArray_"), "{}", header.display());
+    std::fs::remove_dir_all(&ws).unwrap();
+}
