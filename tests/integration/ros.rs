@@ -1,6 +1,7 @@
 //! The node with real ROS: its own roscore, `rosbag play` of the demo bag, the simulator by
 //! `roslaunch`, a Python tf2_ros listener checking every published frame against ground truth,
 //! and bad input between good frames.
+#![allow(clippy::unwrap_used)] // test helpers outside #[test] functions
 
 use std::time::Duration;
 
