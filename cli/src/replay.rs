@@ -201,6 +201,7 @@ pub fn run(args: &Args) -> Result<()> {
                     }
                     let mut entry = json!({
                         "tracker_frame": h.tracker_frame, "side": h.side, "user": h.user_id,
+                        "tracker_position": [h.tracker_position.x, h.tracker_position.y, h.tracker_position.z],
                         "center": [h.center.x, h.center.y, h.center.z], "center_px": [h.center_u, h.center_v],
                         "orientation_xyzw": [h.orientation.x, h.orientation.y, h.orientation.z, h.orientation.w],
                         "confidence": h.confidence, "disagreement_deg": h.disagreement_deg,

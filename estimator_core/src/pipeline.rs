@@ -48,6 +48,16 @@ pub struct HandEstimate {
 }
 
 impl HandEstimate {
+    /// A confidence in [0, 1]: how much of the pose crop holds depth inside the hand's window
+    /// (a hand fills about a quarter of it), times how well the heads agree (1 with one head).
+    /// A heuristic; the replay reports its rank correlation with the error.
+    pub fn confidence(&self) -> f64 {
+        let px = &self.pose_input.pixels;
+        let foreground = px.iter().filter(|v| **v < 1.0).count() as f64 / px.len().max(1) as f64;
+        let agreement = (-self.disagreement_rad / 45f64.to_radians()).exp();
+        (foreground / 0.25).min(1.0) * agreement
+    }
+
     /// The answer of `head`, if it was run.
     pub fn head(&self, head: Head) -> Option<&HeadEstimate> {
         self.heads.iter().find(|h| h.head == head)

@@ -191,15 +191,6 @@ fn quaternion(q: &UnitQuaternion<f64>) -> Quaternion {
     Quaternion { x: q.i, y: q.j, z: q.k, w: q.w }
 }
 
-/// The confidence in [0, 1]: how much of the pose crop holds depth inside the hand's window
-/// (a hand fills about a quarter of it), times how well the heads agree (1 with one head).
-pub fn confidence(estimate: &HandEstimate) -> f64 {
-    let px = &estimate.pose_input.pixels;
-    let foreground = px.iter().filter(|v| **v < 1.0).count() as f64 / px.len().max(1) as f64;
-    let agreement = (-estimate.disagreement_rad / 45f64.to_radians()).exp();
-    (foreground / 0.25).min(1.0) * agreement
-}
-
 impl FrameProcessor {
     pub fn new(config: ProcessorConfig) -> Self {
         Self { config, filtered: HashMap::new() }
@@ -332,7 +323,7 @@ impl FrameProcessor {
                     .map(|h| HeadResult { head: h.head.name().into(), orientation: quaternion(&UnitQuaternion::from_rotation_matrix(&h.camera_from_hand)) })
                     .collect(),
                 disagreement_deg: estimate.disagreement_rad.to_degrees(),
-                confidence: confidence(&estimate),
+                confidence: estimate.confidence(),
             });
             estimates.push(estimate);
         }

@@ -141,3 +141,33 @@ fn the_message_package_builds_in_a_catkin_workspace_with_debians_catkin() {
     assert!(text.contains("struct HandOrientationArray_"), "{}", header.display());
     std::fs::remove_dir_all(&ws).unwrap();
 }
+
+#[test]
+fn one_process_serves_two_cameras_with_one_model() {
+    let core = RosCore::start("two");
+    let mut node = core.spawn("node", release_bin("hand_orientation_node"), &["__name:=hand_orientation", "_cameras:=[cam_a, cam_b]"]);
+    node.wait_for("cam_b: depth from", Duration::from_secs(30));
+    let echo = |topic: &'static str| {
+        let env = core.env.clone();
+        std::thread::spawn(move || {
+            let out = std::process::Command::new("timeout")
+                .args(["40", "rostopic", "echo", "-n", "1", topic])
+                .envs(env.iter().map(|(k, v)| (k.as_str(), v.as_str())))
+                .output()
+                .unwrap();
+            String::from_utf8_lossy(&out.stdout).to_string()
+        })
+    };
+    let (a, b) = (echo("/hand_orientation/cam_a/hands"), echo("/hand_orientation/cam_b/hands"));
+    std::thread::sleep(Duration::from_secs(2));
+    let mut plays = Vec::new();
+    for ns in ["cam_a", "cam_b"] {
+        let image = format!("/camera/depth/image_raw:=/{ns}/depth/image_raw");
+        let info = format!("/camera/depth/camera_info:=/{ns}/depth/camera_info");
+        plays.push(core.spawn(&format!("play_{ns}"), "rosbag", &["play", "bags/demo.bag", &image, &info]));
+    }
+    for (name, out) in [("cam_a", a.join().unwrap()), ("cam_b", b.join().unwrap())] {
+        assert!(out.contains("tracker_frame: \"left_hand_1\""), "{name}: {out}\n{}", node.output());
+    }
+    assert!(node.output().matches("models ").count() == 2, "both cameras are set up:\n{}", node.output());
+}

@@ -33,10 +33,10 @@ def test_unproject_inverts_project(point):
 
 @pytest.mark.parametrize("z", [0.0, -1.0, float("nan")])
 def test_points_behind_the_camera_raise(z):
-    with pytest.raises(ValueError, match="behind the camera"):
+    with pytest.raises(hand_orientation.Error, match="behind the camera"):
         hand_orientation.project((0.1, 0.1, z), **XTION)
 
 
 def test_bad_intrinsics_raise():
-    with pytest.raises(ValueError, match="focal lengths"):
+    with pytest.raises(hand_orientation.Error, match="focal lengths"):
         hand_orientation.project((0.0, 0.0, 1.0), fx=0.0, fy=570.0, cx=319.5, cy=239.5)

@@ -1,8 +1,284 @@
 """Hand orientation from depth images — the Rust core of hand_orientation, for rospy and notebooks.
 
-Camera frame: ROS optical frame (x right, y down, z forward), metres.
+Conventions
+-----------
+* Camera frame: the ROS optical frame (x right, y down, z forward), metres.
+* Quaternions are ``(x, y, z, w)`` — ROS's order (``geometry_msgs/Quaternion``,
+  ``tf.transformations``) — and rotate hand coordinates into the camera frame.
+* Hand frame (both sides right-handed): ``y`` from the wrist towards the fingers, ``z`` out of
+  the palm, ``x = y × z`` (towards the thumb on a right hand, the little finger on a left one).
+
+Quick start::
+
+    import hand_orientation as ho
+    est = ho.Estimator()                         # the shipped models
+    depth, labels = ho.render_scene(seed=3)      # a synthetic frame (float32 metres)
+    [hand] = est.estimate(depth, ho.Camera.xtion_vga(),
+                          [ho.Hand(labels["side"], labels["tracker_guess"])])
+    print(hand.quaternion, hand.center, hand.confidence)
+
+With rospy, :func:`depth_from_image`, :func:`camera_from_info` and :func:`hands_from_tf` turn
+``sensor_msgs/Image``, ``sensor_msgs/CameraInfo`` and a ``tf2_ros.Buffer`` into the arguments
+of :meth:`Estimator.estimate`; :meth:`Estimator.estimate_ros` does all three.
 """
 
-from ._native import __version__, project, unproject
+from __future__ import annotations
 
-__all__ = ["__version__", "project", "unproject"]
+from dataclasses import dataclass, field
+from typing import Any, Iterable, Mapping, Optional, Sequence
+
+import numpy as np
+
+from . import _native
+from ._native import (
+    DEFAULT_HEAD,
+    CameraError,
+    Error,
+    InputError,
+    ModelError,
+    __version__,
+    geodesic_deg,
+    localization_error,
+    orientation_error_deg,
+    project,
+    unproject,
+)
+
+__all__ = [
+    "__version__",
+    "DEFAULT_HEAD",
+    "Camera",
+    "Hand",
+    "HandResult",
+    "Estimator",
+    "Error",
+    "InputError",
+    "CameraError",
+    "ModelError",
+    "render_scene",
+    "depth_from_image",
+    "camera_from_info",
+    "hands_from_tf",
+    "project",
+    "unproject",
+    "orientation_error_deg",
+    "geodesic_deg",
+    "localization_error",
+]
+
+
+@dataclass(frozen=True)
+class Camera:
+    """Pinhole intrinsics in pixels (no distortion), and the image size."""
+
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+    width: int = 640
+    height: int = 480
+
+    @staticmethod
+    def xtion_vga() -> "Camera":
+        """The Asus Xtion / Kinect v1 depth camera at 640×480 (the synthetic data's camera)."""
+        return Camera(570.3422, 570.3422, 319.5, 239.5, 640, 480)
+
+    @staticmethod
+    def of(camera: Any) -> "Camera":
+        """A :class:`Camera` from a Camera, a dict (fx, fy, cx, cy, width, height), a
+        ``sensor_msgs/CameraInfo`` (its ``K``) or any object with those attributes."""
+        if isinstance(camera, Camera):
+            return camera
+        if isinstance(camera, Mapping):
+            try:
+                return Camera(float(camera["fx"]), float(camera["fy"]), float(camera["cx"]), float(camera["cy"]),
+                              int(camera.get("width", 640)), int(camera.get("height", 480)))
+            except KeyError as e:
+                raise CameraError(f"camera dict lacks {e.args[0]!r} (needs fx, fy, cx, cy; width, height)") from None
+        if hasattr(camera, "K") and hasattr(camera, "width"):
+            return camera_from_info(camera)
+        if all(hasattr(camera, a) for a in ("fx", "fy", "cx", "cy")):
+            return Camera(float(camera.fx), float(camera.fy), float(camera.cx), float(camera.cy),
+                          int(getattr(camera, "width", 640)), int(getattr(camera, "height", 480)))
+        if isinstance(camera, (tuple, list)) and len(camera) in (4, 6):
+            return Camera(*camera)
+        raise CameraError(f"cannot read camera intrinsics from {type(camera).__name__}")
+
+    def _tuple(self):
+        return (float(self.fx), float(self.fy), float(self.cx), float(self.cy), int(self.width), int(self.height))
+
+
+@dataclass(frozen=True)
+class Hand:
+    """An initial guess: the tracker's hand position in the camera frame (metres)."""
+
+    side: str
+    position: Sequence[float]
+    user_id: int = 0
+    tracker_frame: str = ""
+
+    @staticmethod
+    def of(hand: Any) -> "Hand":
+        if isinstance(hand, Hand):
+            return hand
+        if isinstance(hand, Mapping):
+            return Hand(hand["side"], tuple(hand["position"]), int(hand.get("user_id", 0)), hand.get("tracker_frame", ""))
+        if isinstance(hand, (tuple, list)) and len(hand) in (2, 3):
+            return Hand(*hand)
+        raise InputError(f"a hand guess is a Hand, a dict (side, position[, user_id]) or (side, position); got {hand!r}")
+
+
+@dataclass
+class HandResult:
+    """The estimate for one hand (all in the camera frame). ``error`` is ``None`` on success;
+    otherwise it says why this hand got no estimate and the other fields are ``None``."""
+
+    side: str
+    user_id: int = 0
+    tracker_frame: str = ""
+    center: Optional[np.ndarray] = None
+    center_px: Optional[tuple] = None
+    head: Optional[str] = None
+    quaternion: Optional[tuple] = None  # (x, y, z, w), hand → camera
+    rotation: Optional[np.ndarray] = None  # 3×3, columns = hand axes in the camera frame
+    keypoints: Optional[np.ndarray] = None  # 3×3 rows: wrist, index root, pinkie root
+    heads: dict = field(default_factory=dict)  # head name → (x, y, z, w)
+    disagreement_deg: Optional[float] = None
+    confidence: Optional[float] = None
+    error: Optional[str] = None
+
+    @property
+    def ok(self) -> bool:
+        return self.error is None
+
+
+def _result(raw: dict, hand: Hand) -> HandResult:
+    if raw.get("error") is not None:
+        return HandResult(side=raw["side"], user_id=hand.user_id, tracker_frame=hand.tracker_frame, error=raw["error"])
+    return HandResult(
+        side=raw["side"],
+        user_id=hand.user_id,
+        tracker_frame=hand.tracker_frame,
+        center=np.asarray(raw["center"]),
+        center_px=tuple(raw["center_px"]),
+        head=raw["head"],
+        quaternion=tuple(raw["quaternion"]),
+        rotation=np.asarray(raw["rotation"]),
+        keypoints=None if raw["keypoints"] is None else np.asarray(raw["keypoints"]),
+        heads={k: tuple(v) for k, v in raw["heads"].items()},
+        disagreement_deg=raw["disagreement_deg"],
+        confidence=raw["confidence"],
+    )
+
+
+class Estimator:
+    """The two-stage estimator (localization CNN, then pose CNNs), loaded once.
+
+    ``head``: whose rotation is reported as ``quaternion`` / ``rotation`` (default
+    :data:`DEFAULT_HEAD`, the best shipped head on held-out data); ``heads``: which heads run
+    (``"all"`` or e.g. ``"rot6d,keypoint"``; more heads give keypoints and a disagreement);
+    ``models``: a model folder (default: the shipped models); ``threads``: libtorch threads.
+    Raises :class:`ModelError` if a model file is missing, corrupt or mismatched.
+    """
+
+    def __init__(self, head: Optional[str] = None, models: Optional[str] = None, heads: str = "all", threads: int = 1):
+        self._native = _native._Estimator(head=head, models=None if models is None else str(models), heads=heads, threads=threads)
+
+    @property
+    def head(self) -> str:
+        return self._native.head
+
+    @property
+    def heads(self) -> list:
+        return self._native.heads
+
+    def estimate(self, depth: np.ndarray, camera: Any, hands: Iterable[Any]) -> list:
+        """Estimates every hand of one depth image; the GIL is released meanwhile.
+
+        ``depth``: 2-D ``uint16`` (millimetres, 0 = no reading) or ``float32`` (metres, NaN = no
+        reading) of the camera's size; C-contiguous arrays are read in place, without a copy.
+        ``camera``: see :meth:`Camera.of`. ``hands``: guesses, see :meth:`Hand.of`.
+        Returns one :class:`HandResult` per guess, in order.
+        """
+        cam = Camera.of(camera)
+        guesses = [Hand.of(h) for h in hands]
+        if not isinstance(depth, np.ndarray):
+            raise InputError(f"depth must be a numpy array, not {type(depth).__name__}")
+        raw = self._native.estimate(depth, cam._tuple(), [(h.side, tuple(float(v) for v in h.position)) for h in guesses])
+        return [_result(r, h) for r, h in zip(raw, guesses)]
+
+    def estimate_ros(self, image: Any, info: Any, tf_buffer: Any, **tracker) -> list:
+        """:meth:`estimate` from a ``sensor_msgs/Image``, its ``sensor_msgs/CameraInfo`` and a
+        ``tf2_ros.Buffer`` holding the tracker's frames (keyword arguments go to
+        :func:`hands_from_tf`)."""
+        depth = depth_from_image(image)
+        hands = hands_from_tf(tf_buffer, image.header.frame_id, image.header.stamp, **tracker)
+        return self.estimate(depth, camera_from_info(info), hands)
+
+
+def render_scene(seed: int = 0, *, noise: bool = True):
+    """One synthetic frame, made as the training data is: ``(depth, labels)`` with ``depth`` a
+    480×640 float32 array (metres, NaN = no reading) and ``labels`` a dict (camera, side,
+    center, center_px, quaternion (x, y, z, w), rotation, keypoints, tracker_guess, pose_class)."""
+    depth, labels = _native.render_scene(int(seed), noise=noise)
+    labels["camera"] = Camera(*labels["camera"])
+    return depth, labels
+
+
+def depth_from_image(msg: Any) -> np.ndarray:
+    """A ``sensor_msgs/Image`` (16UC1 / mono16 in mm, or 32FC1 in m) as a 2-D numpy array —
+    a view of the message's bytes where the row step allows, no copy."""
+    encoding = msg.encoding
+    if encoding in ("16UC1", "mono16"):
+        dtype = np.dtype(">u2" if msg.is_bigendian else "<u2")
+    elif encoding == "32FC1":
+        dtype = np.dtype(">f4" if msg.is_bigendian else "<f4")
+    else:
+        raise InputError(f"unsupported depth encoding {encoding!r} (expected 16UC1 / mono16 in mm, or 32FC1 in m)")
+    h, w, step = int(msg.height), int(msg.width), int(msg.step)
+    buf = msg.data if isinstance(msg.data, (bytes, bytearray, memoryview)) else bytes(msg.data)
+    if step < w * dtype.itemsize or len(buf) < step * h:
+        raise InputError(f"{encoding} image of {w}×{h} with step {step} needs {step * h} bytes, has {len(buf)}")
+    rows = np.frombuffer(buf, dtype=np.uint8, count=step * h).reshape(h, step)[:, : w * dtype.itemsize]
+    out = rows.view(dtype).reshape(h, w)
+    native = np.uint16 if dtype.kind == "u" else np.float32
+    return out.astype(native, copy=False) if dtype.byteorder in ("=", "|", "<") else out.astype(native)
+
+
+def camera_from_info(msg: Any) -> Camera:
+    """A ``sensor_msgs/CameraInfo`` as a :class:`Camera` (from ``K``); :class:`CameraError` if
+    the camera is uncalibrated (all-zero ``K``)."""
+    k = list(msg.K)
+    if len(k) != 9 or k[0] <= 0 or k[4] <= 0:
+        frame = getattr(getattr(msg, "header", None), "frame_id", "?")
+        raise CameraError(f"camera_info of frame {frame!r} has no calibration (K = {k})")
+    return Camera(k[0], k[4], k[2], k[5], int(msg.width), int(msg.height))
+
+
+def hands_from_tf(tf_buffer: Any, image_frame: str, stamp: Any, *,
+                  pattern: str = "{side}_hand_{user}", users: Iterable[int] = range(1, 16),
+                  tolerance: float = 0.1, timeout: float = 0.0) -> list:
+    """The tracker's hands (openni_tracker's ``left_hand_<user>`` / ``right_hand_<user>``) as
+    guesses in ``image_frame`` at ``stamp``, from a ``tf2_ros.Buffer``. A frame whose newest
+    transform is more than ``tolerance`` seconds from ``stamp`` is left out (a user who is no
+    longer tracked); within it the newest transform is used."""
+    import rospy  # only needed here
+    import tf2_ros
+
+    out = []
+    for user in users:
+        for side in ("left", "right"):
+            name = pattern.format(side=side, user=user)
+            if not tf_buffer.can_transform(image_frame, name, rospy.Time(0)):
+                continue
+            try:
+                t = tf_buffer.lookup_transform(image_frame, name, stamp, rospy.Duration(timeout))
+            except tf2_ros.ExtrapolationException:
+                t = tf_buffer.lookup_transform(image_frame, name, rospy.Time(0))
+                if abs((t.header.stamp - stamp).to_sec()) > tolerance:
+                    continue
+            except (tf2_ros.LookupException, tf2_ros.ConnectivityException):
+                continue
+            p = t.transform.translation
+            out.append(Hand(side, (p.x, p.y, p.z), user, name))
+    return out

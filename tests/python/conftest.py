@@ -1,0 +1,58 @@
+"""Shared fixtures: the repository, the demo bag, a roscore of our own on a free port."""
+
+import os
+import pathlib
+import signal
+import socket
+import subprocess
+import time
+
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture(scope="session")
+def root():
+    return ROOT
+
+
+@pytest.fixture(scope="session")
+def demo_bag():
+    return ROOT / "bags" / "demo.bag"
+
+
+@pytest.fixture
+def roscore(tmp_path):
+    """A roscore on a free port; yields the environment for processes that use it."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    env = dict(os.environ)
+    env.update(
+        ROS_MASTER_URI=f"http://127.0.0.1:{port}",
+        ROS_HOSTNAME="127.0.0.1",
+        ROS_HOME=str(tmp_path / "ros_home"),
+        PYTHONPATH=os.pathsep.join([str(ROOT / "build" / "python"), env.get("PYTHONPATH", "")]),
+        PYTHONUNBUFFERED="1",
+    )
+    core = subprocess.Popen(["roscore", "-p", str(port)], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    deadline = time.time() + 20
+    while True:
+        try:
+            socket.create_connection(("127.0.0.1", port), timeout=0.5).close()
+            break
+        except OSError:
+            if time.time() > deadline:
+                os.killpg(core.pid, signal.SIGKILL)
+                pytest.fail("roscore did not start")
+            time.sleep(0.1)
+    time.sleep(1.5)
+    try:
+        yield env
+    finally:
+        os.killpg(core.pid, signal.SIGINT)
+        try:
+            core.wait(10)
+        except subprocess.TimeoutExpired:
+            os.killpg(core.pid, signal.SIGKILL)

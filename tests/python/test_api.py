@@ -1,0 +1,185 @@
+"""The Python API: estimates, dtypes, errors, the rospy helpers, and agreement with the CLI."""
+
+import json
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+import hand_orientation as ho
+
+
+@pytest.fixture(scope="module")
+def estimator():
+    return ho.Estimator()
+
+
+@pytest.fixture(scope="module")
+def scene():
+    return ho.render_scene(seed=5)
+
+
+def guess(labels):
+    return ho.Hand(labels["side"], labels["tracker_guess"])
+
+
+def test_estimates_a_rendered_hand_with_no_arguments(estimator, scene):
+    depth, labels = scene
+    assert depth.shape == (480, 640) and depth.dtype == np.float32
+    assert estimator.head == ho.DEFAULT_HEAD and set(estimator.heads) == {"quaternion", "keypoint", "rot6d"}
+    [h] = estimator.estimate(depth, labels["camera"], [guess(labels)])
+    assert h.ok and h.side == labels["side"]
+    q = np.array(h.quaternion)
+    assert abs(np.linalg.norm(q) - 1) < 1e-9
+    r = h.rotation
+    assert np.allclose(r.T @ r, np.eye(3), atol=1e-9)
+    # the quaternion (x, y, z, w) and the matrix are the same rotation
+    x, y, z, w = q
+    from_q = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                       [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                       [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+    assert np.allclose(from_q, r, atol=1e-9)
+    assert set(h.heads) == {"quaternion", "keypoint", "rot6d"}
+    assert h.keypoints.shape == (3, 3)
+    assert 0.0 <= h.confidence <= 1.0
+    # the refined centre is nearer the true centre than a 15 cm miss
+    assert np.linalg.norm(h.center - np.array(labels["center"])) < 0.15
+
+
+def test_uint16_millimetres_and_float32_metres_agree(estimator, scene):
+    depth, labels = scene
+    mm = np.where(np.isfinite(depth), np.round(depth * 1000), 0).astype(np.uint16)
+    metres = np.where(mm == 0, np.nan, mm / 1000.0).astype(np.float32)
+    [a] = estimator.estimate(mm, labels["camera"], [guess(labels)])
+    [b] = estimator.estimate(metres, labels["camera"], [guess(labels)])
+    assert np.allclose(a.quaternion, b.quaternion, atol=1e-6) and np.allclose(a.center, b.center, atol=1e-6)
+    # a non-contiguous view is accepted (copied once) and gives the same answer
+    wide = np.zeros((480, 1280), dtype=np.uint16)
+    wide[:, ::2] = mm
+    [c] = estimator.estimate(wide[:, ::2], labels["camera"], [guess(labels)])
+    assert np.allclose(a.quaternion, c.quaternion, atol=1e-9)
+
+
+def test_cameras_as_objects_dicts_and_camera_info(estimator, scene):
+    depth, labels = scene
+    cam = labels["camera"]
+
+    class Info:
+        K = [cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1]
+        width, height = cam.width, cam.height
+
+    as_dict = dict(fx=cam.fx, fy=cam.fy, cx=cam.cx, cy=cam.cy, width=cam.width, height=cam.height)
+    results = [estimator.estimate(depth, c, [guess(labels)])[0].quaternion for c in (cam, as_dict, Info())]
+    assert results[0] == results[1] == results[2]
+
+
+def test_hands_as_dicts_and_tuples_and_a_bad_hand_gets_its_own_error(estimator, scene):
+    depth, labels = scene
+    good = {"side": labels["side"], "position": labels["tracker_guess"], "user_id": 3}
+    behind = ("left", (0.0, 0.0, -1.0))
+    out = estimator.estimate(depth, labels["camera"], [good, behind, (labels["side"], labels["tracker_guess"])])
+    assert out[0].ok and out[0].user_id == 3 and out[2].ok
+    assert not out[1].ok and "behind the camera" in out[1].error and out[1].quaternion is None
+
+
+@pytest.mark.parametrize(
+    "bad, match",
+    [
+        (np.zeros((480, 640), dtype=np.float64), "dtype float64"),
+        (np.zeros((480, 640, 1), dtype=np.uint16), "ndim 3"),
+        (np.zeros((240, 320), dtype=np.uint16), r"shape \[240, 320\]"),
+        ([[0] * 640] * 480, "numpy array"),
+    ],
+)
+def test_wrong_depth_arrays_raise_input_error(estimator, scene, bad, match):
+    _, labels = scene
+    with pytest.raises(ho.InputError, match=match):
+        estimator.estimate(bad, labels["camera"], [guess(labels)])
+
+
+def test_bad_intrinsics_and_sides_raise_clear_errors(estimator, scene):
+    depth, labels = scene
+    with pytest.raises(ho.CameraError):
+        estimator.estimate(depth, dict(fx=0.0, fy=570.0, cx=319.5, cy=239.5), [guess(labels)])
+    with pytest.raises(ho.CameraError, match="lacks 'cy'"):
+        estimator.estimate(depth, dict(fx=570.0, fy=570.0, cx=319.5), [guess(labels)])
+    with pytest.raises(ho.InputError, match="left.*right"):
+        estimator.estimate(depth, labels["camera"], [("middle", labels["tracker_guess"])])
+    assert issubclass(ho.InputError, ho.Error) and issubclass(ho.ModelError, ho.Error) and issubclass(ho.CameraError, ho.Error)
+
+
+def test_missing_and_corrupt_models_raise_model_error_naming_the_file(root, tmp_path):
+    with pytest.raises(ho.ModelError, match="localization"):
+        ho.Estimator(models=tmp_path)
+    for f in (root / "models").glob("*.ot"):
+        shutil.copy(f, tmp_path / f.name)
+        shutil.copy(f.with_suffix(".json"), tmp_path / f.with_suffix(".json").name)
+    (tmp_path / "pose_rot6d.ot").write_bytes(b"not a model")
+    with pytest.raises(ho.ModelError, match="pose_rot6d.ot"):
+        ho.Estimator(models=tmp_path)
+    with pytest.raises(ho.InputError, match="unknown head"):
+        ho.Estimator(head="euler")
+
+
+def test_metrics_match_their_definitions():
+    a = np.eye(3)
+    c, s = np.cos(0.3), np.sin(0.3)
+    b = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+    # about z: x and y turn by 0.3 rad, z stays
+    assert ho.orientation_error_deg(a.tolist(), b.tolist()) == pytest.approx(np.degrees(0.2), abs=1e-9)
+    assert ho.geodesic_deg(a.tolist(), b.tolist()) == pytest.approx(np.degrees(0.3), abs=1e-6)
+    assert ho.localization_error((10.0, 20.0), (13.0, 16.0)) == 3.5
+    with pytest.raises(ho.InputError):
+        ho.orientation_error_deg([[1, 0, 0], [0, 1, 0], [0, 0, 2]], a.tolist())
+
+
+def test_render_scene_is_deterministic_in_its_seed():
+    a, la = ho.render_scene(seed=11)
+    b, lb = ho.render_scene(seed=11)
+    c, _ = ho.render_scene(seed=12)
+    assert np.array_equal(a, b, equal_nan=True) and la == lb
+    assert not np.array_equal(a, c, equal_nan=True)
+    clean, _ = ho.render_scene(seed=11, noise=False)
+    assert np.isfinite(clean).sum() > np.isfinite(a).sum()
+
+
+def test_depth_from_image_is_a_view_of_the_message_bytes():
+    class Msg:
+        encoding, is_bigendian, height, width, step = "16UC1", 0, 2, 3, 8  # 2 padding bytes per row
+        data = np.array([[1, 2, 3, 0], [4, 5, 6, 0]], dtype="<u2").tobytes()
+
+    d = ho.depth_from_image(Msg())
+    assert d.tolist() == [[1, 2, 3], [4, 5, 6]] and d.dtype == np.uint16
+    assert np.shares_memory(d, np.frombuffer(Msg.data, dtype=np.uint8))
+    Msg.encoding = "rgb8"
+    with pytest.raises(ho.InputError, match="rgb8"):
+        ho.depth_from_image(Msg())
+    Msg.encoding, Msg.is_bigendian = "16UC1", 1
+    assert ho.depth_from_image(Msg())[0, 0] == 256  # 0x0001 read big-endian
+
+
+def test_agrees_with_the_rust_cli_on_the_demo_bag(root, demo_bag, estimator, tmp_path):
+    """The same frames and guesses through Python and through `hand_orientation replay`."""
+    import rosbag
+
+    out = tmp_path / "replay.json"
+    subprocess.run([str(root / "target/release/hand_orientation"), "replay", str(demo_bag), "--quiet", "--json", str(out)], check=True)
+    replay = json.loads(out.read_text())
+    frames = {f["stamp_ns"]: f for f in replay["per_frame"]}
+    info = None
+    compared = 0
+    with rosbag.Bag(str(demo_bag)) as bag:
+        for topic, msg, _ in bag.read_messages(topics=["/camera/depth/camera_info", "/camera/depth/image_raw"]):
+            if topic.endswith("camera_info"):
+                info = msg
+                continue
+            frame = frames[msg.header.stamp.to_nsec()]
+            hands = [ho.Hand(h["side"], h["tracker_position"]) for h in frame["hands"]]
+            results = estimator.estimate(ho.depth_from_image(msg), ho.camera_from_info(info), hands)
+            for r, h in zip(results, frame["hands"]):
+                q, p = np.array(r.quaternion), np.array(h["orientation_xyzw"])
+                assert min(np.abs(q - p).max(), np.abs(q + p).max()) < 1e-5
+                assert np.abs(r.center - np.array(h["center"])).max() < 1e-5
+                compared += 1
+    assert compared == replay["hands"] >= 200
