@@ -195,6 +195,7 @@ impl NativeEstimator {
         self.models.clone()
     }
 
+    #[allow(clippy::needless_pass_by_value)] // pyo3 extracts arguments as owned values
     /// `depth`: 2-D uint16 (mm, 0 = invalid) or float32 (m, NaN = invalid), C-contiguous arrays
     /// are read in place; `camera`: intrinsics tuple; `hands`: (side, (x, y, z)) guesses.
     fn estimate<'py>(&self, py: Python<'py>, depth: &Bound<'py, PyAny>, camera: Intrinsics, hands: Vec<(String, [f64; 3])>) -> PyResult<Vec<Bound<'py, PyDict>>> {
