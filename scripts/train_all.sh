@@ -5,8 +5,8 @@
 #   bash scripts/train_all.sh            # models/ (shipped) and models/ablation/
 #
 # Budgets: session 1 trained every model for 2200 steps (≈ 0.3 s per step of 64 on 2 cores);
-# session 2 resumed localization, quaternion and rot6d to 6000 steps (a warm restart of the
-# cosine schedule). THREADS sets libtorch's threads (default 2).
+# session 2 resumed all four to 6000 steps (a warm restart of the cosine schedule; Adam's
+# moments are not checkpointed, so a resumed run warms up again over 100 steps). THREADS sets libtorch's threads (default 2).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "${root}"
@@ -30,7 +30,7 @@ run() { # out steps seed args...
 run models/localization.ot 6000 2 --stage localization
 run models/pose_rot6d.ot 6000 3 --stage rot6d
 run models/pose_quaternion.ot 6000 1 --stage quaternion
-run models/pose_keypoint.ot 2200 4 --stage keypoint
+run models/pose_keypoint.ot 6000 4 --stage keypoint
 
 # ablations: both arms of each comparison at the same short budget (500 steps)
 run models/ablation/pose_quaternion_ray.ot 500 11 --stage quaternion

@@ -6,11 +6,11 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use estimator_core::metrics::{geodesic_angle_rad, localization_error_px, orientation_error_rad};
-use estimator_core::model::{Head, HeadOutput, StageNet};
-use estimator_core::pipeline::{model_file, Estimator, HandGuess};
+use estimator_core::model::{Head, StageNet};
+use estimator_core::pipeline::{decode_head, model_file, Estimator, HandGuess};
 use estimator_core::synth::samples::visible_hand_pixels;
 use estimator_core::synth::{item_seed, HandModel, Sample, SampleConfig, SampleStream, Scene, Stage, Viewport};
-use estimator_core::{HandKeypoints, CROP_SIZE};
+use estimator_core::CROP_SIZE;
 use nalgebra::{Point2, Rotation3};
 use rayon::prelude::*;
 use serde_json::{json, Value};
@@ -61,13 +61,7 @@ fn predict_rotations(net: &StageNet, samples: &[Sample]) -> Result<Vec<Rotation3
     Ok(samples
         .iter()
         .enumerate()
-        .map(|(k, s)| match head.decode(&raw[k * n..(k + 1) * n], window.center_m) {
-            HeadOutput::Rotation(r) => s.input.rotation_from_network(&cam, &r, net.meta.ray_relative),
-            HeadOutput::Keypoints(v) => {
-                let at = |j: usize| s.input.keypoint_from_network(&cam, &window, &[v[3 * j], v[3 * j + 1], v[3 * j + 2]]);
-                HandKeypoints { wrist: at(0), index_root: at(1), pinkie_root: at(2) }.frame(s.meta.side).unwrap_or_else(|_| Rotation3::identity())
-            }
-        })
+        .map(|(k, s)| decode_head(head, &raw[k * n..(k + 1) * n], &s.input, &cam, &window, net.meta.ray_relative).camera_from_hand)
         .collect())
 }
 
@@ -133,6 +127,13 @@ pub fn run(args: &Args) -> Result<()> {
         .filter_map(|&h| StageNet::load(&args.models.join(model_file(Some(h))), Stage::Pose, Some(h)).ok().map(|n| (h, n)))
         .collect();
     anyhow::ensure!(!heads.is_empty(), "no pose models in {}", args.models.display());
+    // how each evaluated model was trained (the report states the budget from this)
+    let mut trained = serde_json::Map::new();
+    trained.insert("localization".into(), loc.meta.training.clone());
+    for (h, n) in &heads {
+        trained.insert(h.name().into(), n.meta.training.clone());
+    }
+    out["models"] = Value::Object(trained);
     let mut orientation = serde_json::Map::new();
     let mut by_shift_series: Vec<plot::Series> = Vec::new();
     let mut distance_series = Vec::new();

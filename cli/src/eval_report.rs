@@ -102,7 +102,17 @@ pub fn markdown(out: &Value, args: &Args) -> String {
     for (what, limit, (head, value)) in targets {
         let _ = writeln!(md, "| {what} | {head} {value:.1}° | {} |", if value <= limit { "yes" } else { "no" });
     }
-    let _ = writeln!(md, "\nWhat limits the figures: the training budget of one 180-minute session on 2 CPU cores — each network saw about 141 000 samples (2200 steps of 64), 0.2 % of the thesis's 300 000 iterations of 256, and the pose losses are still falling when their schedules end (the localization loss flattens in the last third, where the learning rate has decayed). The steep rise with the centre shift has a second cause: shifts are in image pixels, and for the far half of the 0.8–3.5 m range a 12 px shift moves the 0.24 m box by a third of its width (the thesis's hands were mostly nearer). What would close the gap: many times longer training (`train --resume` with a longer `--steps`, over several sessions or on a GPU machine), then a centre jitter in training that scales with the box size instead of a constant σ = 5 px.");
+    // the budget, from the models' own training records
+    let budgets: Vec<(u64, u64)> = out["models"]
+        .as_object()
+        .map(|m| m.values().filter_map(|t| Some((t["steps"].as_u64()?, t["batch"].as_u64()?))).collect())
+        .unwrap_or_default();
+    let samples: Vec<u64> = budgets.iter().map(|(s, b)| s * b).collect();
+    let (lo, hi) = (samples.iter().min().copied().unwrap_or(0), samples.iter().max().copied().unwrap_or(0));
+    let steps: Vec<String> = budgets.iter().map(|(s, b)| format!("{s} steps of {b}")).collect::<std::collections::BTreeSet<_>>().into_iter().collect();
+    let seen = if lo == hi { format!("about {lo} samples") } else { format!("{lo}–{hi} samples") };
+    let share = 100.0 * hi as f64 / (300_000.0 * 256.0);
+    let _ = writeln!(md, "\nWhat limits the figures: the training budget on 2 CPU cores — each network saw {seen} ({}), {share:.2} % of the thesis's 300 000 iterations of 256, and the pose losses are still falling when their schedules end. The steep rise with the centre shift has a second cause: shifts are in image pixels, and for the far half of the 0.8–3.5 m range a 12 px shift moves the 0.24 m box by a third of its width (the thesis's hands were mostly nearer). What would close the gap: many times longer training (`train --resume` with a longer `--steps`, over several sessions or on a GPU machine), then a centre jitter in training that scales with the box size instead of a constant σ = 5 px.", steps.join(", "));
 
     if let Some(a) = out["ablation"].as_object() {
         let _ = writeln!(md, "\n## Ablations (both arms trained with the same short budget; see models/README.md)\n");

@@ -16,7 +16,7 @@ use crate::metrics::geodesic_angle_rad;
 use crate::model::{Head, HeadOutput, ModelError, StageNet};
 use crate::preprocess::StageInput;
 use crate::synth::Stage;
-use crate::{DepthView, HandKeypoints, PinholeCamera, Side};
+use crate::{DepthView, DepthWindow, HandKeypoints, PinholeCamera, Side};
 
 /// A tracker's rough hand position.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -79,6 +79,20 @@ pub enum EstimateError {
 
 fn inference_failed(net: &StageNet, e: &ModelError) -> EstimateError {
     EstimateError::Inference { model: net.meta.kind(), reason: e.to_string() }
+}
+
+/// One pose head's raw output for one crop → its estimate in the camera frame (un-mirrored,
+/// ray-relative undone; keypoints turned into the hand frame).
+pub fn decode_head(head: Head, raw: &[f32], input: &StageInput, camera: &PinholeCamera, window: &DepthWindow, ray_relative: bool) -> HeadEstimate {
+    match head.decode(raw, window.center_m) {
+        HeadOutput::Rotation(r) => HeadEstimate { head, camera_from_hand: input.rotation_from_network(camera, &r, ray_relative), keypoints: None },
+        HeadOutput::Keypoints(v) => {
+            let at = |j: usize| input.keypoint_from_network(camera, window, &[v[3 * j], v[3 * j + 1], v[3 * j + 2]]);
+            let kp = HandKeypoints { wrist: at(0), index_root: at(1), pinkie_root: at(2) };
+            let r = kp.frame(input.side).unwrap_or_else(|_| Rotation3::identity());
+            HeadEstimate { head, camera_from_hand: r, keypoints: Some(kp) }
+        }
+    }
 }
 
 /// The two stages with their networks.
@@ -216,16 +230,7 @@ impl Estimator {
                 for (net, raw) in self.pose.iter().zip(&per_head) {
                     let Some(head) = net.meta.head else { continue };
                     let n = head.outputs() as usize;
-                    let out = head.decode(&raw[k * n..(k + 1) * n], window.center_m);
-                    heads.push(match out {
-                        HeadOutput::Rotation(r) => HeadEstimate { head, camera_from_hand: input.rotation_from_network(camera, &r, net.meta.ray_relative), keypoints: None },
-                        HeadOutput::Keypoints(v) => {
-                            let at = |j: usize| input.keypoint_from_network(camera, &window, &[v[3 * j], v[3 * j + 1], v[3 * j + 2]]);
-                            let kp = HandKeypoints { wrist: at(0), index_root: at(1), pinkie_root: at(2) };
-                            let r = kp.frame(input.side).unwrap_or_else(|_| Rotation3::identity());
-                            HeadEstimate { head, camera_from_hand: r, keypoints: Some(kp) }
-                        }
-                    });
+                    heads.push(decode_head(head, &raw[k * n..(k + 1) * n], &input, camera, &window, net.meta.ray_relative));
                 }
                 k += 1;
                 let mut disagreement_rad: f64 = 0.0;

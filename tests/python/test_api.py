@@ -183,3 +183,25 @@ def test_agrees_with_the_rust_cli_on_the_demo_bag(root, demo_bag, estimator, tmp
                 assert np.abs(r.center - np.array(h["center"])).max() < 1e-5
                 compared += 1
     assert compared == replay["hands"] >= 200
+
+
+def test_the_gil_is_released_while_estimating(estimator, scene):
+    """Another Python thread keeps running during a long estimate (it could not if the native
+    call held the GIL: its longest pause would be the whole call)."""
+    import threading
+    import time
+
+    depth, labels = scene
+    hands = [guess(labels)] * 48
+    start = time.perf_counter()
+    estimator.estimate(depth, labels["camera"], hands)
+    call_s = time.perf_counter() - start
+    done = threading.Event()
+    worker = threading.Thread(target=lambda: (estimator.estimate(depth, labels["camera"], hands), done.set()))
+    ticks = []
+    worker.start()
+    while not done.is_set():
+        ticks.append(time.perf_counter())
+    worker.join()
+    longest_pause = max(b - a for a, b in zip(ticks, ticks[1:]))
+    assert longest_pause < 0.5 * call_s, f"main thread paused {longest_pause * 1e3:.0f} ms during a {call_s * 1e3:.0f} ms call"
