@@ -92,7 +92,7 @@ fn bad_input_is_logged_and_dropped_and_good_frames_are_still_answered() {
     let log = node.output();
     assert_eq!(result["first_good"], 1, "{result}\n{log}");
     assert!(result["with_hands_after"].as_u64().unwrap() >= result["with_hands_before_recovery"].as_u64().unwrap() + 2, "{result}\n{log}");
-    for expected in ["unsupported depth encoding \"rgb8\"", "camera_info says 640×480", "no valid pixel", "behind the camera", "outside the 640×480 image", "is stale"] {
+    for expected in ["unsupported depth encoding \"rgb8\"", "camera_info says 640×480", "no valid pixel", "behind the camera", "outside the 640×480 image", "is stale", "\"unknown_optical_frame\" is unknown to tf"] {
         assert!(log.contains(expected), "the node's log lacks {expected:?}:\n{log}");
     }
     assert!(node.is_running(), "{log}");

@@ -4,7 +4,8 @@
     bad_input.py BAG
 
 Sequence (0.4 s apart): good, rgb8 encoding, image smaller than camera_info, all-invalid depth,
-hand behind the camera, hand out of view, stale tracker tf, good, good. Prints one JSON line with
+hand behind the camera, hand out of view, stale tracker tf, a camera frame tf does not know
+(missing tf), good, good. Prints one JSON line with
 how many HandOrientationArray messages with hands came back after the first good frame and
 after the bad ones.
 """
@@ -86,6 +87,10 @@ def main():
     send(tf=moved(x=-1.5))  # behind the camera
     send(tf=moved(left=6.0))  # far to the left, out of view
     send(tf_age=5.0)  # stale tracker tf
+    elsewhere_image = copy.deepcopy(frame["/camera/depth/image_raw"])
+    elsewhere_info = copy.deepcopy(frame["/camera/depth/camera_info"])
+    elsewhere_image.header.frame_id = elsewhere_info.header.frame_id = "unknown_optical_frame"
+    send(image=elsewhere_image, info=elsewhere_info)  # no tf from the tracker to this camera
     before_good = len([a for a in answers if a[1] > 0])
     send()
     send()
