@@ -63,7 +63,7 @@ fn the_simulator_and_the_node_by_roslaunch_answer_rostopic_and_tf2() {
     let core = RosCore::start("sim");
     let mut launch = core.spawn("roslaunch", "roslaunch", &["hand_orientation", "sim_demo.launch", "rviz:=false", "rate:=10"]);
     launch.wait_for("depth from", Duration::from_secs(60));
-    let (ok, echo) = core.run("timeout", &["20", "rostopic", "echo", "-n", "1", "/hand_orientation/hands"]);
+    let (ok, echo) = core.run("timeout", &["20", "rostopic", "echo", "-n", "3", "/hand_orientation/hands"]);
     assert!(ok && echo.contains("tracker_frame: \"left_hand_1\"") || echo.contains("tracker_frame: \"right_hand_"), "rostopic echo:\n{echo}\n{}", launch.output());
     let (ok, show) = core.run("rosmsg", &["show", "hand_orientation_msgs/HandOrientationArray"]);
     assert!(ok && show.contains("hand_orientation_msgs/HandOrientation[] hands"), "{show}");
@@ -151,7 +151,7 @@ fn one_process_serves_two_cameras_with_one_model() {
         let env = core.env.clone();
         std::thread::spawn(move || {
             let out = std::process::Command::new("timeout")
-                .args(["40", "rostopic", "echo", "-n", "1", topic])
+                .args(["40", "rostopic", "echo", "-n", "5", topic])
                 .envs(env.iter().map(|(k, v)| (k.as_str(), v.as_str())))
                 .output()
                 .unwrap();
@@ -170,4 +170,15 @@ fn one_process_serves_two_cameras_with_one_model() {
         assert!(out.contains("tracker_frame: \"left_hand_1\""), "{name}: {out}\n{}", node.output());
     }
     assert!(node.output().matches("models ").count() == 2, "both cameras are set up:\n{}", node.output());
+}
+
+#[test]
+fn the_bag_demo_launch_file_plays_the_demo_bag_into_the_node() {
+    let core = RosCore::start("bagdemo");
+    let mut launch = core.spawn("roslaunch", "roslaunch", &["hand_orientation", "bag_demo.launch", "rviz:=false"]);
+    launch.wait_for("depth from", Duration::from_secs(60));
+    // the first frames of the bag come before the tracker's first answer: look at a few
+    let (ok, echo) = core.run("timeout", &["30", "rostopic", "echo", "-n", "5", "/hand_orientation/hands"]);
+    assert!(ok && echo.contains("tracker_frame: \""), "rostopic echo:\n{echo}\n{}", launch.output());
+    assert!(launch.is_running());
 }
