@@ -125,9 +125,16 @@ impl RosCore {
             assert!(start.elapsed() < Duration::from_secs(20), "roscore did not start:\n{}", core.output());
             std::thread::sleep(Duration::from_millis(100));
         }
-        // the master answers; give rosout a moment
-        std::thread::sleep(Duration::from_millis(1500));
-        Self { env, dir, _core: core }
+        let ros = Self { env, dir, _core: core };
+        // an open port is not a working master: wait until it answers and roscore has set
+        // /run_id (roslaunch would otherwise start a master of its own on the same port)
+        while !ros.run("rosparam", &["get", "/run_id"]).0 {
+            assert!(start.elapsed() < Duration::from_secs(40), "roscore does not answer:\n{}", ros._core.output());
+            std::thread::sleep(Duration::from_millis(200));
+        }
+        // give rosout a moment
+        std::thread::sleep(Duration::from_millis(500));
+        ros
     }
 
     pub fn spawn(&self, name: &str, program: impl AsRef<std::ffi::OsStr>, args: &[&str]) -> Proc {

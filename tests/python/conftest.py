@@ -37,17 +37,14 @@ def roscore(tmp_path):
         PYTHONUNBUFFERED="1",
     )
     core = subprocess.Popen(["roscore", "-p", str(port)], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
-    deadline = time.time() + 20
-    while True:
-        try:
-            socket.create_connection(("127.0.0.1", port), timeout=0.5).close()
-            break
-        except OSError:
-            if time.time() > deadline:
-                os.killpg(core.pid, signal.SIGKILL)
-                pytest.fail("roscore did not start")
-            time.sleep(0.1)
-    time.sleep(1.5)
+    # an open port is not a working master: wait until it answers and roscore has set /run_id
+    deadline = time.time() + 40
+    while subprocess.run(["rosparam", "get", "/run_id"], env=env, capture_output=True).returncode != 0:
+        if time.time() > deadline:
+            os.killpg(core.pid, signal.SIGKILL)
+            pytest.fail("roscore does not answer")
+        time.sleep(0.2)
+    time.sleep(0.5)
     try:
         yield env
     finally:
