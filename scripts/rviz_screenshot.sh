@@ -4,7 +4,7 @@
 #   bash scripts/rviz_screenshot.sh [docs/rviz.png] [seconds to wait, 25]
 #
 # Uses only what scripts/setup.sh installs: Xvfb writes its frame buffer to a file (-fbdir),
-# scripts/xwd_to_png.py turns it into a PNG.
+# scripts/xwd_to_png.py (with the project venv's hand_orientation.viz) turns it into a PNG.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 out="$(realpath -m "${1:-${root}/docs/rviz.png}")"
@@ -23,5 +23,5 @@ sleep 4
 setsid roslaunch hand_orientation sim_demo.launch rate:=10 >"${tmp}/launch.log" 2>&1 & launch_pid=$!
 sleep "${wait_s}"
 mkdir -p "$(dirname "${out}")"
-/usr/bin/python3 "${root}/scripts/xwd_to_png.py" "${tmp}/Xvfb_screen0" "${out}"
+"${root}/.venv/bin/python" "${root}/scripts/xwd_to_png.py" "${tmp}/Xvfb_screen0" "${out}"
 echo "wrote ${out}"

@@ -1,12 +1,13 @@
 #!/usr/bin/env python3
 """Converts Xvfb's frame buffer dump (XWD, 24/32-bit TrueColor, as `Xvfb -fbdir` writes it)
-to PNG with only numpy and zlib:  xwd_to_png.py Xvfb_screen0 out.png"""
+to PNG with the project's own PNG writer:  .venv/bin/python xwd_to_png.py Xvfb_screen0 out.png"""
 
 import struct
 import sys
-import zlib
 
 import numpy as np
+
+from hand_orientation.viz import save_png
 
 
 def main(src, dst):
@@ -20,15 +21,7 @@ def main(src, dst):
         sys.exit(f"{src}: {bits_per_pixel} bits per pixel (expected 32, depth {depth})")
     rows = np.frombuffer(data, dtype=np.uint8, count=bytes_per_line * height, offset=offset).reshape(height, bytes_per_line)
     px = rows[:, : width * 4].reshape(height, width, 4)
-    rgb = px[:, :, [2, 1, 0]] if byte_order == 0 else px[:, :, [1, 2, 3]]
-    raw = b"".join(b"\x00" + rgb[y].tobytes() for y in range(height))
-
-    def chunk(kind, payload):
-        return struct.pack(">I", len(payload)) + kind + payload + struct.pack(">I", zlib.crc32(kind + payload) & 0xFFFFFFFF)
-
-    png = b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0))
-    png += chunk(b"IDAT", zlib.compress(raw, 9)) + chunk(b"IEND", b"")
-    open(dst, "wb").write(png)
+    save_png(dst, px[:, :, [2, 1, 0]] if byte_order == 0 else px[:, :, [1, 2, 3]])
 
 
 if __name__ == "__main__":

@@ -65,11 +65,13 @@ fn predict_rotations(net: &StageNet, samples: &[Sample]) -> Result<Vec<Rotation3
         .collect())
 }
 
-fn mean(v: &[f64]) -> f64 {
+/// Mean (NaN for no values: `null` in the JSON).
+pub fn mean(v: &[f64]) -> f64 {
     if v.is_empty() { f64::NAN } else { v.iter().sum::<f64>() / v.len() as f64 }
 }
 
-fn median(v: &[f64]) -> f64 {
+/// Median (the upper one of an even count; NaN for no values).
+pub fn median(v: &[f64]) -> f64 {
     let mut s = v.to_vec();
     s.sort_by(f64::total_cmp);
     s.get(s.len() / 2).copied().unwrap_or(f64::NAN)

@@ -11,9 +11,9 @@ use std::time::Instant;
 use anyhow::{bail, Context, Result};
 use clap::Args as ClapArgs;
 use estimator_core::metrics::{geodesic_angle_rad, localization_error_px, orientation_error_rad};
-use estimator_core::pipeline::{parse_heads, shipped_models_dir, Estimator, DEFAULT_HEAD};
-use estimator_core::model::Head;
-use nalgebra::{Point2, Point3, Rotation3, UnitQuaternion};
+use estimator_core::model::set_threads;
+use estimator_core::pipeline::{select_heads, shipped_models_dir, Estimator, DEFAULT_HEAD};
+use nalgebra::{Point2, Rotation3};
 use ros_bridge::bag::{read_messages, BagWriter};
 use ros_bridge::msg::geometry_msgs::Quaternion;
 use ros_bridge::msg::hand_orientation_msgs::HandOrientationArray;
@@ -21,6 +21,9 @@ use ros_bridge::msg::sensor_msgs::{CameraInfo, Image};
 use ros_bridge::msg::tf2_msgs::TFMessage;
 use ros_bridge::processor::{FrameProcessor, ProcessorConfig, TrackerConfig};
 use ros_bridge::tf::{nanos, TfBuffer};
+use ros_bridge::{point, unit_quaternion};
+
+use crate::eval::{mean, median};
 use serde_json::json;
 
 #[derive(Debug, Clone, ClapArgs)]
@@ -65,17 +68,7 @@ pub struct Args {
 }
 
 fn rotation(q: &Quaternion) -> Rotation3<f64> {
-    UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q.w, q.x, q.y, q.z)).to_rotation_matrix()
-}
-
-fn mean(v: &[f64]) -> Option<f64> {
-    (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
-}
-
-fn median(v: &[f64]) -> Option<f64> {
-    let mut s = v.to_vec();
-    s.sort_by(f64::total_cmp);
-    (!s.is_empty()).then(|| s[s.len() / 2])
+    unit_quaternion(q).to_rotation_matrix()
 }
 
 fn pick_image_topic(types: &HashMap<String, String>) -> Result<String> {
@@ -103,12 +96,8 @@ struct Accuracy {
 }
 
 pub fn run(args: &Args) -> Result<()> {
-    let head = Head::from_name(&args.head).with_context(|| format!("unknown --head {:?}", args.head))?;
-    let mut heads = parse_heads(&args.heads).map_err(anyhow::Error::msg)?;
-    if !heads.contains(&head) {
-        heads.push(head);
-    }
-    tch::set_num_threads(args.threads);
+    let (head, heads) = select_heads(Some(&args.head), &args.heads).map_err(|e| anyhow::anyhow!("--head / --heads: {e}"))?;
+    set_threads(args.threads);
     let models = args.models.clone().unwrap_or_else(shipped_models_dir);
     let estimator = Estimator::load(&models, &heads)?;
     let messages = read_messages(&args.bag)?;
@@ -212,7 +201,7 @@ pub fn run(args: &Args) -> Result<()> {
                         acc.orientation_deg.push(e);
                         acc.geodesic_deg.push(geodesic_angle_rad(&r, &rotation(&t.orientation)).to_degrees());
                         acc.center_px.push(px);
-                        acc.center_m.push((Point3::new(h.center.x, h.center.y, h.center.z) - Point3::new(t.center.x, t.center.y, t.center.z)).norm());
+                        acc.center_m.push((point(&h.center) - point(&t.center)).norm());
                         acc.confidence_and_error.push((h.confidence, e));
                         acc.matched += 1;
                         entry["orientation_error_deg"] = json!(e);
@@ -229,19 +218,16 @@ pub fn run(args: &Args) -> Result<()> {
                     frame_json.push(entry);
                 }
                 if let Some(t) = truth_frame {
+                    let camera = info.as_ref().and_then(|i| ros_bridge::camera_from_info(i).ok());
                     for th in &t.hands {
                         let r = rotation(&th.orientation);
                         if let Some(prev) = truth_previous.insert(th.tracker_frame.clone(), r) {
                             truth_motion_deg.push(geodesic_angle_rad(&prev, &r).to_degrees());
                         }
-                    }
-                    let camera = info.as_ref().and_then(|i| ros_bridge::camera_from_info(i).ok());
-                    for th in &t.hands {
                         let in_view = camera.is_some_and(|c| c.contains(&Point2::new(th.center_u, th.center_v)));
                         if in_view {
                             acc.truth_hands_in_view += 1;
-                            let g = &th.tracker_position;
-                            if let Some(px) = camera.and_then(|c| c.project(&Point3::new(g.x, g.y, g.z)).ok()) {
+                            if let Some(px) = camera.and_then(|c| c.project(&point(&th.tracker_position)).ok()) {
                                 acc.tracker_px.push(localization_error_px(&px, &Point2::new(th.center_u, th.center_v)));
                             }
                         }
@@ -293,7 +279,7 @@ pub fn run(args: &Args) -> Result<()> {
         fmt(mean(&acc.center_px)),
         fmt(mean(&acc.tracker_px)),
         fmt(mean(&jitter_deg)),
-        mean(&latencies).unwrap_or(f64::NAN)
+        mean(&latencies)
     );
     if let Some(path) = &args.json {
         let mut full = summary.clone();
@@ -307,8 +293,8 @@ pub fn run(args: &Args) -> Result<()> {
     Ok(())
 }
 
-fn fmt(v: Option<f64>) -> String {
-    v.map_or("n/a".into(), |v| format!("{v:.2}"))
+fn fmt(v: f64) -> String {
+    if v.is_finite() { format!("{v:.2}") } else { "n/a".into() }
 }
 
 fn write_json(path: &Path, value: &serde_json::Value) -> Result<()> {

@@ -124,6 +124,20 @@ pub fn parse_heads(list: &str) -> Result<Vec<Head>, String> {
         .collect()
 }
 
+/// The published head (`None`: [`DEFAULT_HEAD`]) and the heads to run (a [`parse_heads`]
+/// list), the published one always among them.
+pub fn select_heads(head: Option<&str>, heads: &str) -> Result<(Head, Vec<Head>), String> {
+    let head = match head {
+        None => DEFAULT_HEAD,
+        Some(h) => Head::from_name(h).ok_or_else(|| format!("unknown head {h:?} (keypoint, quaternion, rot6d)"))?,
+    };
+    let mut heads = parse_heads(heads)?;
+    if !heads.contains(&head) {
+        heads.push(head);
+    }
+    Ok((head, heads))
+}
+
 /// File name of a model inside a model folder: the localization net, or a pose head's.
 pub fn model_file(head: Option<Head>) -> String {
     match head {

@@ -11,7 +11,7 @@ use std::sync::Mutex;
 
 use estimator_core::metrics::{geodesic_angle_rad, localization_error_px, orientation_error_rad};
 use estimator_core::model::{set_threads, Head};
-use estimator_core::pipeline::{parse_heads, shipped_models_dir, Estimator as CoreEstimator, HandEstimate, HandGuess, DEFAULT_HEAD};
+use estimator_core::pipeline::{select_heads, shipped_models_dir, Estimator as CoreEstimator, HandEstimate, HandGuess, DEFAULT_HEAD};
 use estimator_core::synth::{HandModel, KinectNoise, Scene, SceneConfig};
 use estimator_core::{DepthView, PinholeCamera, Side};
 use nalgebra::{Matrix3, Point2, Point3, Rotation3, UnitQuaternion};
@@ -166,14 +166,7 @@ impl NativeEstimator {
     #[new]
     #[pyo3(signature = (head = None, models = None, heads = "all", threads = 1))]
     fn new(py: Python<'_>, head: Option<&str>, models: Option<PathBuf>, heads: &str, threads: i32) -> PyResult<Self> {
-        let head = match head {
-            None => DEFAULT_HEAD,
-            Some(h) => Head::from_name(h).ok_or_else(|| InputError::new_err(format!("unknown head {h:?} (keypoint, quaternion, rot6d)")))?,
-        };
-        let mut heads = parse_heads(heads).map_err(InputError::new_err)?;
-        if !heads.contains(&head) {
-            heads.push(head);
-        }
+        let (head, heads) = select_heads(head, heads).map_err(InputError::new_err)?;
         set_threads(threads);
         let models = models.unwrap_or_else(shipped_models_dir);
         let inner = py.detach(|| CoreEstimator::load(&models, &heads)).map_err(|e| ModelError::new_err(e.to_string()))?;

@@ -1,8 +1,36 @@
 //! `sensor_msgs` ↔ `estimator_core`.
 
 use estimator_core::{DepthImage, PinholeCamera};
+use nalgebra::{Point3, UnitQuaternion};
 
+use crate::msg::geometry_msgs::{Point, Quaternion};
 use crate::msg::sensor_msgs::{CameraInfo, Image};
+
+/// `geometry_msgs/Point` → point.
+pub fn point(p: &Point) -> Point3<f64> {
+    Point3::new(p.x, p.y, p.z)
+}
+
+/// Point → `geometry_msgs/Point`.
+pub fn point_msg(p: &Point3<f64>) -> Point {
+    Point { x: p.x, y: p.y, z: p.z }
+}
+
+/// `geometry_msgs/Quaternion` (x, y, z, w) → unit quaternion; the all-zero quaternion of an
+/// uninitialised message becomes the identity.
+pub fn unit_quaternion(q: &Quaternion) -> UnitQuaternion<f64> {
+    let q = nalgebra::Quaternion::new(q.w, q.x, q.y, q.z);
+    if q.norm() > 1e-9 {
+        UnitQuaternion::from_quaternion(q)
+    } else {
+        UnitQuaternion::identity()
+    }
+}
+
+/// Unit quaternion → `geometry_msgs/Quaternion` (x, y, z, w).
+pub fn quaternion_msg(q: &UnitQuaternion<f64>) -> Quaternion {
+    Quaternion { x: q.i, y: q.j, z: q.k, w: q.w }
+}
 
 /// What can be wrong with a message.
 #[derive(Debug, thiserror::Error)]

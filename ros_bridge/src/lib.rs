@@ -33,7 +33,23 @@ pub mod processor;
 pub mod sim;
 pub mod tf;
 
-pub use convert::{camera_from_info, depth_from_image, Error};
+pub use convert::{camera_from_info, depth_from_image, point, point_msg, quaternion_msg, unit_quaternion, Error};
+
+/// A parameter, or `default` when it is not set; a value of the wrong type is reported and
+/// replaced by the default (for the binaries, after `rosrust::init`).
+pub fn param<T: serde::de::DeserializeOwned>(name: &str, default: T) -> T {
+    let Some(p) = rosrust::param(name) else { return default };
+    if !p.exists().unwrap_or(false) {
+        return default;
+    }
+    match p.get::<T>() {
+        Ok(v) => v,
+        Err(e) => {
+            rosrust::ros_warn!("parameter {name} has the wrong type ({e}); using the default");
+            default
+        }
+    }
+}
 
 /// rosrust's errors are not `Sync`; binaries turn them into `anyhow` errors with this.
 pub fn ros_error<E: std::fmt::Display>(e: E) -> anyhow::Error {

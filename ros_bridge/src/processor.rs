@@ -21,7 +21,7 @@ use crate::msg::hand_orientation_msgs::{HandOrientation, HandOrientationArray, H
 use crate::msg::std_msgs::{ColorRGBA, Header};
 use crate::msg::visualization_msgs::{Marker, MarkerArray};
 use crate::tf::{frame_id, nanos, LookupError, Nanos, TfBuffer};
-use crate::{camera_from_info, depth_from_image};
+use crate::{camera_from_info, depth_from_image, point, point_msg, quaternion_msg, unit_quaternion};
 
 /// The openni_tracker conventions, and what to do with them.
 #[derive(Debug, Clone, PartialEq)]
@@ -183,14 +183,6 @@ pub struct FrameProcessor {
     filtered: HashMap<String, Filtered>,
 }
 
-fn point(p: &Point3<f64>) -> Point {
-    Point { x: p.x, y: p.y, z: p.z }
-}
-
-fn quaternion(q: &UnitQuaternion<f64>) -> Quaternion {
-    Quaternion { x: q.i, y: q.j, z: q.k, w: q.w }
-}
-
 impl FrameProcessor {
     pub fn new(config: ProcessorConfig) -> Self {
         Self { config, filtered: HashMap::new() }
@@ -303,24 +295,24 @@ impl FrameProcessor {
                 .heads
                 .iter()
                 .find_map(|h| h.keypoints)
-                .map(|k| vec![point(&k.wrist), point(&k.index_root), point(&k.pinkie_root)])
+                .map(|k| vec![point_msg(&k.wrist), point_msg(&k.index_root), point_msg(&k.pinkie_root)])
                 .unwrap_or_default();
             hands.push(HandOrientation {
                 side: frame.side.as_str().into(),
                 user_id: frame.user,
                 tracker_frame: frame.name.clone(),
                 frame: child,
-                tracker_position: point(&guess.position_in_camera),
-                center: point(&center),
+                tracker_position: point_msg(&guess.position_in_camera),
+                center: point_msg(&center),
                 center_u: estimate.center_px.x,
                 center_v: estimate.center_px.y,
-                orientation: quaternion(&rotation),
+                orientation: quaternion_msg(&rotation),
                 head: self.config.head.name().into(),
                 keypoints,
                 heads: estimate
                     .heads
                     .iter()
-                    .map(|h| HeadResult { head: h.head.name().into(), orientation: quaternion(&UnitQuaternion::from_rotation_matrix(&h.camera_from_hand)) })
+                    .map(|h| HeadResult { head: h.head.name().into(), orientation: quaternion_msg(&UnitQuaternion::from_rotation_matrix(&h.camera_from_hand)) })
                     .collect(),
                 disagreement_deg: estimate.disagreement_rad.to_degrees(),
                 confidence: estimate.confidence(),
@@ -357,8 +349,8 @@ impl FrameProcessor {
         let lifetime = rosrust::Duration::from_nanos((self.config.marker_lifetime_s * 1e9) as i64);
         let mut markers = Vec::new();
         for h in hands {
-            let q = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(h.orientation.w, h.orientation.x, h.orientation.y, h.orientation.z));
-            let c = Point3::new(h.center.x, h.center.y, h.center.z);
+            let q = unit_quaternion(&h.orientation);
+            let c = point(&h.center);
             let id_base = i32::from(h.user_id) * 20 + if h.side == "left" { 0 } else { 10 };
             for (k, (r, g, b)) in colours.iter().enumerate() {
                 let axis = q * nalgebra::Vector3::ith(k, 1.0);
@@ -368,7 +360,7 @@ impl FrameProcessor {
                     id: id_base + k as i32,
                     type_: i32::from(Marker::ARROW),
                     action: i32::from(Marker::ADD),
-                    points: vec![point(&c), point(&(c + axis * 0.1))],
+                    points: vec![point_msg(&c), point_msg(&(c + axis * 0.1))],
                     scale: crate::msg::geometry_msgs::Vector3 { x: 0.01, y: 0.02, z: 0.0 },
                     color: ColorRGBA { r: *r, g: *g, b: *b, a: 1.0 },
                     lifetime,

@@ -12,14 +12,15 @@
 
 use estimator_core::synth::{HandModel, SimHand, SimWorld};
 use estimator_core::PinholeCamera;
-use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion};
+use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 
-use crate::msg::geometry_msgs::{Point, Quaternion, TransformStamped};
+use crate::msg::geometry_msgs::TransformStamped;
 use crate::msg::hand_orientation_msgs::{HandOrientation, HandOrientationArray};
 use crate::msg::sensor_msgs::{CameraInfo, Image, RegionOfInterest};
 use crate::msg::std_msgs::Header;
 use crate::msg::tf2_msgs::TFMessage;
 use crate::tf::{ros_time, transform_msg, Nanos};
+use crate::{point_msg, quaternion_msg};
 
 pub const CAMERA_LINK: &str = "camera_link";
 pub const DEPTH_FRAME: &str = "camera_depth_frame";
@@ -87,10 +88,6 @@ pub fn depth_image_16uc1(millimetres: &[u16], width: u32, height: u32, header: H
     }
 }
 
-fn point(p: &Point3<f64>) -> Point {
-    Point { x: p.x, y: p.y, z: p.z }
-}
-
 /// One simulated frame, as ROS messages.
 #[derive(Debug)]
 pub struct SimFrame {
@@ -142,13 +139,13 @@ pub fn sim_frame(world: &SimWorld, model: &HandModel, t: f64, frame: u64, timing
             user_id: h.user,
             tracker_frame: name.clone(),
             frame: format!("{name}_orientation"),
-            tracker_position: point(&h.label.tracker_guess),
-            center: point(&h.label.center),
+            tracker_position: point_msg(&h.label.tracker_guess),
+            center: point_msg(&h.label.center),
             center_u: px.x,
             center_v: px.y,
-            orientation: Quaternion { x: q.i, y: q.j, z: q.k, w: q.w },
+            orientation: quaternion_msg(&q),
             head: "truth".into(),
-            keypoints: vec![point(&k.wrist), point(&k.index_root), point(&k.pinkie_root)],
+            keypoints: vec![point_msg(&k.wrist), point_msg(&k.index_root), point_msg(&k.pinkie_root)],
             heads: Vec::new(),
             disagreement_deg: 0.0,
             confidence: 1.0,
@@ -163,7 +160,7 @@ mod tests {
     use super::*;
     use crate::tf::TfBuffer;
     use estimator_core::synth::SimConfig;
-    use nalgebra::Vector3;
+    use nalgebra::{Point3, Vector3};
 
     #[test]
     fn the_tracker_frames_come_back_to_the_guess_in_the_optical_frame() {

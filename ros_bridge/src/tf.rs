@@ -9,7 +9,7 @@
 
 use std::collections::HashMap;
 
-use nalgebra::{Isometry3, Quaternion, Translation3, UnitQuaternion};
+use nalgebra::{Isometry3, Translation3};
 
 use crate::msg::geometry_msgs::TransformStamped;
 
@@ -66,19 +66,15 @@ impl Default for TfBuffer {
 
 /// `geometry_msgs/Transform` → isometry (a zero quaternion becomes the identity).
 pub fn isometry(t: &crate::msg::geometry_msgs::Transform) -> Isometry3<f64> {
-    let q = Quaternion::new(t.rotation.w, t.rotation.x, t.rotation.y, t.rotation.z);
-    let rotation = if q.norm() > 1e-9 { UnitQuaternion::from_quaternion(q) } else { UnitQuaternion::identity() };
-    Isometry3::from_parts(Translation3::new(t.translation.x, t.translation.y, t.translation.z), rotation)
+    Isometry3::from_parts(Translation3::new(t.translation.x, t.translation.y, t.translation.z), crate::unit_quaternion(&t.rotation))
 }
 
 /// Isometry → `geometry_msgs/Transform`.
 pub fn transform_msg(iso: &Isometry3<f64>) -> crate::msg::geometry_msgs::Transform {
-    use crate::msg::geometry_msgs::{Quaternion as Q, Vector3};
     let t = iso.translation.vector;
-    let q = iso.rotation.quaternion();
     crate::msg::geometry_msgs::Transform {
-        translation: Vector3 { x: t.x, y: t.y, z: t.z },
-        rotation: Q { x: q.i, y: q.j, z: q.k, w: q.w },
+        translation: crate::msg::geometry_msgs::Vector3 { x: t.x, y: t.y, z: t.z },
+        rotation: crate::quaternion_msg(&iso.rotation),
     }
 }
 
@@ -235,7 +231,7 @@ mod tests {
     use crate::msg::geometry_msgs::{Quaternion as Q, Transform, Vector3};
     use crate::msg::std_msgs::Header;
     use approx::assert_relative_eq;
-    use nalgebra::{Point3, Vector3 as V};
+    use nalgebra::{Point3, UnitQuaternion, Vector3 as V};
 
     fn stamped(parent: &str, child: &str, t_ns: Nanos, xyz: [f64; 3], yaw: f64) -> TransformStamped {
         let q = UnitQuaternion::from_axis_angle(&V::z_axis(), yaw);

@@ -21,7 +21,7 @@ use super::articulation::{sample_angles, PoseClass};
 use super::hand_model::{HandModel, JointAngles};
 use super::noise::KinectNoise;
 use super::raster::Viewport;
-use super::scene::{object, render_meshes, HandLabel, PlacedHand};
+use super::scene::{arm_meshes, body_meshes, object, render_meshes, HandLabel, PlacedHand, FOREARM_M, UPPER_ARM_M};
 use super::shapes::{self, Mesh};
 use crate::geometry::Side;
 use crate::{DepthImage, PinholeCamera};
@@ -176,8 +176,7 @@ impl SimWorld {
         }
         let mut still = Vec::new();
         for p in &people {
-            still.push((shapes::cuboid(p.torso, Vector3::new(0.18, 0.3, 0.11), &p.yaw), object::BODY));
-            still.push((shapes::sphere(p.torso + p.yaw * Vector3::new(0.0, -0.42, 0.0), 0.1), object::BODY));
+            still.extend(body_meshes(p.torso, &p.yaw));
         }
         let wall_z = farthest + rng.gen_range(0.6..1.5);
         still.push((shapes::plane(Point3::new(0.0, 0.0, wall_z), -Vector3::z(), 12.0), object::ROOM));
@@ -198,7 +197,7 @@ impl SimWorld {
                 let offset = m.reach + Vector3::new(m.path[0].at(t), m.path[1].at(t), m.path[2].at(t));
                 let wrist = shoulder + person.yaw * offset;
                 let hint = person.yaw * Vector3::new(outward * 0.5, 1.0, 0.3);
-                let elbow = elbow(&shoulder, &wrist, 0.29, 0.26 * m.scale, &hint);
+                let elbow = elbow(&shoulder, &wrist, UPPER_ARM_M, FOREARM_M * m.scale, &hint);
 
                 // hand frame: y along the forearm, palm towards the camera at roll 0
                 let y0 = (wrist - elbow).normalize();
@@ -223,11 +222,7 @@ impl SimWorld {
 
                 let forearm_dir = (elbow - wrist).normalize();
                 let across = camera_from_hand * Vector3::x();
-                meshes.push((
-                    shapes::limb(wrist - forearm_dir * 0.012 * m.scale, elbow, across, (0.027 * m.scale, 0.017 * m.scale), (0.042, 0.037)),
-                    object::ARM,
-                ));
-                meshes.push((shapes::limb(elbow, shoulder, Vector3::x(), (0.042, 0.04), (0.05, 0.05)), object::ARM));
+                meshes.extend(arm_meshes(wrist, forearm_dir, elbow, shoulder, across, m.scale));
                 hands.push(SimHand {
                     user: person.user,
                     label: HandLabel {

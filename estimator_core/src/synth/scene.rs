@@ -186,6 +186,28 @@ impl PlacedHand {
     }
 }
 
+/// Forearm and upper arm lengths (m); the forearm scales with the hand.
+pub const FOREARM_M: f64 = 0.26;
+pub const UPPER_ARM_M: f64 = 0.29;
+
+/// Forearm (elliptic, `across` its wide axis, from just inside the wrist along `forearm_dir`
+/// to the elbow) and upper arm, for a hand of `scale`.
+pub fn arm_meshes(wrist: Point3<f64>, forearm_dir: Vector3<f64>, elbow: Point3<f64>, shoulder: Point3<f64>, across: Vector3<f64>, scale: f64) -> [(Mesh, u8); 2] {
+    let forearm_start = wrist - forearm_dir * 0.012 * scale;
+    [
+        (shapes::limb(forearm_start, elbow, across, (0.027 * scale, 0.017 * scale), (0.042, 0.037)), object::ARM),
+        (shapes::limb(elbow, shoulder, Vector3::x(), (0.042, 0.04), (0.05, 0.05)), object::ARM),
+    ]
+}
+
+/// Torso (a box turned by `yaw`) and head above it.
+pub fn body_meshes(torso_center: Point3<f64>, yaw: &Rotation3<f64>) -> [(Mesh, u8); 2] {
+    [
+        (shapes::cuboid(torso_center, Vector3::new(0.18, 0.3, 0.11), yaw), object::BODY),
+        (shapes::sphere(torso_center + yaw * Vector3::new(0.0, -0.42, 0.0), 0.1), object::BODY),
+    ]
+}
+
 /// The exact z-buffer of `meshes` (with their object ids) in `viewport`.
 pub fn rasterize_meshes(camera: &PinholeCamera, meshes: &[(Mesh, u8)], viewport: Viewport) -> DepthBuffer {
     let mut buffer = DepthBuffer::new(*camera, viewport);
@@ -246,21 +268,17 @@ impl Scene {
             * Rotation3::from_axis_angle(&Unit::new_normalize(hand_z), rng.gen_range(-0.3..0.3));
         let forearm_dir = bend * -hand_y;
         let wrist = keypoints.wrist;
-        let forearm_start = wrist - forearm_dir * 0.012 * scale;
-        let elbow = wrist + forearm_dir * 0.26 * scale;
+        let elbow = wrist + forearm_dir * FOREARM_M * scale;
         let across = bend * hand_x;
-        meshes.push((shapes::limb(forearm_start, elbow, across, (0.027 * scale, 0.017 * scale), (0.042, 0.037)), object::ARM));
         let upper_dir = Vector3::new(rng.gen_range(-0.5..0.5), rng.gen_range(-0.8..0.3), rng.gen_range(0.3..1.0)).normalize();
-        let shoulder = elbow + upper_dir * 0.29;
-        meshes.push((shapes::limb(elbow, shoulder, Vector3::x(), (0.042, 0.04), (0.05, 0.05)), object::ARM));
+        let shoulder = elbow + upper_dir * UPPER_ARM_M;
+        meshes.extend(arm_meshes(wrist, forearm_dir, elbow, shoulder, across, scale));
         let toward_midline = if side == Side::Left { 1.0 } else { -1.0 };
         let yaw = Rotation3::from_axis_angle(&Vector3::y_axis(), rng.gen_range(-0.7..0.7));
         let mut torso_center = shoulder + yaw * Vector3::new(toward_midline * 0.19, 0.26, 0.06);
         // A body is never in front of its own hand: keep the torso's front ≥ 10 cm behind it.
         torso_center.z = torso_center.z.max(center.z + 0.1 + 0.11);
-        meshes.push((shapes::cuboid(torso_center, Vector3::new(0.18, 0.3, 0.11), &yaw), object::BODY));
-        let head_center = torso_center + yaw * Vector3::new(0.0, -0.42, 0.0);
-        meshes.push((shapes::sphere(head_center, 0.1), object::BODY));
+        meshes.extend(body_meshes(torso_center, &yaw));
 
         // Room.
         let wall_tilt = Rotation3::from_axis_angle(&Unit::new_normalize(random_direction(&mut rng)), rng.gen_range(0.0..0.45));

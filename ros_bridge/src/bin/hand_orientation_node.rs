@@ -22,31 +22,17 @@ use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use estimator_core::model::{set_threads, Head};
-use estimator_core::pipeline::{parse_heads, shipped_models_dir, Estimator, DEFAULT_HEAD};
+use estimator_core::model::set_threads;
+use estimator_core::pipeline::{select_heads, shipped_models_dir, Estimator, DEFAULT_HEAD};
 use ros_bridge::draw::{estimates_sheet, SheetHand};
 use ros_bridge::msg::hand_orientation_msgs::HandOrientationArray;
 use ros_bridge::msg::sensor_msgs::{CameraInfo, Image};
 use ros_bridge::msg::tf2_msgs::TFMessage;
 use ros_bridge::msg::visualization_msgs::MarkerArray;
 use ros_bridge::processor::{FrameProcessor, ProcessorConfig, TrackerConfig};
-use ros_bridge::ros_error;
 use ros_bridge::tf::TfBuffer;
+use ros_bridge::{param, point, ros_error, unit_quaternion};
 use rosrust::{ros_err, ros_info, ros_info_throttle, ros_warn, ros_warn_throttle};
-
-fn param<T: serde::de::DeserializeOwned>(name: &str, default: T) -> T {
-    let Some(p) = rosrust::param(name) else { return default };
-    if !p.exists().unwrap_or(false) {
-        return default;
-    }
-    match p.get::<T>() {
-        Ok(v) => v,
-        Err(e) => {
-            rosrust::ros_warn!("parameter {name} has the wrong type ({e}); using the default");
-            default
-        }
-    }
-}
 
 /// Logs each kind of problem at most once per period (rosrust's throttle is per source line,
 /// which would hide a second kind of bad input behind the first).
@@ -159,12 +145,10 @@ fn handle_image(camera: &Camera, estimator: &Mutex<Estimator>, tf: &Mutex<TfBuff
                 .iter()
                 .zip(&output.estimates)
                 .map(|(h, e)| {
-                    let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(h.orientation.w, h.orientation.x, h.orientation.y, h.orientation.z));
-                    let g = &h.tracker_position;
                     SheetHand {
-                        center: nalgebra::Point3::new(h.center.x, h.center.y, h.center.z),
-                        camera_from_hand: q.to_rotation_matrix(),
-                        tracker_guess: nalgebra::Point3::new(g.x, g.y, g.z),
+                        center: point(&h.center),
+                        camera_from_hand: unit_quaternion(&h.orientation).to_rotation_matrix(),
+                        tracker_guess: point(&h.tracker_position),
                         box_px: e.pose_input.crop_box.size_px.x,
                     }
                 })
@@ -193,11 +177,7 @@ fn handle_image(camera: &Camera, estimator: &Mutex<Estimator>, tf: &Mutex<TfBuff
 fn run() -> Result<()> {
     rosrust::init("hand_orientation_node");
     let head_name: String = param("~head", DEFAULT_HEAD.name().to_string());
-    let head = Head::from_name(&head_name).with_context(|| format!("~head: unknown head {head_name:?} (keypoint, quaternion, rot6d)"))?;
-    let mut heads = parse_heads(&param("~heads", "all".to_string())).map_err(|e| anyhow::anyhow!("~heads: {e}"))?;
-    if !heads.contains(&head) {
-        heads.push(head);
-    }
+    let (head, heads) = select_heads(Some(&head_name), &param("~heads", "all".to_string())).map_err(|e| anyhow::anyhow!("~head / ~heads: {e}"))?;
     let models: String = param("~models", shipped_models_dir().display().to_string());
     set_threads(param("~threads", 1));
     let estimator = Estimator::load(std::path::Path::new(&models), &heads).with_context(|| format!("loading the models from {models}"))?;
@@ -220,24 +200,18 @@ fn run() -> Result<()> {
     let queue: usize = param("~queue_size", 1usize).max(1);
 
     let tf = Arc::new(Mutex::new(TfBuffer::default()));
-    let tf_dynamic = {
-        let tf = Arc::clone(&tf);
-        rosrust::subscribe("/tf", 200, move |m: TFMessage| {
-            if let Ok(mut tf) = tf.lock() {
-                tf.insert_all(&m, false);
-            }
+    let tf_subscribers = [("/tf", false), ("/tf_static", true)]
+        .into_iter()
+        .map(|(topic, is_static)| {
+            let tf = Arc::clone(&tf);
+            rosrust::subscribe(topic, 200, move |m: TFMessage| {
+                if let Ok(mut tf) = tf.lock() {
+                    tf.insert_all(&m, is_static);
+                }
+            })
+            .map_err(ros_error)
         })
-        .map_err(ros_error)?
-    };
-    let tf_static = {
-        let tf = Arc::clone(&tf);
-        rosrust::subscribe("/tf_static", 200, move |m: TFMessage| {
-            if let Ok(mut tf) = tf.lock() {
-                tf.insert_all(&m, true);
-            }
-        })
-        .map_err(ros_error)?
-    };
+        .collect::<Result<Vec<_>>>()?;
     let tf_pub = Arc::new(rosrust::publish::<TFMessage>("/tf", 100).map_err(ros_error)?);
 
     let cameras: Vec<String> = param("~cameras", vec![String::new()]);
@@ -266,7 +240,7 @@ fn run() -> Result<()> {
         ros_info!("{}: depth from {}, head {} (of {:?}), models {models}", camera.name, join(ns, "depth/image_raw"), head.name(), heads.iter().map(|h| h.name()).collect::<Vec<_>>());
     }
     rosrust::spin();
-    drop((tf_dynamic, tf_static, keep));
+    drop((tf_subscribers, keep));
     Ok(())
 }
 

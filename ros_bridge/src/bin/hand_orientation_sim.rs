@@ -19,13 +19,9 @@ use ros_bridge::msg::hand_orientation_msgs::HandOrientationArray;
 use ros_bridge::msg::sensor_msgs::{CameraInfo, Image};
 use ros_bridge::msg::tf2_msgs::TFMessage;
 use ros_bridge::sim::{self, SimTiming};
-use ros_bridge::ros_error;
 use ros_bridge::tf::nanos;
+use ros_bridge::{param, ros_error};
 use rosrust::{ros_info, ros_warn_throttle};
-
-fn param<T: serde::de::DeserializeOwned>(name: &str, default: T) -> T {
-    rosrust::param(name).and_then(|p| p.get::<T>().ok()).unwrap_or(default)
-}
 
 fn run() -> Result<()> {
     rosrust::init("hand_orientation_sim");
