@@ -12,6 +12,12 @@ mod eval_report;
 mod plot;
 mod replay;
 mod sim_bag;
+mod bench;
+
+/// This checkout (the bags, scripts and models the binary was built with).
+pub fn repo_root() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
 
 #[derive(Debug, Parser)]
 #[command(name = "hand_orientation", version, about = "Hand orientation from depth images")]
@@ -36,6 +42,8 @@ enum Command {
     SimBag(sim_bag::Args),
     /// Replay a bag through the estimator without roscore; accuracy where it has ground truth.
     Replay(replay::Args),
+    /// Latency per frame and per stage on recorded frames, against a Python + PyTorch reference.
+    Bench(bench::Args),
 }
 
 fn main() -> Result<()> {
@@ -47,5 +55,6 @@ fn main() -> Result<()> {
         Command::Eval(args) => eval::run(&args),
         Command::SimBag(args) => sim_bag::run(&args),
         Command::Replay(args) => replay::run(&args),
+        Command::Bench(args) => bench::run(&args),
     }
 }

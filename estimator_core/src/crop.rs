@@ -29,7 +29,8 @@
 
 use nalgebra::{Point2, Rotation2, Rotation3, Vector2, Vector3};
 
-use crate::{DepthView, Error, PinholeCamera, Result};
+use crate::depth::{mm_to_m, valid_m};
+use crate::{DepthPixels, DepthView, Error, PinholeCamera, Result};
 
 /// Side of the network input in pixels.
 pub const CROP_SIZE: usize = 64;
@@ -115,35 +116,145 @@ impl CropBox {
 /// See the module docs for the filter. `out` must hold [`CROP_LEN`] values.
 pub fn crop_into(depth: &DepthView<'_>, crop_box: &CropBox, out: &mut [f32]) {
     assert_eq!(out.len(), CROP_LEN, "crop buffer must hold 64×64 values");
+    let (w, h) = (i64::from(depth.width()), i64::from(depth.height()));
+    // Millimetres are sorted as integers and only the median is converted (the conversion is
+    // monotonic, so the median is the same value).
+    let grid = if (crop_box.size_px / CROP_SIZE as f64).max() > 1.0 { SAMPLES_PER_AXIS } else { 1 };
+    match (depth.pixels(), grid) {
+        (DepthPixels::Millimetres(p), 1) => crop_with::<_, 1>(crop_box, w, h, out, u16::MAX, |i| p[i], |mm| mm != 0, |mm| mm_to_m(mm).unwrap_or(f32::NAN)),
+        (DepthPixels::Millimetres(p), _) => crop_with::<_, 3>(crop_box, w, h, out, u16::MAX, |i| p[i], |mm| mm != 0, |mm| mm_to_m(mm).unwrap_or(f32::NAN)),
+        (DepthPixels::Metres(p), 1) => crop_with::<_, 1>(crop_box, w, h, out, f32::INFINITY, |i| p[i], |m| valid_m(m).is_some(), |m| m),
+        (DepthPixels::Metres(p), _) => crop_with::<_, 3>(crop_box, w, h, out, f32::INFINITY, |i| p[i], |m| valid_m(m).is_some(), |m| m),
+    }
+}
+
+/// `floor(v) as i64` without a libm call (x86-64's baseline has no rounding instruction).
+#[inline]
+fn floor_i64(v: f64) -> i64 {
+    let t = v as i64;
+    t - i64::from((t as f64) > v)
+}
+
+/// [`crop_into`] for one pixel type. The arithmetic is [`CropBox::to_image`]'s, with the
+/// rotation's sine and cosine taken once per crop instead of once per cell; the median comes
+/// from a sorting network over the nine samples with invalid ones as `invalid` (sorted last).
+/// Bit-identical to cutting each cell through `to_image` and a selection (tested).
+#[allow(clippy::too_many_arguments)]
+fn crop_with<T: Sample, const N: usize>(
+    crop_box: &CropBox,
+    w: i64,
+    h: i64,
+    out: &mut [f32],
+    invalid: T,
+    pixel: impl Fn(usize) -> T,
+    is_valid: impl Fn(T) -> bool,
+    metres: impl Fn(T) -> f32,
+) {
     let cell_px = crop_box.size_px / CROP_SIZE as f64;
-    let n = if cell_px.max() > 1.0 { SAMPLES_PER_AXIS } else { 1 };
-    // Image-space step between a cell's samples, and from the cell centre to its first sample,
-    // along the box's own (rotated) axes.
+    let n = N;
     let rot = Rotation2::new(crop_box.angle_rad);
     let step_x = rot * Vector2::new(cell_px.x / n as f64, 0.0);
     let step_y = rot * Vector2::new(0.0, cell_px.y / n as f64);
     let first = -(step_x + step_y) * ((n as f64 - 1.0) * 0.5);
-    let mut samples = [0f32; SAMPLES_PER_AXIS * SAMPLES_PER_AXIS];
+    let m = rot.matrix();
+    let (c00, c01, c10, c11) = (m[(0, 0)], m[(0, 1)], m[(1, 0)], m[(1, 1)]);
+    // One row of cells at a time: sample k of every cell in lane row k, so that the sorting
+    // network runs on whole rows (vectorised min / max).
+    let mut lanes = [[invalid; CROP_SIZE]; 9];
+    let mut valid = [0usize; CROP_SIZE];
+    let sample_at = |col: usize, row: usize, i: usize, j: usize| {
+        let cx = CropBox::cell_center(col, 0).x * crop_box.size_px.x * 0.5;
+        let cy = CropBox::cell_center(0, row).y * crop_box.size_px.y * 0.5;
+        let sx = crop_box.center_px.x + (c00 * cx + c01 * cy) + first.x;
+        let sy = crop_box.center_px.y + (c10 * cx + c11 * cy) + first.y;
+        let px = sx + step_x.x * i as f64 + step_y.x * j as f64;
+        let py = sy + step_x.y * i as f64 + step_y.y * j as f64;
+        (floor_i64(px + 0.5), floor_i64(py + 0.5))
+    };
+    // An upright box (every box at inference): a sample's column depends only on (col, i) and
+    // its row only on (row, j) — the other terms are exact zeros — so they are computed once.
+    let upright = crop_box.angle_rad == 0.0;
+    let (mut xs, mut ys) = ([[-1i64; N]; CROP_SIZE], [[-1i64; N]; CROP_SIZE]);
+    if upright {
+        for k in 0..CROP_SIZE {
+            for i in 0..N {
+                let x = sample_at(k, 0, i, 0).0;
+                xs[k][i] = if (0..w).contains(&x) { x } else { -1 };
+                let y = sample_at(0, k, 0, i).1;
+                ys[k][i] = if (0..h).contains(&y) { y } else { -1 };
+            }
+        }
+    }
     for row in 0..CROP_SIZE {
         for col in 0..CROP_SIZE {
-            let start = crop_box.to_image(&CropBox::cell_center(col, row)) + first;
-            let mut valid = 0;
-            for j in 0..n {
-                for i in 0..n {
-                    let p = start + step_x * i as f64 + step_y * j as f64;
-                    // floor(x + 0.5): nearest pixel centre
-                    if let Some(z) = depth.depth_m((p.x + 0.5).floor() as i64, (p.y + 0.5).floor() as i64) {
-                        samples[valid] = z;
-                        valid += 1;
-                    }
+            let mut count = 0;
+            for j in 0..N {
+                for i in 0..N {
+                    let (x, y) = if upright { (xs[col][i], ys[row][j]) } else { sample_at(col, row, i, j) };
+                    let inside = x >= 0 && y >= 0 && x < w && y < h;
+                    let z = if inside { pixel(y as usize * w as usize + x as usize) } else { invalid };
+                    let ok = inside && is_valid(z);
+                    lanes[j * N + i][col] = if ok { z } else { invalid };
+                    count += usize::from(ok);
                 }
             }
-            out[row * CROP_SIZE + col] = if 2 * valid < n * n || valid == 0 {
-                f32::NAN
-            } else {
-                let (_, median, _) = samples[..valid].select_nth_unstable_by(valid / 2, f32::total_cmp);
-                *median
-            };
+            valid[col] = count;
+        }
+        if N > 1 {
+            sort9_lanes(&mut lanes);
+        }
+        let out_row = &mut out[row * CROP_SIZE..(row + 1) * CROP_SIZE];
+        for (col, o) in out_row.iter_mut().enumerate() {
+            let v = valid[col];
+            *o = if 2 * v < N * N || v == 0 { f32::NAN } else { metres(lanes[if N > 1 { v / 2 } else { 0 }][col]) };
+        }
+    }
+}
+
+/// Depth samples the sorting network orders (branch-free min / max).
+trait Sample: Copy {
+    fn lo(self, other: Self) -> Self;
+    fn hi(self, other: Self) -> Self;
+}
+
+impl Sample for u16 {
+    fn lo(self, other: Self) -> Self {
+        self.min(other)
+    }
+    fn hi(self, other: Self) -> Self {
+        self.max(other)
+    }
+}
+
+impl Sample for f32 {
+    fn lo(self, other: Self) -> Self {
+        self.min(other)
+    }
+    fn hi(self, other: Self) -> Self {
+        self.max(other)
+    }
+}
+
+/// The 25-comparator network that sorts nine values (Knuth, TAOCP vol. 3, §5.3.4).
+const SORT9: [(usize, usize); 25] = [
+    (0, 3), (1, 7), (2, 5), (4, 8),
+    (0, 7), (2, 4), (3, 8), (5, 6),
+    (0, 2), (1, 3), (4, 5), (7, 8),
+    (1, 4), (3, 6), (5, 7),
+    (0, 1), (2, 4), (3, 5), (6, 8),
+    (2, 3), (4, 5), (6, 7),
+    (1, 2), (3, 4), (5, 6),
+];
+
+/// Sorts each column of nine lane rows.
+fn sort9_lanes<T: Sample>(v: &mut [[T; CROP_SIZE]; 9]) {
+    for (a, b) in SORT9 {
+        let (head, tail) = v.split_at_mut(b);
+        let (low, high) = (&mut head[a], &mut tail[0]);
+        for (x, y) in low.iter_mut().zip(high.iter_mut()) {
+            let (p, q) = (*x, *y);
+            *x = p.lo(q);
+            *y = p.hi(q);
         }
     }
 }
@@ -196,6 +307,69 @@ mod tests {
     fn ramp_image(w: u32, h: u32) -> DepthImage {
         let mm = (0..w * h).map(|i| 500 + (i % 6007) as u16).collect();
         DepthImage::new(w, h, DepthData::Millimetres(mm)).unwrap()
+    }
+
+    /// The filter written plainly, cell by cell through `to_image`: the reference `crop_into`
+    /// must match bit for bit.
+    fn crop_reference(depth: &DepthView<'_>, crop_box: &CropBox) -> Vec<f32> {
+        let cell_px = crop_box.size_px / CROP_SIZE as f64;
+        let n = if cell_px.max() > 1.0 { SAMPLES_PER_AXIS } else { 1 };
+        let rot = Rotation2::new(crop_box.angle_rad);
+        let step_x = rot * Vector2::new(cell_px.x / n as f64, 0.0);
+        let step_y = rot * Vector2::new(0.0, cell_px.y / n as f64);
+        let first = -(step_x + step_y) * ((n as f64 - 1.0) * 0.5);
+        let mut out = vec![0f32; CROP_LEN];
+        for row in 0..CROP_SIZE {
+            for col in 0..CROP_SIZE {
+                let start = crop_box.to_image(&CropBox::cell_center(col, row)) + first;
+                let mut samples = Vec::new();
+                for j in 0..n {
+                    for i in 0..n {
+                        let p = start + step_x * i as f64 + step_y * j as f64;
+                        samples.extend(depth.depth_m((p.x + 0.5).floor() as i64, (p.y + 0.5).floor() as i64));
+                    }
+                }
+                out[row * CROP_SIZE + col] = if 2 * samples.len() < n * n || samples.is_empty() {
+                    f32::NAN
+                } else {
+                    let k = samples.len() / 2;
+                    *samples.select_nth_unstable_by(k, f32::total_cmp).1
+                };
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn the_sorting_network_sorts_every_input() {
+        // the 0-1 principle: a comparator network that sorts all 2⁹ binary inputs sorts everything
+        for bits in 0u32..512 {
+            let mut v: [[u16; CROP_SIZE]; 9] = std::array::from_fn(|i| [((bits >> i) & 1) as u16; CROP_SIZE]);
+            sort9_lanes(&mut v);
+            assert!(v.windows(2).all(|w| w[0][0] <= w[1][0]), "{bits:09b} → {:?}", v.map(|l| l[0]));
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn crop_into_is_bit_identical_to_the_plain_filter(
+            cx in -50.0..700.0f64, cy in -50.0..530.0f64, side in 5.0..400.0f64, aspect in 0.7..1.4f64, angle in -3.2..3.2f64,
+        ) {
+            let mm = ramp_image(640, 480);
+            let metres = DepthImage::new(640, 480, DepthData::Metres(
+                (0..640 * 480).map(|i| if i % 7 == 0 { f32::NAN } else { 0.5 + (i % 5003) as f32 * 1e-3 }).collect(),
+            )).unwrap();
+            let rotated = CropBox { center_px: Point2::new(cx, cy), size_px: Vector2::new(side, side * aspect), angle_rad: angle };
+            // upright boxes (the inference case) take a faster path
+            let upright = CropBox { angle_rad: 0.0, ..rotated };
+            for b in [rotated, upright] {
+                for img in [&mm, &metres] {
+                    let got = crop(&img.view(), &b);
+                    let want = crop_reference(&img.view(), &b);
+                    prop_assert!(got.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())));
+                }
+            }
+        }
     }
 
     #[test]

@@ -77,13 +77,13 @@ fn check_size(width: u32, height: u32, actual: usize) -> Result<()> {
 
 /// Metres of a 16UC1 pixel, `None` for 0.
 #[inline]
-fn mm_to_m(mm: u16) -> Option<f32> {
+pub(crate) fn mm_to_m(mm: u16) -> Option<f32> {
     (mm != 0).then(|| f32::from(mm) / 1000.0)
 }
 
 /// Metres of a 32FC1 pixel, `None` for non-finite and non-positive values.
 #[inline]
-fn valid_m(m: f32) -> Option<f32> {
+pub(crate) fn valid_m(m: f32) -> Option<f32> {
     (m.is_finite() && m > 0.0).then_some(m)
 }
 
@@ -138,6 +138,14 @@ impl<'a> DepthView<'a> {
     }
 
     /// Number of valid pixels.
+    /// Whether any pixel is valid (stops at the first).
+    pub fn any_valid(&self) -> bool {
+        match self.pixels {
+            DepthPixels::Millimetres(p) => p.iter().any(|&mm| mm != 0),
+            DepthPixels::Metres(p) => p.iter().any(|&m| valid_m(m).is_some()),
+        }
+    }
+
     pub fn valid_count(&self) -> usize {
         match self.pixels {
             DepthPixels::Millimetres(p) => p.iter().filter(|&&mm| mm != 0).count(),
@@ -162,6 +170,46 @@ impl<'a> DepthView<'a> {
         let k = ((values.len() - 1) as f64 * q.clamp(0.0, 1.0)).round() as usize;
         let (_, value, _) = values.select_nth_unstable_by(k, f32::total_cmp);
         Some(*value)
+    }
+}
+
+/// A depth image read from ROS bytes: borrowed where their layout is the host's (little-endian
+/// pixels, rows without padding, aligned buffer — what depth drivers send), so a 640×480 frame
+/// is not copied; an owned conversion otherwise.
+#[derive(Debug, Clone)]
+pub enum RosDepth<'a> {
+    Borrowed(DepthView<'a>),
+    Owned(DepthImage),
+}
+
+impl<'a> RosDepth<'a> {
+    /// Like [`DepthImage::from_ros_bytes`], with the same checks and errors.
+    pub fn from_ros_bytes(encoding: &str, width: u32, height: u32, step: usize, is_bigendian: bool, bytes: &'a [u8]) -> Result<Self> {
+        let enc = Encoding::from_ros(encoding)?;
+        let row_bytes = width as usize * enc.bytes_per_pixel();
+        let plain = cfg!(target_endian = "little") && !is_bigendian && step == row_bytes && bytes.len() == row_bytes * height as usize;
+        if plain && width > 0 && height > 0 {
+            let view = match enc {
+                Encoding::Millimetres16 => bytemuck::try_cast_slice(bytes).ok().map(|p| DepthView::millimetres(width, height, p)),
+                Encoding::Metres32 => bytemuck::try_cast_slice(bytes).ok().map(|p| DepthView::metres(width, height, p)),
+            };
+            if let Some(view) = view {
+                return Ok(Self::Borrowed(view?));
+            }
+        }
+        DepthImage::from_ros_bytes(encoding, width, height, step, is_bigendian, bytes).map(Self::Owned)
+    }
+
+    pub fn view(&self) -> DepthView<'_> {
+        match self {
+            Self::Borrowed(v) => *v,
+            Self::Owned(image) => image.view(),
+        }
+    }
+
+    /// Whether the pixels are read in place.
+    pub fn is_borrowed(&self) -> bool {
+        matches!(self, Self::Borrowed(_))
     }
 }
 
@@ -337,6 +385,34 @@ mod tests {
         let img = DepthImage::from_ros_bytes("32FC1", 2, 1, 8, false, &bytes).unwrap();
         assert_eq!(img.view().depth_m(0, 0), Some(1.5));
         assert_eq!(img.view().depth_m(1, 0), None);
+    }
+
+    #[test]
+    fn plain_little_endian_bytes_are_read_in_place_and_the_rest_converted() {
+        let mm: Vec<u16> = vec![1000, 0, 2000, 3000, 4000, 5];
+        let bytes: Vec<u8> = mm.iter().flat_map(|v| v.to_le_bytes()).collect();
+        let depth = RosDepth::from_ros_bytes("16UC1", 3, 2, 6, false, &bytes).unwrap();
+        assert!(depth.is_borrowed());
+        let owned = DepthImage::from_ros_bytes("16UC1", 3, 2, 6, false, &bytes).unwrap();
+        for (x, y) in [(0, 0), (1, 0), (2, 1), (0, 1)] {
+            assert_eq!(depth.view().depth_m(x, y), owned.view().depth_m(x, y));
+        }
+        // a misaligned buffer, padded rows or big-endian pixels: converted, same values
+        let shifted = [&[0u8][..], &bytes].concat();
+        let misaligned = RosDepth::from_ros_bytes("16UC1", 3, 2, 6, false, &shifted[1..]).unwrap();
+        assert!(!misaligned.is_borrowed());
+        assert_eq!(misaligned.view().depth_m(2, 1), Some(0.005));
+        let be: Vec<u8> = mm.iter().flat_map(|v| v.to_be_bytes()).collect();
+        let big = RosDepth::from_ros_bytes("16UC1", 3, 2, 6, true, &be).unwrap();
+        assert!(!big.is_borrowed());
+        assert_eq!(big.view().depth_m(0, 1), Some(3.0));
+        // the same errors as the owned path
+        assert!(matches!(RosDepth::from_ros_bytes("16UC1", 3, 2, 6, false, &bytes[..10]), Err(Error::WrongLength { .. })));
+        assert!(matches!(RosDepth::from_ros_bytes("rgb8", 3, 2, 9, false, &bytes), Err(Error::UnknownEncoding(_))));
+        let f: Vec<u8> = [1.5f32, f32::NAN].iter().flat_map(|v| v.to_le_bytes()).collect();
+        let metres = RosDepth::from_ros_bytes("32FC1", 2, 1, 8, false, &f).unwrap();
+        assert_eq!((metres.view().depth_m(0, 0), metres.view().depth_m(1, 0)), (Some(1.5), None));
+        assert!(!RosDepth::from_ros_bytes("16UC1", 2, 1, 4, false, &[0, 0, 0, 0]).unwrap().view().any_valid());
     }
 
     #[test]

@@ -9,6 +9,7 @@
 //! centre) gets an error of its own; the other hands of the frame are still estimated.
 
 use std::path::Path;
+use std::time::Instant;
 
 use nalgebra::{Point2, Point3, Rotation3};
 
@@ -95,6 +96,24 @@ pub fn decode_head(head: Head, raw: &[f32], input: &StageInput, camera: &Pinhole
     }
 }
 
+/// Wall time of each stage of one [`Estimator::estimate_timed`] call, in milliseconds.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+pub struct StageTimes {
+    /// Projecting the guesses and cutting the localization crops.
+    pub localization_input_ms: f64,
+    pub localization_forward_ms: f64,
+    /// The hand depth at each refined centre and the pose crops.
+    pub pose_input_ms: f64,
+    /// One batched forward per pose head, in the order they run.
+    pub pose_forward_ms: Vec<(Head, f64)>,
+    /// Network outputs → rotations in the camera frame, keypoints, disagreement.
+    pub decode_ms: f64,
+}
+
+fn ms_since(t: Instant) -> f64 {
+    t.elapsed().as_secs_f64() * 1e3
+}
+
 /// The two stages with their networks.
 #[derive(Debug)]
 pub struct Estimator {
@@ -173,24 +192,34 @@ impl Estimator {
         Ok(Self { localization, pose })
     }
 
+    /// Floating-point operations of one hand through every loaded network.
+    pub fn flops_per_hand(&self) -> f64 {
+        self.localization.meta.flops() + self.pose.iter().map(|p| p.meta.flops()).sum::<f64>()
+    }
+
+    /// Whether every network runs on oneDNN (see [`crate::model::InferenceNet`]).
+    pub fn onednn(&self) -> bool {
+        std::iter::once(&self.localization).chain(&self.pose).all(|n| n.inference().is_some_and(|f| f.onednn()))
+    }
+
     pub fn heads(&self) -> Vec<Head> {
         self.pose.iter().filter_map(|p| p.meta.head).collect()
     }
 
     /// Stage 1 for all guesses: the refined centre pixel of each (or why not).
-    pub fn localize(&self, depth: &DepthView<'_>, camera: &PinholeCamera, guesses: &[HandGuess]) -> Vec<Result<Point2<f64>, EstimateError>> {
+    pub fn localize(&self, depth: &DepthView<'_>, camera: &PinholeCamera, guesses: &[HandGuess], times: &mut StageTimes) -> Vec<Result<Point2<f64>, EstimateError>> {
+        let started = Instant::now();
         let pre = &self.localization.meta.preprocess;
         let inputs: Vec<Result<StageInput, EstimateError>> = guesses
             .iter()
             .map(|g| pre.localization_input(depth, camera, &g.position_in_camera, g.side).map_err(EstimateError::from))
             .collect();
         let ok: Vec<&StageInput> = inputs.iter().filter_map(|r| r.as_ref().ok()).collect();
-        let raw = if ok.is_empty() {
-            Ok(Vec::new())
-        } else {
-            let pixels: Vec<f32> = ok.iter().flat_map(|i| i.pixels.iter().copied()).collect();
-            self.localization.infer(&pixels)
-        };
+        let pixels: Vec<f32> = ok.iter().flat_map(|i| i.pixels.iter().copied()).collect();
+        times.localization_input_ms += ms_since(started);
+        let started = Instant::now();
+        let raw = if ok.is_empty() { Ok(Vec::new()) } else { self.localization.infer(&pixels) };
+        times.localization_forward_ms += ms_since(started);
         let raw = match raw {
             Ok(r) => r,
             Err(e) => return guesses.iter().map(|_| Err(inference_failed(&self.localization, &e))).collect(),
@@ -214,7 +243,9 @@ impl Estimator {
         depth: &DepthView<'_>,
         camera: &PinholeCamera,
         hands: &[(Side, Point2<f64>, f64)],
+        times: &mut StageTimes,
     ) -> Vec<Result<HandEstimate, EstimateError>> {
+        let started = Instant::now();
         let Some(first) = self.pose.first() else { return hands.iter().map(|_| Err(EstimateError::NoPoseModel)).collect() };
         let pre = first.meta.preprocess;
         let inputs: Vec<Result<(StageInput, f64), EstimateError>> = hands
@@ -226,17 +257,23 @@ impl Estimator {
             .collect();
         let ok: Vec<&StageInput> = inputs.iter().filter_map(|r| r.as_ref().ok().map(|(i, _)| i)).collect();
         let pixels: Vec<f32> = ok.iter().flat_map(|i| i.pixels.iter().copied()).collect();
+        times.pose_input_ms += ms_since(started);
         let mut per_head = Vec::with_capacity(self.pose.len());
         for net in &self.pose {
+            let started = Instant::now();
             let raw = if ok.is_empty() { Ok(Vec::new()) } else { net.infer(&pixels) };
+            if let Some(head) = net.meta.head {
+                times.pose_forward_ms.push((head, ms_since(started)));
+            }
             match raw {
                 Ok(raw) => per_head.push(raw),
                 Err(e) => return hands.iter().map(|_| Err(inference_failed(net, &e))).collect(),
             }
         }
+        let started = Instant::now();
         let window = pre.pose_window;
         let mut k = 0;
-        inputs
+        let estimates = inputs
             .into_iter()
             .map(|r| {
                 let (input, depth_m) = r?;
@@ -263,19 +300,32 @@ impl Estimator {
                     pose_input: input,
                 })
             })
-            .collect()
+            .collect();
+        times.decode_ms += ms_since(started);
+        estimates
     }
 
     /// Both stages for every guess of one frame: two batched forwards plus one per extra head.
     pub fn estimate(&self, depth: &DepthView<'_>, camera: &PinholeCamera, guesses: &[HandGuess]) -> Vec<Result<HandEstimate, EstimateError>> {
-        let centers = self.localize(depth, camera, guesses);
+        self.estimate_timed(depth, camera, guesses, &mut StageTimes::default())
+    }
+
+    /// [`Estimator::estimate`], adding the time of each stage to `times`.
+    pub fn estimate_timed(
+        &self,
+        depth: &DepthView<'_>,
+        camera: &PinholeCamera,
+        guesses: &[HandGuess],
+        times: &mut StageTimes,
+    ) -> Vec<Result<HandEstimate, EstimateError>> {
+        let centers = self.localize(depth, camera, guesses, times);
         let hands: Vec<(Side, Point2<f64>, f64)> = guesses
             .iter()
             .zip(&centers)
             .filter_map(|(g, c)| c.as_ref().ok().map(|px| (g.side, *px, g.position_in_camera.z)))
             .collect();
         // `orient` answers each located hand in order
-        let mut oriented = self.orient(depth, camera, &hands).into_iter();
+        let mut oriented = self.orient(depth, camera, &hands, times).into_iter();
         centers
             .into_iter()
             .map(|c| match c {

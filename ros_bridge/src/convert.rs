@@ -1,6 +1,6 @@
 //! `sensor_msgs` ↔ `estimator_core`.
 
-use estimator_core::{DepthImage, PinholeCamera};
+use estimator_core::{DepthImage, PinholeCamera, RosDepth};
 use nalgebra::{Point3, UnitQuaternion};
 
 use crate::msg::geometry_msgs::{Point, Quaternion};
@@ -47,7 +47,14 @@ pub fn camera_from_info(info: &CameraInfo) -> Result<PinholeCamera, Error> {
         .map_err(|source| Error::CameraInfo { frame_id: info.header.frame_id.clone(), source })
 }
 
-/// A `16UC1` / `32FC1` image as a depth image (one copy, honouring `step` and endianness).
+/// A `16UC1` / `32FC1` image as depth, read in place when its bytes allow (see
+/// [`RosDepth`]), converted (honouring `step` and endianness) otherwise.
+pub fn depth_of_image(image: &Image) -> Result<RosDepth<'_>, Error> {
+    RosDepth::from_ros_bytes(&image.encoding, image.width, image.height, image.step as usize, image.is_bigendian != 0, &image.data)
+        .map_err(|source| Error::Image { frame_id: image.header.frame_id.clone(), source })
+}
+
+/// A `16UC1` / `32FC1` image as an owned depth image (one copy, honouring `step` and endianness).
 pub fn depth_from_image(image: &Image) -> Result<DepthImage, Error> {
     DepthImage::from_ros_bytes(
         &image.encoding,

@@ -12,8 +12,8 @@ use std::collections::HashMap;
 use std::time::Instant;
 
 use estimator_core::model::Head;
-use estimator_core::pipeline::{Estimator, HandEstimate, HandGuess};
-use estimator_core::{DepthImage, PinholeCamera, Side};
+use estimator_core::pipeline::{Estimator, HandEstimate, HandGuess, StageTimes};
+use estimator_core::{PinholeCamera, RosDepth, Side};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion};
 
 use crate::msg::geometry_msgs::{Point, Quaternion, TransformStamped};
@@ -21,7 +21,7 @@ use crate::msg::hand_orientation_msgs::{HandOrientation, HandOrientationArray, H
 use crate::msg::std_msgs::{ColorRGBA, Header};
 use crate::msg::visualization_msgs::{Marker, MarkerArray};
 use crate::tf::{frame_id, nanos, LookupError, Nanos, TfBuffer};
-use crate::{camera_from_info, depth_from_image, point, point_msg, quaternion_msg, unit_quaternion};
+use crate::{camera_from_info, depth_of_image, point, point_msg, quaternion_msg, unit_quaternion};
 
 /// The openni_tracker conventions, and what to do with them.
 #[derive(Debug, Clone, PartialEq)]
@@ -158,6 +158,19 @@ pub struct Skipped {
     pub expected: bool,
 }
 
+/// Wall time of each step of [`FrameProcessor::process`], in milliseconds.
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct FrameTimes {
+    /// Image and camera_info checks, the image bytes as depth.
+    pub decode_ms: f64,
+    /// The tracker's hands from the tf buffer.
+    pub tf_ms: f64,
+    /// The estimator's stages.
+    pub estimate: StageTimes,
+    /// Filter, messages, tf frames and markers.
+    pub output_ms: f64,
+}
+
 /// What one frame produced.
 #[derive(Debug)]
 pub struct FrameOutput {
@@ -167,6 +180,7 @@ pub struct FrameOutput {
     /// The estimates behind `array.hands`, in the same order (for the debug image).
     pub estimates: Vec<HandEstimate>,
     pub skipped: Vec<Skipped>,
+    pub times: FrameTimes,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -226,11 +240,11 @@ impl FrameProcessor {
         (found, skipped)
     }
 
-    /// Checks and converts the image pair.
-    pub fn frame_inputs(
-        image: &crate::msg::sensor_msgs::Image,
+    /// Checks the image pair; the depth is read in place where the bytes allow.
+    pub fn frame_inputs<'a>(
+        image: &'a crate::msg::sensor_msgs::Image,
         info: Option<&crate::msg::sensor_msgs::CameraInfo>,
-    ) -> Result<(DepthImage, PinholeCamera), FrameError> {
+    ) -> Result<(RosDepth<'a>, PinholeCamera), FrameError> {
         let info = info.ok_or(FrameError::NoCameraInfo)?;
         let camera = camera_from_info(info)?;
         if camera.width != image.width || camera.height != image.height {
@@ -239,8 +253,8 @@ impl FrameProcessor {
         if !info.header.frame_id.is_empty() && !image.header.frame_id.is_empty() && frame_id(&info.header.frame_id) != frame_id(&image.header.frame_id) {
             return Err(FrameError::FrameMismatch { info: info.header.frame_id.clone(), image: image.header.frame_id.clone() });
         }
-        let depth = depth_from_image(image)?;
-        if depth.view().valid_count() == 0 {
+        let depth = depth_of_image(image)?;
+        if !depth.view().any_valid() {
             return Err(FrameError::NoValidDepth);
         }
         Ok((depth, camera))
@@ -256,12 +270,19 @@ impl FrameProcessor {
         tf: &TfBuffer,
         received: Instant,
     ) -> Result<FrameOutput, FrameError> {
+        let ms_since = |t: Instant| t.elapsed().as_secs_f64() * 1e3;
+        let mut times = FrameTimes::default();
+        let started = Instant::now();
         let (depth, camera) = Self::frame_inputs(image, info)?;
+        times.decode_ms = ms_since(started);
+        let started = Instant::now();
         let image_frame = frame_id(&image.header.frame_id).to_string();
         let stamp = nanos(&image.header.stamp);
         let (found, mut skipped) = self.guesses(tf, &image_frame, stamp);
         let guesses: Vec<HandGuess> = found.iter().map(|(_, g)| *g).collect();
-        let results = if guesses.is_empty() { Vec::new() } else { estimator.estimate(&depth.view(), &camera, &guesses) };
+        times.tf_ms = ms_since(started);
+        let results = if guesses.is_empty() { Vec::new() } else { estimator.estimate_timed(&depth.view(), &camera, &guesses, &mut times.estimate) };
+        let started = Instant::now();
 
         let header = Header { seq: 0, stamp: image.header.stamp, frame_id: image_frame.clone() };
         let mut hands = Vec::new();
@@ -321,7 +342,8 @@ impl FrameProcessor {
         }
         let markers = self.markers(&header, &hands);
         let array = HandOrientationArray { header, hands, latency_ms: received.elapsed().as_secs_f64() * 1e3 };
-        Ok(FrameOutput { array, transforms, markers, estimates, skipped })
+        times.output_ms = ms_since(started);
+        Ok(FrameOutput { array, transforms, markers, estimates, skipped, times })
     }
 
     /// Exponential smoothing on SO(3) (slerp) and of the centre, per tracker frame; restarts

@@ -12,7 +12,7 @@ mod heads;
 mod net;
 
 pub use heads::{Head, HeadOutput};
-pub use net::{ModelError, ModelMeta, Network, StageNet};
+pub use net::{InferenceNet, ModelError, ModelMeta, Network, StageNet};
 
 /// libtorch's intra-op threads for inference (process-wide).
 pub fn set_threads(n: i32) {

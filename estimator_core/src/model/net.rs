@@ -121,12 +121,107 @@ impl ModuleT for Network {
     }
 }
 
-/// A network, its weights and its metadata.
+/// The inference form of a [`Network`], built once from its weights: every layer a convolution
+/// (each batch norm folded into the convolution before it; the fully connected layers as
+/// convolutions whose kernel covers their whole input), and where libtorch has oneDNN (mkldnn),
+/// the weights reordered once into oneDNN's blocked layout, so that a forward runs on oneDNN from
+/// the input to the outputs. That keeps OpenBLAS, whose own threads compete with libtorch's
+/// OpenMP threads, out of inference altogether (docs/performance.md). ReLU is applied after
+/// the max-pool, which it commutes with, on a quarter of the values. Same outputs as the
+/// training graph in evaluation mode, to float rounding (tested).
+#[derive(Debug)]
+pub struct InferenceNet {
+    layers: Vec<Layer>,
+    onednn: bool,
+}
+
+#[derive(Debug)]
+struct Layer {
+    weight: Tensor,
+    bias: Tensor,
+    padding: i64,
+    pool: bool,
+    relu: bool,
+}
+
+/// `nn::BatchNormConfig::default().eps`, which [`Network`] uses.
+const BATCH_NORM_EPS: f64 = 1e-5;
+
+impl InferenceNet {
+    /// Folds and (with `onednn`) prepacks the weights of `net`.
+    pub fn new(net: &Network, onednn: bool) -> Result<Self, ModelError> {
+        tch::no_grad(|| {
+            let layer = |weight: Tensor, bias: Tensor, padding: i64, pool: bool, relu: bool| -> Result<Layer, ModelError> {
+                let (weight, bias) = if onednn {
+                    let p = [padding, padding];
+                    (weight.f_to_mkldnn(Kind::Float)?.f_mkldnn_reorder_conv2d_weight(&p, &[1, 1], &[1, 1], 1)?, bias.f_to_mkldnn(Kind::Float)?)
+                } else {
+                    (weight, bias)
+                };
+                Ok(Layer { weight, bias, padding, pool, relu })
+            };
+            let mut layers = Vec::with_capacity(net.convs.len() + 2);
+            for (conv, bn) in &net.convs {
+                let scale = bn.ws.as_ref().map_or_else(|| bn.running_var.ones_like(), Tensor::shallow_clone)
+                    / (&bn.running_var + BATCH_NORM_EPS).f_sqrt()?;
+                let shift = bn.bs.as_ref().map_or_else(|| bn.running_mean.zeros_like(), Tensor::shallow_clone);
+                let weight = (&conv.ws * scale.f_view([-1, 1, 1, 1])?).f_contiguous()?;
+                let bias = (shift - &bn.running_mean * &scale).f_contiguous()?;
+                layers.push(layer(weight, bias, conv.ws.size()[2] / 2, true, true)?);
+            }
+            let channels = net.convs.last().map_or(1, |(c, _)| c.ws.size()[0]);
+            let size = CROP_SIZE as i64 >> net.convs.len();
+            for (fc, input, relu) in [(&net.fc1, [channels, size, size], true), (&net.fc2, [net.fc1.ws.size()[0], 1, 1], false)] {
+                let outputs = fc.ws.size()[0];
+                let bias = fc.bs.as_ref().map_or_else(|| Tensor::zeros(&[outputs], (Kind::Float, Device::Cpu)), Tensor::copy);
+                let weight = fc.ws.f_reshape(&[outputs, input[0], input[1], input[2]])?.f_contiguous()?;
+                layers.push(layer(weight, bias, 0, false, relu)?);
+            }
+            Ok(Self { layers, onednn })
+        })
+    }
+
+    /// Whether it runs on oneDNN.
+    pub fn onednn(&self) -> bool {
+        self.onednn
+    }
+
+    /// Forward of `xs` (n × 1 × 64 × 64, inputs in [0.05, 1]) → n × outputs.
+    pub fn forward(&self, xs: &Tensor) -> Result<Tensor, ModelError> {
+        tch::no_grad(|| {
+            let mut x = (xs - 0.5) * 2.0;
+            if self.onednn {
+                x = x.f_to_mkldnn(Kind::Float)?;
+            }
+            for l in &self.layers {
+                let p = [l.padding, l.padding];
+                x = if self.onednn {
+                    x.f_mkldnn_convolution(&l.weight, Some(&l.bias), &p, &[1, 1], &[1, 1], 1)?
+                } else {
+                    x.f_conv2d(&l.weight, Some(&l.bias), &[1, 1], &p, &[1, 1], 1)?
+                };
+                if l.pool {
+                    x = x.f_max_pool2d(&[2, 2], &[2, 2], &[0, 0], &[1, 1], false)?;
+                }
+                if l.relu {
+                    x = x.f_relu_()?;
+                }
+            }
+            if self.onednn {
+                x = x.f_to_dense(Kind::Float)?;
+            }
+            Ok(x.f_flatten(1, -1)?)
+        })
+    }
+}
+
+/// A network, its weights and its metadata; once loaded, also its [`InferenceNet`].
 #[derive(Debug)]
 pub struct StageNet {
     pub vs: nn::VarStore,
     pub net: Network,
     pub meta: ModelMeta,
+    inference: Option<InferenceNet>,
 }
 
 fn meta_path(weights: &Path) -> PathBuf {
@@ -138,7 +233,7 @@ impl StageNet {
     pub fn new(meta: ModelMeta) -> Self {
         let vs = nn::VarStore::new(Device::Cpu);
         let net = Network::new(&vs.root(), &meta);
-        Self { vs, net, meta }
+        Self { vs, net, meta, inference: None }
     }
 
     /// Loads `<path>` (weights) and `<path with .json>` (meta); checks the stage and head.
@@ -157,6 +252,7 @@ impl StageNet {
         let mut this = Self::new(meta);
         this.vs.load(path).map_err(|e| file_err(path, e.to_string()))?;
         this.vs.freeze();
+        this.prepare_inference()?;
         Ok(this)
     }
 
@@ -172,17 +268,39 @@ impl StageNet {
         std::fs::write(&mp, text + "\n").map_err(|e| file_err(&mp, e.to_string()))
     }
 
-    /// Forward of `n` crops given as `n·4096` values, in evaluation mode, without gradients.
-    /// Returns `n·outputs` raw values.
+    /// Builds the inference form from the current weights (done by [`StageNet::load`]; call it
+    /// again after changing the weights). Uses oneDNN when this libtorch has it and it gives the
+    /// training graph's outputs on a probe batch; the dense folded form otherwise.
+    pub fn prepare_inference(&mut self) -> Result<(), ModelError> {
+        let probe = tch::no_grad(|| Tensor::f_rand(&[2, 1, CROP_SIZE as i64, CROP_SIZE as i64], (Kind::Float, Device::Cpu)))?;
+        let expected = tch::no_grad(|| self.net.forward_t(&probe, false));
+        let agrees = |f: &InferenceNet| f.forward(&probe).map(|y| y.allclose(&expected, 1e-4, 1e-4, false)).unwrap_or(false);
+        let onednn = InferenceNet::new(&self.net, true).ok().filter(agrees);
+        let inference = match onednn {
+            Some(f) => f,
+            None => InferenceNet::new(&self.net, false)?,
+        };
+        self.inference = Some(inference);
+        Ok(())
+    }
+
+    /// The inference form, once prepared.
+    pub fn inference(&self) -> Option<&InferenceNet> {
+        self.inference.as_ref()
+    }
+
+    /// Forward of `n` crops given as `n·4096` values, in evaluation mode, without gradients
+    /// (the inference form once prepared, else the training graph). Returns `n·outputs` raw values.
     pub fn infer(&self, inputs: &[f32]) -> Result<Vec<f32>, ModelError> {
         if inputs.is_empty() || inputs.len() % CROP_LEN != 0 {
             return Err(ModelError::BadInput { len: inputs.len() });
         }
         let n = (inputs.len() / CROP_LEN) as i64;
-        let out = tch::no_grad(|| {
-            let x = Tensor::f_of_slice(inputs)?.f_view([n, 1, CROP_SIZE as i64, CROP_SIZE as i64])?;
-            self.net.forward_t(&x, false).f_to_kind(Kind::Float)
-        })?;
+        let x = Tensor::f_of_slice(inputs)?.f_view([n, 1, CROP_SIZE as i64, CROP_SIZE as i64])?;
+        let out = match &self.inference {
+            Some(f) => f.forward(&x)?,
+            None => tch::no_grad(|| self.net.forward_t(&x, false)),
+        };
         let mut values = vec![0f32; out.numel()];
         out.f_copy_data(&mut values, out.numel())?;
         Ok(values)
@@ -208,7 +326,8 @@ mod tests {
         let a = net.infer(&input).unwrap();
         let b = StageNet::load(&path, Stage::Pose, Some(Head::Quaternion)).unwrap().infer(&input).unwrap();
         assert_eq!(a.len(), 8);
-        assert_eq!(a, b);
+        // the loaded net runs its inference form: equal to float rounding
+        assert!(a.iter().zip(&b).all(|(a, b)| (a - b).abs() <= 1e-4 * (1.0 + a.abs())), "{a:?} vs {b:?}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
@@ -232,6 +351,39 @@ mod tests {
         let err = StageNet::load(&path, Stage::Pose, Some(Head::Quaternion)).unwrap_err();
         assert!(err.to_string().contains("not valid model metadata"), "{err}");
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn the_inference_form_gives_the_training_graphs_outputs() {
+        tch::manual_seed(4);
+        for stage_meta in [ModelMeta::new(Stage::Localization, None, Preprocess::default(), true), meta()] {
+            let mut net = StageNet::new(stage_meta);
+            // batch-norm statistics and affine parameters away from their initial values
+            tch::no_grad(|| {
+                for (conv, bn) in &net.net.convs {
+                    let c = conv.ws.size()[0];
+                    let mut var = bn.running_var.shallow_clone();
+                    var.copy_(&(Tensor::rand(&[c], (Kind::Float, Device::Cpu)) + 0.2));
+                    let mut mean = bn.running_mean.shallow_clone();
+                    mean.copy_(&(Tensor::randn(&[c], (Kind::Float, Device::Cpu)) * 0.3));
+                    let mut w = bn.ws.as_ref().unwrap().shallow_clone();
+                    w.copy_(&(Tensor::rand(&[c], (Kind::Float, Device::Cpu)) + 0.5));
+                }
+            });
+            let x = Tensor::rand(&[5, 1, CROP_SIZE as i64, CROP_SIZE as i64], (Kind::Float, Device::Cpu));
+            let expected = tch::no_grad(|| net.net.forward_t(&x, false));
+            for onednn in [false, true] {
+                let got = InferenceNet::new(&net.net, onednn).and_then(|f| f.forward(&x));
+                match got {
+                    Ok(y) => assert!(y.allclose(&expected, 1e-4, 1e-4, false), "onednn {onednn}: {:?}", (y - &expected).abs().max()),
+                    Err(e) => assert!(onednn, "the dense form must always work: {e}"),
+                }
+            }
+            net.prepare_inference().unwrap();
+            let input: Vec<f32> = Vec::<f32>::from(x.flatten(0, -1));
+            let got = Tensor::of_slice(&net.infer(&input).unwrap());
+            assert!(got.allclose(&expected.flatten(0, -1), 1e-4, 1e-4, false));
+        }
     }
 
     #[test]
