@@ -226,8 +226,9 @@ fn python_interpreter(args: &Args) -> PathBuf {
     if venv.exists() { venv } else { "python3".into() }
 }
 
-/// Runs scripts/reference_pipeline.py and reads its report.
-fn python_reference(args: &Args, bag: &Path, models: &Path, threads: i32) -> Result<Value> {
+/// Runs scripts/reference_pipeline.py (`optimize`: with torch.jit.optimize_for_inference) and
+/// reads its report.
+fn python_reference(args: &Args, bag: &Path, models: &Path, threads: i32, optimize: bool) -> Result<Value> {
     let script = crate::repo_root().join("scripts/reference_pipeline.py");
     let out = std::env::temp_dir().join(format!("reference_{}.json", std::process::id()));
     let python = python_interpreter(args);
@@ -239,6 +240,7 @@ fn python_reference(args: &Args, bag: &Path, models: &Path, threads: i32) -> Res
         .arg(models)
         .args(["--threads", &threads.to_string(), "--repeat", &args.repeat.to_string(), "--json"])
         .arg(&out)
+        .args(optimize.then_some("--optimize"))
         .status()
         .with_context(|| format!("running {} {}", python.display(), script.display()))?;
     if !status.success() {
@@ -276,6 +278,8 @@ pub fn run(args: &Args) -> Result<()> {
     let (_, heads) = select_heads(None, &args.heads).map_err(|e| anyhow::anyhow!("--heads: {e}"))?;
     let head = heads[0];
     let frames = load_frames(&bag)?;
+    // before libtorch's OpenMP threads exist: they would spin beside OpenBLAS's
+    let gflops = sgemm_gflops()?;
     let estimator = Estimator::load(&models, &heads)?;
     let flops_per_hand = estimator.flops_per_hand();
 
@@ -312,26 +316,30 @@ pub fn run(args: &Args) -> Result<()> {
         all_heads = json!({"threads": headline_threads, "hands": 4, "heads": more.iter().map(|h| h.name()).collect::<Vec<_>>(), "result": s});
     }
 
-    let gflops = sgemm_gflops()?;
     let p50 = quantile(&headline.latency_ms, 0.5);
     let hands = mean(headline.hands.iter().map(|&h| h as f64));
     let floor_ms = hands * flops_per_hand / (gflops * 1e9) * 1e3;
     let forward_ms = mean(headline.times.iter().map(|t| t.estimate.localization_forward_ms + t.estimate.pose_forward_ms.iter().map(|p| p.1).sum::<f64>()));
 
-    let mut python = Value::Null;
-    let mut ratio = Value::Null;
+    let mut python = [Value::Null, Value::Null];
+    let mut ratio = [Value::Null, Value::Null];
     if !args.no_python {
-        let reference = python_reference(args, &bag, &models, headline_threads)?;
-        let py_p50 = reference["latency_ms"]["p50"].as_f64().unwrap_or(f64::NAN);
-        let (deg, px, n) = agreement(&headline, &reference);
-        eprintln!("python reference: p50 {py_p50:.2} ms ({:.1}× ours); agrees to {deg:.3}° and {px:.3} px on {n} hands", py_p50 / p50);
-        ratio = json!(py_p50 / p50);
-        python = json!({
-            "latency_ms": reference["latency_ms"], "fps": reference["fps"], "stages_ms": reference["stages_ms"],
-            "torch": reference["torch"], "threads": headline_threads, "hands_per_frame": reference["hands_per_frame"],
-            "agreement": {"orientation_mean_deg": deg, "center_mean_px": px, "hands": n},
-        });
+        for (k, optimize) in [false, true].into_iter().enumerate() {
+            let reference = python_reference(args, &bag, &models, headline_threads, optimize)?;
+            let py_p50 = reference["latency_ms"]["p50"].as_f64().unwrap_or(f64::NAN);
+            let (deg, px, n) = agreement(&headline, &reference);
+            let name = if optimize { "python reference (optimize_for_inference)" } else { "python reference" };
+            eprintln!("{name}: p50 {py_p50:.2} ms ({:.1}× ours); agrees to {deg:.3}° and {px:.3} px on {n} hands", py_p50 / p50);
+            ratio[k] = json!(py_p50 / p50);
+            python[k] = json!({
+                "latency_ms": reference["latency_ms"], "fps": reference["fps"], "stages_ms": reference["stages_ms"],
+                "torch": reference["torch"], "threads": headline_threads, "hands_per_frame": reference["hands_per_frame"],
+                "agreement": {"orientation_mean_deg": deg, "center_mean_px": px, "hands": n},
+            });
+        }
     }
+    let [python, python_optimized] = python;
+    let [ratio, ratio_optimized] = ratio;
     let report = json!({
         "command": std::env::args().collect::<Vec<_>>().join(" "),
         "bag": bag.display().to_string(),
@@ -353,6 +361,8 @@ pub fn run(args: &Args) -> Result<()> {
         "onednn": estimator.onednn(),
         "python_reference_ratio": ratio,
         "python_reference": python,
+        "python_optimized_ratio": ratio_optimized,
+        "python_optimized": python_optimized,
     });
     println!(
         "p50 {:.2} ms, p99 {:.2} ms for 4 hands ({headline_threads} thread(s)); {:.0} fps with 2 hands; compute floor {floor_ms:.2} ms (×{:.2}); python reference ×{}",

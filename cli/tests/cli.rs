@@ -192,3 +192,36 @@ fn replay_reads_a_bag_written_by_pythons_rosbag_with_lz4_chunks() {
     }
     std::fs::remove_file(&copy).unwrap();
 }
+
+#[test]
+fn bench_reports_every_stage_and_the_python_reference_computes_the_same_answers() {
+    let json = std::env::temp_dir().join(format!("bench_{}.json", std::process::id()));
+    let run = cli().args(["bench", "--repeat", "1", "--threads", "1", "--also-heads", "", "--json"]).arg(&json).output().unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let r: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let positive = |v: &serde_json::Value| v.as_f64().is_some_and(|x| x.is_finite() && x > 0.0);
+    for key in ["fps_2_hands", "python_reference_ratio", "python_optimized_ratio", "compute_floor_ratio", "sgemm_gflops", "peak_rss_mb"] {
+        assert!(positive(&r[key]), "{key}: {}", r[key]);
+    }
+    for q in ["p50", "p95", "p99"] {
+        assert!(positive(&r["latency_ms"][q]), "latency_ms.{q}");
+    }
+    for stage in ["decode_ms", "tf_lookup_ms", "localization_crop_ms", "localization_forward_ms", "pose_crop_ms", "output_ms"] {
+        assert!(positive(&r["stages_ms"][stage]), "{stage}");
+    }
+    assert!(positive(&r["stages_ms"]["pose_forward_ms"]["rot6d"]));
+    // the configurations track the hands they say (the demo bag has two people in view)
+    for c in r["configurations"].as_array().unwrap() {
+        let hands = c["hands"].as_f64().unwrap();
+        let per_frame = c["result"]["hands_per_frame"].as_f64().unwrap();
+        assert!(per_frame <= hands && per_frame > hands - 0.5, "{c}");
+    }
+    // an independent implementation (numpy + PyTorch, its own tf2 lookups) gives our answers
+    for reference in ["python_reference", "python_optimized"] {
+        let a = &r[reference]["agreement"];
+        assert!(a["hands"].as_u64().unwrap() >= 200, "{a}");
+        assert!(a["orientation_mean_deg"].as_f64().unwrap() < 0.01, "{reference}: {a}");
+        assert!(a["center_mean_px"].as_f64().unwrap() < 0.01, "{reference}: {a}");
+    }
+    std::fs::remove_file(&json).unwrap();
+}

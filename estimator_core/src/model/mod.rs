@@ -14,7 +14,52 @@ mod net;
 pub use heads::{Head, HeadOutput};
 pub use net::{InferenceNet, ModelError, ModelMeta, Network, StageNet};
 
-/// libtorch's intra-op threads for inference (process-wide).
+use std::cell::Cell;
+use std::sync::atomic::{AtomicI32, Ordering};
+
+/// The intra-op thread count asked for; 0: not set (libtorch's default).
+static THREADS: AtomicI32 = AtomicI32::new(0);
+
+thread_local! {
+    /// What this thread last gave OpenMP.
+    static APPLIED: Cell<i32> = const { Cell::new(0) };
+}
+
+/// libtorch's intra-op threads for inference, for every thread that runs the networks.
+///
+/// OpenMP keeps the thread count per calling thread: a thread that never set it (a ROS
+/// subscriber callback, a Python worker thread) would run oneDNN with one OpenMP thread per core
+/// and leave them spinning between frames. So the count is recorded here and applied by each
+/// thread on its next forward ([`apply_threads`]).
 pub fn set_threads(n: i32) {
-    tch::set_num_threads(n.max(1));
+    THREADS.store(n.max(1), Ordering::Relaxed);
+    apply_threads();
+}
+
+/// Applies the [`set_threads`] count on the calling thread if it has not yet (cheap otherwise).
+pub fn apply_threads() {
+    let n = THREADS.load(Ordering::Relaxed);
+    if n > 0 && APPLIED.with(Cell::get) != n {
+        tch::set_num_threads(n);
+        APPLIED.with(|a| a.set(n));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn threads_that_run_the_networks_use_the_count_set_on_another_thread() {
+        set_threads(1);
+        let (fresh, applied) = std::thread::spawn(|| {
+            // OpenMP's default on a new thread (one per core), whatever the main thread set
+            let fresh = tch::get_num_threads();
+            apply_threads();
+            (fresh, tch::get_num_threads())
+        })
+        .join()
+        .unwrap();
+        assert_eq!(applied, 1, "a new thread had {fresh}");
+    }
 }

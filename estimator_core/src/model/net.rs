@@ -295,6 +295,7 @@ impl StageNet {
         if inputs.is_empty() || inputs.len() % CROP_LEN != 0 {
             return Err(ModelError::BadInput { len: inputs.len() });
         }
+        super::apply_threads();
         let n = (inputs.len() / CROP_LEN) as i64;
         let x = Tensor::f_of_slice(inputs)?.f_view([n, 1, CROP_SIZE as i64, CROP_SIZE as i64])?;
         let out = match &self.inference {

@@ -61,9 +61,18 @@ struct Camera {
     hands: rosrust::Publisher<HandOrientationArray>,
     markers: rosrust::Publisher<MarkerArray>,
     debug: rosrust::Publisher<Image>,
+    /// Frames taken from the subscriber queue, answered on `~hands`, and dropped as bad input.
     frames: AtomicU64,
+    answered: AtomicU64,
     dropped: AtomicU64,
     throttle: Throttle,
+}
+
+impl Camera {
+    fn counts(&self) -> String {
+        let load = |c: &AtomicU64| c.load(Ordering::Relaxed);
+        format!("{}: {} frames accepted, {} answered, {} dropped as bad input", self.name, load(&self.frames), load(&self.answered), load(&self.dropped))
+    }
 }
 
 fn join(ns: &str, topic: &str) -> String {
@@ -166,12 +175,16 @@ fn handle_image(camera: &Camera, estimator: &Mutex<Estimator>, tf: &Mutex<TfBuff
             camera.debug.send(msg).ok();
         }
     }
-    if let Err(e) = camera.hands.send(output.array) {
-        ros_warn_throttle!(5.0, "publishing hands failed: {e}");
+    match camera.hands.send(output.array) {
+        Ok(()) => {
+            camera.answered.fetch_add(1, Ordering::Relaxed);
+        }
+        Err(e) => {
+            ros_warn_throttle!(5.0, "publishing hands failed: {e}");
+        }
     }
     camera.markers.send(output.markers).ok();
-    let frames = camera.frames.load(Ordering::Relaxed);
-    ros_info_throttle!(60.0, "{}: {frames} frames, {} dropped", camera.name, camera.dropped.load(Ordering::Relaxed));
+    ros_info_throttle!(60.0, "{}", camera.counts());
 }
 
 fn run() -> Result<()> {
@@ -216,6 +229,7 @@ fn run() -> Result<()> {
 
     let cameras: Vec<String> = param("~cameras", vec![String::new()]);
     let mut keep = Vec::new();
+    let mut counted = Vec::new();
     for ns in &cameras {
         let info = Arc::new(Mutex::new(None));
         let camera = Arc::new(Camera {
@@ -226,6 +240,7 @@ fn run() -> Result<()> {
             markers: rosrust::publish(&private(ns, "markers"), 10).map_err(ros_error)?,
             debug: rosrust::publish(&private(ns, "debug_image"), 2).map_err(ros_error)?,
             frames: AtomicU64::new(0),
+            answered: AtomicU64::new(0),
             dropped: AtomicU64::new(0),
             throttle: Throttle::default(),
         });
@@ -238,8 +253,13 @@ fn run() -> Result<()> {
         let (estimator, tf, tf_pub, cam) = (Arc::clone(&estimator), Arc::clone(&tf), Arc::clone(&tf_pub), Arc::clone(&camera));
         keep.push(rosrust::subscribe(&join(ns, "depth/image_raw"), queue, move |m: Image| handle_image(&cam, &estimator, &tf, &tf_pub, &m)).map_err(ros_error)?);
         ros_info!("{}: depth from {}, head {} (of {:?}), models {models}", camera.name, join(ns, "depth/image_raw"), head.name(), heads.iter().map(|h| h.name()).collect::<Vec<_>>());
+        counted.push(camera);
     }
     rosrust::spin();
+    for camera in &counted {
+        // after shutdown rosout is gone: the final count goes to stdout (the soak test reads it)
+        println!("hand_orientation_node: {}", camera.counts());
+    }
     drop((tf_subscribers, keep));
     Ok(())
 }

@@ -1,0 +1,304 @@
+#!/usr/bin/env python3
+"""The hand_orientation pipeline as a user would otherwise write it: rosbag + tf2 + numpy +
+PyTorch (Debian's torch), the same weights (models/*.ot), the same preprocessing (read from the
+models' .json). `hand_orientation bench` runs it in the same session and reports the ratio.
+
+Per frame, like `hand_orientation bench` does for the Rust pipeline: deserialise the
+sensor_msgs/Image bytes, look the tracker's hands up in a tf2 buffer at the image stamp, cut
+the localization crop of every hand (metric box, 3×3-sample median, depth window, right hands
+mirrored), one batched forward, refined centre, hand depth (quantile), pose crop, one batched
+forward of the rot6d head, Gram–Schmidt, mirror and ray rotation undone, then build and
+serialise HandOrientationArray + TFMessage. Timed per stage; results of the last pass are
+written for the agreement check.
+
+    python3 scripts/reference_pipeline.py --bag bags/demo.bag --models models --json out.json
+    [--threads 2] [--repeat 5] [--optimize]   (--optimize: torch.jit.optimize_for_inference)
+"""
+
+import argparse
+import io
+import json
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+import rosbag
+import rospy
+import tf2_ros
+import torch
+from torch import nn
+from geometry_msgs.msg import TransformStamped
+from sensor_msgs.msg import Image
+from tf2_msgs.msg import TFMessage
+from hand_orientation_msgs.msg import HandOrientation, HandOrientationArray
+
+HANDS = ["left_hand_1", "right_hand_1", "left_hand_2", "right_hand_2"]
+CROP = 64
+
+
+def load_net(path: Path, optimize: bool):
+    """nn.Sequential of the thesis-shaped network, weights from the tch VarStore file."""
+    meta = json.loads(path.with_suffix(".json").read_text())
+    state = torch.jit.load(str(path)).state_dict()
+    layers, channels = [], 1
+    for i, (c, k) in enumerate(zip(meta["conv_channels"], meta["conv_kernels"])):
+        conv = nn.Conv2d(channels, c, k, padding=k // 2, bias=False)
+        bn = nn.BatchNorm2d(c)
+        conv.weight.data = state[f"conv{i}|weight"]
+        for name in ("weight", "bias", "running_mean", "running_var"):
+            getattr(bn, name).data = state[f"bn{i}|{name}"]
+        layers += [conv, bn, nn.ReLU(), nn.MaxPool2d(2)]
+        channels = c
+    fc1 = nn.Linear(state["fc1|weight"].shape[1], meta["fc_width"])
+    fc2 = nn.Linear(meta["fc_width"], state["fc2|weight"].shape[0])
+    for fc, name in ((fc1, "fc1"), (fc2, "fc2")):
+        fc.weight.data, fc.bias.data = state[f"{name}|weight"], state[f"{name}|bias"]
+    net = nn.Sequential(*layers, nn.Flatten(), fc1, nn.ReLU(), fc2).eval()
+    if optimize:
+        net = torch.jit.optimize_for_inference(torch.jit.script(net))
+
+    def forward(crops: np.ndarray) -> np.ndarray:
+        with torch.no_grad():
+            x = torch.from_numpy(crops).reshape(-1, 1, CROP, CROP)
+            return net((x - 0.5) * 2.0).numpy()
+
+    return forward, meta["preprocess"]
+
+
+def rust_round(v):
+    """f64::round (half away from zero), not numpy's half-to-even."""
+    return np.sign(v) * np.floor(np.abs(v) + 0.5)
+
+
+def crop(depth: np.ndarray, center, size) -> np.ndarray:
+    """64×64 median of 3×3 nearest samples per cell (NaN invalid), an upright box."""
+    h, w = depth.shape
+    cell = np.asarray(size) / CROP
+    n = 3 if cell.max() > 1.0 else 1
+    step = cell / n
+    grid = (np.arange(CROP) + 0.5) * 2.0 / CROP - 1.0
+    offsets = (np.arange(n) - (n - 1) * 0.5)
+    xs = np.floor(center[0] + grid[:, None] * size[0] * 0.5 + offsets[None, :] * step[0] + 0.5).astype(np.int64)
+    ys = np.floor(center[1] + grid[:, None] * size[1] * 0.5 + offsets[None, :] * step[1] + 0.5).astype(np.int64)
+    inside_x, inside_y = (xs >= 0) & (xs < w), (ys >= 0) & (ys < h)
+    samples = depth[np.clip(ys, 0, h - 1)[:, None, :, None], np.clip(xs, 0, w - 1)[None, :, None, :]]
+    samples = np.where(inside_y[:, None, :, None] & inside_x[None, :, None, :], samples, np.nan).reshape(CROP, CROP, n * n)
+    valid = np.isfinite(samples).sum(axis=-1)
+    ordered = np.sort(samples, axis=-1)  # NaN last
+    median = np.take_along_axis(ordered, np.minimum(valid // 2, n * n - 1)[..., None], axis=-1)[..., 0]
+    return np.where((2 * valid < n * n) | (valid == 0), np.nan, median).astype(np.float32)
+
+
+def window(c: np.ndarray, reference_m: float, win: dict, right: bool) -> np.ndarray:
+    v = c + np.float32(win["center_m"] - reference_m)
+    with np.errstate(invalid="ignore"):
+        out = np.where((v >= win["near_m"]) & (v <= win["far_m"]), v, win["background"]).astype(np.float32)
+    return out[:, ::-1] if right else out
+
+
+def metric_size(cam, side_m, depth_m):
+    return np.array([cam["fx"] * side_m / depth_m, cam["fy"] * side_m / depth_m])
+
+
+def rotation_from_6d(raw):
+    a, b = raw[:3].astype(np.float64), raw[3:6].astype(np.float64)
+    b1 = a / np.linalg.norm(a)
+    b2 = b - b1 * (b1 @ b)
+    b2 /= np.linalg.norm(b2)
+    return np.stack([b1, b2, np.cross(b1, b2)], axis=1)
+
+
+def camera_from_ray(cam, px):
+    ray = np.array([(px[0] - cam["cx"]) / cam["fx"], (px[1] - cam["cy"]) / cam["fy"], 1.0])
+    ray /= np.linalg.norm(ray)
+    axis = np.cross([0.0, 0.0, 1.0], ray)
+    s = np.linalg.norm(axis)
+    if s < 1e-12:
+        return np.eye(3)
+    k = axis / s
+    angle = np.arctan2(s, ray[2])
+    kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + np.sin(angle) * kx + (1 - np.cos(angle)) * kx @ kx
+
+
+def quaternion_xyzw(r):
+    w = np.sqrt(max(0.0, 1.0 + r[0, 0] + r[1, 1] + r[2, 2])) / 2.0
+    if w > 1e-6:
+        return np.array([(r[2, 1] - r[1, 2]) / (4 * w), (r[0, 2] - r[2, 0]) / (4 * w), (r[1, 0] - r[0, 1]) / (4 * w), w])
+    i = int(np.argmax(np.diag(r)))
+    j, k = (i + 1) % 3, (i + 2) % 3
+    s = np.sqrt(max(0.0, 1.0 + r[i, i] - r[j, j] - r[k, k])) * 2.0
+    q = np.zeros(4)
+    q[i], q[j], q[k], q[3] = s / 4.0, (r[j, i] + r[i, j]) / s, (r[k, i] + r[i, k]) / s, (r[k, j] - r[j, k]) / s
+    return q
+
+
+MIRROR = np.diag([-1.0, 1.0, 1.0])
+
+
+def process(raw: bytes, cam, buffer, loc, pose, pre, times):
+    t = time.perf_counter()
+    image = Image().deserialize(raw)
+    mm = np.frombuffer(image.data, dtype="<u2").reshape(image.height, image.width)
+    depth = np.where(mm > 0, mm.astype(np.float32) / 1000.0, np.nan).astype(np.float32)
+    times["decode_ms"] += time.perf_counter() - t
+
+    t = time.perf_counter()
+    guesses = []
+    for frame in HANDS:
+        try:
+            tr = buffer.lookup_transform_core(image.header.frame_id, frame, image.header.stamp).transform.translation
+        except tf2_ros.TransformException:
+            continue
+        guesses.append((frame, np.array([tr.x, tr.y, tr.z])))
+    times["tf_lookup_ms"] += time.perf_counter() - t
+
+    t = time.perf_counter()
+    loc_inputs, located = [], []
+    for frame, p in guesses:
+        if p[2] <= 0.05:
+            continue
+        px = np.array([cam["fx"] * p[0] / p[2] + cam["cx"], cam["fy"] * p[1] / p[2] + cam["cy"]])
+        if not (-0.5 <= px[0] < cam["width"] - 0.5 and -0.5 <= px[1] < cam["height"] - 0.5):
+            continue
+        size = metric_size(cam, pre["localization_box"]["metric"]["side_m"], p[2])
+        right = "right" in frame
+        loc_inputs.append(window(crop(depth, px, size), p[2], pre["localization_window"], right))
+        located.append((frame, p, px, size, right))
+    times["localization_crop_ms"] += time.perf_counter() - t
+    if not located:
+        return []
+    t = time.perf_counter()
+    centres = loc(np.stack(loc_inputs))
+    times["localization_forward_ms"] += time.perf_counter() - t
+
+    t = time.perf_counter()
+    pose_inputs, hands = [], []
+    for (frame, p, px, size, right), xy in zip(located, centres.astype(np.float64)):
+        cx = -xy[0] if right else xy[0]
+        centre = px + np.array([cx * size[0], xy[1] * size[1]]) * 0.5
+        r = int(max(1.0, rust_round((cam["fx"] + cam["fy"]) * 0.5 * pre["hand_depth_radius_m"] / max(p[2], 0.1))))
+        u, v = int(rust_round(centre[0])), int(rust_round(centre[1]))
+        patch = depth[max(v - r, 0):max(v + r + 1, 0), max(u - r, 0):max(u + r + 1, 0)]
+        values = np.sort(patch[np.isfinite(patch)])
+        if len(values) < 3:
+            continue
+        hand_m = float(values[int(rust_round((len(values) - 1) * pre["hand_depth_quantile"]))])
+        size = metric_size(cam, pre["pose_side_m"], hand_m)
+        pose_inputs.append(window(crop(depth, centre, size), hand_m, pre["pose_window"], right))
+        hands.append((frame, p, centre, hand_m, right))
+    times["pose_crop_ms"] += time.perf_counter() - t
+    if not hands:
+        return []
+    t = time.perf_counter()
+    raws = pose(np.stack(pose_inputs))
+    times["pose_forward_ms"] += time.perf_counter() - t
+
+    t = time.perf_counter()
+    results = []
+    for (frame, p, centre, hand_m, right), raw6, pixels in zip(hands, raws, pose_inputs):
+        r = rotation_from_6d(raw6)
+        if right:
+            r = MIRROR @ r @ MIRROR
+        r = camera_from_ray(cam, centre) @ r
+        centre_m = np.array([(centre[0] - cam["cx"]) * hand_m / cam["fx"], (centre[1] - cam["cy"]) * hand_m / cam["fy"], hand_m])
+        results.append((frame, p, centre, centre_m, quaternion_xyzw(r), float(min(1.0, (pixels < 1.0).mean() / 0.25))))
+    times["decode_heads_ms"] += time.perf_counter() - t
+
+    t = time.perf_counter()
+    array = HandOrientationArray()
+    array.header = image.header
+    tf = TFMessage()
+    for frame, p, centre, centre_m, q, confidence in results:
+        h = HandOrientation(side="right" if "right" in frame else "left", user_id=int(frame[-1]), tracker_frame=frame,
+                            frame=frame + "_orientation", center_u=centre[0], center_v=centre[1], head="rot6d",
+                            confidence=confidence)
+        h.tracker_position.x, h.tracker_position.y, h.tracker_position.z = p
+        h.center.x, h.center.y, h.center.z = centre_m
+        h.orientation.x, h.orientation.y, h.orientation.z, h.orientation.w = q
+        array.hands.append(h)
+        ts = TransformStamped()
+        ts.header = image.header
+        ts.child_frame_id = h.frame
+        ts.transform.translation.x, ts.transform.translation.y, ts.transform.translation.z = centre_m
+        ts.transform.rotation = h.orientation
+        tf.transforms.append(ts)
+    out = io.BytesIO()
+    array.serialize(out)
+    tf.serialize(out)
+    times["output_ms"] += time.perf_counter() - t
+    return results
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--bag", required=True, type=Path)
+    ap.add_argument("--models", required=True, type=Path)
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--optimize", action="store_true", help="torch.jit.optimize_for_inference (oneDNN, folded batch norm)")
+    ap.add_argument("--json", required=True, type=Path)
+    args = ap.parse_args()
+    torch.set_num_threads(args.threads)
+    loc, pre = load_net(args.models / "localization.ot", args.optimize)
+    pose, pose_pre = load_net(args.models / "pose_rot6d.ot", args.optimize)
+    pre = dict(pre, pose_side_m=pose_pre["pose_side_m"], pose_window=pose_pre["pose_window"],
+               hand_depth_radius_m=pose_pre["hand_depth_radius_m"], hand_depth_quantile=pose_pre["hand_depth_quantile"])
+
+    # rosbag's own message classes work in tf2 but make it warn about their type names
+    warnings.filterwarnings("ignore", message="(translation|rotation) should be of type")
+    buffer = tf2_ros.BufferCore(rospy.Duration(3600))
+    images, cam = [], None
+    with rosbag.Bag(str(args.bag)) as bag:
+        for topic, msg, _ in bag.read_messages(topics=["/tf", "/tf_static"]):
+            for t in msg.transforms:
+                if topic == "/tf_static":
+                    buffer.set_transform_static(t, "bag")
+                else:
+                    buffer.set_transform(t, "bag")
+        for topic, msg, _ in bag.read_messages():
+            if msg._type == "sensor_msgs/CameraInfo" and cam is None:
+                cam = dict(fx=msg.K[0], fy=msg.K[4], cx=msg.K[2], cy=msg.K[5], width=msg.width, height=msg.height)
+        for topic, raw, _ in bag.read_messages(raw=True):
+            if raw[0] == "sensor_msgs/Image" and (topic.endswith("depth/image_raw") or topic.endswith("depth/image")):
+                images.append(bytes(raw[1]))
+
+    latencies, hands, last = [], [], []
+    totals = dict.fromkeys(["decode_ms", "tf_lookup_ms", "localization_crop_ms", "localization_forward_ms", "pose_crop_ms",
+                            "pose_forward_ms", "decode_heads_ms", "output_ms"], 0.0)
+    for rep in range(args.repeat + 1):
+        times = dict.fromkeys(totals, 0.0)
+        for raw in images:
+            t = time.perf_counter()
+            results = process(raw, cam, buffer, loc, pose, pre, times)
+            elapsed = (time.perf_counter() - t) * 1e3
+            if rep == 0:
+                continue  # warm-up
+            latencies.append(elapsed)
+            hands.append(len(results))
+            if rep == args.repeat:
+                last.append([{"tracker_frame": f, "orientation_xyzw": list(map(float, q)), "center_px": list(map(float, c))}
+                             for f, _, c, _, q, _ in results])
+        if rep > 0:
+            for k in totals:
+                totals[k] += times[k]
+    lat = np.array(latencies)
+    n = len(latencies)
+    report = {
+        "latency_ms": {"p50": float(np.percentile(lat, 50, method="closest_observation")),
+                       "p95": float(np.percentile(lat, 95, method="closest_observation")),
+                       "p99": float(np.percentile(lat, 99, method="closest_observation")), "mean": float(lat.mean())},
+        "fps": float(1000.0 / lat.mean()),
+        "frames": n,
+        "hands_per_frame": float(np.mean(hands)),
+        "stages_ms": {k: v * 1e3 / n for k, v in totals.items()},
+        "torch": {"version": torch.__version__, "threads": torch.get_num_threads(), "optimize_for_inference": args.optimize},
+        "results": last,
+    }
+    args.json.write_text(json.dumps(report, indent=1) + "\n")
+    print(f"reference: p50 {report['latency_ms']['p50']:.2f} ms over {n} frames, {report['hands_per_frame']:.1f} hands per frame")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,221 @@
+#!/usr/bin/env python3
+"""Soak: the node fed like a live Kinect + openni_tracker for a while, watched from outside.
+
+Starts its own roscore on a free port and `hand_orientation_node` (its defaults, or --param
+name=value), then publishes the demo bag's depth frames in a loop at --rate Hz (0: as fast as
+this publisher can), each with a fresh stamp and, just before it, the tracker's tf for that
+frame re-stamped (openni_depth_frame → left/right_hand_1/2, from the bag) — so the node sees a
+live camera, not a replay. Measures:
+
+  offered / accepted / answered frames (the node's queue of one drops frames it is too slow
+  for; `accepted` is what the node took from its queue, from its final count on stdout),
+  latency of each answer (image stamp → /hand_orientation/hands received, and the node's own
+  latency_ms), the node's RSS every few seconds (first vs last minute: flat?).
+
+    python3 scripts/soak.py --rate 30 --minutes 10 --json out/soak/30hz.json
+    python3 scripts/soak.py --rate 0 --minutes 10 --json out/soak/max.json
+"""
+
+import argparse
+import json
+import os
+import pathlib
+import signal
+import socket
+import struct
+import subprocess
+import sys
+import threading
+import time
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+HANDS = ["left_hand_1", "right_hand_1", "left_hand_2", "right_hand_2"]
+
+
+def free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def rss_mb(pid):
+    try:
+        for line in open(f"/proc/{pid}/status"):
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024.0
+    except OSError:
+        return None
+    return None
+
+
+def quantile(values, q):
+    if not values:
+        return None
+    s = sorted(values)
+    return s[round((len(s) - 1) * q)]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--rate", type=float, default=30.0, help="frames per second offered (0: as fast as possible)")
+    ap.add_argument("--minutes", type=float, default=10.0)
+    ap.add_argument("--bag", type=pathlib.Path, default=ROOT / "bags" / "demo.bag")
+    ap.add_argument("--param", action="append", default=[], help="node private parameter name=value (YAML value)")
+    ap.add_argument("--json", type=pathlib.Path, required=True)
+    args = ap.parse_args()
+
+    port = free_port()
+    env = dict(os.environ, ROS_MASTER_URI=f"http://127.0.0.1:{port}", ROS_HOSTNAME="127.0.0.1", PYTHONUNBUFFERED="1")
+    os.environ.update(env)
+    core = subprocess.Popen(["roscore", "-p", str(port)], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    node = None
+    try:
+        deadline = time.time() + 40
+        while subprocess.run(["rosparam", "get", "/run_id"], env=env, capture_output=True).returncode != 0:
+            if time.time() > deadline:
+                sys.exit("roscore does not answer")
+            time.sleep(0.2)
+        for p in args.param:
+            name, value = p.split("=", 1)
+            subprocess.run(["rosparam", "set", f"/hand_orientation/{name}", value], env=env, check=True)
+
+        import rosbag
+        import rospy
+        import tf2_ros
+        from sensor_msgs.msg import CameraInfo, Image
+        from tf2_msgs.msg import TFMessage
+        from hand_orientation_msgs.msg import HandOrientationArray
+
+        # frames: raw Image bytes (stamp patched per send), the tracker's transforms at each
+        import warnings
+        warnings.filterwarnings("ignore", message="(translation|rotation) should be of type")
+        buffer = tf2_ros.BufferCore(rospy.Duration(3600))
+        frames, info, statics = [], None, []
+        with rosbag.Bag(str(args.bag)) as bag:
+            for topic, msg, _ in bag.read_messages(topics=["/tf", "/tf_static"]):
+                for t in msg.transforms:
+                    (buffer.set_transform_static if topic == "/tf_static" else buffer.set_transform)(t, "bag")
+                    if topic == "/tf_static":
+                        statics.append(t)
+            for topic, msg, _ in bag.read_messages():
+                if msg._type == "sensor_msgs/CameraInfo" and info is None:
+                    info = msg
+            for topic, raw, _ in bag.read_messages(raw=True):
+                if raw[0] == "sensor_msgs/Image" and topic.endswith("depth/image_raw"):
+                    image = Image().deserialize(bytes(raw[1]))
+                    tracker = []
+                    for hand in HANDS:
+                        try:
+                            tracker.append(buffer.lookup_transform_core("openni_depth_frame", hand, image.header.stamp))
+                        except tf2_ros.TransformException:
+                            pass
+                    frames.append((bytearray(raw[1]), tracker))
+
+        rospy.init_node("soak", anonymous=True, disable_signals=True)
+        image_pub = rospy.Publisher("/depth/image_raw", Image, queue_size=1)
+        info_pub = rospy.Publisher("/depth/camera_info", CameraInfo, queue_size=1, latch=True)
+        tf_pub = rospy.Publisher("/tf", TFMessage, queue_size=10)
+        static_pub = rospy.Publisher("/tf_static", TFMessage, queue_size=1, latch=True)
+        answers = []
+        lock = threading.Lock()
+
+        def on_hands(msg):
+            now = rospy.Time.now()
+            with lock:
+                answers.append(((now - msg.header.stamp).to_sec() * 1e3, msg.latency_ms, len(msg.hands)))
+
+        rospy.Subscriber("/hand_orientation/hands", HandOrientationArray, on_hands, queue_size=100)
+        static_pub.publish(TFMessage(transforms=statics))
+
+        node = subprocess.Popen([str(ROOT / "target" / "release" / "hand_orientation_node"), "__name:=hand_orientation"],
+                                env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)
+        log = []
+        threading.Thread(target=lambda: log.extend(iter(node.stdout.readline, "")), daemon=True).start()
+        deadline = time.time() + 60
+        while image_pub.get_num_connections() == 0 or tf_pub.get_num_connections() == 0:
+            if time.time() > deadline or node.poll() is not None:
+                sys.exit("the node did not subscribe:\n" + "".join(log))
+            time.sleep(0.1)
+        time.sleep(1.0)
+
+        class Raw(Image):
+            """An Image whose serialisation is given (the bag's bytes with a new stamp): the
+            publisher costs a socket write, not a Python serialisation of 600 kB."""
+            __slots__ = ["buf"]
+            _has_header = False
+
+            def __init__(self, buf):
+                super().__init__()
+                self.buf = buf
+
+            def serialize(self, buff):
+                buff.write(self.buf)
+
+        rss = []
+        offered = 0
+        start = time.time()
+        end = start + args.minutes * 60
+        next_rss = start
+        period = 1.0 / args.rate if args.rate > 0 else 0.0
+        info.header.stamp = rospy.Time.now()
+        info_pub.publish(info)
+        while time.time() < end:
+            buf, tracker = frames[offered % len(frames)]
+            stamp = rospy.Time.now()
+            for t in tracker:
+                t.header.stamp = stamp
+            tf_pub.publish(TFMessage(transforms=tracker))
+            struct.pack_into("<II", buf, 4, stamp.secs, stamp.nsecs)
+            image_pub.publish(Raw(bytes(buf)))
+            offered += 1
+            now = time.time()
+            if now >= next_rss:
+                rss.append((now - start, rss_mb(node.pid)))
+                next_rss += 5.0
+            if period:
+                time.sleep(max(0.0, start + offered * period - time.time()))
+        time.sleep(1.0)
+        duration = time.time() - start - 1.0
+        os.killpg(node.pid, signal.SIGINT)
+        node.wait(20)
+        time.sleep(0.2)
+        final = [l for l in log if "frames accepted" in l]
+        accepted = int(final[-1].split("frames accepted")[0].split()[-1]) if final else None
+        node_answered = int(final[-1].split(" answered")[0].split()[-1]) if final else None
+        with lock:
+            e2e = [a[0] for a in answers]
+            node_latency = [a[1] for a in answers]
+            hands = [a[2] for a in answers]
+        first = [r for t, r in rss if t <= 60 and r]
+        last = [r for t, r in rss if t >= duration - 60 and r]
+        report = {
+            "command": " ".join(sys.argv),
+            "rate_hz": args.rate, "minutes": args.minutes, "duration_s": duration, "params": args.param,
+            "offered": offered, "offered_hz": offered / duration,
+            "accepted": accepted, "answered_by_node": node_answered, "answers_received": len(answers),
+            "dropped_by_queue": None if accepted is None else offered - accepted,
+            "every_accepted_frame_answered": accepted is not None and node_answered == accepted,
+            "answered_hz": len(answers) / duration,
+            "hands_per_answer": sum(hands) / max(len(hands), 1),
+            "latency_ms": {"p50": quantile(e2e, 0.5), "p95": quantile(e2e, 0.95), "p99": quantile(e2e, 0.99), "max": quantile(e2e, 1.0)},
+            "node_latency_ms": {"p50": quantile(node_latency, 0.5), "p99": quantile(node_latency, 0.99), "max": quantile(node_latency, 1.0)},
+            "rss_mb": {"first_minute_mean": sum(first) / max(len(first), 1), "last_minute_mean": sum(last) / max(len(last), 1),
+                       "max": max((r for _, r in rss if r), default=None), "samples": rss},
+            "node_log_tail": log[-5:],
+        }
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(report, indent=1) + "\n")
+        print(json.dumps({k: v for k, v in report.items() if k not in ("rss_mb", "node_log_tail")}, indent=1))
+        print("rss", report["rss_mb"]["first_minute_mean"], "→", report["rss_mb"]["last_minute_mean"], "MB")
+    finally:
+        if node is not None and node.poll() is None:
+            os.killpg(node.pid, signal.SIGKILL)
+        os.killpg(core.pid, signal.SIGINT)
+        try:
+            core.wait(10)
+        except subprocess.TimeoutExpired:
+            os.killpg(core.pid, signal.SIGKILL)
+
+
+if __name__ == "__main__":
+    main()
