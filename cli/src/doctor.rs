@@ -44,7 +44,7 @@ pub fn run(args: &Args) -> Result<()> {
     Ok(())
 }
 
-/// Times a 1024² single-precision matrix product: OpenBLAS reaches ~170 GFLOP/s on 2 cores,
+/// Times a 1024² single-precision matrix product: OpenBLAS reaches ~70–80 GFLOP/s on this 2-core machine,
 /// libtorch's reference-BLAS fallback ~5.
 fn check_libtorch(args: &Args) -> Result<String> {
     let n = 1024i64;
