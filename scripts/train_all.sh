@@ -6,7 +6,9 @@
 #
 # Budgets: session 1 trained every model for 2200 steps (≈ 0.3 s per step of 64 on 2 cores);
 # session 2 resumed all four to 6000 steps (a warm restart of the cosine schedule; Adam's
-# moments are not checkpointed, so a resumed run warms up again over 100 steps). THREADS sets libtorch's threads (default 2).
+# moments are not checkpointed, so a resumed run warms up again over 100 steps); session 3
+# resumed localization and rot6d (the stages of the default pipeline) to 10000 steps.
+# THREADS sets libtorch's threads (default 2).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "${root}"
@@ -27,8 +29,8 @@ run() { # out steps seed args...
 }
 
 # shipped models: batches of 64 samples
-run models/localization.ot 6000 2 --stage localization
-run models/pose_rot6d.ot 6000 3 --stage rot6d
+run models/localization.ot 10000 2 --stage localization
+run models/pose_rot6d.ot 10000 3 --stage rot6d
 run models/pose_quaternion.ot 6000 1 --stage quaternion
 run models/pose_keypoint.ot 6000 4 --stage keypoint
 
@@ -38,4 +40,6 @@ run models/ablation/pose_quaternion_camera.ot 500 12 --stage quaternion --camera
 run models/ablation/pose_quaternion_clean.ot 500 13 --stage quaternion --clean
 run models/ablation/localization_metric.ot 500 14 --stage localization
 run models/ablation/localization_fixed.ot 500 15 --stage localization --fixed-box
+# network width (speed, docs/performance.md): the localization net with a 3×3 second convolution
+run models/ablation/localization_narrow.ot 500 16 --stage localization --conv-kernels 5,3,3,3
 echo "==> all trained"

@@ -291,7 +291,7 @@ fn eval_ablations(dir: &Path, base: &SampleConfig, seed: u64, n: usize, model: &
             out.insert(name.into(), summary(&thesis, &geo));
         }
     }
-    for name in ["localization_metric", "localization_fixed"] {
+    for name in ["localization_metric", "localization_fixed", "localization_narrow"] {
         let path = dir.join(format!("{name}.ot"));
         if let Ok(net) = StageNet::load(&path, Stage::Localization, None) {
             let mut v = eval_localization(&net, base, seed + 1, n, model)?;

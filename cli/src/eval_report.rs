@@ -128,6 +128,8 @@ pub fn markdown(out: &Value, args: &Args) -> String {
         row(&mut md, "training noise (tested noisy)", "noise off", "pose_quaternion_clean", "mean_deg", "°");
         row(&mut md, "localization box", "metric 0.5 m", "localization_metric", "mean_px", "px");
         row(&mut md, "localization box", "fixed 200 px", "localization_fixed", "mean_px", "px");
+        row(&mut md, "localization width (speed, docs/performance.md)", "conv2 5×5 (shipped shape, 22.9 MFLOP)", "localization_metric", "mean_px", "px");
+        row(&mut md, "localization width (speed, docs/performance.md)", "conv2 3×3 (13.5 MFLOP)", "localization_narrow", "mean_px", "px");
         let _ = writeln!(md, "\nHeads compared at full budget: see the shift table above (quaternion vs keypoint vs 6D).");
     }
     md

@@ -80,6 +80,10 @@ pub struct Args {
     /// Train on clean depth, every noise term off (ablation).
     #[arg(long)]
     pub clean: bool,
+    /// Kernel sizes of the convolutions, comma-separated (default: the stage's shipped shape;
+    /// the width ablation trains a localization net with 5,3,3,3).
+    #[arg(long, value_delimiter = ',')]
+    pub conv_kernels: Option<Vec<i64>>,
     /// libtorch intra-op threads (the data generator uses one more).
     #[arg(long, default_value_t = 1)]
     pub threads: i32,
@@ -152,6 +156,12 @@ pub fn run(args: &Args) -> Result<()> {
     tch::manual_seed(args.seed as i64);
 
     let mut meta = ModelMeta::new(stage, head, config.preprocess, config.ray_relative);
+    if let Some(k) = &args.conv_kernels {
+        if k.len() != meta.conv_kernels.len() || k.iter().any(|&k| k < 1 || k % 2 == 0) {
+            bail!("--conv-kernels: {} odd sizes for the {} convolutions of this stage", meta.conv_kernels.len(), meta.conv_kernels.len());
+        }
+        meta.conv_kernels.clone_from(k);
+    }
     let (mut net, mut step, mut position, mut elapsed_before) = if args.resume {
         let text = std::fs::read_to_string(&progress_path).with_context(|| format!("--resume: reading {}", progress_path.display()))?;
         let p: Progress = serde_json::from_str(&text).with_context(|| format!("parsing {}", progress_path.display()))?;
