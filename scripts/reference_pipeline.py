@@ -19,12 +19,9 @@ import argparse
 import io
 import json
 import time
-import warnings
 from pathlib import Path
 
 import numpy as np
-import rosbag
-import rospy
 import tf2_ros
 import torch
 from torch import nn
@@ -33,7 +30,8 @@ from sensor_msgs.msg import Image
 from tf2_msgs.msg import TFMessage
 from hand_orientation_msgs.msg import HandOrientation, HandOrientationArray
 
-HANDS = ["left_hand_1", "right_hand_1", "left_hand_2", "right_hand_2"]
+from bag_frames import HANDS, read_bag
+
 CROP = 64
 
 
@@ -246,23 +244,8 @@ def main():
     pre = dict(pre, pose_side_m=pose_pre["pose_side_m"], pose_window=pose_pre["pose_window"],
                hand_depth_radius_m=pose_pre["hand_depth_radius_m"], hand_depth_quantile=pose_pre["hand_depth_quantile"])
 
-    # rosbag's own message classes work in tf2 but make it warn about their type names
-    warnings.filterwarnings("ignore", message="(translation|rotation) should be of type")
-    buffer = tf2_ros.BufferCore(rospy.Duration(3600))
-    images, cam = [], None
-    with rosbag.Bag(str(args.bag)) as bag:
-        for topic, msg, _ in bag.read_messages(topics=["/tf", "/tf_static"]):
-            for t in msg.transforms:
-                if topic == "/tf_static":
-                    buffer.set_transform_static(t, "bag")
-                else:
-                    buffer.set_transform(t, "bag")
-        for topic, msg, _ in bag.read_messages():
-            if msg._type == "sensor_msgs/CameraInfo" and cam is None:
-                cam = dict(fx=msg.K[0], fy=msg.K[4], cx=msg.K[2], cy=msg.K[5], width=msg.width, height=msg.height)
-        for topic, raw, _ in bag.read_messages(raw=True):
-            if raw[0] == "sensor_msgs/Image" and (topic.endswith("depth/image_raw") or topic.endswith("depth/image")):
-                images.append(bytes(raw[1]))
+    buffer, info, _, images = read_bag(args.bag)
+    cam = dict(fx=info.K[0], fy=info.K[4], cx=info.K[2], cy=info.K[5], width=info.width, height=info.height)
 
     latencies, hands, last = [], [], []
     totals = dict.fromkeys(["decode_ms", "tf_lookup_ms", "localization_crop_ms", "localization_forward_ms", "pose_crop_ms",

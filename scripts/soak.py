@@ -29,7 +29,6 @@ import threading
 import time
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-HANDS = ["left_hand_1", "right_hand_1", "left_hand_2", "right_hand_2"]
 
 
 def free_port():
@@ -79,37 +78,25 @@ def main():
             name, value = p.split("=", 1)
             subprocess.run(["rosparam", "set", f"/hand_orientation/{name}", value], env=env, check=True)
 
-        import rosbag
         import rospy
         import tf2_ros
         from sensor_msgs.msg import CameraInfo, Image
         from tf2_msgs.msg import TFMessage
         from hand_orientation_msgs.msg import HandOrientationArray
+        from bag_frames import HANDS, read_bag
 
         # frames: raw Image bytes (stamp patched per send), the tracker's transforms at each
-        import warnings
-        warnings.filterwarnings("ignore", message="(translation|rotation) should be of type")
-        buffer = tf2_ros.BufferCore(rospy.Duration(3600))
-        frames, info, statics = [], None, []
-        with rosbag.Bag(str(args.bag)) as bag:
-            for topic, msg, _ in bag.read_messages(topics=["/tf", "/tf_static"]):
-                for t in msg.transforms:
-                    (buffer.set_transform_static if topic == "/tf_static" else buffer.set_transform)(t, "bag")
-                    if topic == "/tf_static":
-                        statics.append(t)
-            for topic, msg, _ in bag.read_messages():
-                if msg._type == "sensor_msgs/CameraInfo" and info is None:
-                    info = msg
-            for topic, raw, _ in bag.read_messages(raw=True):
-                if raw[0] == "sensor_msgs/Image" and topic.endswith("depth/image_raw"):
-                    image = Image().deserialize(bytes(raw[1]))
-                    tracker = []
-                    for hand in HANDS:
-                        try:
-                            tracker.append(buffer.lookup_transform_core("openni_depth_frame", hand, image.header.stamp))
-                        except tf2_ros.TransformException:
-                            pass
-                    frames.append((bytearray(raw[1]), tracker))
+        buffer, info, statics, images = read_bag(args.bag)
+        frames = []
+        for raw in images:
+            stamp = Image().deserialize(raw).header.stamp
+            tracker = []
+            for hand in HANDS:
+                try:
+                    tracker.append(buffer.lookup_transform_core("openni_depth_frame", hand, stamp))
+                except tf2_ros.TransformException:
+                    pass
+            frames.append((bytearray(raw), tracker))
 
         rospy.init_node("soak", anonymous=True, disable_signals=True)
         image_pub = rospy.Publisher("/depth/image_raw", Image, queue_size=1)

@@ -20,7 +20,7 @@ use anyhow::{bail, Context, Result};
 use clap::Args as ClapArgs;
 use estimator_core::metrics::geodesic_angle_rad;
 use estimator_core::model::{set_threads, Head};
-use estimator_core::pipeline::{select_heads, shipped_models_dir, Estimator, StageTimes};
+use estimator_core::pipeline::{ms_since, select_heads, shipped_models_dir, Estimator, StageTimes};
 use ros_bridge::bag::read_messages;
 use ros_bridge::msg::sensor_msgs::{CameraInfo, Image};
 use ros_bridge::msg::tf2_msgs::TFMessage;
@@ -29,6 +29,8 @@ use ros_bridge::tf::TfBuffer;
 use ros_bridge::unit_quaternion;
 use rosrust::RosMsg;
 use serde_json::{json, Value};
+
+use crate::eval::{mean_of as mean, quantile};
 
 #[derive(Debug, Clone, ClapArgs)]
 pub struct Args {
@@ -108,20 +110,6 @@ struct Run {
     results: Vec<Vec<HandResult>>,
 }
 
-fn quantile(v: &[f64], q: f64) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    let mut s = v.to_vec();
-    s.sort_by(f64::total_cmp);
-    s[((s.len() - 1) as f64 * q).round() as usize]
-}
-
-fn mean(v: impl IntoIterator<Item = f64>) -> f64 {
-    let (sum, n) = v.into_iter().fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
-    if n == 0 { f64::NAN } else { sum / n as f64 }
-}
-
 fn run_config(estimator: &Estimator, head: Head, frames: &Frames, hands: usize, repeat: usize) -> Result<Run> {
     let config = ProcessorConfig { head, tracker: TrackerConfig { frames: tracker_frames(hands), ..Default::default() }, ..Default::default() };
     let mut processor = FrameProcessor::new(config);
@@ -131,18 +119,18 @@ fn run_config(estimator: &Estimator, head: Head, frames: &Frames, hands: usize, 
         for bytes in &frames.images {
             let received = Instant::now();
             let image = Image::decode(&mut bytes.as_slice()).context("decoding a sensor_msgs/Image")?;
-            let decoded = received.elapsed().as_secs_f64() * 1e3;
+            let decoded = ms_since(received);
             let out = processor.process(estimator, &image, Some(&frames.info), &frames.tf, received)?;
             let started = Instant::now();
             let mut encoded = Vec::new();
             out.array.encode(&mut encoded)?;
             TFMessage { transforms: out.transforms }.encode(&mut encoded)?;
             out.markers.encode(&mut encoded)?;
-            let latency = received.elapsed().as_secs_f64() * 1e3;
+            let latency = ms_since(received);
             if pass == 0 {
                 continue; // warm-up
             }
-            run.encode_ms.push(started.elapsed().as_secs_f64() * 1e3);
+            run.encode_ms.push(ms_since(started));
             run.latency_ms.push(latency);
             run.bytes_decode_ms.push(decoded);
             run.times.push(out.times);
@@ -196,19 +184,9 @@ fn summary(run: &Run) -> Value {
     })
 }
 
-/// The best of a few 1024² single-precision products through libtorch (OpenBLAS, its own threads).
+/// The best of ten 1024² single-precision products through libtorch (OpenBLAS, its own threads).
 fn sgemm_gflops() -> Result<f64> {
-    let n = 1024i64;
-    let opts = (tch::Kind::Float, tch::Device::Cpu);
-    let (a, b) = (tch::Tensor::f_randn(&[n, n], opts)?, tch::Tensor::f_randn(&[n, n], opts)?);
-    let _warm = a.f_matmul(&b)?;
-    let mut best = f64::INFINITY;
-    for _ in 0..10 {
-        let t = Instant::now();
-        let _c = a.f_matmul(&b)?;
-        best = best.min(t.elapsed().as_secs_f64());
-    }
-    Ok(2.0 * (n as f64).powi(3) / best / 1e9)
+    Ok(crate::doctor::sgemm_rates(10)?.into_iter().fold(0.0, f64::max))
 }
 
 fn peak_rss_mb() -> Option<f64> {

@@ -44,21 +44,29 @@ pub fn run(args: &Args) -> Result<()> {
     Ok(())
 }
 
-/// Times a 1024² single-precision matrix product: OpenBLAS reaches ~70–80 GFLOP/s on this 2-core machine,
-/// libtorch's reference-BLAS fallback ~5.
-fn check_libtorch(args: &Args) -> Result<String> {
+/// The GFLOP/s of each of `reps` 1024² single-precision products through libtorch (its BLAS,
+/// with its own threads), after one warm-up product.
+pub fn sgemm_rates(reps: usize) -> Result<Vec<f64>> {
     let n = 1024i64;
     let opts = (tch::Kind::Float, tch::Device::Cpu);
     let a = tch::Tensor::f_randn(&[n, n], opts)?;
     let b = tch::Tensor::f_randn(&[n, n], opts)?;
     let _warm = a.f_matmul(&b)?;
-    let reps = 10;
-    let start = Instant::now();
-    for _ in 0..reps {
-        let _c = a.f_matmul(&b)?;
-    }
-    let seconds = start.elapsed().as_secs_f64();
-    let gflops = 2.0 * (n as f64).powi(3) * f64::from(reps) / seconds / 1e9;
+    (0..reps)
+        .map(|_| {
+            let start = Instant::now();
+            let _c = a.f_matmul(&b)?;
+            Ok(2.0 * (n as f64).powi(3) / start.elapsed().as_secs_f64() / 1e9)
+        })
+        .collect()
+}
+
+/// Times 1024² single-precision matrix products: OpenBLAS reaches ~70–80 GFLOP/s on this 2-core
+/// machine, libtorch's reference-BLAS fallback ~5.
+fn check_libtorch(args: &Args) -> Result<String> {
+    let rates = sgemm_rates(10)?;
+    // the rate over all products together (their harmonic mean)
+    let gflops = rates.len() as f64 / rates.iter().map(|r| 1.0 / r).sum::<f64>();
     let threads = tch::get_num_threads();
     if gflops < args.min_gflops {
         bail!(

@@ -67,14 +67,25 @@ fn predict_rotations(net: &StageNet, samples: &[Sample]) -> Result<Vec<Rotation3
 
 /// Mean (NaN for no values: `null` in the JSON).
 pub fn mean(v: &[f64]) -> f64 {
-    if v.is_empty() { f64::NAN } else { v.iter().sum::<f64>() / v.len() as f64 }
+    mean_of(v.iter().copied())
+}
+
+/// [`mean`] of any sequence of values.
+pub fn mean_of(values: impl IntoIterator<Item = f64>) -> f64 {
+    let (sum, n) = values.into_iter().fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
+    if n == 0 { f64::NAN } else { sum / n as f64 }
+}
+
+/// The value at rank `round((n − 1)·q)` of the sorted values (NaN for no values).
+pub fn quantile(v: &[f64], q: f64) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    s.get(((s.len().max(1) - 1) as f64 * q).round() as usize).copied().unwrap_or(f64::NAN)
 }
 
 /// Median (the upper one of an even count; NaN for no values).
 pub fn median(v: &[f64]) -> f64 {
-    let mut s = v.to_vec();
-    s.sort_by(f64::total_cmp);
-    s.get(s.len() / 2).copied().unwrap_or(f64::NAN)
+    quantile(v, 0.5)
 }
 
 fn sigma(v: &[f64]) -> f64 {

@@ -151,11 +151,10 @@ fn crop_with<T: Sample, const N: usize>(
     metres: impl Fn(T) -> f32,
 ) {
     let cell_px = crop_box.size_px / CROP_SIZE as f64;
-    let n = N;
     let rot = Rotation2::new(crop_box.angle_rad);
-    let step_x = rot * Vector2::new(cell_px.x / n as f64, 0.0);
-    let step_y = rot * Vector2::new(0.0, cell_px.y / n as f64);
-    let first = -(step_x + step_y) * ((n as f64 - 1.0) * 0.5);
+    let step_x = rot * Vector2::new(cell_px.x / N as f64, 0.0);
+    let step_y = rot * Vector2::new(0.0, cell_px.y / N as f64);
+    let first = -(step_x + step_y) * ((N as f64 - 1.0) * 0.5);
     let m = rot.matrix();
     let (c00, c01, c10, c11) = (m[(0, 0)], m[(0, 1)], m[(1, 0)], m[(1, 1)]);
     // One row of cells at a time: sample k of every cell in lane row k, so that the sorting
@@ -206,7 +205,8 @@ fn crop_with<T: Sample, const N: usize>(
         let out_row = &mut out[row * CROP_SIZE..(row + 1) * CROP_SIZE];
         for (col, o) in out_row.iter_mut().enumerate() {
             let v = valid[col];
-            *o = if 2 * v < N * N || v == 0 { f32::NAN } else { metres(lanes[if N > 1 { v / 2 } else { 0 }][col]) };
+            // sorted (N = 3) or the single sample (N = 1, v = 1): the upper median is lane v / 2
+            *o = if 2 * v < N * N || v == 0 { f32::NAN } else { metres(lanes[v / 2][col]) };
         }
     }
 }

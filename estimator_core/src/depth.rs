@@ -137,7 +137,6 @@ impl<'a> DepthView<'a> {
         }
     }
 
-    /// Number of valid pixels.
     /// Whether any pixel is valid (stops at the first).
     pub fn any_valid(&self) -> bool {
         match self.pixels {
@@ -146,6 +145,7 @@ impl<'a> DepthView<'a> {
         }
     }
 
+    /// Number of valid pixels.
     pub fn valid_count(&self) -> usize {
         match self.pixels {
             DepthPixels::Millimetres(p) => p.iter().filter(|&&mm| mm != 0).count(),

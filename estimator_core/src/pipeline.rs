@@ -110,7 +110,8 @@ pub struct StageTimes {
     pub decode_ms: f64,
 }
 
-fn ms_since(t: Instant) -> f64 {
+/// Milliseconds since `t`.
+pub fn ms_since(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3
 }
 
@@ -263,7 +264,11 @@ impl Estimator {
             let started = Instant::now();
             let raw = if ok.is_empty() { Ok(Vec::new()) } else { net.infer(&pixels) };
             if let Some(head) = net.meta.head {
-                times.pose_forward_ms.push((head, ms_since(started)));
+                let ms = ms_since(started);
+                match times.pose_forward_ms.iter_mut().find(|(h, _)| *h == head) {
+                    Some((_, total)) => *total += ms,
+                    None => times.pose_forward_ms.push((head, ms)),
+                }
             }
             match raw {
                 Ok(raw) => per_head.push(raw),

@@ -12,7 +12,7 @@ use std::collections::HashMap;
 use std::time::Instant;
 
 use estimator_core::model::Head;
-use estimator_core::pipeline::{Estimator, HandEstimate, HandGuess, StageTimes};
+use estimator_core::pipeline::{ms_since, Estimator, HandEstimate, HandGuess, StageTimes};
 use estimator_core::{PinholeCamera, RosDepth, Side};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion};
 
@@ -270,7 +270,6 @@ impl FrameProcessor {
         tf: &TfBuffer,
         received: Instant,
     ) -> Result<FrameOutput, FrameError> {
-        let ms_since = |t: Instant| t.elapsed().as_secs_f64() * 1e3;
         let mut times = FrameTimes::default();
         let started = Instant::now();
         let (depth, camera) = Self::frame_inputs(image, info)?;
@@ -341,7 +340,7 @@ impl FrameProcessor {
             estimates.push(estimate);
         }
         let markers = self.markers(&header, &hands);
-        let array = HandOrientationArray { header, hands, latency_ms: received.elapsed().as_secs_f64() * 1e3 };
+        let array = HandOrientationArray { header, hands, latency_ms: ms_since(received) };
         times.output_ms = ms_since(started);
         Ok(FrameOutput { array, transforms, markers, estimates, skipped, times })
     }
