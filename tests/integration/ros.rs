@@ -145,7 +145,7 @@ fn the_message_package_builds_in_a_catkin_workspace_with_debians_catkin() {
 #[test]
 fn one_process_serves_two_cameras_with_one_model() {
     let core = RosCore::start("two");
-    let mut node = core.spawn("node", release_bin("hand_orientation_node"), &["__name:=hand_orientation", "_cameras:=[cam_a, cam_b]"]);
+    let mut node = core.spawn("node", release_bin("hand_orientation_node"), &["__name:=hand_orientation", "_cameras:=[cam_a, cam_b]", "_cam_b/frame_suffix:=_seen_by_b"]);
     node.wait_for("cam_b: depth from", Duration::from_secs(30));
     let echo = |topic: &'static str| {
         let env = core.env.clone();
@@ -168,6 +168,9 @@ fn one_process_serves_two_cameras_with_one_model() {
     }
     for (name, out) in [("cam_a", a.join().unwrap()), ("cam_b", b.join().unwrap())] {
         assert!(out.contains("tracker_frame: \"left_hand_1\""), "{name}: {out}\n{}", node.output());
+        // cam_b has a frame suffix of its own (`~cam_b/frame_suffix`), cam_a the shared default
+        let frame = if name == "cam_b" { "frame: \"left_hand_1_seen_by_b\"" } else { "frame: \"left_hand_1_orientation\"" };
+        assert!(out.contains(frame), "{name}: {out}");
     }
     assert!(node.output().matches("models ").count() == 2, "both cameras are set up:\n{}", node.output());
 }

@@ -12,6 +12,9 @@
 //! `~hand_frame_pattern` ("{side}_hand_{user}"), `~hand_frames` ([]), `~max_users` (15),
 //! `~swap_sides` (false), `~frame_suffix` ("_orientation"), `~cameras` ([""]: the node's own
 //! namespace; several namespaces share one model, each with its own topics under `~<ns>/`).
+//! Every setting from `~tolerance` on can be given per camera as `~<ns>/<name>`, which
+//! overrides `~<name>` for that camera (e.g. a `~<ns>/frame_suffix` of its own, so that two
+//! cameras estimating the same tracker's hands publish different frames).
 //!
 //! A bad frame (wrong encoding, size not matching camera_info, no valid depth) or a hand that
 //! cannot be estimated (missing or stale tf, out of view, behind the camera) is logged at most
@@ -88,6 +91,18 @@ fn private(ns: &str, topic: &str) -> String {
         format!("~{topic}")
     } else {
         format!("~{}/{topic}", ns.trim_matches('/'))
+    }
+}
+
+/// The setting `name` of the camera in namespace `ns`: `~<ns>/<name>` where set, else `~<name>`,
+/// else `default` (a second camera may see another tracker, or the same tracker's frames through
+/// its own extrinsics, and then needs a `frame_suffix` of its own).
+fn camera_param<T: serde::de::DeserializeOwned>(ns: &str, name: &str, default: T) -> T {
+    let shared = param(&format!("~{name}"), default);
+    if ns.is_empty() {
+        shared
+    } else {
+        param(&private(ns, name), shared)
     }
 }
 
@@ -195,19 +210,18 @@ fn run() -> Result<()> {
     set_threads(param("~threads", 1));
     let estimator = Estimator::load(std::path::Path::new(&models), &heads).with_context(|| format!("loading the models from {models}"))?;
     let estimator = Arc::new(Mutex::new(estimator));
-    let tracker = TrackerConfig {
-        parent: param("~tracker_parent", "openni_depth_frame".to_string()),
-        pattern: param("~hand_frame_pattern", "{side}_hand_{user}".to_string()),
-        max_users: param("~max_users", 15u8),
-        frames: param("~hand_frames", Vec::<String>::new()),
-        swap_sides: param("~swap_sides", false),
-        tolerance_s: param("~tolerance", 0.1),
-    };
-    let config = ProcessorConfig {
-        tracker,
+    let camera_config = |ns: &str| ProcessorConfig {
+        tracker: TrackerConfig {
+            parent: camera_param(ns, "tracker_parent", "openni_depth_frame".to_string()),
+            pattern: camera_param(ns, "hand_frame_pattern", "{side}_hand_{user}".to_string()),
+            max_users: camera_param(ns, "max_users", 15u8),
+            frames: camera_param(ns, "hand_frames", Vec::<String>::new()),
+            swap_sides: camera_param(ns, "swap_sides", false),
+            tolerance_s: camera_param(ns, "tolerance", 0.1),
+        },
         head,
-        frame_suffix: param("~frame_suffix", "_orientation".to_string()),
-        smoothing: param("~smoothing", 0.0f64).clamp(0.0, 0.99),
+        frame_suffix: camera_param(ns, "frame_suffix", "_orientation".to_string()),
+        smoothing: camera_param(ns, "smoothing", 0.0f64).clamp(0.0, 0.99),
         ..Default::default()
     };
     let queue: usize = param("~queue_size", 1usize).max(1);
@@ -231,11 +245,12 @@ fn run() -> Result<()> {
     let mut keep = Vec::new();
     let mut counted = Vec::new();
     for ns in &cameras {
+        let config = camera_config(ns);
         let info = Arc::new(Mutex::new(None));
         let camera = Arc::new(Camera {
             name: if ns.is_empty() { "camera".into() } else { ns.clone() },
             info: Arc::clone(&info),
-            processor: Mutex::new(FrameProcessor::new(config.clone())),
+            processor: Mutex::new(FrameProcessor::new(config)),
             hands: rosrust::publish(&private(ns, "hands"), 10).map_err(ros_error)?,
             markers: rosrust::publish(&private(ns, "markers"), 10).map_err(ros_error)?,
             debug: rosrust::publish(&private(ns, "debug_image"), 2).map_err(ros_error)?,
