@@ -160,7 +160,7 @@ fn crop_with<T: Sample, const N: usize>(
     // One row of cells at a time: sample k of every cell in lane row k, so that the sorting
     // network runs on whole rows (vectorised min / max).
     let mut lanes = [[invalid; CROP_SIZE]; 9];
-    let mut valid = [0usize; CROP_SIZE];
+    let mut valid = [0u8; CROP_SIZE];
     let sample_at = |col: usize, row: usize, i: usize, j: usize| {
         let cx = CropBox::cell_center(col, 0).x * crop_box.size_px.x * 0.5;
         let cy = CropBox::cell_center(0, row).y * crop_box.size_px.y * 0.5;
@@ -171,40 +171,65 @@ fn crop_with<T: Sample, const N: usize>(
         (floor_i64(px + 0.5), floor_i64(py + 0.5))
     };
     // An upright box (every box at inference): a sample's column depends only on (col, i) and
-    // its row only on (row, j) — the other terms are exact zeros — so they are computed once.
+    // its row only on (row, j) — the other terms are exact zeros — so they are computed once, and
+    // a row of cells reads lane by lane from one image row (a gather the compiler keeps free of
+    // branches: outside columns read column 0 and are masked).
     let upright = crop_box.angle_rad == 0.0;
-    let (mut xs, mut ys) = ([[-1i64; N]; CROP_SIZE], [[-1i64; N]; CROP_SIZE]);
+    let (mut xs, mut ys) = ([[0usize; CROP_SIZE]; N], [[-1i64; N]; CROP_SIZE]);
+    let mut x_inside = [[false; CROP_SIZE]; N];
     if upright {
         for k in 0..CROP_SIZE {
             for i in 0..N {
                 let x = sample_at(k, 0, i, 0).0;
-                xs[k][i] = if (0..w).contains(&x) { x } else { -1 };
+                x_inside[i][k] = (0..w).contains(&x);
+                xs[i][k] = if x_inside[i][k] { x as usize } else { 0 };
                 let y = sample_at(0, k, 0, i).1;
                 ys[k][i] = if (0..h).contains(&y) { y } else { -1 };
             }
         }
     }
     for row in 0..CROP_SIZE {
-        for col in 0..CROP_SIZE {
-            let mut count = 0;
+        if upright {
+            valid = [0; CROP_SIZE];
             for j in 0..N {
+                let y = ys[row][j];
                 for i in 0..N {
-                    let (x, y) = if upright { (xs[col][i], ys[row][j]) } else { sample_at(col, row, i, j) };
-                    let inside = x >= 0 && y >= 0 && x < w && y < h;
-                    let z = if inside { pixel(y as usize * w as usize + x as usize) } else { invalid };
-                    let ok = inside && is_valid(z);
-                    lanes[j * N + i][col] = if ok { z } else { invalid };
-                    count += usize::from(ok);
+                    let lane = &mut lanes[j * N + i];
+                    if y < 0 {
+                        *lane = [invalid; CROP_SIZE];
+                        continue;
+                    }
+                    let base = y as usize * w as usize;
+                    for col in 0..CROP_SIZE {
+                        let z = pixel(base + xs[i][col]);
+                        let ok = x_inside[i][col] & is_valid(z);
+                        lane[col] = if ok { z } else { invalid };
+                        valid[col] += u8::from(ok);
+                    }
                 }
             }
-            valid[col] = count;
+        } else {
+            for col in 0..CROP_SIZE {
+                let mut count = 0u8;
+                for j in 0..N {
+                    for i in 0..N {
+                        let (x, y) = sample_at(col, row, i, j);
+                        let inside = x >= 0 && y >= 0 && x < w && y < h;
+                        let z = if inside { pixel(y as usize * w as usize + x as usize) } else { invalid };
+                        let ok = inside && is_valid(z);
+                        lanes[j * N + i][col] = if ok { z } else { invalid };
+                        count += u8::from(ok);
+                    }
+                }
+                valid[col] = count;
+            }
         }
         if N > 1 {
             sort9_lanes(&mut lanes);
         }
         let out_row = &mut out[row * CROP_SIZE..(row + 1) * CROP_SIZE];
         for (col, o) in out_row.iter_mut().enumerate() {
-            let v = valid[col];
+            let v = usize::from(valid[col]);
             // sorted (N = 3) or the single sample (N = 1, v = 1): the upper median is lane v / 2
             *o = if 2 * v < N * N || v == 0 { f32::NAN } else { metres(lanes[v / 2][col]) };
         }
