@@ -10,7 +10,7 @@ use estimator_core::model::{Head, StageNet};
 use estimator_core::pipeline::{decode_head, model_file, Estimator, HandGuess};
 use estimator_core::synth::samples::visible_hand_pixels;
 use estimator_core::synth::{item_seed, HandModel, Sample, SampleConfig, SampleStream, Scene, Stage, Viewport};
-use estimator_core::CROP_SIZE;
+use estimator_core::{PinholeCamera, CROP_SIZE};
 use nalgebra::{Point2, Rotation3};
 use rayon::prelude::*;
 use serde_json::{json, Value};
@@ -51,17 +51,16 @@ fn inputs(samples: &[Sample]) -> Vec<f32> {
     samples.iter().flat_map(|s| s.input.pixels.iter().copied()).collect()
 }
 
-/// Camera-frame rotations a pose network predicts for `samples`.
-fn predict_rotations(net: &StageNet, samples: &[Sample]) -> Result<Vec<Rotation3<f64>>> {
+/// Camera-frame rotations a pose network predicts for `samples` (rendered by `cam`).
+fn predict_rotations(net: &StageNet, samples: &[Sample], cam: &PinholeCamera) -> Result<Vec<Rotation3<f64>>> {
     let head = net.meta.head.context("not a pose model")?;
     let raw = net.infer(&inputs(samples))?;
-    let cam = SampleConfig::default().scene.camera;
     let window = net.meta.preprocess.pose_window;
     let n = head.outputs() as usize;
     Ok(samples
         .iter()
         .enumerate()
-        .map(|(k, s)| decode_head(head, &raw[k * n..(k + 1) * n], &s.input, &cam, &window, net.meta.ray_relative).camera_from_hand)
+        .map(|(k, s)| decode_head(head, &raw[k * n..(k + 1) * n], &s.input, cam, &window, net.meta.ray_relative).camera_from_hand)
         .collect())
 }
 
@@ -163,7 +162,7 @@ pub fn run(args: &Args) -> Result<()> {
         let mut h = serde_json::Map::new();
         let mut series = Vec::new();
         for (shift, samples) in &sets {
-            let pred = predict_rotations(net, samples)?;
+            let pred = predict_rotations(net, samples, &base.scene.camera)?;
             let (thesis, geo) = errors_deg(&pred, samples);
             series.push((f64::from(*shift), mean(&thesis)));
             h.insert(format!("shift_{shift}"), summary(&thesis, &geo));
@@ -298,7 +297,7 @@ fn eval_ablations(dir: &Path, base: &SampleConfig, seed: u64, n: usize, model: &
     for name in ["pose_quaternion_ray", "pose_quaternion_camera", "pose_quaternion_clean"] {
         let path = dir.join(format!("{name}.ot"));
         if let Ok(net) = StageNet::load(&path, Stage::Pose, Some(Head::Quaternion)) {
-            let (thesis, geo) = errors_deg(&predict_rotations(&net, &pose_set)?, &pose_set);
+            let (thesis, geo) = errors_deg(&predict_rotations(&net, &pose_set, &base.scene.camera)?, &pose_set);
             out.insert(name.into(), summary(&thesis, &geo));
         }
     }
