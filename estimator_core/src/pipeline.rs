@@ -110,6 +110,31 @@ pub struct StageTimes {
     pub decode_ms: f64,
 }
 
+impl StageTimes {
+    /// Adds `other`'s times to these.
+    pub fn add(&mut self, other: &StageTimes) {
+        self.combine(other, |a, b| a + b);
+    }
+
+    /// Each stage's time the larger of these and `other`'s.
+    pub fn max_with(&mut self, other: &StageTimes) {
+        self.combine(other, f64::max);
+    }
+
+    fn combine(&mut self, other: &StageTimes, f: impl Fn(f64, f64) -> f64) {
+        self.localization_input_ms = f(self.localization_input_ms, other.localization_input_ms);
+        self.localization_forward_ms = f(self.localization_forward_ms, other.localization_forward_ms);
+        self.pose_input_ms = f(self.pose_input_ms, other.pose_input_ms);
+        for &(head, ms) in &other.pose_forward_ms {
+            match self.pose_forward_ms.iter_mut().find(|(h, _)| *h == head) {
+                Some((_, total)) => *total = f(*total, ms),
+                None => self.pose_forward_ms.push((head, ms)),
+            }
+        }
+        self.decode_ms = f(self.decode_ms, other.decode_ms);
+    }
+}
+
 /// Milliseconds since `t`.
 pub fn ms_since(t: Instant) -> f64 {
     t.elapsed().as_secs_f64() * 1e3
@@ -121,6 +146,21 @@ pub struct Estimator {
     localization: StageNet,
     pose: Vec<StageNet>,
 }
+
+/// The estimator lent to the threads of one [`Estimator::estimate_timed`] call.
+///
+/// tch's `Tensor` is `Send` but not `Sync`, because in-place operations can write a tensor
+/// through a shared handle. These threads only run forwards without gradients: they read the
+/// weights (which nothing writes while the call borrows the estimator) and write tensors of
+/// their own. libtorch supports forwards on several threads that read the same weights (the
+/// way PyTorch serves one model from many threads).
+#[derive(Clone, Copy)]
+struct ForwardsOnly<'a>(&'a Estimator);
+
+// SAFETY: see `ForwardsOnly`: the threads it is sent to only read the estimator's tensors, and
+// the scope they run in ends before the borrow does.
+#[allow(unsafe_code)]
+unsafe impl Send for ForwardsOnly<'_> {}
 
 /// The head published when none is chosen: the best of the shipped heads on held-out data
 /// (docs/evaluation.md).
@@ -316,7 +356,61 @@ impl Estimator {
     }
 
     /// [`Estimator::estimate`], adding the time of each stage to `times`.
+    ///
+    /// With `t` intra-op threads ([`crate::model::set_threads`]) and several hands, the hands
+    /// are split into up to `t` groups that run the whole pipeline side by side, each on
+    /// `t / groups` threads: two one-thread forwards of two hands take less time than one
+    /// two-thread forward of four (these networks are too small for OpenMP to split well,
+    /// docs/performance.md). The answers are the same. `times` then gets, stage by stage, the
+    /// slowest group's time (the stage's wall time).
     pub fn estimate_timed(
+        &self,
+        depth: &DepthView<'_>,
+        camera: &PinholeCamera,
+        guesses: &[HandGuess],
+        times: &mut StageTimes,
+    ) -> Vec<Result<HandEstimate, EstimateError>> {
+        self.estimate_on(depth, camera, guesses, times, usize::try_from(crate::model::threads()).unwrap_or(0))
+    }
+
+    /// [`Estimator::estimate_timed`] on `threads` intra-op threads.
+    fn estimate_on(
+        &self,
+        depth: &DepthView<'_>,
+        camera: &PinholeCamera,
+        guesses: &[HandGuess],
+        times: &mut StageTimes,
+        threads: usize,
+    ) -> Vec<Result<HandEstimate, EstimateError>> {
+        let groups = threads.min(guesses.len());
+        if groups < 2 {
+            return self.estimate_group(depth, camera, guesses, times);
+        }
+        let per_group = i32::try_from(threads / groups).unwrap_or(1);
+        let size = guesses.len().div_ceil(groups);
+        let run = |this: ForwardsOnly<'_>, g: &[HandGuess]| {
+            let mut t = StageTimes::default();
+            let r = crate::model::with_threads(per_group, || this.0.estimate_group(depth, camera, g, &mut t));
+            (r, t)
+        };
+        let parts: Vec<_> = std::thread::scope(|s| {
+            let shared = ForwardsOnly(self);
+            let others: Vec<_> = guesses.chunks(size).skip(1).map(|g| s.spawn(move || run(shared, g))).collect();
+            let first = run(shared, &guesses[..size]);
+            std::iter::once(first).chain(others.into_iter().map(|h| h.join().expect("an estimate thread panicked"))).collect()
+        });
+        let mut slowest = StageTimes::default();
+        let mut results = Vec::with_capacity(guesses.len());
+        for (r, t) in parts {
+            slowest.max_with(&t);
+            results.extend(r);
+        }
+        times.add(&slowest);
+        results
+    }
+
+    /// [`Estimator::estimate_timed`] for one group of hands on the calling thread.
+    fn estimate_group(
         &self,
         depth: &DepthView<'_>,
         camera: &PinholeCamera,
@@ -375,6 +469,38 @@ mod tests {
             assert!(geodesic_angle_rad(&a.camera_from_hand, &b.camera_from_hand) < 1e-5, "batching changed {:?}", a.head);
         }
         assert!(first.heads[1].keypoints.is_some() == (first.heads[1].head == Head::Keypoint));
+    }
+
+    #[test]
+    fn hands_split_across_threads_get_the_answers_of_one_batch_in_order() {
+        let model = HandModel::embedded().unwrap();
+        let scenes: Vec<_> = (0..5).map(|k| Scene::sample(100 + k, &SceneConfig::default(), &model)).collect();
+        // one image, five guesses of different hands of other scenes (and one behind the camera)
+        let (image, _) = scenes[0].render_frame();
+        let cam = scenes[0].camera;
+        let mut guesses: Vec<HandGuess> = scenes.iter().map(|s| HandGuess { side: s.hand.side, position_in_camera: s.hand.tracker_guess }).collect();
+        guesses.insert(2, HandGuess { side: Side::Left, position_in_camera: Point3::new(0.0, 0.0, -1.0) });
+        let est = estimator();
+        let one = est.estimate_on(&image.view(), &cam, &guesses, &mut StageTimes::default(), 1);
+        assert!(one.iter().filter(|r| r.is_ok()).count() >= 4 && one[2].is_err());
+        for threads in [2, 3, 8] {
+            let mut times = StageTimes::default();
+            let split = est.estimate_on(&image.view(), &cam, &guesses, &mut times, threads);
+            assert_eq!(split.len(), guesses.len());
+            for (a, b) in one.iter().zip(&split) {
+                match (a, b) {
+                    (Ok(a), Ok(b)) => {
+                        assert!((a.center_px - b.center_px).norm() < 1e-4, "{threads} threads moved a centre");
+                        for (x, y) in a.heads.iter().zip(&b.heads) {
+                            assert!(geodesic_angle_rad(&x.camera_from_hand, &y.camera_from_hand) < 1e-5, "{threads} threads changed {:?}", x.head);
+                        }
+                    }
+                    (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string()),
+                    _ => panic!("{threads} threads: {a:?} vs {b:?}"),
+                }
+            }
+            assert!(times.localization_forward_ms > 0.0 && times.pose_forward_ms.len() == 3);
+        }
     }
 
     #[test]

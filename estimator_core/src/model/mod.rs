@@ -23,6 +23,8 @@ static THREADS: AtomicI32 = AtomicI32::new(0);
 thread_local! {
     /// What this thread last gave OpenMP.
     static APPLIED: Cell<i32> = const { Cell::new(0) };
+    /// A count for this thread only, in place of [`THREADS`] (0: none; see [`with_threads`]).
+    static OVERRIDE: Cell<i32> = const { Cell::new(0) };
 }
 
 /// libtorch's intra-op threads for inference, for every thread that runs the networks.
@@ -36,13 +38,31 @@ pub fn set_threads(n: i32) {
     apply_threads();
 }
 
-/// Applies the [`set_threads`] count on the calling thread if it has not yet (cheap otherwise).
+/// The count [`set_threads`] recorded (0: never set).
+pub fn threads() -> i32 {
+    THREADS.load(Ordering::Relaxed)
+}
+
+/// Applies the [`set_threads`] count (or this thread's [`with_threads`] count) on the calling
+/// thread if it has not yet (cheap otherwise).
 pub fn apply_threads() {
-    let n = THREADS.load(Ordering::Relaxed);
+    let n = match OVERRIDE.with(Cell::get) {
+        0 => THREADS.load(Ordering::Relaxed),
+        n => n,
+    };
     if n > 0 && APPLIED.with(Cell::get) != n {
         tch::set_num_threads(n);
         APPLIED.with(|a| a.set(n));
     }
+}
+
+/// Runs `f` with `n` intra-op threads for the networks it runs on this thread (the
+/// [`set_threads`] count applies again afterwards).
+pub fn with_threads<R>(n: i32, f: impl FnOnce() -> R) -> R {
+    let before = OVERRIDE.with(|o| o.replace(n.max(1)));
+    let out = f();
+    OVERRIDE.with(|o| o.set(before));
+    out
 }
 
 #[cfg(test)]
