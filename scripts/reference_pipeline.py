@@ -13,7 +13,17 @@ written for the agreement check.
 
     python3 scripts/reference_pipeline.py --bag bags/demo.bag --models models --json out.json
     [--threads 2] [--repeat 5] [--optimize]   (--optimize: torch.jit.optimize_for_inference)
+
+OpenBLAS gets one thread (OPENBLAS_NUM_THREADS=1 unless already set), as a careful user would
+set it: Debian's OpenBLAS keeps threads of its own that spin beside torch's OpenMP threads and
+made this reference 4 ms slower per frame (p50 24.0 instead of 20.4 ms, p99 111 instead of 23
+ms), the same trouble the Rust pipeline avoids by keeping OpenBLAS out of inference
+(docs/performance.md).
 """
+
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # before numpy and torch load OpenBLAS
 
 import argparse
 import io

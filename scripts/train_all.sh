@@ -7,7 +7,10 @@
 # Budgets: session 1 trained every model for 2200 steps (≈ 0.3 s per step of 64 on 2 cores);
 # session 2 resumed all four to 6000 steps (a warm restart of the cosine schedule; Adam's
 # moments are not checkpointed, so a resumed run warms up again over 100 steps); session 3
-# resumed localization and rot6d (the stages of the default pipeline) to 10000 steps.
+# resumed localization and rot6d (the stages of the default pipeline) to 10000 steps; session 4
+# trained the localization net with a 3×3 second convolution (now the stage's shape, 41 % fewer
+# FLOPs, the same accuracy) in one 10000-step run, kept the 5×5 one as ablation/localization_wide,
+# and resumed rot6d to 14000 steps.
 # THREADS sets libtorch's threads (default 2).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -30,7 +33,7 @@ run() { # out steps seed args...
 
 # shipped models: batches of 64 samples
 run models/localization.ot 10000 2 --stage localization
-run models/pose_rot6d.ot 10000 3 --stage rot6d
+run models/pose_rot6d.ot 14000 3 --stage rot6d
 run models/pose_quaternion.ot 6000 1 --stage quaternion
 run models/pose_keypoint.ot 6000 4 --stage keypoint
 
@@ -38,8 +41,12 @@ run models/pose_keypoint.ot 6000 4 --stage keypoint
 run models/ablation/pose_quaternion_ray.ot 500 11 --stage quaternion
 run models/ablation/pose_quaternion_camera.ot 500 12 --stage quaternion --camera-relative
 run models/ablation/pose_quaternion_clean.ot 500 13 --stage quaternion --clean
-run models/ablation/localization_metric.ot 500 14 --stage localization
-run models/ablation/localization_fixed.ot 500 15 --stage localization --fixed-box
-# network width (speed, docs/performance.md): the localization net with a 3×3 second convolution
+# (the localization ablations before session 4 have the 5×5 second convolution shipped then)
+run models/ablation/localization_metric.ot 500 14 --stage localization --conv-kernels 5,5,3,3
+run models/ablation/localization_fixed.ot 500 15 --stage localization --fixed-box --conv-kernels 5,5,3,3
+# network width (speed, docs/performance.md): the 3×3 second convolution against the 5×5 one,
+# at 500 steps and at the full budget (localization_wide was trained in the phases of
+# models/localization.ot before session 4: 2200, 6000, 10000 steps)
 run models/ablation/localization_narrow.ot 500 16 --stage localization --conv-kernels 5,3,3,3
+run models/ablation/localization_wide.ot 10000 2 --stage localization --conv-kernels 5,5,3,3
 echo "==> all trained"

@@ -115,7 +115,7 @@ pub fn markdown(out: &Value, args: &Args) -> String {
     let _ = writeln!(md, "\nWhat limits the figures: the training budget on 2 CPU cores — each network saw {seen} ({}), {share:.2} % of the thesis's 300 000 iterations of 256, and the pose losses are still falling when their schedules end. The steep rise with the centre shift has a second cause: shifts are in image pixels, and for the far half of the 0.8–3.5 m range a 12 px shift moves the 0.24 m box by a third of its width (the thesis's hands were mostly nearer). What would close the gap: many times longer training (`train --resume` with a longer `--steps`, over several sessions or on a GPU machine), then a centre jitter in training that scales with the box size instead of a constant σ = 5 px.", steps.join(", "));
 
     if let Some(a) = out["ablation"].as_object() {
-        let _ = writeln!(md, "\n## Ablations (both arms trained with the same short budget; see models/README.md)\n");
+        let _ = writeln!(md, "\n## Ablations (both arms of a comparison trained with the same budget, 500 steps unless it says otherwise; see models/README.md)\n");
         let _ = writeln!(md, "| comparison | arm | result |\n|---|---|---|");
         let row = |md: &mut String, cmp: &str, arm: &str, key: &str, field: &str, unit: &str| {
             if let Some(v) = a.get(key) {
@@ -128,8 +128,10 @@ pub fn markdown(out: &Value, args: &Args) -> String {
         row(&mut md, "training noise (tested noisy)", "noise off", "pose_quaternion_clean", "mean_deg", "°");
         row(&mut md, "localization box", "metric 0.5 m", "localization_metric", "mean_px", "px");
         row(&mut md, "localization box", "fixed 200 px", "localization_fixed", "mean_px", "px");
-        row(&mut md, "localization width (speed, docs/performance.md)", "conv2 5×5 (shipped shape, 22.9 MFLOP)", "localization_metric", "mean_px", "px");
-        row(&mut md, "localization width (speed, docs/performance.md)", "conv2 3×3 (13.5 MFLOP)", "localization_narrow", "mean_px", "px");
+        row(&mut md, "localization width, 500 steps (speed, docs/performance.md)", "conv2 5×5 (22.9 MFLOP)", "localization_metric", "mean_px", "px");
+        row(&mut md, "localization width, 500 steps (speed, docs/performance.md)", "conv2 3×3 (shipped shape, 13.5 MFLOP)", "localization_narrow", "mean_px", "px");
+        row(&mut md, "localization width, 10 000 steps", "conv2 5×5 (the shape shipped before)", "localization_wide", "mean_px", "px");
+        row(&mut md, "localization width, 10 000 steps", "conv2 3×3 (shipped: `localization.ot`)", "localization_shipped", "mean_px", "px");
         let _ = writeln!(md, "\nHeads compared at full budget: see the shift table above (quaternion vs keypoint vs 6D).");
     }
     md

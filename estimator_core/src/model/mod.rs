@@ -1,7 +1,7 @@
 //! The two stages' networks (thesis ch. 4, tch / libtorch) and their outputs.
 //!
 //! ```text
-//!  localization  64² ─conv5·12─pool─conv5·24─pool─conv3·32─pool─conv3·48─pool─fc256─fc2  → centre (x, y)
+//!  localization  64² ─conv5·12─pool─conv3·24─pool─conv3·32─pool─conv3·48─pool─fc256─fc2  → centre (x, y)
 //!  pose          64² ─conv5·24─pool─conv3·32─pool─conv3·48─pool─fc256─head
 //!                    head: keypoint 9 (MSE) | quaternion 4 → normalise (1 − ⟨q, p⟩²) | rot6d 6 → Gram–Schmidt
 //! ```

@@ -52,7 +52,7 @@ impl ModelMeta {
     /// The thesis-shaped architecture of a stage (sizes chosen for ≈ 1 ms per crop on 2 cores).
     pub fn new(stage: Stage, head: Option<Head>, preprocess: Preprocess, ray_relative: bool) -> Self {
         let (conv_channels, conv_kernels) = match stage {
-            Stage::Localization => (vec![12, 24, 32, 48], vec![5, 5, 3, 3]),
+            Stage::Localization => (vec![12, 24, 32, 48], vec![5, 3, 3, 3]),
             Stage::Pose => (vec![24, 32, 48], vec![5, 3, 3]),
         };
         Self { format: FORMAT, stage, head, conv_channels, conv_kernels, fc_width: 256, preprocess, ray_relative, training: serde_json::Value::Null }
