@@ -311,7 +311,7 @@ fn eval_ablations(dir: &Path, base: &SampleConfig, seed: u64, n: usize, model: &
             if let Some(o) = v.as_object_mut() {
                 o.remove("errors_px");
             }
-            out.insert(name.into(), v);
+            out.insert(name, v);
         }
     }
     Ok(Value::Object(out))
