@@ -177,7 +177,8 @@ class Estimator:
     ``head``: whose rotation is reported as ``quaternion`` / ``rotation`` (default
     :data:`DEFAULT_HEAD`, the best shipped head on held-out data); ``heads``: which heads run
     (``"all"`` or e.g. ``"rot6d,keypoint"``; more heads give keypoints and a disagreement);
-    ``models``: a model folder (default: the shipped models); ``threads``: libtorch threads.
+    ``models``: a model folder (default: the shipped models); ``threads``: libtorch threads
+    (with several hands, each thread runs a group of them).
     Raises :class:`ModelError` if a model file is missing, corrupt or mismatched.
     """
 
