@@ -10,7 +10,7 @@
 # resumed localization and rot6d (the stages of the default pipeline) to 10000 steps; session 4
 # trained the localization net with a 3×3 second convolution (now the stage's shape, 41 % fewer
 # FLOPs, the same accuracy) in one 10000-step run, kept the 5×5 one as ablation/localization_wide,
-# and resumed rot6d to 14000 steps.
+# and resumed rot6d to 16000 steps.
 # THREADS sets libtorch's threads (default 2).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -33,7 +33,7 @@ run() { # out steps seed args...
 
 # shipped models: batches of 64 samples
 run models/localization.ot 10000 2 --stage localization
-run models/pose_rot6d.ot 14000 3 --stage rot6d
+run models/pose_rot6d.ot 16000 3 --stage rot6d
 run models/pose_quaternion.ot 6000 1 --stage quaternion
 run models/pose_keypoint.ot 6000 4 --stage keypoint
 

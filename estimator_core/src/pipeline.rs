@@ -126,12 +126,17 @@ impl StageTimes {
         self.localization_forward_ms = f(self.localization_forward_ms, other.localization_forward_ms);
         self.pose_input_ms = f(self.pose_input_ms, other.pose_input_ms);
         for &(head, ms) in &other.pose_forward_ms {
-            match self.pose_forward_ms.iter_mut().find(|(h, _)| *h == head) {
-                Some((_, total)) => *total = f(*total, ms),
-                None => self.pose_forward_ms.push((head, ms)),
-            }
+            self.combine_pose_forward(head, ms, &f);
         }
         self.decode_ms = f(self.decode_ms, other.decode_ms);
+    }
+
+    /// `head`'s forward time combined with `ms` by `f` (`ms` alone if `head` has none yet).
+    fn combine_pose_forward(&mut self, head: Head, ms: f64, f: impl Fn(f64, f64) -> f64) {
+        match self.pose_forward_ms.iter_mut().find(|(h, _)| *h == head) {
+            Some((_, total)) => *total = f(*total, ms),
+            None => self.pose_forward_ms.push((head, ms)),
+        }
     }
 }
 
@@ -304,11 +309,7 @@ impl Estimator {
             let started = Instant::now();
             let raw = if ok.is_empty() { Ok(Vec::new()) } else { net.infer(&pixels) };
             if let Some(head) = net.meta.head {
-                let ms = ms_since(started);
-                match times.pose_forward_ms.iter_mut().find(|(h, _)| *h == head) {
-                    Some((_, total)) => *total += ms,
-                    None => times.pose_forward_ms.push((head, ms)),
-                }
+                times.combine_pose_forward(head, ms_since(started), |a, b| a + b);
             }
             match raw {
                 Ok(raw) => per_head.push(raw),
