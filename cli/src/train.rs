@@ -84,14 +84,24 @@ pub struct Args {
     /// the width ablation trains a localization net with 5,3,3,3).
     #[arg(long, value_delimiter = ',')]
     pub conv_kernels: Option<Vec<i64>>,
+    /// σ of the pose box's random centre shift in training (image px, per axis): how far off
+    /// the localization stage's centre the pose networks learn to cope with.
+    #[arg(long, default_value_t = SampleConfig::default().pose_translation_sigma_px)]
+    #[serde(default = "default_shift_sigma_px")]
+    pub shift_sigma_px: f64,
     /// libtorch intra-op threads (the data generator uses one more).
     #[arg(long, default_value_t = 1)]
     pub threads: i32,
 }
 
+/// Checkpoints written before `--shift-sigma-px` existed trained with the default.
+fn default_shift_sigma_px() -> f64 {
+    SampleConfig::default().pose_translation_sigma_px
+}
+
 impl Args {
     pub fn sample_config(&self) -> SampleConfig {
-        let mut c = SampleConfig { ray_relative: !self.camera_relative, ..SampleConfig::default() };
+        let mut c = SampleConfig { ray_relative: !self.camera_relative, pose_translation_sigma_px: self.shift_sigma_px, ..SampleConfig::default() };
         if self.fixed_box {
             c.preprocess = Preprocess { localization_box: LocalizationBox::Fixed { side_px: 200.0 }, ..c.preprocess };
         }
@@ -146,6 +156,9 @@ pub fn loss(net: &StageNet, x: &Tensor, y: &Tensor, train: bool) -> Tensor {
 
 pub fn run(args: &Args) -> Result<()> {
     let (stage, head) = args.stage.stage_head();
+    if !(args.shift_sigma_px >= 0.0 && args.shift_sigma_px.is_finite()) {
+        bail!("--shift-sigma-px {} must be a finite σ ≥ 0", args.shift_sigma_px);
+    }
     if args.seed >= 1_000_000 {
         bail!("--seed {} is in the held-out range (≥ 1 000 000) that evaluation uses; train with seeds < 1000", args.seed);
     }
@@ -258,6 +271,7 @@ fn checkpoint(net: &mut StageNet, args: &Args, progress_path: &Path, step: u64, 
         "lr": args.lr,
         "weight_decay": args.weight_decay,
         "noise_in_training": !args.clean,
+        "shift_sigma_px": args.shift_sigma_px,
         "wall_time_s": elapsed.round(),
         "libtorch_threads": args.threads,
     });

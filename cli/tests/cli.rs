@@ -66,12 +66,28 @@ fn a_short_training_lowers_the_loss_and_resumes_where_it_stopped() {
     let first: f64 = l[..5].iter().sum::<f64>() / 5.0;
     let last: f64 = l[25..].iter().sum::<f64>() / 5.0;
     assert!(last < 0.7 * first, "loss did not fall: {first:.4} → {last:.4}");
-    // a longer schedule resumes from step 30
+    // a longer schedule resumes from step 30, also from a checkpoint written before
+    // --shift-sigma-px existed (the shipped models' checkpoints): it trained with the default
+    let progress = dir.join("localization.train.json");
+    let old: String = std::fs::read_to_string(&progress).unwrap().lines().filter(|l| !l.contains("shift_sigma_px")).map(|l| format!("{l}\n")).collect();
+    assert_ne!(old, std::fs::read_to_string(&progress).unwrap(), "the checkpoint records the shift σ");
+    std::fs::write(&progress, old).unwrap();
     train("40", &["--resume"]);
     assert_eq!(losses(&dir.join("localization.loss.csv")).len(), 40);
     let meta = std::fs::read_to_string(dir.join("localization.json")).unwrap();
     assert!(meta.contains("\"steps\": 40"), "{meta}");
+    assert!(meta.contains("\"shift_sigma_px\": 5.0"), "{meta}");
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn training_refuses_a_meaningless_shift_sigma() {
+    let out = std::env::temp_dir().join(format!("train_sigma_{}", std::process::id())).join("pose.ot");
+    let run = cli().args(["train", "--stage", "rot6d", "--steps", "2", "--shift-sigma-px=-1", "--out"]).arg(&out).output().unwrap();
+    assert!(!run.status.success());
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(err.contains("--shift-sigma-px -1"), "{err}");
+    assert!(!out.exists());
 }
 
 /// The committed models on a small held-out set (seed never trained on) stay under the
