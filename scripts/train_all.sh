@@ -10,7 +10,10 @@
 # resumed localization and rot6d (the stages of the default pipeline) to 10000 steps; session 4
 # trained the localization net with a 3×3 second convolution (now the stage's shape, 41 % fewer
 # FLOPs, the same accuracy) in one 10000-step run, kept the 5×5 one as ablation/localization_wide,
-# and resumed rot6d to 16000 steps.
+# and resumed rot6d to 16000 steps; session 5 resumed rot6d to 32000 steps with a wider training
+# centre shift (--shift-sigma-px 8 from step 16000 on; before, the 5 px default; a fresh run of this
+# line trains all 32000 steps at 8 px) and localization to 18000 steps. Training restarts itself
+# with OMP_WAIT_POLICY=PASSIVE (the data generator's core; see docs/performance.md).
 # THREADS sets libtorch's threads (default 2).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -32,8 +35,8 @@ run() { # out steps seed args...
 }
 
 # shipped models: batches of 64 samples
-run models/localization.ot 10000 2 --stage localization
-run models/pose_rot6d.ot 16000 3 --stage rot6d
+run models/localization.ot 18000 2 --stage localization
+run models/pose_rot6d.ot 32000 3 --stage rot6d --shift-sigma-px 8
 run models/pose_quaternion.ot 6000 1 --stage quaternion
 run models/pose_keypoint.ot 6000 4 --stage keypoint
 
@@ -49,4 +52,6 @@ run models/ablation/localization_fixed.ot 500 15 --stage localization --fixed-bo
 # models/localization.ot before session 4: 2200, 6000, 10000 steps)
 run models/ablation/localization_narrow.ot 500 16 --stage localization --conv-kernels 5,3,3,3
 run models/ablation/localization_wide.ot 10000 2 --stage localization --conv-kernels 5,5,3,3
+# (the shipped net as it was at 10000 steps, before session 5 resumed it: the equal-budget arm)
+run models/ablation/localization_narrow_10k.ot 10000 2 --stage localization --conv-kernels 5,3,3,3
 echo "==> all trained"

@@ -301,11 +301,10 @@ fn eval_ablations(dir: &Path, base: &SampleConfig, seed: u64, n: usize, model: &
             out.insert(name.into(), summary(&thesis, &geo));
         }
     }
-    // the width comparison at the full budget: the shape shipped before against the shipped net,
-    // on the same test set as the other arms
-    let shipped = dir.parent().map(|d| ("localization_shipped".to_string(), d.join(model_file(None))));
-    let names = ["localization_metric", "localization_fixed", "localization_narrow", "localization_wide"];
-    for (name, path) in names.iter().map(|n| (n.to_string(), dir.join(format!("{n}.ot")))).chain(shipped) {
+    // the width comparison at the full budget (10 000 steps each, the same data stream): the
+    // shape shipped before against the shipped shape, on the same test set as the other arms
+    let names = ["localization_metric", "localization_fixed", "localization_narrow", "localization_wide", "localization_narrow_10k"];
+    for (name, path) in names.iter().map(|n| (n.to_string(), dir.join(format!("{n}.ot")))) {
         if let Ok(net) = StageNet::load(&path, Stage::Localization, None) {
             let mut v = eval_localization(&net, base, seed + 1, n, model)?;
             if let Some(o) = v.as_object_mut() {

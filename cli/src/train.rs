@@ -94,9 +94,9 @@ pub struct Args {
     pub threads: i32,
 }
 
-/// Checkpoints written before `--shift-sigma-px` existed trained with the default.
+/// Checkpoints written before `--shift-sigma-px` existed trained with the 5 px of then.
 fn default_shift_sigma_px() -> f64 {
-    SampleConfig::default().pose_translation_sigma_px
+    5.0
 }
 
 impl Args {
@@ -271,10 +271,12 @@ fn checkpoint(net: &mut StageNet, args: &Args, progress_path: &Path, step: u64, 
         "lr": args.lr,
         "weight_decay": args.weight_decay,
         "noise_in_training": !args.clean,
-        "shift_sigma_px": args.shift_sigma_px,
         "wall_time_s": elapsed.round(),
         "libtorch_threads": args.threads,
     });
+    if net.meta.head.is_some() {
+        net.meta.training["shift_sigma_px"] = args.shift_sigma_px.into();
+    }
     net.save(&args.out)?;
     let p = Progress { step, stream_position: position, elapsed_s: elapsed, args: args.clone() };
     std::fs::write(progress_path, serde_json::to_string_pretty(&p)? + "\n").with_context(|| format!("writing {}", progress_path.display()))?;

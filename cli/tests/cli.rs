@@ -76,7 +76,7 @@ fn a_short_training_lowers_the_loss_and_resumes_where_it_stopped() {
     assert_eq!(losses(&dir.join("localization.loss.csv")).len(), 40);
     let meta = std::fs::read_to_string(dir.join("localization.json")).unwrap();
     assert!(meta.contains("\"steps\": 40"), "{meta}");
-    assert!(meta.contains("\"shift_sigma_px\": 5.0"), "{meta}");
+    assert!(!meta.contains("shift_sigma_px"), "the pose stage's centre shift is no localization setting: {meta}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
