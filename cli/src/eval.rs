@@ -303,14 +303,14 @@ fn eval_ablations(dir: &Path, base: &SampleConfig, seed: u64, n: usize, model: &
     }
     // the width comparison at the full budget (10 000 steps each, the same data stream): the
     // shape shipped before against the shipped shape, on the same test set as the other arms
-    let names = ["localization_metric", "localization_fixed", "localization_narrow", "localization_wide", "localization_narrow_10k"];
-    for (name, path) in names.iter().map(|n| (n.to_string(), dir.join(format!("{n}.ot")))) {
+    for name in ["localization_metric", "localization_fixed", "localization_narrow", "localization_wide", "localization_narrow_10k"] {
+        let path = dir.join(format!("{name}.ot"));
         if let Ok(net) = StageNet::load(&path, Stage::Localization, None) {
             let mut v = eval_localization(&net, base, seed + 1, n, model)?;
             if let Some(o) = v.as_object_mut() {
                 o.remove("errors_px");
             }
-            out.insert(name, v);
+            out.insert(name.into(), v);
         }
     }
     Ok(Value::Object(out))

@@ -113,12 +113,12 @@ pub fn markdown(out: &Value, args: &Args) -> String {
     let steps: Vec<String> = budgets.iter().map(|(s, b)| format!("{s} steps of {b}")).collect::<std::collections::BTreeSet<_>>().into_iter().collect();
     let seen = if lo == hi { format!("about {lo} samples") } else { format!("{lo}–{hi} samples") };
     let share = 100.0 * hi as f64 / (300_000.0 * 256.0);
-    // the pose heads' training centre shift (checkpoints from before `--shift-sigma-px` used 5 px)
+    // the pose heads' training centre shift (models from before `--shift-sigma-px` do not say it)
     let sigmas: Vec<String> = Head::ALL
         .iter()
         .filter_map(|h| {
             let t = out["models"].get(h.name())?;
-            Some(format!("{} {} px", h.name(), t["shift_sigma_px"].as_f64().unwrap_or(5.0)))
+            Some(format!("{} {} px", h.name(), t["shift_sigma_px"].as_f64().unwrap_or_else(crate::train::default_shift_sigma_px)))
         })
         .collect();
     let _ = writeln!(md, "\nWhat limits the figures: the training budget on 2 CPU cores — each network saw {seen} ({}), {share:.2} % of the thesis's 300 000 iterations of 256, and the pose losses are still falling when their schedules end. The steep rise with the centre shift has a second cause: the pose heads learnt with a random centre shift of σ per axis ({}; models/README.md has each run's phases), while the test shifts are diagonal, s px on both axes, and in image pixels: for the far half of the 0.8–3.5 m range a 12 px shift moves the 0.24 m box by a third of its width (the thesis's hands were mostly nearer). What would close the gap: many times longer training (`train --resume` with a longer `--steps`, over several sessions or on a GPU machine), and for the heads still at σ = 5 px the wider shift rot6d now trains with.", steps.join(", "), sigmas.join(", "));

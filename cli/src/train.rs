@@ -94,8 +94,9 @@ pub struct Args {
     pub threads: i32,
 }
 
-/// Checkpoints written before `--shift-sigma-px` existed trained with the 5 px of then.
-fn default_shift_sigma_px() -> f64 {
+/// The centre shift of checkpoints and models written before `--shift-sigma-px` existed: the
+/// 5 px of then.
+pub fn default_shift_sigma_px() -> f64 {
     5.0
 }
 
