@@ -80,10 +80,18 @@ pub struct Args {
     /// Train on clean depth, every noise term off (ablation).
     #[arg(long)]
     pub clean: bool,
-    /// Kernel sizes of the convolutions, comma-separated (default: the stage's shipped shape;
-    /// the width ablation trains a localization net with 5,3,3,3).
+    /// Output channels of the convolutions, comma-separated, one per convolution (default: the
+    /// stage's shipped shape). Each convolution is followed by a 2×2 max-pool, so at most 6.
+    #[arg(long, value_delimiter = ',')]
+    pub conv_channels: Option<Vec<i64>>,
+    /// Kernel sizes of the convolutions, comma-separated (default: the stage's shipped shape, or
+    /// 5 then 3s for a `--conv-channels` of another depth; the width ablation trains a
+    /// localization net with 5,5,3,3).
     #[arg(long, value_delimiter = ',')]
     pub conv_kernels: Option<Vec<i64>>,
+    /// Width of the hidden fully connected layer (default: the stage's shipped shape).
+    #[arg(long)]
+    pub fc_width: Option<i64>,
     /// σ of the pose box's random centre shift in training (image px, per axis): how far off
     /// the localization stage's centre the pose networks learn to cope with.
     #[arg(long, default_value_t = SampleConfig::default().pose_translation_sigma_px)]
@@ -111,6 +119,33 @@ impl Args {
         }
         c
     }
+}
+
+/// `meta` with the architecture `--conv-channels`, `--conv-kernels` and `--fc-width` ask for.
+fn shape(mut meta: ModelMeta, args: &Args) -> Result<ModelMeta> {
+    if let Some(c) = &args.conv_channels {
+        if c.is_empty() || c.len() > 6 || c.iter().any(|&c| c < 1) {
+            bail!("--conv-channels: 1 to 6 positive channel counts (each convolution halves the 64 px crop)");
+        }
+        if c.len() != meta.conv_channels.len() {
+            meta.conv_kernels = (0..c.len()).map(|i| if i == 0 { 5 } else { 3 }).collect();
+        }
+        meta.conv_channels.clone_from(c);
+    }
+    if let Some(k) = &args.conv_kernels {
+        let n = meta.conv_channels.len();
+        if k.len() != n || k.iter().any(|&k| k < 1 || k % 2 == 0) {
+            bail!("--conv-kernels: {n} odd sizes for the {n} convolutions of this network");
+        }
+        meta.conv_kernels.clone_from(k);
+    }
+    if let Some(w) = args.fc_width {
+        if w < 1 {
+            bail!("--fc-width {w} must be positive");
+        }
+        meta.fc_width = w;
+    }
+    Ok(meta)
 }
 
 /// Where a run stands, saved with each checkpoint.
@@ -169,17 +204,22 @@ pub fn run(args: &Args) -> Result<()> {
     tch::set_num_threads(args.threads);
     tch::manual_seed(args.seed as i64);
 
-    let mut meta = ModelMeta::new(stage, head, config.preprocess, config.ray_relative);
-    if let Some(k) = &args.conv_kernels {
-        if k.len() != meta.conv_kernels.len() || k.iter().any(|&k| k < 1 || k % 2 == 0) {
-            bail!("--conv-kernels: {} odd sizes for the {} convolutions of this stage", meta.conv_kernels.len(), meta.conv_kernels.len());
-        }
-        meta.conv_kernels.clone_from(k);
-    }
+    let mut meta = shape(ModelMeta::new(stage, head, config.preprocess, config.ray_relative), args)?;
     let (mut net, mut step, mut position, mut elapsed_before) = if args.resume {
         let text = std::fs::read_to_string(&progress_path).with_context(|| format!("--resume: reading {}", progress_path.display()))?;
         let p: Progress = serde_json::from_str(&text).with_context(|| format!("parsing {}", progress_path.display()))?;
         let mut net = StageNet::load(&args.out, stage, head)?;
+        let asked = args.conv_channels.is_some() || args.conv_kernels.is_some() || args.fc_width.is_some();
+        let loaded = &net.meta;
+        if asked && (&loaded.conv_channels, &loaded.conv_kernels, loaded.fc_width) != (&meta.conv_channels, &meta.conv_kernels, meta.fc_width) {
+            bail!(
+                "--resume: {} has convolutions {:?} (kernels {:?}) and fc {}, not the shape the flags ask for; leave the shape flags out to continue it",
+                args.out.display(),
+                loaded.conv_channels,
+                loaded.conv_kernels,
+                loaded.fc_width
+            );
+        }
         net.vs.unfreeze();
         println!("resuming {} at step {} ({:.0} s trained)", args.out.display(), p.step, p.elapsed_s);
         (net, p.step, p.stream_position, p.elapsed_s)

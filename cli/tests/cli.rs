@@ -90,6 +90,38 @@ fn training_refuses_a_meaningless_shift_sigma() {
     assert!(!out.exists());
 }
 
+#[test]
+fn training_takes_a_network_shape_records_it_and_keeps_it_on_resume() {
+    let dir = std::env::temp_dir().join(format!("train_shape_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = dir.join("pose_rot6d.ot");
+    let train = |extra: &[&str]| cli().args(["train", "--stage", "rot6d", "--batch", "8", "--seed", "901", "--out"]).arg(&out).args(extra).output().unwrap();
+    let run = train(&["--steps", "2", "--conv-channels", "8,8,16,16,32", "--fc-width", "24"]);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let meta: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("pose_rot6d.json")).unwrap()).unwrap();
+    assert_eq!(meta["conv_channels"], serde_json::json!([8, 8, 16, 16, 32]));
+    assert_eq!(meta["conv_kernels"], serde_json::json!([5, 3, 3, 3, 3]), "a new depth gets 5 then 3s");
+    assert_eq!(meta["fc_width"], 24);
+    // resuming with another shape is refused, naming the file; without the flags it continues
+    let run = train(&["--steps", "4", "--resume", "--conv-channels", "8,8,8"]);
+    assert!(!run.status.success());
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(err.contains("pose_rot6d.ot") && err.contains("[8, 8, 16, 16, 32]"), "{err}");
+    let run = train(&["--steps", "4", "--resume"]);
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    assert_eq!(losses(&dir.join("pose_rot6d.loss.csv")).len(), 4);
+    // shapes that cannot be built
+    for bad in [&["--conv-channels", "8,8,8,8,8,8,8"][..], &["--conv-channels", "8,0,8"], &["--conv-channels", "8,8", "--conv-kernels", "5,4"], &["--fc-width", "0"]] {
+        let other = dir.join("bad.ot");
+        let run = cli().args(["train", "--stage", "rot6d", "--steps", "2", "--out"]).arg(&other).args(bad).output().unwrap();
+        assert!(!run.status.success(), "{bad:?}");
+        let err = String::from_utf8_lossy(&run.stderr);
+        assert!(err.contains(bad[bad.len() - 2]), "{bad:?}: {err}");
+        assert!(!other.exists());
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// The committed models on a small held-out set (seed never trained on) stay under the
 /// thresholds in models/thresholds.json, a little looser than docs/evaluation.md's figures.
 #[test]

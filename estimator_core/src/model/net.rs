@@ -357,7 +357,9 @@ mod tests {
     #[test]
     fn the_inference_form_gives_the_training_graphs_outputs() {
         tch::manual_seed(4);
-        for stage_meta in [ModelMeta::new(Stage::Localization, None, Preprocess::default(), true), meta()] {
+        // a deeper pose shape too (`train --conv-channels`): five pools leave a 2×2 map for fc1
+        let deep = ModelMeta { conv_channels: vec![8, 8, 16, 16, 32], conv_kernels: vec![5, 3, 3, 3, 3], fc_width: 32, ..meta() };
+        for stage_meta in [ModelMeta::new(Stage::Localization, None, Preprocess::default(), true), meta(), deep] {
             let mut net = StageNet::new(stage_meta);
             // batch-norm statistics and affine parameters away from their initial values
             tch::no_grad(|| {
