@@ -46,6 +46,10 @@ pub struct Args {
     /// Also measure this list of heads with 4 hands (e.g. "all"); empty: skip.
     #[arg(long, default_value = "all")]
     pub also_heads: String,
+    /// Also measure the headline heads with this many test-time in-plane views
+    /// (`Estimator::set_views`), 2 and 4 hands; 1: skip.
+    #[arg(long, default_value_t = 4)]
+    pub also_views: usize,
     /// libtorch thread counts to measure (comma-separated); the last is the headline.
     #[arg(long, default_value = "1,2")]
     pub threads: String,
@@ -294,6 +298,19 @@ pub fn run(args: &Args) -> Result<()> {
         all_heads = json!({"threads": headline_threads, "hands": 4, "heads": more.iter().map(|h| h.name()).collect::<Vec<_>>(), "result": s});
     }
 
+    let mut views = Value::Null;
+    if args.also_views > 1 {
+        let mut viewed = Estimator::load(&models, &heads)?;
+        viewed.set_views(args.also_views).map_err(anyhow::Error::msg).context("--also-views")?;
+        let mut runs = Vec::new();
+        for hands in [2, 4] {
+            let s = summary(&run_config(&viewed, head, &frames, hands, args.repeat)?);
+            eprintln!("threads {headline_threads}, {hands} hands, {} views: p50 {:.2} ms, {:.0} fps", args.also_views, s["latency_ms"]["p50"].as_f64().unwrap_or(f64::NAN), s["fps"].as_f64().unwrap_or(f64::NAN));
+            runs.push(json!({"hands": hands, "result": s}));
+        }
+        views = json!({"views": args.also_views, "threads": headline_threads, "heads": heads.iter().map(|h| h.name()).collect::<Vec<_>>(), "runs": runs});
+    }
+
     let p50 = quantile(&headline.latency_ms, 0.5);
     let hands = mean(headline.hands.iter().map(|&h| h as f64));
     let floor_ms = hands * flops_per_hand / (gflops * 1e9) * 1e3;
@@ -330,6 +347,7 @@ pub fn run(args: &Args) -> Result<()> {
         "headline": {"threads": headline_threads, "hands": 4, "heads": heads.iter().map(|h| h.name()).collect::<Vec<_>>()},
         "configurations": configs,
         "all_heads_4_hands": all_heads,
+        "in_plane_views": views,
         "peak_rss_mb": peak_rss_mb(),
         "sgemm_gflops": gflops,
         "network_mflop_per_hand": flops_per_hand / 1e6,

@@ -65,6 +65,9 @@ pub struct Args {
     /// libtorch threads.
     #[arg(long, default_value_t = 1)]
     pub threads: i32,
+    /// Test-time in-plane views per crop, 1 to 16 (`Estimator::set_views`; 1: the plain pipeline).
+    #[arg(long, default_value_t = 1)]
+    pub views: usize,
 }
 
 fn rotation(q: &Quaternion) -> Rotation3<f64> {
@@ -99,7 +102,8 @@ pub fn run(args: &Args) -> Result<()> {
     let (head, heads) = select_heads(Some(&args.head), &args.heads).map_err(|e| anyhow::anyhow!("--head / --heads: {e}"))?;
     set_threads(args.threads);
     let models = args.models.clone().unwrap_or_else(shipped_models_dir);
-    let estimator = Estimator::load(&models, &heads)?;
+    let mut estimator = Estimator::load(&models, &heads)?;
+    estimator.set_views(args.views).map_err(anyhow::Error::msg).context("--views")?;
     let messages = read_messages(&args.bag)?;
     let types: HashMap<String, String> = messages.iter().map(|m| (m.topic.clone(), m.tp.clone())).collect();
     let image_topic = match &args.image_topic {
@@ -253,6 +257,7 @@ pub fn run(args: &Args) -> Result<()> {
         "head": head.name(),
         "heads": heads.iter().map(|h| h.name()).collect::<Vec<_>>(),
         "smoothing": args.smoothing,
+        "views": args.views,
         "frames": frames,
         "dropped_frames": dropped_frames,
         "hands": hands_total,

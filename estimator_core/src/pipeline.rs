@@ -15,7 +15,7 @@ use nalgebra::{Point2, Point3, Rotation3};
 
 use crate::metrics::geodesic_angle_rad;
 use crate::model::{Head, HeadOutput, ModelError, StageNet};
-use crate::preprocess::StageInput;
+use crate::preprocess::{Preprocess, StageInput};
 use crate::synth::Stage;
 use crate::{DepthView, DepthWindow, HandKeypoints, PinholeCamera, Side};
 
@@ -96,6 +96,24 @@ pub fn decode_head(head: Head, raw: &[f32], input: &StageInput, camera: &Pinhole
     }
 }
 
+/// One head's answers for the in-plane views of one hand (all in the camera frame) as one:
+/// keypoints averaged as points and the frame made from them (the rotation mean where that
+/// frame is degenerate); rotations as the nearest rotation to their mean matrix.
+fn fuse_views(mut views: Vec<HeadEstimate>, side: Side) -> HeadEstimate {
+    if views.len() == 1 {
+        return views.remove(0);
+    }
+    let n = views.len() as f64;
+    let mean = views.iter().map(|v| v.camera_from_hand.into_inner()).sum::<nalgebra::Matrix3<f64>>() / n;
+    let rotation = crate::geometry::matrix_from_quaternion(&crate::geometry::quaternion_from_matrix(&mean));
+    let keypoints = views.iter().map(|v| v.keypoints).collect::<Option<Vec<HandKeypoints>>>().map(|kps| {
+        let avg = |f: fn(&HandKeypoints) -> Point3<f64>| Point3::from(kps.iter().map(|k| f(k).coords).sum::<nalgebra::Vector3<f64>>() / n);
+        HandKeypoints { wrist: avg(|k| k.wrist), index_root: avg(|k| k.index_root), pinkie_root: avg(|k| k.pinkie_root) }
+    });
+    let camera_from_hand = keypoints.and_then(|k| k.frame(side).ok()).unwrap_or(rotation);
+    HeadEstimate { head: views[0].head, camera_from_hand, keypoints }
+}
+
 /// Wall time of each stage of one [`Estimator::estimate_timed`] call, in milliseconds.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
 pub struct StageTimes {
@@ -150,7 +168,11 @@ pub fn ms_since(t: Instant) -> f64 {
 pub struct Estimator {
     localization: StageNet,
     pose: Vec<StageNet>,
+    views: usize,
 }
+
+/// The most in-plane views [`Estimator::set_views`] takes.
+pub const MAX_VIEWS: usize = 16;
 
 /// The estimator lent to the threads of one [`Estimator::estimate_timed`] call.
 ///
@@ -235,7 +257,7 @@ impl Estimator {
                 }
             }
         }
-        Ok(Self { localization, pose })
+        Ok(Self { localization, pose, views: 1 })
     }
 
     /// Floating-point operations of one hand through every loaded network.
@@ -252,15 +274,44 @@ impl Estimator {
         self.pose.iter().filter_map(|p| p.meta.head).collect()
     }
 
+    /// Test-time in-plane views: each stage cuts every hand's crop `views` times, turned by
+    /// 360°·j/`views` about its centre (the rotations the networks were trained with), runs
+    /// them in the same batched forward and averages the answers in the image and camera
+    /// frames: centres as points, rotations as the nearest rotation to their mean matrix,
+    /// keypoints as points. 1 (the default) is the plain pipeline; `views` times the network
+    /// work buys accuracy (docs/evaluation.md has the figures, docs/performance.md the cost).
+    pub fn set_views(&mut self, views: usize) -> Result<(), String> {
+        if !(1..=MAX_VIEWS).contains(&views) {
+            return Err(format!("views must be 1 to {MAX_VIEWS}, not {views}"));
+        }
+        self.views = views;
+        Ok(())
+    }
+
+    pub fn views(&self) -> usize {
+        self.views
+    }
+
+    /// `first` and its `views − 1` in-plane turns about the same centre, cut with `window`.
+    fn views_of(&self, first: StageInput, depth: &DepthView<'_>, pre: &Preprocess, window: &DepthWindow) -> Vec<StageInput> {
+        let turns: Vec<StageInput> = (1..self.views)
+            .map(|j| {
+                let angle = std::f64::consts::TAU * j as f64 / self.views as f64;
+                pre.cut(depth, first.crop_box.rotated(angle), first.reference_depth_m, window, first.side)
+            })
+            .collect();
+        std::iter::once(first).chain(turns).collect()
+    }
+
     /// Stage 1 for all guesses: the refined centre pixel of each (or why not).
     pub fn localize(&self, depth: &DepthView<'_>, camera: &PinholeCamera, guesses: &[HandGuess], times: &mut StageTimes) -> Vec<Result<Point2<f64>, EstimateError>> {
         let started = Instant::now();
         let pre = &self.localization.meta.preprocess;
-        let inputs: Vec<Result<StageInput, EstimateError>> = guesses
+        let inputs: Vec<Result<Vec<StageInput>, EstimateError>> = guesses
             .iter()
-            .map(|g| pre.localization_input(depth, camera, &g.position_in_camera, g.side).map_err(EstimateError::from))
+            .map(|g| Ok(self.views_of(pre.localization_input(depth, camera, &g.position_in_camera, g.side)?, depth, pre, &pre.localization_window)))
             .collect();
-        let ok: Vec<&StageInput> = inputs.iter().filter_map(|r| r.as_ref().ok()).collect();
+        let ok: Vec<&StageInput> = inputs.iter().filter_map(|r| r.as_ref().ok()).flatten().collect();
         let pixels: Vec<f32> = ok.iter().flat_map(|i| i.pixels.iter().copied()).collect();
         times.localization_input_ms += ms_since(started);
         let started = Instant::now();
@@ -274,10 +325,13 @@ impl Estimator {
         inputs
             .into_iter()
             .map(|r| {
-                r.map(|input| {
-                    let p = input.crop_to_image(&Point2::new(f64::from(raw[2 * k]), f64::from(raw[2 * k + 1])));
-                    k += 1;
-                    p
+                r.map(|views| {
+                    let mut sum = nalgebra::Vector2::zeros();
+                    for input in &views {
+                        sum += input.crop_to_image(&Point2::new(f64::from(raw[2 * k]), f64::from(raw[2 * k + 1]))).coords;
+                        k += 1;
+                    }
+                    Point2::from(sum / views.len() as f64)
                 })
             })
             .collect()
@@ -294,14 +348,14 @@ impl Estimator {
         let started = Instant::now();
         let Some(first) = self.pose.first() else { return hands.iter().map(|_| Err(EstimateError::NoPoseModel)).collect() };
         let pre = first.meta.preprocess;
-        let inputs: Vec<Result<(StageInput, f64), EstimateError>> = hands
+        let inputs: Vec<Result<(Vec<StageInput>, f64), EstimateError>> = hands
             .iter()
             .map(|&(side, center_px, approx_depth_m)| {
                 let depth_m = pre.hand_depth_m(depth, camera, &center_px, approx_depth_m)?;
-                Ok((pre.pose_input(depth, camera, center_px, depth_m, side)?, depth_m))
+                Ok((self.views_of(pre.pose_input(depth, camera, center_px, depth_m, side)?, depth, &pre, &pre.pose_window), depth_m))
             })
             .collect();
-        let ok: Vec<&StageInput> = inputs.iter().filter_map(|r| r.as_ref().ok().map(|(i, _)| i)).collect();
+        let ok: Vec<&StageInput> = inputs.iter().filter_map(|r| r.as_ref().ok().map(|(v, _)| v)).flatten().collect();
         let pixels: Vec<f32> = ok.iter().flat_map(|i| i.pixels.iter().copied()).collect();
         times.pose_input_ms += ms_since(started);
         let mut per_head = Vec::with_capacity(self.pose.len());
@@ -322,14 +376,16 @@ impl Estimator {
         let estimates = inputs
             .into_iter()
             .map(|r| {
-                let (input, depth_m) = r?;
+                let (views, depth_m) = r?;
                 let mut heads = Vec::with_capacity(self.pose.len());
                 for (net, raw) in self.pose.iter().zip(&per_head) {
                     let Some(head) = net.meta.head else { continue };
                     let n = head.outputs() as usize;
-                    heads.push(decode_head(head, &raw[k * n..(k + 1) * n], &input, camera, &window, net.meta.ray_relative));
+                    let each = views.iter().enumerate().map(|(j, input)| decode_head(head, &raw[(k + j) * n..(k + j + 1) * n], input, camera, &window, net.meta.ray_relative));
+                    heads.push(fuse_views(each.collect(), views[0].side));
                 }
-                k += 1;
+                k += views.len();
+                let input = views.into_iter().next().unwrap_or_else(|| unreachable!("views_of gives at least one view"));
                 let mut disagreement_rad: f64 = 0.0;
                 for a in &heads {
                     for b in &heads {
@@ -501,6 +557,63 @@ mod tests {
                 }
             }
             assert!(times.localization_forward_ms > 0.0 && times.pose_forward_ms.len() == 3);
+        }
+    }
+
+    #[test]
+    fn in_plane_views_average_the_answers_of_the_turned_crops() {
+        let model = HandModel::embedded().unwrap();
+        let scene = Scene::sample(42, &SceneConfig::default(), &model);
+        let (image, _) = scene.render_frame();
+        let (cam, depth) = (scene.camera, image.view());
+        let guess = HandGuess { side: scene.hand.side, position_in_camera: scene.hand.tracker_guess };
+        let mut est = estimator();
+        assert!(est.set_views(0).is_err() && est.set_views(MAX_VIEWS + 1).is_err());
+        assert_eq!(est.views(), 1);
+        est.set_views(3).unwrap();
+        // two hands in one batch: each hand's views are its own
+        let both = est.estimate(&depth, &cam, &[guess, guess]);
+        let got = both[0].as_ref().unwrap();
+
+        // by hand, one crop at a time
+        let turned = |first: &StageInput, window: &DepthWindow, pre: &Preprocess| -> Vec<StageInput> {
+            (0..3).map(|j| pre.cut(&depth, first.crop_box.rotated(std::f64::consts::TAU * f64::from(j) / 3.0), first.reference_depth_m, window, first.side)).collect()
+        };
+        let pre = est.localization.meta.preprocess;
+        let first = pre.localization_input(&depth, &cam, &guess.position_in_camera, guess.side).unwrap();
+        let centres: Vec<Point2<f64>> = turned(&first, &pre.localization_window, &pre)
+            .iter()
+            .map(|input| {
+                let raw = est.localization.infer(&input.pixels).unwrap();
+                input.crop_to_image(&Point2::new(f64::from(raw[0]), f64::from(raw[1])))
+            })
+            .collect();
+        let centre = Point2::from(centres.iter().map(|c| c.coords).sum::<nalgebra::Vector2<f64>>() / 3.0);
+        assert!(centres.iter().any(|c| (c - centre).norm() > 1e-3), "the turned crops should answer differently");
+        for r in &both {
+            assert!((r.as_ref().unwrap().center_px - centre).norm() < 1e-3, "{:?} vs {centre:?}", r.as_ref().unwrap().center_px);
+        }
+        let pre = est.pose[0].meta.preprocess;
+        let depth_m = pre.hand_depth_m(&depth, &cam, &centre, guess.position_in_camera.z).unwrap();
+        let views = turned(&pre.pose_input(&depth, &cam, centre, depth_m, guess.side).unwrap(), &pre.pose_window, &pre);
+        for net in &est.pose {
+            let head = net.meta.head.unwrap();
+            let each: Vec<HeadEstimate> = views
+                .iter()
+                .map(|input| decode_head(head, &net.infer(&input.pixels).unwrap(), input, &cam, &pre.pose_window, net.meta.ray_relative))
+                .collect();
+            let fused = got.head(head).unwrap();
+            let expected = match head {
+                Head::Keypoint => {
+                    let mean = |f: fn(&HandKeypoints) -> Point3<f64>| Point3::from(each.iter().map(|e| f(&e.keypoints.unwrap()).coords).sum::<nalgebra::Vector3<f64>>() / 3.0);
+                    let kp = HandKeypoints { wrist: mean(|k| k.wrist), index_root: mean(|k| k.index_root), pinkie_root: mean(|k| k.pinkie_root) };
+                    assert!((fused.keypoints.unwrap().wrist - kp.wrist).norm() < 1e-5);
+                    kp.frame(guess.side).unwrap()
+                }
+                // the rotation nearest the mean matrix (nalgebra's own iteration, not ours)
+                _ => Rotation3::from_matrix_eps(&(each.iter().map(|e| e.camera_from_hand.into_inner()).sum::<nalgebra::Matrix3<f64>>() / 3.0), 1e-12, 0, Rotation3::identity()),
+            };
+            assert!(geodesic_angle_rad(&fused.camera_from_hand, &expected) < 1e-4, "{head:?}");
         }
     }
 

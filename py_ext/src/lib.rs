@@ -129,6 +129,7 @@ fn render_scene<'py>(py: Python<'py>, seed: u64, noise: bool) -> PyResult<(Bound
 #[pyclass(name = "_Estimator", module = "hand_orientation._native")]
 struct NativeEstimator {
     inner: Mutex<CoreEstimator>,
+    views: usize,
     head: Head,
     heads: Vec<Head>,
     models: PathBuf,
@@ -164,13 +165,14 @@ enum Depth<'a> {
 #[pymethods]
 impl NativeEstimator {
     #[new]
-    #[pyo3(signature = (head = None, models = None, heads = "all", threads = 1))]
-    fn new(py: Python<'_>, head: Option<&str>, models: Option<PathBuf>, heads: &str, threads: i32) -> PyResult<Self> {
+    #[pyo3(signature = (head = None, models = None, heads = "all", threads = 1, views = 1))]
+    fn new(py: Python<'_>, head: Option<&str>, models: Option<PathBuf>, heads: &str, threads: i32, views: usize) -> PyResult<Self> {
         let (head, heads) = select_heads(head, heads).map_err(InputError::new_err)?;
         set_threads(threads);
         let models = models.unwrap_or_else(shipped_models_dir);
-        let inner = py.detach(|| CoreEstimator::load(&models, &heads)).map_err(|e| ModelError::new_err(e.to_string()))?;
-        Ok(Self { inner: Mutex::new(inner), head, heads, models })
+        let mut inner = py.detach(|| CoreEstimator::load(&models, &heads)).map_err(|e| ModelError::new_err(e.to_string()))?;
+        inner.set_views(views).map_err(InputError::new_err)?;
+        Ok(Self { inner: Mutex::new(inner), head, heads, models, views })
     }
 
     #[getter]
@@ -181,6 +183,11 @@ impl NativeEstimator {
     #[getter]
     fn heads(&self) -> Vec<&'static str> {
         self.heads.iter().map(|h| h.name()).collect()
+    }
+
+    #[getter]
+    fn views(&self) -> usize {
+        self.views
     }
 
     #[getter]

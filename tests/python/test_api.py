@@ -47,6 +47,22 @@ def test_estimates_a_rendered_hand_with_no_arguments(estimator, scene):
     assert np.linalg.norm(h.center - np.array(labels["center"])) < 0.15
 
 
+def test_in_plane_views_give_a_nearby_answer_and_bad_counts_are_refused(estimator, scene):
+    depth, labels = scene
+    four = ho.Estimator(heads="rot6d", views=4)
+    assert four.views == 4 and estimator.views == 1
+    [a] = estimator.estimate(depth, labels["camera"], [guess(labels)])
+    [b] = four.estimate(depth, labels["camera"], [guess(labels)])
+    assert b.ok and np.allclose(b.rotation.T @ b.rotation, np.eye(3), atol=1e-9)
+    # an average of four turned crops: not the one crop's answer, but near it
+    angle = np.degrees(np.arccos(np.clip((np.trace(a.rotation.T @ b.rotation) - 1) / 2, -1, 1)))
+    assert 1e-4 < angle < 60, angle
+    assert 0 < np.linalg.norm(a.center - b.center) < 0.05
+    for bad in (0, 17):
+        with pytest.raises(ho.InputError, match="views"):
+            ho.Estimator(heads="rot6d", views=bad)
+
+
 def test_uint16_millimetres_and_float32_metres_agree(estimator, scene):
     depth, labels = scene
     mm = np.where(np.isfinite(depth), np.round(depth * 1000), 0).astype(np.uint16)

@@ -178,12 +178,19 @@ class Estimator:
     :data:`DEFAULT_HEAD`, the best shipped head on held-out data); ``heads``: which heads run
     (``"all"`` or e.g. ``"rot6d,keypoint"``; more heads give keypoints and a disagreement);
     ``models``: a model folder (default: the shipped models); ``threads``: libtorch threads
-    (with several hands, each thread runs a group of them).
-    Raises :class:`ModelError` if a model file is missing, corrupt or mismatched.
+    (with several hands, each thread runs a group of them); ``views``: test-time in-plane
+    views, 1 to 16 — each crop is also cut turned by 360°·j/views and the answers are
+    averaged, more accurate for ``views`` times the network work (docs/evaluation.md).
+    Raises :class:`ModelError` if a model file is missing, corrupt or mismatched, and
+    :class:`InputError` for a bad ``head``, ``heads`` or ``views``.
     """
 
-    def __init__(self, head: Optional[str] = None, models: Optional[str] = None, heads: str = "all", threads: int = 1):
-        self._native = _native._Estimator(head=head, models=None if models is None else str(models), heads=heads, threads=threads)
+    def __init__(self, head: Optional[str] = None, models: Optional[str] = None, heads: str = "all", threads: int = 1, views: int = 1):
+        self._native = _native._Estimator(head=head, models=None if models is None else str(models), heads=heads, threads=threads, views=views)
+
+    @property
+    def views(self) -> int:
+        return self._native.views
 
     @property
     def head(self) -> str:

@@ -5,12 +5,14 @@
   <arg name="head" default="rot6d"/>
   <arg name="heads" default="all"/>
   <arg name="smoothing" default="0.0"/>
+  <arg name="views" default="1" doc="test-time in-plane views per crop (1-16)"/>
   <arg name="tolerance" default="0.1"/>
   <node pkg="hand_orientation" type="hand_orientation_node" name="hand_orientation" output="screen" required="true">
     <rosparam command="load" file="$(find hand_orientation)/config/node.yaml"/>
     <param name="head" value="$(arg head)"/>
     <param name="heads" value="$(arg heads)"/>
     <param name="smoothing" value="$(arg smoothing)"/>
+    <param name="views" value="$(arg views)"/>
     <param name="tolerance" value="$(arg tolerance)"/>
     <remap from="depth/image_raw" to="$(arg camera)/depth/image_raw"/>
     <remap from="depth/camera_info" to="$(arg camera)/depth/camera_info"/>

@@ -6,6 +6,7 @@
   <arg name="seed" default="7"/>
   <arg name="rviz" default="true"/>
   <arg name="smoothing" default="0.0"/>
+  <arg name="views" default="1"/>
   <node pkg="hand_orientation" type="hand_orientation_sim" name="hand_orientation_sim" output="screen">
     <param name="people" value="$(arg people)"/>
     <param name="rate" value="$(arg rate)"/>
@@ -13,6 +14,7 @@
   </node>
   <include file="$(find hand_orientation)/launch/node.launch">
     <arg name="smoothing" value="$(arg smoothing)"/>
+    <arg name="views" value="$(arg views)"/>
   </include>
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find hand_orientation)/config/hand_orientation.rviz"/>
 </launch>

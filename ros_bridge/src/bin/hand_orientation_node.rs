@@ -8,7 +8,8 @@
 //! ```
 //! Private parameters (defaults): `~models` (the shipped models), `~head` (rot6d), `~heads`
 //! ("all"), `~tolerance` (0.1 s), `~queue_size` (1: a slow frame drops the older ones),
-//! `~threads` (1), `~smoothing` (0 = off), `~tracker_parent` (openni_depth_frame),
+//! `~threads` (1), `~views` (1: test-time in-plane views per crop, up to 16, each one more
+//! network pass for a more accurate average), `~smoothing` (0 = off), `~tracker_parent` (openni_depth_frame),
 //! `~hand_frame_pattern` ("{side}_hand_{user}"), `~hand_frames` ([]), `~max_users` (15),
 //! `~swap_sides` (false), `~frame_suffix` ("_orientation"), `~cameras` ([""]: the node's own
 //! namespace; several namespaces share one model, each with its own topics under `~<ns>/`).
@@ -208,7 +209,8 @@ fn run() -> Result<()> {
     let (head, heads) = select_heads(Some(&head_name), &param("~heads", "all".to_string())).map_err(|e| anyhow::anyhow!("~head / ~heads: {e}"))?;
     let models: String = param("~models", shipped_models_dir().display().to_string());
     set_threads(param("~threads", 1));
-    let estimator = Estimator::load(std::path::Path::new(&models), &heads).with_context(|| format!("loading the models from {models}"))?;
+    let mut estimator = Estimator::load(std::path::Path::new(&models), &heads).with_context(|| format!("loading the models from {models}"))?;
+    estimator.set_views(param("~views", 1usize)).map_err(|e| anyhow::anyhow!("~views: {e}"))?;
     let estimator = Arc::new(Mutex::new(estimator));
     let camera_config = |ns: &str| ProcessorConfig {
         tracker: TrackerConfig {
