@@ -143,6 +143,34 @@ fn the_message_package_builds_in_a_catkin_workspace_with_debians_catkin() {
 }
 
 #[test]
+fn the_node_takes_in_plane_views_and_refuses_a_count_it_cannot_run() {
+    let core = RosCore::start("views");
+    let mut bad = core.spawn("bad", release_bin("hand_orientation_node"), &["__name:=hand_orientation", "_views:=0"]);
+    assert!(!bad.wait(Duration::from_secs(60)).success(), "{}", bad.output());
+    assert!(bad.output().contains("~views: views must be 1 to 16, not 0"), "{}", bad.output());
+    // four views: frames of the demo bag are answered on /hands
+    let mut args = node_args();
+    args.push("_views:=4");
+    let mut node = core.spawn("node", release_bin("hand_orientation_node"), &args);
+    node.wait_for("depth from", Duration::from_secs(30));
+    let env = core.env.clone();
+    let echo = std::thread::spawn(move || {
+        let out = std::process::Command::new("timeout")
+            .args(["40", "rostopic", "echo", "-n", "3", "/hand_orientation/hands"])
+            .envs(env.iter().map(|(k, v)| (k.as_str(), v.as_str())))
+            .output()
+            .unwrap();
+        String::from_utf8_lossy(&out.stdout).to_string()
+    });
+    std::thread::sleep(Duration::from_secs(2));
+    let mut play = core.spawn("play", "rosbag", &["play", "bags/demo.bag"]);
+    let out = echo.join().unwrap();
+    assert!(out.contains("tracker_frame: \"left_hand_1\""), "{out}\n{}", node.output());
+    play.wait(Duration::from_secs(60));
+    assert!(node.is_running());
+}
+
+#[test]
 fn one_process_serves_two_cameras_with_one_model() {
     let core = RosCore::start("two");
     let mut node = core.spawn("node", release_bin("hand_orientation_node"), &["__name:=hand_orientation", "_cameras:=[cam_a, cam_b]", "_cam_b/frame_suffix:=_seen_by_b"]);
