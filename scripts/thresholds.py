@@ -26,6 +26,10 @@ def main(path):
             loose_max(f"/orientation/{head}/{shift}/mean_deg", v[shift]["mean_deg"])
         loose_max(f"/end_to_end/{head}/mean_deg", report["end_to_end"][head]["mean_deg"])
     loose_max("/end_to_end/center_mean_px", report["end_to_end"]["center_mean_px"])
+    # test-time views: CI's eval runs its default view counts on the same hands
+    for views, v in report.get("end_to_end_views", {}).items():
+        loose_max(f"/end_to_end_views/{views}/center_mean_px", v["center_mean_px"])
+        loose_max(f"/end_to_end_views/{views}/rot6d/mean_deg", v["rot6d"]["mean_deg"])
     json.dump({"derived_from": path, "max": maxima, "min": minima}, sys.stdout, indent=2)
     print()
 

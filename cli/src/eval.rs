@@ -37,6 +37,10 @@ pub struct Args {
     /// Leave out the ablation models (CI's quick check).
     #[arg(long)]
     pub skip_ablations: bool,
+    /// Also run the end-to-end experiment with these numbers of test-time in-plane views
+    /// (`Estimator::set_views`; the plain pipeline, 1 view, always runs). Comma-separated.
+    #[arg(long, value_delimiter = ',', default_values_t = [4])]
+    pub views: Vec<usize>,
 }
 
 pub const SHIFTS: [u32; 5] = [0, 4, 8, 12, 16];
@@ -180,10 +184,32 @@ pub fn run(args: &Args) -> Result<()> {
                 let g = grouped(&thesis, &dist, &distance_edges);
                 distance_series.push((head.name().to_string(), g.iter().map(|v| ((v["from"].as_f64().unwrap_or(0.0) + v["to"].as_f64().unwrap_or(0.0)) / 2.0, v["mean_deg"].as_f64().unwrap_or(f64::NAN))).collect::<Vec<_>>()));
                 h.insert("by_distance".into(), Value::Array(g));
+                // by hand pose and side (the scene's labels, sampled again from its seed)
+                let labels: Vec<(String, String)> = samples
+                    .iter()
+                    .map(|s| {
+                        let hand = Scene::sample(s.meta.scene_seed, &base.scene, &model).hand;
+                        (format!("{:?}", hand.pose_class).to_lowercase(), format!("{:?}", hand.side).to_lowercase())
+                    })
+                    .collect();
+                for (key, pick) in [("by_pose_class", 0), ("by_side", 1)] {
+                    let mut groups: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+                    for (e, l) in thesis.iter().zip(&labels) {
+                        groups.entry(if pick == 0 { l.0.clone() } else { l.1.clone() }).or_default().push(*e);
+                    }
+                    h.insert(key.into(), groups.into_iter().map(|(k, v)| (k, json!({ "mean_deg": mean(&v), "samples": v.len() }))).collect::<serde_json::Map<_, _>>().into());
+                }
                 let beyond_3: Vec<f64> = thesis.iter().zip(&dist).filter(|(_, &d)| d > 3.0).map(|(e, _)| *e).collect();
                 h.insert("beyond_3m_mean_deg".into(), json!(mean(&beyond_3)));
                 hist5.push((head.name().to_string(), thesis));
             }
+        }
+        // the fit check: scenes of the head's own training stream (rendered without the
+        // training augmentation) against the held-out ones above
+        if let Some(train_seed) = net.meta.training["seed"].as_u64() {
+            let seen = test_set(&base, Stage::Pose, train_seed, args.samples, Some(0.0), &model);
+            let (thesis, geo) = errors_deg(&predict_rotations(net, &seen, &base.scene.camera)?, &seen);
+            h.insert("training_scenes_shift_0".into(), summary(&thesis, &geo));
         }
         by_shift_series.push((head.name().to_string(), series));
         orientation.insert(head.name().into(), Value::Object(h));
@@ -199,8 +225,17 @@ pub fn run(args: &Args) -> Result<()> {
     }
 
     // --- end to end ---
-    let estimator = Estimator::new(loc, heads.into_iter().map(|(_, n)| n).collect())?;
+    let mut estimator = Estimator::new(loc, heads.into_iter().map(|(_, n)| n).collect())?;
     out["end_to_end"] = eval_end_to_end(&estimator, &base, args.seed + 100, args.samples, &model)?;
+    // the same hands with test-time in-plane views
+    let mut by_views = serde_json::Map::new();
+    for &views in args.views.iter().filter(|&&v| v != 1) {
+        estimator.set_views(views).map_err(anyhow::Error::msg).context("--views")?;
+        by_views.insert(views.to_string(), eval_end_to_end(&estimator, &base, args.seed + 100, args.samples, &model)?);
+    }
+    if !by_views.is_empty() {
+        out["end_to_end_views"] = Value::Object(by_views);
+    }
 
     // --- ablations ---
     let ablation_dir = args.models.join("ablation");

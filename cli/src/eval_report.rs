@@ -70,6 +70,29 @@ pub fn markdown(out: &Value, args: &Args) -> String {
         }
     }
 
+    if let Some(o) = out["orientation"].as_object() {
+        let _ = writeln!(md, "\n### By hand pose and side (shift 0), and on the training stream's own scenes\n\n| group | {} |\n|---|{}", o.keys().cloned().collect::<Vec<_>>().join(" | "), "---|".repeat(o.len()));
+        let first = o.values().next().cloned().unwrap_or(Value::Null);
+        for key in ["by_pose_class", "by_side"] {
+            for (group, g) in first[key].as_object().into_iter().flatten() {
+                let _ = write!(md, "| {group} (n={}) |", g["samples"]);
+                for v in o.values() {
+                    let _ = write!(md, " {} |", f(&v[key][group]["mean_deg"]));
+                }
+                let _ = writeln!(md);
+            }
+        }
+        let _ = write!(md, "| held-out scenes, all (n={}) |", first["shift_0"]["samples"]);
+        for v in o.values() {
+            let _ = write!(md, " {} |", f(&v["shift_0"]["mean_deg"]));
+        }
+        let _ = write!(md, "\n| scenes of the head's own training stream (n={}) |", first["training_scenes_shift_0"]["samples"]);
+        for v in o.values() {
+            let _ = write!(md, " {} |", f(&v["training_scenes_shift_0"]["mean_deg"]));
+        }
+        let _ = writeln!(md, "\n\nThe training stream's scenes are rendered here without the training augmentation (no turn, shift or depth offset), so they are the very hands each head learnt from, seen again.");
+    }
+
     let e = &out["end_to_end"];
     let _ = writeln!(md, "\n## End to end: simulated tracker guess → localization → pose ({} hands)\n", e["samples"]);
     let _ = writeln!(md, "Refined centre: {} px mean error ({} % ≤ 8 px); {} % of hands got no estimate.\n", f(&e["center_mean_px"]), f(&e["center_within_8px_pct"]), f(&e["failed_pct"]));
@@ -77,6 +100,17 @@ pub fn markdown(out: &Value, args: &Args) -> String {
     for head in ["quaternion", "keypoint", "rot6d"] {
         if e[head].is_object() {
             let _ = writeln!(md, "| {head} | {} | {} | {} |", f(&e[head]["mean_deg"]), f(&e[head]["median_deg"]), f(&e[head]["geodesic_mean_deg"]));
+        }
+    }
+
+    if let Some(views) = out["end_to_end_views"].as_object().filter(|v| !v.is_empty()) {
+        let _ = writeln!(
+            md,
+            "\n### Test-time in-plane views (same hands)\n\nEach stage also cuts every crop turned by 360°·j/K about its centre and averages the K answers (`views`: the node's `~views`, Python's `Estimator(views=K)`, `replay --views K`); K times the network work (docs/performance.md has the cost). The shipped default is 1 view.\n"
+        );
+        let _ = writeln!(md, "| views | refined centre (px) | ≤ 8 px | quaternion | keypoint | rot6d |\n|---|---|---|---|---|---|");
+        for (k, v) in std::iter::once(("1", e)).chain(views.iter().map(|(k, v)| (k.as_str(), v))) {
+            let _ = writeln!(md, "| {k} | {} | {} % | {} | {} | {} |", f(&v["center_mean_px"]), f(&v["center_within_8px_pct"]), f(&v["quaternion"]["mean_deg"]), f(&v["keypoint"]["mean_deg"]), f(&v["rot6d"]["mean_deg"]));
         }
     }
 
@@ -121,7 +155,8 @@ pub fn markdown(out: &Value, args: &Args) -> String {
             Some(format!("{} {} px", h.name(), t["shift_sigma_px"].as_f64().unwrap_or_else(crate::train::default_shift_sigma_px)))
         })
         .collect();
-    let _ = writeln!(md, "\nWhat limits the figures: the training budget on 2 CPU cores — each network saw {seen} ({}), {share:.2} % of the thesis's 300 000 iterations of 256, and the pose losses are still falling when their schedules end. The steep rise with the centre shift has a second cause: the pose heads learnt with a random centre shift of σ per axis ({}; models/README.md has each run's phases), while the test shifts are diagonal, s px on both axes, and in image pixels: for the far half of the 0.8–3.5 m range a 12 px shift moves the 0.24 m box by a third of its width (the thesis's hands were mostly nearer). What would close the gap: many times longer training (`train --resume` with a longer `--steps`, over several sessions or on a GPU machine), and for the heads still at σ = 5 px the wider shift rot6d now trains with.", steps.join(", "), sigmas.join(", "));
+    let fit = |field: &str| out["orientation"]["rot6d"][field]["mean_deg"].as_f64().map_or("—".to_string(), |v| format!("{v:.1}°"));
+    let _ = writeln!(md, "\nWhat limits the figures: the fit, not the data. On its own training stream's scenes the rot6d head errs by {} at 0 px, on held-out scenes by {}: it has not memorised what it saw, it fits every hand equally loosely — its error is much the same for every hand pose, both sides (the table above), every palm angle and every distance (the plots). That is the training budget on 2 CPU cores — each network saw {seen} ({}), {share:.2} % of the thesis's 300 000 iterations of 256, and the pose losses are still falling when their schedules end — and the capacity of a net small enough for the real-time budget. The steep rise with the centre shift has a second cause: the pose heads learnt with a random centre shift of σ per axis ({}; models/README.md has each run's phases), while the test shifts are diagonal, s px on both axes, and in image pixels: for the far half of the 0.8–3.5 m range a 12 px shift moves the 0.24 m box by a third of its width (the thesis's hands were mostly nearer). What would close the gap: many times longer training (`train --resume` with a longer `--steps`, over several sessions or on a GPU machine), a larger pose net trained as long (models/README.md has a first comparison of shapes), for the heads still at σ = 5 px the wider shift rot6d now trains with, and where the frame rate allows, test-time views (above).", fit("training_scenes_shift_0"), fit("shift_0"), steps.join(", "), sigmas.join(", "));
 
     if let Some(a) = out["ablation"].as_object() {
         let _ = writeln!(md, "\n## Ablations (both arms of a comparison trained with the same budget, 500 steps unless it says otherwise; see models/README.md)\n");
