@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use estimator_core::metrics::{geodesic_angle_rad, localization_error_px, orientation_error_rad};
 use estimator_core::model::{Head, StageNet};
-use estimator_core::pipeline::{decode_head, model_file, Estimator, HandGuess};
+use estimator_core::pipeline::{decode_head, model_file, Estimator, HandGuess, MAX_VIEWS};
 use estimator_core::synth::samples::visible_hand_pixels;
 use estimator_core::synth::{item_seed, HandModel, Sample, SampleConfig, SampleStream, Scene, Stage, Viewport};
 use estimator_core::{PinholeCamera, CROP_SIZE};
@@ -120,9 +120,15 @@ fn grouped(errors: &[f64], keys: &[f64], edges: &[f64]) -> Vec<Value> {
 }
 
 pub fn run(args: &Args) -> Result<()> {
+    if let Some(bad) = args.views.iter().find(|v| !(1..=MAX_VIEWS).contains(v)) {
+        anyhow::bail!("--views: each count must be 1 to {MAX_VIEWS}, not {bad}");
+    }
     let model = HandModel::embedded()?;
     let base = SampleConfig::default();
-    let plots_dir = args.report.as_ref().and_then(|r| r.parent().map(Path::to_path_buf)).unwrap_or_else(|| PathBuf::from("."));
+    let plots_dir = args.report.as_ref().and_then(|r| r.parent().map(Path::to_path_buf)).filter(|d| !d.as_os_str().is_empty()).unwrap_or_else(|| PathBuf::from("."));
+    if args.report.is_some() {
+        std::fs::create_dir_all(&plots_dir).with_context(|| format!("creating {}", plots_dir.display()))?;
+    }
     let mut out = json!({ "synthetic": true, "command": std::env::args().collect::<Vec<_>>().join(" "), "seed": args.seed, "samples": args.samples });
 
     // --- localization ---

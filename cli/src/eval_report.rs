@@ -155,8 +155,21 @@ pub fn markdown(out: &Value, args: &Args) -> String {
             Some(format!("{} {} px", h.name(), t["shift_sigma_px"].as_f64().unwrap_or_else(crate::train::default_shift_sigma_px)))
         })
         .collect();
-    let fit = |field: &str| out["orientation"]["rot6d"][field]["mean_deg"].as_f64().map_or("—".to_string(), |v| format!("{v:.1}°"));
-    let _ = writeln!(md, "\nWhat limits the figures: the fit, not the data. On its own training stream's scenes the rot6d head errs by {} at 0 px, on held-out scenes by {}: it has not memorised what it saw, it fits every hand equally loosely — its error is much the same for every hand pose, both sides (the table above), every palm angle and every distance (the plots). That is the training budget on 2 CPU cores — each network saw {seen} ({}), {share:.2} % of the thesis's 300 000 iterations of 256, and the pose losses are still falling when their schedules end — and the capacity of a net small enough for the real-time budget. The steep rise with the centre shift has a second cause: the pose heads learnt with a random centre shift of σ per axis ({}; models/README.md has each run's phases), while the test shifts are diagonal, s px on both axes, and in image pixels: for the far half of the 0.8–3.5 m range a 12 px shift moves the 0.24 m box by a third of its width (the thesis's hands were mostly nearer). What would close the gap: many times longer training (`train --resume` with a longer `--steps`, over several sessions or on a GPU machine), a larger pose net trained as long (models/README.md has a first comparison of shapes), for the heads still at σ = 5 px the wider shift rot6d now trains with, and where the frame rate allows, test-time views (above).", fit("training_scenes_shift_0"), fit("shift_0"), steps.join(", "), sigmas.join(", "));
+    let rot6d = &out["orientation"]["rot6d"];
+    let fit = |field: &str| rot6d[field]["mean_deg"].as_f64().map_or("—".to_string(), |v| format!("{v:.1}°"));
+    let range = |key: &str| {
+        // groups are objects (pose, side) or arrays of bins (distance, palm angle); bins of
+        // fewer than 20 hands are left out
+        let groups: Vec<&Value> = match &rot6d[key] {
+            Value::Object(o) => o.values().collect(),
+            Value::Array(a) => a.iter().collect(),
+            _ => Vec::new(),
+        };
+        let v: Vec<f64> = groups.iter().filter(|g| g["samples"].as_u64().unwrap_or(0) >= 20).filter_map(|g| g["mean_deg"].as_f64()).collect();
+        let (lo, hi) = v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| (lo.min(x), hi.max(x)));
+        if v.is_empty() { "—".to_string() } else { format!("{lo:.1}–{hi:.1}°") }
+    };
+    let _ = writeln!(md, "\nWhat limits the figures: the fit, not the data. On its own training stream's scenes the rot6d head errs by {} at 0 px, on held-out scenes by {}: it has not memorised what it saw, and no kind of hand stands out — its mean error is {} over the six hand poses, {} over the two sides (the table above), {} over the distance bins and {} over the 10° palm-angle bins with at least 20 hands. That is the training budget on 2 CPU cores — each network saw {seen} ({}), {share:.2} % of the thesis's 300 000 iterations of 256, and the pose losses are still falling when their schedules end — and the capacity of a net small enough for the real-time budget. The steep rise with the centre shift has a second cause: the pose heads learnt with a random centre shift of σ per axis ({}; models/README.md has each run's phases), while the test shifts are diagonal, s px on both axes, and in image pixels: for the far half of the 0.8–3.5 m range a 12 px shift moves the 0.24 m box by a third of its width (the thesis's hands were mostly nearer). What would close the gap: many times longer training (`train --resume` with a longer `--steps`, over several sessions or on a GPU machine), a larger pose net trained as long (models/README.md has a first comparison of shapes), for the heads still at σ = 5 px the wider shift rot6d now trains with, and where the frame rate allows, test-time views (above).", fit("training_scenes_shift_0"), fit("shift_0"), range("by_pose_class"), range("by_side"), range("by_distance"), range("by_palm_angle_shift_0"), steps.join(", "), sigmas.join(", "));
 
     if let Some(a) = out["ablation"].as_object() {
         let _ = writeln!(md, "\n## Ablations (both arms of a comparison trained with the same budget, 500 steps unless it says otherwise; see models/README.md)\n");

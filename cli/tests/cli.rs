@@ -122,6 +122,42 @@ fn training_takes_a_network_shape_records_it_and_keeps_it_on_resume() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+#[test]
+fn eval_writes_its_report_into_a_new_folder_with_every_breakdown() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let dir = std::env::temp_dir().join(format!("eval_report_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let eval = |views: &str| {
+        cli()
+            .args(["eval", "--samples", "40", "--seed", "2100000", "--skip-ablations", "--views", views, "--models"])
+            .arg(root.join("models"))
+            .arg("--json")
+            .arg(dir.join("out.json"))
+            .arg("--report")
+            .arg(dir.join("new/sub/evaluation.md"))
+            .output()
+            .unwrap()
+    };
+    let run = eval("0");
+    assert!(!run.status.success());
+    assert!(String::from_utf8_lossy(&run.stderr).contains("--views"), "{}", String::from_utf8_lossy(&run.stderr));
+    let run = eval("2");
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let md = std::fs::read_to_string(dir.join("new/sub/evaluation.md")).unwrap();
+    assert!(dir.join("new/sub/eval_shift.png").exists() && dir.join("new/sub/train_loss.png").exists());
+    assert!(md.contains("| views |") && md.contains("own training stream"), "{md}");
+    let got: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("out.json")).unwrap()).unwrap();
+    let views = &got["end_to_end_views"]["2"];
+    assert_eq!(views["samples"], got["end_to_end"]["samples"], "the same hands with and without views");
+    assert!(views["rot6d"]["mean_deg"].as_f64().unwrap() != got["end_to_end"]["rot6d"]["mean_deg"].as_f64().unwrap());
+    let rot6d = &got["orientation"]["rot6d"];
+    let in_groups: u64 = rot6d["by_side"].as_object().unwrap().values().map(|g| g["samples"].as_u64().unwrap()).sum();
+    assert_eq!(in_groups, rot6d["shift_0"]["samples"].as_u64().unwrap());
+    assert_eq!(rot6d["by_pose_class"].as_object().unwrap().values().map(|g| g["samples"].as_u64().unwrap()).sum::<u64>(), in_groups);
+    assert!(rot6d["training_scenes_shift_0"]["mean_deg"].as_f64().unwrap() > 0.0);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// The committed models on a small held-out set (seed never trained on) stay under the
 /// thresholds in models/thresholds.json, a little looser than docs/evaluation.md's figures.
 #[test]
