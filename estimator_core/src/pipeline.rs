@@ -5,6 +5,8 @@
 //!          ──hand depth at the centre──► pose_input (each) ──► one batched forward per head
 //!          ──► camera_from_hand per head (un-mirrored, ray-relative undone), keypoints
 //! ```
+//! With K test-time views ([`Estimator::set_views`]) every crop is cut K times, turned in the
+//! image plane, within the same forwards, and each hand's K answers are averaged.
 //! A hand whose input cannot be built (behind the camera, off the image, no valid depth at the
 //! centre) gets an error of its own; the other hands of the frame are still estimated.
 
