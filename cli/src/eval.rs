@@ -191,17 +191,17 @@ pub fn run(args: &Args) -> Result<()> {
                 distance_series.push((head.name().to_string(), g.iter().map(|v| ((v["from"].as_f64().unwrap_or(0.0) + v["to"].as_f64().unwrap_or(0.0)) / 2.0, v["mean_deg"].as_f64().unwrap_or(f64::NAN))).collect::<Vec<_>>()));
                 h.insert("by_distance".into(), Value::Array(g));
                 // by hand pose and side (the scene's labels, sampled again from its seed)
-                let labels: Vec<(String, String)> = samples
+                let labels: Vec<[String; 2]> = samples
                     .iter()
                     .map(|s| {
                         let hand = Scene::sample(s.meta.scene_seed, &base.scene, &model).hand;
-                        (format!("{:?}", hand.pose_class).to_lowercase(), format!("{:?}", hand.side).to_lowercase())
+                        [format!("{:?}", hand.pose_class).to_lowercase(), format!("{:?}", hand.side).to_lowercase()]
                     })
                     .collect();
                 for (key, pick) in [("by_pose_class", 0), ("by_side", 1)] {
                     let mut groups: BTreeMap<String, Vec<f64>> = BTreeMap::new();
                     for (e, l) in thesis.iter().zip(&labels) {
-                        groups.entry(if pick == 0 { l.0.clone() } else { l.1.clone() }).or_default().push(*e);
+                        groups.entry(l[pick].clone()).or_default().push(*e);
                     }
                     h.insert(key.into(), groups.into_iter().map(|(k, v)| (k, json!({ "mean_deg": mean(&v), "samples": v.len() }))).collect::<serde_json::Map<_, _>>().into());
                 }

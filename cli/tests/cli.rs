@@ -149,7 +149,7 @@ fn eval_writes_its_report_into_a_new_folder_with_every_breakdown() {
     let got: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("out.json")).unwrap()).unwrap();
     let views = &got["end_to_end_views"]["2"];
     assert_eq!(views["samples"], got["end_to_end"]["samples"], "the same hands with and without views");
-    assert!(views["rot6d"]["mean_deg"].as_f64().unwrap() != got["end_to_end"]["rot6d"]["mean_deg"].as_f64().unwrap());
+    assert!((views["rot6d"]["mean_deg"].as_f64().unwrap() - got["end_to_end"]["rot6d"]["mean_deg"].as_f64().unwrap()).abs() > 1e-9, "views changed nothing");
     let rot6d = &got["orientation"]["rot6d"];
     let in_groups: u64 = rot6d["by_side"].as_object().unwrap().values().map(|g| g["samples"].as_u64().unwrap()).sum();
     assert_eq!(in_groups, rot6d["shift_0"]["samples"].as_u64().unwrap());

@@ -8,9 +8,9 @@
 //! ```
 //! Private parameters (defaults): `~models` (the shipped models), `~head` (rot6d), `~heads`
 //! ("all"), `~tolerance` (0.1 s), `~queue_size` (1: a slow frame drops the older ones),
-//! `~threads` (1), `~views` (1: test-time in-plane views per crop, up to 16, each one more
-//! network pass for a more accurate average), `~smoothing` (0 = off), `~tracker_parent` (openni_depth_frame),
-//! `~hand_frame_pattern` ("{side}_hand_{user}"), `~hand_frames` ([]), `~max_users` (15),
+//! `~threads` (1), `~views` (1; up to 16 test-time in-plane views per crop, averaged: more
+//! accurate for as many network passes), `~smoothing` (0 = off), `~tracker_parent`
+//! (openni_depth_frame), `~hand_frame_pattern` ("{side}_hand_{user}"), `~hand_frames` ([]), `~max_users` (15),
 //! `~swap_sides` (false), `~frame_suffix` ("_orientation"), `~cameras` ([""]: the node's own
 //! namespace; several namespaces share one model, each with its own topics under `~<ns>/`).
 //! Every setting from `~tolerance` on can be given per camera as `~<ns>/<name>`, which
