@@ -12,8 +12,8 @@
 # FLOPs, the same accuracy) in one 10000-step run, kept the 5×5 one as ablation/localization_wide,
 # and resumed rot6d to 16000 steps; session 5 resumed rot6d to 32000 steps with a wider training
 # centre shift (--shift-sigma-px 8 from step 16000 on; before, the 5 px default; a fresh run of this
-# line trains all 32000 steps at 8 px) and localization to 18000 steps; session 6 resumed
-localization to 26000 steps. Training restarts itself
+# line trains all its steps at 8 px) and localization to 18000 steps; session 6 resumed
+# localization to 26000 steps and rot6d to 44000. Training restarts itself
 # with OMP_WAIT_POLICY=PASSIVE (the data generator's core; see docs/performance.md).
 # THREADS sets libtorch's threads (default 2).
 set -euo pipefail
@@ -37,7 +37,7 @@ run() { # out steps seed args...
 
 # shipped models: batches of 64 samples
 run models/localization.ot 26000 2 --stage localization
-run models/pose_rot6d.ot 32000 3 --stage rot6d --shift-sigma-px 8
+run models/pose_rot6d.ot 44000 3 --stage rot6d --shift-sigma-px 8
 run models/pose_quaternion.ot 6000 1 --stage quaternion
 run models/pose_keypoint.ot 6000 4 --stage keypoint
 

@@ -168,6 +168,17 @@ pub fn run(args: &Args) -> Result<()> {
         .iter()
         .map(|&s| (s, test_set(&base, Stage::Pose, args.seed + 10 + u64::from(s), args.samples, Some(f64::from(s)), &model)))
         .collect();
+    // hand pose and side of the shift-0 set's hands (their scenes' labels, sampled again from
+    // the seeds), for the breakdowns of every head
+    let labels: Vec<[String; 2]> = sets
+        .iter()
+        .filter(|(shift, _)| *shift == 0)
+        .flat_map(|(_, samples)| samples)
+        .map(|s| {
+            let hand = Scene::sample(s.meta.scene_seed, &base.scene, &model).hand;
+            [format!("{:?}", hand.pose_class).to_lowercase(), format!("{:?}", hand.side).to_lowercase()]
+        })
+        .collect();
     for (head, net) in &heads {
         let mut h = serde_json::Map::new();
         let mut series = Vec::new();
@@ -190,14 +201,6 @@ pub fn run(args: &Args) -> Result<()> {
                 let g = grouped(&thesis, &dist, &distance_edges);
                 distance_series.push((head.name().to_string(), g.iter().map(|v| ((v["from"].as_f64().unwrap_or(0.0) + v["to"].as_f64().unwrap_or(0.0)) / 2.0, v["mean_deg"].as_f64().unwrap_or(f64::NAN))).collect::<Vec<_>>()));
                 h.insert("by_distance".into(), Value::Array(g));
-                // by hand pose and side (the scene's labels, sampled again from its seed)
-                let labels: Vec<[String; 2]> = samples
-                    .iter()
-                    .map(|s| {
-                        let hand = Scene::sample(s.meta.scene_seed, &base.scene, &model).hand;
-                        [format!("{:?}", hand.pose_class).to_lowercase(), format!("{:?}", hand.side).to_lowercase()]
-                    })
-                    .collect();
                 for (key, pick) in [("by_pose_class", 0), ("by_side", 1)] {
                     let mut groups: BTreeMap<String, Vec<f64>> = BTreeMap::new();
                     for (e, l) in thesis.iter().zip(&labels) {

@@ -73,24 +73,22 @@ pub fn markdown(out: &Value, args: &Args) -> String {
     if let Some(o) = out["orientation"].as_object() {
         let _ = writeln!(md, "\n### By hand pose and side (shift 0), and on the training stream's own scenes\n\n| group | {} |\n|---|{}", o.keys().cloned().collect::<Vec<_>>().join(" | "), "---|".repeat(o.len()));
         let first = o.values().next().cloned().unwrap_or(Value::Null);
+        // one row: the label, then each head's mean of the group `at` picks
+        let row = |md: &mut String, label: &str, at: &dyn Fn(&Value) -> &Value| {
+            let _ = write!(md, "| {label} (n={}) |", at(&first)["samples"]);
+            for v in o.values() {
+                let _ = write!(md, " {} |", f(&at(v)["mean_deg"]));
+            }
+            let _ = writeln!(md);
+        };
         for key in ["by_pose_class", "by_side"] {
-            for (group, g) in first[key].as_object().into_iter().flatten() {
-                let _ = write!(md, "| {group} (n={}) |", g["samples"]);
-                for v in o.values() {
-                    let _ = write!(md, " {} |", f(&v[key][group]["mean_deg"]));
-                }
-                let _ = writeln!(md);
+            for group in first[key].as_object().into_iter().flatten().map(|(g, _)| g) {
+                row(&mut md, group, &|v| &v[key][group]);
             }
         }
-        let _ = write!(md, "| held-out scenes, all (n={}) |", first["shift_0"]["samples"]);
-        for v in o.values() {
-            let _ = write!(md, " {} |", f(&v["shift_0"]["mean_deg"]));
-        }
-        let _ = write!(md, "\n| scenes of the head's own training stream (n={}) |", first["training_scenes_shift_0"]["samples"]);
-        for v in o.values() {
-            let _ = write!(md, " {} |", f(&v["training_scenes_shift_0"]["mean_deg"]));
-        }
-        let _ = writeln!(md, "\n\nThe training stream's scenes are rendered here without the training augmentation (no turn, shift or depth offset), so they are the very hands each head learnt from, seen again.");
+        row(&mut md, "held-out scenes, all", &|v| &v["shift_0"]);
+        row(&mut md, "scenes of the head's own training stream", &|v| &v["training_scenes_shift_0"]);
+        let _ = writeln!(md, "\nThe training stream's scenes are rendered here without the training augmentation (no turn, shift or depth offset), so they are the very hands each head learnt from, seen again.");
     }
 
     let e = &out["end_to_end"];

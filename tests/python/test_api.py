@@ -55,7 +55,7 @@ def test_in_plane_views_give_a_nearby_answer_and_bad_counts_are_refused(estimato
     [b] = four.estimate(depth, labels["camera"], [guess(labels)])
     assert b.ok and np.allclose(b.rotation.T @ b.rotation, np.eye(3), atol=1e-9)
     # an average of four turned crops: not the one crop's answer, but near it
-    angle = np.degrees(np.arccos(np.clip((np.trace(a.rotation.T @ b.rotation) - 1) / 2, -1, 1)))
+    angle = ho.geodesic_deg(a.rotation.tolist(), b.rotation.tolist())
     assert 1e-4 < angle < 60, angle
     assert 0 < np.linalg.norm(a.center - b.center) < 0.05
     for bad in (0, 17):
