@@ -12,7 +12,7 @@ use std::sync::mpsc;
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
-use estimator_core::model::{Head, ModelMeta, StageNet};
+use estimator_core::model::{Head, Loss, ModelMeta, StageNet};
 use estimator_core::preprocess::{LocalizationBox, Preprocess};
 use estimator_core::synth::{HandModel, KinectNoise, Sample, SampleConfig, SampleStream, Stage};
 use estimator_core::{CROP_LEN, CROP_SIZE};
@@ -97,6 +97,13 @@ pub struct Args {
     #[arg(long, default_value_t = SampleConfig::default().pose_translation_sigma_px)]
     #[serde(default = "default_shift_sigma_px")]
     pub shift_sigma_px: f64,
+    /// How the loss weighs each sample's error e: `squared` (e², the thesis's MSE and
+    /// quaternion losses) or `distance` (e itself, which minimises the mean error; the centre's
+    /// distance, the rotation's chordal distance, each keypoint's distance). A resumed run may
+    /// change it.
+    #[arg(long, default_value_t = Loss::Squared)]
+    #[serde(default)]
+    pub loss: Loss,
     /// libtorch intra-op threads (the data generator uses one more).
     #[arg(long, default_value_t = 1)]
     pub threads: i32,
@@ -182,11 +189,13 @@ fn tensors(samples: &[Sample], head: Option<Head>, center_m: f32) -> Result<(Ten
 }
 
 /// The loss of a stage on a batch.
-pub fn loss(net: &StageNet, x: &Tensor, y: &Tensor, train: bool) -> Tensor {
+pub fn loss(net: &StageNet, x: &Tensor, y: &Tensor, train: bool, kind: Loss) -> Tensor {
     let out = net.net.forward_t(x, train);
-    match net.meta.head {
-        None => out.mse_loss(y, tch::Reduction::Mean),
-        Some(h) => h.loss(&out, y),
+    match (net.meta.head, kind) {
+        (None, Loss::Squared) => out.mse_loss(y, tch::Reduction::Mean),
+        // the distance of the centre, in crop units
+        (None, Loss::Distance) => kind.of_squared(&(out - y).square().sum_dim_intlist(Some([1i64].as_slice()), false, tch::Kind::Float)),
+        (Some(h), _) => h.loss(&out, y, kind),
     }
 }
 
@@ -273,7 +282,7 @@ pub fn run(args: &Args) -> Result<()> {
         let t = step as f64 / args.steps as f64;
         let lr = args.lr * ((step - warmup_from) as f64 / warmup).min(1.0) * (0.05 + 0.95 * 0.5 * (1.0 + (std::f64::consts::PI * t).cos()));
         opt.set_lr(lr);
-        let l = loss(&net, &x, &y, true);
+        let l = loss(&net, &x, &y, true, args.loss);
         opt.backward_step(&l);
         let value = l.f_double_value(&[])?;
         if !value.is_finite() {
@@ -314,6 +323,7 @@ fn checkpoint(net: &mut StageNet, args: &Args, progress_path: &Path, step: u64, 
         "noise_in_training": !args.clean,
         "wall_time_s": elapsed.round(),
         "libtorch_threads": args.threads,
+        "loss": args.loss,
     });
     if net.meta.head.is_some() {
         net.meta.training["shift_sigma_px"] = args.shift_sigma_px.into();

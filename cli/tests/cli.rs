@@ -67,26 +67,35 @@ fn a_short_training_lowers_the_loss_and_resumes_where_it_stopped() {
     let last: f64 = l[25..].iter().sum::<f64>() / 5.0;
     assert!(last < 0.7 * first, "loss did not fall: {first:.4} → {last:.4}");
     // a longer schedule resumes from step 30, also from a checkpoint written before
-    // --shift-sigma-px existed (the shipped models' checkpoints): it trained with the default
+    // --shift-sigma-px existed (the shipped models' checkpoints): it trained with the default,
+    // and --loss; it continues with the loss asked for, here the distance instead of its square
     let progress = dir.join("localization.train.json");
-    let old: String = std::fs::read_to_string(&progress).unwrap().lines().filter(|l| !l.contains("shift_sigma_px")).map(|l| format!("{l}\n")).collect();
-    assert_ne!(old, std::fs::read_to_string(&progress).unwrap(), "the checkpoint records the shift σ");
+    let text = std::fs::read_to_string(&progress).unwrap();
+    let old: String = text.lines().filter(|l| !l.contains("shift_sigma_px") && !l.contains("\"loss\":")).map(|l| format!("{l}\n")).collect();
+    assert!(text.contains("shift_sigma_px") && text.contains("\"loss\": \"squared\""), "the checkpoint records the shift σ and the loss: {text}");
     std::fs::write(&progress, old).unwrap();
-    train("40", &["--resume"]);
-    assert_eq!(losses(&dir.join("localization.loss.csv")).len(), 40);
+    train("40", &["--resume", "--loss", "distance"]);
+    let l = losses(&dir.join("localization.loss.csv"));
+    assert_eq!(l.len(), 40);
+    // the centre errors are well under one crop unit, so their distances exceed their squares
+    assert!(l[30..].iter().sum::<f64>() / 10.0 > 2.0 * l[25..30].iter().sum::<f64>() / 5.0, "{l:?}");
     let meta = std::fs::read_to_string(dir.join("localization.json")).unwrap();
-    assert!(meta.contains("\"steps\": 40"), "{meta}");
+    assert!(meta.contains("\"steps\": 40") && meta.contains("\"loss\": \"distance\""), "{meta}");
     assert!(!meta.contains("shift_sigma_px"), "the pose stage's centre shift is no localization setting: {meta}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
-fn training_refuses_a_meaningless_shift_sigma() {
+fn training_refuses_a_meaningless_shift_sigma_or_loss() {
     let out = std::env::temp_dir().join(format!("train_sigma_{}", std::process::id())).join("pose.ot");
     let run = cli().args(["train", "--stage", "rot6d", "--steps", "2", "--shift-sigma-px=-1", "--out"]).arg(&out).output().unwrap();
     assert!(!run.status.success());
     let err = String::from_utf8_lossy(&run.stderr);
     assert!(err.contains("--shift-sigma-px -1"), "{err}");
+    let run = cli().args(["train", "--stage", "rot6d", "--steps", "2", "--loss", "l1", "--out"]).arg(&out).output().unwrap();
+    assert!(!run.status.success());
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(err.contains("unknown loss 'l1' (squared or distance)"), "{err}");
     assert!(!out.exists());
 }
 

@@ -63,20 +63,18 @@ impl Head {
     }
 
     /// The loss of raw network outputs against targets (both `[n, outputs]`), a scalar.
-    pub fn loss(self, raw: &Tensor, targets: &Tensor) -> Tensor {
-        match self {
-            Head::Keypoint => raw.mse_loss(targets, tch::Reduction::Mean),
-            Head::Quaternion => {
-                let q = normalise(raw);
-                let dot = (q * targets).sum_dim_intlist(Some([1i64].as_slice()), false, tch::Kind::Float);
-                let one_minus: Tensor = 1.0 - dot.square();
-                one_minus.mean(tch::Kind::Float)
+    pub fn loss(self, raw: &Tensor, targets: &Tensor, loss: Loss) -> Tensor {
+        match (self, loss) {
+            (Head::Keypoint, Loss::Squared) => raw.mse_loss(targets, tch::Reduction::Mean),
+            // each keypoint's distance in (x, y, depth) crop units
+            (Head::Keypoint, Loss::Distance) => loss.of_squared(&sum_last((raw - targets).view([-1, 3, 3]).square())),
+            (Head::Quaternion, _) => {
+                // 1 − ⟨q, p⟩² = sin²(θ/2) of the angle θ between the two rotations
+                let dot = sum_last(normalise(raw) * targets);
+                loss.of_squared(&(1.0 - dot.square()))
             }
-            Head::Rot6d => {
-                // Frobenius distance of the Gram–Schmidt matrices' first two columns
-                let a = gram_schmidt_2(raw);
-                (a - targets).square().sum_dim_intlist(Some([1i64].as_slice()), false, tch::Kind::Float).mean(tch::Kind::Float)
-            }
+            // Frobenius distance of the Gram–Schmidt matrices' first two columns
+            (Head::Rot6d, _) => loss.of_squared(&sum_last((gram_schmidt_2(raw) - targets).square())),
         }
     }
 
@@ -96,6 +94,58 @@ impl Head {
             }
         }
     }
+}
+
+/// How a training loss weighs each sample's error `e`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Loss {
+    /// `e²` (MSE, and the thesis's quaternion loss): the mean loss is pulled hardest by the
+    /// worst samples, and its minimiser is the conditional mean, which for a hand that could be
+    /// either of two poses lies between them.
+    #[default]
+    Squared,
+    /// `e` itself (`√(e² + ε)`): every sample pulls with the same strength, so training
+    /// minimises the mean error that the evaluation reports rather than its mean square.
+    Distance,
+}
+
+impl Loss {
+    pub const ALL: [Loss; 2] = [Loss::Squared, Loss::Distance];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Loss::Squared => "squared",
+            Loss::Distance => "distance",
+        }
+    }
+
+    /// The mean loss over a batch of squared errors `e²` (any shape).
+    pub fn of_squared(self, squared: &Tensor) -> Tensor {
+        match self {
+            Loss::Squared => squared.mean(tch::Kind::Float),
+            Loss::Distance => (squared + 1e-8).sqrt().mean(tch::Kind::Float),
+        }
+    }
+}
+
+impl std::str::FromStr for Loss {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Self::ALL.into_iter().find(|l| l.name() == s).ok_or_else(|| format!("unknown loss '{s}' (squared or distance)"))
+    }
+}
+
+impl std::fmt::Display for Loss {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// The sum over the last dimension.
+fn sum_last(t: Tensor) -> Tensor {
+    t.sum_dim_intlist(Some([-1i64].as_slice()), false, tch::Kind::Float)
 }
 
 /// A decoded pose output, in the network's (crop, mirrored) frame.
@@ -174,12 +224,37 @@ mod tests {
         for head in Head::ALL {
             let t = Tensor::of_slice(&head.targets(&[[0.3; 9]], &[r], 0.27)).view([1, head.outputs()]);
             let o = Tensor::of_slice(&head.targets(&[[0.1; 9]], &[other], 0.27)).view([1, head.outputs()]);
-            assert!(head.loss(&t, &t).double_value(&[]) < 1e-6, "{head:?}");
-            assert!(head.loss(&o, &t).double_value(&[]) > 1e-3, "{head:?}");
+            for loss in Loss::ALL {
+                assert!(head.loss(&t, &t, loss).double_value(&[]) < 1e-3, "{head:?} {loss}");
+                assert!(head.loss(&o, &t, loss).double_value(&[]) > 1e-2, "{head:?} {loss}");
+            }
         }
         // q and −q are the same rotation: no loss
         let t = Tensor::of_slice(&Head::Quaternion.targets(&[[0.0; 9]], &[r], 0.27)).view([1, 4]);
-        assert!(Head::Quaternion.loss(&(-&t * 3.0), &t).double_value(&[]) < 1e-6);
+        assert!(Head::Quaternion.loss(&(-&t * 3.0), &t, Loss::Squared).double_value(&[]) < 1e-6);
+    }
+
+    #[test]
+    fn the_distance_loss_is_the_mean_error_and_the_squared_loss_its_mean_square() {
+        // two samples turned by θ = 0.2 and 1.4 rad from their targets about z
+        let targets = [Rotation3::from_euler_angles(0.3, -1.2, 2.5), Rotation3::from_euler_angles(-0.5, 0.1, 0.4)];
+        let angles = [0.2, 1.4];
+        let outputs: Vec<_> = targets.iter().zip(angles).map(|(r, a)| r * Rotation3::from_euler_angles(0.0, 0.0, a)).collect();
+        let batch = |head: Head, rs: &[Rotation3<f64>]| Tensor::of_slice(&head.targets(&[[0.0; 9]; 2], rs, 0.27)).view([2, head.outputs()]);
+        let mean = |f: fn(f64) -> f64| angles.map(f).iter().sum::<f64>() / 2.0;
+        // the quaternion head's error is sin(θ/2); rot6d's, for a turn about the third column, 2·√2·sin(θ/2)
+        for (head, e) in [(Head::Quaternion, (|a: f64| (a / 2.0).sin()) as fn(f64) -> f64), (Head::Rot6d, |a: f64| 8f64.sqrt() * (a / 2.0).sin())] {
+            let (raw, t) = (batch(head, &outputs), batch(head, &targets));
+            assert_relative_eq!(head.loss(&raw, &t, Loss::Distance).double_value(&[]), mean(e), epsilon = 1e-5);
+            assert_relative_eq!(head.loss(&raw, &t, Loss::Squared).double_value(&[]), angles.map(|a| e(a).powi(2)).iter().sum::<f64>() / 2.0, epsilon = 1e-5);
+        }
+        // keypoints: the mean distance of the three points, against the MSE of the nine values
+        let raw = Tensor::of_slice(&[3.0f32, 4.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 2.0]).view([1, 9]);
+        let zero = raw.zeros_like(); // (the ε of √(e² + ε) adds 1e-4 for the keypoint at zero distance)
+        assert_relative_eq!(Head::Keypoint.loss(&raw, &zero, Loss::Distance).double_value(&[]), 7.0 / 3.0, epsilon = 1e-4);
+        assert_relative_eq!(Head::Keypoint.loss(&raw, &zero, Loss::Squared).double_value(&[]), 29.0 / 9.0, epsilon = 1e-5);
+        assert_eq!("distance".parse::<Loss>(), Ok(Loss::Distance));
+        assert!("l1".parse::<Loss>().is_err());
     }
 
     #[test]

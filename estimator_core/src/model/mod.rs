@@ -11,7 +11,7 @@
 mod heads;
 mod net;
 
-pub use heads::{Head, HeadOutput};
+pub use heads::{Head, HeadOutput, Loss};
 pub use net::{InferenceNet, ModelError, ModelMeta, Network, StageNet};
 
 use std::cell::Cell;
