@@ -108,6 +108,33 @@ fn summary(thesis: &[f64], geodesic: &[f64]) -> Value {
     json!({ "mean_deg": mean(thesis), "median_deg": median(thesis), "geodesic_mean_deg": mean(geodesic), "samples": thesis.len() })
 }
 
+/// The large errors: the share of hands beyond 45° and 90° and how much of the mean they
+/// make, and how many of those beyond 90° are a palm-for-back flip — the hand turned by more
+/// than 120° about an axis within 30° of its y (the finger direction), which reverses both its
+/// thumb side and its palm normal.
+fn tail(pred: &[Rotation3<f64>], truth: &[Rotation3<f64>], thesis: &[f64]) -> Value {
+    let n = thesis.len().max(1) as f64;
+    let over = |t: f64| thesis.iter().filter(|&&e| e > t).fold((0usize, 0.0), |(k, sum), e| (k + 1, sum + e));
+    let ((n45, sum45), (n90, sum90)) = (over(45.0), over(90.0));
+    let flips = pred
+        .iter()
+        .zip(truth)
+        .zip(thesis)
+        .filter(|(_, &e)| e > 90.0)
+        .filter(|((p, t), _)| {
+            // the error as a turn in the hand's own frame
+            (t.inverse() * **p).axis_angle().is_some_and(|(axis, angle)| angle > 120f64.to_radians() && axis.y.abs() > 30f64.to_radians().cos())
+        })
+        .count();
+    json!({
+        "over_45_pct": 100.0 * n45 as f64 / n,
+        "over_45_share_deg": sum45 / n,
+        "over_90_pct": 100.0 * n90 as f64 / n,
+        "over_90_share_deg": sum90 / n,
+        "over_90_finger_axis_flip_pct": if n90 == 0 { f64::NAN } else { 100.0 * flips as f64 / n90 as f64 },
+    })
+}
+
 /// Mean error of the samples falling in each group of `key` (edges `edges`).
 fn grouped(errors: &[f64], keys: &[f64], edges: &[f64]) -> Vec<Value> {
     edges
@@ -208,6 +235,8 @@ pub fn run(args: &Args) -> Result<()> {
                     }
                     h.insert(key.into(), groups.into_iter().map(|(k, v)| (k, json!({ "mean_deg": mean(&v), "samples": v.len() }))).collect::<serde_json::Map<_, _>>().into());
                 }
+                let truth: Vec<Rotation3<f64>> = samples.iter().map(|s| s.meta.camera_from_hand).collect();
+                h.insert("tail_shift_0".into(), tail(&pred, &truth, &thesis));
                 let beyond_3: Vec<f64> = thesis.iter().zip(&dist).filter(|(_, &d)| d > 3.0).map(|(e, _)| *e).collect();
                 h.insert("beyond_3m_mean_deg".into(), json!(mean(&beyond_3)));
                 hist5.push((head.name().to_string(), thesis));
@@ -387,4 +416,23 @@ fn plot_losses(models: &Path, out_dir: &Path) -> Result<()> {
         plot::lines(&out_dir.join("train_loss.png"), "Training loss (running mean of 50 steps)", "step", "loss", &series, true)?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_tail_counts_large_errors_and_tells_palm_for_back_flips_from_other_turns() {
+        let truth = vec![Rotation3::from_euler_angles(0.4, -0.9, 2.0); 4];
+        // in the hand frame: small, a flip about y (fingers), the same about x, 80° about y
+        let turns = [Rotation3::from_euler_angles(0.1, 0.0, 0.0), Rotation3::from_euler_angles(0.0, 3.0, 0.0), Rotation3::from_euler_angles(3.0, 0.0, 0.0), Rotation3::from_euler_angles(0.0, 1.4, 0.0)];
+        let pred: Vec<_> = truth.iter().zip(&turns).map(|(t, d)| t * d).collect();
+        let thesis: Vec<f64> = pred.iter().zip(&truth).map(|(p, t)| orientation_error_rad(p, t).to_degrees()).collect();
+        let t = tail(&pred, &truth, &thesis);
+        assert_eq!(t["over_45_pct"], 75.0, "{thesis:?}");
+        assert_eq!(t["over_90_pct"], 50.0, "{thesis:?}");
+        assert!((t["over_90_share_deg"].as_f64().unwrap() - (thesis[1] + thesis[2]) / 4.0).abs() < 1e-9);
+        assert_eq!(t["over_90_finger_axis_flip_pct"], 50.0, "the flip about x is no palm-for-back flip");
+    }
 }

@@ -167,7 +167,21 @@ pub fn markdown(out: &Value, args: &Args) -> String {
         let (lo, hi) = v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| (lo.min(x), hi.max(x)));
         if v.is_empty() { "—".to_string() } else { format!("{lo:.1}–{hi:.1}°") }
     };
-    let _ = writeln!(md, "\nWhat limits the figures: the fit, not the data. On its own training stream's scenes the rot6d head errs by {} at 0 px, on held-out scenes by {}: it has not memorised what it saw, and no kind of hand stands out — its mean error is {} over the six hand poses, {} over the two sides (the table above), {} over the distance bins and {} over the 10° palm-angle bins with at least 20 hands. That is the training budget on 2 CPU cores — each network saw {seen} ({}), {share:.2} % of the thesis's 300 000 iterations of 256, and the pose losses are still falling when their schedules end — and the capacity of a net small enough for the real-time budget. The steep rise with the centre shift has a second cause: the pose heads learnt with a random centre shift of σ per axis ({}; models/README.md has each run's phases), while the test shifts are diagonal, s px on both axes, and in image pixels: for the far half of the 0.8–3.5 m range a 12 px shift moves the 0.24 m box by a third of its width (the thesis's hands were mostly nearer). What would close the gap: many times longer training (`train --resume` with a longer `--steps`, over several sessions or on a GPU machine), a larger pose net trained as long (models/README.md has a first comparison of shapes), for the heads still at σ = 5 px the wider shift rot6d now trains with, and where the frame rate allows, test-time views (above).", fit("training_scenes_shift_0"), fit("shift_0"), range("by_pose_class"), range("by_side"), range("by_distance"), range("by_palm_angle_shift_0"), steps.join(", "), sigmas.join(", "));
+    let tail = &out["orientation"]["rot6d"]["tail_shift_0"];
+    let tail = if tail.is_object() {
+        format!(
+            "Its mean is made large by a tail: at 0 px {} % of the hands err by more than 45° and make {}° of the {}° mean ({} % beyond 90° make {}°), and {} % of those beyond 90° are the hand turned by more than 120° about its finger axis — palm and back swapped, thumb on the wrong side. ",
+            f(&tail["over_45_pct"]),
+            f(&tail["over_45_share_deg"]),
+            f(&out["orientation"]["rot6d"]["shift_0"]["mean_deg"]),
+            f(&tail["over_90_pct"]),
+            f(&tail["over_90_share_deg"]),
+            f(&tail["over_90_finger_axis_flip_pct"])
+        )
+    } else {
+        String::new()
+    };
+    let _ = writeln!(md, "\nWhat limits the figures: the fit, not the data. On its own training stream's scenes the rot6d head errs by {} at 0 px, on held-out scenes by {}: it has not memorised what it saw, and no kind of hand stands out — its mean error is {} over the six hand poses, {} over the two sides (the table above), {} over the distance bins and {} over the 10° palm-angle bins with at least 20 hands. {tail}That is the training budget on 2 CPU cores — each network saw {seen} ({}), {share:.2} % of the thesis's 300 000 iterations of 256, and the pose losses are still falling when their schedules end — and the capacity of a net small enough for the real-time budget. The steep rise with the centre shift has a second cause: the pose heads learnt with a random centre shift of σ per axis ({}; models/README.md has each run's phases), while the test shifts are diagonal, s px on both axes, and in image pixels: for the far half of the 0.8–3.5 m range a 12 px shift moves the 0.24 m box by a third of its width (the thesis's hands were mostly nearer). What would close the gap: many times longer training (`train --resume` with a longer `--steps`, over several sessions or on a GPU machine), a larger pose net trained as long (models/README.md has a first comparison of shapes), for the heads still at σ = 5 px the wider shift rot6d now trains with, and where the frame rate allows, test-time views (above).", fit("training_scenes_shift_0"), fit("shift_0"), range("by_pose_class"), range("by_side"), range("by_distance"), range("by_palm_angle_shift_0"), steps.join(", "), sigmas.join(", "));
 
     if let Some(a) = out["ablation"].as_object() {
         let _ = writeln!(md, "\n## Ablations (both arms of a comparison trained with the same budget, 500 steps unless it says otherwise; see models/README.md)\n");

@@ -160,6 +160,10 @@ fn eval_writes_its_report_into_a_new_folder_with_every_breakdown() {
     assert_eq!(views["samples"], got["end_to_end"]["samples"], "the same hands with and without views");
     assert!((views["rot6d"]["mean_deg"].as_f64().unwrap() - got["end_to_end"]["rot6d"]["mean_deg"].as_f64().unwrap()).abs() > 1e-9, "views changed nothing");
     let rot6d = &got["orientation"]["rot6d"];
+    let (tail, mean_0) = (&rot6d["tail_shift_0"], rot6d["shift_0"]["mean_deg"].as_f64().unwrap());
+    let share = tail["over_45_share_deg"].as_f64().unwrap();
+    assert!(share <= mean_0 && share >= 0.45 * tail["over_45_pct"].as_f64().unwrap() && tail["over_45_pct"].as_f64() >= tail["over_90_pct"].as_f64(), "{tail}");
+    assert!(md.contains("palm and back swapped"), "{md}");
     let in_groups: u64 = rot6d["by_side"].as_object().unwrap().values().map(|g| g["samples"].as_u64().unwrap()).sum();
     assert_eq!(in_groups, rot6d["shift_0"]["samples"].as_u64().unwrap());
     assert_eq!(rot6d["by_pose_class"].as_object().unwrap().values().map(|g| g["samples"].as_u64().unwrap()).sum::<u64>(), in_groups);
