@@ -67,14 +67,14 @@ impl Head {
         match (self, loss) {
             (Head::Keypoint, Loss::Squared) => raw.mse_loss(targets, tch::Reduction::Mean),
             // each keypoint's distance in (x, y, depth) crop units
-            (Head::Keypoint, Loss::Distance) => loss.of_squared(&sum_last((raw - targets).view([-1, 3, 3]).square())),
+            (Head::Keypoint, Loss::Distance) => loss.of_squared(&sum_last(&(raw - targets).view([-1, 3, 3]).square())),
             (Head::Quaternion, _) => {
                 // 1 − ⟨q, p⟩² = sin²(θ/2) of the angle θ between the two rotations
-                let dot = sum_last(normalise(raw) * targets);
+                let dot = sum_last(&(normalise(raw) * targets));
                 loss.of_squared(&(1.0 - dot.square()))
             }
             // Frobenius distance of the Gram–Schmidt matrices' first two columns
-            (Head::Rot6d, _) => loss.of_squared(&sum_last((gram_schmidt_2(raw) - targets).square())),
+            (Head::Rot6d, _) => loss.of_squared(&sum_last(&(gram_schmidt_2(raw) - targets).square())),
         }
     }
 
@@ -144,7 +144,7 @@ impl std::fmt::Display for Loss {
 }
 
 /// The sum over the last dimension.
-fn sum_last(t: Tensor) -> Tensor {
+fn sum_last(t: &Tensor) -> Tensor {
     t.sum_dim_intlist(Some([-1i64].as_slice()), false, tch::Kind::Float)
 }
 
