@@ -13,7 +13,10 @@
 # and resumed rot6d to 16000 steps; session 5 resumed rot6d to 32000 steps with a wider training
 # centre shift (--shift-sigma-px 8 from step 16000 on; before, the 5 px default; a fresh run of this
 # line trains all its steps at 8 px) and localization to 18000 steps; session 6 resumed
-# localization to 26000 steps and rot6d to 44000. Training restarts itself
+# localization to 26000 steps and rot6d to 44000; session 7 resumed localization to 29000 and
+# rot6d to 47000 (the squared-loss arms of the --loss comparison) and the quaternion and keypoint
+# heads to 9000 steps at --shift-sigma-px 8 (a fresh run of those lines trains all their steps
+# at 8 px). Training restarts itself
 # with OMP_WAIT_POLICY=PASSIVE (the data generator's core; see docs/performance.md).
 # THREADS sets libtorch's threads (default 2).
 set -euo pipefail
@@ -36,10 +39,10 @@ run() { # out steps seed args...
 }
 
 # shipped models: batches of 64 samples
-run models/localization.ot 26000 2 --stage localization
-run models/pose_rot6d.ot 44000 3 --stage rot6d --shift-sigma-px 8
-run models/pose_quaternion.ot 6000 1 --stage quaternion
-run models/pose_keypoint.ot 6000 4 --stage keypoint
+run models/localization.ot 29000 2 --stage localization
+run models/pose_rot6d.ot 47000 3 --stage rot6d --shift-sigma-px 8
+run models/pose_quaternion.ot 9000 1 --stage quaternion --shift-sigma-px 8
+run models/pose_keypoint.ot 9000 4 --stage keypoint --shift-sigma-px 8
 
 # ablations: both arms of each comparison at the same short budget (500 steps)
 run models/ablation/pose_quaternion_ray.ot 500 11 --stage quaternion
