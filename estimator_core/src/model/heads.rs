@@ -124,7 +124,8 @@ impl Loss {
     pub fn of_squared(self, squared: &Tensor) -> Tensor {
         match self {
             Loss::Squared => squared.mean(tch::Kind::Float),
-            Loss::Distance => (squared + 1e-8).sqrt().mean(tch::Kind::Float),
+            // (a rounding error can make 1 − ⟨q, p⟩² a hair below zero)
+            Loss::Distance => (squared.clamp_min(0.0) + 1e-8).sqrt().mean(tch::Kind::Float),
         }
     }
 }
@@ -231,7 +232,12 @@ mod tests {
         }
         // q and −q are the same rotation: no loss
         let t = Tensor::of_slice(&Head::Quaternion.targets(&[[0.0; 9]], &[r], 0.27)).view([1, 4]);
-        assert!(Head::Quaternion.loss(&(-&t * 3.0), &t, Loss::Squared).double_value(&[]) < 1e-6);
+        for loss in Loss::ALL {
+            let l = Head::Quaternion.loss(&(-&t * 3.0), &t, loss).double_value(&[]);
+            assert!(l.is_finite() && l < 1e-3, "{loss}: {l}");
+        }
+        // a squared error a rounding error below zero is no NaN
+        assert!(Loss::Distance.of_squared(&Tensor::of_slice(&[-1e-7f32, 0.04])).double_value(&[]).is_finite());
     }
 
     #[test]
