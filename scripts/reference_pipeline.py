@@ -49,6 +49,9 @@ def load_net(path: Path, optimize: bool):
     """nn.Sequential of the thesis-shaped network, weights from the tch VarStore file."""
     meta = json.loads(path.with_suffix(".json").read_text())
     state = torch.jit.load(str(path)).state_dict()
+    # as the Rust inference form does (NEGLIGIBLE_WEIGHT): weights below 1e-30, many of them
+    # denormal, are zero, so neither side pays for denormal arithmetic
+    state = {k: v * (v.abs() >= 1e-30) if v.is_floating_point() else v for k, v in state.items()}
     layers, channels = [], 1
     for i, (c, k) in enumerate(zip(meta["conv_channels"], meta["conv_kernels"])):
         conv = nn.Conv2d(channels, c, k, padding=k // 2, bias=False)

@@ -144,6 +144,17 @@ struct Layer {
     relu: bool,
 }
 
+/// Weights below this size are set to zero in the inference form. Weight decay drives the
+/// weights training leaves unused towards zero: the shipped localization net has two thirds of
+/// its weights below 1e-30, a fifth of them denormal, and denormal operands (and the denormal
+/// products of tiny weights) cost x86 CPUs many times a normal multiply — on some CPUs the
+/// localization forward took 2–7× longer for it. Their share of any output is below 1e-28.
+pub const NEGLIGIBLE_WEIGHT: f64 = 1e-30;
+
+fn flush_negligible(t: &Tensor) -> Result<Tensor, ModelError> {
+    Ok(t * t.f_abs()?.f_ge(NEGLIGIBLE_WEIGHT)?.f_to_kind(Kind::Float)?)
+}
+
 /// `nn::BatchNormConfig::default().eps`, which [`Network`] uses.
 const BATCH_NORM_EPS: f64 = 1e-5;
 
@@ -152,6 +163,7 @@ impl InferenceNet {
     pub fn new(net: &Network, onednn: bool) -> Result<Self, ModelError> {
         tch::no_grad(|| {
             let layer = |weight: Tensor, bias: Tensor, padding: i64, pool: bool, relu: bool| -> Result<Layer, ModelError> {
+                let (weight, bias) = (flush_negligible(&weight)?, flush_negligible(&bias)?);
                 let (weight, bias) = if onednn {
                     let p = [padding, padding];
                     (weight.f_to_mkldnn(Kind::Float)?.f_mkldnn_reorder_conv2d_weight(&p, &[1, 1], &[1, 1], 1)?, bias.f_to_mkldnn(Kind::Float)?)
@@ -372,7 +384,17 @@ mod tests {
                     let mut w = bn.ws.as_ref().unwrap().shallow_clone();
                     w.copy_(&(Tensor::rand(&[c], (Kind::Float, Device::Cpu)) + 0.5));
                 }
+                // weights that weight decay has driven to denormals, as in the shipped nets
+                let mut w = net.net.convs[1].0.ws.shallow_clone();
+                let tiny = Tensor::rand(&w.size(), (Kind::Float, Device::Cpu)).lt(0.5).to_kind(Kind::Float) * 1e-39 + Tensor::rand(&w.size(), (Kind::Float, Device::Cpu)).ge(0.5).to_kind(Kind::Float);
+                w.copy_(&(&w * tiny));
             });
+            let dense = InferenceNet::new(&net.net, false).unwrap();
+            for l in &dense.layers {
+                let a = l.weight.abs();
+                let negligible = a.gt(0.0).logical_and(&a.lt(NEGLIGIBLE_WEIGHT)).sum(Kind::Int64).int64_value(&[]);
+                assert_eq!(negligible, 0, "the inference form keeps no denormal weights");
+            }
             let x = Tensor::rand(&[5, 1, CROP_SIZE as i64, CROP_SIZE as i64], (Kind::Float, Device::Cpu));
             let expected = tch::no_grad(|| net.net.forward_t(&x, false));
             for onednn in [false, true] {
