@@ -147,8 +147,9 @@ struct Layer {
 /// Weights below this size are set to zero in the inference form. Weight decay drives the
 /// weights training leaves unused towards zero: the shipped localization net has two thirds of
 /// its weights below 1e-30, a fifth of them denormal, and denormal operands (and the denormal
-/// products of tiny weights) cost x86 CPUs many times a normal multiply — on some CPUs the
-/// localization forward took 2–7× longer for it. Their share of any output is below 1e-28.
+/// products of tiny weights) cost x86 CPUs many times a normal multiply: on session 7's machine
+/// the localization forward took 8× longer for it (docs/performance.md). Their share of any
+/// output is below 1e-28.
 pub const NEGLIGIBLE_WEIGHT: f64 = 1e-30;
 
 fn flush_negligible(t: &Tensor) -> Result<Tensor, ModelError> {
@@ -386,8 +387,8 @@ mod tests {
                 }
                 // weights that weight decay has driven to denormals, as in the shipped nets
                 let mut w = net.net.convs[1].0.ws.shallow_clone();
-                let tiny = Tensor::rand(&w.size(), (Kind::Float, Device::Cpu)).lt(0.5).to_kind(Kind::Float) * 1e-39 + Tensor::rand(&w.size(), (Kind::Float, Device::Cpu)).ge(0.5).to_kind(Kind::Float);
-                w.copy_(&(&w * tiny));
+                let kept = Tensor::rand(&w.size(), (Kind::Float, Device::Cpu)).ge(0.5);
+                w.copy_(&w.where_self(&kept, &(&w * 1e-39)));
             });
             let dense = InferenceNet::new(&net.net, false).unwrap();
             for l in &dense.layers {
