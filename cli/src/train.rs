@@ -12,7 +12,7 @@ use std::sync::mpsc;
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
-use estimator_core::model::{Head, Loss, ModelMeta, StageNet};
+use estimator_core::model::{flush_denormals, Head, Loss, ModelMeta, StageNet};
 use estimator_core::preprocess::{LocalizationBox, Preprocess};
 use estimator_core::synth::{HandModel, KinectNoise, Sample, SampleConfig, SampleStream, Stage};
 use estimator_core::{CROP_LEN, CROP_SIZE};
@@ -210,6 +210,8 @@ pub fn run(args: &Args) -> Result<()> {
     let config = args.sample_config();
     let progress_path = sidecar(&args.out, "train.json");
     let loss_path = sidecar(&args.out, "loss.csv");
+    // before libtorch starts its worker threads, which inherit it
+    flush_denormals();
     tch::set_num_threads(args.threads);
     tch::manual_seed(args.seed as i64);
 

@@ -12,7 +12,7 @@ mod heads;
 mod net;
 
 pub use heads::{Head, HeadOutput, Loss};
-pub use net::{InferenceNet, ModelError, ModelMeta, Network, StageNet};
+pub use net::{flush_denormals, InferenceNet, ModelError, ModelMeta, Network, StageNet};
 
 use std::cell::Cell;
 use std::sync::atomic::{AtomicI32, Ordering};

@@ -346,4 +346,30 @@ mod tests {
         assert_eq!(bits(&a), bits(&b));
         assert_ne!(bits(&a), bits(&c));
     }
+
+    #[test]
+    fn flushing_denormals_leaves_the_samples_as_they_were() {
+        // `train` flushes denormals on every thread, its data generator's too; eval does not
+        let model = HandModel::embedded().unwrap();
+        let config = SampleConfig::default();
+        let bits = |s: &[Sample]| s.iter().flat_map(|x| x.input.pixels.iter().chain(&x.keypoints_target).chain(&x.center_target).map(|v| v.to_bits())).collect::<Vec<_>>();
+        for stage in [Stage::Localization, Stage::Pose] {
+            let plain = bits(&SampleStream::new(config.clone(), stage, 7, &model).next_batch(16));
+            let flushed = std::thread::scope(|scope| {
+                scope
+                    .spawn(|| {
+                        let flushes = crate::model::flush_denormals();
+                        // as train's generator: a pool of its own, started after the flush
+                        rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap().install(|| {
+                            let product = std::hint::black_box(1e-38f32) * std::hint::black_box(0.01f32);
+                            assert!(!flushes || product.to_bits() == 0, "the pool's threads flush");
+                            bits(&SampleStream::new(config.clone(), stage, 7, &model).next_batch(16))
+                        })
+                    })
+                    .join()
+                    .unwrap()
+            });
+            assert!(plain == flushed, "{stage:?}: the flushed stream differs");
+        }
+    }
 }
