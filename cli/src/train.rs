@@ -194,7 +194,7 @@ pub fn loss(net: &StageNet, x: &Tensor, y: &Tensor, train: bool, kind: Loss) -> 
     match (net.meta.head, kind) {
         (None, Loss::Squared) => out.mse_loss(y, tch::Reduction::Mean),
         // the distance of the centre, in crop units
-        (None, Loss::Distance) => kind.of_squared(&(out - y).square().sum_dim_intlist(Some([1i64].as_slice()), false, tch::Kind::Float)),
+        (None, Loss::Distance) => kind.of_differences(&(out - y)),
         (Some(h), _) => h.loss(&out, y, kind),
     }
 }

@@ -67,14 +67,14 @@ impl Head {
         match (self, loss) {
             (Head::Keypoint, Loss::Squared) => raw.mse_loss(targets, tch::Reduction::Mean),
             // each keypoint's distance in (x, y, depth) crop units
-            (Head::Keypoint, Loss::Distance) => loss.of_squared(&sum_last(&(raw - targets).view([-1, 3, 3]).square())),
+            (Head::Keypoint, Loss::Distance) => loss.of_differences(&(raw - targets).view([-1, 3, 3])),
             (Head::Quaternion, _) => {
                 // 1 − ⟨q, p⟩² = sin²(θ/2) of the angle θ between the two rotations
                 let dot = sum_last(&(normalise(raw) * targets));
                 loss.of_squared(&(1.0 - dot.square()))
             }
             // Frobenius distance of the Gram–Schmidt matrices' first two columns
-            (Head::Rot6d, _) => loss.of_squared(&sum_last(&(gram_schmidt_2(raw) - targets).square())),
+            (Head::Rot6d, _) => loss.of_differences(&(gram_schmidt_2(raw) - targets)),
         }
     }
 
@@ -127,6 +127,12 @@ impl Loss {
             // (a rounding error can make 1 − ⟨q, p⟩² a hair below zero)
             Loss::Distance => (squared.clamp_min(0.0) + 1e-8).sqrt().mean(tch::Kind::Float),
         }
+    }
+
+    /// The mean loss over a batch of difference vectors (along the last dimension): their
+    /// squared lengths for `Squared`, their lengths for `Distance`.
+    pub fn of_differences(self, differences: &Tensor) -> Tensor {
+        self.of_squared(&sum_last(&differences.square()))
     }
 }
 
@@ -259,6 +265,10 @@ mod tests {
         let zero = raw.zeros_like(); // (the ε of √(e² + ε) adds 1e-4 for the keypoint at zero distance)
         assert_relative_eq!(Head::Keypoint.loss(&raw, &zero, Loss::Distance).double_value(&[]), 7.0 / 3.0, epsilon = 1e-4);
         assert_relative_eq!(Head::Keypoint.loss(&raw, &zero, Loss::Squared).double_value(&[]), 29.0 / 9.0, epsilon = 1e-5);
+        // a batch of difference vectors (the localization centre's distance uses this)
+        let d = Tensor::of_slice(&[3.0f32, 4.0, 0.0, 0.0]).view([2, 2]);
+        assert_relative_eq!(Loss::Distance.of_differences(&d).double_value(&[]), 5.0 / 2.0, epsilon = 1e-4);
+        assert_relative_eq!(Loss::Squared.of_differences(&d).double_value(&[]), 25.0 / 2.0, epsilon = 1e-5);
         assert_eq!("distance".parse::<Loss>(), Ok(Loss::Distance));
         assert!("l1".parse::<Loss>().is_err());
     }
