@@ -146,13 +146,14 @@ pub fn markdown(out: &Value, args: &Args) -> String {
     let seen = if lo == hi { format!("about {lo} samples") } else { format!("{lo}–{hi} samples") };
     let share = 100.0 * hi as f64 / (300_000.0 * 256.0);
     // the pose heads' training centre shift (models from before `--shift-sigma-px` do not say it)
-    let sigmas: Vec<String> = Head::ALL
+    let sigma_of: Vec<(&str, f64)> = Head::ALL
         .iter()
-        .filter_map(|h| {
-            let t = out["models"].get(h.name())?;
-            Some(format!("{} {} px", h.name(), t["shift_sigma_px"].as_f64().unwrap_or_else(crate::train::default_shift_sigma_px)))
-        })
+        .filter_map(|h| Some((h.name(), out["models"].get(h.name())?["shift_sigma_px"].as_f64().unwrap_or_else(crate::train::default_shift_sigma_px))))
         .collect();
+    let sigmas: Vec<String> = sigma_of.iter().map(|(h, s)| format!("{h} {s} px")).collect();
+    let widest = sigma_of.iter().map(|&(_, s)| s).fold(f64::NEG_INFINITY, f64::max);
+    let narrower: Vec<&str> = sigma_of.iter().filter(|&&(_, s)| s < widest).map(|&(h, _)| h).collect();
+    let wider_shift = if narrower.is_empty() { String::new() } else { format!(" for {} the wider shift of {widest} px,", narrower.join(" and ")) };
     let rot6d = &out["orientation"]["rot6d"];
     let fit = |field: &str| rot6d[field]["mean_deg"].as_f64().map_or("—".to_string(), |v| format!("{v:.1}°"));
     let range = |key: &str| {
@@ -181,7 +182,7 @@ pub fn markdown(out: &Value, args: &Args) -> String {
     } else {
         String::new()
     };
-    let _ = writeln!(md, "\nWhat limits the figures: the fit, not the data. On its own training stream's scenes the rot6d head errs by {} at 0 px, on held-out scenes by {}: it has not memorised what it saw, and no kind of hand stands out — its mean error is {} over the six hand poses, {} over the two sides (the table above), {} over the distance bins and {} over the 10° palm-angle bins with at least 20 hands. {tail}That is the training budget on 2 CPU cores — each network saw {seen} ({}), {share:.2} % of the thesis's 300 000 iterations of 256, and the pose losses are still falling when their schedules end — and the capacity of a net small enough for the real-time budget. The steep rise with the centre shift has a second cause: the pose heads learnt with a random centre shift of σ per axis ({}; models/README.md has each run's phases), while the test shifts are diagonal, s px on both axes, and in image pixels: for the far half of the 0.8–3.5 m range a 12 px shift moves the 0.24 m box by a third of its width (the thesis's hands were mostly nearer). What would close the gap: many times longer training (`train --resume` with a longer `--steps`, over several sessions or on a GPU machine), a larger pose net trained as long (models/README.md has a first comparison of shapes), for the heads still at σ = 5 px the wider shift rot6d now trains with, and where the frame rate allows, test-time views (above).", fit("training_scenes_shift_0"), fit("shift_0"), range("by_pose_class"), range("by_side"), range("by_distance"), range("by_palm_angle_shift_0"), steps.join(", "), sigmas.join(", "));
+    let _ = writeln!(md, "\nWhat limits the figures: how well the nets fit, not memorisation. On its own training stream's scenes the rot6d head errs by {} at 0 px, on held-out scenes by {}: it has not memorised what it saw, and no kind of hand stands out — its mean error is {} over the six hand poses, {} over the two sides (the table above), {} over the distance bins and {} over the 10° palm-angle bins with at least 20 hands. {tail}That is the training budget on 2 CPU cores — each network saw {seen} ({}), {share:.2} % of the thesis's 300 000 iterations of 256, and the pose losses are still falling when their schedules end — and the capacity of a net small enough for the real-time budget. The steep rise with the centre shift has a second cause: the pose heads learnt with a random centre shift of σ per axis ({}; models/README.md has each run's phases), while the test shifts are diagonal, s px on both axes, and in image pixels: for the far half of the 0.8–3.5 m range a 12 px shift moves the 0.24 m box by a third of its width (the thesis's hands were mostly nearer). What would close the gap: many times longer training (`train --resume` with a longer `--steps`, over several sessions or on a GPU machine), a larger pose net trained as long (models/README.md has a first comparison of shapes),{wider_shift} and where the frame rate allows, test-time views (above).", fit("training_scenes_shift_0"), fit("shift_0"), range("by_pose_class"), range("by_side"), range("by_distance"), range("by_palm_angle_shift_0"), steps.join(", "), sigmas.join(", "));
 
     if let Some(a) = out["ablation"].as_object() {
         let _ = writeln!(md, "\n## Ablations (both arms of a comparison trained with the same budget, 500 steps unless it says otherwise; see models/README.md)\n");
