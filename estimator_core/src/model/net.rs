@@ -159,9 +159,10 @@ fn flush_negligible(t: &Tensor) -> Result<Tensor, ModelError> {
 /// Makes this thread's float arithmetic (and that of threads it starts afterwards, which inherit
 /// the control register) treat denormal operands and results as zero: x86's MXCSR flags DAZ and
 /// FTZ, as `torch.set_flush_denormal(True)` does. Training calls it before libtorch starts its
-/// worker threads, so the unused weights weight decay drives towards zero, their gradients and
-/// Adam's moments of them stop costing the slow path at every step. Returns whether the CPU
-/// arithmetic now flushes (false on other architectures, where it does nothing).
+/// worker threads: weight decay drives the weights training leaves unused towards zero, and
+/// without the flags every step pays x86's slow path for them, their gradients and Adam's
+/// moments (docs/performance.md). Returns whether the arithmetic now flushes (false on other
+/// architectures, where it does nothing).
 pub fn flush_denormals() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
