@@ -49,7 +49,13 @@ pub fn lines(path: &Path, title: &str, x_label: &str, y_label: &str, series: &[S
                     chart.draw_series(points.iter().filter(|p| p.1.is_finite()).map(|&p| Circle::new(p, 3, colour.filled())))?;
                 }
             }
-            chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).label_font(("sans-serif", 14)).draw()?;
+            chart
+                .configure_series_labels()
+                .position(legend_position(series, (x0, x1), (y0, y1), log_y))
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 14))
+                .draw()?;
         }};
     }
     if log_y {
@@ -59,6 +65,27 @@ pub fn lines(path: &Path, title: &str, x_label: &str, y_label: &str, series: &[S
     }
     root.present().with_context(|| format!("writing {}", path.display()))?;
     Ok(())
+}
+
+/// The corner or side of the plot where the legend covers the fewest points of the lines
+/// (sampled along each segment, in axis fractions).
+fn legend_position(series: &[Series], (x0, x1): (f64, f64), (y0, y1): (f64, f64), log_y: bool) -> SeriesLabelPosition {
+    let fy = |y: f64| if log_y { (y.max(y0).ln() - y0.ln()) / (y1.ln() - y0.ln()) } else { (y - y0) / (y1 - y0) };
+    let fx = |x: f64| (x - x0) / (x1 - x0).max(1e-12);
+    let mut samples = Vec::new();
+    for (_, points) in series {
+        let points: Vec<(f64, f64)> = points.iter().filter(|p| p.1.is_finite()).map(|&(x, y)| (fx(x), fy(y))).collect();
+        samples.extend(points.windows(2).flat_map(|w| (0..10).map(move |k| (w[0].0 + (w[1].0 - w[0].0) * f64::from(k) / 10.0, w[0].1 + (w[1].1 - w[0].1) * f64::from(k) / 10.0))));
+        samples.extend(points.last());
+    }
+    // the legend's box, roughly: the longest label's width, a row per series
+    let longest = series.iter().map(|(n, _)| n.chars().count()).max().unwrap_or(0) as f64;
+    let (w, h) = ((longest * 8.0 + 50.0) / 700.0, (series.len() as f64 * 20.0 + 14.0) / 420.0);
+    use SeriesLabelPosition::*;
+    // corners first: of equally clear places the first wins
+    let boxes = [(UpperLeft, 0.0, 1.0 - h), (UpperRight, 1.0 - w, 1.0 - h), (LowerRight, 1.0 - w, 0.0), (LowerLeft, 0.0, 0.0), (MiddleRight, 1.0 - w, 0.5 - h / 2.0), (MiddleLeft, 0.0, 0.5 - h / 2.0)];
+    let covered = |&(_, bx, by): &(SeriesLabelPosition, f64, f64)| samples.iter().filter(|&&(x, y)| x >= bx && x <= bx + w && y >= by && y <= by + h).count();
+    boxes.iter().min_by_key(|b| covered(b)).map_or(UpperRight, |b| b.0.clone())
 }
 
 /// Histograms of several value sets with shared bins of `bin` width from 0 to `max`, as
@@ -83,4 +110,25 @@ pub fn histogram(path: &Path, title: &str, x_label: &str, bin: f64, max: f64, se
         })
         .collect();
     lines(path, title, x_label, "fraction", &series, false)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn line(points: &[(f64, f64)]) -> Vec<Series> {
+        vec![("a series".to_string(), points.to_vec())]
+    }
+
+    #[test]
+    fn the_legend_goes_where_the_lines_are_not() {
+        use SeriesLabelPosition::*;
+        let placed = |points: &[(f64, f64)], log_y: bool| legend_position(&line(points), (0.0, 1.0), (0.01, 1.1), log_y);
+        // a line rising from the lower left to the upper right leaves the other two corners
+        assert!(matches!(placed(&[(0.0, 0.01), (1.0, 1.1)], false), UpperLeft | LowerRight));
+        // along the top: a lower position
+        assert!(matches!(placed(&[(0.0, 1.05), (1.0, 1.05)], false), LowerLeft | LowerRight));
+        // falling steeply then flat near the bottom, on a log axis: an upper corner but the left
+        assert!(matches!(placed(&[(0.0, 1.0), (0.05, 0.02), (1.0, 0.015)], true), UpperRight | MiddleRight));
+    }
 }
