@@ -232,6 +232,7 @@ pub fn run(args: &Args) -> Result<()> {
             );
         }
         net.vs.unfreeze();
+        truncate_loss_log(&loss_path, p.step)?;
         println!("resuming {} at step {} ({:.0} s trained)", args.out.display(), p.step, p.elapsed_s);
         (net, p.step, p.stream_position, p.elapsed_s)
     } else {
@@ -310,6 +311,17 @@ pub fn run(args: &Args) -> Result<()> {
     elapsed_before += start.elapsed().as_secs_f64();
     bar.finish_with_message(format!("loss {smoothed:.4}"));
     println!("trained {} for {step} steps in {elapsed_before:.0} s; final smoothed loss {smoothed:.5}", args.out.display());
+    Ok(())
+}
+
+/// Drops the loss lines of steps after `step`: a run stopped between checkpoints logged steps
+/// whose weights were never saved, and the resumed run logs them again.
+fn truncate_loss_log(path: &Path, step: u64) -> Result<()> {
+    let Ok(text) = std::fs::read_to_string(path) else { return Ok(()) };
+    let kept: Vec<&str> = text.lines().enumerate().filter(|(i, l)| *i == 0 || l.split(',').next().and_then(|s| s.parse::<u64>().ok()).is_some_and(|s| s <= step)).map(|(_, l)| l).collect();
+    if kept.len() < text.lines().count() {
+        std::fs::write(path, kept.join("\n") + "\n").with_context(|| format!("writing {}", path.display()))?;
+    }
     Ok(())
 }
 

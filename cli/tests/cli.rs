@@ -74,6 +74,9 @@ fn a_short_training_lowers_the_loss_and_resumes_where_it_stopped() {
     let old: String = text.lines().filter(|l| !l.contains("shift_sigma_px") && !l.contains("\"loss\":")).map(|l| format!("{l}\n")).collect();
     assert!(text.contains("shift_sigma_px") && text.contains("\"loss\": \"squared\""), "the checkpoint records the shift σ and the loss: {text}");
     std::fs::write(&progress, old).unwrap();
+    // steps a run logged after its last checkpoint before it was stopped: the resumed run redoes them
+    let csv = dir.join("localization.loss.csv");
+    std::fs::write(&csv, std::fs::read_to_string(&csv).unwrap() + "31,0.5,1.0e-3,9.0\n32,0.5,1.0e-3,9.1\n").unwrap();
     train("40", &["--resume", "--loss", "distance"]);
     let l = losses(&dir.join("localization.loss.csv"));
     assert_eq!(l.len(), 40);
