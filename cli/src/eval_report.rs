@@ -23,6 +23,16 @@ pub fn headline(out: &Value) -> String {
     s
 }
 
+/// The models' distinct training budgets, (steps, batch), from their own training records; fewest
+/// steps first (ordered as numbers, not as text: 9000 before 29000).
+fn budgets(out: &Value) -> Vec<(u64, u64)> {
+    let all: std::collections::BTreeSet<(u64, u64)> = out["models"]
+        .as_object()
+        .map(|m| m.values().filter_map(|t| Some((t["steps"].as_u64()?, t["batch"].as_u64()?))).collect())
+        .unwrap_or_default();
+    all.into_iter().collect()
+}
+
 pub fn markdown(out: &Value, args: &Args) -> String {
     let mut md = String::new();
     let cmd = format!("hand_orientation eval --models {} --json {} --report {} --samples {} --seed {}", args.models.display(), args.json.display(), args.report.as_ref().map_or(String::new(), |r| r.display().to_string()), args.samples, args.seed);
@@ -135,14 +145,10 @@ pub fn markdown(out: &Value, args: &Args) -> String {
     for (what, limit, (head, value)) in targets {
         let _ = writeln!(md, "| {what} | {head} {value:.1}° | {} |", if value <= limit { "yes" } else { "no" });
     }
-    // the budget, from the models' own training records
-    let budgets: Vec<(u64, u64)> = out["models"]
-        .as_object()
-        .map(|m| m.values().filter_map(|t| Some((t["steps"].as_u64()?, t["batch"].as_u64()?))).collect())
-        .unwrap_or_default();
+    let budgets = budgets(out);
     let samples: Vec<u64> = budgets.iter().map(|(s, b)| s * b).collect();
     let (lo, hi) = (samples.iter().min().copied().unwrap_or(0), samples.iter().max().copied().unwrap_or(0));
-    let steps: Vec<String> = budgets.iter().map(|(s, b)| format!("{s} steps of {b}")).collect::<std::collections::BTreeSet<_>>().into_iter().collect();
+    let steps: Vec<String> = budgets.iter().map(|(s, b)| format!("{s} steps of {b}")).collect();
     let seen = if lo == hi { format!("about {lo} samples") } else { format!("{lo}–{hi} samples") };
     let share = 100.0 * hi as f64 / (300_000.0 * 256.0);
     // the pose heads' training centre shift (models from before `--shift-sigma-px` do not say it)
@@ -182,7 +188,7 @@ pub fn markdown(out: &Value, args: &Args) -> String {
     } else {
         String::new()
     };
-    let _ = writeln!(md, "\nWhat limits the figures: how well the nets fit, not memorisation. On its own training stream's scenes the rot6d head errs by {} at 0 px, on held-out scenes by {}: it has not memorised what it saw, and no kind of hand stands out — its mean error is {} over the six hand poses, {} over the two sides (the table above), {} over the distance bins and {} over the 10° palm-angle bins with at least 20 hands. {tail}That is the training budget on 2 CPU cores — each network saw {seen} ({}), {share:.2} % of the thesis's 300 000 iterations of 256, and the pose losses are still falling when their schedules end — and the capacity of a net small enough for the real-time budget. The steep rise with the centre shift has a second cause: the pose heads learnt with a random centre shift of σ per axis ({}; models/README.md has each run's phases), while the test shifts are diagonal, s px on both axes, and in image pixels: for the far half of the 0.8–3.5 m range a 12 px shift moves the 0.24 m box by a third of its width (the thesis's hands were mostly nearer). What would close the gap: many times longer training (`train --resume` with a longer `--steps`, over several sessions or on a GPU machine), a larger pose net trained as long (models/README.md has a first comparison of shapes),{wider_shift} and where the frame rate allows, test-time views (above).", fit("training_scenes_shift_0"), fit("shift_0"), range("by_pose_class"), range("by_side"), range("by_distance"), range("by_palm_angle_shift_0"), steps.join(", "), sigmas.join(", "));
+    let _ = writeln!(md, "\nWhat limits the figures: how well the nets fit, not memorisation. On its own training stream's scenes the rot6d head errs by {} at 0 px, on held-out scenes by {}: it has not memorised what it saw, and no kind of hand stands out — its mean error is {} over the six hand poses, {} over the two sides (the table above), {} over the distance bins and {} over the 10° palm-angle bins with at least 20 hands. {tail}That is the training budget on 2 CPU cores — each network saw {seen} ({}), {share:.2} % of the thesis's 300 000 iterations of 256, and the pose losses are still falling when their schedules end — and the capacity of a net small enough for the real-time budget. The steep rise with the centre shift has a second cause: the pose heads learnt with a random centre shift of σ per axis ({}; models/README.md has each run's phases), while the test shifts are diagonal, s px on both axes, and in image pixels: for the far half of the 0.8–3.5 m range a 12 px shift moves the 0.24 m box by a third of its width (the thesis's hands were mostly nearer). What would close the gap: many times longer training (`train --resume` with a longer `--steps`, over several sessions or on a GPU machine; models/README.md has the rot6d head's error against its steps, and how far on that trend reaches each target), a larger pose net trained as long (models/README.md has a first comparison of shapes),{wider_shift} and where the frame rate allows, test-time views (above).", fit("training_scenes_shift_0"), fit("shift_0"), range("by_pose_class"), range("by_side"), range("by_distance"), range("by_palm_angle_shift_0"), steps.join(", "), sigmas.join(", "));
 
     if let Some(a) = out["ablation"].as_object() {
         let _ = writeln!(md, "\n## Ablations (both arms of a comparison trained with the same budget, 500 steps unless it says otherwise; see models/README.md)\n");
@@ -205,4 +211,21 @@ pub fn markdown(out: &Value, args: &Args) -> String {
         let _ = writeln!(md, "\nHeads compared at full budget: see the shift table above (quaternion vs keypoint vs 6D).");
     }
     md
+}
+
+#[cfg(test)]
+mod tests {
+    use serde_json::json;
+
+    #[test]
+    fn budgets_are_distinct_and_ordered_by_steps_not_by_their_text() {
+        let out = json!({"models": {
+            "pose_rot6d": {"steps": 90000, "batch": 64},
+            "pose_keypoint": {"steps": 9000, "batch": 64},
+            "localization": {"steps": 29000, "batch": 64},
+            "pose_quaternion": {"steps": 9000, "batch": 64},
+            "untrained": {"command": "no steps recorded"},
+        }});
+        assert_eq!(super::budgets(&out), vec![(9000, 64), (29000, 64), (90000, 64)]);
+    }
 }
