@@ -17,7 +17,8 @@
 # rot6d to 47000 (the squared-loss arms of the --loss comparison) and the quaternion and keypoint
 # heads to 9000 steps at --shift-sigma-px 8 (a fresh run of those lines trains all their steps
 # at 8 px); session 8 resumed rot6d to 60000, then towards 70000, stopped for time at 67500
-# (lr 1.08e-4, the floor is 1e-4; a fresh run of this line ends its schedule at 67500). Since
+# (lr 1.08e-4, the floor is 1e-4); session 9 resumed rot6d to 90000 (a fresh run of this line
+# trains one 90000-step schedule). Since
 # session 8 train flushes denormals (1.4-1.9x faster steps, docs/performance.md). Training
 # restarts itself with OMP_WAIT_POLICY=PASSIVE (the data generator's core; see
 # docs/performance.md).
@@ -43,7 +44,7 @@ run() { # out steps seed args...
 
 # shipped models: batches of 64 samples
 run models/localization.ot 29000 2 --stage localization
-run models/pose_rot6d.ot 67500 3 --stage rot6d --shift-sigma-px 8
+run models/pose_rot6d.ot 90000 3 --stage rot6d --shift-sigma-px 8
 run models/pose_quaternion.ot 9000 1 --stage quaternion --shift-sigma-px 8
 run models/pose_keypoint.ot 9000 4 --stage keypoint --shift-sigma-px 8
 
