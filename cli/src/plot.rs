@@ -38,7 +38,7 @@ pub fn lines(path: &Path, title: &str, x_label: &str, y_label: &str, series: &[S
     macro_rules! draw {
         ($chart:expr) => {{
             let mut chart = $chart;
-            chart.configure_mesh().x_desc(x_label).y_desc(y_label).label_style(("sans-serif", 14)).draw()?;
+            chart.configure_mesh().x_desc(x_label).y_desc(y_label).x_label_formatter(&tick).y_label_formatter(&tick).label_style(("sans-serif", 14)).draw()?;
             for (i, (name, points)) in series.iter().enumerate() {
                 let colour = PALETTE[i % PALETTE.len()];
                 chart
@@ -65,6 +65,15 @@ pub fn lines(path: &Path, title: &str, x_label: &str, y_label: &str, series: &[S
     }
     root.present().with_context(|| format!("writing {}", path.display()))?;
     Ok(())
+}
+
+/// An axis label: a whole number without a decimal point ("16", not "16.0"), any other with the
+/// fewest decimals, up to 4, that write it ("0.3" for 0.1 + 0.2).
+fn tick(v: &f64) -> String {
+    (0..=4usize)
+        .map(|decimals| format!("{v:.decimals$}"))
+        .find(|s| s.parse::<f64>().is_ok_and(|p| (p - v).abs() <= 1e-9 * v.abs()))
+        .unwrap_or_else(|| format!("{v:.4}"))
 }
 
 /// The corner or side of the plot where the legend covers the fewest points of the lines
@@ -118,6 +127,12 @@ mod tests {
 
     fn line(points: &[(f64, f64)]) -> Vec<Series> {
         vec![("a series".to_string(), points.to_vec())]
+    }
+
+    #[test]
+    fn axis_labels_write_whole_numbers_without_a_decimal_point() {
+        let labels: Vec<String> = [16.0, 10000.0, 0.0, 2.5, 0.01, 0.1 + 0.2, 1.0e-5].iter().map(tick).collect();
+        assert_eq!(labels, ["16", "10000", "0", "2.5", "0.01", "0.3", "0.0000"]);
     }
 
     #[test]
