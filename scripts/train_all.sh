@@ -18,10 +18,9 @@
 # heads to 9000 steps at --shift-sigma-px 8 (a fresh run of those lines trains all their steps
 # at 8 px); session 8 resumed rot6d to 60000, then towards 70000, stopped for time at 67500
 # (lr 1.08e-4, the floor is 1e-4); session 9 resumed rot6d to 90000 (a fresh run of this line
-# trains one 90000-step schedule). Since
-# session 8 train flushes denormals (1.4-1.9x faster steps, docs/performance.md). Training
-# restarts itself with OMP_WAIT_POLICY=PASSIVE (the data generator's core; see
-# docs/performance.md).
+# trains one 90000-step schedule). Since session 8 train flushes denormals (1.4-1.9x faster
+# steps, docs/performance.md). Training restarts itself with OMP_WAIT_POLICY=PASSIVE (the data
+# generator's core; see docs/performance.md).
 # THREADS sets libtorch's threads (default 2).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
