@@ -40,13 +40,15 @@ def git(*args):
 
 
 def versions():
-    """(steps, commit) of every committed version of the rot6d head, oldest first."""
-    by_steps = {}
+    """(steps, commit) of every committed version of the rot6d head, oldest first, and each
+    version's batch size by its steps."""
+    by_steps, batch = {}, {}
     for commit in git("log", "--format=%H", "--", f"{MODEL}.ot").decode().split():
-        meta = json.loads(git("show", f"{commit}:{MODEL}.json"))
+        training = json.loads(git("show", f"{commit}:{MODEL}.json"))["training"]
         # the newest commit of a step count wins (log lists newest first)
-        by_steps.setdefault(meta["training"]["steps"], commit)
-    return sorted(by_steps.items())
+        by_steps.setdefault(training["steps"], commit)
+        batch.setdefault(training["steps"], training["batch"])
+    return sorted(by_steps.items()), batch
 
 
 def evaluate(binary, out, steps, commit, samples, seed):
@@ -107,7 +109,8 @@ def main():
     if args.seed < 1_000_000:
         parser.error("--seed must be a held-out seed (≥ 1 000 000; training seeds are < 1000)")
 
-    chosen = versions()[-args.last:] if args.last > 0 else versions()
+    every, batch = versions()
+    chosen = every[-args.last:] if args.last > 0 else every
     rows = [(steps, evaluate(args.bin, args.out, steps, commit, args.samples, args.seed)) for steps, commit in chosen]
     print(f"rot6d head against its training steps (`eval --samples {args.samples} --seed {args.seed} "
           f"--skip-ablations --views 1`, mean degrees, eq. 5.5)\n")
@@ -115,7 +118,7 @@ def main():
     print("|---" * (len(FIGURES) + 2) + "|")
     for steps, report in rows:
         cells = [f"{figure(report, path):.1f}" for path, _ in FIGURES.values()]
-        print(f"| {thousands(steps)} | {thousands(steps * 64)} | " + " | ".join(cells) + " |")
+        print(f"| {thousands(steps)} | {thousands(steps * batch[steps])} | " + " | ".join(cells) + " |")
 
     fitted = [(steps, report) for steps, report in rows if steps >= args.fit_from]
     if len(fitted) < 3:
@@ -126,8 +129,8 @@ def main():
           f"where it reaches each target, at {speed:.2f} s per step (the newest run's last 2000 steps):\n")
     print("| figure | a | b (° per doubling) | largest residual | target | steps there | × the newest | hours |")
     print("|---|---|---|---|---|---|---|---|")
+    logs = [math.log2(steps) for steps, _ in fitted]
     for name, (path, target) in FIGURES.items():
-        logs = [math.log2(steps) for steps, _ in fitted]
         ys = [figure(report, path) for _, report in fitted]
         a, b = fit(logs, ys)
         residual = max(abs(y - (a + b * x)) for x, y in zip(logs, ys))

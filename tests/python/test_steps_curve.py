@@ -24,15 +24,16 @@ def test_the_fit_recovers_a_line_and_its_slope(curve):
 
 
 def test_the_versions_come_from_history_oldest_first_ending_with_the_shipped_head(curve, root):
-    versions = curve.versions()
+    versions, batch = curve.versions()
     steps = [s for s, _ in versions]
     assert steps == sorted(set(steps)), steps
+    assert set(batch) == set(steps) and all(b > 0 for b in batch.values()), batch
     shipped = json.loads((root / "models/pose_rot6d.json").read_text())["training"]["steps"]
     assert steps[-1] == shipped
 
 
 def test_the_newest_versions_are_evaluated_and_a_line_fitted(curve, root, tmp_path):
-    if len(curve.versions()) < 3:
+    if len(curve.versions()[0]) < 3:
         pytest.skip("a shallow clone: fewer than 3 versions of the rot6d head in its history")
     run = subprocess.run([sys.executable, str(root / "scripts/steps_curve.py"), "--out", str(tmp_path), "--last", "3",
                           "--samples", "16", "--seed", "5000000", "--fit-from", "0"],
@@ -42,7 +43,7 @@ def test_the_newest_versions_are_evaluated_and_a_line_fitted(curve, root, tmp_pa
     assert len(table) == 3, run.stdout
     assert "| end to end |" in run.stdout and "b (° per doubling)" in run.stdout
     # each row is the eval of a git version beside the current other nets
-    for steps, _ in curve.versions()[-3:]:
+    for steps, _ in curve.versions()[0][-3:]:
         meta = json.loads((tmp_path / f"rot6d_{steps}" / "pose_rot6d.json").read_text())
         assert meta["training"]["steps"] == steps
         assert (tmp_path / f"rot6d_{steps}" / "eval.json").exists()
