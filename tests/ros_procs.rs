@@ -8,18 +8,28 @@ use std::time::{Duration, Instant};
 
 /// The repository's root.
 pub fn repo_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..").canonicalize().unwrap_or_else(|_| PathBuf::from(".."))
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("..")
+        .canonicalize()
+        .unwrap_or_else(|_| PathBuf::from(".."))
 }
 
 /// A release binary built by scripts/setup.sh.
 pub fn release_bin(name: &str) -> PathBuf {
     let p = repo_root().join("target/release").join(name);
-    assert!(p.exists(), "{} is missing: run `bash scripts/setup.sh` (it builds the release binaries)", p.display());
+    assert!(
+        p.exists(),
+        "{} is missing: run `bash scripts/setup.sh` (it builds the release binaries)",
+        p.display()
+    );
     p
 }
 
 fn free_port() -> u16 {
-    TcpListener::bind("127.0.0.1:0").and_then(|l| l.local_addr()).map(|a| a.port()).unwrap_or(11_411)
+    TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .map(|a| a.port())
+        .unwrap_or(11_411)
 }
 
 /// A child process in its own process group, stopped on drop; its output goes to a log file.
@@ -36,9 +46,18 @@ impl Proc {
         let log = log_dir.join(format!("{name}.log"));
         let out = std::fs::File::create(&log).expect("log file");
         let err = out.try_clone().expect("log file");
-        cmd.envs(env.iter().map(|(k, v)| (k.as_str(), v.as_str()))).stdout(Stdio::from(out)).stderr(Stdio::from(err)).process_group(0);
-        let child = cmd.spawn().unwrap_or_else(|e| panic!("starting {name}: {e}"));
-        Self { child, log, name: name.to_string() }
+        cmd.envs(env.iter().map(|(k, v)| (k.as_str(), v.as_str())))
+            .stdout(Stdio::from(out))
+            .stderr(Stdio::from(err))
+            .process_group(0);
+        let child = cmd
+            .spawn()
+            .unwrap_or_else(|e| panic!("starting {name}: {e}"));
+        Self {
+            child,
+            log,
+            name: name.to_string(),
+        }
     }
 
     pub fn output(&self) -> String {
@@ -53,11 +72,19 @@ impl Proc {
                 return;
             }
             if let Ok(Some(status)) = self.child.try_wait() {
-                panic!("{} exited ({status}) before printing {needle:?}:\n{}", self.name, self.output());
+                panic!(
+                    "{} exited ({status}) before printing {needle:?}:\n{}",
+                    self.name,
+                    self.output()
+                );
             }
             std::thread::sleep(Duration::from_millis(100));
         }
-        panic!("{} did not print {needle:?} within {timeout:?}:\n{}", self.name, self.output());
+        panic!(
+            "{} did not print {needle:?} within {timeout:?}:\n{}",
+            self.name,
+            self.output()
+        );
     }
 
     /// Waits for the process to exit on its own.
@@ -67,7 +94,12 @@ impl Proc {
             if let Ok(Some(status)) = self.child.try_wait() {
                 return status;
             }
-            assert!(start.elapsed() < timeout, "{} still running after {timeout:?}:\n{}", self.name, self.output());
+            assert!(
+                start.elapsed() < timeout,
+                "{} still running after {timeout:?}:\n{}",
+                self.name,
+                self.output()
+            );
             std::thread::sleep(Duration::from_millis(100));
         }
     }
@@ -84,7 +116,10 @@ impl Drop for Proc {
         let start = Instant::now();
         while start.elapsed() < Duration::from_secs(5) {
             if let Ok(Some(_)) = self.child.try_wait() {
-                let _ = Command::new("kill").args(["-KILL", "--", &pgid]).stderr(Stdio::null()).status();
+                let _ = Command::new("kill")
+                    .args(["-KILL", "--", &pgid])
+                    .stderr(Stdio::null())
+                    .status();
                 return;
             }
             std::thread::sleep(Duration::from_millis(50));
@@ -108,13 +143,26 @@ impl RosCore {
         let root = repo_root();
         let dir = std::env::temp_dir().join(format!("ho_ros_{test}_{}_{port}", std::process::id()));
         std::fs::create_dir_all(&dir).expect("temp dir");
-        let package_path = format!("{}:{}", root.join("ros").display(), root.join("msg").display());
+        let package_path = format!(
+            "{}:{}",
+            root.join("ros").display(),
+            root.join("msg").display()
+        );
         let env = vec![
-            ("ROS_MASTER_URI".to_string(), format!("http://127.0.0.1:{port}")),
+            (
+                "ROS_MASTER_URI".to_string(),
+                format!("http://127.0.0.1:{port}"),
+            ),
             ("ROS_HOSTNAME".to_string(), "127.0.0.1".to_string()),
-            ("ROS_HOME".to_string(), dir.join("ros_home").display().to_string()),
+            (
+                "ROS_HOME".to_string(),
+                dir.join("ros_home").display().to_string(),
+            ),
             ("ROS_PACKAGE_PATH".to_string(), package_path),
-            ("PYTHONPATH".to_string(), root.join("build/python").display().to_string()),
+            (
+                "PYTHONPATH".to_string(),
+                root.join("build/python").display().to_string(),
+            ),
             ("PYTHONUNBUFFERED".to_string(), "1".to_string()),
         ];
         let mut cmd = Command::new("roscore");
@@ -122,14 +170,26 @@ impl RosCore {
         let core = Proc::spawn("roscore", cmd, &env, &dir);
         let start = Instant::now();
         while TcpStream::connect(("127.0.0.1", port)).is_err() {
-            assert!(start.elapsed() < Duration::from_secs(20), "roscore did not start:\n{}", core.output());
+            assert!(
+                start.elapsed() < Duration::from_secs(20),
+                "roscore did not start:\n{}",
+                core.output()
+            );
             std::thread::sleep(Duration::from_millis(100));
         }
-        let ros = Self { env, dir, _core: core };
+        let ros = Self {
+            env,
+            dir,
+            _core: core,
+        };
         // an open port is not a working master: wait until it answers and roscore has set
         // /run_id (roslaunch would otherwise start a master of its own on the same port)
         while !ros.run("rosparam", &["get", "/run_id"]).0 {
-            assert!(start.elapsed() < Duration::from_secs(40), "roscore does not answer:\n{}", ros._core.output());
+            assert!(
+                start.elapsed() < Duration::from_secs(40),
+                "roscore does not answer:\n{}",
+                ros._core.output()
+            );
             std::thread::sleep(Duration::from_millis(200));
         }
         // give rosout a moment
@@ -151,6 +211,13 @@ impl RosCore {
             .envs(self.env.iter().map(|(k, v)| (k.as_str(), v.as_str())))
             .output()
             .expect("running a ROS tool");
-        (out.status.success(), format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr)))
+        (
+            out.status.success(),
+            format!(
+                "{}{}",
+                String::from_utf8_lossy(&out.stdout),
+                String::from_utf8_lossy(&out.stderr)
+            ),
+        )
     }
 }

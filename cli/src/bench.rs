@@ -69,7 +69,11 @@ pub struct Args {
 
 /// The tracker frames of 1, 2 and 4 hands (the demo bag's two people).
 fn tracker_frames(hands: usize) -> Vec<String> {
-    ["left_hand_1", "right_hand_1", "left_hand_2", "right_hand_2"].iter().take(hands).map(|s| s.to_string()).collect()
+    ["left_hand_1", "right_hand_1", "left_hand_2", "right_hand_2"]
+        .iter()
+        .take(hands)
+        .map(|s| s.to_string())
+        .collect()
 }
 
 struct Frames {
@@ -87,8 +91,14 @@ fn load_frames(bag: &Path) -> Result<Frames> {
         match (m.topic.trim_start_matches('/'), m.tp.as_str()) {
             ("tf", _) => tf.insert_all(&m.decode::<TFMessage>(bag)?, false),
             ("tf_static", _) => tf.insert_all(&m.decode::<TFMessage>(bag)?, true),
-            (_, "sensor_msgs/CameraInfo") if info.is_none() => info = Some(m.decode::<CameraInfo>(bag)?),
-            (t, "sensor_msgs/Image") if t.ends_with("depth/image_raw") || t.ends_with("depth/image") => images.push(m.data.clone()),
+            (_, "sensor_msgs/CameraInfo") if info.is_none() => {
+                info = Some(m.decode::<CameraInfo>(bag)?)
+            }
+            (t, "sensor_msgs/Image")
+                if t.ends_with("depth/image_raw") || t.ends_with("depth/image") =>
+            {
+                images.push(m.data.clone())
+            }
             _ => {}
         }
     }
@@ -114,21 +124,39 @@ struct Run {
     results: Vec<Vec<HandResult>>,
 }
 
-fn run_config(estimator: &Estimator, head: Head, frames: &Frames, hands: usize, repeat: usize) -> Result<Run> {
-    let config = ProcessorConfig { head, tracker: TrackerConfig { frames: tracker_frames(hands), ..Default::default() }, ..Default::default() };
+fn run_config(
+    estimator: &Estimator,
+    head: Head,
+    frames: &Frames,
+    hands: usize,
+    repeat: usize,
+) -> Result<Run> {
+    let config = ProcessorConfig {
+        head,
+        tracker: TrackerConfig {
+            frames: tracker_frames(hands),
+            ..Default::default()
+        },
+        ..Default::default()
+    };
     let mut processor = FrameProcessor::new(config);
     let mut run = Run::default();
     for pass in 0..=repeat {
         let last = pass == repeat;
         for bytes in &frames.images {
             let received = Instant::now();
-            let image = Image::decode(&mut bytes.as_slice()).context("decoding a sensor_msgs/Image")?;
+            let image =
+                Image::decode(&mut bytes.as_slice()).context("decoding a sensor_msgs/Image")?;
             let decoded = ms_since(received);
-            let out = processor.process(estimator, &image, Some(&frames.info), &frames.tf, received)?;
+            let out =
+                processor.process(estimator, &image, Some(&frames.info), &frames.tf, received)?;
             let started = Instant::now();
             let mut encoded = Vec::new();
             out.array.encode(&mut encoded)?;
-            TFMessage { transforms: out.transforms }.encode(&mut encoded)?;
+            TFMessage {
+                transforms: out.transforms,
+            }
+            .encode(&mut encoded)?;
             out.markers.encode(&mut encoded)?;
             let latency = ms_since(received);
             if pass == 0 {
@@ -146,7 +174,11 @@ fn run_config(estimator: &Estimator, head: Head, frames: &Frames, hands: usize, 
                         .iter()
                         .map(|h| {
                             let q = &h.orientation;
-                            (h.tracker_frame.clone(), [q.x, q.y, q.z, q.w], [h.center_u, h.center_v])
+                            (
+                                h.tracker_frame.clone(),
+                                [q.x, q.y, q.z, q.w],
+                                [h.center_u, h.center_v],
+                            )
                         })
                         .collect(),
                 );
@@ -161,7 +193,10 @@ fn stage_means(run: &Run) -> Value {
     let mut pose = serde_json::Map::new();
     if let Some(first) = run.times.first() {
         for (i, (head, _)) in first.estimate.pose_forward_ms.iter().enumerate() {
-            pose.insert(head.name().into(), json!(e(&|s| s.pose_forward_ms.get(i).map_or(f64::NAN, |p| p.1))));
+            pose.insert(
+                head.name().into(),
+                json!(e(&|s| s.pose_forward_ms.get(i).map_or(f64::NAN, |p| p.1))),
+            );
         }
     }
     json!({
@@ -190,7 +225,9 @@ fn summary(run: &Run) -> Value {
 
 /// The best of ten 1024² single-precision products through libtorch (OpenBLAS, its own threads).
 fn sgemm_gflops() -> Result<f64> {
-    Ok(crate::doctor::sgemm_rates(10)?.into_iter().fold(0.0, f64::max))
+    Ok(crate::doctor::sgemm_rates(10)?
+        .into_iter()
+        .fold(0.0, f64::max))
 }
 
 fn peak_rss_mb() -> Option<f64> {
@@ -205,12 +242,22 @@ fn python_interpreter(args: &Args) -> PathBuf {
         return p.clone();
     }
     let venv = crate::repo_root().join(".venv/bin/python");
-    if venv.exists() { venv } else { "python3".into() }
+    if venv.exists() {
+        venv
+    } else {
+        "python3".into()
+    }
 }
 
 /// Runs scripts/reference_pipeline.py (`optimize`: with torch.jit.optimize_for_inference) and
 /// reads its report.
-fn python_reference(args: &Args, bag: &Path, models: &Path, threads: i32, optimize: bool) -> Result<Value> {
+fn python_reference(
+    args: &Args,
+    bag: &Path,
+    models: &Path,
+    threads: i32,
+    optimize: bool,
+) -> Result<Value> {
     let script = crate::repo_root().join("scripts/reference_pipeline.py");
     let out = std::env::temp_dir().join(format!("reference_{}.json", std::process::id()));
     let python = python_interpreter(args);
@@ -220,7 +267,13 @@ fn python_reference(args: &Args, bag: &Path, models: &Path, threads: i32, optimi
         .arg(bag)
         .arg("--models")
         .arg(models)
-        .args(["--threads", &threads.to_string(), "--repeat", &args.repeat.to_string(), "--json"])
+        .args([
+            "--threads",
+            &threads.to_string(),
+            "--repeat",
+            &args.repeat.to_string(),
+            "--json",
+        ])
         .arg(&out)
         .args(optimize.then_some("--optimize"))
         .status()
@@ -228,7 +281,8 @@ fn python_reference(args: &Args, bag: &Path, models: &Path, threads: i32, optimi
     if !status.success() {
         bail!("{} failed ({status})", script.display());
     }
-    let text = std::fs::read_to_string(&out).with_context(|| format!("reading {}", out.display()))?;
+    let text =
+        std::fs::read_to_string(&out).with_context(|| format!("reading {}", out.display()))?;
     let _ = std::fs::remove_file(&out);
     Ok(serde_json::from_str(&text)?)
 }
@@ -241,23 +295,61 @@ fn agreement(run: &Run, reference: &Value) -> (f64, f64, usize) {
     let frames = reference["results"].as_array().unwrap_or(&empty);
     for (ours, theirs) in run.results.iter().zip(frames) {
         for (frame, q, c) in ours {
-            let Some(t) = theirs.as_array().and_then(|hs| hs.iter().find(|h| h["tracker_frame"].as_str() == Some(frame.as_str()))) else { continue };
+            let Some(t) = theirs.as_array().and_then(|hs| {
+                hs.iter()
+                    .find(|h| h["tracker_frame"].as_str() == Some(frame.as_str()))
+            }) else {
+                continue;
+            };
             let v = |key: &str, i: usize| t[key][i].as_f64().unwrap_or(f64::NAN);
-            let quat = |q: [f64; 4]| unit_quaternion(&ros_bridge::msg::geometry_msgs::Quaternion { x: q[0], y: q[1], z: q[2], w: q[3] }).to_rotation_matrix();
-            let theirs_q = [v("orientation_xyzw", 0), v("orientation_xyzw", 1), v("orientation_xyzw", 2), v("orientation_xyzw", 3)];
+            let quat = |q: [f64; 4]| {
+                unit_quaternion(&ros_bridge::msg::geometry_msgs::Quaternion {
+                    x: q[0],
+                    y: q[1],
+                    z: q[2],
+                    w: q[3],
+                })
+                .to_rotation_matrix()
+            };
+            let theirs_q = [
+                v("orientation_xyzw", 0),
+                v("orientation_xyzw", 1),
+                v("orientation_xyzw", 2),
+                v("orientation_xyzw", 3),
+            ];
             deg.push(geodesic_angle_rad(&quat(*q), &quat(theirs_q)).to_degrees());
-            px.push(((c[0] - v("center_px", 0)).powi(2) + (c[1] - v("center_px", 1)).powi(2)).sqrt());
+            px.push(
+                ((c[0] - v("center_px", 0)).powi(2) + (c[1] - v("center_px", 1)).powi(2)).sqrt(),
+            );
         }
     }
-    (mean(deg.iter().copied()), mean(px.iter().copied()), deg.len())
+    (
+        mean(deg.iter().copied()),
+        mean(px.iter().copied()),
+        deg.len(),
+    )
 }
 
 pub fn run(args: &Args) -> Result<()> {
-    let bag = args.bag.clone().unwrap_or_else(|| crate::repo_root().join("bags/demo.bag"));
+    let bag = args
+        .bag
+        .clone()
+        .unwrap_or_else(|| crate::repo_root().join("bags/demo.bag"));
     let models = args.models.clone().unwrap_or_else(shipped_models_dir);
-    let threads: Vec<i32> = args.threads.split(',').map(|t| t.trim().parse().context("--threads: a comma-separated list of numbers")).collect::<Result<_>>()?;
-    let Some(&headline_threads) = threads.last() else { bail!("--threads is empty") };
-    let (_, heads) = select_heads(None, &args.heads).map_err(|e| anyhow::anyhow!("--heads: {e}"))?;
+    let threads: Vec<i32> = args
+        .threads
+        .split(',')
+        .map(|t| {
+            t.trim()
+                .parse()
+                .context("--threads: a comma-separated list of numbers")
+        })
+        .collect::<Result<_>>()?;
+    let Some(&headline_threads) = threads.last() else {
+        bail!("--threads is empty")
+    };
+    let (_, heads) =
+        select_heads(None, &args.heads).map_err(|e| anyhow::anyhow!("--heads: {e}"))?;
     let head = heads[0];
     let frames = load_frames(&bag)?;
     // before libtorch's OpenMP threads exist: they would spin beside OpenBLAS's
@@ -274,7 +366,10 @@ pub fn run(args: &Args) -> Result<()> {
             let s = summary(&run);
             eprintln!(
                 "threads {t}, {hands} hand(s), heads {}: p50 {:.2} ms, p99 {:.2} ms, {:.0} fps",
-                args.heads, s["latency_ms"]["p50"].as_f64().unwrap_or(f64::NAN), s["latency_ms"]["p99"].as_f64().unwrap_or(f64::NAN), s["fps"].as_f64().unwrap_or(f64::NAN)
+                args.heads,
+                s["latency_ms"]["p50"].as_f64().unwrap_or(f64::NAN),
+                s["latency_ms"]["p99"].as_f64().unwrap_or(f64::NAN),
+                s["fps"].as_f64().unwrap_or(f64::NAN)
             );
             configs.push(json!({"threads": t, "hands": hands, "heads": heads.iter().map(|h| h.name()).collect::<Vec<_>>(), "result": s}));
             if t == headline_threads && hands == 4 {
@@ -285,27 +380,43 @@ pub fn run(args: &Args) -> Result<()> {
         }
     }
     let headline = headline.context("no 4-hand run")?;
-    let fps_2 = configs.iter().find(|c| c["threads"] == headline_threads && c["hands"] == 2).and_then(|c| c["result"]["fps"].as_f64());
+    let fps_2 = configs
+        .iter()
+        .find(|c| c["threads"] == headline_threads && c["hands"] == 2)
+        .and_then(|c| c["result"]["fps"].as_f64());
     set_threads(headline_threads);
 
     let mut all_heads = Value::Null;
     if !args.also_heads.is_empty() {
-        let (_, more) = select_heads(Some(head.name()), &args.also_heads).map_err(|e| anyhow::anyhow!("--also-heads: {e}"))?;
+        let (_, more) = select_heads(Some(head.name()), &args.also_heads)
+            .map_err(|e| anyhow::anyhow!("--also-heads: {e}"))?;
         let more_estimator = Estimator::load(&models, &more)?;
         let run = run_config(&more_estimator, head, &frames, 4, args.repeat)?;
         let s = summary(&run);
-        eprintln!("threads {headline_threads}, 4 hands, heads {}: p50 {:.2} ms", args.also_heads, s["latency_ms"]["p50"].as_f64().unwrap_or(f64::NAN));
+        eprintln!(
+            "threads {headline_threads}, 4 hands, heads {}: p50 {:.2} ms",
+            args.also_heads,
+            s["latency_ms"]["p50"].as_f64().unwrap_or(f64::NAN)
+        );
         all_heads = json!({"threads": headline_threads, "hands": 4, "heads": more.iter().map(|h| h.name()).collect::<Vec<_>>(), "result": s});
     }
 
     let mut views = Value::Null;
     if args.also_views > 1 {
         let mut viewed = Estimator::load(&models, &heads)?;
-        viewed.set_views(args.also_views).map_err(anyhow::Error::msg).context("--also-views")?;
+        viewed
+            .set_views(args.also_views)
+            .map_err(anyhow::Error::msg)
+            .context("--also-views")?;
         let mut runs = Vec::new();
         for hands in [2, 4] {
             let s = summary(&run_config(&viewed, head, &frames, hands, args.repeat)?);
-            eprintln!("threads {headline_threads}, {hands} hands, {} views: p50 {:.2} ms, {:.0} fps", args.also_views, s["latency_ms"]["p50"].as_f64().unwrap_or(f64::NAN), s["fps"].as_f64().unwrap_or(f64::NAN));
+            eprintln!(
+                "threads {headline_threads}, {hands} hands, {} views: p50 {:.2} ms, {:.0} fps",
+                args.also_views,
+                s["latency_ms"]["p50"].as_f64().unwrap_or(f64::NAN),
+                s["fps"].as_f64().unwrap_or(f64::NAN)
+            );
             runs.push(json!({"hands": hands, "result": s}));
         }
         views = json!({"views": args.also_views, "threads": headline_threads, "heads": heads.iter().map(|h| h.name()).collect::<Vec<_>>(), "runs": runs});
@@ -314,7 +425,10 @@ pub fn run(args: &Args) -> Result<()> {
     let p50 = quantile(&headline.latency_ms, 0.5);
     let hands = mean(headline.hands.iter().map(|&h| h as f64));
     let floor_ms = hands * flops_per_hand / (gflops * 1e9) * 1e3;
-    let forward_ms = mean(headline.times.iter().map(|t| t.estimate.localization_forward_ms + t.estimate.pose_forward_ms.iter().map(|p| p.1).sum::<f64>()));
+    let forward_ms = mean(headline.times.iter().map(|t| {
+        t.estimate.localization_forward_ms
+            + t.estimate.pose_forward_ms.iter().map(|p| p.1).sum::<f64>()
+    }));
 
     let mut python = [Value::Null, Value::Null];
     let mut ratio = [Value::Null, Value::Null];
@@ -323,7 +437,11 @@ pub fn run(args: &Args) -> Result<()> {
             let reference = python_reference(args, &bag, &models, headline_threads, optimize)?;
             let py_p50 = reference["latency_ms"]["p50"].as_f64().unwrap_or(f64::NAN);
             let (deg, px, n) = agreement(&headline, &reference);
-            let name = if optimize { "python reference (optimize_for_inference)" } else { "python reference" };
+            let name = if optimize {
+                "python reference (optimize_for_inference)"
+            } else {
+                "python reference"
+            };
             eprintln!("{name}: p50 {py_p50:.2} ms ({:.1}× ours); agrees to {deg:.3}° and {px:.3} px on {n} hands", py_p50 / p50);
             ratio[k] = json!(py_p50 / p50);
             python[k] = json!({
@@ -372,7 +490,8 @@ pub fn run(args: &Args) -> Result<()> {
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir)?;
         }
-        std::fs::write(path, serde_json::to_string_pretty(&report)? + "\n").with_context(|| format!("writing {}", path.display()))?;
+        std::fs::write(path, serde_json::to_string_pretty(&report)? + "\n")
+            .with_context(|| format!("writing {}", path.display()))?;
         println!("wrote {}", path.display());
     }
     Ok(())
@@ -380,9 +499,12 @@ pub fn run(args: &Args) -> Result<()> {
 
 /// CPU model, cores and the libraries that set the speed.
 fn machine() -> Value {
-    let cpu = std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|s| s.lines().find(|l| l.starts_with("model name")).and_then(|l| l.split(':').nth(1)).map(|s| s.trim().to_string()));
+    let cpu = std::fs::read_to_string("/proc/cpuinfo").ok().and_then(|s| {
+        s.lines()
+            .find(|l| l.starts_with("model name"))
+            .and_then(|l| l.split(':').nth(1))
+            .map(|s| s.trim().to_string())
+    });
     json!({
         "cpu": cpu,
         "cores": std::thread::available_parallelism().map(|n| n.get()).ok(),

@@ -7,7 +7,9 @@ use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use estimator_core::crop::{crop, mirror_crop};
-use estimator_core::{assets, geometry, CropBox, DepthData, DepthImage, DepthWindow, PinholeCamera};
+use estimator_core::{
+    assets, geometry, CropBox, DepthData, DepthImage, DepthWindow, PinholeCamera,
+};
 use nalgebra::{Point2, Point3, Vector3};
 
 #[derive(Debug, clap::Args)]
@@ -74,23 +76,39 @@ fn check_libtorch(args: &Args) -> Result<String> {
             args.min_gflops
         );
     }
-    Ok(format!("sgemm {gflops:.0} GFLOP/s (1024², OpenBLAS threads; libtorch intra-op threads: {threads})"))
+    Ok(format!(
+        "sgemm {gflops:.0} GFLOP/s (1024², OpenBLAS threads; libtorch intra-op threads: {threads})"
+    ))
 }
 
 fn check_ros(_: &Args) -> Result<String> {
     let roscore = which("roscore").context("roscore not on PATH (Debian package ros-core-dev)")?;
-    for msg in ["sensor_msgs/msg/Image.msg", "tf2_msgs/msg/TFMessage.msg", "visualization_msgs/msg/MarkerArray.msg"] {
+    for msg in [
+        "sensor_msgs/msg/Image.msg",
+        "tf2_msgs/msg/TFMessage.msg",
+        "visualization_msgs/msg/MarkerArray.msg",
+    ] {
         let path = Path::new("/usr/share").join(msg);
         if !path.exists() {
-            bail!("{} missing (ROS message packages not installed)", path.display());
+            bail!(
+                "{} missing (ROS message packages not installed)",
+                path.display()
+            );
         }
     }
-    Ok(format!("roscore at {}, sensor_msgs / tf2_msgs / visualization_msgs present", roscore.display()))
+    Ok(format!(
+        "roscore at {}, sensor_msgs / tf2_msgs / visualization_msgs present",
+        roscore.display()
+    ))
 }
 
 fn check_mesh(_: &Args) -> Result<String> {
-    let version = assets::glb_version(assets::HAND_MESH_GLB).context("embedded hand mesh is not a glTF binary")?;
-    Ok(format!("WebXR generic hand, glTF {version}, {} bytes embedded", assets::HAND_MESH_GLB.len()))
+    let version = assets::glb_version(assets::HAND_MESH_GLB)
+        .context("embedded hand mesh is not a glTF binary")?;
+    Ok(format!(
+        "WebXR generic hand, glTF {version}, {} bytes embedded",
+        assets::HAND_MESH_GLB.len()
+    ))
 }
 
 /// The whole preprocessing chain on a rendered 8 cm plate at 1.5 m, seen from the tracker's
@@ -103,7 +121,8 @@ fn check_preprocessing(_: &Args) -> Result<String> {
     for y in 0..camera.height {
         for x in 0..camera.width {
             let p = camera.unproject(&Point2::new(f64::from(x), f64::from(y)), plate_center.z);
-            let on = (p.x - plate_center.x).abs() < side_m / 2.0 && (p.y - plate_center.y).abs() < side_m / 2.0;
+            let on = (p.x - plate_center.x).abs() < side_m / 2.0
+                && (p.y - plate_center.y).abs() < side_m / 2.0;
             mm.push(if on { 1500 } else { 2500 });
         }
     }
@@ -119,7 +138,9 @@ fn check_preprocessing(_: &Args) -> Result<String> {
     if (hand as f64 - expected).abs() > 0.15 * expected {
         bail!("plate covers {hand} crop pixels, expected ≈ {expected:.0}");
     }
-    let ray_deg = geometry::camera_from_ray(&camera, &pixel).angle().to_degrees();
+    let ray_deg = geometry::camera_from_ray(&camera, &pixel)
+        .angle()
+        .to_degrees();
     Ok(format!(
         "metric crop {:.0} px → 64², plate {hand} px (expected {expected:.0}), ray {ray_deg:.1}° off axis",
         crop_box.size_px.x

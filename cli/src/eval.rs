@@ -9,7 +9,9 @@ use estimator_core::metrics::{geodesic_angle_rad, localization_error_px, orienta
 use estimator_core::model::{Head, StageNet};
 use estimator_core::pipeline::{decode_head, model_file, Estimator, HandGuess, MAX_VIEWS};
 use estimator_core::synth::samples::visible_hand_pixels;
-use estimator_core::synth::{item_seed, HandModel, Sample, SampleConfig, SampleStream, Scene, Stage, Viewport};
+use estimator_core::synth::{
+    item_seed, HandModel, Sample, SampleConfig, SampleStream, Scene, Stage, Viewport,
+};
 use estimator_core::{PinholeCamera, CROP_SIZE};
 use nalgebra::{Point2, Rotation3};
 use rayon::prelude::*;
@@ -46,17 +48,35 @@ pub struct Args {
 pub const SHIFTS: [u32; 5] = [0, 4, 8, 12, 16];
 
 /// Test samples: one per scene, no augmentation, optional fixed diagonal shift.
-fn test_set(config: &SampleConfig, stage: Stage, seed: u64, n: usize, shift: Option<f64>, model: &HandModel) -> Vec<Sample> {
-    let config = SampleConfig { samples_per_scene: 1, test_shift_px: shift, ..config.clone() };
+fn test_set(
+    config: &SampleConfig,
+    stage: Stage,
+    seed: u64,
+    n: usize,
+    shift: Option<f64>,
+    model: &HandModel,
+) -> Vec<Sample> {
+    let config = SampleConfig {
+        samples_per_scene: 1,
+        test_shift_px: shift,
+        ..config.clone()
+    };
     SampleStream::new(config, stage, seed, model).next_batch(n)
 }
 
 fn inputs(samples: &[Sample]) -> Vec<f32> {
-    samples.iter().flat_map(|s| s.input.pixels.iter().copied()).collect()
+    samples
+        .iter()
+        .flat_map(|s| s.input.pixels.iter().copied())
+        .collect()
 }
 
 /// Camera-frame rotations a pose network predicts for `samples` (rendered by `cam`).
-fn predict_rotations(net: &StageNet, samples: &[Sample], cam: &PinholeCamera) -> Result<Vec<Rotation3<f64>>> {
+fn predict_rotations(
+    net: &StageNet,
+    samples: &[Sample],
+    cam: &PinholeCamera,
+) -> Result<Vec<Rotation3<f64>>> {
     let head = net.meta.head.context("not a pose model")?;
     let raw = net.infer(&inputs(samples))?;
     let window = net.meta.preprocess.pose_window;
@@ -64,7 +84,17 @@ fn predict_rotations(net: &StageNet, samples: &[Sample], cam: &PinholeCamera) ->
     Ok(samples
         .iter()
         .enumerate()
-        .map(|(k, s)| decode_head(head, &raw[k * n..(k + 1) * n], &s.input, cam, &window, net.meta.ray_relative).camera_from_hand)
+        .map(|(k, s)| {
+            decode_head(
+                head,
+                &raw[k * n..(k + 1) * n],
+                &s.input,
+                cam,
+                &window,
+                net.meta.ray_relative,
+            )
+            .camera_from_hand
+        })
         .collect())
 }
 
@@ -75,15 +105,23 @@ pub fn mean(v: &[f64]) -> f64 {
 
 /// [`mean`] of any sequence of values.
 pub fn mean_of(values: impl IntoIterator<Item = f64>) -> f64 {
-    let (sum, n) = values.into_iter().fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
-    if n == 0 { f64::NAN } else { sum / n as f64 }
+    let (sum, n) = values
+        .into_iter()
+        .fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
+    if n == 0 {
+        f64::NAN
+    } else {
+        sum / n as f64
+    }
 }
 
 /// The value at rank `round((n − 1)·q)` of the sorted values (NaN for no values).
 pub fn quantile(v: &[f64], q: f64) -> f64 {
     let mut s = v.to_vec();
     s.sort_by(f64::total_cmp);
-    s.get(((s.len().max(1) - 1) as f64 * q).round() as usize).copied().unwrap_or(f64::NAN)
+    s.get(((s.len().max(1) - 1) as f64 * q).round() as usize)
+        .copied()
+        .unwrap_or(f64::NAN)
 }
 
 /// Median (the upper one of an even count; NaN for no values).
@@ -100,7 +138,12 @@ fn sigma(v: &[f64]) -> f64 {
 fn errors_deg(pred: &[Rotation3<f64>], samples: &[Sample]) -> (Vec<f64>, Vec<f64>) {
     pred.iter()
         .zip(samples)
-        .map(|(r, s)| (orientation_error_rad(r, &s.meta.camera_from_hand).to_degrees(), geodesic_angle_rad(r, &s.meta.camera_from_hand).to_degrees()))
+        .map(|(r, s)| {
+            (
+                orientation_error_rad(r, &s.meta.camera_from_hand).to_degrees(),
+                geodesic_angle_rad(r, &s.meta.camera_from_hand).to_degrees(),
+            )
+        })
         .unzip()
 }
 
@@ -114,7 +157,12 @@ fn summary(thesis: &[f64], geodesic: &[f64]) -> Value {
 /// thumb side and its palm normal.
 fn tail(pred: &[Rotation3<f64>], truth: &[Rotation3<f64>], thesis: &[f64]) -> Value {
     let n = thesis.len().max(1) as f64;
-    let over = |t: f64| thesis.iter().filter(|&&e| e > t).fold((0usize, 0.0), |(k, sum), e| (k + 1, sum + e));
+    let over = |t: f64| {
+        thesis
+            .iter()
+            .filter(|&&e| e > t)
+            .fold((0usize, 0.0), |(k, sum), e| (k + 1, sum + e))
+    };
     let ((n45, sum45), (n90, sum90)) = (over(45.0), over(90.0));
     let flips = pred
         .iter()
@@ -123,7 +171,11 @@ fn tail(pred: &[Rotation3<f64>], truth: &[Rotation3<f64>], thesis: &[f64]) -> Va
         .filter(|(_, &e)| e > 90.0)
         .filter(|((p, t), _)| {
             // the error as a turn in the hand's own frame
-            (t.inverse() * **p).axis_angle().is_some_and(|(axis, angle)| angle > 120f64.to_radians() && axis.y.abs() > 30f64.to_radians().cos())
+            (t.inverse() * **p)
+                .axis_angle()
+                .is_some_and(|(axis, angle)| {
+                    angle > 120f64.to_radians() && axis.y.abs() > 30f64.to_radians().cos()
+                })
         })
         .count();
     json!({
@@ -140,7 +192,12 @@ fn grouped(errors: &[f64], keys: &[f64], edges: &[f64]) -> Vec<Value> {
     edges
         .windows(2)
         .map(|w| {
-            let e: Vec<f64> = errors.iter().zip(keys).filter(|(_, &k)| k >= w[0] && k < w[1]).map(|(e, _)| *e).collect();
+            let e: Vec<f64> = errors
+                .iter()
+                .zip(keys)
+                .filter(|(_, &k)| k >= w[0] && k < w[1])
+                .map(|(e, _)| *e)
+                .collect();
             json!({ "from": w[0], "to": w[1], "mean_deg": mean(&e), "samples": e.len() })
         })
         .collect()
@@ -152,19 +209,39 @@ pub fn run(args: &Args) -> Result<()> {
     }
     let model = HandModel::embedded()?;
     let base = SampleConfig::default();
-    let plots_dir = args.report.as_ref().and_then(|r| r.parent().map(Path::to_path_buf)).filter(|d| !d.as_os_str().is_empty()).unwrap_or_else(|| PathBuf::from("."));
+    let plots_dir = args
+        .report
+        .as_ref()
+        .and_then(|r| r.parent().map(Path::to_path_buf))
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or_else(|| PathBuf::from("."));
     if args.report.is_some() {
-        std::fs::create_dir_all(&plots_dir).with_context(|| format!("creating {}", plots_dir.display()))?;
+        std::fs::create_dir_all(&plots_dir)
+            .with_context(|| format!("creating {}", plots_dir.display()))?;
     }
     let mut out = json!({ "synthetic": true, "command": std::env::args().collect::<Vec<_>>().join(" "), "seed": args.seed, "samples": args.samples });
 
     // --- localization ---
-    let loc = StageNet::load(&args.models.join(model_file(None)), Stage::Localization, None)?;
+    let loc = StageNet::load(
+        &args.models.join(model_file(None)),
+        Stage::Localization,
+        None,
+    )?;
     let loc_json = eval_localization(&loc, &base, args.seed + 1, args.samples, &model)?;
-    let loc_errors: Vec<f64> = loc_json["errors_px"].as_array().map(|a| a.iter().filter_map(Value::as_f64).collect()).unwrap_or_default();
+    let loc_errors: Vec<f64> = loc_json["errors_px"]
+        .as_array()
+        .map(|a| a.iter().filter_map(Value::as_f64).collect())
+        .unwrap_or_default();
     out["localization"] = loc_json;
     if args.report.is_some() {
-        plot::histogram(&plots_dir.join("eval_localization_hist.png"), "Localization error (synthetic test set)", "error (image px, eq. 5.1)", 1.0, 30.0, &[("metric box".into(), loc_errors)])?;
+        plot::histogram(
+            &plots_dir.join("eval_localization_hist.png"),
+            "Localization error (synthetic test set)",
+            "error (image px, eq. 5.1)",
+            1.0,
+            30.0,
+            &[("metric box".into(), loc_errors)],
+        )?;
     }
     if let Some(l) = out["localization"].as_object_mut() {
         l.remove("errors_px");
@@ -173,9 +250,17 @@ pub fn run(args: &Args) -> Result<()> {
     // --- pose stage, every head, every shift ---
     let heads: Vec<(Head, StageNet)> = Head::ALL
         .iter()
-        .filter_map(|&h| StageNet::load(&args.models.join(model_file(Some(h))), Stage::Pose, Some(h)).ok().map(|n| (h, n)))
+        .filter_map(|&h| {
+            StageNet::load(&args.models.join(model_file(Some(h))), Stage::Pose, Some(h))
+                .ok()
+                .map(|n| (h, n))
+        })
         .collect();
-    anyhow::ensure!(!heads.is_empty(), "no pose models in {}", args.models.display());
+    anyhow::ensure!(
+        !heads.is_empty(),
+        "no pose models in {}",
+        args.models.display()
+    );
     // how each evaluated model was trained (the report states the budget from this)
     let mut trained = serde_json::Map::new();
     trained.insert("localization".into(), loc.meta.training.clone());
@@ -193,7 +278,19 @@ pub fn run(args: &Args) -> Result<()> {
     let palm_edges: Vec<f64> = (0..=18).map(|k| 10.0 * f64::from(k)).collect();
     let sets: Vec<(u32, Vec<Sample>)> = SHIFTS
         .iter()
-        .map(|&s| (s, test_set(&base, Stage::Pose, args.seed + 10 + u64::from(s), args.samples, Some(f64::from(s)), &model)))
+        .map(|&s| {
+            (
+                s,
+                test_set(
+                    &base,
+                    Stage::Pose,
+                    args.seed + 10 + u64::from(s),
+                    args.samples,
+                    Some(f64::from(s)),
+                    &model,
+                ),
+            )
+        })
         .collect();
     // hand pose and side of the shift-0 set's hands (their scenes' labels, sampled again from
     // the seeds), for the breakdowns of every head
@@ -203,7 +300,10 @@ pub fn run(args: &Args) -> Result<()> {
         .flat_map(|(_, samples)| samples)
         .map(|s| {
             let hand = Scene::sample(s.meta.scene_seed, &base.scene, &model).hand;
-            [format!("{:?}", hand.pose_class).to_lowercase(), format!("{:?}", hand.side).to_lowercase()]
+            [
+                format!("{:?}", hand.pose_class).to_lowercase(),
+                format!("{:?}", hand.side).to_lowercase(),
+            ]
         })
         .collect();
     for (head, net) in &heads {
@@ -218,26 +318,64 @@ pub fn run(args: &Args) -> Result<()> {
                 shifts_hist.push((format!("shift {shift} px"), thesis.clone()));
             }
             if *shift == 0 || *shift == 12 {
-                let palm: Vec<f64> = samples.iter().map(|s| s.meta.palm_angle_rad.to_degrees()).collect();
+                let palm: Vec<f64> = samples
+                    .iter()
+                    .map(|s| s.meta.palm_angle_rad.to_degrees())
+                    .collect();
                 let g = grouped(&thesis, &palm, &palm_edges);
-                palm_series.push((format!("{} shift {shift}", head.name()), g.iter().map(|v| ((v["from"].as_f64().unwrap_or(0.0)) + 5.0, v["mean_deg"].as_f64().unwrap_or(f64::NAN))).collect::<Vec<_>>()));
+                palm_series.push((
+                    format!("{} shift {shift}", head.name()),
+                    g.iter()
+                        .map(|v| {
+                            (
+                                (v["from"].as_f64().unwrap_or(0.0)) + 5.0,
+                                v["mean_deg"].as_f64().unwrap_or(f64::NAN),
+                            )
+                        })
+                        .collect::<Vec<_>>(),
+                ));
                 h.insert(format!("by_palm_angle_shift_{shift}"), Value::Array(g));
             }
             if *shift == 0 {
                 let dist: Vec<f64> = samples.iter().map(|s| s.meta.distance_m).collect();
                 let g = grouped(&thesis, &dist, &distance_edges);
-                distance_series.push((head.name().to_string(), g.iter().map(|v| ((v["from"].as_f64().unwrap_or(0.0) + v["to"].as_f64().unwrap_or(0.0)) / 2.0, v["mean_deg"].as_f64().unwrap_or(f64::NAN))).collect::<Vec<_>>()));
+                distance_series.push((
+                    head.name().to_string(),
+                    g.iter()
+                        .map(|v| {
+                            (
+                                (v["from"].as_f64().unwrap_or(0.0)
+                                    + v["to"].as_f64().unwrap_or(0.0))
+                                    / 2.0,
+                                v["mean_deg"].as_f64().unwrap_or(f64::NAN),
+                            )
+                        })
+                        .collect::<Vec<_>>(),
+                ));
                 h.insert("by_distance".into(), Value::Array(g));
                 for (key, pick) in [("by_pose_class", 0), ("by_side", 1)] {
                     let mut groups: BTreeMap<String, Vec<f64>> = BTreeMap::new();
                     for (e, l) in thesis.iter().zip(&labels) {
                         groups.entry(l[pick].clone()).or_default().push(*e);
                     }
-                    h.insert(key.into(), groups.into_iter().map(|(k, v)| (k, json!({ "mean_deg": mean(&v), "samples": v.len() }))).collect::<serde_json::Map<_, _>>().into());
+                    h.insert(
+                        key.into(),
+                        groups
+                            .into_iter()
+                            .map(|(k, v)| (k, json!({ "mean_deg": mean(&v), "samples": v.len() })))
+                            .collect::<serde_json::Map<_, _>>()
+                            .into(),
+                    );
                 }
-                let truth: Vec<Rotation3<f64>> = samples.iter().map(|s| s.meta.camera_from_hand).collect();
+                let truth: Vec<Rotation3<f64>> =
+                    samples.iter().map(|s| s.meta.camera_from_hand).collect();
                 h.insert("tail_shift_0".into(), tail(&pred, &truth, &thesis));
-                let beyond_3: Vec<f64> = thesis.iter().zip(&dist).filter(|(_, &d)| d > 3.0).map(|(e, _)| *e).collect();
+                let beyond_3: Vec<f64> = thesis
+                    .iter()
+                    .zip(&dist)
+                    .filter(|(_, &d)| d > 3.0)
+                    .map(|(e, _)| *e)
+                    .collect();
                 h.insert("beyond_3m_mean_deg".into(), json!(mean(&beyond_3)));
                 hist5.push((head.name().to_string(), thesis));
             }
@@ -245,8 +383,16 @@ pub fn run(args: &Args) -> Result<()> {
         // the fit check: scenes of the head's own training stream (rendered without the
         // training augmentation) against the held-out ones above
         if let Some(train_seed) = net.meta.training["seed"].as_u64() {
-            let seen = test_set(&base, Stage::Pose, train_seed, args.samples, Some(0.0), &model);
-            let (thesis, geo) = errors_deg(&predict_rotations(net, &seen, &base.scene.camera)?, &seen);
+            let seen = test_set(
+                &base,
+                Stage::Pose,
+                train_seed,
+                args.samples,
+                Some(0.0),
+                &model,
+            );
+            let (thesis, geo) =
+                errors_deg(&predict_rotations(net, &seen, &base.scene.camera)?, &seen);
             h.insert("training_scenes_shift_0".into(), summary(&thesis, &geo));
         }
         by_shift_series.push((head.name().to_string(), series));
@@ -254,12 +400,54 @@ pub fn run(args: &Args) -> Result<()> {
     }
     out["orientation"] = Value::Object(orientation);
     if args.report.is_some() {
-        plot::lines(&plots_dir.join("eval_shift.png"), "Orientation error vs centre shift (thesis fig. 5.5)", "shift (image px, diagonal)", "mean error (deg, eq. 5.5)", &by_shift_series, false)?;
-        plot::lines(&plots_dir.join("eval_palm_angle.png"), "Error by hand orientation (thesis fig. 5.6)", "angle between hand z and camera z (deg)", "mean error (deg)", &palm_series, false)?;
-        plot::lines(&plots_dir.join("eval_distance.png"), "Error by distance, shift 0 (thesis fig. 5.9)", "distance (m)", "mean error (deg)", &distance_series, false)?;
-        plot::histogram(&plots_dir.join("eval_hist_5deg.png"), "Error histogram, shift 0, 5° bins (thesis fig. 5.7)", "error (deg)", 5.0, 120.0, &hist5)?;
-        plot::histogram(&plots_dir.join("eval_hist_10deg.png"), "Error histogram, shift 0, 10° bins (thesis fig. 5.7)", "error (deg)", 10.0, 120.0, &hist5)?;
-        plot::histogram(&plots_dir.join("eval_hist_shifts.png"), "Quaternion head, all shifts (thesis fig. 5.8)", "error (deg)", 10.0, 120.0, &shifts_hist)?;
+        plot::lines(
+            &plots_dir.join("eval_shift.png"),
+            "Orientation error vs centre shift (thesis fig. 5.5)",
+            "shift (image px, diagonal)",
+            "mean error (deg, eq. 5.5)",
+            &by_shift_series,
+            false,
+        )?;
+        plot::lines(
+            &plots_dir.join("eval_palm_angle.png"),
+            "Error by hand orientation (thesis fig. 5.6)",
+            "angle between hand z and camera z (deg)",
+            "mean error (deg)",
+            &palm_series,
+            false,
+        )?;
+        plot::lines(
+            &plots_dir.join("eval_distance.png"),
+            "Error by distance, shift 0 (thesis fig. 5.9)",
+            "distance (m)",
+            "mean error (deg)",
+            &distance_series,
+            false,
+        )?;
+        plot::histogram(
+            &plots_dir.join("eval_hist_5deg.png"),
+            "Error histogram, shift 0, 5° bins (thesis fig. 5.7)",
+            "error (deg)",
+            5.0,
+            120.0,
+            &hist5,
+        )?;
+        plot::histogram(
+            &plots_dir.join("eval_hist_10deg.png"),
+            "Error histogram, shift 0, 10° bins (thesis fig. 5.7)",
+            "error (deg)",
+            10.0,
+            120.0,
+            &hist5,
+        )?;
+        plot::histogram(
+            &plots_dir.join("eval_hist_shifts.png"),
+            "Quaternion head, all shifts (thesis fig. 5.8)",
+            "error (deg)",
+            10.0,
+            120.0,
+            &shifts_hist,
+        )?;
     }
 
     // --- end to end ---
@@ -268,8 +456,14 @@ pub fn run(args: &Args) -> Result<()> {
     // the same hands with test-time in-plane views
     let mut by_views = serde_json::Map::new();
     for &views in args.views.iter().filter(|&&v| v != 1) {
-        estimator.set_views(views).map_err(anyhow::Error::msg).context("--views")?;
-        by_views.insert(views.to_string(), eval_end_to_end(&estimator, &base, args.seed + 100, args.samples, &model)?);
+        estimator
+            .set_views(views)
+            .map_err(anyhow::Error::msg)
+            .context("--views")?;
+        by_views.insert(
+            views.to_string(),
+            eval_end_to_end(&estimator, &base, args.seed + 100, args.samples, &model)?,
+        );
     }
     if !by_views.is_empty() {
         out["end_to_end_views"] = Value::Object(by_views);
@@ -278,7 +472,8 @@ pub fn run(args: &Args) -> Result<()> {
     // --- ablations ---
     let ablation_dir = args.models.join("ablation");
     if ablation_dir.is_dir() && !args.skip_ablations {
-        out["ablation"] = eval_ablations(&ablation_dir, &base, args.seed + 200, args.samples, &model)?;
+        out["ablation"] =
+            eval_ablations(&ablation_dir, &base, args.seed + 200, args.samples, &model)?;
     }
 
     if args.report.is_some() {
@@ -287,28 +482,43 @@ pub fn run(args: &Args) -> Result<()> {
     if let Some(dir) = args.json.parent() {
         std::fs::create_dir_all(dir).ok();
     }
-    std::fs::write(&args.json, serde_json::to_string_pretty(&out)? + "\n").with_context(|| format!("writing {}", args.json.display()))?;
+    std::fs::write(&args.json, serde_json::to_string_pretty(&out)? + "\n")
+        .with_context(|| format!("writing {}", args.json.display()))?;
     if let Some(report) = &args.report {
-        std::fs::write(report, crate::eval_report::markdown(&out, args)).with_context(|| format!("writing {}", report.display()))?;
+        std::fs::write(report, crate::eval_report::markdown(&out, args))
+            .with_context(|| format!("writing {}", report.display()))?;
         println!("report: {}", report.display());
     }
     println!("{}", crate::eval_report::headline(&out));
     Ok(())
 }
 
-fn eval_localization(net: &StageNet, base: &SampleConfig, seed: u64, n: usize, model: &HandModel) -> Result<Value> {
-    let config = SampleConfig { preprocess: net.meta.preprocess, ..base.clone() };
+fn eval_localization(
+    net: &StageNet,
+    base: &SampleConfig,
+    seed: u64,
+    n: usize,
+    model: &HandModel,
+) -> Result<Value> {
+    let config = SampleConfig {
+        preprocess: net.meta.preprocess,
+        ..base.clone()
+    };
     let samples = test_set(&config, Stage::Localization, seed, n, None, model);
     let raw = net.infer(&inputs(&samples))?;
     let mut image_px = Vec::with_capacity(samples.len());
     let mut crop_px = Vec::with_capacity(samples.len());
     for (k, s) in samples.iter().enumerate() {
-        let p = s.input.crop_to_image(&Point2::new(f64::from(raw[2 * k]), f64::from(raw[2 * k + 1])));
+        let p = s.input.crop_to_image(&Point2::new(
+            f64::from(raw[2 * k]),
+            f64::from(raw[2 * k + 1]),
+        ));
         let e = localization_error_px(&p, &s.meta.center_px);
         image_px.push(e);
         crop_px.push(e * CROP_SIZE as f64 / s.input.crop_box.size_px.x);
     }
-    let within = 100.0 * image_px.iter().filter(|&&e| e <= 8.0).count() as f64 / image_px.len().max(1) as f64;
+    let within = 100.0 * image_px.iter().filter(|&&e| e <= 8.0).count() as f64
+        / image_px.len().max(1) as f64;
     Ok(json!({
         "mean_px": mean(&image_px), "sigma_px": sigma(&image_px), "median_px": median(&image_px),
         "within_8px_pct": within, "mean_crop_px": mean(&crop_px), "samples": image_px.len(),
@@ -316,7 +526,13 @@ fn eval_localization(net: &StageNet, base: &SampleConfig, seed: u64, n: usize, m
     }))
 }
 
-fn eval_end_to_end(estimator: &Estimator, base: &SampleConfig, seed: u64, n: usize, model: &HandModel) -> Result<Value> {
+fn eval_end_to_end(
+    estimator: &Estimator,
+    base: &SampleConfig,
+    seed: u64,
+    n: usize,
+    model: &HandModel,
+) -> Result<Value> {
     let config = &base.scene;
     let mut per_head: BTreeMap<&'static str, (Vec<f64>, Vec<f64>)> = BTreeMap::new();
     let mut center_px = Vec::new();
@@ -329,10 +545,20 @@ fn eval_end_to_end(estimator: &Estimator, base: &SampleConfig, seed: u64, n: usi
             .filter_map(|i| {
                 let scene = Scene::sample(item_seed(seed, i), config, model);
                 let cam = scene.camera;
-                let guess_px = cam.project(&scene.hand.tracker_guess).ok().filter(|p| cam.contains(p))?;
+                let guess_px = cam
+                    .project(&scene.hand.tracker_guess)
+                    .ok()
+                    .filter(|p| cam.contains(p))?;
                 let r = cam.focal_px() * 0.75 / scene.hand.tracker_guess.z + 70.0;
-                let (image, buffer) = scene.render(Viewport::around(&cam, guess_px.x - r, guess_px.y - r, guess_px.x + r + 60.0, guess_px.y + r));
-                (visible_hand_pixels(&image, &buffer) >= base.min_hand_pixels).then_some((scene, image))
+                let (image, buffer) = scene.render(Viewport::around(
+                    &cam,
+                    guess_px.x - r,
+                    guess_px.y - r,
+                    guess_px.x + r + 60.0,
+                    guess_px.y + r,
+                ));
+                (visible_hand_pixels(&image, &buffer) >= base.min_hand_pixels)
+                    .then_some((scene, image))
             })
             .collect();
         index += 64;
@@ -341,16 +567,32 @@ fn eval_end_to_end(estimator: &Estimator, base: &SampleConfig, seed: u64, n: usi
                 break;
             }
             attempted += 1;
-            let guess = HandGuess { side: scene.hand.side, position_in_camera: scene.hand.tracker_guess };
-            match estimator.estimate(&image.view(), &scene.camera, &[guess]).into_iter().next() {
+            let guess = HandGuess {
+                side: scene.hand.side,
+                position_in_camera: scene.hand.tracker_guess,
+            };
+            match estimator
+                .estimate(&image.view(), &scene.camera, &[guess])
+                .into_iter()
+                .next()
+            {
                 Some(Ok(est)) => {
                     if let Ok(true_px) = scene.camera.project(&scene.hand.center) {
                         center_px.push(localization_error_px(&est.center_px, &true_px));
                     }
                     for h in &est.heads {
                         let e = per_head.entry(h.head.name()).or_default();
-                        e.0.push(orientation_error_rad(&h.camera_from_hand, &scene.hand.camera_from_hand).to_degrees());
-                        e.1.push(geodesic_angle_rad(&h.camera_from_hand, &scene.hand.camera_from_hand).to_degrees());
+                        e.0.push(
+                            orientation_error_rad(
+                                &h.camera_from_hand,
+                                &scene.hand.camera_from_hand,
+                            )
+                            .to_degrees(),
+                        );
+                        e.1.push(
+                            geodesic_angle_rad(&h.camera_from_hand, &scene.hand.camera_from_hand)
+                                .to_degrees(),
+                        );
                     }
                 }
                 _ => failed += 1,
@@ -364,19 +606,38 @@ fn eval_end_to_end(estimator: &Estimator, base: &SampleConfig, seed: u64, n: usi
     Ok(v)
 }
 
-fn eval_ablations(dir: &Path, base: &SampleConfig, seed: u64, n: usize, model: &HandModel) -> Result<Value> {
+fn eval_ablations(
+    dir: &Path,
+    base: &SampleConfig,
+    seed: u64,
+    n: usize,
+    model: &HandModel,
+) -> Result<Value> {
     let mut out = serde_json::Map::new();
     let pose_set = test_set(base, Stage::Pose, seed, n, Some(0.0), model);
-    for name in ["pose_quaternion_ray", "pose_quaternion_camera", "pose_quaternion_clean"] {
+    for name in [
+        "pose_quaternion_ray",
+        "pose_quaternion_camera",
+        "pose_quaternion_clean",
+    ] {
         let path = dir.join(format!("{name}.ot"));
         if let Ok(net) = StageNet::load(&path, Stage::Pose, Some(Head::Quaternion)) {
-            let (thesis, geo) = errors_deg(&predict_rotations(&net, &pose_set, &base.scene.camera)?, &pose_set);
+            let (thesis, geo) = errors_deg(
+                &predict_rotations(&net, &pose_set, &base.scene.camera)?,
+                &pose_set,
+            );
             out.insert(name.into(), summary(&thesis, &geo));
         }
     }
     // the width comparison at the full budget (10 000 steps each, the same data stream): the
     // shape shipped before against the shipped shape, on the same test set as the other arms
-    for name in ["localization_metric", "localization_fixed", "localization_narrow", "localization_wide", "localization_narrow_10k"] {
+    for name in [
+        "localization_metric",
+        "localization_fixed",
+        "localization_narrow",
+        "localization_wide",
+        "localization_narrow_10k",
+    ] {
         let path = dir.join(format!("{name}.ot"));
         if let Ok(net) = StageNet::load(&path, Stage::Localization, None) {
             let mut v = eval_localization(&net, base, seed + 1, n, model)?;
@@ -392,9 +653,14 @@ fn eval_ablations(dir: &Path, base: &SampleConfig, seed: u64, n: usize, model: &
 /// Training loss curves of every model in `models` (running mean over 50 steps).
 fn plot_losses(models: &Path, out_dir: &Path) -> Result<()> {
     let mut series: Vec<plot::Series> = Vec::new();
-    let mut entries: Vec<PathBuf> = std::fs::read_dir(models)?.filter_map(|e| e.ok().map(|e| e.path())).collect();
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(models)?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .collect();
     entries.sort();
-    for path in entries.iter().filter(|p| p.to_string_lossy().ends_with(".loss.csv")) {
+    for path in entries
+        .iter()
+        .filter(|p| p.to_string_lossy().ends_with(".loss.csv"))
+    {
         let text = std::fs::read_to_string(path)?;
         let rows: Vec<(f64, f64)> = text
             .lines()
@@ -407,13 +673,30 @@ fn plot_losses(models: &Path, out_dir: &Path) -> Result<()> {
         let smoothed: Vec<(f64, f64)> = rows
             .windows(50.min(rows.len().max(1)))
             .step_by(10)
-            .map(|w| (w[w.len() - 1].0, w.iter().map(|r| r.1).sum::<f64>() / w.len() as f64))
+            .map(|w| {
+                (
+                    w[w.len() - 1].0,
+                    w.iter().map(|r| r.1).sum::<f64>() / w.len() as f64,
+                )
+            })
             .collect();
-        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("?").trim_end_matches(".loss.csv").to_string();
+        let name = path
+            .file_name()
+            .and_then(|n| n.to_str())
+            .unwrap_or("?")
+            .trim_end_matches(".loss.csv")
+            .to_string();
         series.push((name, smoothed));
     }
     if !series.is_empty() {
-        plot::lines(&out_dir.join("train_loss.png"), "Training loss (running mean of 50 steps)", "step", "loss", &series, true)?;
+        plot::lines(
+            &out_dir.join("train_loss.png"),
+            "Training loss (running mean of 50 steps)",
+            "step",
+            "loss",
+            &series,
+            true,
+        )?;
     }
     Ok(())
 }
@@ -426,13 +709,27 @@ mod tests {
     fn the_tail_counts_large_errors_and_tells_palm_for_back_flips_from_other_turns() {
         let truth = vec![Rotation3::from_euler_angles(0.4, -0.9, 2.0); 4];
         // in the hand frame: small, a flip about y (fingers), the same about x, 80° about y
-        let turns = [Rotation3::from_euler_angles(0.1, 0.0, 0.0), Rotation3::from_euler_angles(0.0, 3.0, 0.0), Rotation3::from_euler_angles(3.0, 0.0, 0.0), Rotation3::from_euler_angles(0.0, 1.4, 0.0)];
+        let turns = [
+            Rotation3::from_euler_angles(0.1, 0.0, 0.0),
+            Rotation3::from_euler_angles(0.0, 3.0, 0.0),
+            Rotation3::from_euler_angles(3.0, 0.0, 0.0),
+            Rotation3::from_euler_angles(0.0, 1.4, 0.0),
+        ];
         let pred: Vec<_> = truth.iter().zip(&turns).map(|(t, d)| t * d).collect();
-        let thesis: Vec<f64> = pred.iter().zip(&truth).map(|(p, t)| orientation_error_rad(p, t).to_degrees()).collect();
+        let thesis: Vec<f64> = pred
+            .iter()
+            .zip(&truth)
+            .map(|(p, t)| orientation_error_rad(p, t).to_degrees())
+            .collect();
         let t = tail(&pred, &truth, &thesis);
         assert_eq!(t["over_45_pct"], 75.0, "{thesis:?}");
         assert_eq!(t["over_90_pct"], 50.0, "{thesis:?}");
-        assert!((t["over_90_share_deg"].as_f64().unwrap() - (thesis[1] + thesis[2]) / 4.0).abs() < 1e-9);
-        assert_eq!(t["over_90_finger_axis_flip_pct"], 50.0, "the flip about x is no palm-for-back flip");
+        assert!(
+            (t["over_90_share_deg"].as_f64().unwrap() - (thesis[1] + thesis[2]) / 4.0).abs() < 1e-9
+        );
+        assert_eq!(
+            t["over_90_finger_axis_flip_pct"], 50.0,
+            "the flip about x is no palm-for-back flip"
+        );
     }
 }

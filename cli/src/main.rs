@@ -3,16 +3,16 @@
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 
+mod bench;
 mod doctor;
-mod synth;
-mod synth_report;
-mod train;
 mod eval;
 mod eval_report;
 mod plot;
 mod replay;
 mod sim_bag;
-mod bench;
+mod synth;
+mod synth_report;
+mod train;
 
 /// This checkout (the bags, scripts and models the binary was built with).
 pub fn repo_root() -> std::path::PathBuf {
@@ -20,7 +20,11 @@ pub fn repo_root() -> std::path::PathBuf {
 }
 
 #[derive(Debug, Parser)]
-#[command(name = "hand_orientation", version, about = "Hand orientation from depth images")]
+#[command(
+    name = "hand_orientation",
+    version,
+    about = "Hand orientation from depth images"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -59,7 +63,11 @@ fn passive_openmp() -> Result<()> {
     let mut args = std::env::args_os();
     let arg0 = args.next().unwrap_or_default();
     let exe = std::env::current_exe().context("finding this executable to restart it")?;
-    let err = std::process::Command::new(exe).arg0(arg0).args(args).env("OMP_WAIT_POLICY", "PASSIVE").exec();
+    let err = std::process::Command::new(exe)
+        .arg0(arg0)
+        .args(args)
+        .env("OMP_WAIT_POLICY", "PASSIVE")
+        .exec();
     Err(err).context("restarting with OMP_WAIT_POLICY=PASSIVE")
 }
 

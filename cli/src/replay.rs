@@ -75,7 +75,11 @@ fn rotation(q: &Quaternion) -> Rotation3<f64> {
 }
 
 fn pick_image_topic(types: &HashMap<String, String>) -> Result<String> {
-    let mut images: Vec<&String> = types.iter().filter(|(_, t)| t.as_str() == "sensor_msgs/Image").map(|(n, _)| n).collect();
+    let mut images: Vec<&String> = types
+        .iter()
+        .filter(|(_, t)| t.as_str() == "sensor_msgs/Image")
+        .map(|(n, _)| n)
+        .collect();
     images.sort();
     images
         .iter()
@@ -99,25 +103,43 @@ struct Accuracy {
 }
 
 pub fn run(args: &Args) -> Result<()> {
-    let (head, heads) = select_heads(Some(&args.head), &args.heads).map_err(|e| anyhow::anyhow!("--head / --heads: {e}"))?;
+    let (head, heads) = select_heads(Some(&args.head), &args.heads)
+        .map_err(|e| anyhow::anyhow!("--head / --heads: {e}"))?;
     set_threads(args.threads);
     let models = args.models.clone().unwrap_or_else(shipped_models_dir);
     let mut estimator = Estimator::load(&models, &heads)?;
-    estimator.set_views(args.views).map_err(anyhow::Error::msg).context("--views")?;
+    estimator
+        .set_views(args.views)
+        .map_err(anyhow::Error::msg)
+        .context("--views")?;
     let messages = read_messages(&args.bag)?;
-    let types: HashMap<String, String> = messages.iter().map(|m| (m.topic.clone(), m.tp.clone())).collect();
+    let types: HashMap<String, String> = messages
+        .iter()
+        .map(|m| (m.topic.clone(), m.tp.clone()))
+        .collect();
     let image_topic = match &args.image_topic {
         Some(t) => t.clone(),
         None => pick_image_topic(&types)?,
     };
-    let info_topic = args.info_topic.clone().unwrap_or_else(|| match image_topic.rsplit_once('/') {
-        Some((ns, _)) => format!("{ns}/camera_info"),
-        None => "camera_info".into(),
-    });
+    let info_topic =
+        args.info_topic
+            .clone()
+            .unwrap_or_else(|| match image_topic.rsplit_once('/') {
+                Some((ns, _)) => format!("{ns}/camera_info"),
+                None => "camera_info".into(),
+            });
     if !types.contains_key(&image_topic) {
         bail!("{}: no topic {image_topic}", args.bag.display());
     }
-    let config = ProcessorConfig { head, smoothing: args.smoothing, tracker: TrackerConfig { tolerance_s: args.tolerance, ..Default::default() }, ..Default::default() };
+    let config = ProcessorConfig {
+        head,
+        smoothing: args.smoothing,
+        tracker: TrackerConfig {
+            tolerance_s: args.tolerance,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
     let mut processor = FrameProcessor::new(config);
     let mut tf = TfBuffer::default();
     let mut info: Option<CameraInfo> = None;
@@ -147,7 +169,10 @@ pub fn run(args: &Args) -> Result<()> {
     let started = Instant::now();
     // The live node waits up to the tolerance for the tracker's answer to a frame (published
     // after the frame): the replay feeds tf up to that far ahead of each image.
-    let tf_messages: Vec<&ros_bridge::bag::BagMessage> = messages.iter().filter(|m| m.topic.trim_start_matches('/') == "tf").collect();
+    let tf_messages: Vec<&ros_bridge::bag::BagMessage> = messages
+        .iter()
+        .filter(|m| m.topic.trim_start_matches('/') == "tf")
+        .collect();
     let mut tf_fed = 0usize;
     let lookahead_ns = (args.tolerance * 1e9) as i64;
     for m in &messages {
@@ -168,18 +193,23 @@ pub fn run(args: &Args) -> Result<()> {
                     tf.insert_all(&t.decode::<TFMessage>(&args.bag)?, false);
                     tf_fed += 1;
                 }
-                while let Some(t) = tf_messages.get(tf_fed).filter(|t| t.time_ns <= ready_by && !processor.tracker_ready(&tf, stamp)) {
+                while let Some(t) = tf_messages
+                    .get(tf_fed)
+                    .filter(|t| t.time_ns <= ready_by && !processor.tracker_ready(&tf, stamp))
+                {
                     tf.insert_all(&t.decode::<TFMessage>(&args.bag)?, false);
                     tf_fed += 1;
                 }
-                let output = match processor.process(&estimator, &image, info.as_ref(), &tf, Instant::now()) {
-                    Ok(o) => o,
-                    Err(e) => {
-                        dropped_frames += 1;
-                        eprintln!("frame {frames}: dropped: {e}");
-                        continue;
-                    }
-                };
+                let output =
+                    match processor.process(&estimator, &image, info.as_ref(), &tf, Instant::now())
+                    {
+                        Ok(o) => o,
+                        Err(e) => {
+                            dropped_frames += 1;
+                            eprintln!("frame {frames}: dropped: {e}");
+                            continue;
+                        }
+                    };
                 for s in output.skipped.iter().filter(|s| !s.expected) {
                     *skipped_reasons.entry(s.reason.clone()).or_default() += 1;
                 }
@@ -199,13 +229,20 @@ pub fn run(args: &Args) -> Result<()> {
                         "orientation_xyzw": [h.orientation.x, h.orientation.y, h.orientation.z, h.orientation.w],
                         "confidence": h.confidence, "disagreement_deg": h.disagreement_deg,
                     });
-                    if let Some(t) = truth_frame.and_then(|t| t.hands.iter().find(|t| t.tracker_frame == h.tracker_frame)) {
+                    if let Some(t) = truth_frame
+                        .and_then(|t| t.hands.iter().find(|t| t.tracker_frame == h.tracker_frame))
+                    {
                         let e = orientation_error_rad(&r, &rotation(&t.orientation)).to_degrees();
-                        let px = localization_error_px(&Point2::new(h.center_u, h.center_v), &Point2::new(t.center_u, t.center_v));
+                        let px = localization_error_px(
+                            &Point2::new(h.center_u, h.center_v),
+                            &Point2::new(t.center_u, t.center_v),
+                        );
                         acc.orientation_deg.push(e);
-                        acc.geodesic_deg.push(geodesic_angle_rad(&r, &rotation(&t.orientation)).to_degrees());
+                        acc.geodesic_deg
+                            .push(geodesic_angle_rad(&r, &rotation(&t.orientation)).to_degrees());
                         acc.center_px.push(px);
-                        acc.center_m.push((point(&h.center) - point(&t.center)).norm());
+                        acc.center_m
+                            .push((point(&h.center) - point(&t.center)).norm());
                         acc.confidence_and_error.push((h.confidence, e));
                         acc.matched += 1;
                         entry["orientation_error_deg"] = json!(e);
@@ -213,7 +250,11 @@ pub fn run(args: &Args) -> Result<()> {
                     }
                     if !args.quiet {
                         let q = &h.orientation;
-                        let err = entry.get("orientation_error_deg").and_then(serde_json::Value::as_f64).map(|e| format!("  error {e:5.1}°")).unwrap_or_default();
+                        let err = entry
+                            .get("orientation_error_deg")
+                            .and_then(serde_json::Value::as_f64)
+                            .map(|e| format!("  error {e:5.1}°"))
+                            .unwrap_or_default();
                         println!(
                             "frame {frames:4} {:>14}: centre ({:6.3}, {:6.3}, {:6.3}) m  q_xyzw ({:6.3}, {:6.3}, {:6.3}, {:6.3})  conf {:.2}{err}",
                             h.tracker_frame, h.center.x, h.center.y, h.center.z, q.x, q.y, q.z, q.w, h.confidence
@@ -222,17 +263,25 @@ pub fn run(args: &Args) -> Result<()> {
                     frame_json.push(entry);
                 }
                 if let Some(t) = truth_frame {
-                    let camera = info.as_ref().and_then(|i| ros_bridge::camera_from_info(i).ok());
+                    let camera = info
+                        .as_ref()
+                        .and_then(|i| ros_bridge::camera_from_info(i).ok());
                     for th in &t.hands {
                         let r = rotation(&th.orientation);
                         if let Some(prev) = truth_previous.insert(th.tracker_frame.clone(), r) {
                             truth_motion_deg.push(geodesic_angle_rad(&prev, &r).to_degrees());
                         }
-                        let in_view = camera.is_some_and(|c| c.contains(&Point2::new(th.center_u, th.center_v)));
+                        let in_view = camera
+                            .is_some_and(|c| c.contains(&Point2::new(th.center_u, th.center_v)));
                         if in_view {
                             acc.truth_hands_in_view += 1;
-                            if let Some(px) = camera.and_then(|c| c.project(&point(&th.tracker_position)).ok()) {
-                                acc.tracker_px.push(localization_error_px(&px, &Point2::new(th.center_u, th.center_v)));
+                            if let Some(px) =
+                                camera.and_then(|c| c.project(&point(&th.tracker_position)).ok())
+                            {
+                                acc.tracker_px.push(localization_error_px(
+                                    &px,
+                                    &Point2::new(th.center_u, th.center_v),
+                                ));
                             }
                         }
                     }
@@ -240,7 +289,13 @@ pub fn run(args: &Args) -> Result<()> {
                 per_frame.push(json!({ "stamp_ns": stamp, "hands": frame_json, "latency_ms": output.array.latency_ms }));
                 if let Some(w) = out_bag.as_mut() {
                     w.write("/hand_orientation/hands", m.time_ns, &output.array)?;
-                    w.write("/tf", m.time_ns, &TFMessage { transforms: output.transforms })?;
+                    w.write(
+                        "/tf",
+                        m.time_ns,
+                        &TFMessage {
+                            transforms: output.transforms,
+                        },
+                    )?;
                     w.write("/hand_orientation/markers", m.time_ns, &output.markers)?;
                 }
             }
@@ -299,14 +354,19 @@ pub fn run(args: &Args) -> Result<()> {
 }
 
 fn fmt(v: f64) -> String {
-    if v.is_finite() { format!("{v:.2}") } else { "n/a".into() }
+    if v.is_finite() {
+        format!("{v:.2}")
+    } else {
+        "n/a".into()
+    }
 }
 
 fn write_json(path: &Path, value: &serde_json::Value) -> Result<()> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir)?;
     }
-    std::fs::write(path, serde_json::to_string_pretty(value)? + "\n").with_context(|| format!("writing {}", path.display()))
+    std::fs::write(path, serde_json::to_string_pretty(value)? + "\n")
+        .with_context(|| format!("writing {}", path.display()))
 }
 
 /// Rank correlation of confidence with error (negative: confident estimates are better).

@@ -45,7 +45,15 @@ pub struct Args {
 
 pub fn run(args: &Args) -> Result<()> {
     let model = HandModel::embedded()?;
-    let config = SimConfig { people: args.people, noise: if args.clean { KinectNoise::clean() } else { KinectNoise::default() }, ..SimConfig::default() };
+    let config = SimConfig {
+        people: args.people,
+        noise: if args.clean {
+            KinectNoise::clean()
+        } else {
+            KinectNoise::default()
+        },
+        ..SimConfig::default()
+    };
     let world = SimWorld::new(args.seed, config);
     if let Some(dir) = args.out.parent() {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
@@ -58,13 +66,19 @@ pub fn run(args: &Args) -> Result<()> {
     let period_ns = (1e9 / args.rate) as i64;
     let latency_ns = (args.tracker_latency * 1e9) as i64;
     // the tracker's answer for frame k is published a latency after frame k's image: queue it
-    let mut queued_tf: std::collections::VecDeque<(i64, ros_bridge::msg::tf2_msgs::TFMessage)> = Default::default();
+    let mut queued_tf: std::collections::VecDeque<(i64, ros_bridge::msg::tf2_msgs::TFMessage)> =
+        Default::default();
     for k in 0..frames {
         let image_stamp = start_ns + k as i64 * period_ns;
-        let timing = SimTiming { image_stamp, tracker_stamp: image_stamp + latency_ns };
+        let timing = SimTiming {
+            image_stamp,
+            tracker_stamp: image_stamp + latency_ns,
+        };
         let f = sim::sim_frame(&world, &model, k as f64 / args.rate, k, timing, false);
         while queued_tf.front().is_some_and(|(t, _)| *t <= image_stamp) {
-            let Some((t, tf)) = queued_tf.pop_front() else { break };
+            let Some((t, tf)) = queued_tf.pop_front() else {
+                break;
+            };
             bag.write("/tf", t, &tf)?;
         }
         bag.write("/camera/depth/camera_info", image_stamp, &f.info)?;
@@ -79,6 +93,13 @@ pub fn run(args: &Args) -> Result<()> {
     bar.finish_and_clear();
     let path = bag.finish()?;
     let size = std::fs::metadata(&path)?.len();
-    println!("wrote {} ({frames} frames at {} Hz, {} people, seed {}, {:.1} MB)", path.display(), args.rate, args.people, args.seed, size as f64 / 1e6);
+    println!(
+        "wrote {} ({frames} frames at {} Hz, {} people, seed {}, {:.1} MB)",
+        path.display(),
+        args.rate,
+        args.people,
+        args.seed,
+        size as f64 / 1e6
+    );
     Ok(())
 }

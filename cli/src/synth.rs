@@ -6,7 +6,9 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use estimator_core::synth::{item_seed, HandModel, KinectNoise, OrientationSampler, Scene, SceneConfig};
+use estimator_core::synth::{
+    item_seed, HandModel, KinectNoise, OrientationSampler, Scene, SceneConfig,
+};
 use estimator_core::PinholeCamera;
 use image::{ImageBuffer, Luma, RgbImage};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -84,14 +86,20 @@ pub fn run(args: &Args) -> Result<()> {
             Orientation::Uniform => OrientationSampler::Uniform,
             Orientation::Natural => OrientationSampler::Natural,
         },
-        noise: if args.clean { KinectNoise::clean() } else { KinectNoise::default() },
+        noise: if args.clean {
+            KinectNoise::clean()
+        } else {
+            KinectNoise::default()
+        },
         ..SceneConfig::default()
     };
     let depth_dir = args.out.join("depth");
     fs::create_dir_all(&depth_dir).with_context(|| format!("creating {}", depth_dir.display()))?;
 
     let bar = ProgressBar::new(args.frames);
-    bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} frames  {per_sec}  eta {eta}")?);
+    bar.set_style(ProgressStyle::with_template(
+        "{bar:40} {pos}/{len} frames  {per_sec}  eta {eta}",
+    )?);
     let start = Instant::now();
     let results: Vec<(FrameLabel, Option<RgbImage>)> = (0..args.frames)
         .into_par_iter()
@@ -105,7 +113,10 @@ pub fn run(args: &Args) -> Result<()> {
     bar.finish_and_clear();
 
     let labels_path = args.out.join("labels.jsonl");
-    let mut labels = BufWriter::new(File::create(&labels_path).with_context(|| format!("creating {}", labels_path.display()))?);
+    let mut labels = BufWriter::new(
+        File::create(&labels_path)
+            .with_context(|| format!("creating {}", labels_path.display()))?,
+    );
     for (label, _) in &results {
         serde_json::to_writer(&mut labels, label)?;
         writeln!(labels)?;
@@ -114,7 +125,9 @@ pub fn run(args: &Args) -> Result<()> {
     let tiles: Vec<RgbImage> = results.into_iter().filter_map(|(_, tile)| tile).collect();
     if !tiles.is_empty() {
         let preview = args.out.join("preview.png");
-        draw::sheet(&tiles, 3).save(&preview).with_context(|| format!("writing {}", preview.display()))?;
+        draw::sheet(&tiles, 3)
+            .save(&preview)
+            .with_context(|| format!("writing {}", preview.display()))?;
         println!("preview: {}", preview.display());
     }
     println!("labels: {} ({} frames)", labels_path.display(), args.frames);
@@ -126,19 +139,41 @@ pub fn run(args: &Args) -> Result<()> {
 pub fn preview_tile(scene: &Scene, metres: &[f32]) -> RgbImage {
     let cam = scene.camera;
     let hand = &scene.hand;
-    let mut frame = RgbImage::from_fn(cam.width, cam.height, |x, y| draw::colour_depth(metres[(y * cam.width + x) as usize], 0.5, 5.0));
+    let mut frame = RgbImage::from_fn(cam.width, cam.height, |x, y| {
+        draw::colour_depth(metres[(y * cam.width + x) as usize], 0.5, 5.0)
+    });
     draw::hand_overlay(&mut frame, &cam, hand, nalgebra::Point2::origin(), 1.0);
-    let frame = image::imageops::resize(&frame, cam.width / 2, cam.height / 2, image::imageops::FilterType::Triangle);
+    let frame = image::imageops::resize(
+        &frame,
+        cam.width / 2,
+        cam.height / 2,
+        image::imageops::FilterType::Triangle,
+    );
     // The hand up close: a 0.3 m window, colours spanning ±0.25 m around the hand.
     let z = hand.center.z as f32;
     let side_px = cam.focal_px() * 0.3 / f64::from(z);
-    let center = cam.project(&hand.center).unwrap_or_else(|_| nalgebra::Point2::new(cam.cx, cam.cy));
-    let (mut close, origin, scale) = draw::zoom(&estimator_core::DepthView::metres(cam.width, cam.height, metres).expect("the camera's size"), center, side_px, cam.height / 2, (z - 0.25, z + 0.25));
+    let center = cam
+        .project(&hand.center)
+        .unwrap_or_else(|_| nalgebra::Point2::new(cam.cx, cam.cy));
+    let (mut close, origin, scale) = draw::zoom(
+        &estimator_core::DepthView::metres(cam.width, cam.height, metres)
+            .expect("the camera's size"),
+        center,
+        side_px,
+        cam.height / 2,
+        (z - 0.25, z + 0.25),
+    );
     draw::hand_overlay(&mut close, &cam, hand, origin, scale);
     draw::beside(&frame, &close)
 }
 
-fn render_one(i: u64, args: &Args, config: &SceneConfig, model: &HandModel, depth_dir: &Path) -> Result<(FrameLabel, Option<RgbImage>)> {
+fn render_one(
+    i: u64,
+    args: &Args,
+    config: &SceneConfig,
+    model: &HandModel,
+    depth_dir: &Path,
+) -> Result<(FrameLabel, Option<RgbImage>)> {
     let seed = item_seed(args.seed, i);
     let scene = Scene::sample(seed, config, model);
     let (image, buffer) = scene.render_frame();
@@ -147,7 +182,8 @@ fn render_one(i: u64, args: &Args, config: &SceneConfig, model: &HandModel, dept
     let name = format!("{i:06}.png");
     let png: ImageBuffer<Luma<u16>, Vec<u16>> =
         ImageBuffer::from_raw(cam.width, cam.height, mm).context("depth buffer size")?;
-    png.save(depth_dir.join(&name)).with_context(|| format!("writing {name}"))?;
+    png.save(depth_dir.join(&name))
+        .with_context(|| format!("writing {name}"))?;
 
     let hand = &scene.hand;
     let px = |p: &Point3<f64>| cam.project(p).ok().map(|q| [q.x, q.y]);
@@ -173,8 +209,16 @@ fn render_one(i: u64, args: &Args, config: &SceneConfig, model: &HandModel, dept
         center: xyz(&hand.center),
         center_px: px(&hand.center),
         quaternion: hand.quaternion_xyzw(),
-        keypoints_3d: Keypoints { wrist: xyz(&hand.keypoints.wrist), index_root: xyz(&hand.keypoints.index_root), pinkie_root: xyz(&hand.keypoints.pinkie_root) },
-        keypoints_2d: Keypoints { wrist: px(&hand.keypoints.wrist), index_root: px(&hand.keypoints.index_root), pinkie_root: px(&hand.keypoints.pinkie_root) },
+        keypoints_3d: Keypoints {
+            wrist: xyz(&hand.keypoints.wrist),
+            index_root: xyz(&hand.keypoints.index_root),
+            pinkie_root: xyz(&hand.keypoints.pinkie_root),
+        },
+        keypoints_2d: Keypoints {
+            wrist: px(&hand.keypoints.wrist),
+            index_root: px(&hand.keypoints.index_root),
+            pinkie_root: px(&hand.keypoints.pinkie_root),
+        },
         tracker_guess: xyz(&hand.tracker_guess),
         tracker_guess_px: px(&hand.tracker_guess),
         valid_hand_pixels,

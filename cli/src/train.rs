@@ -117,9 +117,16 @@ pub fn default_shift_sigma_px() -> f64 {
 
 impl Args {
     pub fn sample_config(&self) -> SampleConfig {
-        let mut c = SampleConfig { ray_relative: !self.camera_relative, pose_translation_sigma_px: self.shift_sigma_px, ..SampleConfig::default() };
+        let mut c = SampleConfig {
+            ray_relative: !self.camera_relative,
+            pose_translation_sigma_px: self.shift_sigma_px,
+            ..SampleConfig::default()
+        };
         if self.fixed_box {
-            c.preprocess = Preprocess { localization_box: LocalizationBox::Fixed { side_px: 200.0 }, ..c.preprocess };
+            c.preprocess = Preprocess {
+                localization_box: LocalizationBox::Fixed { side_px: 200.0 },
+                ..c.preprocess
+            };
         }
         if self.clean {
             c.scene.noise = KinectNoise::clean();
@@ -178,7 +185,13 @@ fn tensors(samples: &[Sample], head: Option<Head>, center_m: f32) -> Result<(Ten
     }
     let x = Tensor::f_of_slice(&pixels)?.f_view([n, 1, CROP_SIZE as i64, CROP_SIZE as i64])?;
     let (targets, k) = match head {
-        None => (samples.iter().flat_map(|s| s.center_target).collect::<Vec<f32>>(), 2),
+        None => (
+            samples
+                .iter()
+                .flat_map(|s| s.center_target)
+                .collect::<Vec<f32>>(),
+            2,
+        ),
         Some(h) => {
             let kps: Vec<[f32; 9]> = samples.iter().map(|s| s.keypoints_target).collect();
             let rots: Vec<_> = samples.iter().map(|s| s.rotation_target).collect();
@@ -202,7 +215,10 @@ pub fn loss(net: &StageNet, x: &Tensor, y: &Tensor, train: bool, kind: Loss) -> 
 pub fn run(args: &Args) -> Result<()> {
     let (stage, head) = args.stage.stage_head();
     if !(args.shift_sigma_px >= 0.0 && args.shift_sigma_px.is_finite()) {
-        bail!("--shift-sigma-px {} must be a finite σ ≥ 0", args.shift_sigma_px);
+        bail!(
+            "--shift-sigma-px {} must be a finite σ ≥ 0",
+            args.shift_sigma_px
+        );
     }
     if args.seed >= 1_000_000 {
         bail!("--seed {} is in the held-out range (≥ 1 000 000) that evaluation uses; train with seeds < 1000", args.seed);
@@ -215,14 +231,23 @@ pub fn run(args: &Args) -> Result<()> {
     tch::set_num_threads(args.threads);
     tch::manual_seed(args.seed as i64);
 
-    let mut meta = shape(ModelMeta::new(stage, head, config.preprocess, config.ray_relative), args)?;
+    let mut meta = shape(
+        ModelMeta::new(stage, head, config.preprocess, config.ray_relative),
+        args,
+    )?;
     let (mut net, mut step, mut position, mut elapsed_before) = if args.resume {
-        let text = std::fs::read_to_string(&progress_path).with_context(|| format!("--resume: reading {}", progress_path.display()))?;
-        let p: Progress = serde_json::from_str(&text).with_context(|| format!("parsing {}", progress_path.display()))?;
+        let text = std::fs::read_to_string(&progress_path)
+            .with_context(|| format!("--resume: reading {}", progress_path.display()))?;
+        let p: Progress = serde_json::from_str(&text)
+            .with_context(|| format!("parsing {}", progress_path.display()))?;
         let mut net = StageNet::load(&args.out, stage, head)?;
-        let asked = args.conv_channels.is_some() || args.conv_kernels.is_some() || args.fc_width.is_some();
+        let asked =
+            args.conv_channels.is_some() || args.conv_kernels.is_some() || args.fc_width.is_some();
         let loaded = &net.meta;
-        if asked && (&loaded.conv_channels, &loaded.conv_kernels, loaded.fc_width) != (&meta.conv_channels, &meta.conv_kernels, meta.fc_width) {
+        if asked
+            && (&loaded.conv_channels, &loaded.conv_kernels, loaded.fc_width)
+                != (&meta.conv_channels, &meta.conv_kernels, meta.fc_width)
+        {
             bail!(
                 "--resume: {} has convolutions {:?} (kernels {:?}) and fc {}, not the shape the flags ask for; leave the shape flags out to continue it",
                 args.out.display(),
@@ -233,18 +258,29 @@ pub fn run(args: &Args) -> Result<()> {
         }
         net.vs.unfreeze();
         truncate_loss_log(&loss_path, p.step)?;
-        println!("resuming {} at step {} ({:.0} s trained)", args.out.display(), p.step, p.elapsed_s);
+        println!(
+            "resuming {} at step {} ({:.0} s trained)",
+            args.out.display(),
+            p.step,
+            p.elapsed_s
+        );
         (net, p.step, p.stream_position, p.elapsed_s)
     } else {
         meta.training = serde_json::json!({});
         if let Some(dir) = args.out.parent() {
             std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         }
-        std::fs::write(&loss_path, "step,loss,lr,elapsed_s\n").with_context(|| format!("writing {}", loss_path.display()))?;
+        std::fs::write(&loss_path, "step,loss,lr,elapsed_s\n")
+            .with_context(|| format!("writing {}", loss_path.display()))?;
         (StageNet::new(meta), 0, 0, 0.0)
     };
     if step >= args.steps {
-        bail!("{} is already trained for {} steps (of {})", args.out.display(), step, args.steps);
+        bail!(
+            "{} is already trained for {} steps (of {})",
+            args.out.display(),
+            step,
+            args.steps
+        );
     }
 
     // Data generator: one thread, its own one-thread rayon pool, a short queue.
@@ -253,8 +289,12 @@ pub fn run(args: &Args) -> Result<()> {
     let batch = args.batch;
     let seed = args.seed;
     std::thread::spawn(move || {
-        let Ok(model) = HandModel::embedded() else { return };
-        let Ok(pool) = rayon::ThreadPoolBuilder::new().num_threads(1).build() else { return };
+        let Ok(model) = HandModel::embedded() else {
+            return;
+        };
+        let Ok(pool) = rayon::ThreadPoolBuilder::new().num_threads(1).build() else {
+            return;
+        };
         pool.install(|| {
             let mut stream = SampleStream::new(gen_config, stage, seed, &model);
             stream.seek(position);
@@ -267,15 +307,24 @@ pub fn run(args: &Args) -> Result<()> {
         });
     });
 
-    let mut opt = tch::nn::Adam { wd: args.weight_decay, ..Default::default() }.build(&net.vs, args.lr)?;
+    let mut opt = tch::nn::Adam {
+        wd: args.weight_decay,
+        ..Default::default()
+    }
+    .build(&net.vs, args.lr)?;
     let window = config.preprocess.pose_window.center_m;
     let bar = ProgressBar::new(args.steps);
-    bar.set_style(ProgressStyle::with_template("{bar:30} {pos}/{len} steps  {msg}  {per_sec}  eta {eta}")?);
+    bar.set_style(ProgressStyle::with_template(
+        "{bar:30} {pos}/{len} steps  {msg}  {per_sec}  eta {eta}",
+    )?);
     bar.set_position(step);
     let start = Instant::now();
     // Adam's moments are not checkpointed, so a resumed run warms up again from where it resumed.
     let warmup_from = step;
-    let mut log = OpenOptions::new().append(true).create(true).open(&loss_path)?;
+    let mut log = OpenOptions::new()
+        .append(true)
+        .create(true)
+        .open(&loss_path)?;
     let mut smoothed = f64::NAN;
     while step < args.steps {
         let (samples, pos) = rx.recv().context("the data generator stopped")?;
@@ -283,7 +332,9 @@ pub fn run(args: &Args) -> Result<()> {
         let (x, y) = tensors(&samples, head, window)?;
         let warmup = 100.0;
         let t = step as f64 / args.steps as f64;
-        let lr = args.lr * ((step - warmup_from) as f64 / warmup).min(1.0) * (0.05 + 0.95 * 0.5 * (1.0 + (std::f64::consts::PI * t).cos()));
+        let lr = args.lr
+            * ((step - warmup_from) as f64 / warmup).min(1.0)
+            * (0.05 + 0.95 * 0.5 * (1.0 + (std::f64::consts::PI * t).cos()));
         opt.set_lr(lr);
         let l = loss(&net, &x, &y, true, args.loss);
         opt.backward_step(&l);
@@ -291,7 +342,11 @@ pub fn run(args: &Args) -> Result<()> {
         if !value.is_finite() {
             bail!("loss became {value} at step {step}; lower --lr");
         }
-        smoothed = if smoothed.is_nan() { value } else { 0.98 * smoothed + 0.02 * value };
+        smoothed = if smoothed.is_nan() {
+            value
+        } else {
+            0.98 * smoothed + 0.02 * value
+        };
         step += 1;
         let elapsed = elapsed_before + start.elapsed().as_secs_f64();
         writeln!(log, "{step},{value:.6},{lr:.3e},{elapsed:.1}")?;
@@ -299,34 +354,62 @@ pub fn run(args: &Args) -> Result<()> {
             bar.set_message(format!("loss {smoothed:.4}"));
         }
         bar.set_position(step);
-        let out_of_time = args.minutes.is_some_and(|m| elapsed - elapsed_before >= m * 60.0);
+        let out_of_time = args
+            .minutes
+            .is_some_and(|m| elapsed - elapsed_before >= m * 60.0);
         if step % args.checkpoint_every == 0 || step == args.steps || out_of_time {
             checkpoint(&mut net, args, &progress_path, step, position, elapsed)?;
         }
         if out_of_time {
-            bar.abandon_with_message(format!("time limit: stopped at step {step}, resume with --resume"));
+            bar.abandon_with_message(format!(
+                "time limit: stopped at step {step}, resume with --resume"
+            ));
             return Ok(());
         }
     }
     elapsed_before += start.elapsed().as_secs_f64();
     bar.finish_with_message(format!("loss {smoothed:.4}"));
-    println!("trained {} for {step} steps in {elapsed_before:.0} s; final smoothed loss {smoothed:.5}", args.out.display());
+    println!(
+        "trained {} for {step} steps in {elapsed_before:.0} s; final smoothed loss {smoothed:.5}",
+        args.out.display()
+    );
     Ok(())
 }
 
 /// Drops the loss lines of steps after `step`: a run stopped between checkpoints logged steps
 /// whose weights were never saved, and the resumed run logs them again.
 fn truncate_loss_log(path: &Path, step: u64) -> Result<()> {
-    let Ok(text) = std::fs::read_to_string(path) else { return Ok(()) };
-    let kept: Vec<&str> = text.lines().enumerate().filter(|(i, l)| *i == 0 || l.split(',').next().and_then(|s| s.parse::<u64>().ok()).is_some_and(|s| s <= step)).map(|(_, l)| l).collect();
+    let Ok(text) = std::fs::read_to_string(path) else {
+        return Ok(());
+    };
+    let kept: Vec<&str> = text
+        .lines()
+        .enumerate()
+        .filter(|(i, l)| {
+            *i == 0
+                || l.split(',')
+                    .next()
+                    .and_then(|s| s.parse::<u64>().ok())
+                    .is_some_and(|s| s <= step)
+        })
+        .map(|(_, l)| l)
+        .collect();
     if kept.len() < text.lines().count() {
-        std::fs::write(path, kept.join("\n") + "\n").with_context(|| format!("writing {}", path.display()))?;
+        std::fs::write(path, kept.join("\n") + "\n")
+            .with_context(|| format!("writing {}", path.display()))?;
     }
     Ok(())
 }
 
 /// Saves weights, metadata (with how they were trained) and the run's progress.
-fn checkpoint(net: &mut StageNet, args: &Args, progress_path: &Path, step: u64, position: u64, elapsed: f64) -> Result<()> {
+fn checkpoint(
+    net: &mut StageNet,
+    args: &Args,
+    progress_path: &Path,
+    step: u64,
+    position: u64,
+    elapsed: f64,
+) -> Result<()> {
     net.meta.training = serde_json::json!({
         "command": std::env::args().collect::<Vec<_>>().join(" "),
         "seed": args.seed,
@@ -343,7 +426,13 @@ fn checkpoint(net: &mut StageNet, args: &Args, progress_path: &Path, step: u64, 
         net.meta.training["shift_sigma_px"] = args.shift_sigma_px.into();
     }
     net.save(&args.out)?;
-    let p = Progress { step, stream_position: position, elapsed_s: elapsed, args: args.clone() };
-    std::fs::write(progress_path, serde_json::to_string_pretty(&p)? + "\n").with_context(|| format!("writing {}", progress_path.display()))?;
+    let p = Progress {
+        step,
+        stream_position: position,
+        elapsed_s: elapsed,
+        args: args.clone(),
+    };
+    std::fs::write(progress_path, serde_json::to_string_pretty(&p)? + "\n")
+        .with_context(|| format!("writing {}", progress_path.display()))?;
     Ok(())
 }

@@ -11,8 +11,16 @@ fn cli() -> Command {
 fn synth_writes_depth_pngs_labels_and_a_preview() {
     let out = std::env::temp_dir().join(format!("synth_cli_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
-    let run = cli().args(["synth", "--frames", "3", "--seed", "4", "--out"]).arg(&out).output().unwrap();
-    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let run = cli()
+        .args(["synth", "--frames", "3", "--seed", "4", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
     let stdout = String::from_utf8_lossy(&run.stdout);
     let last = stdout.lines().last().unwrap();
     let fps: f64 = last.strip_prefix("frames_per_s=").unwrap().parse().unwrap();
@@ -22,7 +30,16 @@ fn synth_writes_depth_pngs_labels_and_a_preview() {
     let lines: Vec<&str> = labels.lines().collect();
     assert_eq!(lines.len(), 3);
     for line in lines {
-        for key in ["\"intrinsics\"", "\"tracker_guess\"", "\"keypoints_2d\"", "\"keypoints_3d\"", "\"center\"", "\"quaternion\"", "\"side\"", "\"distance_m\""] {
+        for key in [
+            "\"intrinsics\"",
+            "\"tracker_guess\"",
+            "\"keypoints_2d\"",
+            "\"keypoints_3d\"",
+            "\"center\"",
+            "\"quaternion\"",
+            "\"side\"",
+            "\"distance_m\"",
+        ] {
             assert!(line.contains(key), "{key} missing in {line}");
         }
     }
@@ -36,14 +53,28 @@ fn synth_writes_depth_pngs_labels_and_a_preview() {
 
 #[test]
 fn synth_with_a_bad_output_folder_fails_with_a_clear_message() {
-    let run = cli().args(["synth", "--frames", "1", "--out", "/proc/definitely/not/writable"]).output().unwrap();
+    let run = cli()
+        .args([
+            "synth",
+            "--frames",
+            "1",
+            "--out",
+            "/proc/definitely/not/writable",
+        ])
+        .output()
+        .unwrap();
     assert!(!run.status.success());
     let stderr = String::from_utf8_lossy(&run.stderr);
     assert!(stderr.contains("/proc/definitely/not/writable"), "{stderr}");
 }
 
 fn losses(csv: &std::path::Path) -> Vec<f64> {
-    std::fs::read_to_string(csv).unwrap().lines().skip(1).map(|l| l.split(',').nth(1).unwrap().parse().unwrap()).collect()
+    std::fs::read_to_string(csv)
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(1).unwrap().parse().unwrap())
+        .collect()
 }
 
 #[test]
@@ -53,52 +84,115 @@ fn a_short_training_lowers_the_loss_and_resumes_where_it_stopped() {
     let out = dir.join("localization.ot");
     let train = |steps: &str, extra: &[&str]| {
         let run = cli()
-            .args(["train", "--stage", "localization", "--batch", "32", "--lr", "3e-3", "--seed", "900", "--steps", steps, "--out"])
+            .args([
+                "train",
+                "--stage",
+                "localization",
+                "--batch",
+                "32",
+                "--lr",
+                "3e-3",
+                "--seed",
+                "900",
+                "--steps",
+                steps,
+                "--out",
+            ])
             .arg(&out)
             .args(extra)
             .output()
             .unwrap();
-        assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
     };
     train("30", &["--checkpoint-every", "10"]);
     let l = losses(&dir.join("localization.loss.csv"));
     assert_eq!(l.len(), 30);
     let first: f64 = l[..5].iter().sum::<f64>() / 5.0;
     let last: f64 = l[25..].iter().sum::<f64>() / 5.0;
-    assert!(last < 0.7 * first, "loss did not fall: {first:.4} → {last:.4}");
+    assert!(
+        last < 0.7 * first,
+        "loss did not fall: {first:.4} → {last:.4}"
+    );
     // a longer schedule resumes from step 30, also from a checkpoint written before
     // --shift-sigma-px existed (the shipped models' checkpoints): it trained with the default,
     // and --loss; it continues with the loss asked for, here the distance instead of its square
     let progress = dir.join("localization.train.json");
     let text = std::fs::read_to_string(&progress).unwrap();
-    let old: String = text.lines().filter(|l| !l.contains("shift_sigma_px") && !l.contains("\"loss\":")).map(|l| format!("{l}\n")).collect();
-    assert!(text.contains("shift_sigma_px") && text.contains("\"loss\": \"squared\""), "the checkpoint records the shift σ and the loss: {text}");
+    let old: String = text
+        .lines()
+        .filter(|l| !l.contains("shift_sigma_px") && !l.contains("\"loss\":"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    assert!(
+        text.contains("shift_sigma_px") && text.contains("\"loss\": \"squared\""),
+        "the checkpoint records the shift σ and the loss: {text}"
+    );
     std::fs::write(&progress, old).unwrap();
     // steps a run logged after its last checkpoint before it was stopped: the resumed run redoes them
     let csv = dir.join("localization.loss.csv");
-    std::fs::write(&csv, std::fs::read_to_string(&csv).unwrap() + "31,0.5,1.0e-3,9.0\n32,0.5,1.0e-3,9.1\n").unwrap();
+    std::fs::write(
+        &csv,
+        std::fs::read_to_string(&csv).unwrap() + "31,0.5,1.0e-3,9.0\n32,0.5,1.0e-3,9.1\n",
+    )
+    .unwrap();
     train("40", &["--resume", "--loss", "distance"]);
     let l = losses(&dir.join("localization.loss.csv"));
     assert_eq!(l.len(), 40);
     // the centre errors are well under one crop unit, so their distances exceed their squares
-    assert!(l[30..].iter().sum::<f64>() / 10.0 > 2.0 * l[25..30].iter().sum::<f64>() / 5.0, "{l:?}");
+    assert!(
+        l[30..].iter().sum::<f64>() / 10.0 > 2.0 * l[25..30].iter().sum::<f64>() / 5.0,
+        "{l:?}"
+    );
     let meta = std::fs::read_to_string(dir.join("localization.json")).unwrap();
-    assert!(meta.contains("\"steps\": 40") && meta.contains("\"loss\": \"distance\""), "{meta}");
-    assert!(!meta.contains("shift_sigma_px"), "the pose stage's centre shift is no localization setting: {meta}");
+    assert!(
+        meta.contains("\"steps\": 40") && meta.contains("\"loss\": \"distance\""),
+        "{meta}"
+    );
+    assert!(
+        !meta.contains("shift_sigma_px"),
+        "the pose stage's centre shift is no localization setting: {meta}"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn training_refuses_a_meaningless_shift_sigma_or_loss() {
-    let out = std::env::temp_dir().join(format!("train_sigma_{}", std::process::id())).join("pose.ot");
-    let run = cli().args(["train", "--stage", "rot6d", "--steps", "2", "--shift-sigma-px=-1", "--out"]).arg(&out).output().unwrap();
+    let out = std::env::temp_dir()
+        .join(format!("train_sigma_{}", std::process::id()))
+        .join("pose.ot");
+    let run = cli()
+        .args([
+            "train",
+            "--stage",
+            "rot6d",
+            "--steps",
+            "2",
+            "--shift-sigma-px=-1",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
     assert!(!run.status.success());
     let err = String::from_utf8_lossy(&run.stderr);
     assert!(err.contains("--shift-sigma-px -1"), "{err}");
-    let run = cli().args(["train", "--stage", "rot6d", "--steps", "2", "--loss", "l1", "--out"]).arg(&out).output().unwrap();
+    let run = cli()
+        .args([
+            "train", "--stage", "rot6d", "--steps", "2", "--loss", "l1", "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
     assert!(!run.status.success());
     let err = String::from_utf8_lossy(&run.stderr);
-    assert!(err.contains("unknown loss 'l1' (squared or distance)"), "{err}");
+    assert!(
+        err.contains("unknown loss 'l1' (squared or distance)"),
+        "{err}"
+    );
     assert!(!out.exists());
 }
 
@@ -107,25 +201,68 @@ fn training_takes_a_network_shape_records_it_and_keeps_it_on_resume() {
     let dir = std::env::temp_dir().join(format!("train_shape_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let out = dir.join("pose_rot6d.ot");
-    let train = |extra: &[&str]| cli().args(["train", "--stage", "rot6d", "--batch", "8", "--seed", "901", "--out"]).arg(&out).args(extra).output().unwrap();
-    let run = train(&["--steps", "2", "--conv-channels", "8,8,16,16,32", "--fc-width", "24"]);
-    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
-    let meta: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("pose_rot6d.json")).unwrap()).unwrap();
+    let train = |extra: &[&str]| {
+        cli()
+            .args([
+                "train", "--stage", "rot6d", "--batch", "8", "--seed", "901", "--out",
+            ])
+            .arg(&out)
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let run = train(&[
+        "--steps",
+        "2",
+        "--conv-channels",
+        "8,8,16,16,32",
+        "--fc-width",
+        "24",
+    ]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let meta: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("pose_rot6d.json")).unwrap())
+            .unwrap();
     assert_eq!(meta["conv_channels"], serde_json::json!([8, 8, 16, 16, 32]));
-    assert_eq!(meta["conv_kernels"], serde_json::json!([5, 3, 3, 3, 3]), "a new depth gets 5 then 3s");
+    assert_eq!(
+        meta["conv_kernels"],
+        serde_json::json!([5, 3, 3, 3, 3]),
+        "a new depth gets 5 then 3s"
+    );
     assert_eq!(meta["fc_width"], 24);
     // resuming with another shape is refused, naming the file; without the flags it continues
     let run = train(&["--steps", "4", "--resume", "--conv-channels", "8,8,8"]);
     assert!(!run.status.success());
     let err = String::from_utf8_lossy(&run.stderr);
-    assert!(err.contains("pose_rot6d.ot") && err.contains("[8, 8, 16, 16, 32]"), "{err}");
+    assert!(
+        err.contains("pose_rot6d.ot") && err.contains("[8, 8, 16, 16, 32]"),
+        "{err}"
+    );
     let run = train(&["--steps", "4", "--resume"]);
-    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
     assert_eq!(losses(&dir.join("pose_rot6d.loss.csv")).len(), 4);
     // shapes that cannot be built
-    for bad in [&["--conv-channels", "8,8,8,8,8,8,8"][..], &["--conv-channels", "8,0,8"], &["--conv-channels", "8,8", "--conv-kernels", "5,4"], &["--fc-width", "0"]] {
+    for bad in [
+        &["--conv-channels", "8,8,8,8,8,8,8"][..],
+        &["--conv-channels", "8,0,8"],
+        &["--conv-channels", "8,8", "--conv-kernels", "5,4"],
+        &["--fc-width", "0"],
+    ] {
         let other = dir.join("bad.ot");
-        let run = cli().args(["train", "--stage", "rot6d", "--steps", "2", "--out"]).arg(&other).args(bad).output().unwrap();
+        let run = cli()
+            .args(["train", "--stage", "rot6d", "--steps", "2", "--out"])
+            .arg(&other)
+            .args(bad)
+            .output()
+            .unwrap();
         assert!(!run.status.success(), "{bad:?}");
         let err = String::from_utf8_lossy(&run.stderr);
         assert!(err.contains(bad[bad.len() - 2]), "{bad:?}: {err}");
@@ -141,7 +278,17 @@ fn eval_writes_its_report_into_a_new_folder_with_every_breakdown() {
     let _ = std::fs::remove_dir_all(&dir);
     let eval = |views: &str| {
         cli()
-            .args(["eval", "--samples", "40", "--seed", "2100000", "--skip-ablations", "--views", views, "--models"])
+            .args([
+                "eval",
+                "--samples",
+                "40",
+                "--seed",
+                "2100000",
+                "--skip-ablations",
+                "--views",
+                views,
+                "--models",
+            ])
             .arg(root.join("models"))
             .arg("--json")
             .arg(dir.join("out.json"))
@@ -152,25 +299,74 @@ fn eval_writes_its_report_into_a_new_folder_with_every_breakdown() {
     };
     let run = eval("0");
     assert!(!run.status.success());
-    assert!(String::from_utf8_lossy(&run.stderr).contains("--views"), "{}", String::from_utf8_lossy(&run.stderr));
+    assert!(
+        String::from_utf8_lossy(&run.stderr).contains("--views"),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
     let run = eval("2");
-    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
     let md = std::fs::read_to_string(dir.join("new/sub/evaluation.md")).unwrap();
-    assert!(dir.join("new/sub/eval_shift.png").exists() && dir.join("new/sub/train_loss.png").exists());
-    assert!(md.contains("| views |") && md.contains("own training stream"), "{md}");
-    let got: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("out.json")).unwrap()).unwrap();
+    assert!(
+        dir.join("new/sub/eval_shift.png").exists() && dir.join("new/sub/train_loss.png").exists()
+    );
+    assert!(
+        md.contains("| views |") && md.contains("own training stream"),
+        "{md}"
+    );
+    let got: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("out.json")).unwrap()).unwrap();
     let views = &got["end_to_end_views"]["2"];
-    assert_eq!(views["samples"], got["end_to_end"]["samples"], "the same hands with and without views");
-    assert!((views["rot6d"]["mean_deg"].as_f64().unwrap() - got["end_to_end"]["rot6d"]["mean_deg"].as_f64().unwrap()).abs() > 1e-9, "views changed nothing");
+    assert_eq!(
+        views["samples"], got["end_to_end"]["samples"],
+        "the same hands with and without views"
+    );
+    assert!(
+        (views["rot6d"]["mean_deg"].as_f64().unwrap()
+            - got["end_to_end"]["rot6d"]["mean_deg"].as_f64().unwrap())
+        .abs()
+            > 1e-9,
+        "views changed nothing"
+    );
     let rot6d = &got["orientation"]["rot6d"];
-    let (tail, mean_0) = (&rot6d["tail_shift_0"], rot6d["shift_0"]["mean_deg"].as_f64().unwrap());
+    let (tail, mean_0) = (
+        &rot6d["tail_shift_0"],
+        rot6d["shift_0"]["mean_deg"].as_f64().unwrap(),
+    );
     let share = tail["over_45_share_deg"].as_f64().unwrap();
-    assert!(share <= mean_0 && share >= 0.45 * tail["over_45_pct"].as_f64().unwrap() && tail["over_45_pct"].as_f64() >= tail["over_90_pct"].as_f64(), "{tail}");
+    assert!(
+        share <= mean_0
+            && share >= 0.45 * tail["over_45_pct"].as_f64().unwrap()
+            && tail["over_45_pct"].as_f64() >= tail["over_90_pct"].as_f64(),
+        "{tail}"
+    );
     assert!(md.contains("palm and back swapped"), "{md}");
-    let in_groups: u64 = rot6d["by_side"].as_object().unwrap().values().map(|g| g["samples"].as_u64().unwrap()).sum();
+    let in_groups: u64 = rot6d["by_side"]
+        .as_object()
+        .unwrap()
+        .values()
+        .map(|g| g["samples"].as_u64().unwrap())
+        .sum();
     assert_eq!(in_groups, rot6d["shift_0"]["samples"].as_u64().unwrap());
-    assert_eq!(rot6d["by_pose_class"].as_object().unwrap().values().map(|g| g["samples"].as_u64().unwrap()).sum::<u64>(), in_groups);
-    assert!(rot6d["training_scenes_shift_0"]["mean_deg"].as_f64().unwrap() > 0.0);
+    assert_eq!(
+        rot6d["by_pose_class"]
+            .as_object()
+            .unwrap()
+            .values()
+            .map(|g| g["samples"].as_u64().unwrap())
+            .sum::<u64>(),
+        in_groups
+    );
+    assert!(
+        rot6d["training_scenes_shift_0"]["mean_deg"]
+            .as_f64()
+            .unwrap()
+            > 0.0
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -179,28 +375,49 @@ fn eval_writes_its_report_into_a_new_folder_with_every_breakdown() {
 #[test]
 fn the_committed_models_stay_under_their_thresholds() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    let thresholds: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(root.join("models/thresholds.json")).unwrap()).unwrap();
+    let thresholds: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(root.join("models/thresholds.json")).unwrap(),
+    )
+    .unwrap();
     let json = std::env::temp_dir().join(format!("eval_ci_{}.json", std::process::id()));
     let run = cli()
-        .args(["eval", "--samples", "300", "--seed", "2000000", "--skip-ablations", "--models"])
+        .args([
+            "eval",
+            "--samples",
+            "300",
+            "--seed",
+            "2000000",
+            "--skip-ablations",
+            "--models",
+        ])
         .arg(root.join("models"))
         .arg("--json")
         .arg(&json)
         .output()
         .unwrap();
-    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
-    let got: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let got: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     let mut failures = Vec::new();
     for (pointer, limit) in thresholds["max"].as_object().unwrap() {
-        let value = got.pointer(pointer).and_then(serde_json::Value::as_f64).unwrap_or(f64::NAN);
+        let value = got
+            .pointer(pointer)
+            .and_then(serde_json::Value::as_f64)
+            .unwrap_or(f64::NAN);
         let limit = limit.as_f64().unwrap();
         if value.is_nan() || value > limit {
             failures.push(format!("{pointer} = {value:.2} > {limit}"));
         }
     }
     for (pointer, limit) in thresholds["min"].as_object().unwrap() {
-        let value = got.pointer(pointer).and_then(serde_json::Value::as_f64).unwrap_or(f64::NAN);
+        let value = got
+            .pointer(pointer)
+            .and_then(serde_json::Value::as_f64)
+            .unwrap_or(f64::NAN);
         let limit = limit.as_f64().unwrap();
         if value.is_nan() || value < limit {
             failures.push(format!("{pointer} = {value:.2} < {limit}"));
@@ -215,27 +432,57 @@ fn repo() -> std::path::PathBuf {
 }
 
 fn replay_json(bag: &std::path::Path, extra: &[&str]) -> serde_json::Value {
-    let json = std::env::temp_dir().join(format!("replay_{}_{}.json", std::process::id(), bag.file_stem().unwrap().to_string_lossy()));
-    let run = cli().arg("replay").arg(bag).args(["--quiet", "--json"]).arg(&json).args(extra).output().unwrap();
-    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let json = std::env::temp_dir().join(format!(
+        "replay_{}_{}.json",
+        std::process::id(),
+        bag.file_stem().unwrap().to_string_lossy()
+    ));
+    let run = cli()
+        .arg("replay")
+        .arg(bag)
+        .args(["--quiet", "--json"])
+        .arg(&json)
+        .args(extra)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
     serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap()
 }
 
 #[test]
 fn replay_reports_accuracy_on_the_demo_bag_and_writes_a_bag_that_rosbag_reads() {
     let out_bag = std::env::temp_dir().join(format!("replay_out_{}.bag", std::process::id()));
-    let r = replay_json(&repo().join("bags/demo.bag"), &["--out-bag", out_bag.to_str().unwrap()]);
+    let r = replay_json(
+        &repo().join("bags/demo.bag"),
+        &["--out-bag", out_bag.to_str().unwrap()],
+    );
     assert_eq!(r["frames"], 60);
     assert_eq!(r["dropped_frames"], 0);
     assert!(r["hands"].as_u64().unwrap() >= 200, "{r}");
     assert_eq!(r["hands"], r["matched_hands"]);
     // stage 1 must improve on the tracker's guess; random rotations would be ≈ 90° off
-    assert!(r["center_mean_px"].as_f64().unwrap() < r["tracker_center_mean_px"].as_f64().unwrap(), "{r}");
+    assert!(
+        r["center_mean_px"].as_f64().unwrap() < r["tracker_center_mean_px"].as_f64().unwrap(),
+        "{r}"
+    );
     assert!(r["orientation_mean_deg"].as_f64().unwrap() < 60.0, "{r}");
     assert_eq!(r["per_frame"].as_array().unwrap().len(), 60);
-    let info = Command::new("rosbag").arg("info").arg(&out_bag).output().unwrap();
+    let info = Command::new("rosbag")
+        .arg("info")
+        .arg(&out_bag)
+        .output()
+        .unwrap();
     let text = String::from_utf8_lossy(&info.stdout);
-    assert!(info.status.success() && text.contains("/hand_orientation/hands") && text.contains("visualization_msgs/MarkerArray"), "{text}");
+    assert!(
+        info.status.success()
+            && text.contains("/hand_orientation/hands")
+            && text.contains("visualization_msgs/MarkerArray"),
+        "{text}"
+    );
     std::fs::remove_file(&out_bag).unwrap();
 }
 
@@ -245,16 +492,42 @@ fn sim_bag_is_a_pure_function_of_its_seed() {
     std::fs::create_dir_all(&dir).unwrap();
     let make = |name: &str, seed: &str| {
         let path = dir.join(name);
-        let run = cli().args(["sim-bag", "--seconds", "0.4", "--rate", "5", "--people", "1", "--seed", seed, "--out"]).arg(&path).output().unwrap();
-        assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+        let run = cli()
+            .args([
+                "sim-bag",
+                "--seconds",
+                "0.4",
+                "--rate",
+                "5",
+                "--people",
+                "1",
+                "--seed",
+                seed,
+                "--out",
+            ])
+            .arg(&path)
+            .output()
+            .unwrap();
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
         std::fs::read(path).unwrap()
     };
     let (a, b, c) = (make("a.bag", "3"), make("b.bag", "3"), make("c.bag", "4"));
     assert_eq!(a, b);
     assert_ne!(a, c);
-    let info = Command::new("rosbag").arg("info").arg(dir.join("a.bag")).output().unwrap();
+    let info = Command::new("rosbag")
+        .arg("info")
+        .arg(dir.join("a.bag"))
+        .output()
+        .unwrap();
     let text = String::from_utf8_lossy(&info.stdout);
-    assert!(text.contains("/camera/depth/image_raw") && text.contains("2 msgs"), "{text}");
+    assert!(
+        text.contains("/camera/depth/image_raw") && text.contains("2 msgs"),
+        "{text}"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -271,7 +544,10 @@ fn replay_of_a_truncated_or_foreign_file_fails_naming_it() {
         let run = cli().arg("replay").arg(bag).output().unwrap();
         let err = String::from_utf8_lossy(&run.stderr);
         assert!(!run.status.success());
-        assert!(err.contains(&*bag.file_name().unwrap().to_string_lossy()), "{err}");
+        assert!(
+            err.contains(&*bag.file_name().unwrap().to_string_lossy()),
+            "{err}"
+        );
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -283,8 +559,17 @@ fn replay_reads_a_bag_written_by_pythons_rosbag_with_lz4_chunks() {
                   with rosbag.Bag(sys.argv[1]) as src, rosbag.Bag(sys.argv[2], 'w', compression='lz4') as dst:\n    \
                   for topic, msg, t in src.read_messages(raw=True):\n        \
                   dst.write(topic, msg, t, raw=True)\n";
-    let run = Command::new("/usr/bin/python3").args(["-c", script]).arg(repo().join("bags/demo.bag")).arg(&copy).output().unwrap();
-    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let run = Command::new("/usr/bin/python3")
+        .args(["-c", script])
+        .arg(repo().join("bags/demo.bag"))
+        .arg(&copy)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
     let ours = replay_json(&repo().join("bags/demo.bag"), &["--heads", "rot6d"]);
     let theirs = replay_json(&copy, &["--heads", "rot6d"]);
     for key in ["frames", "hands", "orientation_mean_deg", "center_mean_px"] {
@@ -296,17 +581,49 @@ fn replay_reads_a_bag_written_by_pythons_rosbag_with_lz4_chunks() {
 #[test]
 fn bench_reports_every_stage_and_the_python_reference_computes_the_same_answers() {
     let json = std::env::temp_dir().join(format!("bench_{}.json", std::process::id()));
-    let run = cli().args(["bench", "--repeat", "1", "--threads", "1", "--also-heads", "", "--json"]).arg(&json).output().unwrap();
-    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
-    let r: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let run = cli()
+        .args([
+            "bench",
+            "--repeat",
+            "1",
+            "--threads",
+            "1",
+            "--also-heads",
+            "",
+            "--json",
+        ])
+        .arg(&json)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     let positive = |v: &serde_json::Value| v.as_f64().is_some_and(|x| x.is_finite() && x > 0.0);
-    for key in ["fps_2_hands", "python_reference_ratio", "python_optimized_ratio", "compute_floor_ratio", "sgemm_gflops", "peak_rss_mb"] {
+    for key in [
+        "fps_2_hands",
+        "python_reference_ratio",
+        "python_optimized_ratio",
+        "compute_floor_ratio",
+        "sgemm_gflops",
+        "peak_rss_mb",
+    ] {
         assert!(positive(&r[key]), "{key}: {}", r[key]);
     }
     for q in ["p50", "p95", "p99"] {
         assert!(positive(&r["latency_ms"][q]), "latency_ms.{q}");
     }
-    for stage in ["decode_ms", "tf_lookup_ms", "localization_crop_ms", "localization_forward_ms", "pose_crop_ms", "output_ms"] {
+    for stage in [
+        "decode_ms",
+        "tf_lookup_ms",
+        "localization_crop_ms",
+        "localization_forward_ms",
+        "pose_crop_ms",
+        "output_ms",
+    ] {
         assert!(positive(&r["stages_ms"][stage]), "{stage}");
     }
     assert!(positive(&r["stages_ms"]["pose_forward_ms"]["rot6d"]));
@@ -320,8 +637,14 @@ fn bench_reports_every_stage_and_the_python_reference_computes_the_same_answers(
     for reference in ["python_reference", "python_optimized"] {
         let a = &r[reference]["agreement"];
         assert!(a["hands"].as_u64().unwrap() >= 200, "{a}");
-        assert!(a["orientation_mean_deg"].as_f64().unwrap() < 0.01, "{reference}: {a}");
-        assert!(a["center_mean_px"].as_f64().unwrap() < 0.01, "{reference}: {a}");
+        assert!(
+            a["orientation_mean_deg"].as_f64().unwrap() < 0.01,
+            "{reference}: {a}"
+        );
+        assert!(
+            a["center_mean_px"].as_f64().unwrap() < 0.01,
+            "{reference}: {a}"
+        );
     }
     std::fs::remove_file(&json).unwrap();
 }

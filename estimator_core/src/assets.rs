@@ -22,7 +22,11 @@ mod tests {
     #[test]
     fn the_vendored_hand_mesh_is_a_complete_gltf_2_binary() {
         assert_eq!(glb_version(HAND_MESH_GLB), Some(2));
-        assert_eq!(glb_version(&HAND_MESH_GLB[..HAND_MESH_GLB.len() - 1]), None, "truncated");
+        assert_eq!(
+            glb_version(&HAND_MESH_GLB[..HAND_MESH_GLB.len() - 1]),
+            None,
+            "truncated"
+        );
         assert_eq!(glb_version(b"not a mesh"), None);
     }
 }

@@ -62,11 +62,20 @@ impl CropBox {
     /// A square box of a fixed pixel size.
     pub fn fixed(center_px: Point2<f64>, side_px: f64) -> Result<Self> {
         let side = checked_size(side_px)?;
-        Ok(Self { center_px, size_px: Vector2::new(side, side), angle_rad: 0.0 })
+        Ok(Self {
+            center_px,
+            size_px: Vector2::new(side, side),
+            angle_rad: 0.0,
+        })
     }
 
     /// A box of `side_m` × `side_m` at depth `depth_m`: `fx·side/z` × `fy·side/z` pixels.
-    pub fn metric(camera: &PinholeCamera, center_px: Point2<f64>, side_m: f64, depth_m: f64) -> Result<Self> {
+    pub fn metric(
+        camera: &PinholeCamera,
+        center_px: Point2<f64>,
+        side_m: f64,
+        depth_m: f64,
+    ) -> Result<Self> {
         if !depth_m.is_finite() || depth_m <= crate::MIN_DEPTH_M {
             return Err(Error::BadDepth { depth_m });
         }
@@ -74,17 +83,27 @@ impl CropBox {
             checked_size(camera.fx * side_m / depth_m)?,
             checked_size(camera.fy * side_m / depth_m)?,
         );
-        Ok(Self { center_px, size_px, angle_rad: 0.0 })
+        Ok(Self {
+            center_px,
+            size_px,
+            angle_rad: 0.0,
+        })
     }
 
     /// The same box rotated in-plane by `angle_rad` more (an augmentation).
     pub fn rotated(self, angle_rad: f64) -> Self {
-        Self { angle_rad: self.angle_rad + angle_rad, ..self }
+        Self {
+            angle_rad: self.angle_rad + angle_rad,
+            ..self
+        }
     }
 
     /// The same box moved by `offset_px` image pixels.
     pub fn translated(self, offset_px: Vector2<f64>) -> Self {
-        Self { center_px: self.center_px + offset_px, ..self }
+        Self {
+            center_px: self.center_px + offset_px,
+            ..self
+        }
     }
 
     /// Image pixel → crop coordinates in `[−1, 1]²` (outside the box: beyond that range).
@@ -119,12 +138,52 @@ pub fn crop_into(depth: &DepthView<'_>, crop_box: &CropBox, out: &mut [f32]) {
     let (w, h) = (i64::from(depth.width()), i64::from(depth.height()));
     // Millimetres are sorted as integers and only the median is converted (the conversion is
     // monotonic, so the median is the same value).
-    let grid = if (crop_box.size_px / CROP_SIZE as f64).max() > 1.0 { SAMPLES_PER_AXIS } else { 1 };
+    let grid = if (crop_box.size_px / CROP_SIZE as f64).max() > 1.0 {
+        SAMPLES_PER_AXIS
+    } else {
+        1
+    };
     match (depth.pixels(), grid) {
-        (DepthPixels::Millimetres(p), 1) => crop_with::<_, 1>(crop_box, w, h, out, u16::MAX, |i| p[i], |mm| mm != 0, |mm| mm_to_m(mm).unwrap_or(f32::NAN)),
-        (DepthPixels::Millimetres(p), _) => crop_with::<_, 3>(crop_box, w, h, out, u16::MAX, |i| p[i], |mm| mm != 0, |mm| mm_to_m(mm).unwrap_or(f32::NAN)),
-        (DepthPixels::Metres(p), 1) => crop_with::<_, 1>(crop_box, w, h, out, f32::INFINITY, |i| p[i], |m| valid_m(m).is_some(), |m| m),
-        (DepthPixels::Metres(p), _) => crop_with::<_, 3>(crop_box, w, h, out, f32::INFINITY, |i| p[i], |m| valid_m(m).is_some(), |m| m),
+        (DepthPixels::Millimetres(p), 1) => crop_with::<_, 1>(
+            crop_box,
+            w,
+            h,
+            out,
+            u16::MAX,
+            |i| p[i],
+            |mm| mm != 0,
+            |mm| mm_to_m(mm).unwrap_or(f32::NAN),
+        ),
+        (DepthPixels::Millimetres(p), _) => crop_with::<_, 3>(
+            crop_box,
+            w,
+            h,
+            out,
+            u16::MAX,
+            |i| p[i],
+            |mm| mm != 0,
+            |mm| mm_to_m(mm).unwrap_or(f32::NAN),
+        ),
+        (DepthPixels::Metres(p), 1) => crop_with::<_, 1>(
+            crop_box,
+            w,
+            h,
+            out,
+            f32::INFINITY,
+            |i| p[i],
+            |m| valid_m(m).is_some(),
+            |m| m,
+        ),
+        (DepthPixels::Metres(p), _) => crop_with::<_, 3>(
+            crop_box,
+            w,
+            h,
+            out,
+            f32::INFINITY,
+            |i| p[i],
+            |m| valid_m(m).is_some(),
+            |m| m,
+        ),
     }
 }
 
@@ -215,7 +274,11 @@ fn crop_with<T: Sample, const N: usize>(
                     for i in 0..N {
                         let (x, y) = sample_at(col, row, i, j);
                         let inside = x >= 0 && y >= 0 && x < w && y < h;
-                        let z = if inside { pixel(y as usize * w as usize + x as usize) } else { invalid };
+                        let z = if inside {
+                            pixel(y as usize * w as usize + x as usize)
+                        } else {
+                            invalid
+                        };
                         let ok = inside && is_valid(z);
                         lanes[j * N + i][col] = if ok { z } else { invalid };
                         count += u8::from(ok);
@@ -231,7 +294,11 @@ fn crop_with<T: Sample, const N: usize>(
         for (col, o) in out_row.iter_mut().enumerate() {
             let v = usize::from(valid[col]);
             // sorted (N = 3) or the single sample (N = 1, v = 1): the upper median is lane v / 2
-            *o = if 2 * v < N * N || v == 0 { f32::NAN } else { metres(lanes[v / 2][col]) };
+            *o = if 2 * v < N * N || v == 0 {
+                f32::NAN
+            } else {
+                metres(lanes[v / 2][col])
+            };
         }
     }
 }
@@ -262,13 +329,31 @@ impl Sample for f32 {
 
 /// The 25-comparator network that sorts nine values (Knuth, TAOCP vol. 3, §5.3.4).
 const SORT9: [(usize, usize); 25] = [
-    (0, 3), (1, 7), (2, 5), (4, 8),
-    (0, 7), (2, 4), (3, 8), (5, 6),
-    (0, 2), (1, 3), (4, 5), (7, 8),
-    (1, 4), (3, 6), (5, 7),
-    (0, 1), (2, 4), (3, 5), (6, 8),
-    (2, 3), (4, 5), (6, 7),
-    (1, 2), (3, 4), (5, 6),
+    (0, 3),
+    (1, 7),
+    (2, 5),
+    (4, 8),
+    (0, 7),
+    (2, 4),
+    (3, 8),
+    (5, 6),
+    (0, 2),
+    (1, 3),
+    (4, 5),
+    (7, 8),
+    (1, 4),
+    (3, 6),
+    (5, 7),
+    (0, 1),
+    (2, 4),
+    (3, 5),
+    (6, 8),
+    (2, 3),
+    (4, 5),
+    (6, 7),
+    (1, 2),
+    (3, 4),
+    (5, 6),
 ];
 
 /// Sorts each column of nine lane rows.
@@ -307,8 +392,8 @@ pub fn mirror_crop_point(p: &Point2<f64>) -> Point2<f64> {
 #[allow(clippy::float_cmp)] // exact on purpose: the median returns input depths unchanged
 mod tests {
     use super::*;
-    use crate::DepthImage;
     use crate::depth::DepthData;
+    use crate::DepthImage;
     use approx::assert_relative_eq;
     use proptest::prelude::*;
 
@@ -338,7 +423,11 @@ mod tests {
     /// must match bit for bit.
     fn crop_reference(depth: &DepthView<'_>, crop_box: &CropBox) -> Vec<f32> {
         let cell_px = crop_box.size_px / CROP_SIZE as f64;
-        let n = if cell_px.max() > 1.0 { SAMPLES_PER_AXIS } else { 1 };
+        let n = if cell_px.max() > 1.0 {
+            SAMPLES_PER_AXIS
+        } else {
+            1
+        };
         let rot = Rotation2::new(crop_box.angle_rad);
         let step_x = rot * Vector2::new(cell_px.x / n as f64, 0.0);
         let step_y = rot * Vector2::new(0.0, cell_px.y / n as f64);
@@ -351,7 +440,9 @@ mod tests {
                 for j in 0..n {
                     for i in 0..n {
                         let p = start + step_x * i as f64 + step_y * j as f64;
-                        samples.extend(depth.depth_m((p.x + 0.5).floor() as i64, (p.y + 0.5).floor() as i64));
+                        samples.extend(
+                            depth.depth_m((p.x + 0.5).floor() as i64, (p.y + 0.5).floor() as i64),
+                        );
                     }
                 }
                 out[row * CROP_SIZE + col] = if 2 * samples.len() < n * n || samples.is_empty() {
@@ -369,9 +460,14 @@ mod tests {
     fn the_sorting_network_sorts_every_input() {
         // the 0-1 principle: a comparator network that sorts all 2⁹ binary inputs sorts everything
         for bits in 0u32..512 {
-            let mut v: [[u16; CROP_SIZE]; 9] = std::array::from_fn(|i| [((bits >> i) & 1) as u16; CROP_SIZE]);
+            let mut v: [[u16; CROP_SIZE]; 9] =
+                std::array::from_fn(|i| [((bits >> i) & 1) as u16; CROP_SIZE]);
             sort9_lanes(&mut v);
-            assert!(v.windows(2).all(|w| w[0][0] <= w[1][0]), "{bits:09b} → {:?}", v.map(|l| l[0]));
+            assert!(
+                v.windows(2).all(|w| w[0][0] <= w[1][0]),
+                "{bits:09b} → {:?}",
+                v.map(|l| l[0])
+            );
         }
     }
 
@@ -434,13 +530,22 @@ mod tests {
     #[test]
     fn parts_outside_the_image_are_invalid() {
         let img = DepthImage::new(640, 480, DepthData::Millimetres(vec![1500; 640 * 480])).unwrap();
-        let c = crop(&img.view(), &CropBox::fixed(Point2::new(0.0, 0.0), 200.0).unwrap());
+        let c = crop(
+            &img.view(),
+            &CropBox::fixed(Point2::new(0.0, 0.0), 200.0).unwrap(),
+        );
         let invalid = c.iter().filter(|d| d.is_nan()).count();
         // The box reaches 100 px beyond the corner on both axes: three quarters are outside.
-        assert!((invalid as f64 / CROP_LEN as f64 - 0.75).abs() < 0.02, "{invalid}");
+        assert!(
+            (invalid as f64 / CROP_LEN as f64 - 0.75).abs() < 0.02,
+            "{invalid}"
+        );
         assert!(c.iter().filter(|d| !d.is_nan()).all(|&d| d == 1.5));
         // A box entirely outside is all invalid, not an error or a panic.
-        let c = crop(&img.view(), &CropBox::fixed(Point2::new(-500.0, 900.0), 50.0).unwrap());
+        let c = crop(
+            &img.view(),
+            &CropBox::fixed(Point2::new(-500.0, 900.0), 50.0).unwrap(),
+        );
         assert!(c.iter().all(|d| d.is_nan()));
     }
 
@@ -449,7 +554,10 @@ mod tests {
         let cam = PinholeCamera::xtion_vga();
         let img = plate_scene(&cam, 0.10, 1.0);
         for side_px in [37.0, 100.0, 200.0, 300.0] {
-            let c = crop(&img.view(), &CropBox::fixed(Point2::new(cam.cx, cam.cy), side_px).unwrap());
+            let c = crop(
+                &img.view(),
+                &CropBox::fixed(Point2::new(cam.cx, cam.cy), side_px).unwrap(),
+            );
             assert!(c.iter().all(|&d| d == 1.0 || d == 2.0), "box {side_px} px");
         }
     }
@@ -461,7 +569,13 @@ mod tests {
         let (w, h) = (192u32, 192u32);
         let image_with = |valid_per_cell: u32| {
             let mm = (0..w * h)
-                .map(|i| if (i % w % 3) * 3 + (i / w % 3) < valid_per_cell { 1000 } else { 0 })
+                .map(|i| {
+                    if (i % w % 3) * 3 + (i / w % 3) < valid_per_cell {
+                        1000
+                    } else {
+                        0
+                    }
+                })
                 .collect();
             DepthImage::new(w, h, DepthData::Millimetres(mm)).unwrap()
         };
@@ -475,27 +589,40 @@ mod tests {
         let (w, h) = (160u32, 120u32);
         let img = ramp_image(w, h);
         let flipped: Vec<u16> = match img.data() {
-            DepthData::Millimetres(p) => {
-                p.chunks_exact(w as usize).flat_map(|r| r.iter().rev().copied()).collect()
-            }
+            DepthData::Millimetres(p) => p
+                .chunks_exact(w as usize)
+                .flat_map(|r| r.iter().rev().copied())
+                .collect(),
             DepthData::Metres(_) => unreachable!(),
         };
         let flipped = DepthImage::new(w, h, DepthData::Millimetres(flipped)).unwrap();
         // Sizes chosen so that no sample falls exactly between two pixels (see the tie rule).
         for side in [37.0, 100.0] {
             let (u, v) = (70.0, 55.0);
-            let mut a = crop(&img.view(), &CropBox::fixed(Point2::new(u, v), side).unwrap());
+            let mut a = crop(
+                &img.view(),
+                &CropBox::fixed(Point2::new(u, v), side).unwrap(),
+            );
             mirror_crop(&mut a);
-            let b = crop(&flipped.view(), &CropBox::fixed(Point2::new(f64::from(w) - 1.0 - u, v), side).unwrap());
-            assert_eq!(a.iter().map(|d| d.to_bits()).collect::<Vec<_>>(),
-                       b.iter().map(|d| d.to_bits()).collect::<Vec<_>>(), "side {side}");
+            let b = crop(
+                &flipped.view(),
+                &CropBox::fixed(Point2::new(f64::from(w) - 1.0 - u, v), side).unwrap(),
+            );
+            assert_eq!(
+                a.iter().map(|d| d.to_bits()).collect::<Vec<_>>(),
+                b.iter().map(|d| d.to_bits()).collect::<Vec<_>>(),
+                "side {side}"
+            );
         }
     }
 
     #[test]
     fn mirroring_a_crop_twice_is_identity() {
         let img = ramp_image(200, 150);
-        let original = crop(&img.view(), &CropBox::fixed(Point2::new(90.0, 80.0), 120.0).unwrap());
+        let original = crop(
+            &img.view(),
+            &CropBox::fixed(Point2::new(90.0, 80.0), 120.0).unwrap(),
+        );
         let mut twice = original.clone();
         mirror_crop(&mut twice);
         assert_ne!(twice, original);
@@ -509,12 +636,18 @@ mod tests {
     fn a_rotated_box_samples_the_rotated_image() {
         // Rotating the box by 90° turns the crop by 90°: column c of row r comes from the
         // unrotated crop's row (63 − c)… checked through the coordinate maps instead of pixels.
-        let b = CropBox::fixed(Point2::new(100.0, 100.0), 64.0).unwrap().rotated(std::f64::consts::FRAC_PI_2);
+        let b = CropBox::fixed(Point2::new(100.0, 100.0), 64.0)
+            .unwrap()
+            .rotated(std::f64::consts::FRAC_PI_2);
         // Crop +x (right) is image +y (down) after a quarter turn from x towards y.
         let p = b.to_image(&Point2::new(1.0, 0.0));
         assert_relative_eq!(p, Point2::new(100.0, 132.0), epsilon = 1e-9);
         // The same quarter turn about the optical axis maps camera x onto camera y.
-        assert_relative_eq!(b.camera_from_crop() * Vector3::x(), Vector3::y(), epsilon = 1e-12);
+        assert_relative_eq!(
+            b.camera_from_crop() * Vector3::x(),
+            Vector3::y(),
+            epsilon = 1e-12
+        );
     }
 
     proptest! {

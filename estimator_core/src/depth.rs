@@ -70,7 +70,12 @@ fn check_size(width: u32, height: u32, actual: usize) -> Result<()> {
     }
     let expected = width as usize * height as usize;
     if actual != expected {
-        return Err(Error::WrongLength { width, height, expected, actual });
+        return Err(Error::WrongLength {
+            width,
+            height,
+            expected,
+            actual,
+        });
     }
     Ok(())
 }
@@ -94,7 +99,11 @@ impl<'a> DepthView<'a> {
             DepthPixels::Metres(p) => p.len(),
         };
         check_size(width, height, len)?;
-        Ok(Self { width, height, pixels })
+        Ok(Self {
+            width,
+            height,
+            pixels,
+        })
     }
 
     pub fn millimetres(width: u32, height: u32, pixels: &'a [u16]) -> Result<Self> {
@@ -156,7 +165,14 @@ impl<'a> DepthView<'a> {
     /// The `q`-quantile (0 = nearest, 0.5 = median) of the valid depths in the `(2r+1)²`
     /// window around pixel `(x, y)`, if at least `min_valid` of them are valid. Robust to the
     /// holes and flying pixels at hand edges; a low quantile prefers the foreground.
-    pub fn quantile_depth_m(&self, x: i64, y: i64, radius_px: i64, min_valid: usize, q: f64) -> Option<f32> {
+    pub fn quantile_depth_m(
+        &self,
+        x: i64,
+        y: i64,
+        radius_px: i64,
+        min_valid: usize,
+        q: f64,
+    ) -> Option<f32> {
         let side = (2 * radius_px + 1).max(1) as usize;
         let mut values = Vec::with_capacity(side * side);
         for yy in y - radius_px..=y + radius_px {
@@ -184,20 +200,35 @@ pub enum RosDepth<'a> {
 
 impl<'a> RosDepth<'a> {
     /// Like [`DepthImage::from_ros_bytes`], with the same checks and errors.
-    pub fn from_ros_bytes(encoding: &str, width: u32, height: u32, step: usize, is_bigendian: bool, bytes: &'a [u8]) -> Result<Self> {
+    pub fn from_ros_bytes(
+        encoding: &str,
+        width: u32,
+        height: u32,
+        step: usize,
+        is_bigendian: bool,
+        bytes: &'a [u8],
+    ) -> Result<Self> {
         let enc = Encoding::from_ros(encoding)?;
         let row_bytes = width as usize * enc.bytes_per_pixel();
-        let plain = cfg!(target_endian = "little") && !is_bigendian && step == row_bytes && bytes.len() == row_bytes * height as usize;
+        let plain = cfg!(target_endian = "little")
+            && !is_bigendian
+            && step == row_bytes
+            && bytes.len() == row_bytes * height as usize;
         if plain && width > 0 && height > 0 {
             let view = match enc {
-                Encoding::Millimetres16 => bytemuck::try_cast_slice(bytes).ok().map(|p| DepthView::millimetres(width, height, p)),
-                Encoding::Metres32 => bytemuck::try_cast_slice(bytes).ok().map(|p| DepthView::metres(width, height, p)),
+                Encoding::Millimetres16 => bytemuck::try_cast_slice(bytes)
+                    .ok()
+                    .map(|p| DepthView::millimetres(width, height, p)),
+                Encoding::Metres32 => bytemuck::try_cast_slice(bytes)
+                    .ok()
+                    .map(|p| DepthView::metres(width, height, p)),
             };
             if let Some(view) = view {
                 return Ok(Self::Borrowed(view?));
             }
         }
-        DepthImage::from_ros_bytes(encoding, width, height, step, is_bigendian, bytes).map(Self::Owned)
+        DepthImage::from_ros_bytes(encoding, width, height, step, is_bigendian, bytes)
+            .map(Self::Owned)
     }
 
     pub fn view(&self) -> DepthView<'_> {
@@ -235,7 +266,11 @@ impl DepthImage {
             DepthData::Metres(p) => p.len(),
         };
         check_size(width, height, len)?;
-        Ok(Self { width, height, data })
+        Ok(Self {
+            width,
+            height,
+            data,
+        })
     }
 
     /// From the fields of a `sensor_msgs/Image`: rows of `step` bytes, little- or big-endian.
@@ -254,7 +289,12 @@ impl DepthImage {
         let bpp = encoding.bytes_per_pixel();
         let row_bytes = width as usize * bpp;
         if step < row_bytes {
-            return Err(Error::BadStep { encoding, step, width, bytes_per_pixel: bpp });
+            return Err(Error::BadStep {
+                encoding,
+                step,
+                width,
+                bytes_per_pixel: bpp,
+            });
         }
         let needed = step * (height as usize - 1) + row_bytes;
         if bytes.len() < needed || bytes.len() > step * height as usize {
@@ -271,7 +311,11 @@ impl DepthImage {
                 rows.flat_map(|row| row.chunks_exact(2))
                     .map(|b| {
                         let b = [b[0], b[1]];
-                        if is_bigendian { u16::from_be_bytes(b) } else { u16::from_le_bytes(b) }
+                        if is_bigendian {
+                            u16::from_be_bytes(b)
+                        } else {
+                            u16::from_le_bytes(b)
+                        }
                     })
                     .collect(),
             ),
@@ -279,7 +323,11 @@ impl DepthImage {
                 rows.flat_map(|row| row.chunks_exact(4))
                     .map(|b| {
                         let b = [b[0], b[1], b[2], b[3]];
-                        if is_bigendian { f32::from_be_bytes(b) } else { f32::from_le_bytes(b) }
+                        if is_bigendian {
+                            f32::from_be_bytes(b)
+                        } else {
+                            f32::from_le_bytes(b)
+                        }
                     })
                     .collect(),
             ),
@@ -292,7 +340,11 @@ impl DepthImage {
             DepthData::Millimetres(p) => DepthPixels::Millimetres(p),
             DepthData::Metres(p) => DepthPixels::Metres(p),
         };
-        DepthView { width: self.width, height: self.height, pixels }
+        DepthView {
+            width: self.width,
+            height: self.height,
+            pixels,
+        }
     }
 
     pub fn data(&self) -> &DepthData {
@@ -359,16 +411,30 @@ mod tests {
         let px = [0u16; 5];
         assert_eq!(
             DepthView::millimetres(2, 2, &px).unwrap_err(),
-            Error::WrongLength { width: 2, height: 2, expected: 4, actual: 5 }
+            Error::WrongLength {
+                width: 2,
+                height: 2,
+                expected: 4,
+                actual: 5
+            }
         );
-        assert_eq!(DepthView::metres(0, 2, &[]).unwrap_err(), Error::ZeroSize { width: 0, height: 2 });
+        assert_eq!(
+            DepthView::metres(0, 2, &[]).unwrap_err(),
+            Error::ZeroSize {
+                width: 0,
+                height: 2
+            }
+        );
         assert!(DepthImage::new(3, 3, DepthData::Metres(vec![0.0; 8])).is_err());
     }
 
     #[test]
     fn unknown_encodings_are_errors() {
         for name in ["rgb8", "16SC1", "32FC3", ""] {
-            assert_eq!(Encoding::from_ros(name).unwrap_err(), Error::UnknownEncoding(name.into()));
+            assert_eq!(
+                Encoding::from_ros(name).unwrap_err(),
+                Error::UnknownEncoding(name.into())
+            );
         }
         let err = DepthImage::from_ros_bytes("bgr8", 1, 1, 3, false, &[0, 0, 0]).unwrap_err();
         assert!(err.to_string().contains("bgr8"), "{err}");
@@ -377,11 +443,19 @@ mod tests {
     #[test]
     fn ros_bytes_respect_step_and_endianness() {
         // 2×2 16UC1 with 2 bytes of row padding, big-endian.
-        let bytes = [0x03, 0xE8, 0x00, 0x00, 0xAA, 0xAA, 0x07, 0xD0, 0x0B, 0xB8, 0xAA, 0xAA];
+        let bytes = [
+            0x03, 0xE8, 0x00, 0x00, 0xAA, 0xAA, 0x07, 0xD0, 0x0B, 0xB8, 0xAA, 0xAA,
+        ];
         let img = DepthImage::from_ros_bytes("16UC1", 2, 2, 6, true, &bytes).unwrap();
-        assert_eq!(img.data(), &DepthData::Millimetres(vec![1000, 0, 2000, 3000]));
+        assert_eq!(
+            img.data(),
+            &DepthData::Millimetres(vec![1000, 0, 2000, 3000])
+        );
         // 32FC1 little-endian, no padding.
-        let bytes: Vec<u8> = [1.5f32, f32::NAN].iter().flat_map(|v| v.to_le_bytes()).collect();
+        let bytes: Vec<u8> = [1.5f32, f32::NAN]
+            .iter()
+            .flat_map(|v| v.to_le_bytes())
+            .collect();
         let img = DepthImage::from_ros_bytes("32FC1", 2, 1, 8, false, &bytes).unwrap();
         assert_eq!(img.view().depth_m(0, 0), Some(1.5));
         assert_eq!(img.view().depth_m(1, 0), None);
@@ -407,12 +481,29 @@ mod tests {
         assert!(!big.is_borrowed());
         assert_eq!(big.view().depth_m(0, 1), Some(3.0));
         // the same errors as the owned path
-        assert!(matches!(RosDepth::from_ros_bytes("16UC1", 3, 2, 6, false, &bytes[..10]), Err(Error::WrongLength { .. })));
-        assert!(matches!(RosDepth::from_ros_bytes("rgb8", 3, 2, 9, false, &bytes), Err(Error::UnknownEncoding(_))));
-        let f: Vec<u8> = [1.5f32, f32::NAN].iter().flat_map(|v| v.to_le_bytes()).collect();
+        assert!(matches!(
+            RosDepth::from_ros_bytes("16UC1", 3, 2, 6, false, &bytes[..10]),
+            Err(Error::WrongLength { .. })
+        ));
+        assert!(matches!(
+            RosDepth::from_ros_bytes("rgb8", 3, 2, 9, false, &bytes),
+            Err(Error::UnknownEncoding(_))
+        ));
+        let f: Vec<u8> = [1.5f32, f32::NAN]
+            .iter()
+            .flat_map(|v| v.to_le_bytes())
+            .collect();
         let metres = RosDepth::from_ros_bytes("32FC1", 2, 1, 8, false, &f).unwrap();
-        assert_eq!((metres.view().depth_m(0, 0), metres.view().depth_m(1, 0)), (Some(1.5), None));
-        assert!(!RosDepth::from_ros_bytes("16UC1", 2, 1, 4, false, &[0, 0, 0, 0]).unwrap().view().any_valid());
+        assert_eq!(
+            (metres.view().depth_m(0, 0), metres.view().depth_m(1, 0)),
+            (Some(1.5), None)
+        );
+        assert!(
+            !RosDepth::from_ros_bytes("16UC1", 2, 1, 4, false, &[0, 0, 0, 0])
+                .unwrap()
+                .view()
+                .any_valid()
+        );
     }
 
     #[test]
@@ -434,7 +525,8 @@ mod tests {
 
     #[test]
     fn metres_convert_to_millimetres_with_invalid_as_zero() {
-        let img = DepthImage::new(4, 1, DepthData::Metres(vec![1.2344, f32::NAN, 70.0, 0.8])).unwrap();
+        let img =
+            DepthImage::new(4, 1, DepthData::Metres(vec![1.2344, f32::NAN, 70.0, 0.8])).unwrap();
         assert_eq!(img.to_millimetres(), vec![1234, 0, 0, 800]);
     }
 
@@ -449,7 +541,15 @@ mod tests {
         let view = DepthView::millimetres(3, 3, &px).unwrap();
         let m = view.quantile_depth_m(1, 1, 1, 3, 0.5).unwrap();
         assert!((m - 1.001).abs() < 1e-6, "{m}");
-        assert_eq!(view.quantile_depth_m(1, 1, 1, 7, 0.5), None, "too few valid pixels");
-        assert_eq!(view.quantile_depth_m(1, 1, 1, 1, 0.0), Some(0.998), "nearest");
+        assert_eq!(
+            view.quantile_depth_m(1, 1, 1, 7, 0.5),
+            None,
+            "too few valid pixels"
+        );
+        assert_eq!(
+            view.quantile_depth_m(1, 1, 1, 1, 0.0),
+            Some(0.998),
+            "nearest"
+        );
     }
 }

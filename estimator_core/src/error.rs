@@ -5,14 +5,26 @@ use crate::depth::Encoding;
 /// Everything that can go wrong in the core, with the values that made it go wrong.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum Error {
-    #[error("point ({x:.3}, {y:.3}, {z:.3}) m is at or behind the camera (z must be > {min_z_m} m)")]
-    BehindCamera { x: f64, y: f64, z: f64, min_z_m: f64 },
+    #[error(
+        "point ({x:.3}, {y:.3}, {z:.3}) m is at or behind the camera (z must be > {min_z_m} m)"
+    )]
+    BehindCamera {
+        x: f64,
+        y: f64,
+        z: f64,
+        min_z_m: f64,
+    },
 
     #[error("invalid camera intrinsics: {reason}")]
     BadIntrinsics { reason: String },
 
     #[error("depth image of {width}×{height} needs {expected} values, got {actual}")]
-    WrongLength { width: u32, height: u32, expected: usize, actual: usize },
+    WrongLength {
+        width: u32,
+        height: u32,
+        expected: usize,
+        actual: usize,
+    },
 
     #[error("depth image has zero size ({width}×{height})")]
     ZeroSize { width: u32, height: u32 },
@@ -21,13 +33,23 @@ pub enum Error {
     UnknownEncoding(String),
 
     #[error("{encoding} image row step {step} bytes is shorter than {width} pixels × {bytes_per_pixel} bytes")]
-    BadStep { encoding: Encoding, step: usize, width: u32, bytes_per_pixel: usize },
+    BadStep {
+        encoding: Encoding,
+        step: usize,
+        width: u32,
+        bytes_per_pixel: usize,
+    },
 
     #[error("crop size {size_px:.1} px is not positive and finite")]
     BadCropSize { size_px: f64 },
 
     #[error("crop centre ({u:.1}, {v:.1}) px lies outside the {width}×{height} image")]
-    CropOutsideImage { u: f64, v: f64, width: u32, height: u32 },
+    CropOutsideImage {
+        u: f64,
+        v: f64,
+        width: u32,
+        height: u32,
+    },
 
     #[error("depth {depth_m} m at the crop centre is not a valid depth")]
     BadDepth { depth_m: f64 },

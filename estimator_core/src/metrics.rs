@@ -12,7 +12,10 @@ pub fn localization_error_px(predicted: &Point2<f64>, truth: &Point2<f64>) -> f6
 /// Thesis eq. 5.2–5.5: the mean of the angles between corresponding hand axes x, y, z.
 pub fn orientation_error_rad(predicted: &Rotation3<f64>, truth: &Rotation3<f64>) -> f64 {
     let (a, b) = (predicted.matrix(), truth.matrix());
-    (0..3).map(|k| angle_between(&a.column(k).into_owned(), &b.column(k).into_owned())).sum::<f64>() / 3.0
+    (0..3)
+        .map(|k| angle_between(&a.column(k).into_owned(), &b.column(k).into_owned()))
+        .sum::<f64>()
+        / 3.0
 }
 
 /// The geodesic distance on SO(3): the angle of the rotation taking one frame to the other.
@@ -51,12 +54,24 @@ mod tests {
         let theta = 0.3;
         let r = Rotation3::from_axis_angle(&Vector3::z_axis(), theta);
         // x and y turn by θ, z stays: mean 2θ/3; geodesic θ.
-        assert_relative_eq!(orientation_error_rad(&r, &truth), 2.0 * theta / 3.0, epsilon = 1e-12);
+        assert_relative_eq!(
+            orientation_error_rad(&r, &truth),
+            2.0 * theta / 3.0,
+            epsilon = 1e-12
+        );
         assert_relative_eq!(geodesic_angle_rad(&r, &truth), theta, epsilon = 1e-12);
         let flip = Rotation3::from_axis_angle(&Vector3::x_axis(), PI);
-        assert_relative_eq!(orientation_error_rad(&flip, &truth), 2.0 * PI / 3.0, epsilon = 1e-9);
+        assert_relative_eq!(
+            orientation_error_rad(&flip, &truth),
+            2.0 * PI / 3.0,
+            epsilon = 1e-9
+        );
         let quarter = Rotation3::from_axis_angle(&Vector3::y_axis(), FRAC_PI_2);
-        assert_relative_eq!(geodesic_angle_rad(&quarter, &truth), FRAC_PI_2, epsilon = 1e-12);
+        assert_relative_eq!(
+            geodesic_angle_rad(&quarter, &truth),
+            FRAC_PI_2,
+            epsilon = 1e-12
+        );
     }
 
     proptest! {

@@ -34,7 +34,12 @@ impl Default for DepthWindow {
 
 impl DepthWindow {
     /// The pose stage of the thesis: centre at 0.27 m, window 0.1–0.4 m, background 1.0.
-    pub const THESIS_POSE: Self = Self { center_m: 0.27, near_m: 0.1, far_m: 0.4, background: 1.0 };
+    pub const THESIS_POSE: Self = Self {
+        center_m: 0.27,
+        near_m: 0.1,
+        far_m: 0.4,
+        background: 1.0,
+    };
 
     /// Applies the window in place to a crop in metres (`NaN` invalid), relative to `hand_depth_m`.
     pub fn apply(&self, crop: &mut [f32], hand_depth_m: f32) {
@@ -42,7 +47,11 @@ impl DepthWindow {
         for z in crop.iter_mut() {
             let value = *z + shift;
             // NaN fails both comparisons and so becomes background too.
-            *z = if value >= self.near_m && value <= self.far_m { value } else { self.background };
+            *z = if value >= self.near_m && value <= self.far_m {
+                value
+            } else {
+                self.background
+            };
         }
     }
 }
@@ -54,7 +63,17 @@ mod tests {
 
     #[test]
     fn thesis_window_shifts_the_hand_to_027_and_clips_the_rest() {
-        let mut crop = [1.50f32, 1.45, 1.60, 1.00, 2.50, f32::NAN, f32::INFINITY, 1.28, 1.64];
+        let mut crop = [
+            1.50f32,
+            1.45,
+            1.60,
+            1.00,
+            2.50,
+            f32::NAN,
+            f32::INFINITY,
+            1.28,
+            1.64,
+        ];
         DepthWindow::THESIS_POSE.apply(&mut crop, 1.5);
         let expected = [0.27, 0.22, 0.37, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0];
         for (got, want) in crop.iter().zip(expected) {
@@ -65,7 +84,12 @@ mod tests {
     #[test]
     fn window_edges_are_inclusive() {
         // Exactly representable values, so the test is about the comparison, not rounding.
-        let w = DepthWindow { center_m: 0.25, near_m: 0.125, far_m: 0.5, background: 1.0 };
+        let w = DepthWindow {
+            center_m: 0.25,
+            near_m: 0.125,
+            far_m: 0.5,
+            background: 1.0,
+        };
         let mut crop = [1.875f32, 2.25, 1.8749, 2.2501];
         w.apply(&mut crop, 2.0);
         assert_eq!(crop[..2], [0.125, 0.5]);

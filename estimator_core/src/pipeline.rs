@@ -81,19 +81,45 @@ pub enum EstimateError {
 }
 
 fn inference_failed(net: &StageNet, e: &ModelError) -> EstimateError {
-    EstimateError::Inference { model: net.meta.kind(), reason: e.to_string() }
+    EstimateError::Inference {
+        model: net.meta.kind(),
+        reason: e.to_string(),
+    }
 }
 
 /// One pose head's raw output for one crop → its estimate in the camera frame (un-mirrored,
 /// ray-relative undone; keypoints turned into the hand frame).
-pub fn decode_head(head: Head, raw: &[f32], input: &StageInput, camera: &PinholeCamera, window: &DepthWindow, ray_relative: bool) -> HeadEstimate {
+pub fn decode_head(
+    head: Head,
+    raw: &[f32],
+    input: &StageInput,
+    camera: &PinholeCamera,
+    window: &DepthWindow,
+    ray_relative: bool,
+) -> HeadEstimate {
     match head.decode(raw, window.center_m) {
-        HeadOutput::Rotation(r) => HeadEstimate { head, camera_from_hand: input.rotation_from_network(camera, &r, ray_relative), keypoints: None },
+        HeadOutput::Rotation(r) => HeadEstimate {
+            head,
+            camera_from_hand: input.rotation_from_network(camera, &r, ray_relative),
+            keypoints: None,
+        },
         HeadOutput::Keypoints(v) => {
-            let at = |j: usize| input.keypoint_from_network(camera, window, &[v[3 * j], v[3 * j + 1], v[3 * j + 2]]);
-            let kp = HandKeypoints { wrist: at(0), index_root: at(1), pinkie_root: at(2) };
-            let r = kp.frame(input.side).unwrap_or_else(|_| Rotation3::identity());
-            HeadEstimate { head, camera_from_hand: r, keypoints: Some(kp) }
+            let at = |j: usize| {
+                input.keypoint_from_network(camera, window, &[v[3 * j], v[3 * j + 1], v[3 * j + 2]])
+            };
+            let kp = HandKeypoints {
+                wrist: at(0),
+                index_root: at(1),
+                pinkie_root: at(2),
+            };
+            let r = kp
+                .frame(input.side)
+                .unwrap_or_else(|_| Rotation3::identity());
+            HeadEstimate {
+                head,
+                camera_from_hand: r,
+                keypoints: Some(kp),
+            }
         }
     }
 }
@@ -106,14 +132,40 @@ fn fuse_views(mut views: Vec<HeadEstimate>, side: Side) -> HeadEstimate {
         return views.remove(0);
     }
     let n = views.len() as f64;
-    let mean = views.iter().map(|v| v.camera_from_hand.into_inner()).sum::<nalgebra::Matrix3<f64>>() / n;
-    let rotation = crate::geometry::matrix_from_quaternion(&crate::geometry::quaternion_from_matrix(&mean));
-    let keypoints = views.iter().map(|v| v.keypoints).collect::<Option<Vec<HandKeypoints>>>().map(|kps| {
-        let avg = |f: fn(&HandKeypoints) -> Point3<f64>| Point3::from(kps.iter().map(|k| f(k).coords).sum::<nalgebra::Vector3<f64>>() / n);
-        HandKeypoints { wrist: avg(|k| k.wrist), index_root: avg(|k| k.index_root), pinkie_root: avg(|k| k.pinkie_root) }
-    });
-    let camera_from_hand = keypoints.and_then(|k| k.frame(side).ok()).unwrap_or(rotation);
-    HeadEstimate { head: views[0].head, camera_from_hand, keypoints }
+    let mean = views
+        .iter()
+        .map(|v| v.camera_from_hand.into_inner())
+        .sum::<nalgebra::Matrix3<f64>>()
+        / n;
+    let rotation =
+        crate::geometry::matrix_from_quaternion(&crate::geometry::quaternion_from_matrix(&mean));
+    let keypoints = views
+        .iter()
+        .map(|v| v.keypoints)
+        .collect::<Option<Vec<HandKeypoints>>>()
+        .map(|kps| {
+            let avg = |f: fn(&HandKeypoints) -> Point3<f64>| {
+                Point3::from(
+                    kps.iter()
+                        .map(|k| f(k).coords)
+                        .sum::<nalgebra::Vector3<f64>>()
+                        / n,
+                )
+            };
+            HandKeypoints {
+                wrist: avg(|k| k.wrist),
+                index_root: avg(|k| k.index_root),
+                pinkie_root: avg(|k| k.pinkie_root),
+            }
+        });
+    let camera_from_hand = keypoints
+        .and_then(|k| k.frame(side).ok())
+        .unwrap_or(rotation);
+    HeadEstimate {
+        head: views[0].head,
+        camera_from_hand,
+        keypoints,
+    }
 }
 
 /// Wall time of each stage of one [`Estimator::estimate_timed`] call, in milliseconds.
@@ -143,7 +195,8 @@ impl StageTimes {
 
     fn combine(&mut self, other: &StageTimes, f: impl Fn(f64, f64) -> f64) {
         self.localization_input_ms = f(self.localization_input_ms, other.localization_input_ms);
-        self.localization_forward_ms = f(self.localization_forward_ms, other.localization_forward_ms);
+        self.localization_forward_ms =
+            f(self.localization_forward_ms, other.localization_forward_ms);
         self.pose_input_ms = f(self.pose_input_ms, other.pose_input_ms);
         for &(head, ms) in &other.pose_forward_ms {
             self.combine_pose_forward(head, ms, &f);
@@ -199,7 +252,9 @@ pub const DEFAULT_HEAD: Head = Head::Rot6d;
 pub fn shipped_models_dir() -> std::path::PathBuf {
     match std::env::var_os("HAND_ORIENTATION_MODELS") {
         Some(dir) => dir.into(),
-        None => Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join("models"),
+        None => Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("..")
+            .join("models"),
     }
 }
 
@@ -209,7 +264,10 @@ pub fn parse_heads(list: &str) -> Result<Vec<Head>, String> {
         return Ok(Head::ALL.to_vec());
     }
     list.split(',')
-        .map(|h| Head::from_name(h.trim()).ok_or_else(|| format!("unknown head {h:?} (keypoint, quaternion, rot6d or all)")))
+        .map(|h| {
+            Head::from_name(h.trim())
+                .ok_or_else(|| format!("unknown head {h:?} (keypoint, quaternion, rot6d or all)"))
+        })
         .collect()
 }
 
@@ -218,7 +276,8 @@ pub fn parse_heads(list: &str) -> Result<Vec<Head>, String> {
 pub fn select_heads(head: Option<&str>, heads: &str) -> Result<(Head, Vec<Head>), String> {
     let head = match head {
         None => DEFAULT_HEAD,
-        Some(h) => Head::from_name(h).ok_or_else(|| format!("unknown head {h:?} (keypoint, quaternion, rot6d)"))?,
+        Some(h) => Head::from_name(h)
+            .ok_or_else(|| format!("unknown head {h:?} (keypoint, quaternion, rot6d)"))?,
     };
     let mut heads = parse_heads(heads)?;
     if !heads.contains(&head) {
@@ -259,7 +318,11 @@ impl Estimator {
                 }
             }
         }
-        Ok(Self { localization, pose, views: 1 })
+        Ok(Self {
+            localization,
+            pose,
+            views: 1,
+        })
     }
 
     /// Floating-point operations of one hand through every loaded network.
@@ -269,7 +332,9 @@ impl Estimator {
 
     /// Whether every network runs on oneDNN (see [`crate::model::InferenceNet`]).
     pub fn onednn(&self) -> bool {
-        std::iter::once(&self.localization).chain(&self.pose).all(|n| n.inference().is_some_and(|f| f.onednn()))
+        std::iter::once(&self.localization)
+            .chain(&self.pose)
+            .all(|n| n.inference().is_some_and(|f| f.onednn()))
     }
 
     pub fn heads(&self) -> Vec<Head> {
@@ -295,33 +360,71 @@ impl Estimator {
     }
 
     /// `first` and its `views − 1` in-plane turns about the same centre, cut with `window`.
-    fn views_of(&self, first: StageInput, depth: &DepthView<'_>, pre: &Preprocess, window: &DepthWindow) -> Vec<StageInput> {
+    fn views_of(
+        &self,
+        first: StageInput,
+        depth: &DepthView<'_>,
+        pre: &Preprocess,
+        window: &DepthWindow,
+    ) -> Vec<StageInput> {
         let turns: Vec<StageInput> = (1..self.views)
             .map(|j| {
                 let angle = std::f64::consts::TAU * j as f64 / self.views as f64;
-                pre.cut(depth, first.crop_box.rotated(angle), first.reference_depth_m, window, first.side)
+                pre.cut(
+                    depth,
+                    first.crop_box.rotated(angle),
+                    first.reference_depth_m,
+                    window,
+                    first.side,
+                )
             })
             .collect();
         std::iter::once(first).chain(turns).collect()
     }
 
     /// Stage 1 for all guesses: the refined centre pixel of each (or why not).
-    pub fn localize(&self, depth: &DepthView<'_>, camera: &PinholeCamera, guesses: &[HandGuess], times: &mut StageTimes) -> Vec<Result<Point2<f64>, EstimateError>> {
+    pub fn localize(
+        &self,
+        depth: &DepthView<'_>,
+        camera: &PinholeCamera,
+        guesses: &[HandGuess],
+        times: &mut StageTimes,
+    ) -> Vec<Result<Point2<f64>, EstimateError>> {
         let started = Instant::now();
         let pre = &self.localization.meta.preprocess;
         let inputs: Vec<Result<Vec<StageInput>, EstimateError>> = guesses
             .iter()
-            .map(|g| Ok(self.views_of(pre.localization_input(depth, camera, &g.position_in_camera, g.side)?, depth, pre, &pre.localization_window)))
+            .map(|g| {
+                Ok(self.views_of(
+                    pre.localization_input(depth, camera, &g.position_in_camera, g.side)?,
+                    depth,
+                    pre,
+                    &pre.localization_window,
+                ))
+            })
             .collect();
-        let ok: Vec<&StageInput> = inputs.iter().filter_map(|r| r.as_ref().ok()).flatten().collect();
+        let ok: Vec<&StageInput> = inputs
+            .iter()
+            .filter_map(|r| r.as_ref().ok())
+            .flatten()
+            .collect();
         let pixels: Vec<f32> = ok.iter().flat_map(|i| i.pixels.iter().copied()).collect();
         times.localization_input_ms += ms_since(started);
         let started = Instant::now();
-        let raw = if ok.is_empty() { Ok(Vec::new()) } else { self.localization.infer(&pixels) };
+        let raw = if ok.is_empty() {
+            Ok(Vec::new())
+        } else {
+            self.localization.infer(&pixels)
+        };
         times.localization_forward_ms += ms_since(started);
         let raw = match raw {
             Ok(r) => r,
-            Err(e) => return guesses.iter().map(|_| Err(inference_failed(&self.localization, &e))).collect(),
+            Err(e) => {
+                return guesses
+                    .iter()
+                    .map(|_| Err(inference_failed(&self.localization, &e)))
+                    .collect()
+            }
         };
         let mut k = 0;
         inputs
@@ -330,7 +433,12 @@ impl Estimator {
                 r.map(|views| {
                     let mut sum = nalgebra::Vector2::zeros();
                     for input in &views {
-                        sum += input.crop_to_image(&Point2::new(f64::from(raw[2 * k]), f64::from(raw[2 * k + 1]))).coords;
+                        sum += input
+                            .crop_to_image(&Point2::new(
+                                f64::from(raw[2 * k]),
+                                f64::from(raw[2 * k + 1]),
+                            ))
+                            .coords;
                         k += 1;
                     }
                     Point2::from(sum / views.len() as f64)
@@ -348,28 +456,54 @@ impl Estimator {
         times: &mut StageTimes,
     ) -> Vec<Result<HandEstimate, EstimateError>> {
         let started = Instant::now();
-        let Some(first) = self.pose.first() else { return hands.iter().map(|_| Err(EstimateError::NoPoseModel)).collect() };
+        let Some(first) = self.pose.first() else {
+            return hands
+                .iter()
+                .map(|_| Err(EstimateError::NoPoseModel))
+                .collect();
+        };
         let pre = first.meta.preprocess;
         let inputs: Vec<Result<(Vec<StageInput>, f64), EstimateError>> = hands
             .iter()
             .map(|&(side, center_px, approx_depth_m)| {
                 let depth_m = pre.hand_depth_m(depth, camera, &center_px, approx_depth_m)?;
-                Ok((self.views_of(pre.pose_input(depth, camera, center_px, depth_m, side)?, depth, &pre, &pre.pose_window), depth_m))
+                Ok((
+                    self.views_of(
+                        pre.pose_input(depth, camera, center_px, depth_m, side)?,
+                        depth,
+                        &pre,
+                        &pre.pose_window,
+                    ),
+                    depth_m,
+                ))
             })
             .collect();
-        let ok: Vec<&StageInput> = inputs.iter().filter_map(|r| r.as_ref().ok().map(|(v, _)| v)).flatten().collect();
+        let ok: Vec<&StageInput> = inputs
+            .iter()
+            .filter_map(|r| r.as_ref().ok().map(|(v, _)| v))
+            .flatten()
+            .collect();
         let pixels: Vec<f32> = ok.iter().flat_map(|i| i.pixels.iter().copied()).collect();
         times.pose_input_ms += ms_since(started);
         let mut per_head = Vec::with_capacity(self.pose.len());
         for net in &self.pose {
             let started = Instant::now();
-            let raw = if ok.is_empty() { Ok(Vec::new()) } else { net.infer(&pixels) };
+            let raw = if ok.is_empty() {
+                Ok(Vec::new())
+            } else {
+                net.infer(&pixels)
+            };
             if let Some(head) = net.meta.head {
                 times.combine_pose_forward(head, ms_since(started), |a, b| a + b);
             }
             match raw {
                 Ok(raw) => per_head.push(raw),
-                Err(e) => return hands.iter().map(|_| Err(inference_failed(net, &e))).collect(),
+                Err(e) => {
+                    return hands
+                        .iter()
+                        .map(|_| Err(inference_failed(net, &e)))
+                        .collect()
+                }
             }
         }
         let started = Instant::now();
@@ -383,15 +517,28 @@ impl Estimator {
                 for (net, raw) in self.pose.iter().zip(&per_head) {
                     let Some(head) = net.meta.head else { continue };
                     let n = head.outputs() as usize;
-                    let each = views.iter().enumerate().map(|(j, input)| decode_head(head, &raw[(k + j) * n..(k + j + 1) * n], input, camera, &window, net.meta.ray_relative));
+                    let each = views.iter().enumerate().map(|(j, input)| {
+                        decode_head(
+                            head,
+                            &raw[(k + j) * n..(k + j + 1) * n],
+                            input,
+                            camera,
+                            &window,
+                            net.meta.ray_relative,
+                        )
+                    });
                     heads.push(fuse_views(each.collect(), views[0].side));
                 }
                 k += views.len();
-                let input = views.into_iter().next().unwrap_or_else(|| unreachable!("views_of gives at least one view"));
+                let input = views
+                    .into_iter()
+                    .next()
+                    .unwrap_or_else(|| unreachable!("views_of gives at least one view"));
                 let mut disagreement_rad: f64 = 0.0;
                 for a in &heads {
                     for b in &heads {
-                        disagreement_rad = disagreement_rad.max(geodesic_angle_rad(&a.camera_from_hand, &b.camera_from_hand));
+                        disagreement_rad = disagreement_rad
+                            .max(geodesic_angle_rad(&a.camera_from_hand, &b.camera_from_hand));
                     }
                 }
                 let center_px = input.crop_box.center_px;
@@ -410,7 +557,12 @@ impl Estimator {
     }
 
     /// Both stages for every guess of one frame: two batched forwards plus one per extra head.
-    pub fn estimate(&self, depth: &DepthView<'_>, camera: &PinholeCamera, guesses: &[HandGuess]) -> Vec<Result<HandEstimate, EstimateError>> {
+    pub fn estimate(
+        &self,
+        depth: &DepthView<'_>,
+        camera: &PinholeCamera,
+        guesses: &[HandGuess],
+    ) -> Vec<Result<HandEstimate, EstimateError>> {
         self.estimate_timed(depth, camera, guesses, &mut StageTimes::default())
     }
 
@@ -429,7 +581,13 @@ impl Estimator {
         guesses: &[HandGuess],
         times: &mut StageTimes,
     ) -> Vec<Result<HandEstimate, EstimateError>> {
-        self.estimate_on(depth, camera, guesses, times, usize::try_from(crate::model::threads()).unwrap_or(0))
+        self.estimate_on(
+            depth,
+            camera,
+            guesses,
+            times,
+            usize::try_from(crate::model::threads()).unwrap_or(0),
+        )
     }
 
     /// [`Estimator::estimate_timed`] on `threads` intra-op threads.
@@ -449,14 +607,26 @@ impl Estimator {
         let size = guesses.len().div_ceil(groups);
         let run = |this: ForwardsOnly<'_>, g: &[HandGuess]| {
             let mut t = StageTimes::default();
-            let r = crate::model::with_threads(per_group, || this.0.estimate_group(depth, camera, g, &mut t));
+            let r = crate::model::with_threads(per_group, || {
+                this.0.estimate_group(depth, camera, g, &mut t)
+            });
             (r, t)
         };
         let parts: Vec<_> = std::thread::scope(|s| {
             let shared = ForwardsOnly(self);
-            let others: Vec<_> = guesses.chunks(size).skip(1).map(|g| s.spawn(move || run(shared, g))).collect();
+            let others: Vec<_> = guesses
+                .chunks(size)
+                .skip(1)
+                .map(|g| s.spawn(move || run(shared, g)))
+                .collect();
             let first = run(shared, &guesses[..size]);
-            std::iter::once(first).chain(others.into_iter().map(|h| h.join().expect("an estimate thread panicked"))).collect()
+            std::iter::once(first)
+                .chain(
+                    others
+                        .into_iter()
+                        .map(|h| h.join().expect("an estimate thread panicked")),
+                )
+                .collect()
         });
         let mut slowest = StageTimes::default();
         let mut results = Vec::with_capacity(guesses.len());
@@ -480,7 +650,11 @@ impl Estimator {
         let hands: Vec<(Side, Point2<f64>, f64)> = guesses
             .iter()
             .zip(&centers)
-            .filter_map(|(g, c)| c.as_ref().ok().map(|px| (g.side, *px, g.position_in_camera.z)))
+            .filter_map(|(g, c)| {
+                c.as_ref()
+                    .ok()
+                    .map(|px| (g.side, *px, g.position_in_camera.z))
+            })
             .collect();
         // `orient` answers each located hand in order
         let mut oriented = self.orient(depth, camera, &hands, times).into_iter();
@@ -505,7 +679,10 @@ mod tests {
         tch::manual_seed(3);
         let pre = Preprocess::default();
         let loc = StageNet::new(ModelMeta::new(Stage::Localization, None, pre, true));
-        let pose = Head::ALL.iter().map(|&h| StageNet::new(ModelMeta::new(Stage::Pose, Some(h), pre, true))).collect();
+        let pose = Head::ALL
+            .iter()
+            .map(|&h| StageNet::new(ModelMeta::new(Stage::Pose, Some(h), pre, true)))
+            .collect();
         Estimator::new(loc, pose).unwrap()
     }
 
@@ -515,17 +692,33 @@ mod tests {
         let scene = Scene::sample(42, &SceneConfig::default(), &model);
         let (image, _) = scene.render_frame();
         let cam = scene.camera;
-        let good = HandGuess { side: scene.hand.side, position_in_camera: scene.hand.tracker_guess };
-        let behind = HandGuess { side: Side::Left, position_in_camera: Point3::new(0.0, 0.0, -1.0) };
+        let good = HandGuess {
+            side: scene.hand.side,
+            position_in_camera: scene.hand.tracker_guess,
+        };
+        let behind = HandGuess {
+            side: Side::Left,
+            position_in_camera: Point3::new(0.0, 0.0, -1.0),
+        };
         let est = estimator();
         let both = est.estimate(&image.view(), &cam, &[good, behind, good]);
         assert_eq!(both.len(), 3);
         let first = both[0].as_ref().unwrap();
         assert_eq!(first.heads.len(), 3);
-        assert!(matches!(both[1], Err(EstimateError::Input(crate::Error::BehindCamera { .. }))));
-        let alone = est.estimate(&image.view(), &cam, &[good]).remove(0).unwrap();
+        assert!(matches!(
+            both[1],
+            Err(EstimateError::Input(crate::Error::BehindCamera { .. }))
+        ));
+        let alone = est
+            .estimate(&image.view(), &cam, &[good])
+            .remove(0)
+            .unwrap();
         for (a, b) in first.heads.iter().zip(&alone.heads) {
-            assert!(geodesic_angle_rad(&a.camera_from_hand, &b.camera_from_hand) < 1e-5, "batching changed {:?}", a.head);
+            assert!(
+                geodesic_angle_rad(&a.camera_from_hand, &b.camera_from_hand) < 1e-5,
+                "batching changed {:?}",
+                a.head
+            );
         }
         assert!(first.heads[1].keypoints.is_some() == (first.heads[1].head == Head::Keypoint));
     }
@@ -533,12 +726,26 @@ mod tests {
     #[test]
     fn hands_split_across_threads_get_the_answers_of_one_batch_in_order() {
         let model = HandModel::embedded().unwrap();
-        let scenes: Vec<_> = (0..5).map(|k| Scene::sample(100 + k, &SceneConfig::default(), &model)).collect();
+        let scenes: Vec<_> = (0..5)
+            .map(|k| Scene::sample(100 + k, &SceneConfig::default(), &model))
+            .collect();
         // one image, five guesses of different hands of other scenes (and one behind the camera)
         let (image, _) = scenes[0].render_frame();
         let cam = scenes[0].camera;
-        let mut guesses: Vec<HandGuess> = scenes.iter().map(|s| HandGuess { side: s.hand.side, position_in_camera: s.hand.tracker_guess }).collect();
-        guesses.insert(2, HandGuess { side: Side::Left, position_in_camera: Point3::new(0.0, 0.0, -1.0) });
+        let mut guesses: Vec<HandGuess> = scenes
+            .iter()
+            .map(|s| HandGuess {
+                side: s.hand.side,
+                position_in_camera: s.hand.tracker_guess,
+            })
+            .collect();
+        guesses.insert(
+            2,
+            HandGuess {
+                side: Side::Left,
+                position_in_camera: Point3::new(0.0, 0.0, -1.0),
+            },
+        );
         let est = estimator();
         let one = est.estimate_on(&image.view(), &cam, &guesses, &mut StageTimes::default(), 1);
         assert!(one.iter().filter(|r| r.is_ok()).count() >= 4 && one[2].is_err());
@@ -549,9 +756,16 @@ mod tests {
             for (a, b) in one.iter().zip(&split) {
                 match (a, b) {
                     (Ok(a), Ok(b)) => {
-                        assert!((a.center_px - b.center_px).norm() < 1e-4, "{threads} threads moved a centre");
+                        assert!(
+                            (a.center_px - b.center_px).norm() < 1e-4,
+                            "{threads} threads moved a centre"
+                        );
                         for (x, y) in a.heads.iter().zip(&b.heads) {
-                            assert!(geodesic_angle_rad(&x.camera_from_hand, &y.camera_from_hand) < 1e-5, "{threads} threads changed {:?}", x.head);
+                            assert!(
+                                geodesic_angle_rad(&x.camera_from_hand, &y.camera_from_hand) < 1e-5,
+                                "{threads} threads changed {:?}",
+                                x.head
+                            );
                         }
                     }
                     (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string()),
@@ -568,7 +782,10 @@ mod tests {
         let scene = Scene::sample(42, &SceneConfig::default(), &model);
         let (image, _) = scene.render_frame();
         let (cam, depth) = (scene.camera, image.view());
-        let guess = HandGuess { side: scene.hand.side, position_in_camera: scene.hand.tracker_guess };
+        let guess = HandGuess {
+            side: scene.hand.side,
+            position_in_camera: scene.hand.tracker_guess,
+        };
         let mut est = estimator();
         assert!(est.set_views(0).is_err() && est.set_views(MAX_VIEWS + 1).is_err());
         assert_eq!(est.views(), 1);
@@ -578,11 +795,26 @@ mod tests {
         let got = both[0].as_ref().unwrap();
 
         // by hand, one crop at a time
-        let turned = |first: &StageInput, window: &DepthWindow, pre: &Preprocess| -> Vec<StageInput> {
-            (0..3).map(|j| pre.cut(&depth, first.crop_box.rotated(std::f64::consts::TAU * f64::from(j) / 3.0), first.reference_depth_m, window, first.side)).collect()
-        };
+        let turned =
+            |first: &StageInput, window: &DepthWindow, pre: &Preprocess| -> Vec<StageInput> {
+                (0..3)
+                    .map(|j| {
+                        pre.cut(
+                            &depth,
+                            first
+                                .crop_box
+                                .rotated(std::f64::consts::TAU * f64::from(j) / 3.0),
+                            first.reference_depth_m,
+                            window,
+                            first.side,
+                        )
+                    })
+                    .collect()
+            };
         let pre = est.localization.meta.preprocess;
-        let first = pre.localization_input(&depth, &cam, &guess.position_in_camera, guess.side).unwrap();
+        let first = pre
+            .localization_input(&depth, &cam, &guess.position_in_camera, guess.side)
+            .unwrap();
         let centres: Vec<Point2<f64>> = turned(&first, &pre.localization_window, &pre)
             .iter()
             .map(|input| {
@@ -590,42 +822,102 @@ mod tests {
                 input.crop_to_image(&Point2::new(f64::from(raw[0]), f64::from(raw[1])))
             })
             .collect();
-        let centre = Point2::from(centres.iter().map(|c| c.coords).sum::<nalgebra::Vector2<f64>>() / 3.0);
-        assert!(centres.iter().any(|c| (c - centre).norm() > 1e-3), "the turned crops should answer differently");
+        let centre = Point2::from(
+            centres
+                .iter()
+                .map(|c| c.coords)
+                .sum::<nalgebra::Vector2<f64>>()
+                / 3.0,
+        );
+        assert!(
+            centres.iter().any(|c| (c - centre).norm() > 1e-3),
+            "the turned crops should answer differently"
+        );
         for r in &both {
-            assert!((r.as_ref().unwrap().center_px - centre).norm() < 1e-3, "{:?} vs {centre:?}", r.as_ref().unwrap().center_px);
+            assert!(
+                (r.as_ref().unwrap().center_px - centre).norm() < 1e-3,
+                "{:?} vs {centre:?}",
+                r.as_ref().unwrap().center_px
+            );
         }
         let pre = est.pose[0].meta.preprocess;
-        let depth_m = pre.hand_depth_m(&depth, &cam, &centre, guess.position_in_camera.z).unwrap();
-        let views = turned(&pre.pose_input(&depth, &cam, centre, depth_m, guess.side).unwrap(), &pre.pose_window, &pre);
+        let depth_m = pre
+            .hand_depth_m(&depth, &cam, &centre, guess.position_in_camera.z)
+            .unwrap();
+        let views = turned(
+            &pre.pose_input(&depth, &cam, centre, depth_m, guess.side)
+                .unwrap(),
+            &pre.pose_window,
+            &pre,
+        );
         for net in &est.pose {
             let head = net.meta.head.unwrap();
             let each: Vec<HeadEstimate> = views
                 .iter()
-                .map(|input| decode_head(head, &net.infer(&input.pixels).unwrap(), input, &cam, &pre.pose_window, net.meta.ray_relative))
+                .map(|input| {
+                    decode_head(
+                        head,
+                        &net.infer(&input.pixels).unwrap(),
+                        input,
+                        &cam,
+                        &pre.pose_window,
+                        net.meta.ray_relative,
+                    )
+                })
                 .collect();
             let fused = got.head(head).unwrap();
             let expected = match head {
                 Head::Keypoint => {
-                    let mean = |f: fn(&HandKeypoints) -> Point3<f64>| Point3::from(each.iter().map(|e| f(&e.keypoints.unwrap()).coords).sum::<nalgebra::Vector3<f64>>() / 3.0);
-                    let kp = HandKeypoints { wrist: mean(|k| k.wrist), index_root: mean(|k| k.index_root), pinkie_root: mean(|k| k.pinkie_root) };
+                    let mean = |f: fn(&HandKeypoints) -> Point3<f64>| {
+                        Point3::from(
+                            each.iter()
+                                .map(|e| f(&e.keypoints.unwrap()).coords)
+                                .sum::<nalgebra::Vector3<f64>>()
+                                / 3.0,
+                        )
+                    };
+                    let kp = HandKeypoints {
+                        wrist: mean(|k| k.wrist),
+                        index_root: mean(|k| k.index_root),
+                        pinkie_root: mean(|k| k.pinkie_root),
+                    };
                     assert!((fused.keypoints.unwrap().wrist - kp.wrist).norm() < 1e-5);
                     kp.frame(guess.side).unwrap()
                 }
                 // the rotation nearest the mean matrix (nalgebra's own iteration, not ours)
-                _ => Rotation3::from_matrix_eps(&(each.iter().map(|e| e.camera_from_hand.into_inner()).sum::<nalgebra::Matrix3<f64>>() / 3.0), 1e-12, 0, Rotation3::identity()),
+                _ => Rotation3::from_matrix_eps(
+                    &(each
+                        .iter()
+                        .map(|e| e.camera_from_hand.into_inner())
+                        .sum::<nalgebra::Matrix3<f64>>()
+                        / 3.0),
+                    1e-12,
+                    0,
+                    Rotation3::identity(),
+                ),
             };
-            assert!(geodesic_angle_rad(&fused.camera_from_hand, &expected) < 1e-4, "{head:?}");
+            assert!(
+                geodesic_angle_rad(&fused.camera_from_hand, &expected) < 1e-4,
+                "{head:?}"
+            );
         }
     }
 
     #[test]
     fn pose_heads_with_different_preprocessing_are_refused() {
         let pre = Preprocess::default();
-        let other = Preprocess { pose_side_m: 0.3, ..pre };
+        let other = Preprocess {
+            pose_side_m: 0.3,
+            ..pre
+        };
         let loc = StageNet::new(ModelMeta::new(Stage::Localization, None, pre, true));
         let pose = vec![
-            StageNet::new(ModelMeta::new(Stage::Pose, Some(Head::Quaternion), pre, true)),
+            StageNet::new(ModelMeta::new(
+                Stage::Pose,
+                Some(Head::Quaternion),
+                pre,
+                true,
+            )),
             StageNet::new(ModelMeta::new(Stage::Pose, Some(Head::Rot6d), other, true)),
         ];
         assert!(Estimator::new(loc, pose).is_err());

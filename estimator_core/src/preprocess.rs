@@ -45,7 +45,12 @@ impl Default for Preprocess {
         Self {
             // 0.5 m is the thesis's 200 px box at 1.43 m, the middle of its 0.8–3.5 m range
             localization_box: LocalizationBox::Metric { side_m: 0.5 },
-            localization_window: DepthWindow { center_m: 0.5, near_m: 0.05, far_m: 0.95, background: 1.0 },
+            localization_window: DepthWindow {
+                center_m: 0.5,
+                near_m: 0.05,
+                far_m: 0.95,
+                background: 1.0,
+            },
             pose_side_m: 0.24,
             pose_window: DepthWindow::THESIS_POSE,
             // wide and low: a centre estimate a few px off the hand still reads the hand's depth
@@ -89,7 +94,12 @@ impl StageInput {
     /// A camera-frame hand rotation as the pose network sees it: relative to the ray through the
     /// crop centre (when `ray_relative`), then to the crop's in-plane rotation, then mirrored
     /// for right hands (`S·R·S`).
-    pub fn rotation_to_network(&self, camera: &PinholeCamera, camera_from_hand: &Rotation3<f64>, ray_relative: bool) -> Rotation3<f64> {
+    pub fn rotation_to_network(
+        &self,
+        camera: &PinholeCamera,
+        camera_from_hand: &Rotation3<f64>,
+        ray_relative: bool,
+    ) -> Rotation3<f64> {
         let ray = self.ray_rotation(camera, ray_relative);
         let in_crop = self.crop_box.camera_from_crop().inverse() * ray.inverse() * camera_from_hand;
         match self.side {
@@ -99,7 +109,12 @@ impl StageInput {
     }
 
     /// The inverse of [`Self::rotation_to_network`]: a network rotation back to the camera frame.
-    pub fn rotation_from_network(&self, camera: &PinholeCamera, network: &Rotation3<f64>, ray_relative: bool) -> Rotation3<f64> {
+    pub fn rotation_from_network(
+        &self,
+        camera: &PinholeCamera,
+        network: &Rotation3<f64>,
+        ray_relative: bool,
+    ) -> Rotation3<f64> {
         let in_crop = match self.side {
             Side::Left => *network,
             Side::Right => mirror_rotation(network),
@@ -117,23 +132,47 @@ impl StageInput {
 
     /// A camera-frame keypoint as the keypoint network's label (thesis eq. 4.3): crop
     /// coordinates x, y (mirrored for right hands) and the depth in the input's window units.
-    pub fn keypoint_to_network(&self, camera: &PinholeCamera, window: &DepthWindow, p_in_camera: &Point3<f64>) -> Result<[f64; 3]> {
+    pub fn keypoint_to_network(
+        &self,
+        camera: &PinholeCamera,
+        window: &DepthWindow,
+        p_in_camera: &Point3<f64>,
+    ) -> Result<[f64; 3]> {
         let c = self.image_to_crop(&camera.project(p_in_camera)?);
-        Ok([c.x, c.y, p_in_camera.z - self.reference_depth_m + f64::from(window.center_m)])
+        Ok([
+            c.x,
+            c.y,
+            p_in_camera.z - self.reference_depth_m + f64::from(window.center_m),
+        ])
     }
 
     /// The inverse of [`Self::keypoint_to_network`].
-    pub fn keypoint_from_network(&self, camera: &PinholeCamera, window: &DepthWindow, k: &[f64; 3]) -> Point3<f64> {
+    pub fn keypoint_from_network(
+        &self,
+        camera: &PinholeCamera,
+        window: &DepthWindow,
+        k: &[f64; 3],
+    ) -> Point3<f64> {
         let pixel = self.crop_to_image(&Point2::new(k[0], k[1]));
-        camera.unproject(&pixel, k[2] - f64::from(window.center_m) + self.reference_depth_m)
+        camera.unproject(
+            &pixel,
+            k[2] - f64::from(window.center_m) + self.reference_depth_m,
+        )
     }
 }
 
 impl Preprocess {
     /// The localization box around a guess at `guess_px` with depth `guess_depth_m`.
-    pub fn localization_box(&self, camera: &PinholeCamera, guess_px: Point2<f64>, guess_depth_m: f64) -> Result<CropBox> {
+    pub fn localization_box(
+        &self,
+        camera: &PinholeCamera,
+        guess_px: Point2<f64>,
+        guess_depth_m: f64,
+    ) -> Result<CropBox> {
         match self.localization_box {
-            LocalizationBox::Metric { side_m } => CropBox::metric(camera, guess_px, side_m, guess_depth_m),
+            LocalizationBox::Metric { side_m } => {
+                CropBox::metric(camera, guess_px, side_m, guess_depth_m)
+            }
             LocalizationBox::Fixed { side_px } => CropBox::fixed(guess_px, side_px),
         }
     }
@@ -148,18 +187,43 @@ impl Preprocess {
     ) -> Result<StageInput> {
         let guess_px = camera.project(guess_in_camera)?;
         if !camera.contains(&guess_px) {
-            return Err(Error::CropOutsideImage { u: guess_px.x, v: guess_px.y, width: camera.width, height: camera.height });
+            return Err(Error::CropOutsideImage {
+                u: guess_px.x,
+                v: guess_px.y,
+                width: camera.width,
+                height: camera.height,
+            });
         }
         let crop_box = self.localization_box(camera, guess_px, guess_in_camera.z)?;
-        Ok(self.cut(depth, crop_box, guess_in_camera.z, &self.localization_window, side))
+        Ok(self.cut(
+            depth,
+            crop_box,
+            guess_in_camera.z,
+            &self.localization_window,
+            side,
+        ))
     }
 
     /// Depth of the hand at `pixel`: a low quantile of the valid depths within
     /// `hand_depth_radius_m` of it (the foreground hand, not the background beside it).
-    pub fn hand_depth_m(&self, depth: &DepthView<'_>, camera: &PinholeCamera, pixel: &Point2<f64>, approx_depth_m: f64) -> Result<f64> {
-        let radius_px = (camera.focal_px() * self.hand_depth_radius_m / approx_depth_m.max(0.1)).round().max(1.0) as i64;
+    pub fn hand_depth_m(
+        &self,
+        depth: &DepthView<'_>,
+        camera: &PinholeCamera,
+        pixel: &Point2<f64>,
+        approx_depth_m: f64,
+    ) -> Result<f64> {
+        let radius_px = (camera.focal_px() * self.hand_depth_radius_m / approx_depth_m.max(0.1))
+            .round()
+            .max(1.0) as i64;
         depth
-            .quantile_depth_m(pixel.x.round() as i64, pixel.y.round() as i64, radius_px, 3, self.hand_depth_quantile)
+            .quantile_depth_m(
+                pixel.x.round() as i64,
+                pixel.y.round() as i64,
+                radius_px,
+                3,
+                self.hand_depth_quantile,
+            )
             .map(f64::from)
             .ok_or(Error::BadDepth { depth_m: f64::NAN })
     }
@@ -178,14 +242,26 @@ impl Preprocess {
     }
 
     /// Crop, window and mirror: the common tail of both stages (also used with augmented boxes).
-    pub fn cut(&self, depth: &DepthView<'_>, crop_box: CropBox, reference_depth_m: f64, window: &DepthWindow, side: Side) -> StageInput {
+    pub fn cut(
+        &self,
+        depth: &DepthView<'_>,
+        crop_box: CropBox,
+        reference_depth_m: f64,
+        window: &DepthWindow,
+        side: Side,
+    ) -> StageInput {
         let mut pixels = vec![0.0; CROP_LEN];
         crop_into(depth, &crop_box, &mut pixels);
         window.apply(&mut pixels, reference_depth_m as f32);
         if side == Side::Right {
             mirror_crop(&mut pixels);
         }
-        StageInput { pixels, crop_box, reference_depth_m, side }
+        StageInput {
+            pixels,
+            crop_box,
+            reference_depth_m,
+            side,
+        }
     }
 }
 
@@ -205,10 +281,16 @@ mod tests {
         let img = wall(2.0);
         let pre = Preprocess::default();
         for side in [Side::Left, Side::Right] {
-            let input = pre.pose_input(&img.view(), &cam, Point2::new(300.0, 200.0), 2.0, side).unwrap();
+            let input = pre
+                .pose_input(&img.view(), &cam, Point2::new(300.0, 200.0), 2.0, side)
+                .unwrap();
             let p = Point2::new(310.0, 195.0);
             let c = input.image_to_crop(&p);
-            assert_eq!(c.x > 0.0, side == Side::Left, "{side}: right of centre stays right only for left hands");
+            assert_eq!(
+                c.x > 0.0,
+                side == Side::Left,
+                "{side}: right of centre stays right only for left hands"
+            );
             assert_relative_eq!(input.crop_to_image(&c), p, epsilon = 1e-9);
         }
     }
@@ -222,12 +304,24 @@ mod tests {
         let p = Point3::new(0.55, -0.3, 1.93);
         for side in [Side::Left, Side::Right] {
             for ray_relative in [false, true] {
-                let mut input = pre.pose_input(&img.view(), &cam, Point2::new(600.0, 40.0), 2.0, side).unwrap();
+                let mut input = pre
+                    .pose_input(&img.view(), &cam, Point2::new(600.0, 40.0), 2.0, side)
+                    .unwrap();
                 input.crop_box = input.crop_box.rotated(0.7);
                 let net = input.rotation_to_network(&cam, &r, ray_relative);
-                assert_relative_eq!(input.rotation_from_network(&cam, &net, ray_relative), r, epsilon = 1e-12);
-                let k = input.keypoint_to_network(&cam, &pre.pose_window, &p).unwrap();
-                assert_relative_eq!(input.keypoint_from_network(&cam, &pre.pose_window, &k), p, epsilon = 1e-9);
+                assert_relative_eq!(
+                    input.rotation_from_network(&cam, &net, ray_relative),
+                    r,
+                    epsilon = 1e-12
+                );
+                let k = input
+                    .keypoint_to_network(&cam, &pre.pose_window, &p)
+                    .unwrap();
+                assert_relative_eq!(
+                    input.keypoint_from_network(&cam, &pre.pose_window, &k),
+                    p,
+                    epsilon = 1e-9
+                );
             }
         }
     }
@@ -241,8 +335,18 @@ mod tests {
         let pre = Preprocess::default();
         let r_right = Rotation3::from_euler_angles(0.3, 0.9, -0.5);
         let (u, v) = (500.0, 120.0);
-        let right = pre.pose_input(&img.view(), &cam, Point2::new(u, v), 2.0, Side::Right).unwrap();
-        let left = pre.pose_input(&img.view(), &cam, Point2::new(2.0 * cam.cx - u, v), 2.0, Side::Left).unwrap();
+        let right = pre
+            .pose_input(&img.view(), &cam, Point2::new(u, v), 2.0, Side::Right)
+            .unwrap();
+        let left = pre
+            .pose_input(
+                &img.view(),
+                &cam,
+                Point2::new(2.0 * cam.cx - u, v),
+                2.0,
+                Side::Left,
+            )
+            .unwrap();
         let r_left = mirror_rotation(&r_right);
         for ray_relative in [false, true] {
             assert_relative_eq!(
@@ -279,9 +383,13 @@ mod tests {
         }
         let img = DepthImage::new(640, 480, DepthData::Metres(m)).unwrap();
         let pre = Preprocess::default();
-        let d = pre.hand_depth_m(&img.view(), &cam, &Point2::new(303.0, 240.0), 1.0).unwrap();
+        let d = pre
+            .hand_depth_m(&img.view(), &cam, &Point2::new(303.0, 240.0), 1.0)
+            .unwrap();
         assert_relative_eq!(d, 1.0);
         let holes = wall(f32::NAN);
-        assert!(pre.hand_depth_m(&holes.view(), &cam, &Point2::new(303.0, 240.0), 1.0).is_err());
+        assert!(pre
+            .hand_depth_m(&holes.view(), &cam, &Point2::new(303.0, 240.0), 1.0)
+            .is_err());
     }
 }

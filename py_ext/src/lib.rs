@@ -11,7 +11,10 @@ use std::sync::Mutex;
 
 use estimator_core::metrics::{geodesic_angle_rad, localization_error_px, orientation_error_rad};
 use estimator_core::model::{set_threads, Head};
-use estimator_core::pipeline::{select_heads, shipped_models_dir, Estimator as CoreEstimator, HandEstimate, HandGuess, DEFAULT_HEAD};
+use estimator_core::pipeline::{
+    select_heads, shipped_models_dir, Estimator as CoreEstimator, HandEstimate, HandGuess,
+    DEFAULT_HEAD,
+};
 use estimator_core::synth::{HandModel, KinectNoise, Scene, SceneConfig};
 use estimator_core::{DepthView, PinholeCamera, Side};
 use nalgebra::{Matrix3, Point2, Point3, Rotation3, UnitQuaternion};
@@ -21,23 +24,46 @@ use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-create_exception!(hand_orientation, Error, PyException, "Base class of every hand_orientation error.");
-create_exception!(hand_orientation, InputError, Error, "A depth array of the wrong dtype, ndim or shape, or a bad hand guess.");
-create_exception!(hand_orientation, CameraError, Error, "Camera intrinsics that are not a valid pinhole camera.");
-create_exception!(hand_orientation, ModelError, Error, "A missing, corrupt or mismatched model file.");
+create_exception!(
+    hand_orientation,
+    Error,
+    PyException,
+    "Base class of every hand_orientation error."
+);
+create_exception!(
+    hand_orientation,
+    InputError,
+    Error,
+    "A depth array of the wrong dtype, ndim or shape, or a bad hand guess."
+);
+create_exception!(
+    hand_orientation,
+    CameraError,
+    Error,
+    "Camera intrinsics that are not a valid pinhole camera."
+);
+create_exception!(
+    hand_orientation,
+    ModelError,
+    Error,
+    "A missing, corrupt or mismatched model file."
+);
 
 /// Intrinsics as the Python layer passes them: (fx, fy, cx, cy, width, height).
 type Intrinsics = (f64, f64, f64, f64, u32, u32);
 
 fn camera(k: Intrinsics) -> PyResult<PinholeCamera> {
-    PinholeCamera::new(k.0, k.1, k.2, k.3, k.4, k.5).map_err(|e| CameraError::new_err(e.to_string()))
+    PinholeCamera::new(k.0, k.1, k.2, k.3, k.4, k.5)
+        .map_err(|e| CameraError::new_err(e.to_string()))
 }
 
 fn side(name: &str) -> PyResult<Side> {
     match name {
         "left" => Ok(Side::Left),
         "right" => Ok(Side::Right),
-        other => Err(InputError::new_err(format!("hand side must be \"left\" or \"right\", not {other:?}"))),
+        other => Err(InputError::new_err(format!(
+            "hand side must be \"left\" or \"right\", not {other:?}"
+        ))),
     }
 }
 
@@ -48,14 +74,21 @@ fn xyzw(r: &Rotation3<f64>) -> [f64; 4] {
 
 fn rows(r: &Rotation3<f64>) -> [[f64; 3]; 3] {
     let m = r.matrix();
-    [[m[(0, 0)], m[(0, 1)], m[(0, 2)]], [m[(1, 0)], m[(1, 1)], m[(1, 2)]], [m[(2, 0)], m[(2, 1)], m[(2, 2)]]]
+    [
+        [m[(0, 0)], m[(0, 1)], m[(0, 2)]],
+        [m[(1, 0)], m[(1, 1)], m[(1, 2)]],
+        [m[(2, 0)], m[(2, 1)], m[(2, 2)]],
+    ]
 }
 
 fn rotation_from_rows(m: [[f64; 3]; 3]) -> PyResult<Rotation3<f64>> {
     let m = Matrix3::from_fn(|i, j| m[i][j]);
-    let orthonormal = (m.transpose() * m - Matrix3::identity()).norm() < 1e-4 && (m.determinant() - 1.0).abs() < 1e-4;
+    let orthonormal = (m.transpose() * m - Matrix3::identity()).norm() < 1e-4
+        && (m.determinant() - 1.0).abs() < 1e-4;
     if !orthonormal {
-        return Err(InputError::new_err("not a rotation matrix (orthonormal, determinant 1)"));
+        return Err(InputError::new_err(
+            "not a rotation matrix (orthonormal, determinant 1)",
+        ));
     }
     Ok(Rotation3::from_matrix_unchecked(m))
 }
@@ -64,8 +97,18 @@ fn rotation_from_rows(m: [[f64; 3]; 3]) -> PyResult<Rotation3<f64>> {
 #[pyfunction]
 #[pyo3(signature = (point, *, fx, fy, cx, cy, width = 640, height = 480))]
 #[allow(clippy::too_many_arguments)]
-fn project(point: [f64; 3], fx: f64, fy: f64, cx: f64, cy: f64, width: u32, height: u32) -> PyResult<(f64, f64)> {
-    let px = camera((fx, fy, cx, cy, width, height))?.project(&Point3::from(point)).map_err(|e| InputError::new_err(e.to_string()))?;
+fn project(
+    point: [f64; 3],
+    fx: f64,
+    fy: f64,
+    cx: f64,
+    cy: f64,
+    width: u32,
+    height: u32,
+) -> PyResult<(f64, f64)> {
+    let px = camera((fx, fy, cx, cy, width, height))?
+        .project(&Point3::from(point))
+        .map_err(|e| InputError::new_err(e.to_string()))?;
     Ok((px.x, px.y))
 }
 
@@ -73,55 +116,110 @@ fn project(point: [f64; 3], fx: f64, fy: f64, cx: f64, cy: f64, width: u32, heig
 #[pyfunction]
 #[pyo3(signature = (pixel, depth_m, *, fx, fy, cx, cy, width = 640, height = 480))]
 #[allow(clippy::too_many_arguments)]
-fn unproject(pixel: (f64, f64), depth_m: f64, fx: f64, fy: f64, cx: f64, cy: f64, width: u32, height: u32) -> PyResult<(f64, f64, f64)> {
-    let p = camera((fx, fy, cx, cy, width, height))?.unproject(&Point2::new(pixel.0, pixel.1), depth_m);
+fn unproject(
+    pixel: (f64, f64),
+    depth_m: f64,
+    fx: f64,
+    fy: f64,
+    cx: f64,
+    cy: f64,
+    width: u32,
+    height: u32,
+) -> PyResult<(f64, f64, f64)> {
+    let p =
+        camera((fx, fy, cx, cy, width, height))?.unproject(&Point2::new(pixel.0, pixel.1), depth_m);
     Ok((p.x, p.y, p.z))
 }
 
 /// The thesis's orientation error (mean of the three axis angles, eq. 5.2–5.5), degrees.
 #[pyfunction]
 fn orientation_error_deg(predicted: [[f64; 3]; 3], truth: [[f64; 3]; 3]) -> PyResult<f64> {
-    Ok(orientation_error_rad(&rotation_from_rows(predicted)?, &rotation_from_rows(truth)?).to_degrees())
+    Ok(
+        orientation_error_rad(&rotation_from_rows(predicted)?, &rotation_from_rows(truth)?)
+            .to_degrees(),
+    )
 }
 
 /// The geodesic angle between two rotations, degrees.
 #[pyfunction]
 fn geodesic_deg(predicted: [[f64; 3]; 3], truth: [[f64; 3]; 3]) -> PyResult<f64> {
-    Ok(geodesic_angle_rad(&rotation_from_rows(predicted)?, &rotation_from_rows(truth)?).to_degrees())
+    Ok(
+        geodesic_angle_rad(&rotation_from_rows(predicted)?, &rotation_from_rows(truth)?)
+            .to_degrees(),
+    )
 }
 
 /// The thesis's localization error (|Δu| + |Δv|) / 2, pixels.
 #[pyfunction]
 fn localization_error(predicted: (f64, f64), truth: (f64, f64)) -> f64 {
-    localization_error_px(&Point2::new(predicted.0, predicted.1), &Point2::new(truth.0, truth.1))
+    localization_error_px(
+        &Point2::new(predicted.0, predicted.1),
+        &Point2::new(truth.0, truth.1),
+    )
 }
 
 /// One synthetic scene (seed → depth + labels), as the training data is made.
 #[pyfunction]
 #[pyo3(signature = (seed, *, noise = true))]
-fn render_scene<'py>(py: Python<'py>, seed: u64, noise: bool) -> PyResult<(Bound<'py, PyArray2<f32>>, Bound<'py, PyDict>)> {
+fn render_scene<'py>(
+    py: Python<'py>,
+    seed: u64,
+    noise: bool,
+) -> PyResult<(Bound<'py, PyArray2<f32>>, Bound<'py, PyDict>)> {
     let model = HandModel::embedded().map_err(|e| Error::new_err(e.to_string()))?;
-    let config = SceneConfig { noise: if noise { KinectNoise::default() } else { KinectNoise::clean() }, ..SceneConfig::default() };
+    let config = SceneConfig {
+        noise: if noise {
+            KinectNoise::default()
+        } else {
+            KinectNoise::clean()
+        },
+        ..SceneConfig::default()
+    };
     let scene = py.detach(|| Scene::sample(seed, &config, &model));
     let (image, _) = py.detach(|| scene.render_frame());
     let cam = scene.camera;
     let metres = match image.into_data() {
         estimator_core::DepthData::Metres(m) => m,
-        estimator_core::DepthData::Millimetres(mm) => mm.iter().map(|v| if *v == 0 { f32::NAN } else { f32::from(*v) / 1000.0 }).collect(),
+        estimator_core::DepthData::Millimetres(mm) => mm
+            .iter()
+            .map(|v| {
+                if *v == 0 {
+                    f32::NAN
+                } else {
+                    f32::from(*v) / 1000.0
+                }
+            })
+            .collect(),
     };
-    let depth = numpy::PyArray1::from_vec(py, metres).reshape([cam.height as usize, cam.width as usize])?;
+    let depth =
+        numpy::PyArray1::from_vec(py, metres).reshape([cam.height as usize, cam.width as usize])?;
     let hand = &scene.hand;
     let labels = PyDict::new(py);
-    labels.set_item("camera", (cam.fx, cam.fy, cam.cx, cam.cy, cam.width, cam.height))?;
+    labels.set_item(
+        "camera",
+        (cam.fx, cam.fy, cam.cx, cam.cy, cam.width, cam.height),
+    )?;
     labels.set_item("side", hand.side.as_str())?;
     labels.set_item("center", hand.center.coords.as_slice().to_vec())?;
-    labels.set_item("center_px", cam.project(&hand.center).map(|p| (p.x, p.y)).ok())?;
+    labels.set_item(
+        "center_px",
+        cam.project(&hand.center).map(|p| (p.x, p.y)).ok(),
+    )?;
     labels.set_item("quaternion", xyzw(&hand.camera_from_hand))?;
     labels.set_item("rotation", rows(&hand.camera_from_hand))?;
     let k = &hand.keypoints;
-    labels.set_item("keypoints", [k.wrist, k.index_root, k.pinkie_root].map(|p| [p.x, p.y, p.z]))?;
-    labels.set_item("tracker_guess", hand.tracker_guess.coords.as_slice().to_vec())?;
-    labels.set_item("pose_class", format!("{:?}", hand.pose_class).to_lowercase())?;
+    labels.set_item(
+        "keypoints",
+        [k.wrist, k.index_root, k.pinkie_root].map(|p| [p.x, p.y, p.z]),
+    )?;
+    labels.set_item(
+        "tracker_guess",
+        hand.tracker_guess.coords.as_slice().to_vec(),
+    )?;
+    labels.set_item(
+        "pose_class",
+        format!("{:?}", hand.pose_class).to_lowercase(),
+    )?;
     Ok((depth, labels))
 }
 
@@ -137,9 +235,18 @@ struct NativeEstimator {
 
 fn result_dict<'py>(py: Python<'py>, e: &HandEstimate, head: Head) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    let selected = e.head(head).ok_or_else(|| Error::new_err(format!("head {} was not run", head.name())))?;
+    let selected = e
+        .head(head)
+        .ok_or_else(|| Error::new_err(format!("head {} was not run", head.name())))?;
     d.set_item("side", e.side.as_str())?;
-    d.set_item("center", [e.center_in_camera.x, e.center_in_camera.y, e.center_in_camera.z])?;
+    d.set_item(
+        "center",
+        [
+            e.center_in_camera.x,
+            e.center_in_camera.y,
+            e.center_in_camera.z,
+        ],
+    )?;
     d.set_item("center_px", (e.center_px.x, e.center_px.y))?;
     d.set_item("head", head.name())?;
     d.set_item("quaternion", xyzw(&selected.camera_from_hand))?;
@@ -149,7 +256,11 @@ fn result_dict<'py>(py: Python<'py>, e: &HandEstimate, head: Head) -> PyResult<B
         heads.set_item(h.head.name(), xyzw(&h.camera_from_hand))?;
     }
     d.set_item("heads", heads)?;
-    let kp = e.heads.iter().find_map(|h| h.keypoints).map(|k| [k.wrist, k.index_root, k.pinkie_root].map(|p| [p.x, p.y, p.z]));
+    let kp = e
+        .heads
+        .iter()
+        .find_map(|h| h.keypoints)
+        .map(|k| [k.wrist, k.index_root, k.pinkie_root].map(|p| [p.x, p.y, p.z]));
     d.set_item("keypoints", kp)?;
     d.set_item("disagreement_deg", e.disagreement_rad.to_degrees())?;
     d.set_item("confidence", e.confidence())?;
@@ -166,13 +277,28 @@ enum Depth<'a> {
 impl NativeEstimator {
     #[new]
     #[pyo3(signature = (head = None, models = None, heads = "all", threads = 1, views = 1))]
-    fn new(py: Python<'_>, head: Option<&str>, models: Option<PathBuf>, heads: &str, threads: i32, views: usize) -> PyResult<Self> {
+    fn new(
+        py: Python<'_>,
+        head: Option<&str>,
+        models: Option<PathBuf>,
+        heads: &str,
+        threads: i32,
+        views: usize,
+    ) -> PyResult<Self> {
         let (head, heads) = select_heads(head, heads).map_err(InputError::new_err)?;
         set_threads(threads);
         let models = models.unwrap_or_else(shipped_models_dir);
-        let mut inner = py.detach(|| CoreEstimator::load(&models, &heads)).map_err(|e| ModelError::new_err(e.to_string()))?;
+        let mut inner = py
+            .detach(|| CoreEstimator::load(&models, &heads))
+            .map_err(|e| ModelError::new_err(e.to_string()))?;
         inner.set_views(views).map_err(InputError::new_err)?;
-        Ok(Self { inner: Mutex::new(inner), head, heads, models, views })
+        Ok(Self {
+            inner: Mutex::new(inner),
+            head,
+            heads,
+            models,
+            views,
+        })
     }
 
     #[getter]
@@ -198,15 +324,27 @@ impl NativeEstimator {
     #[allow(clippy::needless_pass_by_value)] // pyo3 extracts arguments as owned values
     /// `depth`: 2-D uint16 (mm, 0 = invalid) or float32 (m, NaN = invalid), C-contiguous arrays
     /// are read in place; `camera`: intrinsics tuple; `hands`: (side, (x, y, z)) guesses.
-    fn estimate<'py>(&self, py: Python<'py>, depth: &Bound<'py, PyAny>, camera: Intrinsics, hands: Vec<(String, [f64; 3])>) -> PyResult<Vec<Bound<'py, PyDict>>> {
+    fn estimate<'py>(
+        &self,
+        py: Python<'py>,
+        depth: &Bound<'py, PyAny>,
+        camera: Intrinsics,
+        hands: Vec<(String, [f64; 3])>,
+    ) -> PyResult<Vec<Bound<'py, PyDict>>> {
         let cam = self::camera(camera)?;
         let array = if let Ok(a) = depth.extract::<PyReadonlyArray2<'py, u16>>() {
             Depth::Mm(a)
         } else if let Ok(a) = depth.extract::<PyReadonlyArray2<'py, f32>>() {
             Depth::M(a)
         } else {
-            let dtype = depth.getattr("dtype").map(|d| d.to_string()).unwrap_or_else(|_| depth.get_type().to_string());
-            let ndim = depth.getattr("ndim").map(|d| d.to_string()).unwrap_or_else(|_| "?".into());
+            let dtype = depth
+                .getattr("dtype")
+                .map(|d| d.to_string())
+                .unwrap_or_else(|_| depth.get_type().to_string());
+            let ndim = depth
+                .getattr("ndim")
+                .map(|d| d.to_string())
+                .unwrap_or_else(|_| "?".into());
             return Err(InputError::new_err(format!(
                 "depth must be a 2-D numpy array of uint16 (millimetres) or float32 (metres); got dtype {dtype} with ndim {ndim}"
             )));
@@ -216,11 +354,19 @@ impl NativeEstimator {
             Depth::M(a) => a.shape().to_vec(),
         };
         if shape != [cam.height as usize, cam.width as usize] {
-            return Err(InputError::new_err(format!("depth has shape {shape:?} but the camera is {}×{} (expected ({}, {}))", cam.width, cam.height, cam.height, cam.width)));
+            return Err(InputError::new_err(format!(
+                "depth has shape {shape:?} but the camera is {}×{} (expected ({}, {}))",
+                cam.width, cam.height, cam.height, cam.width
+            )));
         }
         let guesses = hands
             .iter()
-            .map(|(s, p)| Ok(HandGuess { side: side(s)?, position_in_camera: Point3::from(*p) }))
+            .map(|(s, p)| {
+                Ok(HandGuess {
+                    side: side(s)?,
+                    position_in_camera: Point3::from(*p),
+                })
+            })
             .collect::<PyResult<Vec<_>>>()?;
         // C-contiguous arrays are read in place; others are copied once
         let (owned_mm, owned_m);
@@ -242,8 +388,15 @@ impl NativeEstimator {
         }
         .map_err(|e| InputError::new_err(e.to_string()))?;
         let inner = &self.inner;
-        let results = py.detach(|| inner.lock().map(|est| est.estimate(&view, &cam, &guesses)).map_err(|_| ()));
-        let results = results.map_err(|_| Error::new_err("the estimator is unusable after a panic in another thread"))?;
+        let results = py.detach(|| {
+            inner
+                .lock()
+                .map(|est| est.estimate(&view, &cam, &guesses))
+                .map_err(|_| ())
+        });
+        let results = results.map_err(|_| {
+            Error::new_err("the estimator is unusable after a panic in another thread")
+        })?;
         results
             .iter()
             .zip(&guesses)

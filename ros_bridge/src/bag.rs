@@ -22,9 +22,18 @@ pub enum BagError {
     #[error("{path}: {reason}")]
     Read { path: PathBuf, reason: String },
     #[error("{path}: {source}")]
-    Write { path: PathBuf, source: std::io::Error },
+    Write {
+        path: PathBuf,
+        source: std::io::Error,
+    },
     #[error("{path}: message on {topic} at {time_ns} ns is not a valid {tp}: {reason}")]
-    Decode { path: PathBuf, topic: String, tp: String, time_ns: Nanos, reason: String },
+    Decode {
+        path: PathBuf,
+        topic: String,
+        tp: String,
+        time_ns: Nanos,
+        reason: String,
+    },
 }
 
 /// One message of a bag: where it was recorded, its type, when, and its serialised bytes.
@@ -58,11 +67,15 @@ impl BagMessage {
 /// naming the file (what was read before the damage is not returned: a replay must not report
 /// accuracy on part of a bag without saying so).
 pub fn read_messages(path: &Path) -> Result<Vec<BagMessage>, BagError> {
-    let err = |reason: String| BagError::Read { path: path.to_path_buf(), reason };
+    let err = |reason: String| BagError::Read {
+        path: path.to_path_buf(),
+        reason,
+    };
     check_index_position(path).map_err(err)?;
     // the reader indexes slices by offsets read from the file: a damaged file it does not
     // anticipate must still be an error, not a crash of the node or the replay
-    std::panic::catch_unwind(|| read_checked(path)).unwrap_or_else(|_| Err(err("corrupt bag (the reader gave up)".into())))
+    std::panic::catch_unwind(|| read_checked(path))
+        .unwrap_or_else(|_| Err(err("corrupt bag (the reader gave up)".into())))
 }
 
 /// The header's `index_pos` must point inside the file (the `rosbag` crate would index past
@@ -75,8 +88,13 @@ fn check_index_position(path: &Path) -> Result<(), String> {
         return Err("not a ROS bag (format 2.0)".into());
     }
     let key = b"index_pos=";
-    let at = head.windows(key.len()).position(|w| w == key).ok_or("bag header without index_pos")?;
-    let raw = head.get(at + key.len()..at + key.len() + 8).ok_or("truncated bag header")?;
+    let at = head
+        .windows(key.len())
+        .position(|w| w == key)
+        .ok_or("bag header without index_pos")?;
+    let raw = head
+        .get(at + key.len()..at + key.len() + 8)
+        .ok_or("truncated bag header")?;
     let index_pos = u64::from_le_bytes(raw.try_into().map_err(|_| "truncated bag header")?);
     if index_pos == 0 || index_pos > len {
         return Err(format!(
@@ -87,23 +105,46 @@ fn check_index_position(path: &Path) -> Result<(), String> {
 }
 
 fn read_checked(path: &Path) -> Result<Vec<BagMessage>, BagError> {
-    let err = |reason: String| BagError::Read { path: path.to_path_buf(), reason };
+    let err = |reason: String| BagError::Read {
+        path: path.to_path_buf(),
+        reason,
+    };
     let bag = RosBag::new(path).map_err(|e| err(format!("not a readable ROS bag ({e})")))?;
     let mut topics: BTreeMap<u32, (String, String, Arc<str>, Arc<str>)> = BTreeMap::new();
     let mut out = Vec::new();
     for record in bag.chunk_records() {
-        let record = record.map_err(|e| err(format!("corrupt or truncated chunk section ({e})")))?;
-        let ChunkRecord::Chunk(chunk) = record else { continue };
+        let record =
+            record.map_err(|e| err(format!("corrupt or truncated chunk section ({e})")))?;
+        let ChunkRecord::Chunk(chunk) = record else {
+            continue;
+        };
         for m in chunk.messages() {
             match m.map_err(|e| err(format!("corrupt chunk ({e})")))? {
                 MessageRecord::Connection(c) => {
                     let md5: String = c.md5sum.iter().map(|b| format!("{b:02x}")).collect();
-                    topics.insert(c.id, (c.topic.to_string(), c.tp.to_string(), md5.into(), c.message_definition.into()));
+                    topics.insert(
+                        c.id,
+                        (
+                            c.topic.to_string(),
+                            c.tp.to_string(),
+                            md5.into(),
+                            c.message_definition.into(),
+                        ),
+                    );
                 }
                 MessageRecord::MessageData(d) => {
                     let (topic, tp, md5, definition) =
-                        topics.get(&d.conn_id).cloned().ok_or_else(|| err(format!("message of unknown connection {}", d.conn_id)))?;
-                    out.push(BagMessage { topic, tp, md5, definition, time_ns: d.time as Nanos, data: d.data.to_vec() });
+                        topics.get(&d.conn_id).cloned().ok_or_else(|| {
+                            err(format!("message of unknown connection {}", d.conn_id))
+                        })?;
+                    out.push(BagMessage {
+                        topic,
+                        tp,
+                        md5,
+                        definition,
+                        time_ns: d.time as Nanos,
+                        data: d.data.to_vec(),
+                    });
                 }
             }
         }
@@ -111,11 +152,17 @@ fn read_checked(path: &Path) -> Result<Vec<BagMessage>, BagError> {
     // the index section is written last: a bag cut short loses it
     let mut indexed = false;
     for record in bag.index_records() {
-        record.map_err(|e| err(format!("corrupt or truncated index section ({e}); `rosbag reindex` may repair it")))?;
+        record.map_err(|e| {
+            err(format!(
+                "corrupt or truncated index section ({e}); `rosbag reindex` may repair it"
+            ))
+        })?;
         indexed = true;
     }
     if !indexed && !out.is_empty() {
-        return Err(err("the bag has no index section (truncated?); `rosbag reindex` may repair it".into()));
+        return Err(err(
+            "the bag has no index section (truncated?); `rosbag reindex` may repair it".into(),
+        ));
     }
     out.sort_by_key(|m| m.time_ns);
     Ok(out)
@@ -167,7 +214,15 @@ impl Connection {
             // `rosbag play` re-publishes latched connections latched, as tf2 expects of /tf_static
             field("latching", b"1", &mut data);
         }
-        record(&[("op", vec![0x07]), ("conn", self.id.to_le_bytes().to_vec()), ("topic", self.topic.as_bytes().to_vec())], &data, out);
+        record(
+            &[
+                ("op", vec![0x07]),
+                ("conn", self.id.to_le_bytes().to_vec()),
+                ("topic", self.topic.as_bytes().to_vec()),
+            ],
+            &data,
+            out,
+        );
     }
 }
 
@@ -204,7 +259,10 @@ pub struct BagWriter {
 impl BagWriter {
     /// Creates `path` (replacing it).
     pub fn create(path: &Path, compress: bool) -> Result<Self, BagError> {
-        let werr = |source| BagError::Write { path: path.to_path_buf(), source };
+        let werr = |source| BagError::Write {
+            path: path.to_path_buf(),
+            source,
+        };
         let mut file = BufWriter::new(File::create(path).map_err(werr)?);
         file.write_all(b"#ROSBAG V2.0\n").map_err(werr)?;
         let mut w = Self {
@@ -221,11 +279,19 @@ impl BagWriter {
     }
 
     fn werr(&self) -> impl Fn(std::io::Error) -> BagError + '_ {
-        |source| BagError::Write { path: self.path.clone(), source }
+        |source| BagError::Write {
+            path: self.path.clone(),
+            source,
+        }
     }
 
     /// The bag header record, padded to 4096 bytes so it can be rewritten in place.
-    fn bag_header(&mut self, index_pos: u64, conn_count: u32, chunk_count: u32) -> Result<(), BagError> {
+    fn bag_header(
+        &mut self,
+        index_pos: u64,
+        conn_count: u32,
+        chunk_count: u32,
+    ) -> Result<(), BagError> {
         let mut header = Vec::new();
         field("op", &[0x03], &mut header);
         field("index_pos", &index_pos.to_le_bytes(), &mut header);
@@ -241,19 +307,45 @@ impl BagWriter {
     }
 
     /// Appends `msg` on `topic` at `time_ns`.
-    pub fn write<T: Message>(&mut self, topic: &str, time_ns: Nanos, msg: &T) -> Result<(), BagError> {
+    pub fn write<T: Message>(
+        &mut self,
+        topic: &str,
+        time_ns: Nanos,
+        msg: &T,
+    ) -> Result<(), BagError> {
         let mut bytes = Vec::with_capacity(256);
         msg.encode(&mut bytes).map_err(self.werr())?;
-        self.write_raw(topic, &T::msg_type(), &T::md5sum(), &T::msg_definition(), time_ns, &bytes)
+        self.write_raw(
+            topic,
+            &T::msg_type(),
+            &T::md5sum(),
+            &T::msg_definition(),
+            time_ns,
+            &bytes,
+        )
     }
 
     /// Appends serialised bytes of a message of type `tp`.
-    pub fn write_raw(&mut self, topic: &str, tp: &str, md5: &str, definition: &str, time_ns: Nanos, bytes: &[u8]) -> Result<(), BagError> {
+    pub fn write_raw(
+        &mut self,
+        topic: &str,
+        tp: &str,
+        md5: &str,
+        definition: &str,
+        time_ns: Nanos,
+        bytes: &[u8],
+    ) -> Result<(), BagError> {
         let id = match self.connections.iter().find(|c| c.topic == topic) {
             Some(c) => c.id,
             None => {
                 let id = self.connections.len() as u32;
-                self.connections.push(Connection { id, topic: topic.into(), tp: tp.into(), md5: md5.into(), definition: definition.into() });
+                self.connections.push(Connection {
+                    id,
+                    topic: topic.into(),
+                    tp: tp.into(),
+                    md5: md5.into(),
+                    definition: definition.into(),
+                });
                 id
             }
         };
@@ -262,8 +354,20 @@ impl BagWriter {
             self.chunk.written_connections.push(id);
         }
         let offset = self.chunk.data.len() as u32;
-        record(&[("op", vec![0x02]), ("conn", id.to_le_bytes().to_vec()), ("time", time_bytes(time_ns).to_vec())], bytes, &mut self.chunk.data);
-        self.chunk.index.entry(id).or_default().push((time_ns, offset));
+        record(
+            &[
+                ("op", vec![0x02]),
+                ("conn", id.to_le_bytes().to_vec()),
+                ("time", time_bytes(time_ns).to_vec()),
+            ],
+            bytes,
+            &mut self.chunk.data,
+        );
+        self.chunk
+            .index
+            .entry(id)
+            .or_default()
+            .push((time_ns, offset));
         self.chunk.start = Some(self.chunk.start.map_or(time_ns, |s| s.min(time_ns)));
         self.chunk.end = self.chunk.end.max(time_ns);
         if self.chunk.data.len() >= self.chunk_bytes {
@@ -274,7 +378,9 @@ impl BagWriter {
 
     fn flush_chunk(&mut self) -> Result<(), BagError> {
         let chunk = std::mem::take(&mut self.chunk);
-        let Some(start) = chunk.start else { return Ok(()) };
+        let Some(start) = chunk.start else {
+            return Ok(());
+        };
         let position = self.file.stream_position().map_err(self.werr())?;
         let (compression, payload) = if self.compress {
             let mut enc = bzip2::write::BzEncoder::new(Vec::new(), bzip2::Compression::best());
@@ -285,7 +391,11 @@ impl BagWriter {
         };
         let mut out = Vec::with_capacity(payload.len() + 256);
         record(
-            &[("op", vec![0x05]), ("compression", compression.as_bytes().to_vec()), ("size", (chunk.data.len() as u32).to_le_bytes().to_vec())],
+            &[
+                ("op", vec![0x05]),
+                ("compression", compression.as_bytes().to_vec()),
+                ("size", (chunk.data.len() as u32).to_le_bytes().to_vec()),
+            ],
             &payload,
             &mut out,
         );
@@ -297,14 +407,24 @@ impl BagWriter {
                 data.extend_from_slice(&off.to_le_bytes());
             }
             record(
-                &[("op", vec![0x04]), ("ver", 1u32.to_le_bytes().to_vec()), ("conn", conn.to_le_bytes().to_vec()), ("count", (entries.len() as u32).to_le_bytes().to_vec())],
+                &[
+                    ("op", vec![0x04]),
+                    ("ver", 1u32.to_le_bytes().to_vec()),
+                    ("conn", conn.to_le_bytes().to_vec()),
+                    ("count", (entries.len() as u32).to_le_bytes().to_vec()),
+                ],
                 &data,
                 &mut out,
             );
             counts.push((*conn, entries.len() as u32));
         }
         self.file.write_all(&out).map_err(self.werr())?;
-        self.chunks.push(ChunkInfo { position, start, end: chunk.end, counts });
+        self.chunks.push(ChunkInfo {
+            position,
+            start,
+            end: chunk.end,
+            counts,
+        });
         Ok(())
     }
 
@@ -351,23 +471,31 @@ mod tests {
     use crate::msg::tf2_msgs::TFMessage;
 
     fn tf_at(k: i64) -> TFMessage {
-        let mut t = TransformStamped { child_frame_id: format!("hand_{k}"), transform: Transform::default(), ..Default::default() };
+        let mut t = TransformStamped {
+            child_frame_id: format!("hand_{k}"),
+            transform: Transform::default(),
+            ..Default::default()
+        };
         t.header.frame_id = "world".into();
         t.header.stamp = crate::tf::ros_time(k * 1_000_000);
         t.transform.translation.x = k as f64;
-        TFMessage { transforms: vec![t] }
+        TFMessage {
+            transforms: vec![t],
+        }
     }
 
     #[test]
     fn what_is_written_reads_back_in_order_compressed_or_not() {
         for compress in [false, true] {
-            let dir = std::env::temp_dir().join(format!("ho_bag_{}_{compress}", std::process::id()));
+            let dir =
+                std::env::temp_dir().join(format!("ho_bag_{}_{compress}", std::process::id()));
             std::fs::create_dir_all(&dir).unwrap();
             let path = dir.join("t.bag");
             let mut w = BagWriter::create(&path, compress).unwrap();
             w.chunk_bytes = 300; // several chunks
             for k in 0..50 {
-                w.write("/tf", 1_000_000_000 + k * 1_000_000, &tf_at(k)).unwrap();
+                w.write("/tf", 1_000_000_000 + k * 1_000_000, &tf_at(k))
+                    .unwrap();
             }
             w.finish().unwrap();
             let msgs = read_messages(&path).unwrap();

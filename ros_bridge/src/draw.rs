@@ -20,7 +20,11 @@ pub fn colour_depth(depth_m: f32, near_m: f32, far_m: f32) -> Rgb<u8> {
         (0.8, [0.15, 0.60, 0.95]),
         (1.0, [0.20, 0.15, 0.50]),
     ];
-    let k = stops.iter().rposition(|(s, _)| *s <= t).unwrap_or(0).min(stops.len() - 2);
+    let k = stops
+        .iter()
+        .rposition(|(s, _)| *s <= t)
+        .unwrap_or(0)
+        .min(stops.len() - 2);
     let (s0, c0) = stops[k];
     let (s1, c1) = stops[k + 1];
     let a = (t - s0) / (s1 - s0);
@@ -54,18 +58,53 @@ pub const AXIS_COLOURS: [Rgb<u8>; 3] = [Rgb([255, 40, 40]), Rgb([40, 230, 40]), 
 
 /// The hand frame's axes (8 cm long) at the hand centre, the keypoints and the tracker guess,
 /// drawn into an image whose pixel `q` shows camera pixel `origin + q / scale`.
-pub fn hand_overlay(img: &mut RgbImage, camera: &PinholeCamera, hand: &HandLabel, origin: Point2<f64>, scale: f64) {
-    let project = |p: &Point3<f64>| camera.project(p).ok().map(|q| Point2::from((q - origin) * scale));
-    axes_overlay(img, camera, &hand.center, &hand.camera_from_hand, origin, scale, 2);
-    for p in [hand.keypoints.wrist, hand.keypoints.index_root, hand.keypoints.pinkie_root] {
+pub fn hand_overlay(
+    img: &mut RgbImage,
+    camera: &PinholeCamera,
+    hand: &HandLabel,
+    origin: Point2<f64>,
+    scale: f64,
+) {
+    let project = |p: &Point3<f64>| {
+        camera
+            .project(p)
+            .ok()
+            .map(|q| Point2::from((q - origin) * scale))
+    };
+    axes_overlay(
+        img,
+        camera,
+        &hand.center,
+        &hand.camera_from_hand,
+        origin,
+        scale,
+        2,
+    );
+    for p in [
+        hand.keypoints.wrist,
+        hand.keypoints.index_root,
+        hand.keypoints.pinkie_root,
+    ] {
         if let Some(q) = project(&p) {
             dot(img, q, Rgb([255, 255, 255]), 1);
         }
     }
     if let Some(g) = project(&hand.tracker_guess) {
         let w = Rgb([255, 0, 255]);
-        line(img, g - nalgebra::Vector2::new(4.0, 0.0), g + nalgebra::Vector2::new(4.0, 0.0), w, 1);
-        line(img, g - nalgebra::Vector2::new(0.0, 4.0), g + nalgebra::Vector2::new(0.0, 4.0), w, 1);
+        line(
+            img,
+            g - nalgebra::Vector2::new(4.0, 0.0),
+            g + nalgebra::Vector2::new(4.0, 0.0),
+            w,
+            1,
+        );
+        line(
+            img,
+            g - nalgebra::Vector2::new(0.0, 4.0),
+            g + nalgebra::Vector2::new(0.0, 4.0),
+            w,
+            1,
+        );
     }
 }
 
@@ -80,7 +119,12 @@ pub fn axes_overlay(
     scale: f64,
     thickness: i64,
 ) {
-    let project = |p: &Point3<f64>| camera.project(p).ok().map(|q| Point2::from((q - origin) * scale));
+    let project = |p: &Point3<f64>| {
+        camera
+            .project(p)
+            .ok()
+            .map(|q| Point2::from((q - origin) * scale))
+    };
     let Some(c) = project(center) else { return };
     for (k, colour) in AXIS_COLOURS.iter().enumerate() {
         let tip = center + camera_from_hand.matrix().column(k).into_owned() * 0.08;
@@ -104,7 +148,11 @@ pub fn zoom(
     let img = RgbImage::from_fn(size, size, |x, y| {
         let u = (origin.x + (f64::from(x) + 0.5) / scale).floor() as i64;
         let v = (origin.y + (f64::from(y) + 0.5) / scale).floor() as i64;
-        colour_depth(depth.depth_m(u, v).unwrap_or(f32::NAN), near_far.0, near_far.1)
+        colour_depth(
+            depth.depth_m(u, v).unwrap_or(f32::NAN),
+            near_far.0,
+            near_far.1,
+        )
     });
     (img, origin, scale)
 }
@@ -121,29 +169,59 @@ pub struct SheetHand {
 
 /// The node's debug image: per hand a close-up of the depth around the estimated centre (the
 /// pose crop's box) with the estimated axes (x red, y green, z blue) and the tracker's guess.
-pub fn estimates_sheet(depth: &DepthView<'_>, camera: &PinholeCamera, hands: &[SheetHand]) -> RgbImage {
+pub fn estimates_sheet(
+    depth: &DepthView<'_>,
+    camera: &PinholeCamera,
+    hands: &[SheetHand],
+) -> RgbImage {
     let tiles: Vec<RgbImage> = hands
         .iter()
-        .map(|SheetHand { center, camera_from_hand: rotation, tracker_guess: guess, box_px: side_px }| {
-            let px = camera.project(center).unwrap_or_else(|_| Point2::new(camera.cx, camera.cy));
-            let z = center.z as f32;
-            let (mut tile, origin, scale) = zoom(depth, px, side_px * 1.25, 192, (z - 0.2, z + 0.2));
-            axes_overlay(&mut tile, camera, center, rotation, origin, scale, 2);
-            if let Ok(g) = camera.project(guess) {
-                let g = Point2::from((g - origin) * scale);
-                let w = Rgb([255, 0, 255]);
-                line(&mut tile, g - nalgebra::Vector2::new(5.0, 0.0), g + nalgebra::Vector2::new(5.0, 0.0), w, 1);
-                line(&mut tile, g - nalgebra::Vector2::new(0.0, 5.0), g + nalgebra::Vector2::new(0.0, 5.0), w, 1);
-            }
-            tile
-        })
+        .map(
+            |SheetHand {
+                 center,
+                 camera_from_hand: rotation,
+                 tracker_guess: guess,
+                 box_px: side_px,
+             }| {
+                let px = camera
+                    .project(center)
+                    .unwrap_or_else(|_| Point2::new(camera.cx, camera.cy));
+                let z = center.z as f32;
+                let (mut tile, origin, scale) =
+                    zoom(depth, px, side_px * 1.25, 192, (z - 0.2, z + 0.2));
+                axes_overlay(&mut tile, camera, center, rotation, origin, scale, 2);
+                if let Ok(g) = camera.project(guess) {
+                    let g = Point2::from((g - origin) * scale);
+                    let w = Rgb([255, 0, 255]);
+                    line(
+                        &mut tile,
+                        g - nalgebra::Vector2::new(5.0, 0.0),
+                        g + nalgebra::Vector2::new(5.0, 0.0),
+                        w,
+                        1,
+                    );
+                    line(
+                        &mut tile,
+                        g - nalgebra::Vector2::new(0.0, 5.0),
+                        g + nalgebra::Vector2::new(0.0, 5.0),
+                        w,
+                        1,
+                    );
+                }
+                tile
+            },
+        )
         .collect();
     sheet(&tiles, tiles.len().clamp(1, 4))
 }
 
 /// Places `b` to the right of `a` (same height).
 pub fn beside(a: &RgbImage, b: &RgbImage) -> RgbImage {
-    let mut out = RgbImage::from_pixel(a.width() + 2 + b.width(), a.height().max(b.height()), Rgb([255, 255, 255]));
+    let mut out = RgbImage::from_pixel(
+        a.width() + 2 + b.width(),
+        a.height().max(b.height()),
+        Rgb([255, 255, 255]),
+    );
     image::imageops::overlay(&mut out, a, 0, 0);
     image::imageops::overlay(&mut out, b, i64::from(a.width() + 2), 0);
     out
@@ -151,13 +229,24 @@ pub fn beside(a: &RgbImage, b: &RgbImage) -> RgbImage {
 
 /// Tiles equally sized images into a sheet `columns` wide.
 pub fn sheet(tiles: &[RgbImage], columns: usize) -> RgbImage {
-    let Some(first) = tiles.first() else { return RgbImage::new(1, 1) };
+    let Some(first) = tiles.first() else {
+        return RgbImage::new(1, 1);
+    };
     let (tw, th) = (first.width(), first.height());
     let rows = tiles.len().div_ceil(columns);
-    let mut out = RgbImage::from_pixel(tw * columns as u32 + 4 * (columns as u32 - 1), th * rows as u32 + 4 * (rows as u32 - 1), Rgb([255, 255, 255]));
+    let mut out = RgbImage::from_pixel(
+        tw * columns as u32 + 4 * (columns as u32 - 1),
+        th * rows as u32 + 4 * (rows as u32 - 1),
+        Rgb([255, 255, 255]),
+    );
     for (i, tile) in tiles.iter().enumerate() {
         let (c, r) = ((i % columns) as u32, (i / columns) as u32);
-        image::imageops::overlay(&mut out, tile, i64::from(c * (tw + 4)), i64::from(r * (th + 4)));
+        image::imageops::overlay(
+            &mut out,
+            tile,
+            i64::from(c * (tw + 4)),
+            i64::from(r * (th + 4)),
+        );
     }
     out
 }

@@ -33,12 +33,17 @@ pub mod processor;
 pub mod sim;
 pub mod tf;
 
-pub use convert::{camera_from_info, depth_from_image, depth_of_image, point, point_msg, quaternion_msg, unit_quaternion, Error};
+pub use convert::{
+    camera_from_info, depth_from_image, depth_of_image, point, point_msg, quaternion_msg,
+    unit_quaternion, Error,
+};
 
 /// A parameter, or `default` when it is not set; a value of the wrong type is reported and
 /// replaced by the default (for the binaries, after `rosrust::init`).
 pub fn param<T: serde::de::DeserializeOwned>(name: &str, default: T) -> T {
-    let Some(p) = rosrust::param(name) else { return default };
+    let Some(p) = rosrust::param(name) else {
+        return default;
+    };
     if !p.exists().unwrap_or(false) {
         return default;
     }

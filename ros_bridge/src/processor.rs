@@ -76,16 +76,31 @@ impl TrackerConfig {
                     } else {
                         return None;
                     };
-                    let user = f.rsplit('_').next().and_then(|u| u.parse().ok()).unwrap_or(0);
-                    Some(TrackerFrame { name: frame_id(f).to_string(), side: flip(side), user })
+                    let user = f
+                        .rsplit('_')
+                        .next()
+                        .and_then(|u| u.parse().ok())
+                        .unwrap_or(0);
+                    Some(TrackerFrame {
+                        name: frame_id(f).to_string(),
+                        side: flip(side),
+                        user,
+                    })
                 })
                 .collect();
         }
         let mut out = Vec::new();
         for user in 1..=self.max_users {
             for side in [Side::Left, Side::Right] {
-                let name = self.pattern.replace("{side}", side.as_str()).replace("{user}", &user.to_string());
-                out.push(TrackerFrame { name, side: flip(side), user });
+                let name = self
+                    .pattern
+                    .replace("{side}", side.as_str())
+                    .replace("{user}", &user.to_string());
+                out.push(TrackerFrame {
+                    name,
+                    side: flip(side),
+                    user,
+                });
             }
         }
         out
@@ -127,7 +142,12 @@ pub enum FrameError {
     #[error("no camera_info received yet")]
     NoCameraInfo,
     #[error("image is {image_w}×{image_h} but camera_info says {info_w}×{info_h}")]
-    SizeMismatch { image_w: u32, image_h: u32, info_w: u32, info_h: u32 },
+    SizeMismatch {
+        image_w: u32,
+        image_h: u32,
+        info_w: u32,
+        info_h: u32,
+    },
     #[error("the depth image has no valid pixel")]
     NoValidDepth,
     #[error("camera_info frame {info:?} differs from the image's {image:?}")]
@@ -199,7 +219,10 @@ pub struct FrameProcessor {
 
 impl FrameProcessor {
     pub fn new(config: ProcessorConfig) -> Self {
-        Self { config, filtered: HashMap::new() }
+        Self {
+            config,
+            filtered: HashMap::new(),
+        }
     }
 
     /// Whether every current tracker frame has a transform at or after `stamp` — openni_tracker
@@ -210,30 +233,53 @@ impl FrameProcessor {
         let t = &self.config.tracker;
         let tolerance = (t.tolerance_s * 1e9) as Nanos;
         t.candidates().iter().all(|f| match tf.latest(&f.name) {
-            Some((parent, newest)) => (!t.parent.is_empty() && parent != t.parent) || newest >= stamp || newest < stamp - tolerance,
+            Some((parent, newest)) => {
+                (!t.parent.is_empty() && parent != t.parent)
+                    || newest >= stamp
+                    || newest < stamp - tolerance
+            }
             None => true,
         })
     }
 
     /// The tracker hands that have a transform into `image_frame` at `stamp`, as guesses.
-    pub fn guesses(&self, tf: &TfBuffer, image_frame: &str, stamp: Nanos) -> (Vec<(TrackerFrame, HandGuess)>, Vec<Skipped>) {
+    pub fn guesses(
+        &self,
+        tf: &TfBuffer,
+        image_frame: &str,
+        stamp: Nanos,
+    ) -> (Vec<(TrackerFrame, HandGuess)>, Vec<Skipped>) {
         let t = &self.config.tracker;
         let mut found = Vec::new();
         let mut skipped = Vec::new();
         for frame in t.candidates() {
-            let Some((parent, _)) = tf.latest(&frame.name) else { continue };
+            let Some((parent, _)) = tf.latest(&frame.name) else {
+                continue;
+            };
             if !t.parent.is_empty() && parent != t.parent {
                 continue;
             }
             match tf.lookup(image_frame, &frame.name, stamp, t.tolerance_s) {
                 Ok(image_from_hand) => {
                     let p = image_from_hand * Point3::origin();
-                    found.push((frame.clone(), HandGuess { side: frame.side, position_in_camera: p }));
+                    found.push((
+                        frame.clone(),
+                        HandGuess {
+                            side: frame.side,
+                            position_in_camera: p,
+                        },
+                    ));
                 }
                 Err(e) => {
                     // a stale tracker frame of its own is a user who is no longer tracked
-                    let expected = matches!(&e, LookupError::Stale { child, .. } if *child == frame.name);
-                    skipped.push(Skipped { frame: frame.name.clone(), kind: "tf", reason: e.to_string(), expected });
+                    let expected =
+                        matches!(&e, LookupError::Stale { child, .. } if *child == frame.name);
+                    skipped.push(Skipped {
+                        frame: frame.name.clone(),
+                        kind: "tf",
+                        reason: e.to_string(),
+                        expected,
+                    });
                 }
             }
         }
@@ -248,10 +294,21 @@ impl FrameProcessor {
         let info = info.ok_or(FrameError::NoCameraInfo)?;
         let camera = camera_from_info(info)?;
         if camera.width != image.width || camera.height != image.height {
-            return Err(FrameError::SizeMismatch { image_w: image.width, image_h: image.height, info_w: info.width, info_h: info.height });
+            return Err(FrameError::SizeMismatch {
+                image_w: image.width,
+                image_h: image.height,
+                info_w: info.width,
+                info_h: info.height,
+            });
         }
-        if !info.header.frame_id.is_empty() && !image.header.frame_id.is_empty() && frame_id(&info.header.frame_id) != frame_id(&image.header.frame_id) {
-            return Err(FrameError::FrameMismatch { info: info.header.frame_id.clone(), image: image.header.frame_id.clone() });
+        if !info.header.frame_id.is_empty()
+            && !image.header.frame_id.is_empty()
+            && frame_id(&info.header.frame_id) != frame_id(&image.header.frame_id)
+        {
+            return Err(FrameError::FrameMismatch {
+                info: info.header.frame_id.clone(),
+                image: image.header.frame_id.clone(),
+            });
         }
         let depth = depth_of_image(image)?;
         if !depth.view().any_valid() {
@@ -280,10 +337,18 @@ impl FrameProcessor {
         let (found, mut skipped) = self.guesses(tf, &image_frame, stamp);
         let guesses: Vec<HandGuess> = found.iter().map(|(_, g)| *g).collect();
         times.tf_ms = ms_since(started);
-        let results = if guesses.is_empty() { Vec::new() } else { estimator.estimate_timed(&depth.view(), &camera, &guesses, &mut times.estimate) };
+        let results = if guesses.is_empty() {
+            Vec::new()
+        } else {
+            estimator.estimate_timed(&depth.view(), &camera, &guesses, &mut times.estimate)
+        };
         let started = Instant::now();
 
-        let header = Header { seq: 0, stamp: image.header.stamp, frame_id: image_frame.clone() };
+        let header = Header {
+            seq: 0,
+            stamp: image.header.stamp,
+            frame_id: image_frame.clone(),
+        };
         let mut hands = Vec::new();
         let mut estimates = Vec::new();
         let mut transforms = Vec::new();
@@ -295,27 +360,47 @@ impl FrameProcessor {
                         estimator_core::pipeline::EstimateError::Input(_) => "input",
                         _ => "model",
                     };
-                    skipped.push(Skipped { frame: frame.name.clone(), kind, reason: e.to_string(), expected: false });
+                    skipped.push(Skipped {
+                        frame: frame.name.clone(),
+                        kind,
+                        reason: e.to_string(),
+                        expected: false,
+                    });
                     continue;
                 }
             };
             let Some(selected) = estimate.head(self.config.head) else {
-                skipped.push(Skipped { frame: frame.name.clone(), kind: "head", reason: format!("head {} is not loaded", self.config.head.name()), expected: false });
+                skipped.push(Skipped {
+                    frame: frame.name.clone(),
+                    kind: "head",
+                    reason: format!("head {} is not loaded", self.config.head.name()),
+                    expected: false,
+                });
                 continue;
             };
             let raw_rotation = UnitQuaternion::from_rotation_matrix(&selected.camera_from_hand);
-            let (rotation, center) = self.filter(&frame.name, stamp, raw_rotation, estimate.center_in_camera);
+            let (rotation, center) =
+                self.filter(&frame.name, stamp, raw_rotation, estimate.center_in_camera);
             let child = format!("{}{}", frame.name, self.config.frame_suffix);
             transforms.push(TransformStamped {
                 header: header.clone(),
                 child_frame_id: child.clone(),
-                transform: crate::tf::transform_msg(&Isometry3::from_parts(Translation3::from(center.coords), rotation)),
+                transform: crate::tf::transform_msg(&Isometry3::from_parts(
+                    Translation3::from(center.coords),
+                    rotation,
+                )),
             });
             let keypoints = estimate
                 .heads
                 .iter()
                 .find_map(|h| h.keypoints)
-                .map(|k| vec![point_msg(&k.wrist), point_msg(&k.index_root), point_msg(&k.pinkie_root)])
+                .map(|k| {
+                    vec![
+                        point_msg(&k.wrist),
+                        point_msg(&k.index_root),
+                        point_msg(&k.pinkie_root),
+                    ]
+                })
                 .unwrap_or_default();
             hands.push(HandOrientation {
                 side: frame.side.as_str().into(),
@@ -332,7 +417,12 @@ impl FrameProcessor {
                 heads: estimate
                     .heads
                     .iter()
-                    .map(|h| HeadResult { head: h.head.name().into(), orientation: quaternion_msg(&UnitQuaternion::from_rotation_matrix(&h.camera_from_hand)) })
+                    .map(|h| HeadResult {
+                        head: h.head.name().into(),
+                        orientation: quaternion_msg(&UnitQuaternion::from_rotation_matrix(
+                            &h.camera_from_hand,
+                        )),
+                    })
                     .collect(),
                 disagreement_deg: estimate.disagreement_rad.to_degrees(),
                 confidence: estimate.confidence(),
@@ -340,14 +430,31 @@ impl FrameProcessor {
             estimates.push(estimate);
         }
         let markers = self.markers(&header, &hands);
-        let array = HandOrientationArray { header, hands, latency_ms: ms_since(received) };
+        let array = HandOrientationArray {
+            header,
+            hands,
+            latency_ms: ms_since(received),
+        };
         times.output_ms = ms_since(started);
-        Ok(FrameOutput { array, transforms, markers, estimates, skipped, times })
+        Ok(FrameOutput {
+            array,
+            transforms,
+            markers,
+            estimates,
+            skipped,
+            times,
+        })
     }
 
     /// Exponential smoothing on SO(3) (slerp) and of the centre, per tracker frame; restarts
     /// after a gap of more than half a second.
-    fn filter(&mut self, key: &str, stamp: Nanos, rotation: UnitQuaternion<f64>, center: Point3<f64>) -> (UnitQuaternion<f64>, Point3<f64>) {
+    fn filter(
+        &mut self,
+        key: &str,
+        stamp: Nanos,
+        rotation: UnitQuaternion<f64>,
+        center: Point3<f64>,
+    ) -> (UnitQuaternion<f64>, Point3<f64>) {
         let s = self.config.smoothing;
         if s <= 0.0 {
             return (rotation, center);
@@ -355,10 +462,17 @@ impl FrameProcessor {
         let next = match self.filtered.get(key) {
             Some(prev) if (stamp - prev.stamp).abs() < 500_000_000 => Filtered {
                 stamp,
-                rotation: prev.rotation.try_slerp(&rotation, 1.0 - s, 1e-9).unwrap_or(rotation),
+                rotation: prev
+                    .rotation
+                    .try_slerp(&rotation, 1.0 - s, 1e-9)
+                    .unwrap_or(rotation),
                 center: Point3::from(prev.center.coords * s + center.coords * (1.0 - s)),
             },
-            _ => Filtered { stamp, rotation, center },
+            _ => Filtered {
+                stamp,
+                rotation,
+                center,
+            },
         };
         self.filtered.insert(key.to_string(), next);
         (next.rotation, next.center)
@@ -382,8 +496,17 @@ impl FrameProcessor {
                     type_: i32::from(Marker::ARROW),
                     action: i32::from(Marker::ADD),
                     points: vec![point_msg(&c), point_msg(&(c + axis * 0.1))],
-                    scale: crate::msg::geometry_msgs::Vector3 { x: 0.01, y: 0.02, z: 0.0 },
-                    color: ColorRGBA { r: *r, g: *g, b: *b, a: 1.0 },
+                    scale: crate::msg::geometry_msgs::Vector3 {
+                        x: 0.01,
+                        y: 0.02,
+                        z: 0.0,
+                    },
+                    color: ColorRGBA {
+                        r: *r,
+                        g: *g,
+                        b: *b,
+                        a: 1.0,
+                    },
                     lifetime,
                     pose: identity_pose(),
                     ..Default::default()
@@ -397,8 +520,17 @@ impl FrameProcessor {
                     type_: i32::from(Marker::SPHERE_LIST),
                     action: i32::from(Marker::ADD),
                     points: h.keypoints.clone(),
-                    scale: crate::msg::geometry_msgs::Vector3 { x: 0.015, y: 0.015, z: 0.015 },
-                    color: ColorRGBA { r: 1.0, g: 1.0, b: 1.0, a: 1.0 },
+                    scale: crate::msg::geometry_msgs::Vector3 {
+                        x: 0.015,
+                        y: 0.015,
+                        z: 0.015,
+                    },
+                    color: ColorRGBA {
+                        r: 1.0,
+                        g: 1.0,
+                        b: 1.0,
+                        a: 1.0,
+                    },
                     lifetime,
                     pose: identity_pose(),
                     ..Default::default()
@@ -410,7 +542,15 @@ impl FrameProcessor {
 }
 
 fn identity_pose() -> crate::msg::geometry_msgs::Pose {
-    crate::msg::geometry_msgs::Pose { position: Point::default(), orientation: Quaternion { x: 0.0, y: 0.0, z: 0.0, w: 1.0 } }
+    crate::msg::geometry_msgs::Pose {
+        position: Point::default(),
+        orientation: Quaternion {
+            x: 0.0,
+            y: 0.0,
+            z: 0.0,
+            w: 1.0,
+        },
+    }
 }
 
 #[cfg(test)]
@@ -421,11 +561,40 @@ mod tests {
     fn candidates_follow_openni_tracker_names_and_explicit_lists() {
         let c = TrackerConfig::default().candidates();
         assert_eq!(c.len(), 30);
-        assert_eq!(c[0], TrackerFrame { name: "left_hand_1".into(), side: Side::Left, user: 1 });
-        assert_eq!(c[3], TrackerFrame { name: "right_hand_2".into(), side: Side::Right, user: 2 });
-        let swapped = TrackerConfig { swap_sides: true, ..Default::default() }.candidates();
+        assert_eq!(
+            c[0],
+            TrackerFrame {
+                name: "left_hand_1".into(),
+                side: Side::Left,
+                user: 1
+            }
+        );
+        assert_eq!(
+            c[3],
+            TrackerFrame {
+                name: "right_hand_2".into(),
+                side: Side::Right,
+                user: 2
+            }
+        );
+        let swapped = TrackerConfig {
+            swap_sides: true,
+            ..Default::default()
+        }
+        .candidates();
         assert_eq!(swapped[0].side, Side::Right);
-        let listed = TrackerConfig { frames: vec!["/mocap_left_hand_7".into(), "nonsense".into()], ..Default::default() }.candidates();
-        assert_eq!(listed, vec![TrackerFrame { name: "mocap_left_hand_7".into(), side: Side::Left, user: 7 }]);
+        let listed = TrackerConfig {
+            frames: vec!["/mocap_left_hand_7".into(), "nonsense".into()],
+            ..Default::default()
+        }
+        .candidates();
+        assert_eq!(
+            listed,
+            vec![TrackerFrame {
+                name: "mocap_left_hand_7".into(),
+                side: Side::Left,
+                user: 7
+            }]
+        );
     }
 }

@@ -35,24 +35,53 @@ pub const TRUTH_TOPIC: &str = "hand_orientation_sim/ground_truth";
 /// `camera_depth_frame` from `camera_depth_optical_frame`.
 pub fn depth_from_optical() -> UnitQuaternion<f64> {
     // static_transform_publisher yaw −π/2, pitch 0, roll −π/2
-    UnitQuaternion::from_euler_angles(-std::f64::consts::FRAC_PI_2, 0.0, -std::f64::consts::FRAC_PI_2)
+    UnitQuaternion::from_euler_angles(
+        -std::f64::consts::FRAC_PI_2,
+        0.0,
+        -std::f64::consts::FRAC_PI_2,
+    )
 }
 
 /// The constant rotation openni_tracker gives every hand frame.
 pub fn tracker_hand_rotation() -> UnitQuaternion<f64> {
-    UnitQuaternion::from_euler_angles(std::f64::consts::FRAC_PI_2, 0.0, std::f64::consts::FRAC_PI_2)
+    UnitQuaternion::from_euler_angles(
+        std::f64::consts::FRAC_PI_2,
+        0.0,
+        std::f64::consts::FRAC_PI_2,
+    )
 }
 
 fn stamped(parent: &str, child: &str, stamp: Nanos, iso: &Isometry3<f64>) -> TransformStamped {
-    TransformStamped { header: Header { seq: 0, stamp: ros_time(stamp), frame_id: parent.into() }, child_frame_id: child.into(), transform: transform_msg(iso) }
+    TransformStamped {
+        header: Header {
+            seq: 0,
+            stamp: ros_time(stamp),
+            frame_id: parent.into(),
+        },
+        child_frame_id: child.into(),
+        transform: transform_msg(iso),
+    }
 }
 
 /// The static camera and tracker frames (for `/tf_static`).
 pub fn static_transforms(stamp: Nanos) -> TFMessage {
     TFMessage {
         transforms: vec![
-            stamped(CAMERA_LINK, DEPTH_FRAME, stamp, &Isometry3::from_parts(Translation3::new(0.0, -0.02, 0.0), UnitQuaternion::identity())),
-            stamped(DEPTH_FRAME, OPTICAL_FRAME, stamp, &Isometry3::from_parts(Translation3::identity(), depth_from_optical())),
+            stamped(
+                CAMERA_LINK,
+                DEPTH_FRAME,
+                stamp,
+                &Isometry3::from_parts(
+                    Translation3::new(0.0, -0.02, 0.0),
+                    UnitQuaternion::identity(),
+                ),
+            ),
+            stamped(
+                DEPTH_FRAME,
+                OPTICAL_FRAME,
+                stamp,
+                &Isometry3::from_parts(Translation3::identity(), depth_from_optical()),
+            ),
             stamped(DEPTH_FRAME, TRACKER_FRAME, stamp, &Isometry3::identity()),
         ],
     }
@@ -66,9 +95,13 @@ pub fn camera_info(camera: &PinholeCamera, header: Header) -> CameraInfo {
         width: camera.width,
         distortion_model: "plumb_bob".into(),
         D: vec![0.0; 5],
-        K: [camera.fx, 0.0, camera.cx, 0.0, camera.fy, camera.cy, 0.0, 0.0, 1.0],
+        K: [
+            camera.fx, 0.0, camera.cx, 0.0, camera.fy, camera.cy, 0.0, 0.0, 1.0,
+        ],
         R: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
-        P: [camera.fx, 0.0, camera.cx, 0.0, 0.0, camera.fy, camera.cy, 0.0, 0.0, 0.0, 1.0, 0.0],
+        P: [
+            camera.fx, 0.0, camera.cx, 0.0, 0.0, camera.fy, camera.cy, 0.0, 0.0, 0.0, 1.0, 0.0,
+        ],
         binning_x: 0,
         binning_y: 0,
         roi: RegionOfInterest::default(),
@@ -114,11 +147,27 @@ pub fn tracker_frame_name(hand: &SimHand) -> String {
 }
 
 /// Renders `world` at `t` and wraps it as the driver and the tracker would.
-pub fn sim_frame(world: &SimWorld, model: &HandModel, t: f64, frame: u64, timing: SimTiming, truth_frames: bool) -> SimFrame {
+pub fn sim_frame(
+    world: &SimWorld,
+    model: &HandModel,
+    t: f64,
+    frame: u64,
+    timing: SimTiming,
+    truth_frames: bool,
+) -> SimFrame {
     let camera = world.config.camera;
     let (depth, hands) = world.frame(t, frame, model);
-    let header = Header { seq: frame as u32, stamp: ros_time(timing.image_stamp), frame_id: OPTICAL_FRAME.into() };
-    let image = depth_image_16uc1(&depth.to_millimetres(), camera.width, camera.height, header.clone());
+    let header = Header {
+        seq: frame as u32,
+        stamp: ros_time(timing.image_stamp),
+        frame_id: OPTICAL_FRAME.into(),
+    };
+    let image = depth_image_16uc1(
+        &depth.to_millimetres(),
+        camera.width,
+        camera.height,
+        header.clone(),
+    );
     let info = camera_info(&camera, header.clone());
     let depth_from_optical = depth_from_optical();
     let mut transforms = Vec::new();
@@ -127,13 +176,25 @@ pub fn sim_frame(world: &SimWorld, model: &HandModel, t: f64, frame: u64, timing
         let name = tracker_frame_name(h);
         // openni_depth_frame coincides with camera_depth_frame (x forward, y left, z up)
         let p = depth_from_optical * h.label.tracker_guess;
-        transforms.push(stamped(TRACKER_FRAME, &name, timing.tracker_stamp, &Isometry3::from_parts(Translation3::from(p.coords), tracker_hand_rotation())));
+        transforms.push(stamped(
+            TRACKER_FRAME,
+            &name,
+            timing.tracker_stamp,
+            &Isometry3::from_parts(Translation3::from(p.coords), tracker_hand_rotation()),
+        ));
         let q = UnitQuaternion::from_rotation_matrix(&h.label.camera_from_hand);
         if truth_frames {
-            transforms.push(stamped(OPTICAL_FRAME, &format!("{name}_truth"), timing.image_stamp, &Isometry3::from_parts(Translation3::from(h.label.center.coords), q)));
+            transforms.push(stamped(
+                OPTICAL_FRAME,
+                &format!("{name}_truth"),
+                timing.image_stamp,
+                &Isometry3::from_parts(Translation3::from(h.label.center.coords), q),
+            ));
         }
         let k = &h.label.keypoints;
-        let px = camera.project(&h.label.center).unwrap_or_else(|_| nalgebra::Point2::new(f64::NAN, f64::NAN));
+        let px = camera
+            .project(&h.label.center)
+            .unwrap_or_else(|_| nalgebra::Point2::new(f64::NAN, f64::NAN));
         truth.push(HandOrientation {
             side: h.label.side.as_str().into(),
             user_id: h.user,
@@ -145,14 +206,28 @@ pub fn sim_frame(world: &SimWorld, model: &HandModel, t: f64, frame: u64, timing
             center_v: px.y,
             orientation: quaternion_msg(&q),
             head: "truth".into(),
-            keypoints: vec![point_msg(&k.wrist), point_msg(&k.index_root), point_msg(&k.pinkie_root)],
+            keypoints: vec![
+                point_msg(&k.wrist),
+                point_msg(&k.index_root),
+                point_msg(&k.pinkie_root),
+            ],
             heads: Vec::new(),
             disagreement_deg: 0.0,
             confidence: 1.0,
         });
     }
-    let truth = HandOrientationArray { header, hands: truth, latency_ms: 0.0 };
-    SimFrame { image, info, tracker: TFMessage { transforms }, truth, hands }
+    let truth = HandOrientationArray {
+        header,
+        hands: truth,
+        latency_ms: 0.0,
+    };
+    SimFrame {
+        image,
+        info,
+        tracker: TFMessage { transforms },
+        truth,
+        hands,
+    }
 }
 
 #[cfg(test)]
@@ -166,24 +241,38 @@ mod tests {
     fn the_tracker_frames_come_back_to_the_guess_in_the_optical_frame() {
         let model = HandModel::embedded().unwrap();
         let world = SimWorld::new(1, SimConfig::default());
-        let timing = SimTiming { image_stamp: 10_000_000_000, tracker_stamp: 10_020_000_000 };
+        let timing = SimTiming {
+            image_stamp: 10_000_000_000,
+            tracker_stamp: 10_020_000_000,
+        };
         let f = sim_frame(&world, &model, 0.5, 15, timing, true);
         let mut tf = TfBuffer::default();
         tf.insert_all(&static_transforms(0), true);
         tf.insert_all(&f.tracker, false);
         for h in &f.hands {
             let name = tracker_frame_name(h);
-            let optical_from_hand = tf.lookup(OPTICAL_FRAME, &name, timing.image_stamp, 0.05).unwrap();
+            let optical_from_hand = tf
+                .lookup(OPTICAL_FRAME, &name, timing.image_stamp, 0.05)
+                .unwrap();
             let p = optical_from_hand * Point3::origin();
             assert!((p - h.label.tracker_guess).norm() < 1e-9);
             // openni_tracker's constant hand axes are NiTE's: z forward, y up (x to the left)
             let z_in_optical = optical_from_hand.rotation * Vector3::z();
             let y_in_optical = optical_from_hand.rotation * Vector3::y();
-            assert!((z_in_optical - Vector3::z()).norm() < 1e-9, "{z_in_optical}");
-            assert!((y_in_optical + Vector3::y()).norm() < 1e-9, "{y_in_optical}");
+            assert!(
+                (z_in_optical - Vector3::z()).norm() < 1e-9,
+                "{z_in_optical}"
+            );
+            assert!(
+                (y_in_optical + Vector3::y()).norm() < 1e-9,
+                "{y_in_optical}"
+            );
         }
         assert_eq!(f.image.data.len(), 640 * 480 * 2);
         assert_eq!(f.truth.hands.len(), 4);
-        assert_eq!(crate::camera_from_info(&f.info).unwrap(), world.config.camera);
+        assert_eq!(
+            crate::camera_from_info(&f.info).unwrap(),
+            world.config.camera
+        );
     }
 }

@@ -24,7 +24,10 @@ pub fn nanos(t: &rosrust::Time) -> Nanos {
 /// Nanoseconds → rosrust time.
 pub fn ros_time(ns: Nanos) -> rosrust::Time {
     let ns = ns.max(0);
-    rosrust::Time { sec: (ns / 1_000_000_000) as u32, nsec: (ns % 1_000_000_000) as u32 }
+    rosrust::Time {
+        sec: (ns / 1_000_000_000) as u32,
+        nsec: (ns % 1_000_000_000) as u32,
+    }
 }
 
 /// tf frame ids without the leading `/` of old publishers.
@@ -40,7 +43,12 @@ pub enum LookupError {
     #[error("frames {target:?} and {from:?} are not connected in the tf tree")]
     NotConnected { target: String, from: String },
     #[error("transform {parent:?} → {child:?} is stale: the nearest is {age_s:.3} s from the requested time (tolerance {tolerance_s:.3} s)")]
-    Stale { parent: String, child: String, age_s: f64, tolerance_s: f64 },
+    Stale {
+        parent: String,
+        child: String,
+        age_s: f64,
+        tolerance_s: f64,
+    },
 }
 
 #[derive(Debug, Clone)]
@@ -66,28 +74,41 @@ impl Default for TfBuffer {
 
 /// `geometry_msgs/Transform` → isometry (a zero quaternion becomes the identity).
 pub fn isometry(t: &crate::msg::geometry_msgs::Transform) -> Isometry3<f64> {
-    Isometry3::from_parts(Translation3::new(t.translation.x, t.translation.y, t.translation.z), crate::unit_quaternion(&t.rotation))
+    Isometry3::from_parts(
+        Translation3::new(t.translation.x, t.translation.y, t.translation.z),
+        crate::unit_quaternion(&t.rotation),
+    )
 }
 
 /// Isometry → `geometry_msgs/Transform`.
 pub fn transform_msg(iso: &Isometry3<f64>) -> crate::msg::geometry_msgs::Transform {
     let t = iso.translation.vector;
     crate::msg::geometry_msgs::Transform {
-        translation: crate::msg::geometry_msgs::Vector3 { x: t.x, y: t.y, z: t.z },
+        translation: crate::msg::geometry_msgs::Vector3 {
+            x: t.x,
+            y: t.y,
+            z: t.z,
+        },
         rotation: crate::quaternion_msg(&iso.rotation),
     }
 }
 
 fn interpolate(a: &Isometry3<f64>, b: &Isometry3<f64>, s: f64) -> Isometry3<f64> {
     let t = a.translation.vector.lerp(&b.translation.vector, s);
-    let r = a.rotation.try_slerp(&b.rotation, s, 1e-9).unwrap_or(a.rotation);
+    let r = a
+        .rotation
+        .try_slerp(&b.rotation, s, 1e-9)
+        .unwrap_or(a.rotation);
     Isometry3::from_parts(Translation3::from(t), r)
 }
 
 impl TfBuffer {
     /// A buffer keeping `cache_s` seconds of history per dynamic link.
     pub fn new(cache_s: f64) -> Self {
-        Self { links: HashMap::new(), cache_ns: (cache_s * 1e9) as Nanos }
+        Self {
+            links: HashMap::new(),
+            cache_ns: (cache_s * 1e9) as Nanos,
+        }
     }
 
     /// Adds one transform (from `/tf` if `is_static` is false, `/tf_static` otherwise).
@@ -99,10 +120,18 @@ impl TfBuffer {
         }
         let iso = isometry(&t.transform);
         let stamp = nanos(&t.header.stamp);
-        let link = self.links.entry(child).or_insert_with(|| Link { parent: parent.clone(), history: Vec::new(), is_static });
+        let link = self.links.entry(child).or_insert_with(|| Link {
+            parent: parent.clone(),
+            history: Vec::new(),
+            is_static,
+        });
         if link.parent != parent || link.is_static != is_static {
             // re-parented (or static ↔ dynamic): the old history no longer applies
-            *link = Link { parent, history: Vec::new(), is_static };
+            *link = Link {
+                parent,
+                history: Vec::new(),
+                is_static,
+            };
         }
         if is_static {
             link.history = vec![(0, iso)];
@@ -115,9 +144,12 @@ impl TfBuffer {
             link.history.insert(at, (stamp, iso));
         }
         let newest = link.history.last().map_or(stamp, |(s, _)| *s);
-        let keep_from = link.history.partition_point(|(s, _)| *s < newest - self.cache_ns);
+        let keep_from = link
+            .history
+            .partition_point(|(s, _)| *s < newest - self.cache_ns);
         // keep at least two samples so a slow publisher can still be interpolated
-        link.history.drain(..keep_from.min(link.history.len().saturating_sub(2)));
+        link.history
+            .drain(..keep_from.min(link.history.len().saturating_sub(2)));
     }
 
     /// Every transform of a `tf2_msgs/TFMessage`.
@@ -140,12 +172,23 @@ impl TfBuffer {
 
     /// Child frames (sorted) whose parent is `parent`.
     pub fn children_of(&self, parent: &str) -> Vec<&str> {
-        let mut v: Vec<&str> = self.links.iter().filter(|(_, l)| l.parent == parent).map(|(c, _)| c.as_str()).collect();
+        let mut v: Vec<&str> = self
+            .links
+            .iter()
+            .filter(|(_, l)| l.parent == parent)
+            .map(|(c, _)| c.as_str())
+            .collect();
         v.sort_unstable();
         v
     }
 
-    fn link_at(&self, child: &str, link: &Link, time: Nanos, tolerance_ns: Nanos) -> Result<Isometry3<f64>, LookupError> {
+    fn link_at(
+        &self,
+        child: &str,
+        link: &Link,
+        time: Nanos,
+        tolerance_ns: Nanos,
+    ) -> Result<Isometry3<f64>, LookupError> {
         let h = &link.history;
         if link.is_static {
             return Ok(h[0].1);
@@ -173,7 +216,12 @@ impl TfBuffer {
     }
 
     /// Frames from `frame` up to its root, with each link's `parent_from_child` at `time`.
-    fn chain(&self, frame: &str, time: Nanos, tolerance_ns: Nanos) -> Result<Vec<(String, Isometry3<f64>)>, LookupError> {
+    fn chain(
+        &self,
+        frame: &str,
+        time: Nanos,
+        tolerance_ns: Nanos,
+    ) -> Result<Vec<(String, Isometry3<f64>)>, LookupError> {
         let mut out = vec![(frame.to_string(), Isometry3::identity())];
         let mut current = frame.to_string();
         // the root has no link; a cycle (a broken publisher) is cut after 64 links
@@ -190,7 +238,13 @@ impl TfBuffer {
 
     /// `target_from_source` at `time`: links without a sample within `tolerance_s` of `time`
     /// (and not bracketing it) are stale.
-    pub fn lookup(&self, target: &str, source: &str, time: Nanos, tolerance_s: f64) -> Result<Isometry3<f64>, LookupError> {
+    pub fn lookup(
+        &self,
+        target: &str,
+        source: &str,
+        time: Nanos,
+        tolerance_s: f64,
+    ) -> Result<Isometry3<f64>, LookupError> {
         let (target, source) = (frame_id(target), frame_id(source));
         if target == source {
             return Ok(Isometry3::identity());
@@ -221,7 +275,10 @@ impl TfBuffer {
                 return Ok(ancestor_from_target.inverse() * ancestor_from_source);
             }
         }
-        Err(LookupError::NotConnected { target: target.to_string(), from: source.to_string() })
+        Err(LookupError::NotConnected {
+            target: target.to_string(),
+            from: source.to_string(),
+        })
     }
 }
 
@@ -233,14 +290,33 @@ mod tests {
     use approx::assert_relative_eq;
     use nalgebra::{Point3, UnitQuaternion, Vector3 as V};
 
-    fn stamped(parent: &str, child: &str, t_ns: Nanos, xyz: [f64; 3], yaw: f64) -> TransformStamped {
+    fn stamped(
+        parent: &str,
+        child: &str,
+        t_ns: Nanos,
+        xyz: [f64; 3],
+        yaw: f64,
+    ) -> TransformStamped {
         let q = UnitQuaternion::from_axis_angle(&V::z_axis(), yaw);
         TransformStamped {
-            header: Header { seq: 0, stamp: ros_time(t_ns), frame_id: parent.into() },
+            header: Header {
+                seq: 0,
+                stamp: ros_time(t_ns),
+                frame_id: parent.into(),
+            },
             child_frame_id: child.into(),
             transform: Transform {
-                translation: Vector3 { x: xyz[0], y: xyz[1], z: xyz[2] },
-                rotation: Q { x: q.i, y: q.j, z: q.k, w: q.w },
+                translation: Vector3 {
+                    x: xyz[0],
+                    y: xyz[1],
+                    z: xyz[2],
+                },
+                rotation: Q {
+                    x: q.i,
+                    y: q.j,
+                    z: q.k,
+                    w: q.w,
+                },
             },
         }
     }
@@ -250,13 +326,33 @@ mod tests {
     #[test]
     fn chains_through_a_common_ancestor_and_inverts() {
         let mut tf = TfBuffer::default();
-        tf.insert(&stamped("base", "cam", 0, [1.0, 0.0, 0.0], std::f64::consts::FRAC_PI_2), true);
-        tf.insert(&stamped("/base", "/hand", 10 * S, [1.0, 1.0, 0.0], 0.0), false);
+        tf.insert(
+            &stamped(
+                "base",
+                "cam",
+                0,
+                [1.0, 0.0, 0.0],
+                std::f64::consts::FRAC_PI_2,
+            ),
+            true,
+        );
+        tf.insert(
+            &stamped("/base", "/hand", 10 * S, [1.0, 1.0, 0.0], 0.0),
+            false,
+        );
         let cam_from_hand = tf.lookup("cam", "hand", 10 * S, 0.1).unwrap();
         // hand sits at base (1, 1, 0); cam at base (1, 0, 0) turned 90° about z: hand is at cam +x
-        assert_relative_eq!(cam_from_hand * Point3::origin(), Point3::new(1.0, 0.0, 0.0), epsilon = 1e-12);
+        assert_relative_eq!(
+            cam_from_hand * Point3::origin(),
+            Point3::new(1.0, 0.0, 0.0),
+            epsilon = 1e-12
+        );
         let hand_from_cam = tf.lookup("hand", "cam", 10 * S, 0.1).unwrap();
-        assert_relative_eq!((hand_from_cam * cam_from_hand).translation.vector.norm(), 0.0, epsilon = 1e-12);
+        assert_relative_eq!(
+            (hand_from_cam * cam_from_hand).translation.vector.norm(),
+            0.0,
+            epsilon = 1e-12
+        );
         assert_eq!(tf.children_of("base"), vec!["cam", "hand"]);
     }
 
@@ -270,8 +366,14 @@ mod tests {
         assert_relative_eq!(mid.rotation.angle(), 0.25, epsilon = 1e-9);
         // 50 ms after the newest: fine with 0.1 s of tolerance, stale with 0.01 s
         let late = 11 * S + S / 20;
-        assert_relative_eq!(tf.lookup("w", "h", late, 0.1).unwrap().translation.vector.x, 1.0);
-        assert!(matches!(tf.lookup("w", "h", late, 0.01), Err(LookupError::Stale { .. })));
+        assert_relative_eq!(
+            tf.lookup("w", "h", late, 0.1).unwrap().translation.vector.x,
+            1.0
+        );
+        assert!(matches!(
+            tf.lookup("w", "h", late, 0.01),
+            Err(LookupError::Stale { .. })
+        ));
     }
 
     #[test]
@@ -279,15 +381,24 @@ mod tests {
         let mut tf = TfBuffer::default();
         tf.insert(&stamped("a", "b", 0, [0.0; 3], 0.0), true);
         tf.insert(&stamped("c", "d", 0, [0.0; 3], 0.0), true);
-        assert_eq!(tf.lookup("a", "x", 0, 1.0), Err(LookupError::Unknown("x".into())));
-        assert!(matches!(tf.lookup("b", "d", 0, 1.0), Err(LookupError::NotConnected { .. })));
+        assert_eq!(
+            tf.lookup("a", "x", 0, 1.0),
+            Err(LookupError::Unknown("x".into()))
+        );
+        assert!(matches!(
+            tf.lookup("b", "d", 0, 1.0),
+            Err(LookupError::NotConnected { .. })
+        ));
     }
 
     #[test]
     fn old_history_is_dropped_but_two_samples_stay() {
         let mut tf = TfBuffer::new(1.0);
         for k in 0..100 {
-            tf.insert(&stamped("w", "h", k * S / 10, [k as f64, 0.0, 0.0], 0.0), false);
+            tf.insert(
+                &stamped("w", "h", k * S / 10, [k as f64, 0.0, 0.0], 0.0),
+                false,
+            );
         }
         assert!(tf.lookup("w", "h", 2 * S, 0.0).is_err());
         assert!(tf.lookup("w", "h", 9 * S, 0.0).is_ok());

@@ -9,7 +9,16 @@ fn a_tiny_conv_net_runs_forward_and_one_backward_step_on_the_cpu() {
     let vs = nn::VarStore::new(Device::Cpu);
     let root = vs.root();
     let net = nn::seq()
-        .add(nn::conv2d(&root / "conv", 1, 4, 5, nn::ConvConfig { padding: 2, ..Default::default() }))
+        .add(nn::conv2d(
+            &root / "conv",
+            1,
+            4,
+            5,
+            nn::ConvConfig {
+                padding: 2,
+                ..Default::default()
+            },
+        ))
         .add_fn(|x| x.relu().max_pool2d_default(2))
         .add_fn(|x| x.flat_view())
         .add(nn::linear(&root / "fc", 4 * 32 * 32, 3, Default::default()));
@@ -25,5 +34,8 @@ fn a_tiny_conv_net_runs_forward_and_one_backward_step_on_the_cpu() {
     let loss_after = net.forward(&input).mse_loss(&target, tch::Reduction::Mean);
     let (before, after) = (loss_before.double_value(&[]), loss_after.double_value(&[]));
     assert!(before.is_finite() && after.is_finite());
-    assert!(after < before, "one SGD step towards zero must lower the loss: {before} → {after}");
+    assert!(
+        after < before,
+        "one SGD step towards zero must lower the loss: {before} → {after}"
+    );
 }

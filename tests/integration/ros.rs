@@ -8,12 +8,20 @@ use std::time::Duration;
 use integration_tests::ros_procs::{release_bin, repo_root, RosCore};
 
 fn json_line(output: &str) -> serde_json::Value {
-    let line = output.lines().rev().find(|l| l.trim_start().starts_with('{')).unwrap_or_else(|| panic!("no JSON line in:\n{output}"));
+    let line = output
+        .lines()
+        .rev()
+        .find(|l| l.trim_start().starts_with('{'))
+        .unwrap_or_else(|| panic!("no JSON line in:\n{output}"));
     serde_json::from_str(line).unwrap_or_else(|e| panic!("{e}: {line}"))
 }
 
 fn node_args() -> Vec<&'static str> {
-    vec!["depth/image_raw:=/camera/depth/image_raw", "depth/camera_info:=/camera/depth/camera_info", "__name:=hand_orientation"]
+    vec![
+        "depth/image_raw:=/camera/depth/image_raw",
+        "depth/camera_info:=/camera/depth/camera_info",
+        "__name:=hand_orientation",
+    ]
 }
 
 /// The replay's figures for the demo bag (the same processing, offline).
@@ -34,25 +42,43 @@ fn a_played_bag_gives_orientation_frames_that_a_tf2_listener_finds_and_checks() 
     let core = RosCore::start("bag");
     let mut node = core.spawn("node", release_bin("hand_orientation_node"), &node_args());
     node.wait_for("depth from", Duration::from_secs(30));
-    let checker = core.spawn("checker", "/usr/bin/python3", &["tests/ros/tf_checker.py", "--seconds", "60", "--idle", "3"]);
+    let checker = core.spawn(
+        "checker",
+        "/usr/bin/python3",
+        &["tests/ros/tf_checker.py", "--seconds", "60", "--idle", "3"],
+    );
     std::thread::sleep(Duration::from_secs(2));
     let mut play = core.spawn("play", "rosbag", &["play", "-d", "1", "bags/demo.bag"]);
-    assert!(play.wait(Duration::from_secs(60)).success(), "{}", play.output());
+    assert!(
+        play.wait(Duration::from_secs(60)).success(),
+        "{}",
+        play.output()
+    );
     let mut checker = checker;
     checker.wait(Duration::from_secs(60));
     let live = json_line(&checker.output());
     let offline = replay_demo();
     let truth_hands = live["truth_hands"].as_u64().unwrap();
     let found = live["found"].as_u64().unwrap();
-    assert_eq!(truth_hands, 240, "ground truth of 60 frames × 4 hands: {live}");
+    assert_eq!(
+        truth_hands, 240,
+        "ground truth of 60 frames × 4 hands: {live}"
+    );
     // every hand the replay estimates should be a tf frame live, give or take a late frame
     let expected = offline["matched_hands"].as_u64().unwrap();
-    assert!(found as f64 >= 0.85 * expected as f64, "live found {found} frames, the replay estimates {expected}: {live}\n{}", node.output());
+    assert!(
+        found as f64 >= 0.85 * expected as f64,
+        "live found {found} frames, the replay estimates {expected}: {live}\n{}",
+        node.output()
+    );
     let live_error = live["orientation_mean_deg"].as_f64().unwrap();
     let offline_error = offline["orientation_mean_deg"].as_f64().unwrap();
     // the same processing: live and offline agree (tf timing differs a little); random
     // rotations would be ≈ 90° off
-    assert!((live_error - offline_error).abs() < 8.0, "live {live_error:.1}° vs replay {offline_error:.1}°");
+    assert!(
+        (live_error - offline_error).abs() < 8.0,
+        "live {live_error:.1}° vs replay {offline_error:.1}°"
+    );
     assert!(live_error < 60.0, "{live}");
     assert!(live["center_mean_m"].as_f64().unwrap() < 0.05, "{live}");
     assert!(node.is_running());
@@ -61,20 +87,61 @@ fn a_played_bag_gives_orientation_frames_that_a_tf2_listener_finds_and_checks() 
 #[test]
 fn the_simulator_and_the_node_by_roslaunch_answer_rostopic_and_tf2() {
     let core = RosCore::start("sim");
-    let mut launch = core.spawn("roslaunch", "roslaunch", &["hand_orientation", "sim_demo.launch", "rviz:=false", "rate:=10"]);
+    let mut launch = core.spawn(
+        "roslaunch",
+        "roslaunch",
+        &[
+            "hand_orientation",
+            "sim_demo.launch",
+            "rviz:=false",
+            "rate:=10",
+        ],
+    );
     launch.wait_for("depth from", Duration::from_secs(60));
-    let (ok, echo) = core.run("timeout", &["20", "rostopic", "echo", "-n", "3", "/hand_orientation/hands"]);
-    assert!(ok && echo.contains("tracker_frame: \"left_hand_1\"") || echo.contains("tracker_frame: \"right_hand_"), "rostopic echo:\n{echo}\n{}", launch.output());
-    let (ok, show) = core.run("rosmsg", &["show", "hand_orientation_msgs/HandOrientationArray"]);
-    assert!(ok && show.contains("hand_orientation_msgs/HandOrientation[] hands"), "{show}");
-    let mut checker = core.spawn("checker", "/usr/bin/python3", &["tests/ros/tf_checker.py", "--seconds", "8", "--idle", "3"]);
+    let (ok, echo) = core.run(
+        "timeout",
+        &[
+            "20",
+            "rostopic",
+            "echo",
+            "-n",
+            "3",
+            "/hand_orientation/hands",
+        ],
+    );
+    assert!(
+        ok && echo.contains("tracker_frame: \"left_hand_1\"")
+            || echo.contains("tracker_frame: \"right_hand_"),
+        "rostopic echo:\n{echo}\n{}",
+        launch.output()
+    );
+    let (ok, show) = core.run(
+        "rosmsg",
+        &["show", "hand_orientation_msgs/HandOrientationArray"],
+    );
+    assert!(
+        ok && show.contains("hand_orientation_msgs/HandOrientation[] hands"),
+        "{show}"
+    );
+    let mut checker = core.spawn(
+        "checker",
+        "/usr/bin/python3",
+        &["tests/ros/tf_checker.py", "--seconds", "8", "--idle", "3"],
+    );
     checker.wait(Duration::from_secs(40));
     let live = json_line(&checker.output());
     let found = live["found"].as_u64().unwrap();
     let seen = live["truth_hands"].as_u64().unwrap();
     assert!(seen >= 40, "{live}");
-    assert!(found as f64 >= 0.6 * seen as f64, "{live}\n{}", launch.output());
-    assert!(live["orientation_mean_deg"].as_f64().unwrap() < 65.0, "{live}");
+    assert!(
+        found as f64 >= 0.6 * seen as f64,
+        "{live}\n{}",
+        launch.output()
+    );
+    assert!(
+        live["orientation_mean_deg"].as_f64().unwrap() < 65.0,
+        "{live}"
+    );
     assert!(launch.is_running());
 }
 
@@ -86,14 +153,37 @@ fn bad_input_is_logged_and_dropped_and_good_frames_are_still_answered() {
     args.extend(node_args());
     let mut node = core.spawn("node", "rosrun", &args);
     node.wait_for("depth from", Duration::from_secs(30));
-    let mut feeder = core.spawn("feeder", "/usr/bin/python3", &["tests/ros/bad_input.py", "bags/demo.bag"]);
-    assert!(feeder.wait(Duration::from_secs(60)).success(), "{}", feeder.output());
+    let mut feeder = core.spawn(
+        "feeder",
+        "/usr/bin/python3",
+        &["tests/ros/bad_input.py", "bags/demo.bag"],
+    );
+    assert!(
+        feeder.wait(Duration::from_secs(60)).success(),
+        "{}",
+        feeder.output()
+    );
     let result = json_line(&feeder.output());
     let log = node.output();
     assert_eq!(result["first_good"], 1, "{result}\n{log}");
-    assert!(result["with_hands_after"].as_u64().unwrap() >= result["with_hands_before_recovery"].as_u64().unwrap() + 2, "{result}\n{log}");
-    for expected in ["unsupported depth encoding \"rgb8\"", "camera_info says 640×480", "no valid pixel", "behind the camera", "outside the 640×480 image", "is stale", "\"unknown_optical_frame\" is unknown to tf"] {
-        assert!(log.contains(expected), "the node's log lacks {expected:?}:\n{log}");
+    assert!(
+        result["with_hands_after"].as_u64().unwrap()
+            >= result["with_hands_before_recovery"].as_u64().unwrap() + 2,
+        "{result}\n{log}"
+    );
+    for expected in [
+        "unsupported depth encoding \"rgb8\"",
+        "camera_info says 640×480",
+        "no valid pixel",
+        "behind the camera",
+        "outside the 640×480 image",
+        "is stale",
+        "\"unknown_optical_frame\" is unknown to tf",
+    ] {
+        assert!(
+            log.contains(expected),
+            "the node's log lacks {expected:?}:\n{log}"
+        );
     }
     assert!(node.is_running(), "{log}");
 }
@@ -103,17 +193,37 @@ fn rosrust_and_genpy_agree_on_our_message_md5sums() {
     use rosrust::Message;
     let root = repo_root();
     for (name, ours) in [
-        ("HandOrientationArray", ros_bridge::msg::hand_orientation_msgs::HandOrientationArray::md5sum()),
-        ("HandOrientation", ros_bridge::msg::hand_orientation_msgs::HandOrientation::md5sum()),
-        ("HeadResult", ros_bridge::msg::hand_orientation_msgs::HeadResult::md5sum()),
+        (
+            "HandOrientationArray",
+            ros_bridge::msg::hand_orientation_msgs::HandOrientationArray::md5sum(),
+        ),
+        (
+            "HandOrientation",
+            ros_bridge::msg::hand_orientation_msgs::HandOrientation::md5sum(),
+        ),
+        (
+            "HeadResult",
+            ros_bridge::msg::hand_orientation_msgs::HeadResult::md5sum(),
+        ),
     ] {
         let out = std::process::Command::new("/usr/bin/python3")
-            .args(["-c", &format!("from hand_orientation_msgs.msg import {name}; print({name}._md5sum)")])
+            .args([
+                "-c",
+                &format!("from hand_orientation_msgs.msg import {name}; print({name}._md5sum)"),
+            ])
             .env("PYTHONPATH", root.join("build/python"))
             .output()
             .unwrap();
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-        assert_eq!(String::from_utf8_lossy(&out.stdout).trim(), ours, "{name}: genpy and rosrust differ");
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert_eq!(
+            String::from_utf8_lossy(&out.stdout).trim(),
+            ours,
+            "{name}: genpy and rosrust differ"
+        );
     }
 }
 
@@ -122,7 +232,12 @@ fn the_message_package_builds_in_a_catkin_workspace_with_debians_catkin() {
     let ws = std::env::temp_dir().join(format!("ho_catkin_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&ws);
     std::fs::create_dir_all(ws.join("src")).unwrap();
-    let copied = std::process::Command::new("cp").arg("-r").arg(repo_root().join("msg/hand_orientation_msgs")).arg(ws.join("src")).status().unwrap();
+    let copied = std::process::Command::new("cp")
+        .arg("-r")
+        .arg(repo_root().join("msg/hand_orientation_msgs"))
+        .arg(ws.join("src"))
+        .status()
+        .unwrap();
     assert!(copied.success());
     // Debian's catkin runs with Debian's Python (the first python3 on PATH may lack catkin_pkg)
     let out = std::process::Command::new("catkin_make")
@@ -131,23 +246,48 @@ fn the_message_package_builds_in_a_catkin_workspace_with_debians_catkin() {
         .arg("-DPYTHON_EXECUTABLE=/usr/bin/python3")
         .current_dir(&ws)
         .env("PWD", &ws)
-        .env("PATH", format!("/usr/bin:{}", std::env::var("PATH").unwrap_or_default()))
+        .env(
+            "PATH",
+            format!("/usr/bin:{}", std::env::var("PATH").unwrap_or_default()),
+        )
         .output()
         .unwrap();
-    let log = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    let log = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert!(out.status.success(), "{log}");
     let header = ws.join("devel/include/hand_orientation_msgs/HandOrientationArray.h");
-    let text = std::fs::read_to_string(&header).unwrap_or_else(|e| panic!("{}: {e}\n{log}", header.display()));
-    assert!(text.contains("struct HandOrientationArray_"), "{}", header.display());
+    let text = std::fs::read_to_string(&header)
+        .unwrap_or_else(|e| panic!("{}: {e}\n{log}", header.display()));
+    assert!(
+        text.contains("struct HandOrientationArray_"),
+        "{}",
+        header.display()
+    );
     std::fs::remove_dir_all(&ws).unwrap();
 }
 
 #[test]
 fn the_node_takes_in_plane_views_and_refuses_a_count_it_cannot_run() {
     let core = RosCore::start("views");
-    let mut bad = core.spawn("bad", release_bin("hand_orientation_node"), &["__name:=hand_orientation", "_views:=0"]);
-    assert!(!bad.wait(Duration::from_secs(60)).success(), "{}", bad.output());
-    assert!(bad.output().contains("~views: views must be 1 to 16, not 0"), "{}", bad.output());
+    let mut bad = core.spawn(
+        "bad",
+        release_bin("hand_orientation_node"),
+        &["__name:=hand_orientation", "_views:=0"],
+    );
+    assert!(
+        !bad.wait(Duration::from_secs(60)).success(),
+        "{}",
+        bad.output()
+    );
+    assert!(
+        bad.output()
+            .contains("~views: views must be 1 to 16, not 0"),
+        "{}",
+        bad.output()
+    );
     // four views: frames of the demo bag are answered on /hands
     let mut args = node_args();
     args.push("_views:=4");
@@ -156,7 +296,14 @@ fn the_node_takes_in_plane_views_and_refuses_a_count_it_cannot_run() {
     let env = core.env.clone();
     let echo = std::thread::spawn(move || {
         let out = std::process::Command::new("timeout")
-            .args(["40", "rostopic", "echo", "-n", "3", "/hand_orientation/hands"])
+            .args([
+                "40",
+                "rostopic",
+                "echo",
+                "-n",
+                "3",
+                "/hand_orientation/hands",
+            ])
             .envs(env.iter().map(|(k, v)| (k.as_str(), v.as_str())))
             .output()
             .unwrap();
@@ -165,7 +312,11 @@ fn the_node_takes_in_plane_views_and_refuses_a_count_it_cannot_run() {
     std::thread::sleep(Duration::from_secs(2));
     let mut play = core.spawn("play", "rosbag", &["play", "bags/demo.bag"]);
     let out = echo.join().unwrap();
-    assert!(out.contains("tracker_frame: \"left_hand_1\""), "{out}\n{}", node.output());
+    assert!(
+        out.contains("tracker_frame: \"left_hand_1\""),
+        "{out}\n{}",
+        node.output()
+    );
     play.wait(Duration::from_secs(60));
     assert!(node.is_running());
 }
@@ -173,7 +324,15 @@ fn the_node_takes_in_plane_views_and_refuses_a_count_it_cannot_run() {
 #[test]
 fn one_process_serves_two_cameras_with_one_model() {
     let core = RosCore::start("two");
-    let mut node = core.spawn("node", release_bin("hand_orientation_node"), &["__name:=hand_orientation", "_cameras:=[cam_a, cam_b]", "_cam_b/frame_suffix:=_seen_by_b"]);
+    let mut node = core.spawn(
+        "node",
+        release_bin("hand_orientation_node"),
+        &[
+            "__name:=hand_orientation",
+            "_cameras:=[cam_a, cam_b]",
+            "_cam_b/frame_suffix:=_seen_by_b",
+        ],
+    );
     node.wait_for("cam_b: depth from", Duration::from_secs(30));
     let echo = |topic: &'static str| {
         let env = core.env.clone();
@@ -186,30 +345,67 @@ fn one_process_serves_two_cameras_with_one_model() {
             String::from_utf8_lossy(&out.stdout).to_string()
         })
     };
-    let (a, b) = (echo("/hand_orientation/cam_a/hands"), echo("/hand_orientation/cam_b/hands"));
+    let (a, b) = (
+        echo("/hand_orientation/cam_a/hands"),
+        echo("/hand_orientation/cam_b/hands"),
+    );
     std::thread::sleep(Duration::from_secs(2));
     let mut plays = Vec::new();
     for ns in ["cam_a", "cam_b"] {
         let image = format!("/camera/depth/image_raw:=/{ns}/depth/image_raw");
         let info = format!("/camera/depth/camera_info:=/{ns}/depth/camera_info");
-        plays.push(core.spawn(&format!("play_{ns}"), "rosbag", &["play", "bags/demo.bag", &image, &info]));
+        plays.push(core.spawn(
+            &format!("play_{ns}"),
+            "rosbag",
+            &["play", "bags/demo.bag", &image, &info],
+        ));
     }
     for (name, out) in [("cam_a", a.join().unwrap()), ("cam_b", b.join().unwrap())] {
-        assert!(out.contains("tracker_frame: \"left_hand_1\""), "{name}: {out}\n{}", node.output());
+        assert!(
+            out.contains("tracker_frame: \"left_hand_1\""),
+            "{name}: {out}\n{}",
+            node.output()
+        );
         // cam_b has a frame suffix of its own (`~cam_b/frame_suffix`), cam_a the shared default
-        let frame = if name == "cam_b" { "frame: \"left_hand_1_seen_by_b\"" } else { "frame: \"left_hand_1_orientation\"" };
+        let frame = if name == "cam_b" {
+            "frame: \"left_hand_1_seen_by_b\""
+        } else {
+            "frame: \"left_hand_1_orientation\""
+        };
         assert!(out.contains(frame), "{name}: {out}");
     }
-    assert!(node.output().matches("models ").count() == 2, "both cameras are set up:\n{}", node.output());
+    assert!(
+        node.output().matches("models ").count() == 2,
+        "both cameras are set up:\n{}",
+        node.output()
+    );
 }
 
 #[test]
 fn the_bag_demo_launch_file_plays_the_demo_bag_into_the_node() {
     let core = RosCore::start("bagdemo");
-    let mut launch = core.spawn("roslaunch", "roslaunch", &["hand_orientation", "bag_demo.launch", "rviz:=false"]);
+    let mut launch = core.spawn(
+        "roslaunch",
+        "roslaunch",
+        &["hand_orientation", "bag_demo.launch", "rviz:=false"],
+    );
     launch.wait_for("depth from", Duration::from_secs(60));
     // the first frames of the bag come before the tracker's first answer: look at a few
-    let (ok, echo) = core.run("timeout", &["30", "rostopic", "echo", "-n", "5", "/hand_orientation/hands"]);
-    assert!(ok && echo.contains("tracker_frame: \""), "rostopic echo:\n{echo}\n{}", launch.output());
+    let (ok, echo) = core.run(
+        "timeout",
+        &[
+            "30",
+            "rostopic",
+            "echo",
+            "-n",
+            "5",
+            "/hand_orientation/hands",
+        ],
+    );
+    assert!(
+        ok && echo.contains("tracker_frame: \""),
+        "rostopic echo:\n{echo}\n{}",
+        launch.output()
+    );
     assert!(launch.is_running());
 }

@@ -32,7 +32,9 @@ impl PinholeCamera {
     pub fn new(fx: f64, fy: f64, cx: f64, cy: f64, width: u32, height: u32) -> Result<Self> {
         let bad = |reason: String| Err(Error::BadIntrinsics { reason });
         if !(fx.is_finite() && fy.is_finite() && fx > 0.0 && fy > 0.0) {
-            return bad(format!("focal lengths fx={fx}, fy={fy} must be positive and finite"));
+            return bad(format!(
+                "focal lengths fx={fx}, fy={fy} must be positive and finite"
+            ));
         }
         if !(cx.is_finite() && cy.is_finite()) {
             return bad(format!("principal point ({cx}, {cy}) must be finite"));
@@ -40,7 +42,14 @@ impl PinholeCamera {
         if width == 0 || height == 0 {
             return bad(format!("image size {width}×{height} must be non-zero"));
         }
-        Ok(Self { fx, fy, cx, cy, width, height })
+        Ok(Self {
+            fx,
+            fy,
+            cx,
+            cy,
+            width,
+            height,
+        })
     }
 
     /// From the row-major 3×3 `K` of a `sensor_msgs/CameraInfo` (`K[0]=fx, K[2]=cx, K[4]=fy, K[5]=cy`).
@@ -50,7 +59,14 @@ impl PinholeCamera {
 
     /// The Asus Xtion / Kinect v1 VGA depth camera as openni_launch reports it by default.
     pub fn xtion_vga() -> Self {
-        Self { fx: 570.3422, fy: 570.3422, cx: 319.5, cy: 239.5, width: 640, height: 480 }
+        Self {
+            fx: 570.3422,
+            fy: 570.3422,
+            cx: 319.5,
+            cy: 239.5,
+            width: 640,
+            height: 480,
+        }
     }
 
     /// Mean focal length, for sizes in pixels of metric lengths (`side_px = f·side_m/z`).
@@ -63,9 +79,17 @@ impl PinholeCamera {
         let (x, y, z) = (p_in_camera.x, p_in_camera.y, p_in_camera.z);
         let in_front = z.is_finite() && z > MIN_DEPTH_M;
         if !in_front || !x.is_finite() || !y.is_finite() {
-            return Err(Error::BehindCamera { x, y, z, min_z_m: MIN_DEPTH_M });
+            return Err(Error::BehindCamera {
+                x,
+                y,
+                z,
+                min_z_m: MIN_DEPTH_M,
+            });
         }
-        Ok(Point2::new(self.fx * x / z + self.cx, self.fy * y / z + self.cy))
+        Ok(Point2::new(
+            self.fx * x / z + self.cx,
+            self.fy * y / z + self.cy,
+        ))
     }
 
     /// Pixel and depth along the optical axis (not along the ray) → camera-frame point.

@@ -52,7 +52,9 @@ impl std::str::FromStr for Side {
         match s {
             "left" => Ok(Side::Left),
             "right" => Ok(Side::Right),
-            other => Err(format!("hand side must be 'left' or 'right', got {other:?}")),
+            other => Err(format!(
+                "hand side must be 'left' or 'right', got {other:?}"
+            )),
         }
     }
 }
@@ -74,10 +76,16 @@ const MIN_KEYPOINT_SPREAD_M: f64 = 1e-6;
 impl HandKeypoints {
     /// The hand frame `R = [x y z]` (hand → this frame) of DESIGN §4.
     pub fn frame(&self, side: Side) -> Result<Rotation3<f64>> {
-        let Self { wrist: w, index_root: i, pinkie_root: p } = *self;
+        let Self {
+            wrist: w,
+            index_root: i,
+            pinkie_root: p,
+        } = *self;
         let along = (i.coords + p.coords) * 0.5 - w.coords;
         if along.norm() < MIN_KEYPOINT_SPREAD_M {
-            return Err(Error::DegenerateKeypoints { reason: "wrist coincides with the knuckles" });
+            return Err(Error::DegenerateKeypoints {
+                reason: "wrist coincides with the knuckles",
+            });
         }
         let y = along.normalize();
         let across = match side {
@@ -92,12 +100,18 @@ impl HandKeypoints {
         }
         let x = x.normalize();
         let z = x.cross(&y);
-        Ok(Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, y, z])))
+        Ok(Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[
+            x, y, z,
+        ])))
     }
 
     /// Each keypoint mapped by `f` (a transform, a projection into a crop, …).
     pub fn map(&self, f: impl Fn(&Point3<f64>) -> Point3<f64>) -> Self {
-        Self { wrist: f(&self.wrist), index_root: f(&self.index_root), pinkie_root: f(&self.pinkie_root) }
+        Self {
+            wrist: f(&self.wrist),
+            index_root: f(&self.index_root),
+            pinkie_root: f(&self.pinkie_root),
+        }
     }
 
     /// Mirror image through the plane x = 0 (`x → −x`): a left hand's keypoints become a right's.
@@ -149,7 +163,11 @@ mod tests {
     fn palm_angles_deg(palm_towards_camera: bool) -> [f64; 2] {
         [Side::Left, Side::Right].map(|side| {
             let kp = upright_left_hand(palm_towards_camera);
-            let kp = if side == Side::Right { kp.mirrored() } else { kp };
+            let kp = if side == Side::Right {
+                kp.mirrored()
+            } else {
+                kp
+            };
             let z_hand = kp.frame(side).unwrap().matrix().column(2).into_owned();
             angle_between(&z_hand, &Vector3::z()).to_degrees()
         })
@@ -174,7 +192,11 @@ mod tests {
         // Right hand, palm to the camera: thumb on the viewer's right (+x), index root there too.
         let kp = upright_left_hand(true).mirrored();
         let r = kp.frame(Side::Right).unwrap();
-        assert!(r.matrix()[(0, 0)] > 0.9, "x axis {:?}", r.matrix().column(0));
+        assert!(
+            r.matrix()[(0, 0)] > 0.9,
+            "x axis {:?}",
+            r.matrix().column(0)
+        );
         // And y towards the fingers (up in the image = −y).
         assert!(r.matrix()[(1, 1)] < -0.9);
     }
@@ -182,7 +204,11 @@ mod tests {
     #[test]
     fn degenerate_keypoints_are_an_error() {
         let w = Point3::new(0.0, 0.0, 1.0);
-        let same = HandKeypoints { wrist: w, index_root: w, pinkie_root: w };
+        let same = HandKeypoints {
+            wrist: w,
+            index_root: w,
+            pinkie_root: w,
+        };
         assert!(same.frame(Side::Left).is_err());
         let collinear = HandKeypoints {
             wrist: w,

@@ -32,8 +32,13 @@ pub(crate) mod tests {
 
     /// Anatomically sized keypoints of a hand at a random pose in front of the camera.
     pub fn arb_keypoints() -> impl Strategy<Value = HandKeypoints> {
-        (arb_rotation(), proptest::array::uniform3(-0.5..0.5f64), 0.5..3.5f64, 0.8..1.2f64).prop_map(
-            |(r, t, z, scale)| {
+        (
+            arb_rotation(),
+            proptest::array::uniform3(-0.5..0.5f64),
+            0.5..3.5f64,
+            0.8..1.2f64,
+        )
+            .prop_map(|(r, t, z, scale)| {
                 let at = Vector3::new(t[0], t[1], z);
                 let place = |x: f64, y: f64| Point3::from(r * Vector3::new(x, y, 0.0) * scale + at);
                 HandKeypoints {
@@ -41,7 +46,6 @@ pub(crate) mod tests {
                     index_root: place(-0.04, 0.09),
                     pinkie_root: place(0.035, 0.08),
                 }
-            },
-        )
+            })
     }
 }

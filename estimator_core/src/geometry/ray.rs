@@ -52,7 +52,7 @@ pub fn camera_from_hand(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::{mirror_rotation, tests::arb_rotation, mirror_point};
+    use crate::geometry::{mirror_point, mirror_rotation, tests::arb_rotation};
     use approx::assert_relative_eq;
     use nalgebra::Point3;
     use proptest::prelude::*;
@@ -72,7 +72,9 @@ mod tests {
         let deg = r.angle().to_degrees();
         assert!((33.0..37.0).contains(&deg), "{deg}");
         // Horizontal edge: half of the 58° horizontal field of view.
-        let edge = camera_from_ray(&cam, &Point2::new(-0.5, cam.cy)).angle().to_degrees();
+        let edge = camera_from_ray(&cam, &Point2::new(-0.5, cam.cy))
+            .angle()
+            .to_degrees();
         assert!((28.0..30.0).contains(&edge), "{edge}");
     }
 

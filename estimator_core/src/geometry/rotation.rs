@@ -37,10 +37,22 @@ pub fn quaternion_from_matrix(m: &Matrix3<f64>) -> UnitQuaternion<f64> {
     let (z1, z2, z3) = (m[(0, 2)], m[(1, 2)], m[(2, 2)]);
     // Eq. 4.5 gives the lower triangle; K is symmetric. Eigenvector layout (x, y, z, w).
     let lower = Matrix4::new(
-        x1 - y2 - z3, 0.0, 0.0, 0.0,
-        x2 + y1, y2 - x1 - z3, 0.0, 0.0,
-        x3 + z1, y3 + z2, z3 - x1 - y2, 0.0,
-        y3 - z2, z1 - x3, x2 - y1, x1 + y2 + z3,
+        x1 - y2 - z3,
+        0.0,
+        0.0,
+        0.0,
+        x2 + y1,
+        y2 - x1 - z3,
+        0.0,
+        0.0,
+        x3 + z1,
+        y3 + z2,
+        z3 - x1 - y2,
+        0.0,
+        y3 - z2,
+        z1 - x3,
+        x2 - y1,
+        x1 + y2 + z3,
     );
     let k = (lower + lower.transpose() - Matrix4::from_diagonal(&lower.diagonal())) / 3.0;
     let eigen = SymmetricEigen::new(k);
@@ -91,7 +103,11 @@ mod tests {
     #[test]
     fn half_turns_are_handled() {
         // w = 0: the sign convention is ambiguous, the rotation is not.
-        for axis in [nalgebra::Vector3::x_axis(), nalgebra::Vector3::y_axis(), nalgebra::Vector3::z_axis()] {
+        for axis in [
+            nalgebra::Vector3::x_axis(),
+            nalgebra::Vector3::y_axis(),
+            nalgebra::Vector3::z_axis(),
+        ] {
             let q = UnitQuaternion::from_axis_angle(&axis, std::f64::consts::PI);
             let m = q.to_rotation_matrix();
             assert_same_rotation(&quaternion_from_matrix(m.matrix()), &q);

@@ -41,9 +41,17 @@ impl Head {
     }
 
     /// Training targets of this head for a batch, `[n, outputs]`, from the samples' labels.
-    pub fn targets(self, keypoints: &[[f32; 9]], rotations: &[Rotation3<f64>], depth_center_m: f32) -> Vec<f32> {
+    pub fn targets(
+        self,
+        keypoints: &[[f32; 9]],
+        rotations: &[Rotation3<f64>],
+        depth_center_m: f32,
+    ) -> Vec<f32> {
         match self {
-            Head::Keypoint => keypoints.iter().flat_map(|k| keypoint_to_raw(k, depth_center_m)).collect(),
+            Head::Keypoint => keypoints
+                .iter()
+                .flat_map(|k| keypoint_to_raw(k, depth_center_m))
+                .collect(),
             Head::Quaternion => rotations
                 .iter()
                 .flat_map(|r| {
@@ -56,7 +64,15 @@ impl Head {
                 .iter()
                 .flat_map(|r| {
                     let m = r.matrix();
-                    [m[(0, 0)], m[(1, 0)], m[(2, 0)], m[(0, 1)], m[(1, 1)], m[(2, 1)]].map(|v| v as f32)
+                    [
+                        m[(0, 0)],
+                        m[(1, 0)],
+                        m[(2, 0)],
+                        m[(0, 1)],
+                        m[(1, 1)],
+                        m[(2, 1)],
+                    ]
+                    .map(|v| v as f32)
                 })
                 .collect(),
         }
@@ -67,7 +83,9 @@ impl Head {
         match (self, loss) {
             (Head::Keypoint, Loss::Squared) => raw.mse_loss(targets, tch::Reduction::Mean),
             // each keypoint's distance in (x, y, depth) crop units
-            (Head::Keypoint, Loss::Distance) => loss.of_differences(&(raw - targets).view([-1, 3, 3])),
+            (Head::Keypoint, Loss::Distance) => {
+                loss.of_differences(&(raw - targets).view([-1, 3, 3]))
+            }
             (Head::Quaternion, _) => {
                 // 1 − ⟨q, p⟩² = sin²(θ/2) of the angle θ between the two rotations
                 let dot = sum_last(&(normalise(raw) * targets));
@@ -83,8 +101,17 @@ impl Head {
         match self {
             Head::Keypoint => HeadOutput::Keypoints(keypoint_from_raw(raw, depth_center_m)),
             Head::Quaternion => {
-                let q = Quaternion::new(f64::from(raw[0]), f64::from(raw[1]), f64::from(raw[2]), f64::from(raw[3]));
-                let q = if q.norm() > 1e-9 { UnitQuaternion::from_quaternion(q) } else { UnitQuaternion::identity() };
+                let q = Quaternion::new(
+                    f64::from(raw[0]),
+                    f64::from(raw[1]),
+                    f64::from(raw[2]),
+                    f64::from(raw[3]),
+                );
+                let q = if q.norm() > 1e-9 {
+                    UnitQuaternion::from_quaternion(q)
+                } else {
+                    UnitQuaternion::identity()
+                };
                 HeadOutput::Rotation(q.to_rotation_matrix())
             }
             Head::Rot6d => {
@@ -125,7 +152,9 @@ impl Loss {
         match self {
             Loss::Squared => squared.mean(tch::Kind::Float),
             // (a rounding error can make 1 − ⟨q, p⟩² a hair below zero)
-            Loss::Distance => (squared.clamp_min(0.0) + 1e-8).sqrt().mean(tch::Kind::Float),
+            Loss::Distance => (squared.clamp_min(0.0) + 1e-8)
+                .sqrt()
+                .mean(tch::Kind::Float),
         }
     }
 
@@ -140,7 +169,10 @@ impl std::str::FromStr for Loss {
     type Err = String;
 
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Self::ALL.into_iter().find(|l| l.name() == s).ok_or_else(|| format!("unknown loss '{s}' (squared or distance)"))
+        Self::ALL
+            .into_iter()
+            .find(|l| l.name() == s)
+            .ok_or_else(|| format!("unknown loss '{s}' (squared or distance)"))
     }
 }
 
@@ -177,12 +209,20 @@ fn keypoint_to_raw(k: &[f32; 9], center: f32) -> [f32; 9] {
 fn keypoint_from_raw(raw: &[f32], center: f32) -> [f64; 9] {
     std::array::from_fn(|j| {
         let v = raw[j];
-        f64::from(if j % 3 == 2 { v * KEYPOINT_DEPTH_SCALE_M + center } else { v })
+        f64::from(if j % 3 == 2 {
+            v * KEYPOINT_DEPTH_SCALE_M + center
+        } else {
+            v
+        })
     })
 }
 
 fn normalise(raw: &Tensor) -> Tensor {
-    let norm = raw.square().sum_dim_intlist(Some([1i64].as_slice()), true, tch::Kind::Float).sqrt().clamp_min(1e-8);
+    let norm = raw
+        .square()
+        .sum_dim_intlist(Some([1i64].as_slice()), true, tch::Kind::Float)
+        .sqrt()
+        .clamp_min(1e-8);
     raw / norm
 }
 
@@ -199,7 +239,13 @@ fn gram_schmidt_2(raw: &Tensor) -> Tensor {
 /// Gram–Schmidt of two column vectors into a rotation `[b1, b2, b1 × b2]`.
 pub fn rotation_from_6d(a: &Vector3<f64>, b: &Vector3<f64>) -> Rotation3<f64> {
     let b1 = a.try_normalize(1e-12).unwrap_or_else(Vector3::x);
-    let b2 = (b - b1 * b1.dot(b)).try_normalize(1e-12).unwrap_or_else(|| b1.cross(&Vector3::z()).try_normalize(1e-12).unwrap_or_else(Vector3::y));
+    let b2 = (b - b1 * b1.dot(b))
+        .try_normalize(1e-12)
+        .unwrap_or_else(|| {
+            b1.cross(&Vector3::z())
+                .try_normalize(1e-12)
+                .unwrap_or_else(Vector3::y)
+        });
     Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[b1, b2, b1.cross(&b2)]))
 }
 
@@ -213,12 +259,16 @@ mod tests {
         let r = Rotation3::from_euler_angles(0.3, -1.2, 2.5);
         for head in [Head::Quaternion, Head::Rot6d] {
             let t = head.targets(&[[0.0; 9]], &[r], 0.27);
-            let HeadOutput::Rotation(back) = head.decode(&t, 0.27) else { panic!("{head:?}") };
+            let HeadOutput::Rotation(back) = head.decode(&t, 0.27) else {
+                panic!("{head:?}")
+            };
             assert_relative_eq!(back, r, epsilon = 1e-6);
         }
         let k = [0.1, -0.2, 0.3, 0.4, 0.5, 0.22, -0.7, 0.8, 0.31];
         let t = Head::Keypoint.targets(&[k], &[r], 0.27);
-        let HeadOutput::Keypoints(back) = Head::Keypoint.decode(&t, 0.27) else { panic!() };
+        let HeadOutput::Keypoints(back) = Head::Keypoint.decode(&t, 0.27) else {
+            panic!()
+        };
         for (a, b) in back.iter().zip(k) {
             assert_relative_eq!(*a, f64::from(b), epsilon = 1e-6);
         }
@@ -229,46 +279,102 @@ mod tests {
         let r = Rotation3::from_euler_angles(0.3, -1.2, 2.5);
         let other = Rotation3::from_euler_angles(-0.5, 0.1, 0.4);
         for head in Head::ALL {
-            let t = Tensor::of_slice(&head.targets(&[[0.3; 9]], &[r], 0.27)).view([1, head.outputs()]);
-            let o = Tensor::of_slice(&head.targets(&[[0.1; 9]], &[other], 0.27)).view([1, head.outputs()]);
+            let t =
+                Tensor::of_slice(&head.targets(&[[0.3; 9]], &[r], 0.27)).view([1, head.outputs()]);
+            let o = Tensor::of_slice(&head.targets(&[[0.1; 9]], &[other], 0.27))
+                .view([1, head.outputs()]);
             for loss in Loss::ALL {
-                assert!(head.loss(&t, &t, loss).double_value(&[]) < 1e-3, "{head:?} {loss}");
-                assert!(head.loss(&o, &t, loss).double_value(&[]) > 1e-2, "{head:?} {loss}");
+                assert!(
+                    head.loss(&t, &t, loss).double_value(&[]) < 1e-3,
+                    "{head:?} {loss}"
+                );
+                assert!(
+                    head.loss(&o, &t, loss).double_value(&[]) > 1e-2,
+                    "{head:?} {loss}"
+                );
             }
         }
         // q and −q are the same rotation: no loss
         let t = Tensor::of_slice(&Head::Quaternion.targets(&[[0.0; 9]], &[r], 0.27)).view([1, 4]);
         for loss in Loss::ALL {
-            let l = Head::Quaternion.loss(&(-&t * 3.0), &t, loss).double_value(&[]);
+            let l = Head::Quaternion
+                .loss(&(-&t * 3.0), &t, loss)
+                .double_value(&[]);
             assert!(l.is_finite() && l < 1e-3, "{loss}: {l}");
         }
         // a squared error a rounding error below zero is no NaN
-        assert!(Loss::Distance.of_squared(&Tensor::of_slice(&[-1e-7f32, 0.04])).double_value(&[]).is_finite());
+        assert!(Loss::Distance
+            .of_squared(&Tensor::of_slice(&[-1e-7f32, 0.04]))
+            .double_value(&[])
+            .is_finite());
     }
 
     #[test]
     fn the_distance_loss_is_the_mean_error_and_the_squared_loss_its_mean_square() {
         // two samples turned by θ = 0.2 and 1.4 rad from their targets about z
-        let targets = [Rotation3::from_euler_angles(0.3, -1.2, 2.5), Rotation3::from_euler_angles(-0.5, 0.1, 0.4)];
+        let targets = [
+            Rotation3::from_euler_angles(0.3, -1.2, 2.5),
+            Rotation3::from_euler_angles(-0.5, 0.1, 0.4),
+        ];
         let angles = [0.2, 1.4];
-        let outputs: Vec<_> = targets.iter().zip(angles).map(|(r, a)| r * Rotation3::from_euler_angles(0.0, 0.0, a)).collect();
-        let batch = |head: Head, rs: &[Rotation3<f64>]| Tensor::of_slice(&head.targets(&[[0.0; 9]; 2], rs, 0.27)).view([2, head.outputs()]);
+        let outputs: Vec<_> = targets
+            .iter()
+            .zip(angles)
+            .map(|(r, a)| r * Rotation3::from_euler_angles(0.0, 0.0, a))
+            .collect();
+        let batch = |head: Head, rs: &[Rotation3<f64>]| {
+            Tensor::of_slice(&head.targets(&[[0.0; 9]; 2], rs, 0.27)).view([2, head.outputs()])
+        };
         let mean = |f: fn(f64) -> f64| angles.map(f).iter().sum::<f64>() / 2.0;
         // the quaternion head's error is sin(θ/2); rot6d's, for a turn about the third column, 2·√2·sin(θ/2)
-        for (head, e) in [(Head::Quaternion, (|a: f64| (a / 2.0).sin()) as fn(f64) -> f64), (Head::Rot6d, |a: f64| 8f64.sqrt() * (a / 2.0).sin())] {
+        for (head, e) in [
+            (
+                Head::Quaternion,
+                (|a: f64| (a / 2.0).sin()) as fn(f64) -> f64,
+            ),
+            (Head::Rot6d, |a: f64| 8f64.sqrt() * (a / 2.0).sin()),
+        ] {
             let (raw, t) = (batch(head, &outputs), batch(head, &targets));
-            assert_relative_eq!(head.loss(&raw, &t, Loss::Distance).double_value(&[]), mean(e), epsilon = 1e-5);
-            assert_relative_eq!(head.loss(&raw, &t, Loss::Squared).double_value(&[]), angles.map(|a| e(a).powi(2)).iter().sum::<f64>() / 2.0, epsilon = 1e-5);
+            assert_relative_eq!(
+                head.loss(&raw, &t, Loss::Distance).double_value(&[]),
+                mean(e),
+                epsilon = 1e-5
+            );
+            assert_relative_eq!(
+                head.loss(&raw, &t, Loss::Squared).double_value(&[]),
+                angles.map(|a| e(a).powi(2)).iter().sum::<f64>() / 2.0,
+                epsilon = 1e-5
+            );
         }
         // keypoints: the mean distance of the three points, against the MSE of the nine values
         let raw = Tensor::of_slice(&[3.0f32, 4.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 2.0]).view([1, 9]);
         let zero = raw.zeros_like(); // (the ε of √(e² + ε) adds 1e-4 for the keypoint at zero distance)
-        assert_relative_eq!(Head::Keypoint.loss(&raw, &zero, Loss::Distance).double_value(&[]), 7.0 / 3.0, epsilon = 1e-4);
-        assert_relative_eq!(Head::Keypoint.loss(&raw, &zero, Loss::Squared).double_value(&[]), 29.0 / 9.0, epsilon = 1e-5);
+        assert_relative_eq!(
+            Head::Keypoint
+                .loss(&raw, &zero, Loss::Distance)
+                .double_value(&[]),
+            7.0 / 3.0,
+            epsilon = 1e-4
+        );
+        assert_relative_eq!(
+            Head::Keypoint
+                .loss(&raw, &zero, Loss::Squared)
+                .double_value(&[]),
+            29.0 / 9.0,
+            epsilon = 1e-5
+        );
         // a batch of difference vectors (the localization centre's distance uses this)
         let d = Tensor::of_slice(&[3.0f32, 4.0, 0.0, 0.0]).view([2, 2]);
-        assert_relative_eq!(Loss::Distance.of_differences(&d).double_value(&[]), 5.0 / 2.0, epsilon = 1e-4);
-        assert_relative_eq!(Loss::Squared.of_differences(&d).double_value(&[]), 25.0 / 2.0, epsilon = 1e-5);
+        assert_relative_eq!(
+            Loss::Distance.of_differences(&d).double_value(&[]),
+            5.0 / 2.0,
+            epsilon = 1e-4
+        );
+        assert_relative_eq!(
+            Loss::Squared.of_differences(&d).double_value(&[]),
+            25.0 / 2.0,
+            epsilon = 1e-5
+        );
         assert_eq!("distance".parse::<Loss>(), Ok(Loss::Distance));
         assert!("l1".parse::<Loss>().is_err());
     }
@@ -277,8 +383,13 @@ mod tests {
     fn gram_schmidt_makes_rotations_from_any_two_vectors() {
         let r = rotation_from_6d(&Vector3::new(2.0, 0.1, -0.3), &Vector3::new(0.5, 1.0, 0.2));
         assert_relative_eq!(r.matrix().determinant(), 1.0, epsilon = 1e-12);
-        assert_relative_eq!(r.matrix().transpose() * r.matrix(), Matrix3::identity(), epsilon = 1e-12);
-        let degenerate = rotation_from_6d(&Vector3::new(1.0, 0.0, 0.0), &Vector3::new(2.0, 0.0, 0.0));
+        assert_relative_eq!(
+            r.matrix().transpose() * r.matrix(),
+            Matrix3::identity(),
+            epsilon = 1e-12
+        );
+        let degenerate =
+            rotation_from_6d(&Vector3::new(1.0, 0.0, 0.0), &Vector3::new(2.0, 0.0, 0.0));
         assert_relative_eq!(degenerate.matrix().determinant(), 1.0, epsilon = 1e-12);
     }
 }

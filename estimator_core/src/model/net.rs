@@ -17,7 +17,11 @@ pub enum ModelError {
     #[error("model file {path}: {reason}")]
     File { path: PathBuf, reason: String },
     #[error("model file {path} is a {found} model, expected {expected}")]
-    Mismatch { path: PathBuf, found: String, expected: String },
+    Mismatch {
+        path: PathBuf,
+        found: String,
+        expected: String,
+    },
     #[error("libtorch: {0}")]
     Torch(#[from] tch::TchError),
     #[error("input of {len} values is not a whole number of 64×64 crops")]
@@ -50,12 +54,27 @@ pub const FORMAT: u32 = 1;
 
 impl ModelMeta {
     /// The thesis-shaped architecture of a stage (sizes chosen for ≈ 1 ms per crop on 2 cores).
-    pub fn new(stage: Stage, head: Option<Head>, preprocess: Preprocess, ray_relative: bool) -> Self {
+    pub fn new(
+        stage: Stage,
+        head: Option<Head>,
+        preprocess: Preprocess,
+        ray_relative: bool,
+    ) -> Self {
         let (conv_channels, conv_kernels) = match stage {
             Stage::Localization => (vec![12, 24, 32, 48], vec![5, 3, 3, 3]),
             Stage::Pose => (vec![24, 32, 48], vec![5, 3, 3]),
         };
-        Self { format: FORMAT, stage, head, conv_channels, conv_kernels, fc_width: 256, preprocess, ray_relative, training: serde_json::Value::Null }
+        Self {
+            format: FORMAT,
+            stage,
+            head,
+            conv_channels,
+            conv_kernels,
+            fc_width: 256,
+            preprocess,
+            ray_relative,
+            training: serde_json::Value::Null,
+        }
     }
 
     pub fn outputs(&self) -> i64 {
@@ -97,15 +116,40 @@ impl Network {
     fn new(root: &nn::Path<'_>, meta: &ModelMeta) -> Self {
         let mut convs = Vec::new();
         let mut channels = 1;
-        for (i, (&c, &k)) in meta.conv_channels.iter().zip(&meta.conv_kernels).enumerate() {
-            let conv = nn::conv2d(root / format!("conv{i}"), channels, c, k, nn::ConvConfig { padding: k / 2, bias: false, ..Default::default() });
+        for (i, (&c, &k)) in meta
+            .conv_channels
+            .iter()
+            .zip(&meta.conv_kernels)
+            .enumerate()
+        {
+            let conv = nn::conv2d(
+                root / format!("conv{i}"),
+                channels,
+                c,
+                k,
+                nn::ConvConfig {
+                    padding: k / 2,
+                    bias: false,
+                    ..Default::default()
+                },
+            );
             let bn = nn::batch_norm2d(root / format!("bn{i}"), c, Default::default());
             convs.push((conv, bn));
             channels = c;
         }
         let size = CROP_SIZE as i64 >> meta.conv_channels.len();
-        let fc1 = nn::linear(root / "fc1", channels * size * size, meta.fc_width, Default::default());
-        let fc2 = nn::linear(root / "fc2", meta.fc_width, meta.outputs(), Default::default());
+        let fc1 = nn::linear(
+            root / "fc1",
+            channels * size * size,
+            meta.fc_width,
+            Default::default(),
+        );
+        let fc2 = nn::linear(
+            root / "fc2",
+            meta.fc_width,
+            meta.outputs(),
+            Default::default(),
+        );
         Self { convs, fc1, fc2 }
     }
 }
@@ -115,7 +159,11 @@ impl ModuleT for Network {
         // inputs live in [0.05, 1]: centre them
         let mut x = (xs - 0.5) * 2.0;
         for (conv, bn) in &self.convs {
-            x = x.apply(conv).apply_t(bn, train).relu().max_pool2d_default(2);
+            x = x
+                .apply(conv)
+                .apply_t(bn, train)
+                .relu()
+                .max_pool2d_default(2);
         }
         x.flat_view().apply(&self.fc1).relu().apply(&self.fc2)
     }
@@ -193,31 +241,62 @@ impl InferenceNet {
     /// Folds and (with `onednn`) prepacks the weights of `net`.
     pub fn new(net: &Network, onednn: bool) -> Result<Self, ModelError> {
         tch::no_grad(|| {
-            let layer = |weight: Tensor, bias: Tensor, padding: i64, pool: bool, relu: bool| -> Result<Layer, ModelError> {
+            let layer = |weight: Tensor,
+                         bias: Tensor,
+                         padding: i64,
+                         pool: bool,
+                         relu: bool|
+             -> Result<Layer, ModelError> {
                 let (weight, bias) = (flush_negligible(&weight)?, flush_negligible(&bias)?);
                 let (weight, bias) = if onednn {
                     let p = [padding, padding];
-                    (weight.f_to_mkldnn(Kind::Float)?.f_mkldnn_reorder_conv2d_weight(&p, &[1, 1], &[1, 1], 1)?, bias.f_to_mkldnn(Kind::Float)?)
+                    (
+                        weight
+                            .f_to_mkldnn(Kind::Float)?
+                            .f_mkldnn_reorder_conv2d_weight(&p, &[1, 1], &[1, 1], 1)?,
+                        bias.f_to_mkldnn(Kind::Float)?,
+                    )
                 } else {
                     (weight, bias)
                 };
-                Ok(Layer { weight, bias, padding, pool, relu })
+                Ok(Layer {
+                    weight,
+                    bias,
+                    padding,
+                    pool,
+                    relu,
+                })
             };
             let mut layers = Vec::with_capacity(net.convs.len() + 2);
             for (conv, bn) in &net.convs {
-                let scale = bn.ws.as_ref().map_or_else(|| bn.running_var.ones_like(), Tensor::shallow_clone)
+                let scale = bn
+                    .ws
+                    .as_ref()
+                    .map_or_else(|| bn.running_var.ones_like(), Tensor::shallow_clone)
                     / (&bn.running_var + BATCH_NORM_EPS).f_sqrt()?;
-                let shift = bn.bs.as_ref().map_or_else(|| bn.running_mean.zeros_like(), Tensor::shallow_clone);
+                let shift = bn
+                    .bs
+                    .as_ref()
+                    .map_or_else(|| bn.running_mean.zeros_like(), Tensor::shallow_clone);
                 let weight = (&conv.ws * scale.f_view([-1, 1, 1, 1])?).f_contiguous()?;
                 let bias = (shift - &bn.running_mean * &scale).f_contiguous()?;
                 layers.push(layer(weight, bias, conv.ws.size()[2] / 2, true, true)?);
             }
             let channels = net.convs.last().map_or(1, |(c, _)| c.ws.size()[0]);
             let size = CROP_SIZE as i64 >> net.convs.len();
-            for (fc, input, relu) in [(&net.fc1, [channels, size, size], true), (&net.fc2, [net.fc1.ws.size()[0], 1, 1], false)] {
+            for (fc, input, relu) in [
+                (&net.fc1, [channels, size, size], true),
+                (&net.fc2, [net.fc1.ws.size()[0], 1, 1], false),
+            ] {
                 let outputs = fc.ws.size()[0];
-                let bias = fc.bs.as_ref().map_or_else(|| Tensor::zeros(&[outputs], (Kind::Float, Device::Cpu)), Tensor::copy);
-                let weight = fc.ws.f_reshape(&[outputs, input[0], input[1], input[2]])?.f_contiguous()?;
+                let bias = fc.bs.as_ref().map_or_else(
+                    || Tensor::zeros(&[outputs], (Kind::Float, Device::Cpu)),
+                    Tensor::copy,
+                );
+                let weight = fc
+                    .ws
+                    .f_reshape(&[outputs, input[0], input[1], input[2]])?
+                    .f_contiguous()?;
                 layers.push(layer(weight, bias, 0, false, relu)?);
             }
             Ok(Self { layers, onednn })
@@ -276,24 +355,46 @@ impl StageNet {
     pub fn new(meta: ModelMeta) -> Self {
         let vs = nn::VarStore::new(Device::Cpu);
         let net = Network::new(&vs.root(), &meta);
-        Self { vs, net, meta, inference: None }
+        Self {
+            vs,
+            net,
+            meta,
+            inference: None,
+        }
     }
 
     /// Loads `<path>` (weights) and `<path with .json>` (meta); checks the stage and head.
     pub fn load(path: &Path, stage: Stage, head: Option<Head>) -> Result<Self, ModelError> {
-        let file_err = |path: &Path, reason: String| ModelError::File { path: path.to_owned(), reason };
+        let file_err = |path: &Path, reason: String| ModelError::File {
+            path: path.to_owned(),
+            reason,
+        };
         let mp = meta_path(path);
         let text = std::fs::read_to_string(&mp).map_err(|e| file_err(&mp, e.to_string()))?;
-        let meta: ModelMeta = serde_json::from_str(&text).map_err(|e| file_err(&mp, format!("not valid model metadata: {e}")))?;
+        let meta: ModelMeta = serde_json::from_str(&text)
+            .map_err(|e| file_err(&mp, format!("not valid model metadata: {e}")))?;
         if meta.format != FORMAT {
-            return Err(file_err(&mp, format!("format {} is not the supported {FORMAT}", meta.format)));
+            return Err(file_err(
+                &mp,
+                format!("format {} is not the supported {FORMAT}", meta.format),
+            ));
         }
-        let expected = ModelMeta { stage, head, ..meta.clone() };
+        let expected = ModelMeta {
+            stage,
+            head,
+            ..meta.clone()
+        };
         if meta.stage != stage || meta.head != head {
-            return Err(ModelError::Mismatch { path: mp, found: meta.kind(), expected: expected.kind() });
+            return Err(ModelError::Mismatch {
+                path: mp,
+                found: meta.kind(),
+                expected: expected.kind(),
+            });
         }
         let mut this = Self::new(meta);
-        this.vs.load(path).map_err(|e| file_err(path, e.to_string()))?;
+        this.vs
+            .load(path)
+            .map_err(|e| file_err(path, e.to_string()))?;
         this.vs.freeze();
         this.prepare_inference()?;
         Ok(this)
@@ -301,13 +402,19 @@ impl StageNet {
 
     /// Saves weights to `path` and metadata beside it.
     pub fn save(&self, path: &Path) -> Result<(), ModelError> {
-        let file_err = |path: &Path, reason: String| ModelError::File { path: path.to_owned(), reason };
+        let file_err = |path: &Path, reason: String| ModelError::File {
+            path: path.to_owned(),
+            reason,
+        };
         if let Some(dir) = path.parent() {
             std::fs::create_dir_all(dir).map_err(|e| file_err(dir, e.to_string()))?;
         }
-        self.vs.save(path).map_err(|e| file_err(path, e.to_string()))?;
+        self.vs
+            .save(path)
+            .map_err(|e| file_err(path, e.to_string()))?;
         let mp = meta_path(path);
-        let text = serde_json::to_string_pretty(&self.meta).map_err(|e| file_err(&mp, e.to_string()))?;
+        let text =
+            serde_json::to_string_pretty(&self.meta).map_err(|e| file_err(&mp, e.to_string()))?;
         std::fs::write(&mp, text + "\n").map_err(|e| file_err(&mp, e.to_string()))
     }
 
@@ -315,9 +422,18 @@ impl StageNet {
     /// again after changing the weights). Uses oneDNN when this libtorch has it and it gives the
     /// training graph's outputs on a probe batch; the dense folded form otherwise.
     pub fn prepare_inference(&mut self) -> Result<(), ModelError> {
-        let probe = tch::no_grad(|| Tensor::f_rand(&[2, 1, CROP_SIZE as i64, CROP_SIZE as i64], (Kind::Float, Device::Cpu)))?;
+        let probe = tch::no_grad(|| {
+            Tensor::f_rand(
+                &[2, 1, CROP_SIZE as i64, CROP_SIZE as i64],
+                (Kind::Float, Device::Cpu),
+            )
+        })?;
         let expected = tch::no_grad(|| self.net.forward_t(&probe, false));
-        let agrees = |f: &InferenceNet| f.forward(&probe).map(|y| y.allclose(&expected, 1e-4, 1e-4, false)).unwrap_or(false);
+        let agrees = |f: &InferenceNet| {
+            f.forward(&probe)
+                .map(|y| y.allclose(&expected, 1e-4, 1e-4, false))
+                .unwrap_or(false)
+        };
         let onednn = InferenceNet::new(&self.net, true).ok().filter(agrees);
         let inference = match onednn {
             Some(f) => f,
@@ -356,7 +472,12 @@ mod tests {
     use super::*;
 
     fn meta() -> ModelMeta {
-        ModelMeta::new(Stage::Pose, Some(Head::Quaternion), Preprocess::default(), true)
+        ModelMeta::new(
+            Stage::Pose,
+            Some(Head::Quaternion),
+            Preprocess::default(),
+            true,
+        )
     }
 
     #[test]
@@ -368,10 +489,18 @@ mod tests {
         net.save(&path).unwrap();
         let input = vec![0.3f32; 2 * CROP_LEN];
         let a = net.infer(&input).unwrap();
-        let b = StageNet::load(&path, Stage::Pose, Some(Head::Quaternion)).unwrap().infer(&input).unwrap();
+        let b = StageNet::load(&path, Stage::Pose, Some(Head::Quaternion))
+            .unwrap()
+            .infer(&input)
+            .unwrap();
         assert_eq!(a.len(), 8);
         // the loaded net runs its inference form: equal to float rounding
-        assert!(a.iter().zip(&b).all(|(a, b)| (a - b).abs() <= 1e-4 * (1.0 + a.abs())), "{a:?} vs {b:?}");
+        assert!(
+            a.iter()
+                .zip(&b)
+                .all(|(a, b)| (a - b).abs() <= 1e-4 * (1.0 + a.abs())),
+            "{a:?} vs {b:?}"
+        );
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
@@ -385,7 +514,11 @@ mod tests {
         tch::manual_seed(2);
         StageNet::new(meta()).save(&path).unwrap();
         let err = StageNet::load(&path, Stage::Pose, Some(Head::Rot6d)).unwrap_err();
-        assert!(matches!(err, ModelError::Mismatch { .. }) && err.to_string().contains("pose/quaternion"), "{err}");
+        assert!(
+            matches!(err, ModelError::Mismatch { .. })
+                && err.to_string().contains("pose/quaternion"),
+            "{err}"
+        );
 
         std::fs::write(&path, b"not a model").unwrap();
         let err = StageNet::load(&path, Stage::Pose, Some(Head::Quaternion)).unwrap_err();
@@ -393,7 +526,10 @@ mod tests {
 
         std::fs::write(meta_path(&path), b"{").unwrap();
         let err = StageNet::load(&path, Stage::Pose, Some(Head::Quaternion)).unwrap_err();
-        assert!(err.to_string().contains("not valid model metadata"), "{err}");
+        assert!(
+            err.to_string().contains("not valid model metadata"),
+            "{err}"
+        );
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
@@ -401,8 +537,17 @@ mod tests {
     fn the_inference_form_gives_the_training_graphs_outputs() {
         tch::manual_seed(4);
         // a deeper pose shape too (`train --conv-channels`): five pools leave a 2×2 map for fc1
-        let deep = ModelMeta { conv_channels: vec![8, 8, 16, 16, 32], conv_kernels: vec![5, 3, 3, 3, 3], fc_width: 32, ..meta() };
-        for stage_meta in [ModelMeta::new(Stage::Localization, None, Preprocess::default(), true), meta(), deep] {
+        let deep = ModelMeta {
+            conv_channels: vec![8, 8, 16, 16, 32],
+            conv_kernels: vec![5, 3, 3, 3, 3],
+            fc_width: 32,
+            ..meta()
+        };
+        for stage_meta in [
+            ModelMeta::new(Stage::Localization, None, Preprocess::default(), true),
+            meta(),
+            deep,
+        ] {
             let mut net = StageNet::new(stage_meta);
             // batch-norm statistics and affine parameters away from their initial values
             tch::no_grad(|| {
@@ -423,15 +568,29 @@ mod tests {
             let dense = InferenceNet::new(&net.net, false).unwrap();
             for l in &dense.layers {
                 let a = l.weight.abs();
-                let negligible = a.gt(0.0).logical_and(&a.lt(NEGLIGIBLE_WEIGHT)).sum(Kind::Int64).int64_value(&[]);
-                assert_eq!(negligible, 0, "the inference form keeps no denormal weights");
+                let negligible = a
+                    .gt(0.0)
+                    .logical_and(&a.lt(NEGLIGIBLE_WEIGHT))
+                    .sum(Kind::Int64)
+                    .int64_value(&[]);
+                assert_eq!(
+                    negligible, 0,
+                    "the inference form keeps no denormal weights"
+                );
             }
-            let x = Tensor::rand(&[5, 1, CROP_SIZE as i64, CROP_SIZE as i64], (Kind::Float, Device::Cpu));
+            let x = Tensor::rand(
+                &[5, 1, CROP_SIZE as i64, CROP_SIZE as i64],
+                (Kind::Float, Device::Cpu),
+            );
             let expected = tch::no_grad(|| net.net.forward_t(&x, false));
             for onednn in [false, true] {
                 let got = InferenceNet::new(&net.net, onednn).and_then(|f| f.forward(&x));
                 match got {
-                    Ok(y) => assert!(y.allclose(&expected, 1e-4, 1e-4, false), "onednn {onednn}: {:?}", (y - &expected).abs().max()),
+                    Ok(y) => assert!(
+                        y.allclose(&expected, 1e-4, 1e-4, false),
+                        "onednn {onednn}: {:?}",
+                        (y - &expected).abs().max()
+                    ),
                     Err(e) => assert!(onednn, "the dense form must always work: {e}"),
                 }
             }
@@ -447,17 +606,36 @@ mod tests {
         let denormal_product = || std::hint::black_box(1e-38f32) * std::hint::black_box(0.01f32);
         // a thread of its own: the flags stay with it
         std::thread::spawn(move || {
-            assert!(denormal_product() > 0.0, "without the flags the product is a denormal");
+            assert!(
+                denormal_product() > 0.0,
+                "without the flags the product is a denormal"
+            );
             if !flush_denormals() {
                 return; // not x86_64: nothing to check
             }
             assert_eq!(denormal_product().to_bits(), 0);
             // DAZ: a denormal operand counts as zero
-            assert_eq!((std::hint::black_box(1e-39f32) * std::hint::black_box(1e30f32)).to_bits(), 0);
-            assert_eq!(std::thread::spawn(denormal_product).join().unwrap().to_bits(), 0, "a thread started after inherits the flags");
+            assert_eq!(
+                (std::hint::black_box(1e-39f32) * std::hint::black_box(1e30f32)).to_bits(),
+                0
+            );
+            assert_eq!(
+                std::thread::spawn(denormal_product)
+                    .join()
+                    .unwrap()
+                    .to_bits(),
+                0,
+                "a thread started after inherits the flags"
+            );
             // libtorch arithmetic on this thread too
             let t = Tensor::of_slice(&[1e-38f32, 1.0]) * 0.01;
-            assert_eq!(Vec::<f32>::from(&t).iter().map(|v| v.to_bits()).collect::<Vec<_>>(), [0.0, 0.01f32].map(f32::to_bits));
+            assert_eq!(
+                Vec::<f32>::from(&t)
+                    .iter()
+                    .map(|v| v.to_bits())
+                    .collect::<Vec<_>>(),
+                [0.0, 0.01f32].map(f32::to_bits)
+            );
         })
         .join()
         .unwrap();
@@ -467,7 +645,10 @@ mod tests {
     #[test]
     fn bad_input_lengths_are_errors() {
         let net = StageNet::new(meta());
-        assert!(matches!(net.infer(&[0.0; 100]), Err(ModelError::BadInput { len: 100 })));
+        assert!(matches!(
+            net.infer(&[0.0; 100]),
+            Err(ModelError::BadInput { len: 100 })
+        ));
         assert!(net.infer(&[]).is_err());
     }
 

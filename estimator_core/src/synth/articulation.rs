@@ -26,7 +26,14 @@ pub enum PoseClass {
 }
 
 impl PoseClass {
-    pub const ALL: [Self; 6] = [Self::Open, Self::Relaxed, Self::Fist, Self::Pointing, Self::Pinch, Self::Grasp];
+    pub const ALL: [Self; 6] = [
+        Self::Open,
+        Self::Relaxed,
+        Self::Fist,
+        Self::Pointing,
+        Self::Pinch,
+        Self::Grasp,
+    ];
 
     pub fn sample(rng: &mut impl Rng) -> Self {
         // open and relaxed hands dominate interaction; the others are frequent gestures
@@ -62,10 +69,20 @@ const SPREAD_MAX: f64 = 0.26;
 pub fn sample_angles(class: PoseClass, rng: &mut impl Rng) -> JointAngles {
     let levels = class.levels();
     let mut rotations = Vec::with_capacity(16);
-    let jitter = |rng: &mut dyn rand::RngCore, level: f64| (level + rng.gen_range(-0.15..0.15)).clamp(-0.08, 1.0);
+    let jitter = |rng: &mut dyn rand::RngCore, level: f64| {
+        (level + rng.gen_range(-0.15..0.15)).clamp(-0.08, 1.0)
+    };
     // A common spread for the hand (open hands spread more), alternating per finger.
     let spread = rng.gen_range(0.0..1.0) * SPREAD_MAX * (1.0 - levels[2]);
-    for (k, finger) in ["index-finger", "middle-finger", "ring-finger", "pinky-finger"].iter().enumerate() {
+    for (k, finger) in [
+        "index-finger",
+        "middle-finger",
+        "ring-finger",
+        "pinky-finger",
+    ]
+    .iter()
+    .enumerate()
+    {
         let level = jitter(rng, levels[k + 1]);
         let pip = jitter(rng, level).max(0.0);
         let mcp = FLEX_SIGN * level * LONG_FINGER_MAX[0];
@@ -74,15 +91,33 @@ pub fn sample_angles(class: PoseClass, rng: &mut impl Rng) -> JointAngles {
         // spread: index and pinky away from the middle finger
         let side = [-1.0, -0.3, 0.4, 1.0][k];
         let y = spread * side + rng.gen_range(-0.05..0.05);
-        rotations.push((format!("{finger}-phalanx-proximal"), Vector3::new(mcp, y, 0.0)));
-        rotations.push((format!("{finger}-phalanx-intermediate"), Vector3::new(pip_angle, 0.0, 0.0)));
-        rotations.push((format!("{finger}-phalanx-distal"), Vector3::new(dip_angle, 0.0, 0.0)));
+        rotations.push((
+            format!("{finger}-phalanx-proximal"),
+            Vector3::new(mcp, y, 0.0),
+        ));
+        rotations.push((
+            format!("{finger}-phalanx-intermediate"),
+            Vector3::new(pip_angle, 0.0, 0.0),
+        ));
+        rotations.push((
+            format!("{finger}-phalanx-distal"),
+            Vector3::new(dip_angle, 0.0, 0.0),
+        ));
     }
     // Thumb: opposition at the carpometacarpal joint swings it across the palm, then flexion.
     let t = jitter(rng, levels[0]).max(0.0);
     let opposition = t * rng.gen_range(0.5..0.9);
-    rotations.push(("thumb-metacarpal".into(), Vector3::new(FLEX_SIGN * 0.35 * t, opposition, 0.0)));
-    rotations.push(("thumb-phalanx-proximal".into(), Vector3::new(FLEX_SIGN * 0.8 * t, 0.0, 0.0)));
-    rotations.push(("thumb-phalanx-distal".into(), Vector3::new(FLEX_SIGN * 0.9 * t * rng.gen_range(0.6..1.0), 0.0, 0.0)));
+    rotations.push((
+        "thumb-metacarpal".into(),
+        Vector3::new(FLEX_SIGN * 0.35 * t, opposition, 0.0),
+    ));
+    rotations.push((
+        "thumb-phalanx-proximal".into(),
+        Vector3::new(FLEX_SIGN * 0.8 * t, 0.0, 0.0),
+    ));
+    rotations.push((
+        "thumb-phalanx-distal".into(),
+        Vector3::new(FLEX_SIGN * 0.9 * t * rng.gen_range(0.6..1.0), 0.0, 0.0),
+    ));
     JointAngles { rotations }
 }

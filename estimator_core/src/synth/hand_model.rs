@@ -11,10 +11,22 @@ use nalgebra::{Matrix4, Point3, Rotation3, Vector3};
 use crate::geometry::HandKeypoints;
 
 /// The fingers, in the order their joints are listed.
-pub const FINGERS: [&str; 5] = ["thumb", "index-finger", "middle-finger", "ring-finger", "pinky-finger"];
+pub const FINGERS: [&str; 5] = [
+    "thumb",
+    "index-finger",
+    "middle-finger",
+    "ring-finger",
+    "pinky-finger",
+];
 
 /// Joints of a long finger from its root; the thumb has no intermediate phalanx.
-const FINGER_JOINTS: [&str; 5] = ["metacarpal", "phalanx-proximal", "phalanx-intermediate", "phalanx-distal", "tip"];
+const FINGER_JOINTS: [&str; 5] = [
+    "metacarpal",
+    "phalanx-proximal",
+    "phalanx-intermediate",
+    "phalanx-distal",
+    "tip",
+];
 
 /// Why the embedded mesh could not be used (only a corrupted build can hit this).
 #[derive(Debug, thiserror::Error)]
@@ -61,21 +73,31 @@ impl HandModel {
     pub fn from_glb(bytes: &[u8]) -> Result<Self, MeshError> {
         let gltf = gltf::Gltf::from_slice(bytes)?;
         let missing = |what: &str| MeshError::Missing(what.to_owned());
-        let blob = gltf.blob.as_deref().ok_or_else(|| missing("its binary chunk"))?;
+        let blob = gltf
+            .blob
+            .as_deref()
+            .ok_or_else(|| missing("its binary chunk"))?;
         // Everything lives in the GLB's own binary chunk.
-        let buffer = |b: gltf::Buffer<'_>| matches!(b.source(), gltf::buffer::Source::Bin).then_some(blob);
+        let buffer =
+            |b: gltf::Buffer<'_>| matches!(b.source(), gltf::buffer::Source::Bin).then_some(blob);
         let doc = &gltf.document;
         let skin = doc.skins().next().ok_or_else(|| missing("a skin"))?;
         let mesh = doc.meshes().next().ok_or_else(|| missing("a mesh"))?;
-        let primitive = mesh.primitives().next().ok_or_else(|| missing("a primitive"))?;
+        let primitive = mesh
+            .primitives()
+            .next()
+            .ok_or_else(|| missing("a primitive"))?;
         let reader = primitive.reader(buffer);
         let rest_vertices: Vec<Point3<f64>> = reader
             .read_positions()
             .ok_or_else(|| missing("vertex positions"))?
             .map(|p| Point3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2])))
             .collect();
-        let skin_joints: Vec<[u16; 4]> =
-            reader.read_joints(0).ok_or_else(|| missing("JOINTS_0"))?.into_u16().collect();
+        let skin_joints: Vec<[u16; 4]> = reader
+            .read_joints(0)
+            .ok_or_else(|| missing("JOINTS_0"))?
+            .into_u16()
+            .collect();
         let skin_weights: Vec<[f64; 4]> = reader
             .read_weights(0)
             .ok_or_else(|| missing("WEIGHTS_0"))?
@@ -85,15 +107,25 @@ impl HandModel {
                 w.map(|x| f64::from(x / sum))
             })
             .collect();
-        let indices: Vec<u32> = reader.read_indices().ok_or_else(|| missing("indices"))?.into_u32().collect();
-        let triangles = indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect();
+        let indices: Vec<u32> = reader
+            .read_indices()
+            .ok_or_else(|| missing("indices"))?
+            .into_u32()
+            .collect();
+        let triangles = indices
+            .chunks_exact(3)
+            .map(|t| [t[0], t[1], t[2]])
+            .collect();
         let skin_reader = skin.reader(buffer);
         let inverse_bind: Vec<Matrix4<f64>> = skin_reader
             .read_inverse_bind_matrices()
             .ok_or_else(|| missing("inverse bind matrices"))?
             .map(|m| Matrix4::from_fn(|r, c| f64::from(m[c][r])))
             .collect();
-        let names: Vec<String> = skin.joints().map(|j| j.name().unwrap_or_default().to_owned()).collect();
+        let names: Vec<String> = skin
+            .joints()
+            .map(|j| j.name().unwrap_or_default().to_owned())
+            .collect();
         // Joints are siblings under the armature, which has no transform: node TRS = armature space.
         let rest_global: Vec<Matrix4<f64>> = skin
             .joints()
@@ -111,9 +143,20 @@ impl HandModel {
                 }
             }
         }
-        let model = Self { rest_vertices, skin_joints, skin_weights, triangles, names, parent, rest_global, inverse_bind };
+        let model = Self {
+            rest_vertices,
+            skin_joints,
+            skin_weights,
+            triangles,
+            names,
+            parent,
+            rest_global,
+            inverse_bind,
+        };
         for name in Self::keypoint_joints() {
-            model.joint(name).ok_or_else(|| missing(&format!("joint {name}")))?;
+            model
+                .joint(name)
+                .ok_or_else(|| missing(&format!("joint {name}")))?;
         }
         Ok(model)
     }
@@ -159,7 +202,12 @@ impl HandModel {
         }
         // Parents come before children along every chain, so one pass in chain order works.
         let mut posed: Vec<Option<Matrix4<f64>>> = vec![None; n];
-        fn resolve(m: &HandModel, j: usize, rot: &[Matrix4<f64>], posed: &mut [Option<Matrix4<f64>>]) -> Matrix4<f64> {
+        fn resolve(
+            m: &HandModel,
+            j: usize,
+            rot: &[Matrix4<f64>],
+            posed: &mut [Option<Matrix4<f64>>],
+        ) -> Matrix4<f64> {
             if let Some(g) = posed[j] {
                 return g;
             }
@@ -167,15 +215,19 @@ impl HandModel {
                 None => m.rest_global[j] * rot[j],
                 Some(p) => {
                     let parent_posed = resolve(m, p, rot, posed);
-                    let rest_local = m.rest_global[p].try_inverse().unwrap_or_else(Matrix4::identity) * m.rest_global[j];
+                    let rest_local = m.rest_global[p]
+                        .try_inverse()
+                        .unwrap_or_else(Matrix4::identity)
+                        * m.rest_global[j];
                     parent_posed * rest_local * rot[j]
                 }
             };
             posed[j] = Some(g);
             g
         }
-        let skinning: Vec<Matrix4<f64>> =
-            (0..n).map(|j| resolve(self, j, &local_rotation, &mut posed) * self.inverse_bind[j]).collect();
+        let skinning: Vec<Matrix4<f64>> = (0..n)
+            .map(|j| resolve(self, j, &local_rotation, &mut posed) * self.inverse_bind[j])
+            .collect();
         let vertices = self
             .rest_vertices
             .iter()
@@ -205,7 +257,11 @@ impl HandModel {
 impl PosedHand {
     /// Wrist, index root and pinkie root (DESIGN §4), from the skeleton: points inside the hand.
     pub fn keypoints(&self, model: &HandModel) -> HandKeypoints {
-        let at = |name: &str| model.joint(name).map_or_else(Point3::origin, |j| self.joints[j]);
+        let at = |name: &str| {
+            model
+                .joint(name)
+                .map_or_else(Point3::origin, |j| self.joints[j])
+        };
         HandKeypoints {
             wrist: at("wrist"),
             index_root: at("index-finger-phalanx-proximal"),
@@ -215,8 +271,15 @@ impl PosedHand {
 
     /// The hand centre: midpoint of the middle- and ring-finger roots.
     pub fn center(&self, model: &HandModel) -> Point3<f64> {
-        let at = |name: &str| model.joint(name).map_or_else(Point3::origin, |j| self.joints[j]);
-        nalgebra::center(&at("middle-finger-phalanx-proximal"), &at("ring-finger-phalanx-proximal"))
+        let at = |name: &str| {
+            model
+                .joint(name)
+                .map_or_else(Point3::origin, |j| self.joints[j])
+        };
+        nalgebra::center(
+            &at("middle-finger-phalanx-proximal"),
+            &at("ring-finger-phalanx-proximal"),
+        )
     }
 
     /// Position of a named joint.
@@ -242,7 +305,12 @@ mod tests {
     fn the_rest_pose_reproduces_the_bind_pose() {
         let m = HandModel::embedded().unwrap();
         let posed = m.pose(&JointAngles::default());
-        let max = posed.vertices.iter().zip(&m.rest_vertices).map(|(a, b)| (a - b).norm()).fold(0.0, f64::max);
+        let max = posed
+            .vertices
+            .iter()
+            .zip(&m.rest_vertices)
+            .map(|(a, b)| (a - b).norm())
+            .fold(0.0, f64::max);
         assert!(max < 1e-5, "rest pose moved a vertex by {max} m");
     }
 
@@ -261,10 +329,16 @@ mod tests {
         let palm_normal = frame.matrix().column(2).into_owned();
         let tip = |p: &PosedHand| p.joint(&m, "index-finger-tip").unwrap();
         let mut angles = JointAngles::default();
-        angles.rotations.push(("index-finger-phalanx-proximal".into(), Vector3::new(super::super::articulation::FLEX_SIGN * 1.2, 0.0, 0.0)));
+        angles.rotations.push((
+            "index-finger-phalanx-proximal".into(),
+            Vector3::new(super::super::articulation::FLEX_SIGN * 1.2, 0.0, 0.0),
+        ));
         let flexed = m.pose(&angles);
         let moved = tip(&flexed) - tip(&rest);
-        assert!(moved.dot(&palm_normal) > 0.03, "tip moved {moved:?}, palm normal {palm_normal:?}");
+        assert!(
+            moved.dot(&palm_normal) > 0.03,
+            "tip moved {moved:?}, palm normal {palm_normal:?}"
+        );
         // The knuckles themselves stay: the labels do not depend on the articulation.
         assert!((flexed.keypoints(&m).index_root - kp.index_root).norm() < 1e-9);
     }

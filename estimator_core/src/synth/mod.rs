@@ -5,21 +5,24 @@ pub mod hand_model;
 
 pub use articulation::{sample_angles, PoseClass};
 pub use hand_model::{HandModel, JointAngles, PosedHand};
-pub mod raster;
-pub mod shapes;
 pub mod noise;
 pub mod people;
+pub mod raster;
 pub mod scene;
+pub mod shapes;
 
 pub use noise::KinectNoise;
-pub use raster::{DepthBuffer, Viewport};
 pub use people::{SimConfig, SimHand, SimWorld};
+pub use raster::{DepthBuffer, Viewport};
 pub use scene::{HandLabel, OrientationSampler, PlacedHand, Scene, SceneConfig};
 
 /// The seed of item `index` of the stream `stream_seed` (SplitMix64: neighbouring indices and
 /// neighbouring streams give unrelated seeds).
 pub fn item_seed(stream_seed: u64, index: u64) -> u64 {
-    let mut z = stream_seed.wrapping_mul(0x9E37_79B9_7F4A_7C15).wrapping_add(index).wrapping_add(0x632B_E59B_D9B4_E019);
+    let mut z = stream_seed
+        .wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        .wrapping_add(index)
+        .wrapping_add(0x632B_E59B_D9B4_E019);
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
     z ^ (z >> 31)

@@ -93,7 +93,8 @@ impl KinectNoise {
     /// Axial standard deviation in metres at depth `z_m` and incidence angle `theta_rad`.
     pub fn axial_sigma_m(z_m: f64, theta_rad: f64) -> f64 {
         let theta = theta_rad.min(1.45);
-        let angular = 0.0001 / z_m.sqrt() * theta * theta / (std::f64::consts::FRAC_PI_2 - theta).powi(2);
+        let angular =
+            0.0001 / z_m.sqrt() * theta * theta / (std::f64::consts::FRAC_PI_2 - theta).powi(2);
         0.0012 + 0.0019 * (z_m - 0.4).powi(2) + angular
     }
 
@@ -103,7 +104,8 @@ impl KinectNoise {
         let (w, h) = (vp.width(), vp.height());
         let cam = buffer.camera;
         let at = |x: i64, y: i64| -> Option<usize> {
-            (x >= 0 && y >= 0 && (x as usize) < w && (y as usize) < h).then(|| y as usize * w + x as usize)
+            (x >= 0 && y >= 0 && (x as usize) < w && (y as usize) < h)
+                .then(|| y as usize * w + x as usize)
         };
         // 1. lateral jitter: where the sensor reads each pixel's depth from
         let mut source: Vec<usize> = (0..w * h).collect();
@@ -111,7 +113,12 @@ impl KinectNoise {
             // The jitter is rounded to whole pixels anyway: draw the rounded Gaussian offsets
             // (−3..=3 px per axis) from their exact probabilities, 16 bits of randomness each.
             let cdf = rounded_gaussian_cdf(self.lateral_sigma_px);
-            let offset = |bits: u64| cdf.iter().position(|&c| (bits & 0xFFFF) < c).unwrap_or(cdf.len()) as i64 - 3;
+            let offset = |bits: u64| {
+                cdf.iter()
+                    .position(|&c| (bits & 0xFFFF) < c)
+                    .unwrap_or(cdf.len()) as i64
+                    - 3
+            };
             for (i, s) in source.iter_mut().enumerate() {
                 let (x, y) = ((i % w) as i64, (i / w) as i64);
                 let bits: u64 = rng.gen();
@@ -146,7 +153,10 @@ impl KinectNoise {
             }
         }
         // 3.–4. dropouts at grazing angles and depth edges
-        let (cos_start, cos_full) = (self.grazing_start_deg.to_radians().cos(), self.grazing_full_deg.to_radians().cos());
+        let (cos_start, cos_full) = (
+            self.grazing_start_deg.to_radians().cos(),
+            self.grazing_full_deg.to_radians().cos(),
+        );
         let exact = &buffer.depth;
         for y in 0..h {
             for x in 0..w {
@@ -167,7 +177,8 @@ impl KinectNoise {
                     let z0 = f64::from(exact[i]);
                     let jump = self.edge_jump_m * z0 * z0;
                     let is_edge = [(-1, 0), (1, 0), (0, -1), (0, 1)].iter().any(|(dx, dy)| {
-                        at(x as i64 + dx, y as i64 + dy).is_some_and(|j| (f64::from(exact[j]) - z0).abs() > jump.max(0.01))
+                        at(x as i64 + dx, y as i64 + dy)
+                            .is_some_and(|j| (f64::from(exact[j]) - z0).abs() > jump.max(0.01))
                     });
                     if is_edge && rng.gen::<f64>() < self.edge_dropout_probability {
                         out[i] = f32::NAN;
@@ -200,7 +211,11 @@ impl KinectNoise {
                 zm = if q > 0.0 { fb_quant / q } else { f64::INFINITY };
             }
             let in_range = zm >= self.min_range_m && zm <= self.max_range_m;
-            *z = if !self.range_limits || in_range { zm as f32 } else { f32::NAN };
+            *z = if !self.range_limits || in_range {
+                zm as f32
+            } else {
+                f32::NAN
+            };
             if !z.is_finite() {
                 *z = f32::NAN;
             }
@@ -216,7 +231,9 @@ fn rounded_gaussian_cdf(sigma: f64) -> [u64; 6] {
     let phi = |x: f64| {
         let z = x / (sigma * std::f64::consts::SQRT_2);
         let t = 1.0 / (1.0 + 0.3275911 * z.abs());
-        let poly = t * (0.254829592 + t * (-0.284496736 + t * (1.421413741 + t * (-1.453152027 + t * 1.061405429))));
+        let poly = t
+            * (0.254829592
+                + t * (-0.284496736 + t * (1.421413741 + t * (-1.453152027 + t * 1.061405429))));
         let erf = 1.0 - poly * (-z * z).exp();
         0.5 * (1.0 + erf.copysign(z))
     };
@@ -248,7 +265,9 @@ fn median3x3(src: &[f32], w: usize, h: usize) -> Vec<f32> {
             out[y * w + x] = med3(l, m, u);
         }
     }
-    median3x3_border(src, w, h, out, |x, y| x == 0 || y == 0 || x + 1 == w || y + 1 == h)
+    median3x3_border(src, w, h, out, |x, y| {
+        x == 0 || y == 0 || x + 1 == w || y + 1 == h
+    })
 }
 
 #[inline]
@@ -257,7 +276,13 @@ fn med3(a: f32, b: f32, c: f32) -> f32 {
 }
 
 /// The median of the in-image part of the window, at the pixels `which` selects.
-fn median3x3_border(src: &[f32], w: usize, h: usize, mut out: Vec<f32>, which: impl Fn(usize, usize) -> bool) -> Vec<f32> {
+fn median3x3_border(
+    src: &[f32],
+    w: usize,
+    h: usize,
+    mut out: Vec<f32>,
+    which: impl Fn(usize, usize) -> bool,
+) -> Vec<f32> {
     let mut window = [0f32; 9];
     for y in 0..h {
         for x in 0..w {
@@ -294,7 +319,11 @@ mod tests {
         let mut buf = DepthBuffer::new(cam, Viewport::full(&cam));
         let wall = shapes::plane(Point3::new(0.0, 0.0, z_wall), Vector3::z(), 10.0);
         buf.mesh(&wall.vertices, &wall.triangles, 1);
-        let b = shapes::cuboid(Point3::new(0.0, 0.0, z_box), Vector3::new(0.1, 0.1, 0.05), &nalgebra::Rotation3::identity());
+        let b = shapes::cuboid(
+            Point3::new(0.0, 0.0, z_box),
+            Vector3::new(0.1, 0.1, 0.05),
+            &nalgebra::Rotation3::identity(),
+        );
         buf.mesh(&b.vertices, &b.triangles, 2);
         buf
     }
@@ -303,7 +332,10 @@ mod tests {
     fn clean_output_is_the_z_buffer() {
         let buf = wall_with_box(2.5, 1.5);
         let out = KinectNoise::clean().apply(&buf, &mut ChaCha8Rng::seed_from_u64(1));
-        assert!(out.iter().zip(&buf.depth).all(|(a, b)| (a - b).abs() < 1e-6));
+        assert!(out
+            .iter()
+            .zip(&buf.depth)
+            .all(|(a, b)| (a - b).abs() < 1e-6));
     }
 
     #[test]
@@ -312,23 +344,41 @@ mod tests {
         assert!((KinectNoise::axial_sigma_m(3.0, 0.0) - 0.014044).abs() < 1e-6);
         assert!(KinectNoise::axial_sigma_m(2.0, 1.2) > KinectNoise::axial_sigma_m(2.0, 0.0));
         // Measured on a flat wall: the sample σ matches the model within 15 %.
-        let noise = KinectNoise { quantisation: false, lateral_jitter: false, ..KinectNoise::clean() };
-        let noise = KinectNoise { axial_noise: true, ..noise };
+        let noise = KinectNoise {
+            quantisation: false,
+            lateral_jitter: false,
+            ..KinectNoise::clean()
+        };
+        let noise = KinectNoise {
+            axial_noise: true,
+            ..noise
+        };
         for z in [1.0, 3.0] {
             let buf = wall_with_box(z, -1.0); // the box is behind the camera: wall only
             let out = noise.apply(&buf, &mut ChaCha8Rng::seed_from_u64(2));
-            let valid: Vec<f64> = out.iter().filter(|v| v.is_finite()).map(|&v| f64::from(v)).collect();
+            let valid: Vec<f64> = out
+                .iter()
+                .filter(|v| v.is_finite())
+                .map(|&v| f64::from(v))
+                .collect();
             let mean = valid.iter().sum::<f64>() / valid.len() as f64;
-            let sd = (valid.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / valid.len() as f64).sqrt();
+            let sd =
+                (valid.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / valid.len() as f64).sqrt();
             // off-axis pixels see the wall at an angle: allow for it
             let expected = KinectNoise::axial_sigma_m(z, 0.0);
-            assert!(sd > 0.95 * expected && sd < 1.3 * expected, "z={z}: {sd} vs {expected}");
+            assert!(
+                sd > 0.95 * expected && sd < 1.3 * expected,
+                "z={z}: {sd} vs {expected}"
+            );
         }
     }
 
     #[test]
     fn quantisation_steps_follow_z_squared() {
-        let noise = KinectNoise { quantisation: true, ..KinectNoise::clean() };
+        let noise = KinectNoise {
+            quantisation: true,
+            ..KinectNoise::clean()
+        };
         let cam = PinholeCamera::xtion_vga();
         let fb = cam.fx * noise.baseline_m;
         for z in [1.0f64, 3.0] {
@@ -341,13 +391,20 @@ mod tests {
             assert_eq!(levels.len(), 1, "{levels:?}");
             // …which lies within half a step ΔZ ≈ z²/(8·f·b) of the truth.
             let step = z * z / (8.0 * fb);
-            assert!((f64::from(levels[0]) - z).abs() <= 0.5 * step + 1e-6, "{} at {z}, step {step}", levels[0]);
+            assert!(
+                (f64::from(levels[0]) - z).abs() <= 0.5 * step + 1e-6,
+                "{} at {z}, step {step}",
+                levels[0]
+            );
         }
     }
 
     #[test]
     fn the_ir_shadow_falls_left_of_a_foreground_object_with_the_disparity_width() {
-        let noise = KinectNoise { ir_shadow: true, ..KinectNoise::clean() };
+        let noise = KinectNoise {
+            ir_shadow: true,
+            ..KinectNoise::clean()
+        };
         let (z_wall, z_box) = (2.5, 1.5);
         let buf = wall_with_box(z_wall, z_box + 0.05);
         let out = noise.apply(&buf, &mut ChaCha8Rng::seed_from_u64(4));
@@ -356,15 +413,30 @@ mod tests {
         let box_left = (0..640).find(|&x| buf.object[row + x] == 2).unwrap();
         let cam = PinholeCamera::xtion_vga();
         let expected = cam.fx * 0.075 * (1.0 / z_box - 1.0 / z_wall);
-        assert!(shadow.iter().all(|&x| x < box_left), "shadow right of the box");
-        assert!((shadow.len() as f64 - expected).abs() <= 2.0, "{} vs {expected}", shadow.len());
+        assert!(
+            shadow.iter().all(|&x| x < box_left),
+            "shadow right of the box"
+        );
+        assert!(
+            (shadow.len() as f64 - expected).abs() <= 2.0,
+            "{} vs {expected}",
+            shadow.len()
+        );
     }
 
     #[test]
     fn the_separable_median_agrees_with_sorting_every_window() {
         let mut rng = ChaCha8Rng::seed_from_u64(9);
         let (w, h) = (13, 9);
-        let src: Vec<f32> = (0..w * h).map(|_| if rng.gen::<f64>() < 0.2 { f32::INFINITY } else { rng.gen::<f32>() }).collect();
+        let src: Vec<f32> = (0..w * h)
+            .map(|_| {
+                if rng.gen::<f64>() < 0.2 {
+                    f32::INFINITY
+                } else {
+                    rng.gen::<f32>()
+                }
+            })
+            .collect();
         let fast = median3x3(&src, w, h);
         let slow = median3x3_border(&src, w, h, src.clone(), |_, _| true);
         assert_eq!(fast, slow);
@@ -383,9 +455,13 @@ mod tests {
 
     #[test]
     fn the_correlation_window_erases_one_pixel_structures() {
-        let src: Vec<f32> = (0..25).map(|i| if i % 5 == 2 { 1.0 } else { 2.0 }).collect(); // a 1 px line
+        let src: Vec<f32> = (0..25)
+            .map(|i| if i % 5 == 2 { 1.0 } else { 2.0 })
+            .collect(); // a 1 px line
         assert!(median3x3(&src, 5, 5).iter().all(|&z| z == 2.0));
-        let wide: Vec<f32> = (0..25).map(|i| if (1..4).contains(&(i % 5)) { 1.0 } else { 2.0 }).collect();
+        let wide: Vec<f32> = (0..25)
+            .map(|i| if (1..4).contains(&(i % 5)) { 1.0 } else { 2.0 })
+            .collect();
         assert_eq!(median3x3(&wide, 5, 5)[12], 1.0, "a 3 px structure survives");
     }
 
@@ -393,6 +469,9 @@ mod tests {
     fn range_limits_and_empty_pixels_are_invalid() {
         let buf = wall_with_box(6.0, 0.3);
         let out = KinectNoise::default().apply(&buf, &mut ChaCha8Rng::seed_from_u64(5));
-        assert!(out.iter().all(|v| v.is_nan()), "6 m wall and 0.3 m box are both out of range");
+        assert!(
+            out.iter().all(|v| v.is_nan()),
+            "6 m wall and 0.3 m box are both out of range"
+        );
     }
 }

@@ -21,7 +21,9 @@ use super::articulation::{sample_angles, PoseClass};
 use super::hand_model::{HandModel, JointAngles};
 use super::noise::KinectNoise;
 use super::raster::Viewport;
-use super::scene::{arm_meshes, body_meshes, object, render_meshes, HandLabel, PlacedHand, FOREARM_M, UPPER_ARM_M};
+use super::scene::{
+    arm_meshes, body_meshes, object, render_meshes, HandLabel, PlacedHand, FOREARM_M, UPPER_ARM_M,
+};
 use super::shapes::{self, Mesh};
 use crate::geometry::Side;
 use crate::{DepthImage, PinholeCamera};
@@ -72,7 +74,11 @@ struct Wave {
 
 impl Wave {
     fn random(rng: &mut impl Rng, amplitude: f64, hz: (f64, f64)) -> Self {
-        Self { amplitude, frequency_hz: rng.gen_range(hz.0..hz.1), phase: rng.gen_range(0.0..std::f64::consts::TAU) }
+        Self {
+            amplitude,
+            frequency_hz: rng.gen_range(hz.0..hz.1),
+            phase: rng.gen_range(0.0..std::f64::consts::TAU),
+        }
     }
 
     fn at(&self, t: f64) -> f64 {
@@ -118,7 +124,11 @@ fn lerp_angles(a: &JointAngles, b: &JointAngles, w: f64) -> JointAngles {
             .rotations
             .iter()
             .map(|(name, ra)| {
-                let rb = b.rotations.iter().find(|(n, _)| n == name).map_or(*ra, |(_, r)| *r);
+                let rb = b
+                    .rotations
+                    .iter()
+                    .find(|(n, _)| n == name)
+                    .map_or(*ra, |(_, r)| *r);
                 (name.clone(), ra * (1.0 - w) + rb * w)
             })
             .collect(),
@@ -126,14 +136,22 @@ fn lerp_angles(a: &JointAngles, b: &JointAngles, w: f64) -> JointAngles {
 }
 
 /// The elbow of a two-link arm from `shoulder` to `wrist`, bent towards `hint`.
-fn elbow(shoulder: &Point3<f64>, wrist: &Point3<f64>, upper: f64, fore: f64, hint: &Vector3<f64>) -> Point3<f64> {
+fn elbow(
+    shoulder: &Point3<f64>,
+    wrist: &Point3<f64>,
+    upper: f64,
+    fore: f64,
+    hint: &Vector3<f64>,
+) -> Point3<f64> {
     let d = wrist - shoulder;
     let len = d.norm().clamp(0.05, (upper + fore) * 0.999);
     let axis = d.normalize();
     // distance along the axis to the foot of the elbow, and the elbow's offset from it
     let a = (upper * upper - fore * fore + len * len) / (2.0 * len);
     let h = (upper * upper - a * a).max(0.0).sqrt();
-    let perpendicular = (hint - axis * hint.dot(&axis)).try_normalize(1e-9).unwrap_or_else(|| axis.cross(&Vector3::x()).normalize());
+    let perpendicular = (hint - axis * hint.dot(&axis))
+        .try_normalize(1e-9)
+        .unwrap_or_else(|| axis.cross(&Vector3::x()).normalize());
     shoulder + axis * a + perpendicular * h
 }
 
@@ -159,42 +177,90 @@ impl SimWorld {
                     pose_classes: classes,
                     angles: (sample_angles(classes.0, rng), sample_angles(classes.1, rng)),
                     blend: Wave::random(rng, 0.5, (0.1, 0.3)),
-                    reach: Vector3::new(outward * rng.gen_range(-0.05..0.1), rng.gen_range(-0.05..0.15), -rng.gen_range(0.3..0.42)),
-                    path: [Wave::random(rng, 0.12, (0.1, 0.35)), Wave::random(rng, 0.12, (0.1, 0.35)), Wave::random(rng, 0.06, (0.1, 0.35))],
-                    roll_base: rng.gen_range(-0.6..0.6) + if rng.gen::<bool>() { 0.0 } else { outward * 1.4 },
+                    reach: Vector3::new(
+                        outward * rng.gen_range(-0.05..0.1),
+                        rng.gen_range(-0.05..0.15),
+                        -rng.gen_range(0.3..0.42),
+                    ),
+                    path: [
+                        Wave::random(rng, 0.12, (0.1, 0.35)),
+                        Wave::random(rng, 0.12, (0.1, 0.35)),
+                        Wave::random(rng, 0.06, (0.1, 0.35)),
+                    ],
+                    roll_base: rng.gen_range(-0.6..0.6)
+                        + if rng.gen::<bool>() {
+                            0.0
+                        } else {
+                            outward * 1.4
+                        },
                     roll: Wave::random(rng, 1.0, (0.08, 0.25)),
                     bend: Wave::random(rng, 0.45, (0.1, 0.3)),
                     tracker_drift: [
-                        Wave::random(rng, config.tracker_sigma_m * std::f64::consts::SQRT_2, (0.2, 0.6)),
-                        Wave::random(rng, config.tracker_sigma_m * std::f64::consts::SQRT_2, (0.2, 0.6)),
-                        Wave::random(rng, config.tracker_sigma_m * std::f64::consts::SQRT_2, (0.2, 0.6)),
+                        Wave::random(
+                            rng,
+                            config.tracker_sigma_m * std::f64::consts::SQRT_2,
+                            (0.2, 0.6),
+                        ),
+                        Wave::random(
+                            rng,
+                            config.tracker_sigma_m * std::f64::consts::SQRT_2,
+                            (0.2, 0.6),
+                        ),
+                        Wave::random(
+                            rng,
+                            config.tracker_sigma_m * std::f64::consts::SQRT_2,
+                            (0.2, 0.6),
+                        ),
                     ],
                 }
             };
             let hands = [hand(Side::Left, &mut rng), hand(Side::Right, &mut rng)];
-            people.push(Person { user: k as u8 + 1, torso, yaw, hands });
+            people.push(Person {
+                user: k as u8 + 1,
+                torso,
+                yaw,
+                hands,
+            });
         }
         let mut still = Vec::new();
         for p in &people {
             still.extend(body_meshes(p.torso, &p.yaw));
         }
         let wall_z = farthest + rng.gen_range(0.6..1.5);
-        still.push((shapes::plane(Point3::new(0.0, 0.0, wall_z), -Vector3::z(), 12.0), object::ROOM));
-        still.push((shapes::plane(Point3::new(0.0, rng.gen_range(1.0..1.3), 2.0), -Vector3::y(), 12.0), object::ROOM));
-        Self { config, seed, people, still }
+        still.push((
+            shapes::plane(Point3::new(0.0, 0.0, wall_z), -Vector3::z(), 12.0),
+            object::ROOM,
+        ));
+        still.push((
+            shapes::plane(
+                Point3::new(0.0, rng.gen_range(1.0..1.3), 2.0),
+                -Vector3::y(),
+                12.0,
+            ),
+            object::ROOM,
+        ));
+        Self {
+            config,
+            seed,
+            people,
+            still,
+        }
     }
 
     /// The hands and the meshes at time `t` (s).
     fn pose_at(&self, t: f64, frame: u64, model: &HandModel) -> (Vec<SimHand>, Vec<(Mesh, u8)>) {
         let mut jitter_rng = ChaCha8Rng::seed_from_u64(super::item_seed(self.seed ^ 0x5EED, frame));
-        let jitter = Normal::new(0.0, self.config.tracker_jitter_m.max(1e-9)).unwrap_or_else(|_| unreachable!("σ > 0"));
+        let jitter = Normal::new(0.0, self.config.tracker_jitter_m.max(1e-9))
+            .unwrap_or_else(|_| unreachable!("σ > 0"));
         let mut hands = Vec::new();
         let mut meshes = self.still.clone();
         for person in &self.people {
             for m in &person.hands {
                 let outward = if m.side == Side::Left { 1.0 } else { -1.0 };
-                let shoulder = person.torso + person.yaw * Vector3::new(outward * 0.19, -0.26, -0.02);
-                let offset = m.reach + Vector3::new(m.path[0].at(t), m.path[1].at(t), m.path[2].at(t));
+                let shoulder =
+                    person.torso + person.yaw * Vector3::new(outward * 0.19, -0.26, -0.02);
+                let offset =
+                    m.reach + Vector3::new(m.path[0].at(t), m.path[1].at(t), m.path[2].at(t));
                 let wrist = shoulder + person.yaw * offset;
                 let hint = person.yaw * Vector3::new(outward * 0.5, 1.0, 0.3);
                 let elbow = elbow(&shoulder, &wrist, UPPER_ARM_M, FOREARM_M * m.scale, &hint);
@@ -202,7 +268,9 @@ impl SimWorld {
                 // hand frame: y along the forearm, palm towards the camera at roll 0
                 let y0 = (wrist - elbow).normalize();
                 let towards_camera = -Vector3::z();
-                let z0 = (towards_camera - y0 * towards_camera.dot(&y0)).try_normalize(1e-6).unwrap_or_else(Vector3::x);
+                let z0 = (towards_camera - y0 * towards_camera.dot(&y0))
+                    .try_normalize(1e-6)
+                    .unwrap_or_else(Vector3::x);
                 let x0 = y0.cross(&z0);
                 let base = Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x0, y0, z0]));
                 let camera_from_hand = base
@@ -211,23 +279,46 @@ impl SimWorld {
                 let w = 0.5 + m.blend.at(t);
                 let angles = lerp_angles(&m.angles.0, &m.angles.1, w);
                 // place by the centre, then move so the wrist lands on the arm
-                let mut placed = PlacedHand::new(model, &angles, m.side, m.scale, wrist, camera_from_hand);
+                let mut placed =
+                    PlacedHand::new(model, &angles, m.side, m.scale, wrist, camera_from_hand);
                 let shift = wrist - placed.keypoints.wrist;
                 placed.translate(&shift);
                 let center = placed.center;
-                let towards_wrist = (placed.keypoints.wrist - center).try_normalize(1e-9).unwrap_or_else(Vector3::zeros);
-                let drift = Vector3::new(m.tracker_drift[0].at(t), m.tracker_drift[1].at(t), m.tracker_drift[2].at(t));
-                let noise = Vector3::new(jitter.sample(&mut jitter_rng), jitter.sample(&mut jitter_rng), jitter.sample(&mut jitter_rng));
-                let tracker_guess = center + towards_wrist * self.config.tracker_wrist_bias_m + drift + noise;
+                let towards_wrist = (placed.keypoints.wrist - center)
+                    .try_normalize(1e-9)
+                    .unwrap_or_else(Vector3::zeros);
+                let drift = Vector3::new(
+                    m.tracker_drift[0].at(t),
+                    m.tracker_drift[1].at(t),
+                    m.tracker_drift[2].at(t),
+                );
+                let noise = Vector3::new(
+                    jitter.sample(&mut jitter_rng),
+                    jitter.sample(&mut jitter_rng),
+                    jitter.sample(&mut jitter_rng),
+                );
+                let tracker_guess =
+                    center + towards_wrist * self.config.tracker_wrist_bias_m + drift + noise;
 
                 let forearm_dir = (elbow - wrist).normalize();
                 let across = camera_from_hand * Vector3::x();
-                meshes.extend(arm_meshes(wrist, forearm_dir, elbow, shoulder, across, m.scale));
+                meshes.extend(arm_meshes(
+                    wrist,
+                    forearm_dir,
+                    elbow,
+                    shoulder,
+                    across,
+                    m.scale,
+                ));
                 hands.push(SimHand {
                     user: person.user,
                     label: HandLabel {
                         side: m.side,
-                        pose_class: if w < 0.5 { m.pose_classes.0 } else { m.pose_classes.1 },
+                        pose_class: if w < 0.5 {
+                            m.pose_classes.0
+                        } else {
+                            m.pose_classes.1
+                        },
                         scale: m.scale,
                         keypoints: placed.keypoints,
                         center,
@@ -246,7 +337,13 @@ impl SimWorld {
     pub fn frame(&self, t: f64, frame: u64, model: &HandModel) -> (DepthImage, Vec<SimHand>) {
         let (hands, meshes) = self.pose_at(t, frame, model);
         let cam = self.config.camera;
-        let (image, _) = render_meshes(&cam, &self.config.noise, &meshes, super::item_seed(self.seed, frame), Viewport::full(&cam));
+        let (image, _) = render_meshes(
+            &cam,
+            &self.config.noise,
+            &meshes,
+            super::item_seed(self.seed, frame),
+            Viewport::full(&cam),
+        );
         (image, hands)
     }
 }
@@ -268,7 +365,13 @@ mod tests {
     #[test]
     fn hands_move_smoothly_stay_in_view_and_sit_on_their_arms() {
         let model = HandModel::embedded().unwrap();
-        let world = SimWorld::new(7, SimConfig { noise: KinectNoise::clean(), ..SimConfig::default() });
+        let world = SimWorld::new(
+            7,
+            SimConfig {
+                noise: KinectNoise::clean(),
+                ..SimConfig::default()
+            },
+        );
         let dt = 1.0 / 30.0;
         let mut previous: Option<Vec<SimHand>> = None;
         let mut visible = 0;
@@ -290,7 +393,10 @@ mod tests {
                 for (a, b) in prev.iter().zip(&hands) {
                     // at 30 Hz a hand moves at most a few cm and turns a few degrees per frame
                     assert!((a.label.center - b.label.center).norm() < 0.05);
-                    assert!(geodesic_angle_rad(&a.label.camera_from_hand, &b.label.camera_from_hand) < 0.2);
+                    assert!(
+                        geodesic_angle_rad(&a.label.camera_from_hand, &b.label.camera_from_hand)
+                            < 0.2
+                    );
                 }
             }
             previous = Some(hands);

@@ -24,7 +24,12 @@ pub struct Viewport {
 
 impl Viewport {
     pub fn full(camera: &PinholeCamera) -> Self {
-        Self { x0: 0, y0: 0, x1: camera.width, y1: camera.height }
+        Self {
+            x0: 0,
+            y0: 0,
+            x1: camera.width,
+            y1: camera.height,
+        }
     }
 
     /// The pixels within `margin_px` of a box `[u0, u1] × [v0, v1]`, clipped to the image.
@@ -79,14 +84,20 @@ impl DepthBuffer {
     #[inline]
     pub fn index(&self, x: i64, y: i64) -> Option<usize> {
         let vp = self.viewport;
-        let inside = x >= i64::from(vp.x0) && x < i64::from(vp.x1) && y >= i64::from(vp.y0) && y < i64::from(vp.y1);
-        inside.then(|| (y - i64::from(vp.y0)) as usize * vp.width() + (x - i64::from(vp.x0)) as usize)
+        let inside = x >= i64::from(vp.x0)
+            && x < i64::from(vp.x1)
+            && y >= i64::from(vp.y0)
+            && y < i64::from(vp.y1);
+        inside
+            .then(|| (y - i64::from(vp.y0)) as usize * vp.width() + (x - i64::from(vp.x0)) as usize)
     }
 
     /// Draws one triangle (camera-frame vertices) of object `id`.
     pub fn triangle(&mut self, a: &Point3<f64>, b: &Point3<f64>, c: &Point3<f64>, id: u8) {
         let normal = (b - a).cross(&(c - a));
-        let Some(normal) = normal.try_normalize(1e-15) else { return };
+        let Some(normal) = normal.try_normalize(1e-15) else {
+            return;
+        };
         let (za, zb, zc) = (a.z >= NEAR_M, b.z >= NEAR_M, c.z >= NEAR_M);
         match (za as u8) + (zb as u8) + (zc as u8) {
             3 => self.clipped_triangle(a, b, c, &normal, id),
@@ -113,9 +124,17 @@ impl DepthBuffer {
         }
     }
 
-    fn clipped_triangle(&mut self, a: &Point3<f64>, b: &Point3<f64>, c: &Point3<f64>, normal: &Vector3<f64>, id: u8) {
+    fn clipped_triangle(
+        &mut self,
+        a: &Point3<f64>,
+        b: &Point3<f64>,
+        c: &Point3<f64>,
+        normal: &Vector3<f64>,
+        id: u8,
+    ) {
         let cam = self.camera;
-        let proj = |p: &Point3<f64>| Point2::new(cam.fx * p.x / p.z + cam.cx, cam.fy * p.y / p.z + cam.cy);
+        let proj =
+            |p: &Point3<f64>| Point2::new(cam.fx * p.x / p.z + cam.cx, cam.fy * p.y / p.z + cam.cy);
         let (pa, pb, pc) = (proj(a), proj(b), proj(c));
         let area = (pb.x - pa.x) * (pc.y - pa.y) - (pb.y - pa.y) * (pc.x - pa.x);
         if area.abs() < 1e-12 {
@@ -146,7 +165,8 @@ impl DepthBuffer {
                 let i = (y - i64::from(vp.y0)) as usize * width + (x - i64::from(vp.x0)) as usize;
                 if z < self.depth[i] {
                     self.depth[i] = z;
-                    let ray = Vector3::new((fx - cam.cx) / cam.fx, (fy - cam.cy) / cam.fy, 1.0).normalize();
+                    let ray = Vector3::new((fx - cam.cx) / cam.fx, (fy - cam.cy) / cam.fy, 1.0)
+                        .normalize();
                     self.cos_incidence[i] = normal.dot(&ray).abs() as f32;
                     self.object[i] = id;
                 }
@@ -157,7 +177,12 @@ impl DepthBuffer {
     /// Draws an indexed mesh.
     pub fn mesh(&mut self, vertices: &[Point3<f64>], triangles: &[[u32; 3]], id: u8) {
         for t in triangles {
-            self.triangle(&vertices[t[0] as usize], &vertices[t[1] as usize], &vertices[t[2] as usize], id);
+            self.triangle(
+                &vertices[t[0] as usize],
+                &vertices[t[1] as usize],
+                &vertices[t[2] as usize],
+                id,
+            );
         }
     }
 }
@@ -182,9 +207,18 @@ mod tests {
         let mut buf = DepthBuffer::new(cam, Viewport::full(&cam));
         let s = square(2.0, 0.1);
         buf.mesh(&s, &[[0, 1, 2], [0, 2, 3]], 1);
-        let drawn: Vec<f32> = buf.depth.iter().copied().filter(|z| z.is_finite()).collect();
+        let drawn: Vec<f32> = buf
+            .depth
+            .iter()
+            .copied()
+            .filter(|z| z.is_finite())
+            .collect();
         let side_px = cam.fx * 0.2 / 2.0;
-        assert!((drawn.len() as f64 - side_px * side_px).abs() < 2.0 * 2.0 * side_px, "{}", drawn.len());
+        assert!(
+            (drawn.len() as f64 - side_px * side_px).abs() < 2.0 * 2.0 * side_px,
+            "{}",
+            drawn.len()
+        );
         assert!(drawn.iter().all(|&z| (z - 2.0).abs() < 1e-5));
         let i = buf.index(320, 240).unwrap();
         assert_relative_eq!(buf.cos_incidence[i], 1.0, epsilon = 1e-3);
@@ -231,14 +265,25 @@ mod tests {
         buf.mesh(&floor, &[[0, 1, 2], [0, 2, 3]], 3);
         let bottom = buf.depth[buf.index(320, 479).unwrap()];
         let expected = cam.fy * 1.0 / (479.0 - cam.cy);
-        assert!((f64::from(bottom) - expected).abs() < 1e-3, "{bottom} vs {expected}");
-        assert!(buf.depth[buf.index(320, 100).unwrap()].is_infinite(), "nothing above the horizon");
+        assert!(
+            (f64::from(bottom) - expected).abs() < 1e-3,
+            "{bottom} vs {expected}"
+        );
+        assert!(
+            buf.depth[buf.index(320, 100).unwrap()].is_infinite(),
+            "nothing above the horizon"
+        );
     }
 
     #[test]
     fn a_viewport_renders_only_its_pixels() {
         let cam = PinholeCamera::xtion_vga();
-        let vp = Viewport { x0: 300, y0: 220, x1: 340, y1: 260 };
+        let vp = Viewport {
+            x0: 300,
+            y0: 220,
+            x1: 340,
+            y1: 260,
+        };
         let mut buf = DepthBuffer::new(cam, vp);
         buf.mesh(&square(2.0, 5.0), &[[0, 1, 2], [0, 2, 3]], 1);
         assert_eq!(buf.depth.len(), 40 * 40);

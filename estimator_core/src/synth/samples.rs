@@ -15,9 +15,9 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::hand_model::HandModel;
+use super::item_seed;
 use super::raster::Viewport;
 use super::scene::{object, Scene, SceneConfig};
-use super::item_seed;
 use crate::geometry::angle_between;
 use crate::preprocess::{Preprocess, StageInput};
 use crate::{CropBox, DepthImage, Side};
@@ -105,7 +105,9 @@ pub fn visible_hand_pixels(image: &DepthImage, buffer: &super::raster::DepthBuff
     for y in vp.y0..vp.y1 {
         for x in vp.x0..vp.x1 {
             let i = buffer.index(i64::from(x), i64::from(y)).unwrap_or(0);
-            if buffer.object[i] == object::HAND && view.depth_m(i64::from(x), i64::from(y)).is_some() {
+            if buffer.object[i] == object::HAND
+                && view.depth_m(i64::from(x), i64::from(y)).is_some()
+            {
                 count += 1;
             }
         }
@@ -119,18 +121,32 @@ fn viewport_for(scene: &Scene, center: Point2<f64>, side_px: f64) -> Viewport {
     let cam = &scene.camera;
     let r = side_px * std::f64::consts::FRAC_1_SQRT_2 + 4.0;
     let shadow = cam.fx * scene.noise.baseline_m / 0.5;
-    Viewport::around(cam, center.x - r, center.y - r, center.x + r + shadow, center.y + r)
+    Viewport::around(
+        cam,
+        center.x - r,
+        center.y - r,
+        center.x + r + shadow,
+        center.y + r,
+    )
 }
 
 impl SampleConfig {
     /// The samples of scene `index` of stream `stream_seed` (possibly none).
-    pub fn scene_samples(&self, stage: Stage, stream_seed: u64, index: u64, model: &HandModel) -> Vec<Sample> {
+    pub fn scene_samples(
+        &self,
+        stage: Stage,
+        stream_seed: u64,
+        index: u64,
+        model: &HandModel,
+    ) -> Vec<Sample> {
         let seed = item_seed(stream_seed, index);
         let scene = Scene::sample(seed, &self.scene, model);
         let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5A5A_5A5A);
         let cam = scene.camera;
         let hand = &scene.hand;
-        let Ok(center_px) = cam.project(&hand.center) else { return Vec::new() };
+        let Ok(center_px) = cam.project(&hand.center) else {
+            return Vec::new();
+        };
         let meta = |shift_px: f64| SampleMeta {
             scene_seed: seed,
             side: hand.side,
@@ -159,19 +175,30 @@ impl SampleConfig {
         match stage {
             Stage::Localization => {
                 let guess = hand.tracker_guess;
-                let Ok(guess_px) = cam.project(&guess) else { return out };
+                let Ok(guess_px) = cam.project(&guess) else {
+                    return out;
+                };
                 if !cam.contains(&guess_px) {
                     return out;
                 }
-                let Ok(base) = pre.localization_box(&cam, guess_px, guess.z) else { return out };
-                let (image, buffer) = scene.render(viewport_for(&scene, guess_px, base.size_px.max()));
+                let Ok(base) = pre.localization_box(&cam, guess_px, guess.z) else {
+                    return out;
+                };
+                let (image, buffer) =
+                    scene.render(viewport_for(&scene, guess_px, base.size_px.max()));
                 if visible_hand_pixels(&image, &buffer) < self.min_hand_pixels {
                     return out;
                 }
                 for _ in 0..self.samples_per_scene {
                     let crop_box = base.rotated(angle(&mut rng));
                     let reference = guess.z + depth_shift(&mut rng);
-                    let input = pre.cut(&image.view(), crop_box, reference, &pre.localization_window, hand.side);
+                    let input = pre.cut(
+                        &image.view(),
+                        crop_box,
+                        reference,
+                        &pre.localization_window,
+                        hand.side,
+                    );
                     let c = input.image_to_crop(&center_px);
                     out.push(Sample {
                         input,
@@ -184,44 +211,77 @@ impl SampleConfig {
             }
             Stage::Pose => {
                 let side_px = cam.focal_px() * pre.pose_side_m / hand.center.z;
-                let reach = side_px + 2.0 * (self.test_shift_px.unwrap_or(0.0) + 3.0 * self.pose_translation_sigma_px);
+                let reach = side_px
+                    + 2.0
+                        * (self.test_shift_px.unwrap_or(0.0)
+                            + 3.0 * self.pose_translation_sigma_px);
                 let (image, buffer) = scene.render(viewport_for(&scene, center_px, reach));
                 if visible_hand_pixels(&image, &buffer) < self.min_hand_pixels {
                     return out;
                 }
-                let trans = Normal::new(0.0, self.pose_translation_sigma_px.max(1e-9)).unwrap_or_else(|_| unreachable!());
+                let trans = Normal::new(0.0, self.pose_translation_sigma_px.max(1e-9))
+                    .unwrap_or_else(|_| unreachable!());
                 for _ in 0..self.samples_per_scene {
                     let (offset, shift) = match self.test_shift_px {
                         Some(s) => {
-                            let sign = |rng: &mut ChaCha8Rng| if rng.gen::<bool>() { 1.0 } else { -1.0 };
+                            let sign =
+                                |rng: &mut ChaCha8Rng| if rng.gen::<bool>() { 1.0 } else { -1.0 };
                             (Vector2::new(sign(&mut rng) * s, sign(&mut rng) * s), s)
                         }
-                        None => (Vector2::new(trans.sample(&mut rng), trans.sample(&mut rng)), 0.0),
+                        None => (
+                            Vector2::new(trans.sample(&mut rng), trans.sample(&mut rng)),
+                            0.0,
+                        ),
                     };
                     let shifted = center_px + offset;
                     // The runtime reads the hand depth at its (imperfect) centre estimate too.
-                    let Ok(hand_depth) = pre.hand_depth_m(&image.view(), &cam, &shifted, hand.tracker_guess.z) else { continue };
+                    let Ok(hand_depth) =
+                        pre.hand_depth_m(&image.view(), &cam, &shifted, hand.tracker_guess.z)
+                    else {
+                        continue;
+                    };
                     if (hand_depth - hand.center.z).abs() > 0.1 {
                         continue; // the depth there is not this hand's (an occluder, a gap)
                     }
                     let reference = hand_depth + depth_shift(&mut rng);
-                    let Ok(crop_box) = CropBox::metric(&cam, shifted, pre.pose_side_m, reference) else { continue };
+                    let Ok(crop_box) = CropBox::metric(&cam, shifted, pre.pose_side_m, reference)
+                    else {
+                        continue;
+                    };
                     let crop_box = crop_box.rotated(angle(&mut rng));
-                    let input = pre.cut(&image.view(), crop_box, reference, &pre.pose_window, hand.side);
+                    let input = pre.cut(
+                        &image.view(),
+                        crop_box,
+                        reference,
+                        &pre.pose_window,
+                        hand.side,
+                    );
                     let mut keypoints_target = [0.0f32; 9];
-                    let kps = [hand.keypoints.wrist, hand.keypoints.index_root, hand.keypoints.pinkie_root];
+                    let kps = [
+                        hand.keypoints.wrist,
+                        hand.keypoints.index_root,
+                        hand.keypoints.pinkie_root,
+                    ];
                     let mut ok = true;
                     for (k, p) in kps.iter().enumerate() {
                         match input.keypoint_to_network(&cam, &pre.pose_window, p) {
-                            Ok(v) => keypoints_target[3 * k..3 * k + 3].copy_from_slice(&v.map(|x| x as f32)),
+                            Ok(v) => keypoints_target[3 * k..3 * k + 3]
+                                .copy_from_slice(&v.map(|x| x as f32)),
                             Err(_) => ok = false,
                         }
                     }
                     if !ok {
                         continue;
                     }
-                    let rotation_target = input.rotation_to_network(&cam, &hand.camera_from_hand, self.ray_relative);
-                    out.push(Sample { input, center_target: [0.0; 2], keypoints_target, rotation_target, meta: meta(shift) });
+                    let rotation_target =
+                        input.rotation_to_network(&cam, &hand.camera_from_hand, self.ray_relative);
+                    out.push(Sample {
+                        input,
+                        center_target: [0.0; 2],
+                        keypoints_target,
+                        rotation_target,
+                        meta: meta(shift),
+                    });
                 }
             }
         }
@@ -229,7 +289,14 @@ impl SampleConfig {
     }
 
     /// Samples of scenes `first..first + count`, in order, made in parallel.
-    pub fn batch(&self, stage: Stage, stream_seed: u64, first: u64, count: u64, model: &HandModel) -> Vec<Sample> {
+    pub fn batch(
+        &self,
+        stage: Stage,
+        stream_seed: u64,
+        first: u64,
+        count: u64,
+        model: &HandModel,
+    ) -> Vec<Sample> {
         (first..first + count)
             .into_par_iter()
             .map(|i| self.scene_samples(stage, stream_seed, i, model))
@@ -253,7 +320,14 @@ pub struct SampleStream<'a> {
 
 impl<'a> SampleStream<'a> {
     pub fn new(config: SampleConfig, stage: Stage, stream_seed: u64, model: &'a HandModel) -> Self {
-        Self { config, stage, stream_seed, model, next_scene: 0, pending: Default::default() }
+        Self {
+            config,
+            stage,
+            stream_seed,
+            model,
+            next_scene: 0,
+            pending: Default::default(),
+        }
     }
 
     /// Scene index the stream continues from (store it in a checkpoint to resume).
@@ -269,8 +343,15 @@ impl<'a> SampleStream<'a> {
     /// The next `n` samples.
     pub fn next_batch(&mut self, n: usize) -> Vec<Sample> {
         while self.pending.len() < n {
-            let scenes = (n / self.config.samples_per_scene.max(1) + 1).max(rayon::current_num_threads()) as u64;
-            let more = self.config.batch(self.stage, self.stream_seed, self.next_scene, scenes, self.model);
+            let scenes = (n / self.config.samples_per_scene.max(1) + 1)
+                .max(rayon::current_num_threads()) as u64;
+            let more = self.config.batch(
+                self.stage,
+                self.stream_seed,
+                self.next_scene,
+                scenes,
+                self.model,
+            );
             self.next_scene += scenes;
             self.pending.extend(more);
         }
@@ -291,31 +372,51 @@ mod tests {
         assert!(samples.len() >= 24, "{}", samples.len());
         for s in &samples {
             assert!(s.input.pixels.iter().all(|&v| (0.05..=1.0).contains(&v)));
-            let back = s.input.crop_to_image(&Point2::new(f64::from(s.center_target[0]), f64::from(s.center_target[1])));
+            let back = s.input.crop_to_image(&Point2::new(
+                f64::from(s.center_target[0]),
+                f64::from(s.center_target[1]),
+            ));
             assert!((back - s.meta.center_px).norm() < 1e-3);
         }
         // the tracker error is a few cm: most centres lie well inside the 0.5 m box
-        let inside = samples.iter().filter(|s| s.center_target.iter().all(|c| c.abs() < 0.6)).count();
-        assert!(inside as f64 > 0.8 * samples.len() as f64, "{inside}/{}", samples.len());
+        let inside = samples
+            .iter()
+            .filter(|s| s.center_target.iter().all(|c| c.abs() < 0.6))
+            .count();
+        assert!(
+            inside as f64 > 0.8 * samples.len() as f64,
+            "{inside}/{}",
+            samples.len()
+        );
     }
 
     #[test]
     fn pose_targets_give_back_the_true_orientation() {
         let model = HandModel::embedded().unwrap();
         for ray_relative in [false, true] {
-            let config = SampleConfig { ray_relative, ..SampleConfig::default() };
+            let config = SampleConfig {
+                ray_relative,
+                ..SampleConfig::default()
+            };
             let samples = config.batch(Stage::Pose, 12, 0, 16, &model);
             assert!(samples.len() >= 32, "{}", samples.len());
             for s in &samples {
                 let cam = config.scene.camera;
-                let r = s.input.rotation_from_network(&cam, &s.rotation_target, ray_relative);
+                let r = s
+                    .input
+                    .rotation_from_network(&cam, &s.rotation_target, ray_relative);
                 assert!(orientation_error_rad(&r, &s.meta.camera_from_hand) < 1e-9);
                 // the keypoint labels also give the orientation back, through the hand frame
                 let k = |i: usize| {
                     let v = [0, 1, 2].map(|j| f64::from(s.keypoints_target[3 * i + j]));
-                    s.input.keypoint_from_network(&cam, &config.preprocess.pose_window, &v)
+                    s.input
+                        .keypoint_from_network(&cam, &config.preprocess.pose_window, &v)
                 };
-                let kp = crate::HandKeypoints { wrist: k(0), index_root: k(1), pinkie_root: k(2) };
+                let kp = crate::HandKeypoints {
+                    wrist: k(0),
+                    index_root: k(1),
+                    pinkie_root: k(2),
+                };
                 let r_kp = kp.frame(s.meta.side).unwrap();
                 assert!(orientation_error_rad(&r_kp, &s.meta.camera_from_hand).to_degrees() < 0.05);
                 // the hand is in the crop: some pixels inside the thesis window
@@ -327,11 +428,20 @@ mod tests {
     #[test]
     fn test_shifts_move_the_box_by_the_shift_diagonally() {
         let model = HandModel::embedded().unwrap();
-        let config = SampleConfig { test_shift_px: Some(12.0), ..SampleConfig::default() };
+        let config = SampleConfig {
+            test_shift_px: Some(12.0),
+            ..SampleConfig::default()
+        };
         for s in config.batch(Stage::Pose, 13, 0, 8, &model) {
             let d = s.input.crop_box.center_px - s.meta.center_px;
-            assert!((d.x.abs() - 12.0).abs() < 1e-9 && (d.y.abs() - 12.0).abs() < 1e-9, "{d:?}");
-            assert!(s.input.crop_box.angle_rad.abs() < 1e-12, "no augmentation in test sets");
+            assert!(
+                (d.x.abs() - 12.0).abs() < 1e-9 && (d.y.abs() - 12.0).abs() < 1e-9,
+                "{d:?}"
+            );
+            assert!(
+                s.input.crop_box.angle_rad.abs() < 1e-12,
+                "no augmentation in test sets"
+            );
         }
     }
 
@@ -342,7 +452,11 @@ mod tests {
         let a = SampleStream::new(config.clone(), Stage::Pose, 5, &model).next_batch(8);
         let b = SampleStream::new(config.clone(), Stage::Pose, 5, &model).next_batch(8);
         let c = SampleStream::new(config, Stage::Pose, 6, &model).next_batch(8);
-        let bits = |s: &[Sample]| s.iter().flat_map(|x| x.input.pixels.iter().map(|v| v.to_bits())).collect::<Vec<_>>();
+        let bits = |s: &[Sample]| {
+            s.iter()
+                .flat_map(|x| x.input.pixels.iter().map(|v| v.to_bits()))
+                .collect::<Vec<_>>()
+        };
         assert_eq!(bits(&a), bits(&b));
         assert_ne!(bits(&a), bits(&c));
     }
@@ -352,7 +466,18 @@ mod tests {
         // `train` flushes denormals on every thread, its data generator's too; eval does not
         let model = HandModel::embedded().unwrap();
         let config = SampleConfig::default();
-        let bits = |s: &[Sample]| s.iter().flat_map(|x| x.input.pixels.iter().chain(&x.keypoints_target).chain(&x.center_target).map(|v| v.to_bits())).collect::<Vec<_>>();
+        let bits = |s: &[Sample]| {
+            s.iter()
+                .flat_map(|x| {
+                    x.input
+                        .pixels
+                        .iter()
+                        .chain(&x.keypoints_target)
+                        .chain(&x.center_target)
+                        .map(|v| v.to_bits())
+                })
+                .collect::<Vec<_>>()
+        };
         for stage in [Stage::Localization, Stage::Pose] {
             let plain = bits(&SampleStream::new(config.clone(), stage, 7, &model).next_batch(16));
             let flushed = std::thread::scope(|scope| {
@@ -360,11 +485,22 @@ mod tests {
                     .spawn(|| {
                         let flushes = crate::model::flush_denormals();
                         // as train's generator: a pool of its own, started after the flush
-                        rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap().install(|| {
-                            let product = std::hint::black_box(1e-38f32) * std::hint::black_box(0.01f32);
-                            assert!(!flushes || product.to_bits() == 0, "the pool's threads flush");
-                            bits(&SampleStream::new(config.clone(), stage, 7, &model).next_batch(16))
-                        })
+                        rayon::ThreadPoolBuilder::new()
+                            .num_threads(2)
+                            .build()
+                            .unwrap()
+                            .install(|| {
+                                let product =
+                                    std::hint::black_box(1e-38f32) * std::hint::black_box(0.01f32);
+                                assert!(
+                                    !flushes || product.to_bits() == 0,
+                                    "the pool's threads flush"
+                                );
+                                bits(
+                                    &SampleStream::new(config.clone(), stage, 7, &model)
+                                        .next_batch(16),
+                                )
+                            })
                     })
                     .join()
                     .unwrap()

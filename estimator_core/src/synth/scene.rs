@@ -101,7 +101,9 @@ pub struct HandLabel {
 
 impl HandLabel {
     pub fn quaternion_xyzw(&self) -> [f64; 4] {
-        quaternion_to_xyzw(&UnitQuaternion::from_rotation_matrix(&self.camera_from_hand))
+        quaternion_to_xyzw(&UnitQuaternion::from_rotation_matrix(
+            &self.camera_from_hand,
+        ))
     }
 }
 
@@ -118,7 +120,11 @@ pub struct Scene {
 /// A unit vector uniformly distributed on the sphere.
 fn random_direction(rng: &mut impl Rng) -> Vector3<f64> {
     loop {
-        let v = Vector3::new(rng.sample(StandardNormal), rng.sample(StandardNormal), rng.sample(StandardNormal));
+        let v = Vector3::new(
+            rng.sample(StandardNormal),
+            rng.sample(StandardNormal),
+            rng.sample(StandardNormal),
+        );
         if let Some(v) = v.try_normalize(1e-6) {
             return v;
         }
@@ -142,10 +148,18 @@ pub fn uniform_rotation(rng: &mut impl Rng) -> Rotation3<f64> {
 
 /// Fingers mostly up and towards the camera, forearm roll anywhere.
 fn natural_rotation(rng: &mut impl Rng) -> Rotation3<f64> {
-    let y = Vector3::new(rng.gen_range(-0.7..0.7), -rng.gen_range(0.1..1.0), -rng.gen_range(-0.4..0.9)).normalize();
+    let y = Vector3::new(
+        rng.gen_range(-0.7..0.7),
+        -rng.gen_range(0.1..1.0),
+        -rng.gen_range(-0.4..0.9),
+    )
+    .normalize();
     let helper = Vector3::x() - y * y.x;
     let x0 = helper.try_normalize(1e-6).unwrap_or_else(Vector3::z);
-    let roll = Rotation3::from_axis_angle(&Unit::new_normalize(y), rng.gen_range(-std::f64::consts::PI..std::f64::consts::PI));
+    let roll = Rotation3::from_axis_angle(
+        &Unit::new_normalize(y),
+        rng.gen_range(-std::f64::consts::PI..std::f64::consts::PI),
+    );
     let x = roll * x0;
     Rotation3::from_matrix_unchecked(nalgebra::Matrix3::from_columns(&[x, y, x.cross(&y)]))
 }
@@ -163,12 +177,27 @@ pub struct PlacedHand {
 impl PlacedHand {
     /// Poses `model` with `angles`, mirrors it for a right hand, scales it and puts its centre
     /// at `center` with the hand frame turned to `camera_from_hand`.
-    pub fn new(model: &HandModel, angles: &JointAngles, side: Side, scale: f64, center: Point3<f64>, camera_from_hand: Rotation3<f64>) -> Self {
+    pub fn new(
+        model: &HandModel,
+        angles: &JointAngles,
+        side: Side,
+        scale: f64,
+        center: Point3<f64>,
+        camera_from_hand: Rotation3<f64>,
+    ) -> Self {
         let posed = model.pose(angles);
-        let mirror = |p: &Point3<f64>| if side == Side::Right { mirror_point(p) } else { *p };
+        let mirror = |p: &Point3<f64>| {
+            if side == Side::Right {
+                mirror_point(p)
+            } else {
+                *p
+            }
+        };
         let model_keypoints = posed.keypoints(model).map(mirror);
         let model_center = mirror(&posed.center(model));
-        let model_from_hand = model_keypoints.frame(side).unwrap_or_else(|_| Rotation3::identity());
+        let model_from_hand = model_keypoints
+            .frame(side)
+            .unwrap_or_else(|_| Rotation3::identity());
         let rotation = camera_from_hand * model_from_hand.inverse();
         let camera_from_model = Isometry3::from_parts(
             Translation3::from(center.coords - rotation * model_center.coords * scale),
@@ -176,13 +205,21 @@ impl PlacedHand {
         );
         let place = |p: &Point3<f64>| camera_from_model * Point3::from(p.coords * scale);
         let keypoints = model_keypoints.map(place);
-        let mut mesh = Mesh { vertices: posed.vertices.iter().map(|v| place(&mirror(v))).collect(), triangles: model.triangles().to_vec() };
+        let mut mesh = Mesh {
+            vertices: posed.vertices.iter().map(|v| place(&mirror(v))).collect(),
+            triangles: model.triangles().to_vec(),
+        };
         if side == Side::Right {
             // a mirror turns the winding inside out; keep normals pointing out of the skin
             mesh.triangles.iter_mut().for_each(|t| t.swap(1, 2));
         }
         let camera_from_hand = keypoints.frame(side).unwrap_or(camera_from_hand);
-        Self { mesh, keypoints, center, camera_from_hand }
+        Self {
+            mesh,
+            keypoints,
+            center,
+            camera_from_hand,
+        }
     }
 }
 
@@ -192,24 +229,53 @@ pub const UPPER_ARM_M: f64 = 0.29;
 
 /// Forearm (elliptic, `across` its wide axis, from just inside the wrist along `forearm_dir`
 /// to the elbow) and upper arm, for a hand of `scale`.
-pub fn arm_meshes(wrist: Point3<f64>, forearm_dir: Vector3<f64>, elbow: Point3<f64>, shoulder: Point3<f64>, across: Vector3<f64>, scale: f64) -> [(Mesh, u8); 2] {
+pub fn arm_meshes(
+    wrist: Point3<f64>,
+    forearm_dir: Vector3<f64>,
+    elbow: Point3<f64>,
+    shoulder: Point3<f64>,
+    across: Vector3<f64>,
+    scale: f64,
+) -> [(Mesh, u8); 2] {
     let forearm_start = wrist - forearm_dir * 0.012 * scale;
     [
-        (shapes::limb(forearm_start, elbow, across, (0.027 * scale, 0.017 * scale), (0.042, 0.037)), object::ARM),
-        (shapes::limb(elbow, shoulder, Vector3::x(), (0.042, 0.04), (0.05, 0.05)), object::ARM),
+        (
+            shapes::limb(
+                forearm_start,
+                elbow,
+                across,
+                (0.027 * scale, 0.017 * scale),
+                (0.042, 0.037),
+            ),
+            object::ARM,
+        ),
+        (
+            shapes::limb(elbow, shoulder, Vector3::x(), (0.042, 0.04), (0.05, 0.05)),
+            object::ARM,
+        ),
     ]
 }
 
 /// Torso (a box turned by `yaw`) and head above it.
 pub fn body_meshes(torso_center: Point3<f64>, yaw: &Rotation3<f64>) -> [(Mesh, u8); 2] {
     [
-        (shapes::cuboid(torso_center, Vector3::new(0.18, 0.3, 0.11), yaw), object::BODY),
-        (shapes::sphere(torso_center + yaw * Vector3::new(0.0, -0.42, 0.0), 0.1), object::BODY),
+        (
+            shapes::cuboid(torso_center, Vector3::new(0.18, 0.3, 0.11), yaw),
+            object::BODY,
+        ),
+        (
+            shapes::sphere(torso_center + yaw * Vector3::new(0.0, -0.42, 0.0), 0.1),
+            object::BODY,
+        ),
     ]
 }
 
 /// The exact z-buffer of `meshes` (with their object ids) in `viewport`.
-pub fn rasterize_meshes(camera: &PinholeCamera, meshes: &[(Mesh, u8)], viewport: Viewport) -> DepthBuffer {
+pub fn rasterize_meshes(
+    camera: &PinholeCamera,
+    meshes: &[(Mesh, u8)],
+    viewport: Viewport,
+) -> DepthBuffer {
     let mut buffer = DepthBuffer::new(*camera, viewport);
     for (mesh, id) in meshes {
         buffer.mesh(&mesh.vertices, &mesh.triangles, *id);
@@ -219,7 +285,13 @@ pub fn rasterize_meshes(camera: &PinholeCamera, meshes: &[(Mesh, u8)], viewport:
 
 /// The sensor's image of `meshes` in `viewport`, as a full-size 32FC1 image (`NaN` outside the
 /// viewport and where the sensor measures nothing), and the exact z-buffer it came from.
-pub fn render_meshes(camera: &PinholeCamera, noise: &KinectNoise, meshes: &[(Mesh, u8)], noise_seed: u64, viewport: Viewport) -> (DepthImage, DepthBuffer) {
+pub fn render_meshes(
+    camera: &PinholeCamera,
+    noise: &KinectNoise,
+    meshes: &[(Mesh, u8)],
+    noise_seed: u64,
+    viewport: Viewport,
+) -> (DepthImage, DepthBuffer) {
     let buffer = rasterize_meshes(camera, meshes, viewport);
     let mut rng = ChaCha8Rng::seed_from_u64(noise_seed);
     let noisy = noise.apply(&buffer, &mut rng);
@@ -230,7 +302,8 @@ pub fn render_meshes(camera: &PinholeCamera, noise: &KinectNoise, meshes: &[(Mes
         let start = (viewport.y0 as usize + row) * w + viewport.x0 as usize;
         metres[start..start + vw].copy_from_slice(chunk);
     }
-    let image = DepthImage::new(camera.width, camera.height, DepthData::Metres(metres)).unwrap_or_else(|_| unreachable!("the buffer has the camera's size"));
+    let image = DepthImage::new(camera.width, camera.height, DepthData::Metres(metres))
+        .unwrap_or_else(|_| unreachable!("the buffer has the camera's size"));
     (image, buffer)
 }
 
@@ -239,7 +312,11 @@ impl Scene {
     pub fn sample(seed: u64, config: &SceneConfig, model: &HandModel) -> Self {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let cam = config.camera;
-        let side = if rng.gen::<f64>() < config.right_hand_probability { Side::Right } else { Side::Left };
+        let side = if rng.gen::<f64>() < config.right_hand_probability {
+            Side::Right
+        } else {
+            Side::Left
+        };
         let pose_class = PoseClass::sample(&mut rng);
         let angles = sample_angles(pose_class, &mut rng);
         let scale = 1.0 + rng.gen_range(-config.hand_scale_spread..=config.hand_scale_spread);
@@ -264,15 +341,31 @@ impl Scene {
         let hand_x = camera_from_hand * Vector3::x();
         let hand_y = camera_from_hand * Vector3::y();
         let hand_z = camera_from_hand * Vector3::z();
-        let bend = Rotation3::from_axis_angle(&Unit::new_normalize(hand_x), rng.gen_range(-0.6..0.6))
-            * Rotation3::from_axis_angle(&Unit::new_normalize(hand_z), rng.gen_range(-0.3..0.3));
+        let bend =
+            Rotation3::from_axis_angle(&Unit::new_normalize(hand_x), rng.gen_range(-0.6..0.6))
+                * Rotation3::from_axis_angle(
+                    &Unit::new_normalize(hand_z),
+                    rng.gen_range(-0.3..0.3),
+                );
         let forearm_dir = bend * -hand_y;
         let wrist = keypoints.wrist;
         let elbow = wrist + forearm_dir * FOREARM_M * scale;
         let across = bend * hand_x;
-        let upper_dir = Vector3::new(rng.gen_range(-0.5..0.5), rng.gen_range(-0.8..0.3), rng.gen_range(0.3..1.0)).normalize();
+        let upper_dir = Vector3::new(
+            rng.gen_range(-0.5..0.5),
+            rng.gen_range(-0.8..0.3),
+            rng.gen_range(0.3..1.0),
+        )
+        .normalize();
         let shoulder = elbow + upper_dir * UPPER_ARM_M;
-        meshes.extend(arm_meshes(wrist, forearm_dir, elbow, shoulder, across, scale));
+        meshes.extend(arm_meshes(
+            wrist,
+            forearm_dir,
+            elbow,
+            shoulder,
+            across,
+            scale,
+        ));
         let toward_midline = if side == Side::Left { 1.0 } else { -1.0 };
         let yaw = Rotation3::from_axis_angle(&Vector3::y_axis(), rng.gen_range(-0.7..0.7));
         let mut torso_center = shoulder + yaw * Vector3::new(toward_midline * 0.19, 0.26, 0.06);
@@ -281,35 +374,76 @@ impl Scene {
         meshes.extend(body_meshes(torso_center, &yaw));
 
         // Room.
-        let wall_tilt = Rotation3::from_axis_angle(&Unit::new_normalize(random_direction(&mut rng)), rng.gen_range(0.0..0.45));
+        let wall_tilt = Rotation3::from_axis_angle(
+            &Unit::new_normalize(random_direction(&mut rng)),
+            rng.gen_range(0.0..0.45),
+        );
         let wall_z = center.z + rng.gen_range(0.4..2.5);
-        meshes.push((shapes::plane(Point3::new(0.0, 0.0, wall_z), wall_tilt * -Vector3::z(), 12.0), object::ROOM));
+        meshes.push((
+            shapes::plane(
+                Point3::new(0.0, 0.0, wall_z),
+                wall_tilt * -Vector3::z(),
+                12.0,
+            ),
+            object::ROOM,
+        ));
         let pitch = Rotation3::from_axis_angle(&Vector3::x_axis(), rng.gen_range(-0.35..0.35));
         let floor_y = rng.gen_range(0.9..1.5f64).max(center.y + 0.4);
-        meshes.push((shapes::plane(Point3::new(0.0, floor_y, center.z), pitch * -Vector3::y(), 12.0), object::ROOM));
+        meshes.push((
+            shapes::plane(
+                Point3::new(0.0, floor_y, center.z),
+                pitch * -Vector3::y(),
+                12.0,
+            ),
+            object::ROOM,
+        ));
         if rng.gen::<f64>() < config.table_probability {
             let top = center.y + rng.gen_range(0.08..0.35);
-            let table_center = Point3::new(center.x + rng.gen_range(-0.3..0.3), top + 0.02, center.z + rng.gen_range(-0.1..0.3));
-            meshes.push((shapes::cuboid(table_center, Vector3::new(0.6, 0.02, 0.4), &Rotation3::identity()), object::ROOM));
+            let table_center = Point3::new(
+                center.x + rng.gen_range(-0.3..0.3),
+                top + 0.02,
+                center.z + rng.gen_range(-0.1..0.3),
+            );
+            meshes.push((
+                shapes::cuboid(
+                    table_center,
+                    Vector3::new(0.6, 0.02, 0.4),
+                    &Rotation3::identity(),
+                ),
+                object::ROOM,
+            ));
         }
         if rng.gen::<f64>() < config.occluder_probability {
-            let lateral = Vector3::new(rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0), 0.0).normalize() * rng.gen_range(0.06..0.15);
+            let lateral = Vector3::new(rng.gen_range(-1.0..1.0), rng.gen_range(-1.0..1.0), 0.0)
+                .normalize()
+                * rng.gen_range(0.06..0.15);
             let at = center + lateral - center.coords.normalize() * rng.gen_range(0.05..0.3);
             let mesh = if rng.gen::<bool>() {
                 shapes::sphere(at, rng.gen_range(0.03..0.08))
             } else {
-                let half = Vector3::new(rng.gen_range(0.02..0.08), rng.gen_range(0.02..0.08), rng.gen_range(0.02..0.08));
+                let half = Vector3::new(
+                    rng.gen_range(0.02..0.08),
+                    rng.gen_range(0.02..0.08),
+                    rng.gen_range(0.02..0.08),
+                );
                 shapes::cuboid(at, half, &uniform_rotation(&mut rng))
             };
             meshes.push((mesh, object::OCCLUDER));
         }
 
         // The tracker's guess: nearer the wrist than the true centre, with a few cm of error.
-        let towards_wrist = (keypoints.wrist - center).try_normalize(1e-9).unwrap_or_else(Vector3::zeros);
-        let err = Normal::new(0.0, config.tracker_sigma_m.max(1e-9)).unwrap_or_else(|_| Normal::new(0.0, 1e-9).expect("tiny normal"));
+        let towards_wrist = (keypoints.wrist - center)
+            .try_normalize(1e-9)
+            .unwrap_or_else(Vector3::zeros);
+        let err = Normal::new(0.0, config.tracker_sigma_m.max(1e-9))
+            .unwrap_or_else(|_| Normal::new(0.0, 1e-9).expect("tiny normal"));
         let tracker_guess = center
             + towards_wrist * config.tracker_wrist_bias_m
-            + Vector3::new(err.sample(&mut rng), err.sample(&mut rng), err.sample(&mut rng));
+            + Vector3::new(
+                err.sample(&mut rng),
+                err.sample(&mut rng),
+                err.sample(&mut rng),
+            );
 
         let hand = HandLabel {
             side,
@@ -320,7 +454,13 @@ impl Scene {
             camera_from_hand: placed.camera_from_hand,
             tracker_guess,
         };
-        Self { camera: cam, noise: config.noise, hand, meshes, noise_seed: rng.gen() }
+        Self {
+            camera: cam,
+            noise: config.noise,
+            hand,
+            meshes,
+            noise_seed: rng.gen(),
+        }
     }
 
     /// The exact z-buffer of `viewport`.
@@ -331,7 +471,13 @@ impl Scene {
     /// The sensor's image of `viewport` as a full-size 32FC1 image (`NaN` outside the viewport
     /// and where the sensor measures nothing), and the exact z-buffer it came from.
     pub fn render(&self, viewport: Viewport) -> (DepthImage, DepthBuffer) {
-        render_meshes(&self.camera, &self.noise, &self.meshes, self.noise_seed, viewport)
+        render_meshes(
+            &self.camera,
+            &self.noise,
+            &self.meshes,
+            self.noise_seed,
+            viewport,
+        )
     }
 
     /// The whole frame.
@@ -347,24 +493,40 @@ mod tests {
 
     fn scenes(n: u64, config: &SceneConfig) -> Vec<Scene> {
         let model = HandModel::embedded().unwrap();
-        (0..n).map(|i| Scene::sample(super::super::item_seed(77, i), config, &model)).collect()
+        (0..n)
+            .map(|i| Scene::sample(super::super::item_seed(77, i), config, &model))
+            .collect()
     }
 
     #[test]
     fn labels_sit_on_the_rendered_hand() {
-        let config = SceneConfig { noise: KinectNoise::clean(), ..SceneConfig::default() };
+        let config = SceneConfig {
+            noise: KinectNoise::clean(),
+            ..SceneConfig::default()
+        };
         let mut on_hand = 0;
         let all = scenes(40, &config);
         for s in &all {
             let px = s.camera.project(&s.hand.center).unwrap();
             let r = 3.0;
-            let buf = s.rasterize(Viewport::around(&s.camera, px.x - r, px.y - r, px.x + r, px.y + r));
+            let buf = s.rasterize(Viewport::around(
+                &s.camera,
+                px.x - r,
+                px.y - r,
+                px.x + r,
+                px.y + r,
+            ));
             let i = buf.index(px.x.round() as i64, px.y.round() as i64).unwrap();
             if buf.object[i] == object::HAND {
                 on_hand += 1;
                 // the label is a joint inside the hand; the surface seen there is the palm or
                 // the back, or curled fingers in front of the palm (a fist: up to ~6 cm)
-                assert!((f64::from(buf.depth[i]) - s.hand.center.z).abs() < 0.07, "{} vs {}", buf.depth[i], s.hand.center.z);
+                assert!(
+                    (f64::from(buf.depth[i]) - s.hand.center.z).abs() < 0.07,
+                    "{} vs {}",
+                    buf.depth[i],
+                    s.hand.center.z
+                );
             }
         }
         // the rest are hands seen edge-on or behind an occluder or their own fingers
@@ -379,14 +541,20 @@ mod tests {
             let d = s.hand.center.coords.norm();
             assert!((0.8..=3.5 + 1e-9).contains(&d), "{d}");
         }
-        let sides: Vec<Side> = scenes(60, &SceneConfig::default()).iter().map(|s| s.hand.side).collect();
+        let sides: Vec<Side> = scenes(60, &SceneConfig::default())
+            .iter()
+            .map(|s| s.hand.side)
+            .collect();
         assert!(sides.contains(&Side::Left) && sides.contains(&Side::Right));
     }
 
     #[test]
     fn uniform_orientations_cover_the_sphere_of_palm_directions() {
         // uniform over SO(3) ⇒ cos(angle between hand z and camera z) is uniform on [−1, 1]
-        let cosines: Vec<f64> = scenes(300, &SceneConfig::default()).iter().map(|s| (s.hand.camera_from_hand * Vector3::z()).z).collect();
+        let cosines: Vec<f64> = scenes(300, &SceneConfig::default())
+            .iter()
+            .map(|s| (s.hand.camera_from_hand * Vector3::z()).z)
+            .collect();
         let mean = cosines.iter().sum::<f64>() / cosines.len() as f64;
         let facing = cosines.iter().filter(|c| **c < -0.5).count() as f64 / cosines.len() as f64;
         assert!(mean.abs() < 0.1, "{mean}");

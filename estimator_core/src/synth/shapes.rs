@@ -40,7 +40,9 @@ pub fn limb(
         return mesh;
     }
     let along = axis / length;
-    let u = (across - along * across.dot(&along)).try_normalize(1e-9).unwrap_or_else(|| any_orthogonal(&along));
+    let u = (across - along * across.dot(&along))
+        .try_normalize(1e-9)
+        .unwrap_or_else(|| any_orthogonal(&along));
     let v = along.cross(&u);
     // Rings: start dome (2 rings), body start, body end, end dome (2 rings); caps at the poles.
     let dome = |r: (f64, f64), t: f64| (r.0 * t, r.1 * t);
@@ -64,7 +66,10 @@ pub fn limb(
     for r in 0..rings.len() - 1 {
         for k in 0..RING as u32 {
             let (a, b) = (ring_start[r] + k, ring_start[r] + (k + 1) % RING as u32);
-            let (c, d) = (ring_start[r + 1] + (k + 1) % RING as u32, ring_start[r + 1] + k);
+            let (c, d) = (
+                ring_start[r + 1] + (k + 1) % RING as u32,
+                ring_start[r + 1] + k,
+            );
             mesh.quad(a, b, c, d);
         }
     }
@@ -72,8 +77,13 @@ pub fn limb(
     let pole_end = mesh.push_vertex(start + along * (length + 0.8 * end_radii.1));
     let last = ring_start[rings.len() - 1];
     for k in 0..RING as u32 {
-        mesh.triangles.push([pole_start, ring_start[0] + (k + 1) % RING as u32, ring_start[0] + k]);
-        mesh.triangles.push([pole_end, last + k, last + (k + 1) % RING as u32]);
+        mesh.triangles.push([
+            pole_start,
+            ring_start[0] + (k + 1) % RING as u32,
+            ring_start[0] + k,
+        ]);
+        mesh.triangles
+            .push([pole_end, last + k, last + (k + 1) % RING as u32]);
     }
     mesh
 }
@@ -86,7 +96,14 @@ pub fn cuboid(center: Point3<f64>, half: Vector3<f64>, rotation: &Rotation3<f64>
         let local = Vector3::new(sign(1) * half.x, sign(2) * half.y, sign(4) * half.z);
         mesh.push_vertex(center + rotation * local);
     }
-    for [a, b, c, d] in [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]] {
+    for [a, b, c, d] in [
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+    ] {
         mesh.quad(a, b, c, d);
     }
     mesh
@@ -100,7 +117,11 @@ pub fn sphere(center: Point3<f64>, radius: f64) -> Mesh {
         let theta = i as f64 / stacks as f64 * std::f64::consts::PI;
         for j in 0..slices {
             let phi = j as f64 / slices as f64 * std::f64::consts::TAU;
-            let d = Vector3::new(theta.sin() * phi.cos(), theta.cos(), theta.sin() * phi.sin());
+            let d = Vector3::new(
+                theta.sin() * phi.cos(),
+                theta.cos(),
+                theta.sin() * phi.sin(),
+            );
             mesh.push_vertex(center + d * radius);
         }
     }
@@ -128,7 +149,11 @@ pub fn plane(center: Point3<f64>, normal: Vector3<f64>, half: f64) -> Mesh {
 }
 
 fn any_orthogonal(n: &Vector3<f64>) -> Vector3<f64> {
-    let helper = if n.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+    let helper = if n.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
     n.cross(&helper).normalize()
 }
 
@@ -145,15 +170,26 @@ mod tests {
             assert!((-0.03..=0.33).contains(&t), "{t}");
             assert!((p - s - Vector3::y() * t).norm() <= 0.04 + 1e-9);
         }
-        assert!(m.triangles.iter().flatten().all(|&i| (i as usize) < m.vertices.len()));
+        assert!(m
+            .triangles
+            .iter()
+            .flatten()
+            .all(|&i| (i as usize) < m.vertices.len()));
     }
 
     #[test]
     fn boxes_spheres_and_planes_are_closed_where_they_should_be() {
-        let b = cuboid(Point3::origin(), Vector3::new(1.0, 2.0, 3.0), &Rotation3::identity());
+        let b = cuboid(
+            Point3::origin(),
+            Vector3::new(1.0, 2.0, 3.0),
+            &Rotation3::identity(),
+        );
         assert_eq!((b.vertices.len(), b.triangles.len()), (8, 12));
         let s = sphere(Point3::new(0.0, 0.0, 2.0), 0.1);
-        assert!(s.vertices.iter().all(|p| ((p - Point3::new(0.0, 0.0, 2.0)).norm() - 0.1).abs() < 1e-12));
+        assert!(s
+            .vertices
+            .iter()
+            .all(|p| ((p - Point3::new(0.0, 0.0, 2.0)).norm() - 0.1).abs() < 1e-12));
         let p = plane(Point3::new(0.0, 0.0, 3.0), Vector3::z(), 2.0);
         assert!(p.vertices.iter().all(|v| (v.z - 3.0).abs() < 1e-12));
     }

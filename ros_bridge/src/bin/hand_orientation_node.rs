@@ -45,7 +45,9 @@ struct Throttle(Mutex<std::collections::HashMap<String, Instant>>);
 
 impl Throttle {
     fn due(&self, key: &str, period_s: f64) -> bool {
-        let Ok(mut last) = self.0.lock() else { return true };
+        let Ok(mut last) = self.0.lock() else {
+            return true;
+        };
         let now = Instant::now();
         match last.get(key) {
             Some(t) if now.duration_since(*t).as_secs_f64() < period_s => false,
@@ -75,7 +77,13 @@ struct Camera {
 impl Camera {
     fn counts(&self) -> String {
         let load = |c: &AtomicU64| c.load(Ordering::Relaxed);
-        format!("{}: {} frames accepted, {} answered, {} dropped as bad input", self.name, load(&self.frames), load(&self.answered), load(&self.dropped))
+        format!(
+            "{}: {} frames accepted, {} answered, {} dropped as bad input",
+            self.name,
+            load(&self.frames),
+            load(&self.answered),
+            load(&self.dropped)
+        )
     }
 }
 
@@ -107,13 +115,23 @@ fn camera_param<T: serde::de::DeserializeOwned>(ns: &str, name: &str, default: T
     }
 }
 
-fn handle_image(camera: &Camera, estimator: &Mutex<Estimator>, tf: &Mutex<TfBuffer>, tf_pub: &rosrust::Publisher<TFMessage>, image: &Image) {
+fn handle_image(
+    camera: &Camera,
+    estimator: &Mutex<Estimator>,
+    tf: &Mutex<TfBuffer>,
+    tf_pub: &rosrust::Publisher<TFMessage>,
+    image: &Image,
+) {
     let received = Instant::now();
     camera.frames.fetch_add(1, Ordering::Relaxed);
     let info = camera.info.lock().map(|i| i.clone()).unwrap_or(None);
     // wait (at most the tolerance) for the tracker's answer to this frame
     let stamp = ros_bridge::tf::nanos(&image.header.stamp);
-    let wait = camera.processor.lock().map(|p| p.config.tracker.tolerance_s).unwrap_or(0.0);
+    let wait = camera
+        .processor
+        .lock()
+        .map(|p| p.config.tracker.tolerance_s)
+        .unwrap_or(0.0);
     while received.elapsed().as_secs_f64() < wait {
         let ready = match (tf.lock(), camera.processor.lock()) {
             (Ok(tf), Ok(p)) => p.tracker_ready(&tf, stamp),
@@ -125,7 +143,9 @@ fn handle_image(camera: &Camera, estimator: &Mutex<Estimator>, tf: &Mutex<TfBuff
         std::thread::sleep(std::time::Duration::from_millis(3));
     }
     let output = {
-        let (Ok(estimator), Ok(tf), Ok(mut processor)) = (estimator.lock(), tf.lock(), camera.processor.lock()) else {
+        let (Ok(estimator), Ok(tf), Ok(mut processor)) =
+            (estimator.lock(), tf.lock(), camera.processor.lock())
+        else {
             ros_err!("a previous frame panicked; dropping this one");
             return;
         };
@@ -136,29 +156,49 @@ fn handle_image(camera: &Camera, estimator: &Mutex<Estimator>, tf: &Mutex<TfBuff
         Err(e) => {
             let dropped = camera.dropped.fetch_add(1, Ordering::Relaxed) + 1;
             if camera.throttle.due(e.kind(), 5.0) {
-                ros_warn!("{}: dropped a depth frame: {e} ({dropped} dropped so far)", camera.name);
+                ros_warn!(
+                    "{}: dropped a depth frame: {e} ({dropped} dropped so far)",
+                    camera.name
+                );
             }
             return;
         }
     };
     for s in &output.skipped {
         // one key per frame and kind of problem: the reason without its numbers
-        let shape: String = s.reason.chars().filter(|c| !c.is_ascii_digit() && !matches!(c, '.' | '-')).collect();
+        let shape: String = s
+            .reason
+            .chars()
+            .filter(|c| !c.is_ascii_digit() && !matches!(c, '.' | '-'))
+            .collect();
         let key = format!("{}/{}/{shape}", s.frame, s.kind);
         if s.expected {
             // the stale frame of a user openni_tracker no longer tracks: normal, said quietly
             if camera.throttle.due(&key, 30.0) {
-                ros_info!("{}: skipping {} (user no longer tracked?): {}", camera.name, s.frame, s.reason);
+                ros_info!(
+                    "{}: skipping {} (user no longer tracked?): {}",
+                    camera.name,
+                    s.frame,
+                    s.reason
+                );
             }
         } else if camera.throttle.due(&key, 5.0) {
             ros_warn!("{}: no estimate for {}: {}", camera.name, s.frame, s.reason);
         }
     }
-    if output.array.hands.is_empty() && output.skipped.is_empty() && camera.throttle.due("no_hands", 10.0) {
-        ros_info!("{}: no tracker hand frames on /tf (is openni_tracker running?)", camera.name);
+    if output.array.hands.is_empty()
+        && output.skipped.is_empty()
+        && camera.throttle.due("no_hands", 10.0)
+    {
+        ros_info!(
+            "{}: no tracker hand frames on /tf (is openni_tracker running?)",
+            camera.name
+        );
     }
     if !output.transforms.is_empty() {
-        if let Err(e) = tf_pub.send(TFMessage { transforms: output.transforms }) {
+        if let Err(e) = tf_pub.send(TFMessage {
+            transforms: output.transforms,
+        }) {
             ros_warn_throttle!(5.0, "publishing tf failed: {e}");
         }
     }
@@ -169,13 +209,11 @@ fn handle_image(camera: &Camera, estimator: &Mutex<Estimator>, tf: &Mutex<TfBuff
                 .hands
                 .iter()
                 .zip(&output.estimates)
-                .map(|(h, e)| {
-                    SheetHand {
-                        center: point(&h.center),
-                        camera_from_hand: unit_quaternion(&h.orientation).to_rotation_matrix(),
-                        tracker_guess: point(&h.tracker_position),
-                        box_px: e.pose_input.crop_box.size_px.x,
-                    }
+                .map(|(h, e)| SheetHand {
+                    center: point(&h.center),
+                    camera_from_hand: unit_quaternion(&h.orientation).to_rotation_matrix(),
+                    tracker_guess: point(&h.tracker_position),
+                    box_px: e.pose_input.crop_box.size_px.x,
                 })
                 .collect();
             let sheet = estimates_sheet(&depth.view(), &cam, &hands);
@@ -206,11 +244,15 @@ fn handle_image(camera: &Camera, estimator: &Mutex<Estimator>, tf: &Mutex<TfBuff
 fn run() -> Result<()> {
     rosrust::init("hand_orientation_node");
     let head_name: String = param("~head", DEFAULT_HEAD.name().to_string());
-    let (head, heads) = select_heads(Some(&head_name), &param("~heads", "all".to_string())).map_err(|e| anyhow::anyhow!("~head / ~heads: {e}"))?;
+    let (head, heads) = select_heads(Some(&head_name), &param("~heads", "all".to_string()))
+        .map_err(|e| anyhow::anyhow!("~head / ~heads: {e}"))?;
     let models: String = param("~models", shipped_models_dir().display().to_string());
     set_threads(param("~threads", 1));
-    let mut estimator = Estimator::load(std::path::Path::new(&models), &heads).with_context(|| format!("loading the models from {models}"))?;
-    estimator.set_views(param("~views", 1usize)).map_err(|e| anyhow::anyhow!("~views: {e}"))?;
+    let mut estimator = Estimator::load(std::path::Path::new(&models), &heads)
+        .with_context(|| format!("loading the models from {models}"))?;
+    estimator
+        .set_views(param("~views", 1usize))
+        .map_err(|e| anyhow::anyhow!("~views: {e}"))?;
     let estimator = Arc::new(Mutex::new(estimator));
     let camera_config = |ns: &str| ProcessorConfig {
         tracker: TrackerConfig {
@@ -250,7 +292,11 @@ fn run() -> Result<()> {
         let config = camera_config(ns);
         let info = Arc::new(Mutex::new(None));
         let camera = Arc::new(Camera {
-            name: if ns.is_empty() { "camera".into() } else { ns.clone() },
+            name: if ns.is_empty() {
+                "camera".into()
+            } else {
+                ns.clone()
+            },
             info: Arc::clone(&info),
             processor: Mutex::new(FrameProcessor::new(config)),
             hands: rosrust::publish(&private(ns, "hands"), 10).map_err(ros_error)?,
@@ -261,15 +307,33 @@ fn run() -> Result<()> {
             dropped: AtomicU64::new(0),
             throttle: Throttle::default(),
         });
-        keep.push(rosrust::subscribe(&join(ns, "depth/camera_info"), 1, move |m: CameraInfo| {
-            if let Ok(mut i) = info.lock() {
-                *i = Some(m);
-            }
-        })
-        .map_err(ros_error)?);
-        let (estimator, tf, tf_pub, cam) = (Arc::clone(&estimator), Arc::clone(&tf), Arc::clone(&tf_pub), Arc::clone(&camera));
-        keep.push(rosrust::subscribe(&join(ns, "depth/image_raw"), queue, move |m: Image| handle_image(&cam, &estimator, &tf, &tf_pub, &m)).map_err(ros_error)?);
-        ros_info!("{}: depth from {}, head {} (of {:?}), models {models}", camera.name, join(ns, "depth/image_raw"), head.name(), heads.iter().map(|h| h.name()).collect::<Vec<_>>());
+        keep.push(
+            rosrust::subscribe(&join(ns, "depth/camera_info"), 1, move |m: CameraInfo| {
+                if let Ok(mut i) = info.lock() {
+                    *i = Some(m);
+                }
+            })
+            .map_err(ros_error)?,
+        );
+        let (estimator, tf, tf_pub, cam) = (
+            Arc::clone(&estimator),
+            Arc::clone(&tf),
+            Arc::clone(&tf_pub),
+            Arc::clone(&camera),
+        );
+        keep.push(
+            rosrust::subscribe(&join(ns, "depth/image_raw"), queue, move |m: Image| {
+                handle_image(&cam, &estimator, &tf, &tf_pub, &m)
+            })
+            .map_err(ros_error)?,
+        );
+        ros_info!(
+            "{}: depth from {}, head {} (of {:?}), models {models}",
+            camera.name,
+            join(ns, "depth/image_raw"),
+            head.name(),
+            heads.iter().map(|h| h.name()).collect::<Vec<_>>()
+        );
         counted.push(camera);
     }
     rosrust::spin();

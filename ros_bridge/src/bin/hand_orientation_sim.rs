@@ -33,16 +33,28 @@ fn run() -> Result<()> {
     let clean: bool = param("~clean", false);
 
     let model = HandModel::embedded()?;
-    let config = SimConfig { people, noise: if clean { KinectNoise::clean() } else { KinectNoise::default() }, ..SimConfig::default() };
+    let config = SimConfig {
+        people,
+        noise: if clean {
+            KinectNoise::clean()
+        } else {
+            KinectNoise::default()
+        },
+        ..SimConfig::default()
+    };
     let world = SimWorld::new(seed, config);
 
     let image_pub = rosrust::publish::<Image>("camera/depth/image_raw", 2).map_err(ros_error)?;
-    let info_pub = rosrust::publish::<CameraInfo>("camera/depth/camera_info", 2).map_err(ros_error)?;
+    let info_pub =
+        rosrust::publish::<CameraInfo>("camera/depth/camera_info", 2).map_err(ros_error)?;
     let tf_pub = rosrust::publish::<TFMessage>("/tf", 100).map_err(ros_error)?;
     let mut static_pub = rosrust::publish::<TFMessage>("/tf_static", 1).map_err(ros_error)?;
     static_pub.set_latching(true);
-    let truth_pub = rosrust::publish::<HandOrientationArray>("~ground_truth", 10).map_err(ros_error)?;
-    static_pub.send(sim::static_transforms(nanos(&rosrust::now()))).map_err(ros_error)?;
+    let truth_pub =
+        rosrust::publish::<HandOrientationArray>("~ground_truth", 10).map_err(ros_error)?;
+    static_pub
+        .send(sim::static_transforms(nanos(&rosrust::now())))
+        .map_err(ros_error)?;
     ros_info!("simulating {people} people (seed {seed}) at up to {rate} Hz");
 
     let start = Instant::now();
@@ -52,7 +64,10 @@ fn run() -> Result<()> {
     while rosrust::is_ok() {
         let capture = nanos(&rosrust::now());
         let t = start.elapsed().as_secs_f64();
-        let timing = SimTiming { image_stamp: capture, tracker_stamp: capture + (latency_s * 1e9) as i64 };
+        let timing = SimTiming {
+            image_stamp: capture,
+            tracker_stamp: capture + (latency_s * 1e9) as i64,
+        };
         let f = sim::sim_frame(&world, &model, t, frame, timing, truth_frames);
         info_pub.send(f.info).map_err(ros_error)?;
         image_pub.send(f.image).map_err(ros_error)?;
@@ -64,7 +79,10 @@ fn run() -> Result<()> {
         if next > now {
             std::thread::sleep(next - now);
         } else {
-            ros_warn_throttle!(30.0, "rendering is slower than ~rate {rate} Hz: publishing as fast as it renders");
+            ros_warn_throttle!(
+                30.0,
+                "rendering is slower than ~rate {rate} Hz: publishing as fast as it renders"
+            );
             next = now;
         }
     }
