@@ -79,21 +79,12 @@ fn predict_rotations(
 ) -> Result<Vec<Rotation3<f64>>> {
     let head = net.meta.head.context("not a pose model")?;
     let raw = net.infer(&inputs(samples))?;
-    let window = net.meta.preprocess.pose_window;
     let n = head.outputs() as usize;
     Ok(samples
         .iter()
         .enumerate()
         .map(|(k, s)| {
-            decode_head(
-                head,
-                &raw[k * n..(k + 1) * n],
-                &s.input,
-                cam,
-                &window,
-                net.meta.ray_relative,
-            )
-            .camera_from_hand
+            decode_head(&net.meta, &raw[k * n..(k + 1) * n], &s.input, cam).camera_from_hand
         })
         .collect())
 }

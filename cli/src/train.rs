@@ -12,7 +12,7 @@ use std::sync::mpsc;
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
-use estimator_core::model::{flush_denormals, Head, Loss, ModelMeta, StageNet};
+use estimator_core::model::{dense, flush_denormals, Head, Loss, ModelMeta, StageNet};
 use estimator_core::preprocess::{LocalizationBox, Preprocess};
 use estimator_core::synth::{HandModel, KinectNoise, Sample, SampleConfig, SampleStream, Stage};
 use estimator_core::{CROP_LEN, CROP_SIZE};
@@ -28,6 +28,8 @@ pub enum Target {
     Keypoint,
     Quaternion,
     Rot6d,
+    /// The dense pose network (every joint voted per pixel, the palm aligned).
+    Dense,
 }
 
 impl Target {
@@ -37,6 +39,7 @@ impl Target {
             Target::Keypoint => (Stage::Pose, Some(Head::Keypoint)),
             Target::Quaternion => (Stage::Pose, Some(Head::Quaternion)),
             Target::Rot6d => (Stage::Pose, Some(Head::Rot6d)),
+            Target::Dense => (Stage::Pose, Some(Head::Dense)),
         }
     }
 }
@@ -66,6 +69,11 @@ pub struct Args {
     /// Stop (with a checkpoint) after this many minutes even if steps remain.
     #[arg(long)]
     pub minutes: Option<f64>,
+    /// With `--minutes`: the cosine schedule runs over this run's minutes instead of over
+    /// `--steps` (for runs that compare networks at an equal wall-clock budget).
+    #[arg(long, requires = "minutes")]
+    #[serde(default)]
+    pub time_schedule: bool,
     #[arg(long, default_value_t = 250)]
     pub checkpoint_every: u64,
     /// Continue from the checkpoint at `--out`.
@@ -120,6 +128,7 @@ impl Args {
         let mut c = SampleConfig {
             ray_relative: !self.camera_relative,
             pose_translation_sigma_px: self.shift_sigma_px,
+            dense_labels: self.stage == Target::Dense,
             ..SampleConfig::default()
         };
         if self.fixed_box {
@@ -176,6 +185,29 @@ fn sidecar(out: &Path, suffix: &str) -> PathBuf {
     out.with_file_name(format!("{stem}.{suffix}"))
 }
 
+/// A batch's inputs `[n, 1, 64, 64]` and targets: `[n, k]` for the holistic shape; the
+/// joints `[n, J, 3]` and the hand masks `[n, 1, 64, 64]` for the dense one.
+struct Batch {
+    x: Tensor,
+    y: Tensor,
+    mask: Option<Tensor>,
+}
+
+fn batch_tensors(samples: &[Sample], head: Option<Head>, center_m: f32) -> Result<Batch> {
+    if head == Some(Head::Dense) {
+        let x = tensors(samples, None, center_m)?.0;
+        let joints: Vec<Vec<[f32; 3]>> = samples.iter().map(|s| s.joints_target.clone()).collect();
+        let masks: Vec<Vec<f32>> = samples.iter().map(|s| s.hand_mask.clone()).collect();
+        return Ok(Batch {
+            x,
+            y: dense::joint_targets(&joints)?,
+            mask: Some(dense::mask_targets(&masks)?),
+        });
+    }
+    let (x, y) = tensors(samples, head, center_m)?;
+    Ok(Batch { x, y, mask: None })
+}
+
 /// Inputs `[n, 1, 64, 64]` and targets `[n, k]` of a batch.
 fn tensors(samples: &[Sample], head: Option<Head>, center_m: f32) -> Result<(Tensor, Tensor)> {
     let n = samples.len() as i64;
@@ -201,7 +233,15 @@ fn tensors(samples: &[Sample], head: Option<Head>, center_m: f32) -> Result<(Ten
     Ok((x, Tensor::f_of_slice(&targets)?.f_view([n, k])?))
 }
 
-/// The loss of a stage on a batch.
+/// The loss of a network on a batch.
+fn batch_loss(net: &StageNet, batch: &Batch, train: bool, kind: Loss) -> Tensor {
+    match (net.net.dense(), &batch.mask) {
+        (Some(d), Some(mask)) => d.loss(&d.dense(&batch.x, train), &batch.y, mask, kind),
+        _ => loss(net, &batch.x, &batch.y, train, kind),
+    }
+}
+
+/// The loss of a holistic stage network on a batch.
 pub fn loss(net: &StageNet, x: &Tensor, y: &Tensor, train: bool, kind: Loss) -> Tensor {
     let out = net.net.forward_t(x, train);
     match (net.meta.head, kind) {
@@ -267,6 +307,13 @@ pub fn run(args: &Args) -> Result<()> {
         (net, p.step, p.stream_position, p.elapsed_s)
     } else {
         meta.training = serde_json::json!({});
+        if meta.is_dense() {
+            meta.canonical_joints = HandModel::embedded()?
+                .canonical_joints()
+                .iter()
+                .map(|p| [p.x, p.y, p.z])
+                .collect();
+        }
         if let Some(dir) = args.out.parent() {
             std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         }
@@ -329,14 +376,17 @@ pub fn run(args: &Args) -> Result<()> {
     while step < args.steps {
         let (samples, pos) = rx.recv().context("the data generator stopped")?;
         position = pos;
-        let (x, y) = tensors(&samples, head, window)?;
+        let batch = batch_tensors(&samples, head, window)?;
         let warmup = 100.0;
-        let t = step as f64 / args.steps as f64;
+        let t = match (args.time_schedule, args.minutes) {
+            (true, Some(m)) => (start.elapsed().as_secs_f64() / (m * 60.0)).min(1.0),
+            _ => step as f64 / args.steps as f64,
+        };
         let lr = args.lr
             * ((step - warmup_from) as f64 / warmup).min(1.0)
             * (0.05 + 0.95 * 0.5 * (1.0 + (std::f64::consts::PI * t).cos()));
         opt.set_lr(lr);
-        let l = loss(&net, &x, &y, true, args.loss);
+        let l = batch_loss(&net, &batch, true, args.loss);
         opt.backward_step(&l);
         let value = l.f_double_value(&[])?;
         if !value.is_finite() {

@@ -15,8 +15,11 @@ use std::time::Instant;
 
 use nalgebra::{Point2, Point3, Rotation3};
 
+use crate::geometry::joints::{
+    align_rotation, canonical_for_side, INDEX_ROOT, PALM_JOINTS, PINKIE_ROOT, WRIST,
+};
 use crate::metrics::geodesic_angle_rad;
-use crate::model::{Head, HeadOutput, ModelError, StageNet};
+use crate::model::{Head, HeadOutput, ModelError, ModelMeta, StageNet};
 use crate::preprocess::{Preprocess, StageInput};
 use crate::synth::Stage;
 use crate::{DepthView, DepthWindow, HandKeypoints, PinholeCamera, Side};
@@ -33,8 +36,12 @@ pub struct HandGuess {
 pub struct HeadEstimate {
     pub head: Head,
     pub camera_from_hand: Rotation3<f64>,
-    /// The keypoint head's keypoints in the camera frame.
+    /// The keypoint head's keypoints (the dense head's wrist, index and pinkie roots) in the
+    /// camera frame.
     pub keypoints: Option<HandKeypoints>,
+    /// The dense head: every joint in the camera frame ([`crate::JOINT_NAMES`] order) and the
+    /// spread of its votes (m).
+    pub joints: Option<Vec<(Point3<f64>, f64)>>,
 }
 
 /// Everything estimated for one hand.
@@ -88,20 +95,22 @@ fn inference_failed(net: &StageNet, e: &ModelError) -> EstimateError {
 }
 
 /// One pose head's raw output for one crop → its estimate in the camera frame (un-mirrored,
-/// ray-relative undone; keypoints turned into the hand frame).
+/// ray-relative undone; keypoints turned into the hand frame; the dense head's palm aligned
+/// with `meta`'s canonical one).
 pub fn decode_head(
-    head: Head,
+    meta: &ModelMeta,
     raw: &[f32],
     input: &StageInput,
     camera: &PinholeCamera,
-    window: &DepthWindow,
-    ray_relative: bool,
 ) -> HeadEstimate {
+    let window = &meta.preprocess.pose_window;
+    let head = meta.head.unwrap_or(DEFAULT_HEAD);
     match head.decode(raw, window.center_m) {
         HeadOutput::Rotation(r) => HeadEstimate {
             head,
-            camera_from_hand: input.rotation_from_network(camera, &r, ray_relative),
+            camera_from_hand: input.rotation_from_network(camera, &r, meta.ray_relative),
             keypoints: None,
+            joints: None,
         },
         HeadOutput::Keypoints(v) => {
             let at = |j: usize| {
@@ -119,9 +128,47 @@ pub fn decode_head(
                 head,
                 camera_from_hand: r,
                 keypoints: Some(kp),
+                joints: None,
+            }
+        }
+        HeadOutput::Joints { joints, spread_m } => {
+            let points: Vec<Point3<f64>> = joints
+                .iter()
+                .map(|k| input.keypoint_from_network(camera, window, k))
+                .collect();
+            let r = palm_rotation(&meta.canonical_joints, &points, input.side)
+                .unwrap_or_else(Rotation3::identity);
+            let kp = HandKeypoints {
+                wrist: points[WRIST],
+                index_root: points[INDEX_ROOT],
+                pinkie_root: points[PINKIE_ROOT],
+            };
+            HeadEstimate {
+                head,
+                camera_from_hand: r,
+                keypoints: Some(kp),
+                joints: Some(points.into_iter().zip(spread_m).collect()),
             }
         }
     }
+}
+
+/// The rotation (hand → camera) that aligns the canonical palm (`canonical`, a left hand in its
+/// hand frame) with the observed palm joints `joints` (camera frame) of a `side` hand.
+pub fn palm_rotation(
+    canonical: &[[f64; 3]],
+    joints: &[Point3<f64>],
+    side: Side,
+) -> Option<Rotation3<f64>> {
+    if canonical.len() != crate::JOINTS || joints.len() != crate::JOINTS {
+        return None;
+    }
+    let from: Vec<Point3<f64>> = PALM_JOINTS
+        .iter()
+        .map(|&j| canonical_for_side(&Point3::from(canonical[j]), side))
+        .collect();
+    let to: Vec<Point3<f64>> = PALM_JOINTS.iter().map(|&j| joints[j]).collect();
+    align_rotation(&from, &to, &[1.0; PALM_JOINTS.len()])
 }
 
 /// One head's answers for the in-plane views of one hand (all in the camera frame) as one:
@@ -158,13 +205,38 @@ fn fuse_views(mut views: Vec<HeadEstimate>, side: Side) -> HeadEstimate {
                 pinkie_root: avg(|k| k.pinkie_root),
             }
         });
-    let camera_from_hand = keypoints
-        .and_then(|k| k.frame(side).ok())
-        .unwrap_or(rotation);
+    let joints = views
+        .iter()
+        .map(|v| v.joints.clone())
+        .collect::<Option<Vec<_>>>()
+        .map(|all| {
+            (0..all[0].len())
+                .map(|j| {
+                    (
+                        Point3::from(
+                            all.iter()
+                                .map(|v| v[j].0.coords)
+                                .sum::<nalgebra::Vector3<f64>>()
+                                / n,
+                        ),
+                        all.iter().map(|v| v[j].1).sum::<f64>() / n,
+                    )
+                })
+                .collect::<Vec<_>>()
+        });
+    // the dense head's answer is the rotation mean: the keypoints' frame ignores its palm
+    let camera_from_hand = if joints.is_some() {
+        rotation
+    } else {
+        keypoints
+            .and_then(|k| k.frame(side).ok())
+            .unwrap_or(rotation)
+    };
     HeadEstimate {
         head: views[0].head,
         camera_from_hand,
         keypoints,
+        joints,
     }
 }
 
@@ -261,7 +333,7 @@ pub fn shipped_models_dir() -> std::path::PathBuf {
 /// Parses a comma-separated list of heads, or "all".
 pub fn parse_heads(list: &str) -> Result<Vec<Head>, String> {
     if list.trim() == "all" {
-        return Ok(Head::ALL.to_vec());
+        return Ok(Head::HOLISTIC.to_vec());
     }
     list.split(',')
         .map(|h| {
@@ -507,7 +579,6 @@ impl Estimator {
             }
         }
         let started = Instant::now();
-        let window = pre.pose_window;
         let mut k = 0;
         let estimates = inputs
             .into_iter()
@@ -518,14 +589,7 @@ impl Estimator {
                     let Some(head) = net.meta.head else { continue };
                     let n = head.outputs() as usize;
                     let each = views.iter().enumerate().map(|(j, input)| {
-                        decode_head(
-                            head,
-                            &raw[(k + j) * n..(k + j + 1) * n],
-                            input,
-                            camera,
-                            &window,
-                            net.meta.ray_relative,
-                        )
+                        decode_head(&net.meta, &raw[(k + j) * n..(k + j + 1) * n], input, camera)
                     });
                     heads.push(fuse_views(each.collect(), views[0].side));
                 }
@@ -855,14 +919,7 @@ mod tests {
             let each: Vec<HeadEstimate> = views
                 .iter()
                 .map(|input| {
-                    decode_head(
-                        head,
-                        &net.infer(&input.pixels).unwrap(),
-                        input,
-                        &cam,
-                        &pre.pose_window,
-                        net.meta.ray_relative,
-                    )
+                    decode_head(&net.meta, &net.infer(&input.pixels).unwrap(), input, &cam)
                 })
                 .collect();
             let fused = got.head(head).unwrap();

@@ -2,6 +2,7 @@
 
 mod camera;
 mod hand_frame;
+pub mod joints;
 mod ray;
 mod rotation;
 

@@ -14,16 +14,23 @@ pub enum Head {
     Quaternion,
     /// Two 3-vectors orthonormalised by Gram–Schmidt into a rotation (Zhou et al. 2019).
     Rot6d,
+    /// The dense network: every joint voted by the crop's pixels, the orientation aligned to
+    /// the voted palm ([`crate::model::dense`]).
+    Dense,
 }
 
 impl Head {
-    pub const ALL: [Head; 3] = [Head::Quaternion, Head::Keypoint, Head::Rot6d];
+    pub const ALL: [Head; 4] = [Head::Quaternion, Head::Keypoint, Head::Rot6d, Head::Dense];
+    /// The heads of the holistic network shape (one vector per crop from fully connected layers).
+    pub const HOLISTIC: [Head; 3] = [Head::Quaternion, Head::Keypoint, Head::Rot6d];
 
     pub fn outputs(self) -> i64 {
         match self {
             Head::Keypoint => 9,
             Head::Quaternion => 4,
             Head::Rot6d => 6,
+            // each joint's position, then each joint's vote spread
+            Head::Dense => 4 * crate::JOINTS as i64,
         }
     }
 
@@ -37,6 +44,7 @@ impl Head {
             Head::Keypoint => "keypoint",
             Head::Quaternion => "quaternion",
             Head::Rot6d => "rot6d",
+            Head::Dense => "dense",
         }
     }
 
@@ -59,6 +67,9 @@ impl Head {
                     [q.w, q.i, q.j, q.k].map(|v| v as f32)
                 })
                 .collect(),
+            // every joint and the hand's pixels, which three keypoints do not give: the dense
+            // network's targets come from the samples directly (crate::model::dense)
+            Head::Dense => Vec::new(),
             // the first two columns of the rotation matrix
             Head::Rot6d => rotations
                 .iter()
@@ -86,6 +97,11 @@ impl Head {
             (Head::Keypoint, Loss::Distance) => {
                 loss.of_differences(&(raw - targets).view([-1, 3, 3]))
             }
+            // the voted joints against joint targets `[n, 3·JOINTS]`, in crop units
+            (Head::Dense, _) => {
+                let j = crate::JOINTS as i64;
+                loss.of_differences(&(raw.narrow(1, 0, 3 * j) - targets).view([-1, j, 3]))
+            }
             (Head::Quaternion, _) => {
                 // 1 − ⟨q, p⟩² = sin²(θ/2) of the angle θ between the two rotations
                 let dot = sum_last(&(normalise(raw) * targets));
@@ -100,6 +116,16 @@ impl Head {
     pub fn decode(self, raw: &[f32], depth_center_m: f32) -> HeadOutput {
         match self {
             Head::Keypoint => HeadOutput::Keypoints(keypoint_from_raw(raw, depth_center_m)),
+            Head::Dense => {
+                let j = crate::JOINTS;
+                let at = |i: usize| raw.get(i).copied().map_or(f64::NAN, f64::from);
+                HeadOutput::Joints {
+                    joints: (0..j)
+                        .map(|k| [at(3 * k), at(3 * k + 1), at(3 * k + 2)])
+                        .collect(),
+                    spread_m: (0..j).map(|k| at(3 * j + k)).collect(),
+                }
+            }
             Head::Quaternion => {
                 let q = Quaternion::new(
                     f64::from(raw[0]),
@@ -192,6 +218,11 @@ fn sum_last(t: &Tensor) -> Tensor {
 pub enum HeadOutput {
     /// `[w, i, p]` as `[x, y, depth in window units]` each.
     Keypoints([f64; 9]),
+    /// Every joint as `[x, y, depth in window units]`, and the spread of its votes (m).
+    Joints {
+        joints: Vec<[f64; 3]>,
+        spread_m: Vec<f64>,
+    },
     Rotation(Rotation3<f64>),
 }
 
@@ -278,7 +309,7 @@ mod tests {
     fn losses_are_zero_at_the_target_and_positive_elsewhere() {
         let r = Rotation3::from_euler_angles(0.3, -1.2, 2.5);
         let other = Rotation3::from_euler_angles(-0.5, 0.1, 0.4);
-        for head in Head::ALL {
+        for head in Head::HOLISTIC {
             let t =
                 Tensor::of_slice(&head.targets(&[[0.3; 9]], &[r], 0.27)).view([1, head.outputs()]);
             let o = Tensor::of_slice(&head.targets(&[[0.1; 9]], &[other], 0.27))

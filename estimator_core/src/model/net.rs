@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 use tch::nn::{self, ModuleT};
 use tch::{Device, Kind, Tensor};
 
+use super::dense::DenseNet;
 use super::Head;
 use crate::preprocess::Preprocess;
 use crate::synth::Stage;
@@ -41,6 +42,14 @@ pub struct ModelMeta {
     pub conv_channels: Vec<i64>,
     pub conv_kernels: Vec<i64>,
     pub fc_width: i64,
+    /// Dilation of each convolution (empty: all 1). The dense network's convolutions after its
+    /// two pools are dilated to see the whole crop from every cell.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub conv_dilations: Vec<i64>,
+    /// The dense network: every joint of the unarticulated hand at scale 1 in its (left) hand
+    /// frame, in [`crate::JOINT_NAMES`] order — the canonical palm the voted one is aligned with.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub canonical_joints: Vec<[f64; 3]>,
     /// The preprocessing the network was trained with (the runtime must use the same).
     pub preprocess: Preprocess,
     /// Pose labels relative to the ray through the crop centre.
@@ -60,9 +69,14 @@ impl ModelMeta {
         preprocess: Preprocess,
         ray_relative: bool,
     ) -> Self {
-        let (conv_channels, conv_kernels) = match stage {
-            Stage::Localization => (vec![12, 24, 32, 48], vec![5, 3, 3, 3]),
-            Stage::Pose => (vec![24, 32, 48], vec![5, 3, 3]),
+        let (conv_channels, conv_kernels, conv_dilations) = match (stage, head) {
+            (Stage::Localization, _) => (vec![12, 24, 32, 48], vec![5, 3, 3, 3], vec![]),
+            (Stage::Pose, Some(Head::Dense)) => (
+                vec![16, 24, 40, 40, 48],
+                vec![5, 3, 3, 3, 3],
+                vec![1, 1, 1, 2, 4],
+            ),
+            (Stage::Pose, _) => (vec![24, 32, 48], vec![5, 3, 3], vec![]),
         };
         Self {
             format: FORMAT,
@@ -71,10 +85,18 @@ impl ModelMeta {
             conv_channels,
             conv_kernels,
             fc_width: 256,
+            conv_dilations,
+            canonical_joints: Vec::new(),
             preprocess,
             ray_relative,
             training: serde_json::Value::Null,
         }
+    }
+
+    /// Whether this is the dense network (else the holistic one: convolutions, two fully
+    /// connected layers).
+    pub fn is_dense(&self) -> bool {
+        self.head == Some(Head::Dense)
     }
 
     pub fn outputs(&self) -> i64 {
@@ -91,6 +113,9 @@ impl ModelMeta {
 
     /// Multiply–adds ×2 of one forward on one crop.
     pub fn flops(&self) -> f64 {
+        if self.is_dense() {
+            return DenseNet::flops(&self.conv_channels, &self.conv_kernels);
+        }
         let mut size = CROP_SIZE as f64;
         let mut channels = 1.0;
         let mut flops = 0.0;
@@ -104,15 +129,55 @@ impl ModelMeta {
     }
 }
 
-/// The layers.
+/// The layers: the holistic shape, or the dense one.
 #[derive(Debug)]
-pub struct Network {
+pub enum Network {
+    Holistic(Holistic),
+    Dense(DenseNet),
+}
+
+impl Network {
+    fn new(root: &nn::Path<'_>, meta: &ModelMeta) -> Self {
+        if meta.is_dense() {
+            Self::Dense(DenseNet::new(
+                root,
+                &meta.conv_channels,
+                &meta.conv_kernels,
+                &meta.conv_dilations,
+                meta.preprocess.pose_side_m / 2.0,
+            ))
+        } else {
+            Self::Holistic(Holistic::new(root, meta))
+        }
+    }
+
+    /// The dense network, if this is one.
+    pub fn dense(&self) -> Option<&DenseNet> {
+        match self {
+            Self::Dense(d) => Some(d),
+            Self::Holistic(_) => None,
+        }
+    }
+}
+
+impl ModuleT for Network {
+    fn forward_t(&self, xs: &Tensor, train: bool) -> Tensor {
+        match self {
+            Self::Holistic(h) => h.forward_t(xs, train),
+            Self::Dense(d) => d.forward_t(xs, train),
+        }
+    }
+}
+
+/// Convolutions with pools, then two fully connected layers (thesis ch. 4).
+#[derive(Debug)]
+pub struct Holistic {
     convs: Vec<(nn::Conv2D, nn::BatchNorm)>,
     fc1: nn::Linear,
     fc2: nn::Linear,
 }
 
-impl Network {
+impl Holistic {
     fn new(root: &nn::Path<'_>, meta: &ModelMeta) -> Self {
         let mut convs = Vec::new();
         let mut channels = 1;
@@ -154,7 +219,7 @@ impl Network {
     }
 }
 
-impl ModuleT for Network {
+impl ModuleT for Holistic {
     fn forward_t(&self, xs: &Tensor, train: bool) -> Tensor {
         // inputs live in [0.05, 1]: centre them
         let mut x = (xs - 0.5) * 2.0;
@@ -239,7 +304,7 @@ const BATCH_NORM_EPS: f64 = 1e-5;
 
 impl InferenceNet {
     /// Folds and (with `onednn`) prepacks the weights of `net`.
-    pub fn new(net: &Network, onednn: bool) -> Result<Self, ModelError> {
+    pub fn new(net: &Holistic, onednn: bool) -> Result<Self, ModelError> {
         tch::no_grad(|| {
             let layer = |weight: Tensor,
                          bias: Tensor,
@@ -422,6 +487,10 @@ impl StageNet {
     /// again after changing the weights). Uses oneDNN when this libtorch has it and it gives the
     /// training graph's outputs on a probe batch; the dense folded form otherwise.
     pub fn prepare_inference(&mut self) -> Result<(), ModelError> {
+        let Network::Holistic(holistic) = &self.net else {
+            self.inference = None; // the dense network runs its training graph in evaluation mode
+            return Ok(());
+        };
         let probe = tch::no_grad(|| {
             Tensor::f_rand(
                 &[2, 1, CROP_SIZE as i64, CROP_SIZE as i64],
@@ -434,10 +503,10 @@ impl StageNet {
                 .map(|y| y.allclose(&expected, 1e-4, 1e-4, false))
                 .unwrap_or(false)
         };
-        let onednn = InferenceNet::new(&self.net, true).ok().filter(agrees);
+        let onednn = InferenceNet::new(holistic, true).ok().filter(agrees);
         let inference = match onednn {
             Some(f) => f,
-            None => InferenceNet::new(&self.net, false)?,
+            None => InferenceNet::new(holistic, false)?,
         };
         self.inference = Some(inference);
         Ok(())
@@ -549,9 +618,12 @@ mod tests {
             deep,
         ] {
             let mut net = StageNet::new(stage_meta);
+            let Network::Holistic(holistic) = &net.net else {
+                unreachable!("holistic shapes")
+            };
             // batch-norm statistics and affine parameters away from their initial values
             tch::no_grad(|| {
-                for (conv, bn) in &net.net.convs {
+                for (conv, bn) in &holistic.convs {
                     let c = conv.ws.size()[0];
                     let mut var = bn.running_var.shallow_clone();
                     var.copy_(&(Tensor::rand(&[c], (Kind::Float, Device::Cpu)) + 0.2));
@@ -561,11 +633,11 @@ mod tests {
                     w.copy_(&(Tensor::rand(&[c], (Kind::Float, Device::Cpu)) + 0.5));
                 }
                 // weights that weight decay has driven to denormals, as in the shipped nets
-                let mut w = net.net.convs[1].0.ws.shallow_clone();
+                let mut w = holistic.convs[1].0.ws.shallow_clone();
                 let kept = Tensor::rand(&w.size(), (Kind::Float, Device::Cpu)).ge(0.5);
                 w.copy_(&w.where_self(&kept, &(&w * 1e-39)));
             });
-            let dense = InferenceNet::new(&net.net, false).unwrap();
+            let dense = InferenceNet::new(holistic, false).unwrap();
             for l in &dense.layers {
                 let a = l.weight.abs();
                 let negligible = a
@@ -584,7 +656,7 @@ mod tests {
             );
             let expected = tch::no_grad(|| net.net.forward_t(&x, false));
             for onednn in [false, true] {
-                let got = InferenceNet::new(&net.net, onednn).and_then(|f| f.forward(&x));
+                let got = InferenceNet::new(holistic, onednn).and_then(|f| f.forward(&x));
                 match got {
                     Ok(y) => assert!(
                         y.allclose(&expected, 1e-4, 1e-4, false),

@@ -153,7 +153,10 @@ impl HandModel {
             rest_global,
             inverse_bind,
         };
-        for name in Self::keypoint_joints() {
+        for name in Self::keypoint_joints()
+            .into_iter()
+            .chain(crate::JOINT_NAMES)
+        {
             model
                 .joint(name)
                 .ok_or_else(|| missing(&format!("joint {name}")))?;
@@ -169,6 +172,32 @@ impl HandModel {
             "middle-finger-phalanx-proximal",
             "ring-finger-phalanx-proximal",
         ]
+    }
+
+    /// The joints of `posed` in [`crate::JOINT_NAMES`] order (all of them exist: checked at load).
+    pub fn joints_in_order(&self, posed: &PosedHand) -> Vec<Point3<f64>> {
+        crate::JOINT_NAMES
+            .iter()
+            .map(|name| {
+                self.joint(name)
+                    .map_or_else(Point3::origin, |j| posed.joints[j])
+            })
+            .collect()
+    }
+
+    /// Every joint of the unarticulated hand, scale 1, in its own (left) hand frame: the
+    /// canonical hand the dense pose network's palm is aligned with.
+    pub fn canonical_joints(&self) -> Vec<Point3<f64>> {
+        use crate::synth::scene::PlacedHand;
+        let placed = PlacedHand::new(
+            self,
+            &JointAngles::default(),
+            crate::Side::Left,
+            1.0,
+            Point3::origin(),
+            Rotation3::identity(),
+        );
+        placed.joints
     }
 
     /// Index of a joint by its WebXR name.

@@ -323,6 +323,7 @@ impl SimWorld {
                         keypoints: placed.keypoints,
                         center,
                         camera_from_hand: placed.camera_from_hand,
+                        joints: placed.joints.clone(),
                         tracker_guess,
                     },
                 });
@@ -353,6 +354,7 @@ impl PlacedHand {
     pub fn translate(&mut self, v: &Vector3<f64>) {
         self.mesh.vertices.iter_mut().for_each(|p| *p += v);
         self.keypoints = self.keypoints.map(|p| p + v);
+        self.joints.iter_mut().for_each(|p| *p += v);
         self.center += v;
     }
 }

@@ -50,6 +50,8 @@ pub struct SampleConfig {
     /// Scenes whose hand shows fewer valid pixels than this are skipped (a tracker would not
     /// report them; nothing could be learnt from them).
     pub min_hand_pixels: usize,
+    /// Pose samples also carry every joint and the hand's pixels (for the dense pose network).
+    pub dense_labels: bool,
 }
 
 impl Default for SampleConfig {
@@ -65,6 +67,7 @@ impl Default for SampleConfig {
             test_shift_px: None,
             ray_relative: true,
             min_hand_pixels: 30,
+            dense_labels: false,
         }
     }
 }
@@ -94,7 +97,40 @@ pub struct Sample {
     pub keypoints_target: [f32; 9],
     /// Pose: the hand rotation as the orientation networks output it.
     pub rotation_target: Rotation3<f64>,
+    /// Pose, with [`SampleConfig::dense_labels`]: every joint as the keypoint network's labels
+    /// are (crop x, y and window depth), in [`crate::JOINT_NAMES`] order; else empty.
+    pub joints_target: Vec<[f32; 3]>,
+    /// Pose, with [`SampleConfig::dense_labels`]: 1 where the crop shows the hand, 0 elsewhere
+    /// (64×64, mirrored like the input); else empty.
+    pub hand_mask: Vec<f32>,
     pub meta: SampleMeta,
+}
+
+/// The rendered image of the hand alone: the sensor's depth where the exact z-buffer shows the
+/// hand, invalid elsewhere (cut like a depth image, it gives a crop's hand mask).
+fn hand_only(image: &DepthImage, buffer: &super::raster::DepthBuffer) -> DepthImage {
+    let view = image.view();
+    let (w, h) = (view.width() as usize, view.height() as usize);
+    let mut metres = vec![f32::NAN; w * h];
+    let vp = buffer.viewport;
+    for y in vp.y0..vp.y1 {
+        for x in vp.x0..vp.x1 {
+            let Some(i) = buffer.index(i64::from(x), i64::from(y)) else {
+                continue;
+            };
+            if buffer.object[i] == object::HAND {
+                if let Some(z) = view.depth_m(i64::from(x), i64::from(y)) {
+                    metres[y as usize * w + x as usize] = z;
+                }
+            }
+        }
+    }
+    DepthImage::new(
+        image.view().width(),
+        image.view().height(),
+        crate::DepthData::Metres(metres),
+    )
+    .unwrap_or_else(|_| unreachable!("same size as the image"))
 }
 
 /// Valid hand pixels of a rendered viewport.
@@ -205,6 +241,8 @@ impl SampleConfig {
                         center_target: [c.x as f32, c.y as f32],
                         keypoints_target: [0.0; 9],
                         rotation_target: Rotation3::identity(),
+                        joints_target: Vec::new(),
+                        hand_mask: Vec::new(),
                         meta: meta(0.0),
                     });
                 }
@@ -219,6 +257,7 @@ impl SampleConfig {
                 if visible_hand_pixels(&image, &buffer) < self.min_hand_pixels {
                     return out;
                 }
+                let hand_image = self.dense_labels.then(|| hand_only(&image, &buffer));
                 let trans = Normal::new(0.0, self.pose_translation_sigma_px.max(1e-9))
                     .unwrap_or_else(|_| unreachable!());
                 for _ in 0..self.samples_per_scene {
@@ -275,11 +314,32 @@ impl SampleConfig {
                     }
                     let rotation_target =
                         input.rotation_to_network(&cam, &hand.camera_from_hand, self.ray_relative);
+                    let (mut joints_target, mut hand_mask) = (Vec::new(), Vec::new());
+                    if let Some(hand_image) = &hand_image {
+                        for p in &hand.joints {
+                            match input.keypoint_to_network(&cam, &pre.pose_window, p) {
+                                Ok(v) => joints_target.push(v.map(|x| x as f32)),
+                                Err(_) => ok = false,
+                            }
+                        }
+                        hand_mask = crate::crop::crop(&hand_image.view(), &input.crop_box)
+                            .iter()
+                            .map(|z| if z.is_nan() { 0.0 } else { 1.0 })
+                            .collect();
+                        if hand.side == Side::Right {
+                            crate::crop::mirror_crop(&mut hand_mask);
+                        }
+                    }
+                    if !ok {
+                        continue;
+                    }
                     out.push(Sample {
                         input,
                         center_target: [0.0; 2],
                         keypoints_target,
                         rotation_target,
+                        joints_target,
+                        hand_mask,
                         meta: meta(shift),
                     });
                 }
@@ -423,6 +483,84 @@ mod tests {
                 assert!(s.input.pixels.iter().filter(|&&v| v < 1.0).count() > 20);
             }
         }
+    }
+
+    #[test]
+    fn dense_labels_give_back_the_orientation_and_the_stream_is_unchanged() {
+        let model = HandModel::embedded().unwrap();
+        let canonical: Vec<[f64; 3]> = model
+            .canonical_joints()
+            .iter()
+            .map(|p| [p.x, p.y, p.z])
+            .collect();
+        let config = SampleConfig {
+            dense_labels: true,
+            ..SampleConfig::default()
+        };
+        let cam = config.scene.camera;
+        let samples = config.batch(Stage::Pose, 12, 0, 40, &model);
+        let plain = SampleConfig::default().batch(Stage::Pose, 12, 0, 40, &model);
+        assert_eq!(
+            samples.len(),
+            plain.len(),
+            "the dense labels draw nothing from the stream"
+        );
+        let mut errors = Vec::new();
+        for (s, p) in samples.iter().zip(&plain) {
+            assert_eq!(s.input.pixels, p.input.pixels);
+            assert!(p.joints_target.is_empty() && p.hand_mask.is_empty());
+            assert_eq!(s.joints_target.len(), crate::JOINTS);
+            // the labels are the keypoint labels for the three keypoints
+            for (j, k) in [
+                crate::geometry::joints::WRIST,
+                crate::geometry::joints::INDEX_ROOT,
+                crate::geometry::joints::PINKIE_ROOT,
+            ]
+            .iter()
+            .enumerate()
+            {
+                for c in 0..3 {
+                    assert!((s.joints_target[*k][c] - s.keypoints_target[3 * j + c]).abs() < 1e-6);
+                }
+            }
+            let joints: Vec<nalgebra::Point3<f64>> = s
+                .joints_target
+                .iter()
+                .map(|v| {
+                    s.input.keypoint_from_network(
+                        &cam,
+                        &config.preprocess.pose_window,
+                        &v.map(f64::from),
+                    )
+                })
+                .collect();
+            let r = crate::pipeline::palm_rotation(&canonical, &joints, s.meta.side).unwrap();
+            errors.push(orientation_error_rad(&r, &s.meta.camera_from_hand).to_degrees());
+            // the mask covers hand pixels only: they are in the hand's depth window
+            let (hand, in_window) =
+                s.hand_mask
+                    .iter()
+                    .zip(&s.input.pixels)
+                    .fold((0, 0), |(h, w), (m, v)| {
+                        (
+                            h + usize::from(*m > 0.5),
+                            w + usize::from(*m > 0.5 && *v < 1.0),
+                        )
+                    });
+            assert!(hand > 20, "{hand} hand pixels");
+            assert!(
+                in_window as f64 > 0.9 * hand as f64,
+                "{in_window} of {hand} hand pixels in the window"
+            );
+        }
+        // the palm bends a little with the fingers: a few degrees at most between the aligned
+        // canonical palm and the label frame of the three keypoints
+        let mean = errors.iter().sum::<f64>() / errors.len() as f64;
+        let worst = errors.iter().copied().fold(0.0, f64::max);
+        assert!(
+            mean < 3.0 && worst < 8.0,
+            "mean {mean:.2}°, worst {worst:.2}°"
+        );
     }
 
     #[test]

@@ -95,6 +95,9 @@ pub struct HandLabel {
     pub center: Point3<f64>,
     /// Hand frame `R = [x y z]` (hand → camera).
     pub camera_from_hand: Rotation3<f64>,
+    /// Every joint of the hand model (in [`crate::JOINT_NAMES`] order), in the camera frame.
+    #[serde(default)]
+    pub joints: Vec<Point3<f64>>,
     /// Where the simulated openni_tracker reports the hand.
     pub tracker_guess: Point3<f64>,
 }
@@ -172,6 +175,8 @@ pub struct PlacedHand {
     pub center: Point3<f64>,
     /// The hand frame of the placed keypoints (equal to the requested rotation up to rounding).
     pub camera_from_hand: Rotation3<f64>,
+    /// Every joint, in [`crate::JOINT_NAMES`] order.
+    pub joints: Vec<Point3<f64>>,
 }
 
 impl PlacedHand {
@@ -214,11 +219,17 @@ impl PlacedHand {
             mesh.triangles.iter_mut().for_each(|t| t.swap(1, 2));
         }
         let camera_from_hand = keypoints.frame(side).unwrap_or(camera_from_hand);
+        let joints = model
+            .joints_in_order(&posed)
+            .iter()
+            .map(|p| place(&mirror(p)))
+            .collect();
         Self {
             mesh,
             keypoints,
             center,
             camera_from_hand,
+            joints,
         }
     }
 }
@@ -452,6 +463,7 @@ impl Scene {
             keypoints,
             center,
             camera_from_hand: placed.camera_from_hand,
+            joints: placed.joints,
             tracker_guess,
         };
         Self {
