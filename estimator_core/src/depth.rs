@@ -173,10 +173,18 @@ impl<'a> DepthView<'a> {
         min_valid: usize,
         q: f64,
     ) -> Option<f32> {
-        let side = (2 * radius_px + 1).max(1) as usize;
-        let mut values = Vec::with_capacity(side * side);
-        for yy in y - radius_px..=y + radius_px {
-            for xx in x - radius_px..=x + radius_px {
+        // the window clipped to the image: its size, and so the work and the allocation, are
+        // bounded by the image's whatever the radius (a huge focal length asks for a huge one)
+        let r = radius_px.max(0);
+        let (w, h) = (i64::from(self.width), i64::from(self.height));
+        let (x0, x1) = (x.saturating_sub(r).max(0), x.saturating_add(r).min(w - 1));
+        let (y0, y1) = (y.saturating_sub(r).max(0), y.saturating_add(r).min(h - 1));
+        if x0 > x1 || y0 > y1 {
+            return None;
+        }
+        let mut values = Vec::with_capacity(((x1 - x0 + 1) * (y1 - y0 + 1)) as usize);
+        for yy in y0..=y1 {
+            for xx in x0..=x1 {
                 values.extend(self.depth_m(xx, yy));
             }
         }
@@ -551,5 +559,19 @@ mod tests {
             Some(0.998),
             "nearest"
         );
+        // a window far larger than the image is clipped to it (no allocation or loop beyond the
+        // image), and one wholly outside it has no depth
+        let started = std::time::Instant::now();
+        assert_eq!(
+            view.quantile_depth_m(1, 1, i64::MAX / 2, 1, 0.0),
+            view.quantile_depth_m(1, 1, 100, 1, 0.0)
+        );
+        assert_eq!(view.quantile_depth_m(i64::MIN / 2, 0, 3, 1, 0.0), None);
+        assert_eq!(
+            view.quantile_depth_m(0, i64::MAX, i64::MAX, 1, 0.0)
+                .is_some(),
+            view.any_valid()
+        );
+        assert!(started.elapsed().as_secs_f64() < 1.0);
     }
 }

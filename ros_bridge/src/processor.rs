@@ -167,12 +167,42 @@ impl FrameError {
     }
 }
 
+/// Why a hand got no estimate, as a kind of problem (the node throttles its logs per kind).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum SkipKind {
+    /// Its tracker frame could not be looked up.
+    Tf,
+    /// Its crops could not be made (off the image, no depth).
+    Input,
+    /// A network failed.
+    Model,
+    /// The published head is not loaded.
+    Head,
+}
+
+impl SkipKind {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Tf => "tf",
+            Self::Input => "input",
+            Self::Model => "model",
+            Self::Head => "head",
+        }
+    }
+}
+
+impl std::fmt::Display for SkipKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
 /// A hand of the tracker that got no estimate this frame, and why.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Skipped {
     pub frame: String,
-    /// What went wrong, for throttling logs per kind: "tf", "input", "model" or "head".
-    pub kind: &'static str,
+    /// What went wrong, for throttling logs per kind.
+    pub kind: SkipKind,
     pub reason: String,
     /// Expected (a user who left: their frames are simply old) rather than a fault.
     pub expected: bool,
@@ -202,6 +232,9 @@ pub struct FrameOutput {
     pub skipped: Vec<Skipped>,
     pub times: FrameTimes,
 }
+
+/// The most hands the temporal filter remembers.
+const MAX_FILTERED: usize = 256;
 
 #[derive(Debug, Clone, Copy)]
 struct Filtered {
@@ -276,7 +309,7 @@ impl FrameProcessor {
                         matches!(&e, LookupError::Stale { child, .. } if *child == frame.name);
                     skipped.push(Skipped {
                         frame: frame.name.clone(),
-                        kind: "tf",
+                        kind: SkipKind::Tf,
                         reason: e.to_string(),
                         expected,
                     });
@@ -357,8 +390,8 @@ impl FrameProcessor {
                 Ok(e) => e,
                 Err(e) => {
                     let kind = match &e {
-                        estimator_core::pipeline::EstimateError::Input(_) => "input",
-                        _ => "model",
+                        estimator_core::pipeline::EstimateError::Input(_) => SkipKind::Input,
+                        _ => SkipKind::Model,
                     };
                     skipped.push(Skipped {
                         frame: frame.name.clone(),
@@ -372,7 +405,7 @@ impl FrameProcessor {
             let Some(selected) = estimate.head(self.config.head) else {
                 skipped.push(Skipped {
                     frame: frame.name.clone(),
-                    kind: "head",
+                    kind: SkipKind::Head,
                     reason: format!("head {} is not loaded", self.config.head.name()),
                     expected: false,
                 });
@@ -475,6 +508,16 @@ impl FrameProcessor {
             },
         };
         self.filtered.insert(key.to_string(), next);
+        if self.filtered.len() > MAX_FILTERED {
+            // hands not seen for a second start afresh anyway: forget them (a tracker that
+            // invents frame names cannot grow the map)
+            self.filtered
+                .retain(|_, f| (stamp - f.stamp).abs() < 1_000_000_000);
+            if self.filtered.len() > MAX_FILTERED {
+                self.filtered.clear();
+                self.filtered.insert(key.to_string(), next);
+            }
+        }
         (next.rotation, next.center)
     }
 
@@ -556,6 +599,29 @@ fn identity_pose() -> crate::msg::geometry_msgs::Pose {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_temporal_filter_remembers_a_bounded_number_of_hands() {
+        let mut p = FrameProcessor::new(ProcessorConfig {
+            smoothing: 0.5,
+            ..Default::default()
+        });
+        let r = UnitQuaternion::identity();
+        for i in 0..100_000i64 {
+            // the same instant: nothing is old, the bound alone keeps the map small
+            p.filter(&format!("hand_{i}"), 1_000_000_000, r, Point3::origin());
+            assert!(
+                p.filtered.len() <= MAX_FILTERED,
+                "{} after {i}",
+                p.filtered.len()
+            );
+        }
+        // a hand seen twice within half a second is smoothed: the filter still works
+        let turned = UnitQuaternion::from_euler_angles(0.0, 0.0, 1.0);
+        p.filter("left_hand_1", 2_000_000_000, r, Point3::origin());
+        let (q, _) = p.filter("left_hand_1", 2_100_000_000, turned, Point3::origin());
+        assert!((q.angle() - 0.5).abs() < 1e-9, "{}", q.angle());
+    }
 
     #[test]
     fn candidates_follow_openni_tracker_names_and_explicit_lists() {

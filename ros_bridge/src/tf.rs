@@ -60,11 +60,24 @@ struct Link {
 }
 
 /// Transforms by child frame.
+///
+/// Bounded: a dynamic link whose newest transform is older than the cache time (behind the
+/// newest transform the buffer has seen) is forgotten, and beyond [`MAX_LINKS`] links the
+/// dynamic ones with the oldest transforms go first, so a publisher that invents frame names
+/// cannot grow it without end.
 #[derive(Debug, Clone)]
 pub struct TfBuffer {
     links: HashMap<String, Link>,
     cache_ns: Nanos,
+    /// The newest stamp of any dynamic transform (reset when time jumps back by more than the
+    /// cache time: a bag that loops, a restarted simulation).
+    newest_ns: Nanos,
+    /// `newest_ns` at the last eviction (stale links are looked for once per second of stamps).
+    evicted_at_ns: Nanos,
 }
+
+/// The most links a buffer keeps (openni_tracker publishes 15 frames per user).
+pub const MAX_LINKS: usize = 4096;
 
 impl Default for TfBuffer {
     fn default() -> Self {
@@ -108,6 +121,41 @@ impl TfBuffer {
         Self {
             links: HashMap::new(),
             cache_ns: (cache_s * 1e9) as Nanos,
+            newest_ns: Nanos::MIN,
+            evicted_at_ns: Nanos::MIN,
+        }
+    }
+
+    /// Number of links (child frames) held.
+    pub fn len(&self) -> usize {
+        self.links.len()
+    }
+
+    /// Whether no link is held.
+    pub fn is_empty(&self) -> bool {
+        self.links.is_empty()
+    }
+
+    /// Forgets dynamic links older than the cache time behind the newest transform, and, above
+    /// [`MAX_LINKS`], the oldest dynamic links until a quarter of the room is free again.
+    fn evict(&mut self, keep: &str) {
+        self.evicted_at_ns = self.newest_ns;
+        let stale_before = self.newest_ns.saturating_sub(self.cache_ns);
+        let newest = |l: &Link| l.history.last().map_or(Nanos::MIN, |(s, _)| *s);
+        self.links
+            .retain(|child, l| l.is_static || child == keep || newest(l) >= stale_before);
+        if self.links.len() > MAX_LINKS {
+            let mut dynamic: Vec<(Nanos, String)> = self
+                .links
+                .iter()
+                .filter(|(c, l)| !l.is_static && c.as_str() != keep)
+                .map(|(c, l)| (newest(l), c.clone()))
+                .collect();
+            dynamic.sort_unstable();
+            let excess = self.links.len() - MAX_LINKS * 3 / 4;
+            for (_, child) in dynamic.into_iter().take(excess) {
+                self.links.remove(&child);
+            }
         }
     }
 
@@ -120,6 +168,19 @@ impl TfBuffer {
         }
         let iso = isometry(&t.transform);
         let stamp = nanos(&t.header.stamp);
+        if !is_static {
+            if stamp < self.newest_ns.saturating_sub(self.cache_ns) {
+                self.newest_ns = stamp; // time went back
+            }
+            self.newest_ns = self.newest_ns.max(stamp);
+        }
+        // a new frame (at most once per second of stamps), or a buffer over its size: drop
+        // what is stale first (a known frame's update costs nothing more)
+        let second_passed = self.newest_ns.saturating_sub(self.evicted_at_ns) >= 1_000_000_000
+            || self.newest_ns < self.evicted_at_ns;
+        if (second_passed && !self.links.contains_key(&child)) || self.links.len() > MAX_LINKS {
+            self.evict(&child);
+        }
         let link = self.links.entry(child).or_insert_with(|| Link {
             parent: parent.clone(),
             history: Vec::new(),
@@ -322,6 +383,60 @@ mod tests {
     }
 
     const S: Nanos = 1_000_000_000;
+
+    #[test]
+    fn a_flood_of_frame_names_stays_bounded_and_stale_links_are_forgotten() {
+        let mut tf = TfBuffer::new(10.0);
+        tf.insert(&stamped("world", "camera", 0, [0.0; 3], 0.0), true);
+        // 10^5 invented names within one second: the buffer keeps at most MAX_LINKS
+        let started = std::time::Instant::now();
+        for i in 0..100_000i64 {
+            tf.insert(
+                &stamped(
+                    "camera",
+                    &format!("junk_{i}"),
+                    100 * S + i * 10_000,
+                    [0.0; 3],
+                    0.0,
+                ),
+                false,
+            );
+            assert!(tf.len() <= MAX_LINKS + 1, "{} links after {i}", tf.len());
+        }
+        assert!(
+            started.elapsed().as_secs_f64() < 20.0,
+            "{:?}",
+            started.elapsed()
+        );
+        assert!(
+            tf.knows("camera") && tf.knows("world"),
+            "the static link stays"
+        );
+        assert!(tf.knows("junk_99999"), "the newest names stay");
+        assert!(!tf.knows("junk_0"), "the oldest went first");
+        // a hand frame published now, and everything older than the cache time goes
+        tf.insert(
+            &stamped("camera", "left_hand_1", 120 * S, [0.0, 0.0, 1.0], 0.0),
+            false,
+        );
+        assert_eq!(
+            tf.len(),
+            2,
+            "junk older than 10 s before the newest transform is forgotten"
+        );
+        assert!(tf.lookup("camera", "left_hand_1", 120 * S, 0.1).is_ok());
+        // time jumps back (a bag loops): the links held stay usable, new ones are taken
+        tf.insert(
+            &stamped("camera", "right_hand_1", 5 * S, [0.0, 0.0, 1.0], 0.0),
+            false,
+        );
+        assert!(tf.knows("left_hand_1") && tf.knows("right_hand_1"));
+        tf.insert(
+            &stamped("camera", "right_hand_1", 6 * S, [0.0, 0.0, 1.0], 0.0),
+            false,
+        );
+        assert!(tf.lookup("camera", "right_hand_1", 6 * S, 0.1).is_ok());
+    }
 
     #[test]
     fn chains_through_a_common_ancestor_and_inverts() {

@@ -16,6 +16,12 @@ use crate::{Error, Result};
 /// Points closer than this to the image plane cannot be projected.
 pub const MIN_DEPTH_M: f64 = 1e-3;
 
+/// The longest focal length accepted, per pixel of the image's longer side (a field of view of
+/// about 0.6°; depth cameras have 0.8–1.2).
+pub const MAX_FOCAL_PER_PIXEL: f64 = 100.0;
+/// The shortest, per pixel of the longer side (a field of view of about 170°).
+pub const MIN_FOCAL_PER_PIXEL: f64 = 0.05;
+
 /// Intrinsics of a pinhole camera in the ROS optical frame (x right, y down, z forward).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PinholeCamera {
@@ -41,6 +47,24 @@ impl PinholeCamera {
         }
         if width == 0 || height == 0 {
             return bad(format!("image size {width}×{height} must be non-zero"));
+        }
+        // A lens this long sees less than a degree across the image: no depth camera has one,
+        // and the metric boxes it asks for would be far larger than the image.
+        let longest = f64::from(width.max(height));
+        if fx > MAX_FOCAL_PER_PIXEL * longest || fy > MAX_FOCAL_PER_PIXEL * longest {
+            return bad(format!(
+                "focal lengths fx={fx}, fy={fy} exceed {MAX_FOCAL_PER_PIXEL}× the image's {longest} px (a field of view under a degree)"
+            ));
+        }
+        if fx < MIN_FOCAL_PER_PIXEL * longest || fy < MIN_FOCAL_PER_PIXEL * longest {
+            return bad(format!(
+                "focal lengths fx={fx}, fy={fy} are under {MIN_FOCAL_PER_PIXEL}× the image's {longest} px (a field of view near 180°)"
+            ));
+        }
+        if cx.abs() > longest * 2.0 || cy.abs() > longest * 2.0 {
+            return bad(format!(
+                "principal point ({cx}, {cy}) lies far outside the {width}×{height} image"
+            ));
         }
         Ok(Self {
             fx,
@@ -142,6 +166,26 @@ mod tests {
         assert!(PinholeCamera::new(0.0, 570.0, 319.5, 239.5, 640, 480).is_err());
         assert!(PinholeCamera::new(570.0, f64::NAN, 319.5, 239.5, 640, 480).is_err());
         assert!(PinholeCamera::new(570.0, 570.0, 319.5, 239.5, 0, 480).is_err());
+        // focal lengths far beyond any depth camera's, both ways, and a principal point far off
+        for (fx, fy) in [
+            (1e7, 570.0),
+            (570.0, 1e5),
+            (65_000.0, 65_000.0),
+            (1e-3, 570.0),
+            (570.0, 30.0),
+        ] {
+            let err = PinholeCamera::new(fx, fy, 319.5, 239.5, 640, 480).unwrap_err();
+            assert!(
+                matches!(err, Error::BadIntrinsics { .. })
+                    && err.to_string().contains("field of view"),
+                "{fx} {fy}: {err}"
+            );
+        }
+        assert!(PinholeCamera::new(570.0, 570.0, 1e6, 239.5, 640, 480).is_err());
+        assert!(
+            PinholeCamera::new(63_000.0, 40.0, 319.5, 239.5, 640, 480).is_ok(),
+            "the bounds themselves are accepted"
+        );
         let k = [525.0, 0.0, 319.5, 0.0, 525.0, 239.5, 0.0, 0.0, 1.0];
         let cam = PinholeCamera::from_camera_info_k(&k, 640, 480).unwrap();
         assert_relative_eq!(cam.fx, 525.0);

@@ -33,7 +33,7 @@ use ros_bridge::msg::hand_orientation_msgs::HandOrientationArray;
 use ros_bridge::msg::sensor_msgs::{CameraInfo, Image};
 use ros_bridge::msg::tf2_msgs::TFMessage;
 use ros_bridge::msg::visualization_msgs::MarkerArray;
-use ros_bridge::processor::{FrameProcessor, ProcessorConfig, TrackerConfig};
+use ros_bridge::processor::{FrameProcessor, ProcessorConfig, SkipKind, TrackerConfig};
 use ros_bridge::tf::TfBuffer;
 use ros_bridge::{param, point, ros_error, unit_quaternion};
 use rosrust::{ros_err, ros_info, ros_info_throttle, ros_warn, ros_warn_throttle};
@@ -41,18 +41,29 @@ use rosrust::{ros_err, ros_info, ros_info_throttle, ros_warn, ros_warn_throttle}
 /// Logs each kind of problem at most once per period (rosrust's throttle is per source line,
 /// which would hide a second kind of bad input behind the first).
 #[derive(Debug, Default)]
-struct Throttle(Mutex<std::collections::HashMap<String, Instant>>);
+struct Throttle(Mutex<std::collections::HashMap<LogKey, Instant>>);
+
+/// What a throttled log line is about: a closed set, whatever senders send (frame names and
+/// numbers stay in the message, out of the key).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+enum LogKey {
+    /// A dropped depth frame, by its error's kind.
+    Dropped(&'static str),
+    /// A hand without an estimate, by kind, expected (a user who left) or not.
+    Skipped(SkipKind, bool),
+    NoHands,
+}
 
 impl Throttle {
-    fn due(&self, key: &str, period_s: f64) -> bool {
+    fn due(&self, key: LogKey, period_s: f64) -> bool {
         let Ok(mut last) = self.0.lock() else {
             return true;
         };
         let now = Instant::now();
-        match last.get(key) {
+        match last.get(&key) {
             Some(t) if now.duration_since(*t).as_secs_f64() < period_s => false,
             _ => {
-                last.insert(key.to_string(), now);
+                last.insert(key, now);
                 true
             }
         }
@@ -155,7 +166,7 @@ fn handle_image(
         Ok(o) => o,
         Err(e) => {
             let dropped = camera.dropped.fetch_add(1, Ordering::Relaxed) + 1;
-            if camera.throttle.due(e.kind(), 5.0) {
+            if camera.throttle.due(LogKey::Dropped(e.kind()), 5.0) {
                 ros_warn!(
                     "{}: dropped a depth frame: {e} ({dropped} dropped so far)",
                     camera.name
@@ -165,16 +176,10 @@ fn handle_image(
         }
     };
     for s in &output.skipped {
-        // one key per frame and kind of problem: the reason without its numbers
-        let shape: String = s
-            .reason
-            .chars()
-            .filter(|c| !c.is_ascii_digit() && !matches!(c, '.' | '-'))
-            .collect();
-        let key = format!("{}/{}/{shape}", s.frame, s.kind);
+        let key = LogKey::Skipped(s.kind, s.expected);
         if s.expected {
             // the stale frame of a user openni_tracker no longer tracks: normal, said quietly
-            if camera.throttle.due(&key, 30.0) {
+            if camera.throttle.due(key, 30.0) {
                 ros_info!(
                     "{}: skipping {} (user no longer tracked?): {}",
                     camera.name,
@@ -182,13 +187,13 @@ fn handle_image(
                     s.reason
                 );
             }
-        } else if camera.throttle.due(&key, 5.0) {
+        } else if camera.throttle.due(key, 5.0) {
             ros_warn!("{}: no estimate for {}: {}", camera.name, s.frame, s.reason);
         }
     }
     if output.array.hands.is_empty()
         && output.skipped.is_empty()
-        && camera.throttle.due("no_hands", 10.0)
+        && camera.throttle.due(LogKey::NoHands, 10.0)
     {
         ros_info!(
             "{}: no tracker hand frames on /tf (is openni_tracker running?)",
