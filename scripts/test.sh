@@ -11,6 +11,9 @@ bash scripts/setup.sh
 venv="${root}/.venv"
 export PYO3_PYTHON="${venv}/bin/python"
 
+echo "==> rustfmt"
+cargo fmt --all --check
+
 echo "==> clippy"
 cargo clippy --workspace --all-targets --quiet -- -D warnings
 
