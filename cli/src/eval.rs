@@ -10,7 +10,7 @@ use estimator_core::model::{Head, StageNet};
 use estimator_core::pipeline::{decode_head, model_file, Estimator, HandGuess, MAX_VIEWS};
 use estimator_core::synth::samples::visible_hand_pixels;
 use estimator_core::synth::{
-    item_seed, HandModel, Sample, SampleConfig, SampleStream, Scene, Stage, Viewport,
+    item_seed, HandModel, Sample, SampleConfig, SampleMeta, SampleStream, Scene, Stage, Viewport,
 };
 use estimator_core::{PinholeCamera, CROP_SIZE};
 use nalgebra::{Point2, Rotation3};
@@ -62,6 +62,85 @@ fn test_set(
         ..config.clone()
     };
     SampleStream::new(config, stage, seed, model).next_batch(n)
+}
+
+/// The error (degrees) a hand without an answer counts: what a guess at random would score
+/// on average (the mean angle between two random directions).
+pub const FAILURE_DEG: f64 = 90.0;
+
+/// The pose stage's test sets, one per shift, of the same scenes: the first `n` scenes of
+/// stream `seed` that give a shift-0 sample, each shifted by every shift in the same diagonal
+/// direction. A scene whose shifted crop cannot be made at some shift (no depth near the
+/// shifted centre) is `None` there: that shift's failure. Returns the scenes' shift-0 samples'
+/// metadata (the truth of every set) and the sets.
+fn shift_sets(
+    config: &SampleConfig,
+    seed: u64,
+    n: usize,
+    model: &HandModel,
+) -> (Vec<SampleMeta>, Vec<(u32, Vec<Option<Sample>>)>) {
+    let at = |shift: u32, index: u64| {
+        let c = SampleConfig {
+            samples_per_scene: 1,
+            test_shift_px: Some(f64::from(shift)),
+            ..config.clone()
+        };
+        c.scene_samples(Stage::Pose, seed, index, model)
+            .into_iter()
+            .next()
+    };
+    let mut scenes = Vec::with_capacity(n);
+    let mut first = 0u64;
+    while scenes.len() < n {
+        let chunk: Vec<(u64, Sample)> = (first..first + 256)
+            .into_par_iter()
+            .filter_map(|i| at(0, i).map(|s| (i, s)))
+            .collect();
+        scenes.extend(chunk);
+        first += 256;
+    }
+    scenes.truncate(n);
+    let truth = scenes.iter().map(|(_, s)| s.meta.clone()).collect();
+    let sets = SHIFTS
+        .iter()
+        .map(|&shift| {
+            let set = if shift == 0 {
+                scenes.iter().map(|(_, s)| Some(s.clone())).collect()
+            } else {
+                scenes.par_iter().map(|(i, _)| at(shift, *i)).collect()
+            };
+            (shift, set)
+        })
+        .collect();
+    (truth, sets)
+}
+
+/// Errors (degrees, thesis metric and geodesic) of `net` on a shift set against `truth`,
+/// [`FAILURE_DEG`] for a scene without a crop; with the predictions (the truth for failures).
+fn set_errors(
+    net: &StageNet,
+    set: &[Option<Sample>],
+    truth: &[SampleMeta],
+    cam: &PinholeCamera,
+) -> Result<(Vec<f64>, Vec<f64>, Vec<Rotation3<f64>>)> {
+    let made: Vec<Sample> = set.iter().flatten().cloned().collect();
+    let mut pred = predict_rotations(net, &made, cam)?.into_iter();
+    let (mut thesis, mut geo, mut rotations) = (Vec::new(), Vec::new(), Vec::new());
+    for (s, t) in set.iter().zip(truth) {
+        match (s, s.as_ref().and_then(|_| pred.next())) {
+            (Some(_), Some(r)) => {
+                thesis.push(orientation_error_rad(&r, &t.camera_from_hand).to_degrees());
+                geo.push(geodesic_angle_rad(&r, &t.camera_from_hand).to_degrees());
+                rotations.push(r);
+            }
+            _ => {
+                thesis.push(FAILURE_DEG);
+                geo.push(FAILURE_DEG);
+                rotations.push(t.camera_from_hand);
+            }
+        }
+    }
+    Ok((thesis, geo, rotations))
 }
 
 fn inputs(samples: &[Sample]) -> Vec<f32> {
@@ -267,30 +346,32 @@ pub fn run(args: &Args) -> Result<()> {
     let mut shifts_hist = Vec::new();
     let distance_edges: Vec<f64> = (0..=10).map(|k| 0.8 + 0.27 * f64::from(k)).collect();
     let palm_edges: Vec<f64> = (0..=18).map(|k| 10.0 * f64::from(k)).collect();
-    let sets: Vec<(u32, Vec<Sample>)> = SHIFTS
+    let (truth, sets) = shift_sets(&base, args.seed + 10, args.samples, &model);
+    // how many of each set's hands were kept although the depth read at their shifted centre
+    // is not the hand's, and how many got no crop at all
+    out["pose_test_sets"] = sets
         .iter()
-        .map(|&s| {
+        .map(|(shift, set)| {
+            let off = set
+                .iter()
+                .flatten()
+                .filter(|s| s.meta.depth_off_hand)
+                .count();
+            let failed = set.iter().filter(|s| s.is_none()).count();
             (
-                s,
-                test_set(
-                    &base,
-                    Stage::Pose,
-                    args.seed + 10 + u64::from(s),
-                    args.samples,
-                    Some(f64::from(s)),
-                    &model,
-                ),
+                format!("shift_{shift}"),
+                json!({ "scenes": set.len(), "depth_off_hand": off, "no_crop": failed,
+                        "depth_off_hand_pct": 100.0 * off as f64 / set.len().max(1) as f64 }),
             )
         })
-        .collect();
-    // hand pose and side of the shift-0 set's hands (their scenes' labels, sampled again from
-    // the seeds), for the breakdowns of every head
-    let labels: Vec<[String; 2]> = sets
+        .collect::<serde_json::Map<_, _>>()
+        .into();
+    // hand pose and side of the test scenes' hands (their labels, sampled again from the
+    // seeds), for the breakdowns of every head
+    let labels: Vec<[String; 2]> = truth
         .iter()
-        .filter(|(shift, _)| *shift == 0)
-        .flat_map(|(_, samples)| samples)
-        .map(|s| {
-            let hand = Scene::sample(s.meta.scene_seed, &base.scene, &model).hand;
+        .map(|m| {
+            let hand = Scene::sample(m.scene_seed, &base.scene, &model).hand;
             [
                 format!("{:?}", hand.pose_class).to_lowercase(),
                 format!("{:?}", hand.side).to_lowercase(),
@@ -300,9 +381,9 @@ pub fn run(args: &Args) -> Result<()> {
     for (head, net) in &heads {
         let mut h = serde_json::Map::new();
         let mut series = Vec::new();
-        for (shift, samples) in &sets {
-            let pred = predict_rotations(net, samples, &base.scene.camera)?;
-            let (thesis, geo) = errors_deg(&pred, samples);
+        for (shift, set) in &sets {
+            let (thesis, geo, pred) = set_errors(net, set, &truth, &base.scene.camera)?;
+            let samples = &truth;
             series.push((f64::from(*shift), mean(&thesis)));
             h.insert(format!("shift_{shift}"), summary(&thesis, &geo));
             if *head == Head::Quaternion {
@@ -311,7 +392,7 @@ pub fn run(args: &Args) -> Result<()> {
             if *shift == 0 || *shift == 12 {
                 let palm: Vec<f64> = samples
                     .iter()
-                    .map(|s| s.meta.palm_angle_rad.to_degrees())
+                    .map(|m| m.palm_angle_rad.to_degrees())
                     .collect();
                 let g = grouped(&thesis, &palm, &palm_edges);
                 palm_series.push((
@@ -328,7 +409,7 @@ pub fn run(args: &Args) -> Result<()> {
                 h.insert(format!("by_palm_angle_shift_{shift}"), Value::Array(g));
             }
             if *shift == 0 {
-                let dist: Vec<f64> = samples.iter().map(|s| s.meta.distance_m).collect();
+                let dist: Vec<f64> = samples.iter().map(|m| m.distance_m).collect();
                 let g = grouped(&thesis, &dist, &distance_edges);
                 distance_series.push((
                     head.name().to_string(),
@@ -358,9 +439,9 @@ pub fn run(args: &Args) -> Result<()> {
                             .into(),
                     );
                 }
-                let truth: Vec<Rotation3<f64>> =
-                    samples.iter().map(|s| s.meta.camera_from_hand).collect();
-                h.insert("tail_shift_0".into(), tail(&pred, &truth, &thesis));
+                let rotations: Vec<Rotation3<f64>> =
+                    samples.iter().map(|m| m.camera_from_hand).collect();
+                h.insert("tail_shift_0".into(), tail(&pred, &rotations, &thesis));
                 let beyond_3: Vec<f64> = thesis
                     .iter()
                     .zip(&dist)
@@ -589,6 +670,11 @@ fn eval_end_to_end(
                 _ => failed += 1,
             }
         }
+    }
+    // a hand without an answer is a failure of every head
+    for (thesis, geo) in per_head.values_mut() {
+        thesis.extend(std::iter::repeat_n(FAILURE_DEG, failed));
+        geo.extend(std::iter::repeat_n(FAILURE_DEG, failed));
     }
     let mut v = json!({ "center_mean_px": mean(&center_px), "center_within_8px_pct": 100.0 * center_px.iter().filter(|&&e| e <= 8.0).count() as f64 / center_px.len().max(1) as f64, "failed_pct": 100.0 * failed as f64 / attempted.max(1) as f64, "samples": attempted });
     for (name, (thesis, geo)) in per_head {

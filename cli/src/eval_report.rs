@@ -137,6 +137,31 @@ pub fn markdown(out: &Value, args: &Args) -> String {
         }
     }
     let _ = writeln!(md, "\n(The thesis reported shifts 0, 4, 8 and 12 px; its 8 px figures are from its conclusion.)\n");
+    if let Some(sets) = out["pose_test_sets"].as_object() {
+        let share = |s: u32, key: &str| {
+            sets.get(&format!("shift_{s}"))
+                .and_then(|v| v[key].as_u64())
+                .map_or("—".to_string(), |k| k.to_string())
+        };
+        let counts: Vec<String> = SHIFTS
+            .iter()
+            .map(|&s| {
+                format!(
+                    "{} px: {} / {}",
+                    s,
+                    share(s, "depth_off_hand"),
+                    share(s, "no_crop")
+                )
+            })
+            .collect();
+        let _ = writeln!(
+            md,
+            "Every shift shifts the same {} scenes, each in the same diagonal direction. Every hand counts: where the depth read at the shifted centre is not the hand's (an occluder or the background there, so the crop's depth window misses the hand) the pipeline's answer is scored like any other, and a hand whose shifted crop cannot be made at all counts {:.0}°. Hands of each kind (depth off the hand / no crop): {}.\n",
+            share(0, "scenes"),
+            crate::eval::FAILURE_DEG,
+            counts.join(", ")
+        );
+    }
     for (png, what) in [
         ("eval_shift.png", "by shift"),
         ("eval_palm_angle.png", "by orientation"),
@@ -206,10 +231,11 @@ pub fn markdown(out: &Value, args: &Args) -> String {
     );
     let _ = writeln!(
         md,
-        "Refined centre: {} px mean error ({} % ≤ 8 px); {} % of hands got no estimate.\n",
+        "Refined centre: {} px mean error ({} % ≤ 8 px); {} % of hands got no estimate (each counts {:.0}° in every head's figures).\n",
         f(&e["center_mean_px"]),
         f(&e["center_within_8px_pct"]),
-        f(&e["failed_pct"])
+        f(&e["failed_pct"]),
+        crate::eval::FAILURE_DEG
     );
     let _ = writeln!(
         md,

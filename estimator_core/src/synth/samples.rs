@@ -85,6 +85,10 @@ pub struct SampleMeta {
     pub center_px: Point2<f64>,
     /// Centre shift applied to the pose box (image px; 0 for localization).
     pub shift_px: f64,
+    /// Test sets: the hand depth read at the (shifted) centre is more than 0.1 m from the
+    /// hand's (an occluder or the background there), so the crop's window misses the hand.
+    #[serde(default)]
+    pub depth_off_hand: bool,
 }
 
 /// One 64×64 input with its labels.
@@ -191,6 +195,7 @@ impl SampleConfig {
             camera_from_hand: hand.camera_from_hand,
             center_px,
             shift_px,
+            depth_off_hand: false,
         };
         let pre = &self.preprocess;
         let angle = |rng: &mut ChaCha8Rng| {
@@ -279,8 +284,11 @@ impl SampleConfig {
                     else {
                         continue;
                     };
-                    if (hand_depth - hand.center.z).abs() > 0.1 {
-                        continue; // the depth there is not this hand's (an occluder, a gap)
+                    // the depth there is not this hand's (an occluder, a gap): training learns
+                    // nothing from it, a test keeps it (the pipeline must answer it too)
+                    let depth_off_hand = (hand_depth - hand.center.z).abs() > 0.1;
+                    if depth_off_hand && self.test_shift_px.is_none() {
+                        continue;
                     }
                     let reference = hand_depth + depth_shift(&mut rng);
                     let Ok(crop_box) = CropBox::metric(&cam, shifted, pre.pose_side_m, reference)
@@ -340,7 +348,10 @@ impl SampleConfig {
                         rotation_target,
                         joints_target,
                         hand_mask,
-                        meta: meta(shift),
+                        meta: SampleMeta {
+                            depth_off_hand,
+                            ..meta(shift)
+                        },
                     });
                 }
             }
