@@ -373,8 +373,13 @@ pub fn run(args: &Args) -> Result<()> {
         .create(true)
         .open(&loss_path)?;
     let mut smoothed = f64::NAN;
+    let mut pace = Throughput::default();
     while step < args.steps {
+        let waiting = Instant::now();
         let (samples, pos) = rx.recv().context("the data generator stopped")?;
+        pace.waited_s += waiting.elapsed().as_secs_f64();
+        let computing = Instant::now();
+        pace.samples += samples.len() as u64;
         position = pos;
         let batch = batch_tensors(&samples, head, window)?;
         let warmup = 100.0;
@@ -389,6 +394,7 @@ pub fn run(args: &Args) -> Result<()> {
         let l = batch_loss(&net, &batch, true, args.loss);
         opt.backward_step(&l);
         let value = l.f_double_value(&[])?;
+        pace.computed_s += computing.elapsed().as_secs_f64();
         if !value.is_finite() {
             bail!("loss became {value} at step {step}; lower --lr");
         }
@@ -408,12 +414,21 @@ pub fn run(args: &Args) -> Result<()> {
             .minutes
             .is_some_and(|m| elapsed - elapsed_before >= m * 60.0);
         if step % args.checkpoint_every == 0 || step == args.steps || out_of_time {
-            checkpoint(&mut net, args, &progress_path, step, position, elapsed)?;
+            checkpoint(
+                &mut net,
+                args,
+                &progress_path,
+                step,
+                position,
+                elapsed,
+                &pace,
+            )?;
         }
         if out_of_time {
             bar.abandon_with_message(format!(
                 "time limit: stopped at step {step}, resume with --resume"
             ));
+            println!("{}", pace.line());
             return Ok(());
         }
     }
@@ -423,7 +438,36 @@ pub fn run(args: &Args) -> Result<()> {
         "trained {} for {step} steps in {elapsed_before:.0} s; final smoothed loss {smoothed:.5}",
         args.out.display()
     );
+    println!("{}", pace.line());
     Ok(())
+}
+
+/// Where this run's time went: waiting for the data generator, or computing a step (the
+/// batch's tensors, forward, backward and update).
+#[derive(Debug, Default)]
+struct Throughput {
+    samples: u64,
+    waited_s: f64,
+    computed_s: f64,
+}
+
+impl Throughput {
+    fn samples_per_s(&self) -> f64 {
+        self.samples as f64 / (self.waited_s + self.computed_s).max(1e-9)
+    }
+
+    fn waiting_share(&self) -> f64 {
+        self.waited_s / (self.waited_s + self.computed_s).max(1e-9)
+    }
+
+    fn line(&self) -> String {
+        format!(
+            "{:.0} samples/s; {:.0} % of the time waiting for the data generator, {:.0} % computing steps",
+            self.samples_per_s(),
+            100.0 * self.waiting_share(),
+            100.0 * (1.0 - self.waiting_share())
+        )
+    }
 }
 
 /// Drops the loss lines of steps after `step`: a run stopped between checkpoints logged steps
@@ -459,6 +503,7 @@ fn checkpoint(
     step: u64,
     position: u64,
     elapsed: f64,
+    pace: &Throughput,
 ) -> Result<()> {
     net.meta.training = serde_json::json!({
         "command": std::env::args().collect::<Vec<_>>().join(" "),
@@ -471,6 +516,8 @@ fn checkpoint(
         "wall_time_s": elapsed.round(),
         "libtorch_threads": args.threads,
         "loss": args.loss,
+        "samples_per_s": (pace.samples_per_s() * 10.0).round() / 10.0,
+        "data_wait_share": (pace.waiting_share() * 1000.0).round() / 1000.0,
     });
     if net.meta.head.is_some() {
         net.meta.training["shift_sigma_px"] = args.shift_sigma_px.into();
