@@ -768,7 +768,7 @@ mod tests {
         let both = est.estimate(&image.view(), &cam, &[good, behind, good]);
         assert_eq!(both.len(), 3);
         let first = both[0].as_ref().unwrap();
-        assert_eq!(first.heads.len(), 3);
+        assert_eq!(first.heads.len(), Head::ALL.len());
         assert!(matches!(
             both[1],
             Err(EstimateError::Input(crate::Error::BehindCamera { .. }))
@@ -836,7 +836,10 @@ mod tests {
                     _ => panic!("{threads} threads: {a:?} vs {b:?}"),
                 }
             }
-            assert!(times.localization_forward_ms > 0.0 && times.pose_forward_ms.len() == 3);
+            assert!(
+                times.localization_forward_ms > 0.0
+                    && times.pose_forward_ms.len() == Head::ALL.len()
+            );
         }
     }
 

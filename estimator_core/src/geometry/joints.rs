@@ -143,7 +143,8 @@ mod tests {
             let from = palm();
             let to: Vec<Point3<f64>> = from.iter().map(|p| Point3::from(r * p.coords * s + Vector3::from(t))).collect();
             let got = align_rotation(&from, &to, &[1.0; 9]).unwrap();
-            prop_assert!(got.angle_to(&r) < 1e-6, "{}", got.angle_to(&r));
+            let off = (got.matrix() - r.matrix()).norm();
+            prop_assert!(off < 1e-6, "{off}");
             prop_assert!((got.matrix().determinant() - 1.0).abs() < 1e-9, "a rotation, not a reflection");
         }
     }
