@@ -158,7 +158,8 @@ impl FrameError {
     /// The variant, for throttling logs per kind of problem.
     pub fn kind(&self) -> &'static str {
         match self {
-            Self::Image(_) => "image",
+            Self::Image(crate::Error::CameraInfo { .. }) => "camera_info",
+            Self::Image(crate::Error::Image { .. }) => "image",
             Self::NoCameraInfo => "no_camera_info",
             Self::SizeMismatch { .. } => "size",
             Self::NoValidDepth => "no_depth",

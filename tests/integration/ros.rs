@@ -110,8 +110,8 @@ fn the_simulator_and_the_node_by_roslaunch_answer_rostopic_and_tf2() {
         ],
     );
     assert!(
-        ok && echo.contains("tracker_frame: \"left_hand_1\"")
-            || echo.contains("tracker_frame: \"right_hand_"),
+        ok && (echo.contains("tracker_frame: \"left_hand_1\"")
+            || echo.contains("tracker_frame: \"right_hand_")),
         "rostopic echo:\n{echo}\n{}",
         launch.output()
     );
@@ -179,6 +179,7 @@ fn bad_input_is_logged_and_dropped_and_good_frames_are_still_answered() {
         "outside the 640×480 image",
         "is stale",
         "\"unknown_optical_frame\" is unknown to tf",
+        "field of view under a degree",
     ] {
         assert!(
             log.contains(expected),

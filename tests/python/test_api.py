@@ -3,6 +3,7 @@
 import json
 import shutil
 import subprocess
+import time
 
 import numpy as np
 import pytest
@@ -120,6 +121,15 @@ def test_bad_intrinsics_and_sides_raise_clear_errors(estimator, scene):
         estimator.estimate(depth, dict(fx=0.0, fy=570.0, cx=319.5, cy=239.5), [guess(labels)])
     with pytest.raises(ho.CameraError, match="lacks 'cy'"):
         estimator.estimate(depth, dict(fx=570.0, fy=570.0, cx=319.5), [guess(labels)])
+    # focal lengths no depth camera has: refused at once (they once asked for a window of
+    # hundreds of GB around the hand), and the estimator answers the next good frame
+    for fx in (1e7, 1e5, 1e-3):
+        t = time.monotonic()
+        with pytest.raises(ho.CameraError, match="field of view"):
+            estimator.estimate(depth, dict(fx=fx, fy=fx, cx=319.5, cy=239.5), [guess(labels)])
+        assert time.monotonic() - t < 1.0
+    [hand] = estimator.estimate(depth, labels["camera"], [guess(labels)])
+    assert hand.error is None
     with pytest.raises(ho.InputError, match="left.*right"):
         estimator.estimate(depth, labels["camera"], [("middle", labels["tracker_guess"])])
     assert issubclass(ho.InputError, ho.Error) and issubclass(ho.ModelError, ho.Error) and issubclass(ho.CameraError, ho.Error)

@@ -5,7 +5,7 @@
 
 Sequence (0.4 s apart): good, rgb8 encoding, image smaller than camera_info, all-invalid depth,
 hand behind the camera, hand out of view, stale tracker tf, a camera frame tf does not know
-(missing tf), good, good. Prints one JSON line with
+(missing tf), a camera_info with a focal length of 10^7 px, good, good. Prints one JSON line with
 how many HandOrientationArray messages with hands came back after the first good frame and
 after the bad ones.
 """
@@ -91,6 +91,9 @@ def main():
     elsewhere_info = copy.deepcopy(frame["/camera/depth/camera_info"])
     elsewhere_image.header.frame_id = elsewhere_info.header.frame_id = "unknown_optical_frame"
     send(image=elsewhere_image, info=elsewhere_info)  # no tf from the tracker to this camera
+    telephoto = copy.deepcopy(frame["/camera/depth/camera_info"])
+    telephoto.K = [1e7, 0.0, 319.5, 0.0, 1e7, 239.5, 0.0, 0.0, 1.0]
+    send(info=telephoto)  # a focal length no depth camera has (once: a window of hundreds of GB)
     before_good = len([a for a in answers if a[1] > 0])
     send()
     send()
