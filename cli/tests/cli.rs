@@ -341,7 +341,7 @@ fn eval_writes_its_report_into_a_new_folder_with_every_breakdown() {
     assert!(
         share <= mean_0
             && share >= 0.45 * tail["over_45_pct"].as_f64().unwrap()
-            && tail["over_45_pct"].as_f64() >= tail["over_90_pct"].as_f64(),
+            && tail["over_45_pct"].as_f64().unwrap() >= tail["over_90_pct"].as_f64().unwrap(),
         "{tail}"
     );
     assert!(md.contains("palm and back swapped"), "{md}");

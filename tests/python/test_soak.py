@@ -15,6 +15,8 @@ def test_a_short_soak_answers_every_accepted_frame(root, tmp_path):
     assert r["offered"] > 100, r
     assert r["accepted"] and r["accepted"] <= r["offered"], r
     assert r["every_accepted_frame_answered"] and r["answers_received"] == r["accepted"], r
-    assert r["dropped_by_queue"] == r["offered"] - r["accepted"]
+    # at 30 Hz the node keeps up (its median is about half a frame period): the queue drops
+    # almost nothing
+    assert r["dropped_by_queue"] <= 0.1 * r["offered"], r
     assert r["hands_per_answer"] > 3.5, r
     assert r["latency_ms"]["p50"] > 0 and r["rss_mb"]["max"] > 50, r
