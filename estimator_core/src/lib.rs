@@ -11,7 +11,7 @@
 //!                                                  │ mirror_crop (right hands)
 //!                                                  │ DepthWindow (pose stage: 0.27 m ± window)
 //!                                                  ▼
-//!                                          networks (later) ──► HandKeypoints / quaternion
+//!                                          pose network ──► rotation (or joints → palm fit)
 //!                                                  │ mirror_rotation, camera_from_hand (ray)
 //!                                                  ▼
 //!                                          camera_from_hand: Rotation3
