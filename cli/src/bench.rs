@@ -92,12 +92,12 @@ fn load_frames(bag: &Path) -> Result<Frames> {
             ("tf", _) => tf.insert_all(&m.decode::<TFMessage>(bag)?, false),
             ("tf_static", _) => tf.insert_all(&m.decode::<TFMessage>(bag)?, true),
             (_, "sensor_msgs/CameraInfo") if info.is_none() => {
-                info = Some(m.decode::<CameraInfo>(bag)?)
+                info = Some(m.decode::<CameraInfo>(bag)?);
             }
             (t, "sensor_msgs/Image")
                 if t.ends_with("depth/image_raw") || t.ends_with("depth/image") =>
             {
-                images.push(m.data.clone())
+                images.push(m.data.clone());
             }
             _ => {}
         }

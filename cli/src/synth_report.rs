@@ -259,14 +259,15 @@ pub fn run(args: &Args) -> Result<()> {
     let frames = 40u64;
     let fps_one = one.install(|| {
         timed(frames, || {
-            (0..frames)
-                .for_each(|i| drop(Scene::sample(item_seed(7, i), &config, &model).render_frame()))
+            (0..frames).for_each(|i| {
+                drop(Scene::sample(item_seed(7, i), &config, &model).render_frame());
+            });
         })
     });
     let fps_all = timed(frames, || {
-        (0..frames)
-            .into_par_iter()
-            .for_each(|i| drop(Scene::sample(item_seed(7, i), &config, &model).render_frame()))
+        (0..frames).into_par_iter().for_each(|i| {
+            drop(Scene::sample(item_seed(7, i), &config, &model).render_frame());
+        });
     });
     let scenes: Vec<Scene> = (0..frames)
         .map(|i| Scene::sample(item_seed(7, i), &config, &model))

@@ -72,7 +72,8 @@ pub fn align_rotation(
     if from.len() < 3
         || from.len() != to.len()
         || from.len() != weights.len()
-        || !(total > 0.0 && total.is_finite())
+        || !total.is_finite()
+        || total <= 0.0
     {
         return None;
     }
@@ -107,7 +108,7 @@ pub fn align_rotation(
     }
     // collinear points: a rotation about their line is undetermined
     let middle = 3 - smallest - largest;
-    if !(sv[largest] > 0.0) || sv[middle] < 1e-9 * sv[largest] {
+    if sv[largest] <= 0.0 || sv[middle] < 1e-9 * sv[largest] {
         return None;
     }
     let mut d = Matrix3::identity();

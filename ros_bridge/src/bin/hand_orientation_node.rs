@@ -328,7 +328,7 @@ fn run() -> Result<()> {
         );
         keep.push(
             rosrust::subscribe(&join(ns, "depth/image_raw"), queue, move |m: Image| {
-                handle_image(&cam, &estimator, &tf, &tf_pub, &m)
+                handle_image(&cam, &estimator, &tf, &tf_pub, &m);
             })
             .map_err(ros_error)?,
         );
