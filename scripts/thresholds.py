@@ -3,34 +3,59 @@
 
     python3 scripts/thresholds.py docs/evaluation.json > models/thresholds.json
 
-Limits are a little looser than the report's figures: 15 % (at least 1.5 units) above each
-error, 8 points below each percentage, so that CI's 300-sample set (about 3 standard errors of
-slack) passes for the same models and fails for a real regression.
+CI evaluates the committed models on 300 hands of another held-out seed. For each guarded mean
+the limit is the report's figure plus 4 standard errors of the difference between the two
+sets' means, sd * sqrt(1/n_report + 1/n_ci), from the figure's own spread in the report; for a
+percentage, the binomial spread. The same models pass with a chance of about 3 in 100 000 per
+figure; a real regression of a few standard errors fails (a test damages a model to show it).
 """
 import json
+import math
 import sys
+
+CI_SAMPLES = 300
+SIGMAS = 4.0
+
+
+def limit(value, sd, n):
+    return round(value + SIGMAS * sd * math.sqrt(1.0 / n + 1.0 / CI_SAMPLES), 2)
+
+
+def derive(report):
+    maxima, minima = {}, {}
+    loc = report["localization"]
+    maxima["/localization/mean_px"] = limit(loc["mean_px"], loc["sigma_px"], loc["samples"])
+    p = loc["within_8px_pct"] / 100.0
+    minima["/localization/within_8px_pct"] = round(100.0 * (p - SIGMAS * math.sqrt(p * (1 - p) * (1.0 / loc["samples"] + 1.0 / CI_SAMPLES))), 1)
+    for head, v in report["orientation"].items():
+        for shift in ("shift_0", "shift_12"):
+            maxima[f"/orientation/{head}/{shift}/mean_deg"] = limit(v[shift]["mean_deg"], v[shift]["sd_deg"], v[shift]["samples"])
+        e = report["end_to_end"][head]
+        maxima[f"/end_to_end/{head}/mean_deg"] = limit(e["mean_deg"], e["sd_deg"], e["samples"])
+    e2e = report["end_to_end"]
+    maxima["/end_to_end/center_mean_px"] = limit(e2e["center_mean_px"], e2e["center_sd_px"], e2e["samples"])
+    # test-time views: CI's eval runs its default view counts on the same hands
+    for views, v in report.get("end_to_end_views", {}).items():
+        maxima[f"/end_to_end_views/{views}/center_mean_px"] = limit(v["center_mean_px"], v["center_sd_px"], v["samples"])
+        maxima[f"/end_to_end_views/{views}/rot6d/mean_deg"] = limit(v["rot6d"]["mean_deg"], v["rot6d"]["sd_deg"], v["rot6d"]["samples"])
+    return {"max": maxima, "min": minima}
+
+
+def violations(got, thresholds):
+    """The guarded figures of an eval JSON beyond their limits, as text (empty: all pass)."""
+    def at(pointer):
+        v = got
+        for key in pointer.strip("/").split("/"):
+            v = v.get(key) if isinstance(v, dict) else None
+        return v if isinstance(v, (int, float)) else float("nan")
+    out = [f"{p} = {at(p):.2f} > {lim}" for p, lim in thresholds["max"].items() if not at(p) <= lim]
+    out += [f"{p} = {at(p):.2f} < {lim}" for p, lim in thresholds["min"].items() if not at(p) >= lim]
+    return out
 
 
 def main(path):
-    report = json.load(open(path))
-    maxima, minima = {}, {}
-
-    def loose_max(pointer, value):
-        maxima[pointer] = round(max(value * 1.15, value + 1.5), 2)
-
-    loc = report["localization"]
-    loose_max("/localization/mean_px", loc["mean_px"])
-    minima["/localization/within_8px_pct"] = round(loc["within_8px_pct"] - 8.0, 1)
-    for head, v in report["orientation"].items():
-        for shift in ("shift_0", "shift_12"):
-            loose_max(f"/orientation/{head}/{shift}/mean_deg", v[shift]["mean_deg"])
-        loose_max(f"/end_to_end/{head}/mean_deg", report["end_to_end"][head]["mean_deg"])
-    loose_max("/end_to_end/center_mean_px", report["end_to_end"]["center_mean_px"])
-    # test-time views: CI's eval runs its default view counts on the same hands
-    for views, v in report.get("end_to_end_views", {}).items():
-        loose_max(f"/end_to_end_views/{views}/center_mean_px", v["center_mean_px"])
-        loose_max(f"/end_to_end_views/{views}/rot6d/mean_deg", v["rot6d"]["mean_deg"])
-    json.dump({"derived_from": path, "max": maxima, "min": minima}, sys.stdout, indent=2)
+    t = derive(json.load(open(path)))
+    json.dump({"derived_from": path, "ci_samples": CI_SAMPLES, "sigmas": SIGMAS, **t}, sys.stdout, indent=2)
     print()
 
 

@@ -68,6 +68,12 @@ fn test_set(
 /// on average (the mean angle between two random directions).
 pub const FAILURE_DEG: f64 = 90.0;
 
+/// One shift's test set: the shift (px) and each scene's sample (`None`: no crop there).
+type ShiftSet = (u32, Vec<Option<Sample>>);
+
+/// Thesis-metric and geodesic errors (degrees) and the rotations they were measured on.
+type SetErrors = (Vec<f64>, Vec<f64>, Vec<Rotation3<f64>>);
+
 /// The pose stage's test sets, one per shift, of the same scenes: the first `n` scenes of
 /// stream `seed` that give a shift-0 sample, each shifted by every shift in the same diagonal
 /// direction. A scene whose shifted crop cannot be made at some shift (no depth near the
@@ -78,7 +84,7 @@ fn shift_sets(
     seed: u64,
     n: usize,
     model: &HandModel,
-) -> (Vec<SampleMeta>, Vec<(u32, Vec<Option<Sample>>)>) {
+) -> (Vec<SampleMeta>, Vec<ShiftSet>) {
     let at = |shift: u32, index: u64| {
         let c = SampleConfig {
             samples_per_scene: 1,
@@ -122,7 +128,7 @@ fn set_errors(
     set: &[Option<Sample>],
     truth: &[SampleMeta],
     cam: &PinholeCamera,
-) -> Result<(Vec<f64>, Vec<f64>, Vec<Rotation3<f64>>)> {
+) -> Result<SetErrors> {
     let made: Vec<Sample> = set.iter().flatten().cloned().collect();
     let mut pred = predict_rotations(net, &made, cam)?.into_iter();
     let (mut thesis, mut geo, mut rotations) = (Vec::new(), Vec::new(), Vec::new());
@@ -218,7 +224,7 @@ fn errors_deg(pred: &[Rotation3<f64>], samples: &[Sample]) -> (Vec<f64>, Vec<f64
 }
 
 fn summary(thesis: &[f64], geodesic: &[f64]) -> Value {
-    json!({ "mean_deg": mean(thesis), "median_deg": median(thesis), "geodesic_mean_deg": mean(geodesic), "samples": thesis.len() })
+    json!({ "mean_deg": mean(thesis), "median_deg": median(thesis), "sd_deg": sigma(thesis), "geodesic_mean_deg": mean(geodesic), "samples": thesis.len() })
 }
 
 /// The large errors: the share of hands beyond 45° and 90° and how much of the mean they
@@ -673,10 +679,10 @@ fn eval_end_to_end(
     }
     // a hand without an answer is a failure of every head
     for (thesis, geo) in per_head.values_mut() {
-        thesis.extend(std::iter::repeat_n(FAILURE_DEG, failed));
-        geo.extend(std::iter::repeat_n(FAILURE_DEG, failed));
+        thesis.extend(std::iter::repeat(FAILURE_DEG).take(failed));
+        geo.extend(std::iter::repeat(FAILURE_DEG).take(failed));
     }
-    let mut v = json!({ "center_mean_px": mean(&center_px), "center_within_8px_pct": 100.0 * center_px.iter().filter(|&&e| e <= 8.0).count() as f64 / center_px.len().max(1) as f64, "failed_pct": 100.0 * failed as f64 / attempted.max(1) as f64, "samples": attempted });
+    let mut v = json!({ "center_mean_px": mean(&center_px), "center_sd_px": sigma(&center_px), "center_within_8px_pct": 100.0 * center_px.iter().filter(|&&e| e <= 8.0).count() as f64 / center_px.len().max(1) as f64, "failed_pct": 100.0 * failed as f64 / attempted.max(1) as f64, "samples": attempted });
     for (name, (thesis, geo)) in per_head {
         v[name] = summary(&thesis, &geo);
     }

@@ -241,7 +241,7 @@ pub fn markdown(out: &Value, args: &Args) -> String {
         md,
         "| head | mean (eq. 5.5) | median | geodesic |\n|---|---|---|---|"
     );
-    for head in ["quaternion", "keypoint", "rot6d"] {
+    for head in ["quaternion", "keypoint", "rot6d", "dense"] {
         if e[head].is_object() {
             let _ = writeln!(
                 md,
@@ -261,26 +261,27 @@ pub fn markdown(out: &Value, args: &Args) -> String {
             md,
             "\n### Test-time in-plane views (same hands)\n\nEach stage also cuts every crop turned by 360°·j/K about its centre and averages the K answers (`views`: the node's `~views`, Python's `Estimator(views=K)`, `replay --views K`); K times the network work (docs/performance.md has the cost). The shipped default is 1 view.\n"
         );
-        let _ = writeln!(md, "| views | refined centre (px) | ≤ 8 px | quaternion | keypoint | rot6d |\n|---|---|---|---|---|---|");
+        let _ = writeln!(md, "| views | refined centre (px) | ≤ 8 px | quaternion | keypoint | rot6d | dense |\n|---|---|---|---|---|---|---|");
         for (k, v) in std::iter::once(("1", e)).chain(views.iter().map(|(k, v)| (k.as_str(), v))) {
             let _ = writeln!(
                 md,
-                "| {k} | {} | {} % | {} | {} | {} |",
+                "| {k} | {} | {} % | {} | {} | {} | {} |",
                 f(&v["center_mean_px"]),
                 f(&v["center_within_8px_pct"]),
                 f(&v["quaternion"]["mean_deg"]),
                 f(&v["keypoint"]["mean_deg"]),
-                f(&v["rot6d"]["mean_deg"])
+                f(&v["rot6d"]["mean_deg"]),
+                f(&v["dense"]["mean_deg"])
             );
         }
     }
 
     let _ = writeln!(
         md,
-        "\n## Where the targets stand\n\n| target (issue #4) | best head | met |\n|---|---|---|"
+        "\n## Where the targets stand\n\n| target | best head | met |\n|---|---|---|"
     );
     let best = |field: &dyn Fn(&Value) -> f64| -> (String, f64) {
-        ["quaternion", "keypoint", "rot6d"]
+        ["quaternion", "keypoint", "rot6d", "dense"]
             .iter()
             .filter_map(|h| {
                 let v = field(&Value::String((*h).into()));

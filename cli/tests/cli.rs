@@ -370,16 +370,19 @@ fn eval_writes_its_report_into_a_new_folder_with_every_breakdown() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// The committed models on a small held-out set (seed never trained on) stay under the
-/// thresholds in models/thresholds.json, a little looser than docs/evaluation.md's figures.
-#[test]
-fn the_committed_models_stay_under_their_thresholds() {
+/// CI's evaluation of the models in `models` (300 hands of a held-out seed that chose nothing)
+/// and the guarded figures beyond models/thresholds.json's limits.
+fn threshold_violations(models: &std::path::Path) -> Vec<String> {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let thresholds: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(root.join("models/thresholds.json")).unwrap(),
     )
     .unwrap();
-    let json = std::env::temp_dir().join(format!("eval_ci_{}.json", std::process::id()));
+    let json = std::env::temp_dir().join(format!(
+        "eval_ci_{}_{}.json",
+        std::process::id(),
+        models.file_name().unwrap().to_string_lossy()
+    ));
     let run = cli()
         .args([
             "eval",
@@ -390,7 +393,7 @@ fn the_committed_models_stay_under_their_thresholds() {
             "--skip-ablations",
             "--models",
         ])
-        .arg(root.join("models"))
+        .arg(models)
         .arg("--json")
         .arg(&json)
         .output()
@@ -402,29 +405,66 @@ fn the_committed_models_stay_under_their_thresholds() {
     );
     let got: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let value = |pointer: &str| {
+        got.pointer(pointer)
+            .and_then(serde_json::Value::as_f64)
+            .unwrap_or(f64::NAN)
+    };
     let mut failures = Vec::new();
     for (pointer, limit) in thresholds["max"].as_object().unwrap() {
-        let value = got
-            .pointer(pointer)
-            .and_then(serde_json::Value::as_f64)
-            .unwrap_or(f64::NAN);
-        let limit = limit.as_f64().unwrap();
-        if value.is_nan() || value > limit {
-            failures.push(format!("{pointer} = {value:.2} > {limit}"));
+        let (v, limit) = (value(pointer), limit.as_f64().unwrap());
+        if v.is_nan() || v > limit {
+            failures.push(format!("{pointer} = {v:.2} > {limit}"));
         }
     }
     for (pointer, limit) in thresholds["min"].as_object().unwrap() {
-        let value = got
-            .pointer(pointer)
-            .and_then(serde_json::Value::as_f64)
-            .unwrap_or(f64::NAN);
-        let limit = limit.as_f64().unwrap();
-        if value.is_nan() || value < limit {
-            failures.push(format!("{pointer} = {value:.2} < {limit}"));
+        let (v, limit) = (value(pointer), limit.as_f64().unwrap());
+        if v.is_nan() || v < limit {
+            failures.push(format!("{pointer} = {v:.2} < {limit}"));
         }
     }
     std::fs::remove_file(&json).ok();
+    failures
+}
+
+/// The committed models on a small held-out set (seed never trained on) stay under the
+/// thresholds in models/thresholds.json (4 standard errors above docs/evaluation.md's figures).
+#[test]
+fn the_committed_models_stay_under_their_thresholds() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let failures = threshold_violations(&root.join("models"));
     assert!(failures.is_empty(), "regressions: {failures:#?}");
+}
+
+/// The guard catches a regression: the rot6d head with the weights of its first convolution
+/// scaled by 0.8 fails it.
+#[test]
+fn a_damaged_model_fails_the_thresholds() {
+    use estimator_core::model::{Head, StageNet};
+    use estimator_core::synth::Stage;
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let dir = std::env::temp_dir().join(format!("damaged_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for entry in std::fs::read_dir(root.join("models")).unwrap() {
+        let path = entry.unwrap().path();
+        if path.is_file() {
+            std::fs::copy(&path, dir.join(path.file_name().unwrap())).unwrap();
+        }
+    }
+    let path = dir.join("pose_rot6d.ot");
+    let net = StageNet::load(&path, Stage::Pose, Some(Head::Rot6d)).unwrap();
+    tch::no_grad(|| {
+        let mut w = net.vs.variables()["conv0.weight"].shallow_clone();
+        let scaled = &w * 0.8;
+        w.copy_(&scaled);
+    });
+    net.save(&path).unwrap();
+    let failures = threshold_violations(&dir);
+    std::fs::remove_dir_all(&dir).ok();
+    assert!(
+        failures.iter().any(|f| f.contains("/rot6d/")),
+        "the damaged rot6d head passed: {failures:#?}"
+    );
 }
 
 fn repo() -> std::path::PathBuf {
