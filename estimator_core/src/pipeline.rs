@@ -296,6 +296,7 @@ pub struct Estimator {
     localization: StageNet,
     pose: Vec<StageNet>,
     views: usize,
+    refine: bool,
 }
 
 /// The most in-plane views [`Estimator::set_views`] takes.
@@ -394,6 +395,7 @@ impl Estimator {
             localization,
             pose,
             views: 1,
+            refine: true,
         })
     }
 
@@ -429,6 +431,17 @@ impl Estimator {
 
     pub fn views(&self) -> usize {
         self.views
+    }
+
+    /// Whether the localization stage refines each hand position (the default). Off, the pose
+    /// stage is centred on the given positions themselves: for callers whose hand positions are
+    /// already exact (motion capture, a marker, labels).
+    pub fn set_refine(&mut self, refine: bool) {
+        self.refine = refine;
+    }
+
+    pub fn refine(&self) -> bool {
+        self.refine
     }
 
     /// `first` and its `views − 1` in-plane turns about the same centre, cut with `window`.
@@ -710,7 +723,25 @@ impl Estimator {
         guesses: &[HandGuess],
         times: &mut StageTimes,
     ) -> Vec<Result<HandEstimate, EstimateError>> {
-        let centers = self.localize(depth, camera, guesses, times);
+        let centers = if self.refine {
+            self.localize(depth, camera, guesses, times)
+        } else {
+            guesses
+                .iter()
+                .map(|g| {
+                    let px = camera.project(&g.position_in_camera)?;
+                    if !camera.contains(&px) {
+                        return Err(EstimateError::Input(crate::Error::CropOutsideImage {
+                            u: px.x,
+                            v: px.y,
+                            width: camera.width,
+                            height: camera.height,
+                        }));
+                    }
+                    Ok(px)
+                })
+                .collect()
+        };
         let hands: Vec<(Side, Point2<f64>, f64)> = guesses
             .iter()
             .zip(&centers)
@@ -841,6 +872,40 @@ mod tests {
                     && times.pose_forward_ms.len() == Head::ALL.len()
             );
         }
+    }
+
+    #[test]
+    fn without_refinement_the_pose_crop_is_centred_on_the_given_position() {
+        let model = HandModel::embedded().unwrap();
+        let scene = Scene::sample(42, &SceneConfig::default(), &model);
+        let (image, _) = scene.render_frame();
+        let cam = scene.camera;
+        let exact = HandGuess {
+            side: scene.hand.side,
+            position_in_camera: scene.hand.center,
+        };
+        let mut est = estimator();
+        let refined = est.estimate(&image.view(), &cam, &[exact]);
+        est.set_refine(false);
+        assert!(!est.refine());
+        let given = est.estimate(&image.view(), &cam, &[exact]);
+        let truth = cam.project(&scene.hand.center).unwrap();
+        let e = given[0].as_ref().unwrap();
+        assert!(
+            (e.center_px - truth).norm() < 1e-9,
+            "{:?} vs {truth:?}",
+            e.center_px
+        );
+        // the untrained localization net of the test estimator moves the centre
+        assert!((refined[0].as_ref().unwrap().center_px - truth).norm() > 1e-3);
+        let off = HandGuess {
+            side: Side::Left,
+            position_in_camera: Point3::new(50.0, 0.0, 1.0),
+        };
+        assert!(matches!(
+            est.estimate(&image.view(), &cam, &[off])[0],
+            Err(EstimateError::Input(crate::Error::CropOutsideImage { .. }))
+        ));
     }
 
     #[test]

@@ -276,7 +276,8 @@ enum Depth<'a> {
 #[pymethods]
 impl NativeEstimator {
     #[new]
-    #[pyo3(signature = (head = None, models = None, heads = "all", threads = 1, views = 1))]
+    #[pyo3(signature = (head = None, models = None, heads = "all", threads = 1, views = 1, refine = true))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         head: Option<&str>,
@@ -284,6 +285,7 @@ impl NativeEstimator {
         heads: &str,
         threads: i32,
         views: usize,
+        refine: bool,
     ) -> PyResult<Self> {
         let (head, heads) = select_heads(head, heads).map_err(InputError::new_err)?;
         set_threads(threads);
@@ -292,6 +294,7 @@ impl NativeEstimator {
             .detach(|| CoreEstimator::load(&models, &heads))
             .map_err(|e| ModelError::new_err(e.to_string()))?;
         inner.set_views(views).map_err(InputError::new_err)?;
+        inner.set_refine(refine);
         Ok(Self {
             inner: Mutex::new(inner),
             head,
@@ -314,6 +317,11 @@ impl NativeEstimator {
     #[getter]
     fn views(&self) -> usize {
         self.views
+    }
+
+    #[getter]
+    fn refine(&self) -> bool {
+        self.inner.lock().map_or(true, |e| e.refine())
     }
 
     #[getter]

@@ -64,6 +64,16 @@ def test_in_plane_views_give_a_nearby_answer_and_bad_counts_are_refused(estimato
             ho.Estimator(heads="rot6d", views=bad)
 
 
+def test_without_refinement_the_given_positions_are_the_centres(scene):
+    depth, labels = scene
+    exact = ho.Estimator(refine=False)
+    assert exact.refine is False
+    [hand] = exact.estimate(depth, labels["camera"], [ho.Hand(labels["side"], labels["center"])])
+    u, v = labels["center_px"]
+    assert hand.error is None and abs(hand.center_px[0] - u) < 1e-6 and abs(hand.center_px[1] - v) < 1e-6, (hand.center_px, u, v)
+    assert ho.Estimator().refine
+
+
 def test_uint16_millimetres_and_float32_metres_agree(estimator, scene):
     depth, labels = scene
     mm = np.where(np.isfinite(depth), np.round(depth * 1000), 0).astype(np.uint16)

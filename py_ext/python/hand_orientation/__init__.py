@@ -180,17 +180,23 @@ class Estimator:
     ``models``: a model folder (default: the shipped models); ``threads``: libtorch threads
     (with several hands, each thread runs a group of them); ``views``: test-time in-plane
     views, 1 to 16 — each crop is also cut turned by 360°·j/views and the answers are
-    averaged, more accurate for ``views`` times the network work (docs/evaluation.md).
+    averaged, more accurate for ``views`` times the network work (docs/evaluation.md);
+    ``refine``: whether the localization stage refines each hand position (default); ``False``
+    centres the pose crop on the given positions, for callers whose positions are exact.
     Raises :class:`ModelError` if a model file is missing, corrupt or mismatched, and
     :class:`InputError` for a bad ``head``, ``heads`` or ``views``.
     """
 
-    def __init__(self, head: Optional[str] = None, models: Optional[str] = None, heads: str = "all", threads: int = 1, views: int = 1):
-        self._native = _native._Estimator(head=head, models=None if models is None else str(models), heads=heads, threads=threads, views=views)
+    def __init__(self, head: Optional[str] = None, models: Optional[str] = None, heads: str = "all", threads: int = 1, views: int = 1, refine: bool = True):
+        self._native = _native._Estimator(head=head, models=None if models is None else str(models), heads=heads, threads=threads, views=views, refine=bool(refine))
 
     @property
     def views(self) -> int:
         return self._native.views
+
+    @property
+    def refine(self) -> bool:
+        return self._native.refine
 
     @property
     def head(self) -> str:

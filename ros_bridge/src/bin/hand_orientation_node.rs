@@ -9,7 +9,8 @@
 //! Private parameters (defaults): `~models` (the shipped models), `~head` (rot6d), `~heads`
 //! ("all"), `~tolerance` (0.1 s), `~queue_size` (1: a slow frame drops the older ones),
 //! `~threads` (1), `~views` (1; up to 16 test-time in-plane views per crop, averaged: more
-//! accurate for as many network passes), `~smoothing` (0 = off), `~tracker_parent`
+//! accurate for as many network passes), `~refine` (true; false centres the pose crop on the
+//! tracker's positions themselves, for trackers that are exact), `~smoothing` (0 = off), `~tracker_parent`
 //! (openni_depth_frame), `~hand_frame_pattern` ("{side}_hand_{user}"), `~hand_frames` ([]), `~max_users` (15),
 //! `~swap_sides` (false), `~frame_suffix` ("_orientation"), `~cameras` ([""]: the node's own
 //! namespace; several namespaces share one model, each with its own topics under `~<ns>/`).
@@ -258,6 +259,7 @@ fn run() -> Result<()> {
     estimator
         .set_views(param("~views", 1usize))
         .map_err(|e| anyhow::anyhow!("~views: {e}"))?;
+    estimator.set_refine(param("~refine", true));
     let estimator = Arc::new(Mutex::new(estimator));
     let camera_config = |ns: &str| ProcessorConfig {
         tracker: TrackerConfig {
