@@ -45,6 +45,9 @@ run() { # out steps seed args...
 run models/localization.ot 29000 2 --stage localization
 run models/pose_rot6d.ot 90000 3 --stage rot6d --shift-sigma-px 8
 run models/pose_quaternion.ot 9000 1 --stage quaternion --shift-sigma-px 8
+# the dense pose network: shipped after 65 + 50 minutes on a time schedule (models/README.md);
+# this line trains the same number of steps on one step schedule
+run models/pose_dense.ot 29604 3 --stage dense --shift-sigma-px 8 --loss distance
 run models/pose_keypoint.ot 9000 4 --stage keypoint --shift-sigma-px 8
 
 # ablations: both arms of each comparison at the same short budget (500 steps)
