@@ -60,3 +60,21 @@ pub enum Error {
 
 /// Result with [`Error`].
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+impl Error {
+    /// The variant's name, for grouping errors (logs are throttled per kind of problem).
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Self::BehindCamera { .. } => "behind_camera",
+            Self::BadIntrinsics { .. } => "bad_intrinsics",
+            Self::WrongLength { .. } => "wrong_length",
+            Self::ZeroSize { .. } => "zero_size",
+            Self::UnknownEncoding(_) => "unknown_encoding",
+            Self::BadStep { .. } => "bad_step",
+            Self::BadCropSize { .. } => "bad_crop_size",
+            Self::CropOutsideImage { .. } => "outside_image",
+            Self::BadDepth { .. } => "bad_depth",
+            Self::DegenerateKeypoints { .. } => "degenerate_keypoints",
+        }
+    }
+}

@@ -171,21 +171,40 @@ impl FrameError {
 /// Why a hand got no estimate, as a kind of problem (the node throttles its logs per kind).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum SkipKind {
-    /// Its tracker frame could not be looked up.
-    Tf,
-    /// Its crops could not be made (off the image, no depth).
-    Input,
+    /// Its tracker frame could not be looked up: unknown, not connected or stale.
+    Tf(TfProblem),
+    /// Its crops could not be made (behind the camera, off the image, no depth): the core
+    /// error's kind ([`estimator_core::Error::kind`]).
+    Input(&'static str),
     /// A network failed.
     Model,
     /// The published head is not loaded.
     Head,
 }
 
+/// The kinds of [`LookupError`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum TfProblem {
+    Unknown,
+    NotConnected,
+    Stale,
+}
+
+impl From<&LookupError> for TfProblem {
+    fn from(e: &LookupError) -> Self {
+        match e {
+            LookupError::Unknown(_) => Self::Unknown,
+            LookupError::NotConnected { .. } => Self::NotConnected,
+            LookupError::Stale { .. } => Self::Stale,
+        }
+    }
+}
+
 impl SkipKind {
     pub fn as_str(self) -> &'static str {
         match self {
-            Self::Tf => "tf",
-            Self::Input => "input",
+            Self::Tf(_) => "tf",
+            Self::Input(_) => "input",
             Self::Model => "model",
             Self::Head => "head",
         }
@@ -310,7 +329,7 @@ impl FrameProcessor {
                         matches!(&e, LookupError::Stale { child, .. } if *child == frame.name);
                     skipped.push(Skipped {
                         frame: frame.name.clone(),
-                        kind: SkipKind::Tf,
+                        kind: SkipKind::Tf(TfProblem::from(&e)),
                         reason: e.to_string(),
                         expected,
                     });
@@ -391,7 +410,9 @@ impl FrameProcessor {
                 Ok(e) => e,
                 Err(e) => {
                     let kind = match &e {
-                        estimator_core::pipeline::EstimateError::Input(_) => SkipKind::Input,
+                        estimator_core::pipeline::EstimateError::Input(e) => {
+                            SkipKind::Input(e.kind())
+                        }
                         _ => SkipKind::Model,
                     };
                     skipped.push(Skipped {
