@@ -331,15 +331,17 @@ pub fn shipped_models_dir() -> std::path::PathBuf {
     }
 }
 
-/// Parses a comma-separated list of heads, or "all".
+/// Parses a comma-separated list of heads, or "all" (the three holistic heads; the dense head
+/// runs when named).
 pub fn parse_heads(list: &str) -> Result<Vec<Head>, String> {
     if list.trim() == "all" {
         return Ok(Head::HOLISTIC.to_vec());
     }
     list.split(',')
         .map(|h| {
-            Head::from_name(h.trim())
-                .ok_or_else(|| format!("unknown head {h:?} (keypoint, quaternion, rot6d or all)"))
+            Head::from_name(h.trim()).ok_or_else(|| {
+                format!("unknown head {h:?} (keypoint, quaternion, rot6d, dense or all)")
+            })
         })
         .collect()
 }
@@ -350,7 +352,7 @@ pub fn select_heads(head: Option<&str>, heads: &str) -> Result<(Head, Vec<Head>)
     let head = match head {
         None => DEFAULT_HEAD,
         Some(h) => Head::from_name(h)
-            .ok_or_else(|| format!("unknown head {h:?} (keypoint, quaternion, rot6d)"))?,
+            .ok_or_else(|| format!("unknown head {h:?} (keypoint, quaternion, rot6d, dense)"))?,
     };
     let mut heads = parse_heads(heads)?;
     if !heads.contains(&head) {
