@@ -133,18 +133,13 @@ fn set_errors(
     let mut pred = predict_rotations(net, &made, cam)?.into_iter();
     let (mut thesis, mut geo, mut rotations) = (Vec::new(), Vec::new(), Vec::new());
     for (s, t) in set.iter().zip(truth) {
-        match (s, s.as_ref().and_then(|_| pred.next())) {
-            (Some(_), Some(r)) => {
-                thesis.push(orientation_error_rad(&r, &t.camera_from_hand).to_degrees());
-                geo.push(geodesic_angle_rad(&r, &t.camera_from_hand).to_degrees());
-                rotations.push(r);
-            }
-            _ => {
-                thesis.push(FAILURE_DEG);
-                geo.push(FAILURE_DEG);
-                rotations.push(t.camera_from_hand);
-            }
-        }
+        let (r, (e, g)) = match s.as_ref().and_then(|_| pred.next()) {
+            Some(r) => (r, error_deg(&r, &t.camera_from_hand)),
+            None => (t.camera_from_hand, (FAILURE_DEG, FAILURE_DEG)),
+        };
+        thesis.push(e);
+        geo.push(g);
+        rotations.push(r);
     }
     Ok((thesis, geo, rotations))
 }
@@ -169,7 +164,7 @@ fn predict_rotations(
         .iter()
         .enumerate()
         .map(|(k, s)| {
-            decode_head(&net.meta, &raw[k * n..(k + 1) * n], &s.input, cam).camera_from_hand
+            decode_head(head, &net.meta, &raw[k * n..(k + 1) * n], &s.input, cam).camera_from_hand
         })
         .collect())
 }
@@ -214,13 +209,16 @@ fn sigma(v: &[f64]) -> f64 {
 fn errors_deg(pred: &[Rotation3<f64>], samples: &[Sample]) -> (Vec<f64>, Vec<f64>) {
     pred.iter()
         .zip(samples)
-        .map(|(r, s)| {
-            (
-                orientation_error_rad(r, &s.meta.camera_from_hand).to_degrees(),
-                geodesic_angle_rad(r, &s.meta.camera_from_hand).to_degrees(),
-            )
-        })
+        .map(|(r, s)| error_deg(r, &s.meta.camera_from_hand))
         .unzip()
+}
+
+/// The thesis-metric and geodesic errors (degrees) of one prediction.
+fn error_deg(pred: &Rotation3<f64>, truth: &Rotation3<f64>) -> (f64, f64) {
+    (
+        orientation_error_rad(pred, truth).to_degrees(),
+        geodesic_angle_rad(pred, truth).to_degrees(),
+    )
 }
 
 fn summary(thesis: &[f64], geodesic: &[f64]) -> Value {
@@ -389,14 +387,13 @@ pub fn run(args: &Args) -> Result<()> {
         let mut series = Vec::new();
         for (shift, set) in &sets {
             let (thesis, geo, pred) = set_errors(net, set, &truth, &base.scene.camera)?;
-            let samples = &truth;
             series.push((f64::from(*shift), mean(&thesis)));
             h.insert(format!("shift_{shift}"), summary(&thesis, &geo));
             if *head == Head::Quaternion {
                 shifts_hist.push((format!("shift {shift} px"), thesis.clone()));
             }
             if *shift == 0 || *shift == 12 {
-                let palm: Vec<f64> = samples
+                let palm: Vec<f64> = truth
                     .iter()
                     .map(|m| m.palm_angle_rad.to_degrees())
                     .collect();
@@ -415,7 +412,7 @@ pub fn run(args: &Args) -> Result<()> {
                 h.insert(format!("by_palm_angle_shift_{shift}"), Value::Array(g));
             }
             if *shift == 0 {
-                let dist: Vec<f64> = samples.iter().map(|m| m.distance_m).collect();
+                let dist: Vec<f64> = truth.iter().map(|m| m.distance_m).collect();
                 let g = grouped(&thesis, &dist, &distance_edges);
                 distance_series.push((
                     head.name().to_string(),
@@ -446,7 +443,7 @@ pub fn run(args: &Args) -> Result<()> {
                     );
                 }
                 let rotations: Vec<Rotation3<f64>> =
-                    samples.iter().map(|m| m.camera_from_hand).collect();
+                    truth.iter().map(|m| m.camera_from_hand).collect();
                 h.insert("tail_shift_0".into(), tail(&pred, &rotations, &thesis));
                 let beyond_3: Vec<f64> = thesis
                     .iter()

@@ -195,27 +195,32 @@ struct Batch {
 
 fn batch_tensors(samples: &[Sample], head: Option<Head>, center_m: f32) -> Result<Batch> {
     if head == Some(Head::Dense) {
-        let x = tensors(samples, None, center_m)?.0;
-        let joints: Vec<Vec<[f32; 3]>> = samples.iter().map(|s| s.joints_target.clone()).collect();
-        let masks: Vec<Vec<f32>> = samples.iter().map(|s| s.hand_mask.clone()).collect();
         return Ok(Batch {
-            x,
-            y: dense::joint_targets(&joints)?,
-            mask: Some(dense::mask_targets(&masks)?),
+            x: inputs(samples)?,
+            y: dense::joint_targets(samples.iter().map(|s| s.joints_target.as_slice()))?,
+            mask: Some(dense::mask_targets(
+                samples.iter().map(|s| s.hand_mask.as_slice()),
+            )?),
         });
     }
     let (x, y) = tensors(samples, head, center_m)?;
     Ok(Batch { x, y, mask: None })
 }
 
-/// Inputs `[n, 1, 64, 64]` and targets `[n, k]` of a batch.
-fn tensors(samples: &[Sample], head: Option<Head>, center_m: f32) -> Result<(Tensor, Tensor)> {
+/// The crops of a batch, `[n, 1, 64, 64]`.
+fn inputs(samples: &[Sample]) -> Result<Tensor> {
     let n = samples.len() as i64;
     let mut pixels = Vec::with_capacity(samples.len() * CROP_LEN);
     for s in samples {
         pixels.extend_from_slice(&s.input.pixels);
     }
-    let x = Tensor::f_of_slice(&pixels)?.f_view([n, 1, CROP_SIZE as i64, CROP_SIZE as i64])?;
+    Ok(Tensor::f_of_slice(&pixels)?.f_view([n, 1, CROP_SIZE as i64, CROP_SIZE as i64])?)
+}
+
+/// Inputs `[n, 1, 64, 64]` and targets `[n, k]` of a batch.
+fn tensors(samples: &[Sample], head: Option<Head>, center_m: f32) -> Result<(Tensor, Tensor)> {
+    let n = samples.len() as i64;
+    let x = inputs(samples)?;
     let (targets, k) = match head {
         None => (
             samples

@@ -96,15 +96,15 @@ fn inference_failed(net: &StageNet, e: &ModelError) -> EstimateError {
 
 /// One pose head's raw output for one crop → its estimate in the camera frame (un-mirrored,
 /// ray-relative undone; keypoints turned into the hand frame; the dense head's palm aligned
-/// with `meta`'s canonical one).
+/// with the canonical one of `meta`, the metadata of the network that gave `raw`).
 pub fn decode_head(
+    head: Head,
     meta: &ModelMeta,
     raw: &[f32],
     input: &StageInput,
     camera: &PinholeCamera,
 ) -> HeadEstimate {
     let window = &meta.preprocess.pose_window;
-    let head = meta.head.unwrap_or(DEFAULT_HEAD);
     match head.decode(raw, window.center_m) {
         HeadOutput::Rotation(r) => HeadEstimate {
             head,
@@ -604,7 +604,8 @@ impl Estimator {
                     let Some(head) = net.meta.head else { continue };
                     let n = head.outputs() as usize;
                     let each = views.iter().enumerate().map(|(j, input)| {
-                        decode_head(&net.meta, &raw[(k + j) * n..(k + j + 1) * n], input, camera)
+                        let raw = &raw[(k + j) * n..(k + j + 1) * n];
+                        decode_head(head, &net.meta, raw, input, camera)
                     });
                     heads.push(fuse_views(each.collect(), views[0].side));
                 }
@@ -989,7 +990,13 @@ mod tests {
             let each: Vec<HeadEstimate> = views
                 .iter()
                 .map(|input| {
-                    decode_head(&net.meta, &net.infer(&input.pixels).unwrap(), input, &cam)
+                    decode_head(
+                        head,
+                        &net.meta,
+                        &net.infer(&input.pixels).unwrap(),
+                        input,
+                        &cam,
+                    )
                 })
                 .collect();
             let fused = got.head(head).unwrap();

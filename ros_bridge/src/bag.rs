@@ -175,11 +175,12 @@ fn read_head(read: &mut impl std::io::Read, left: u64) -> Result<RecordHead, Str
     })
 }
 
+/// A record's `time` field (the inverse of [`time_bytes`]).
 fn time_ns(bytes: Option<&[u8]>) -> Option<Nanos> {
     let b: [u8; 8] = bytes?.try_into().ok()?;
     let sec = u32::from_le_bytes([b[0], b[1], b[2], b[3]]);
     let nsec = u32::from_le_bytes([b[4], b[5], b[6], b[7]]);
-    Some(i64::from(sec) * 1_000_000_000 + i64::from(nsec))
+    Some(crate::tf::nanos(&rosrust::Time { sec, nsec }))
 }
 
 /// Decompresses at most `size` bytes of `data`; more (or less) is an error.

@@ -200,23 +200,6 @@ impl From<&LookupError> for TfProblem {
     }
 }
 
-impl SkipKind {
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Self::Tf(_) => "tf",
-            Self::Input(_) => "input",
-            Self::Model => "model",
-            Self::Head => "head",
-        }
-    }
-}
-
-impl std::fmt::Display for SkipKind {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.as_str())
-    }
-}
-
 /// A hand of the tracker that got no estimate this frame, and why.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Skipped {

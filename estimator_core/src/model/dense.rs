@@ -40,6 +40,9 @@ pub struct DenseNet {
     grid: Tensor,
     /// Output units → metres, `[1, 1, 3, 1]`: a crop unit is half the box side.
     to_metres: Tensor,
+    /// Offset outputs → crop units, `[1, 1, 3, 1]`: depth offsets are in units of
+    /// [`DEPTH_OFFSET_SCALE_M`].
+    offset_scale: Tensor,
 }
 
 /// One batch's forward, with what training needs beside the joints.
@@ -100,10 +103,13 @@ impl DenseNet {
         ]);
         let to_metres =
             Tensor::of_slice(&[half_side_m as f32, half_side_m as f32, 1.0]).view([1, 1, 3, 1]);
+        let offset_scale =
+            Tensor::of_slice(&[1.0f32, 1.0, DEPTH_OFFSET_SCALE_M as f32]).view([1, 1, 3, 1]);
         Self {
             convs,
             head,
             grid,
+            offset_scale,
             to_metres,
         }
     }
@@ -144,9 +150,7 @@ impl DenseNet {
             .to_kind(Kind::Float)
             .view([n, 1, cells]);
         let points = Tensor::cat(&[self.grid.expand(&[n, 1, 2, cells], false), depth], 2);
-        let scale =
-            Tensor::of_slice(&[1.0f32, 1.0, DEPTH_OFFSET_SCALE_M as f32]).view([1, 1, 3, 1]);
-        let votes = points + offsets * scale;
+        let votes = points + offsets * &self.offset_scale;
         let weights = (logits + (foreground - 1.0) * 1e4).softmax(-1, Kind::Float);
         let joints = (&votes * weights.unsqueeze(2)).sum_dim_intlist(
             Some([-1i64].as_slice()),
@@ -207,20 +211,19 @@ impl ModuleT for DenseNet {
 }
 
 /// Crop-unit joints of a batch as a tensor `[n, J, 3]`.
-pub fn joint_targets(joints: &[Vec<[f32; 3]>]) -> Result<Tensor, tch::TchError> {
-    let n = joints.len() as i64;
-    let flat: Vec<f32> = joints
-        .iter()
-        .flat_map(|j| j.iter().flatten().copied())
-        .collect();
-    Tensor::f_of_slice(&flat)?.f_view([n, JOINTS as i64, 3])
+pub fn joint_targets<'a>(
+    joints: impl IntoIterator<Item = &'a [[f32; 3]]>,
+) -> Result<Tensor, tch::TchError> {
+    let flat: Vec<f32> = joints.into_iter().flatten().flatten().copied().collect();
+    Tensor::f_of_slice(&flat)?.f_view([-1, JOINTS as i64, 3])
 }
 
 /// Hand masks of a batch as a tensor `[n, 1, 64, 64]`.
-pub fn mask_targets(masks: &[Vec<f32>]) -> Result<Tensor, tch::TchError> {
-    let n = masks.len() as i64;
-    let flat: Vec<f32> = masks.iter().flatten().copied().collect();
-    Tensor::f_of_slice(&flat)?.f_view([n, 1, CROP_SIZE as i64, CROP_SIZE as i64])
+pub fn mask_targets<'a>(
+    masks: impl IntoIterator<Item = &'a [f32]>,
+) -> Result<Tensor, tch::TchError> {
+    let flat: Vec<f32> = masks.into_iter().flatten().copied().collect();
+    Tensor::f_of_slice(&flat)?.f_view([-1, 1, CROP_SIZE as i64, CROP_SIZE as i64])
 }
 
 #[cfg(test)]

@@ -114,45 +114,38 @@ pub struct Sample {
 /// hand, invalid elsewhere (cut like a depth image, it gives a crop's hand mask).
 fn hand_only(image: &DepthImage, buffer: &super::raster::DepthBuffer) -> DepthImage {
     let view = image.view();
-    let (w, h) = (view.width() as usize, view.height() as usize);
-    let mut metres = vec![f32::NAN; w * h];
-    let vp = buffer.viewport;
-    for y in vp.y0..vp.y1 {
-        for x in vp.x0..vp.x1 {
-            let Some(i) = buffer.index(i64::from(x), i64::from(y)) else {
-                continue;
-            };
-            if buffer.object[i] == object::HAND {
-                if let Some(z) = view.depth_m(i64::from(x), i64::from(y)) {
-                    metres[y as usize * w + x as usize] = z;
-                }
-            }
-        }
+    let w = view.width() as usize;
+    let mut metres = vec![f32::NAN; w * view.height() as usize];
+    for (x, y, z) in hand_pixels(image, buffer) {
+        metres[y as usize * w + x as usize] = z;
     }
     DepthImage::new(
-        image.view().width(),
-        image.view().height(),
+        view.width(),
+        view.height(),
         crate::DepthData::Metres(metres),
     )
     .unwrap_or_else(|_| unreachable!("same size as the image"))
 }
 
+/// The pixels of a rendered viewport that show the hand (by the exact z-buffer) and have a
+/// valid sensor depth: `(x, y, depth in m)`.
+fn hand_pixels<'a>(
+    image: &'a DepthImage,
+    buffer: &'a super::raster::DepthBuffer,
+) -> impl Iterator<Item = (u32, u32, f32)> + 'a {
+    let (view, vp) = (image.view(), buffer.viewport);
+    (vp.y0..vp.y1)
+        .flat_map(move |y| (vp.x0..vp.x1).map(move |x| (x, y)))
+        .filter_map(move |(x, y)| {
+            let i = buffer.index(i64::from(x), i64::from(y))?;
+            let z = view.depth_m(i64::from(x), i64::from(y))?;
+            (buffer.object[i] == object::HAND).then_some((x, y, z))
+        })
+}
+
 /// Valid hand pixels of a rendered viewport.
 pub fn visible_hand_pixels(image: &DepthImage, buffer: &super::raster::DepthBuffer) -> usize {
-    let view = image.view();
-    let vp = buffer.viewport;
-    let mut count = 0;
-    for y in vp.y0..vp.y1 {
-        for x in vp.x0..vp.x1 {
-            let i = buffer.index(i64::from(x), i64::from(y)).unwrap_or(0);
-            if buffer.object[i] == object::HAND
-                && view.depth_m(i64::from(x), i64::from(y)).is_some()
-            {
-                count += 1;
-            }
-        }
-    }
-    count
+    hand_pixels(image, buffer).count()
 }
 
 /// The viewport that holds every rotation of a square box of `side_px` around `center`, with
