@@ -5,9 +5,12 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
+use estimator_core::geometry::joints::PALM_JOINTS;
 use estimator_core::metrics::{geodesic_angle_rad, localization_error_px, orientation_error_rad};
 use estimator_core::model::{Head, StageNet};
-use estimator_core::pipeline::{decode_head, model_file, Estimator, HandGuess, MAX_VIEWS};
+use estimator_core::pipeline::{
+    decode_head, model_file, Estimator, HandGuess, DEFAULT_HEAD, MAX_VIEWS,
+};
 use estimator_core::synth::samples::visible_hand_pixels;
 use estimator_core::synth::{
     item_seed, HandModel, Sample, SampleConfig, SampleMeta, SampleStream, Scene, Stage, Viewport,
@@ -167,6 +170,31 @@ fn predict_rotations(
             decode_head(head, &net.meta, &raw[k * n..(k + 1) * n], &s.input, cam).camera_from_hand
         })
         .collect())
+}
+
+/// Spearman's rank correlation of the pairs' two values (`None` for fewer than 3 pairs or a
+/// constant side); ties rank in input order.
+pub fn spearman(pairs: &[(f64, f64)]) -> Option<f64> {
+    if pairs.len() < 3 {
+        return None;
+    }
+    let ranks = |v: Vec<f64>| {
+        let mut idx: Vec<usize> = (0..v.len()).collect();
+        idx.sort_by(|a, b| v[*a].total_cmp(&v[*b]));
+        let mut r = vec![0.0; v.len()];
+        for (rank, i) in idx.into_iter().enumerate() {
+            r[i] = rank as f64;
+        }
+        r
+    };
+    let a = ranks(pairs.iter().map(|p| p.0).collect());
+    let b = ranks(pairs.iter().map(|p| p.1).collect());
+    let n = a.len() as f64;
+    let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
+    let cov: f64 = a.iter().zip(&b).map(|(x, y)| (x - ma) * (y - mb)).sum();
+    let va: f64 = a.iter().map(|x| (x - ma).powi(2)).sum();
+    let vb: f64 = b.iter().map(|y| (y - mb).powi(2)).sum();
+    (va > 0.0 && vb > 0.0).then(|| cov / (va * vb).sqrt())
 }
 
 /// Mean (NaN for no values: `null` in the JSON).
@@ -610,6 +638,10 @@ fn eval_end_to_end(
 ) -> Result<Value> {
     let config = &base.scene;
     let mut per_head: BTreeMap<&'static str, (Vec<f64>, Vec<f64>)> = BTreeMap::new();
+    // heads with joints: per hand the mean joint error (mm), the mean spread of the palm's votes
+    // and the orientation error, to rank the spread against the error
+    let mut joints: BTreeMap<&'static str, Vec<(f64, f64, f64)>> = BTreeMap::new();
+    let mut confidence_and_error = Vec::new();
     let mut center_px = Vec::new();
     let (mut attempted, mut failed) = (0usize, 0usize);
     let mut index = 0u64;
@@ -657,13 +689,25 @@ fn eval_end_to_end(
                     }
                     for h in &est.heads {
                         let e = per_head.entry(h.head.name()).or_default();
-                        e.0.push(
-                            orientation_error_rad(
-                                &h.camera_from_hand,
-                                &scene.hand.camera_from_hand,
-                            )
-                            .to_degrees(),
-                        );
+                        let error = orientation_error_rad(
+                            &h.camera_from_hand,
+                            &scene.hand.camera_from_hand,
+                        )
+                        .to_degrees();
+                        e.0.push(error);
+                        if h.head == DEFAULT_HEAD {
+                            confidence_and_error.push((est.confidence(), error));
+                        }
+                        if let Some(j) = &h.joints {
+                            let truth = &scene.hand.joints;
+                            let d = mean_of(j.iter().zip(truth).map(|((p, _), t)| (p - t).norm()));
+                            let spread = mean_of(PALM_JOINTS.iter().map(|&k| j[k].1));
+                            joints.entry(h.head.name()).or_default().push((
+                                1000.0 * d,
+                                spread,
+                                error,
+                            ));
+                        }
                         e.1.push(
                             geodesic_angle_rad(&h.camera_from_hand, &scene.hand.camera_from_hand)
                                 .to_degrees(),
@@ -680,8 +724,16 @@ fn eval_end_to_end(
         geo.extend(std::iter::repeat(FAILURE_DEG).take(failed));
     }
     let mut v = json!({ "center_mean_px": mean(&center_px), "center_sd_px": sigma(&center_px), "center_within_8px_pct": 100.0 * center_px.iter().filter(|&&e| e <= 8.0).count() as f64 / center_px.len().max(1) as f64, "failed_pct": 100.0 * failed as f64 / attempted.max(1) as f64, "samples": attempted });
+    v["confidence_error_spearman"] = json!(spearman(&confidence_and_error));
     for (name, (thesis, geo)) in per_head {
         v[name] = summary(&thesis, &geo);
+        if let Some(j) = joints.get(name) {
+            let error_mm: Vec<f64> = j.iter().map(|t| t.0).collect();
+            v[name]["joint_error_mean_mm"] = json!(mean(&error_mm));
+            v[name]["joint_error_median_mm"] = json!(median(&error_mm));
+            let pairs: Vec<(f64, f64)> = j.iter().map(|t| (t.1, t.2)).collect();
+            v[name]["spread_error_spearman"] = json!(spearman(&pairs));
+        }
     }
     Ok(v)
 }

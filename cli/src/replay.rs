@@ -23,7 +23,7 @@ use ros_bridge::processor::{FrameProcessor, ProcessorConfig, TrackerConfig};
 use ros_bridge::tf::{nanos, TfBuffer};
 use ros_bridge::{point, unit_quaternion};
 
-use crate::eval::{mean, median};
+use crate::eval::{mean, median, spearman};
 use serde_json::json;
 
 #[derive(Debug, Clone, ClapArgs)]
@@ -98,6 +98,8 @@ struct Accuracy {
     center_m: Vec<f64>,
     tracker_px: Vec<f64>,
     confidence_and_error: Vec<(f64, f64)>,
+    /// Per hand with joints on both sides: the mean distance of its joints to the truth's (m).
+    joint_error_m: Vec<f64>,
     matched: usize,
     truth_hands_in_view: usize,
 }
@@ -165,7 +167,8 @@ pub fn run(args: &Args) -> Result<()> {
     // the truth's own frame-to-frame rotation: what the estimates' jitter is to be compared with
     let mut truth_previous: HashMap<String, Rotation3<f64>> = HashMap::new();
     let mut truth_motion_deg = Vec::new();
-    let mut skipped_reasons: HashMap<String, usize> = HashMap::new();
+    // by kind (a closed set), not by the reason's text, which carries the sender's frame names
+    let mut skipped_reasons: std::collections::BTreeMap<String, usize> = Default::default();
     let started = Instant::now();
     // The live node waits up to the tolerance for the tracker's answer to a frame (published
     // after the frame): the replay feeds tf up to that far ahead of each image.
@@ -211,7 +214,7 @@ pub fn run(args: &Args) -> Result<()> {
                         }
                     };
                 for s in output.skipped.iter().filter(|s| !s.expected) {
-                    *skipped_reasons.entry(s.reason.clone()).or_default() += 1;
+                    *skipped_reasons.entry(format!("{:?}", s.kind)).or_default() += 1;
                 }
                 latencies.push(output.array.latency_ms);
                 hands_total += output.array.hands.len();
@@ -229,6 +232,11 @@ pub fn run(args: &Args) -> Result<()> {
                         "orientation_xyzw": [h.orientation.x, h.orientation.y, h.orientation.z, h.orientation.w],
                         "confidence": h.confidence, "disagreement_deg": h.disagreement_deg,
                     });
+                    if !h.joints.is_empty() {
+                        entry["joints"] =
+                            json!(h.joints.iter().map(|p| [p.x, p.y, p.z]).collect::<Vec<_>>());
+                        entry["joint_spread_m"] = json!(h.joint_spread);
+                    }
                     if let Some(t) = truth_frame
                         .and_then(|t| t.hands.iter().find(|t| t.tracker_frame == h.tracker_frame))
                     {
@@ -244,6 +252,13 @@ pub fn run(args: &Args) -> Result<()> {
                         acc.center_m
                             .push((point(&h.center) - point(&t.center)).norm());
                         acc.confidence_and_error.push((h.confidence, e));
+                        if !h.joints.is_empty() && h.joints.len() == t.joints.len() {
+                            let d = h.joints.iter().zip(&t.joints);
+                            let d = d.map(|(a, b)| (point(a) - point(b)).norm()).sum::<f64>();
+                            let d = d / h.joints.len() as f64;
+                            acc.joint_error_m.push(d);
+                            entry["joint_error_m"] = json!(d);
+                        }
                         acc.matched += 1;
                         entry["orientation_error_deg"] = json!(e);
                         entry["center_error_px"] = json!(px);
@@ -323,6 +338,8 @@ pub fn run(args: &Args) -> Result<()> {
         "geodesic_mean_deg": mean(&acc.geodesic_deg),
         "center_mean_px": mean(&acc.center_px),
         "center_mean_m": mean(&acc.center_m),
+        "joint_error_mean_m": mean(&acc.joint_error_m),
+        "joint_error_hands": acc.joint_error_m.len(),
         "tracker_center_mean_px": mean(&acc.tracker_px),
         "confidence_error_spearman": spearman(&acc.confidence_and_error),
         "frame_to_frame_rotation_deg": mean(&jitter_deg),
@@ -367,28 +384,4 @@ fn write_json(path: &Path, value: &serde_json::Value) -> Result<()> {
     }
     std::fs::write(path, serde_json::to_string_pretty(value)? + "\n")
         .with_context(|| format!("writing {}", path.display()))
-}
-
-/// Rank correlation of confidence with error (negative: confident estimates are better).
-fn spearman(pairs: &[(f64, f64)]) -> Option<f64> {
-    if pairs.len() < 3 {
-        return None;
-    }
-    let ranks = |v: Vec<f64>| {
-        let mut idx: Vec<usize> = (0..v.len()).collect();
-        idx.sort_by(|a, b| v[*a].total_cmp(&v[*b]));
-        let mut r = vec![0.0; v.len()];
-        for (rank, i) in idx.into_iter().enumerate() {
-            r[i] = rank as f64;
-        }
-        r
-    };
-    let a = ranks(pairs.iter().map(|p| p.0).collect());
-    let b = ranks(pairs.iter().map(|p| p.1).collect());
-    let n = a.len() as f64;
-    let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
-    let cov: f64 = a.iter().zip(&b).map(|(x, y)| (x - ma) * (y - mb)).sum();
-    let va: f64 = a.iter().map(|x| (x - ma).powi(2)).sum();
-    let vb: f64 = b.iter().map(|y| (y - mb).powi(2)).sum();
-    (va > 0.0 && vb > 0.0).then(|| cov / (va * vb).sqrt())
 }

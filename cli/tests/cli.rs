@@ -509,8 +509,11 @@ fn replay_reports_accuracy_on_the_demo_bag_and_writes_a_bag_that_rosbag_reads() 
         r["center_mean_px"].as_f64().unwrap() < r["tracker_center_mean_px"].as_f64().unwrap(),
         "{r}"
     );
-    assert!(r["orientation_mean_deg"].as_f64().unwrap() < 60.0, "{r}");
+    // the shipped default gives 20.8° on this bag (deterministic with one thread); random
+    // rotations would be ≈ 90° off
+    assert!(r["orientation_mean_deg"].as_f64().unwrap() < 26.0, "{r}");
     assert_eq!(r["per_frame"].as_array().unwrap().len(), 60);
+    assert_eq!(r["joint_error_hands"], 0, "no dense head, no joints: {r}");
     let info = Command::new("rosbag")
         .arg("info")
         .arg(&out_bag)
@@ -524,6 +527,45 @@ fn replay_reports_accuracy_on_the_demo_bag_and_writes_a_bag_that_rosbag_reads() 
         "{text}"
     );
     std::fs::remove_file(&out_bag).unwrap();
+}
+
+#[test]
+fn replay_with_the_dense_head_writes_every_joint_and_scores_it_against_the_truth() {
+    let r = replay_json(&repo().join("bags/demo.bag"), &["--heads", "rot6d,dense"]);
+    assert_eq!(r["joint_error_hands"], r["matched_hands"], "{r}");
+    // about 3 cm on this bag; joints voted at random would be off by the hand's size
+    let error = r["joint_error_mean_m"].as_f64().unwrap();
+    assert!(error > 0.0 && error < 0.045, "{r}");
+    let hands: Vec<&serde_json::Value> = r["per_frame"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|f| f["hands"].as_array().unwrap())
+        .collect();
+    assert!(hands.len() >= 200, "{r}");
+    let mut palm = Vec::new();
+    for hand in hands {
+        assert_eq!(hand["joints"].as_array().unwrap().len(), 25, "{hand}");
+        assert_eq!(
+            hand["joint_spread_m"].as_array().unwrap().len(),
+            25,
+            "{hand}"
+        );
+        let point = |j: usize| {
+            let p = &hand["joints"][j];
+            nalgebra::Point3::new(
+                p[0].as_f64().unwrap(),
+                p[1].as_f64().unwrap(),
+                p[2].as_f64().unwrap(),
+            )
+        };
+        palm.push((point(11) - point(0)).norm());
+    }
+    // the wrist and the middle finger's root are a palm's length apart (9 cm on the hand
+    // model), whatever the pose
+    palm.sort_by(f64::total_cmp);
+    let median = palm[palm.len() / 2];
+    assert!((0.07..0.12).contains(&median), "{median} m");
 }
 
 #[test]

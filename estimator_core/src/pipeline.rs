@@ -59,13 +59,25 @@ pub struct HandEstimate {
 
 impl HandEstimate {
     /// A confidence in [0, 1]: how much of the pose crop holds depth inside the hand's window
-    /// (a hand fills about a quarter of it), times how well the heads agree (1 with one head).
-    /// A heuristic; the replay reports its rank correlation with the error.
+    /// (a hand fills about a quarter of it), times how well the heads agree (1 with one head),
+    /// times, where the dense head ran, how tightly its palm votes cluster
+    /// (`exp(-spread / 2 cm)`, the spread averaged over the palm joints). A heuristic; the
+    /// replay and the evaluation report its rank correlation with the error.
     pub fn confidence(&self) -> f64 {
         let px = &self.pose_input.pixels;
         let foreground = px.iter().filter(|v| **v < 1.0).count() as f64 / px.len().max(1) as f64;
         let agreement = (-self.disagreement_rad / 45f64.to_radians()).exp();
-        (foreground / 0.25).min(1.0) * agreement
+        let votes = self
+            .heads
+            .iter()
+            .find_map(|h| h.joints.as_deref())
+            .filter(|j| j.len() == crate::JOINTS)
+            .map_or(1.0, |j| {
+                let spread =
+                    PALM_JOINTS.iter().map(|&k| j[k].1).sum::<f64>() / PALM_JOINTS.len() as f64;
+                (-spread / PALM_SPREAD_SCALE_M).exp()
+            });
+        (foreground / 0.25).min(1.0) * agreement * votes
     }
 
     /// The answer of `head`, if it was run.
@@ -73,6 +85,9 @@ impl HandEstimate {
         self.heads.iter().find(|h| h.head == head)
     }
 }
+
+/// The palm spread (m) at which the dense head's votes take a factor 1/e off the confidence.
+const PALM_SPREAD_SCALE_M: f64 = 0.02;
 
 /// Why a hand got no estimate.
 #[derive(Debug, thiserror::Error)]

@@ -213,6 +213,13 @@ fn render_scene<'py>(
         [k.wrist, k.index_root, k.pinkie_root].map(|p| [p.x, p.y, p.z]),
     )?;
     labels.set_item(
+        "joints",
+        hand.joints
+            .iter()
+            .map(|p| [p.x, p.y, p.z])
+            .collect::<Vec<_>>(),
+    )?;
+    labels.set_item(
         "tracker_guess",
         hand.tracker_guess.coords.as_slice().to_vec(),
     )?;
@@ -262,6 +269,15 @@ fn result_dict<'py>(py: Python<'py>, e: &HandEstimate, head: Head) -> PyResult<B
         .find_map(|h| h.keypoints)
         .map(|k| [k.wrist, k.index_root, k.pinkie_root].map(|p| [p.x, p.y, p.z]));
     d.set_item("keypoints", kp)?;
+    let joints = e.heads.iter().find_map(|h| h.joints.as_deref());
+    d.set_item(
+        "joints",
+        joints.map(|j| j.iter().map(|(p, _)| [p.x, p.y, p.z]).collect::<Vec<_>>()),
+    )?;
+    d.set_item(
+        "joint_spread",
+        joints.map(|j| j.iter().map(|(_, s)| *s).collect::<Vec<_>>()),
+    )?;
     d.set_item("disagreement_deg", e.disagreement_rad.to_degrees())?;
     d.set_item("confidence", e.confidence())?;
     d.set_item("error", py.None())?;
@@ -426,6 +442,14 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("DEFAULT_HEAD", DEFAULT_HEAD.name())?;
+    m.add("JOINT_NAMES", estimator_core::JOINT_NAMES.to_vec())?;
+    m.add(
+        "JOINT_PARENTS",
+        estimator_core::JOINT_PARENTS
+            .iter()
+            .map(|p| p.map_or(-1, |p| p as i64))
+            .collect::<Vec<_>>(),
+    )?;
     m.add("Error", py.get_type::<Error>())?;
     m.add("InputError", py.get_type::<InputError>())?;
     m.add("CameraError", py.get_type::<CameraError>())?;

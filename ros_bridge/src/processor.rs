@@ -120,6 +120,9 @@ pub struct ProcessorConfig {
     pub smoothing: f64,
     /// Marker lifetime (s): markers of a lost hand disappear after it.
     pub marker_lifetime_s: f64,
+    /// Also publish a tf frame per joint of the dense head (`<hand's frame>_<joint name>` with
+    /// `_` for `-`, e.g. `left_hand_1_orientation_index_finger_tip`), oriented like the hand.
+    pub joint_frames: bool,
 }
 
 impl Default for ProcessorConfig {
@@ -130,6 +133,7 @@ impl Default for ProcessorConfig {
             frame_suffix: "_orientation".into(),
             smoothing: 0.0,
             marker_lifetime_s: 0.25,
+            joint_frames: false,
         }
     }
 }
@@ -440,6 +444,23 @@ impl FrameProcessor {
                     ]
                 })
                 .unwrap_or_default();
+            let joints = estimate
+                .heads
+                .iter()
+                .find_map(|h| h.joints.as_deref())
+                .unwrap_or_default();
+            if self.config.joint_frames {
+                for ((p, _), name) in joints.iter().zip(estimator_core::JOINT_NAMES) {
+                    transforms.push(TransformStamped {
+                        header: header.clone(),
+                        child_frame_id: format!("{child}_{}", name.replace('-', "_")),
+                        transform: crate::tf::transform_msg(&Isometry3::from_parts(
+                            Translation3::from(p.coords),
+                            rotation,
+                        )),
+                    });
+                }
+            }
             hands.push(HandOrientation {
                 side: frame.side.as_str().into(),
                 user_id: frame.user,
@@ -452,6 +473,8 @@ impl FrameProcessor {
                 orientation: quaternion_msg(&rotation),
                 head: self.config.head.name().into(),
                 keypoints,
+                joints: joints.iter().map(|(p, _)| point_msg(p)).collect(),
+                joint_spread: joints.iter().map(|(_, s)| *s).collect(),
                 heads: estimate
                     .heads
                     .iter()
@@ -526,7 +549,8 @@ impl FrameProcessor {
         (next.rotation, next.center)
     }
 
-    /// Axes arrows (x red, y green, z blue, 10 cm) per hand and the keypoints as spheres.
+    /// Axes arrows (x red, y green, z blue, 10 cm) per hand, the keypoints as spheres and the
+    /// dense head's skeleton as lines.
     fn markers(&self, header: &Header, hands: &[HandOrientation]) -> MarkerArray {
         let colours = [(1.0, 0.15, 0.15), (0.15, 0.9, 0.15), (0.25, 0.35, 1.0)];
         let lifetime = rosrust::Duration::from_nanos((self.config.marker_lifetime_s * 1e9) as i64);
@@ -577,6 +601,36 @@ impl FrameProcessor {
                         r: 1.0,
                         g: 1.0,
                         b: 1.0,
+                        a: 1.0,
+                    },
+                    lifetime,
+                    pose: identity_pose(),
+                    ..Default::default()
+                });
+            }
+            if !h.joints.is_empty() {
+                let bones = estimator_core::JOINT_PARENTS
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(j, parent)| Some((h.joints.get(j)?, h.joints.get((*parent)?)?)))
+                    .flat_map(|(a, b)| [a.clone(), b.clone()])
+                    .collect();
+                markers.push(Marker {
+                    header: header.clone(),
+                    ns: "hand_skeleton".into(),
+                    id: id_base,
+                    type_: i32::from(Marker::LINE_LIST),
+                    action: i32::from(Marker::ADD),
+                    points: bones,
+                    scale: crate::msg::geometry_msgs::Vector3 {
+                        x: 0.006,
+                        y: 0.0,
+                        z: 0.0,
+                    },
+                    color: ColorRGBA {
+                        r: 1.0,
+                        g: 0.8,
+                        b: 0.2,
                         a: 1.0,
                     },
                     lifetime,

@@ -211,6 +211,8 @@ pub fn sim_frame(
                 point_msg(&k.index_root),
                 point_msg(&k.pinkie_root),
             ],
+            joints: h.label.joints.iter().map(point_msg).collect(),
+            joint_spread: vec![0.0; h.label.joints.len()],
             heads: Vec::new(),
             disagreement_deg: 0.0,
             confidence: 1.0,

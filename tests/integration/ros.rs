@@ -79,8 +79,60 @@ fn a_played_bag_gives_orientation_frames_that_a_tf2_listener_finds_and_checks() 
         (live_error - offline_error).abs() < 8.0,
         "live {live_error:.1}° vs replay {offline_error:.1}°"
     );
-    assert!(live_error < 60.0, "{live}");
+    // the replay's 20.8° for the shipped default on this bag, with room for late frames
+    assert!(live_error < 26.0, "{live}");
     assert!(live["center_mean_m"].as_f64().unwrap() < 0.05, "{live}");
+    assert!(node.is_running());
+}
+
+#[test]
+fn the_dense_head_publishes_every_joint_in_the_message_the_markers_and_tf() {
+    let core = RosCore::start("joints");
+    let mut args = node_args();
+    args.extend(["_heads:=rot6d,dense", "_joint_frames:=true"]);
+    let mut node = core.spawn("node", release_bin("hand_orientation_node"), &args);
+    node.wait_for("depth from", Duration::from_secs(30));
+    let checker = core.spawn(
+        "checker",
+        "/usr/bin/python3",
+        &[
+            "tests/ros/tf_checker.py",
+            "--seconds",
+            "60",
+            "--idle",
+            "3",
+            "--joints",
+        ],
+    );
+    std::thread::sleep(Duration::from_secs(2));
+    let mut play = core.spawn("play", "rosbag", &["play", "-d", "1", "bags/demo.bag"]);
+    assert!(
+        play.wait(Duration::from_secs(60)).success(),
+        "{}",
+        play.output()
+    );
+    let mut checker = checker;
+    checker.wait(Duration::from_secs(60));
+    let live = json_line(&checker.output());
+    let found = live["found"].as_u64().unwrap();
+    assert!(found >= 150, "{live}\n{}", node.output());
+    // every estimate carries the 25 joints, and the skeleton has 24 bones
+    assert_eq!(live["joint_counts"], serde_json::json!([25]), "{live}");
+    assert_eq!(live["skeleton_points"], serde_json::json!([48]), "{live}");
+    assert!(live["joint_hands"].as_u64().unwrap() >= 150, "{live}");
+    // the replay's joint error on this bag is about 3 cm; a net that voted at random would be
+    // off by the hand's size (≈ 10 cm)
+    let joint_error = live["joint_error_mean_m"].as_f64().unwrap();
+    assert!(joint_error < 0.045, "{live}");
+    // the joint frames sit on the message's joints
+    assert!(
+        live["joint_frames_found"].as_u64().unwrap() >= 2 * 150,
+        "{live}"
+    );
+    assert!(
+        live["joint_frame_error_max_m"].as_f64().unwrap() < 1e-6,
+        "{live}"
+    );
     assert!(node.is_running());
 }
 
@@ -138,8 +190,10 @@ fn the_simulator_and_the_node_by_roslaunch_answer_rostopic_and_tf2() {
         "{live}\n{}",
         launch.output()
     );
+    // 18-20° in three runs (the simulator's people move with the wall clock); random
+    // rotations would be ≈ 90° off
     assert!(
-        live["orientation_mean_deg"].as_f64().unwrap() < 65.0,
+        live["orientation_mean_deg"].as_f64().unwrap() < 28.0,
         "{live}"
     );
     assert!(launch.is_running());
@@ -332,9 +386,27 @@ fn one_process_serves_two_cameras_with_one_model() {
             "__name:=hand_orientation",
             "_cameras:=[cam_a, cam_b]",
             "_cam_b/frame_suffix:=_seen_by_b",
+            "_cam_b/queue_size:=3",
+            "_cam_b/joint_frames:=true",
+            "_heads:=rot6d,dense",
         ],
     );
     node.wait_for("cam_b: depth from", Duration::from_secs(30));
+    // the per-camera settings reach their camera only
+    let log = node.output();
+    assert!(log.contains("cam_a/depth/image_raw (queue 1)"), "{log}");
+    assert!(log.contains("cam_b/depth/image_raw (queue 3)"), "{log}");
+    let tf = {
+        let env = core.env.clone();
+        std::thread::spawn(move || {
+            let out = std::process::Command::new("timeout")
+                .args(["40", "rostopic", "echo", "-n", "40", "/tf"])
+                .envs(env.iter().map(|(k, v)| (k.as_str(), v.as_str())))
+                .output()
+                .unwrap();
+            String::from_utf8_lossy(&out.stdout).to_string()
+        })
+    };
     let echo = |topic: &'static str| {
         let env = core.env.clone();
         std::thread::spawn(move || {
@@ -375,6 +447,16 @@ fn one_process_serves_two_cameras_with_one_model() {
         };
         assert!(out.contains(frame), "{name}: {out}");
     }
+    // cam_b publishes joint frames (`~cam_b/joint_frames`), cam_a does not
+    let tf = tf.join().unwrap();
+    assert!(
+        tf.contains("left_hand_1_seen_by_b_index_finger_tip"),
+        "{tf}"
+    );
+    assert!(
+        !tf.contains("left_hand_1_orientation_index_finger_tip"),
+        "{tf}"
+    );
     assert!(
         node.output().matches("models ").count() == 2,
         "both cameras are set up:\n{}",

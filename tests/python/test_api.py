@@ -43,9 +43,30 @@ def test_estimates_a_rendered_hand_with_no_arguments(estimator, scene):
     assert np.allclose(from_q, r, atol=1e-9)
     assert set(h.heads) == {"quaternion", "keypoint", "rot6d"}
     assert h.keypoints.shape == (3, 3)
+    assert h.joints is None and h.joint_spread is None, "joints come from the dense head only"
     assert 0.0 <= h.confidence <= 1.0
     # the refined centre is nearer the true centre than a 15 cm miss
     assert np.linalg.norm(h.center - np.array(labels["center"])) < 0.15
+
+
+def test_the_dense_head_gives_every_joint_near_the_rendered_ones():
+    assert len(ho.JOINT_NAMES) == 25 and ho.JOINT_NAMES[0] == "wrist"
+    assert ho.JOINT_PARENTS[0] == -1 and all(0 <= p < j for j, p in enumerate(ho.JOINT_PARENTS) if j)
+    dense = ho.Estimator(heads="rot6d,dense")
+    errors = []
+    for seed in range(5, 15):
+        depth, labels = ho.render_scene(seed=seed)
+        truth = np.asarray(labels["joints"])
+        assert truth.shape == (25, 3)
+        [h] = dense.estimate(depth, labels["camera"], [guess(labels)])
+        if not h.ok:  # a hand the tracker guessed off the image
+            assert h.joints is None and "outside" in h.error
+            continue
+        assert h.joints.shape == (25, 3) and h.joint_spread.shape == (25,)
+        assert np.all(h.joint_spread >= 0) and np.all(h.joint_spread < 0.2)
+        errors.append(np.linalg.norm(h.joints - truth, axis=1).mean())
+    # about 3 cm; joints voted at random would be off by the hand's size (about 10 cm)
+    assert len(errors) >= 8 and np.mean(errors) < 0.045, errors
 
 
 def test_in_plane_views_give_a_nearby_answer_and_bad_counts_are_refused(estimator, scene):

@@ -2,10 +2,12 @@
 """Checks the node's tf frames against ground truth, as a rospy user would: a real tf2_ros
 listener looks up every `<tracker frame>_orientation` frame at each ground-truth stamp.
 
-    tf_checker.py --seconds 20 [--truth /hand_orientation_sim/ground_truth] [--idle 3]
+    tf_checker.py --seconds 20 [--truth /hand_orientation_sim/ground_truth] [--idle 3] [--joints]
 
 Prints one JSON line: truth hands seen, frames found, mean orientation error (thesis metric:
-mean of the three axis angles, degrees) and mean centre error (m).
+mean of the three axis angles, degrees) and mean centre error (m). With --joints, also the
+joints of the node's messages against the truth's (mean distance, m), the skeleton markers
+seen, and the per-joint tf frames (`<hand frame>_<joint>`) against the message's joints.
 """
 
 import argparse
@@ -17,6 +19,10 @@ import time
 import rospy
 import tf2_ros
 from hand_orientation_msgs.msg import HandOrientationArray
+from visualization_msgs.msg import MarkerArray
+
+# the per-joint frames the check looks up (of the 25: the wrist and a fingertip)
+JOINT_FRAMES = {"wrist": 0, "index_finger_tip": 9}
 
 
 def rotation(q):
@@ -37,11 +43,18 @@ def axis_error_deg(a, b):
     return sum(angles) / 3.0
 
 
+def distance(a, b):
+    return math.sqrt((a.x - b.x) ** 2 + (a.y - b.y) ** 2 + (a.z - b.z) ** 2)
+
+
 def main():
     p = argparse.ArgumentParser()
     p.add_argument("--truth", default="/hand_orientation_sim/ground_truth")
     p.add_argument("--seconds", type=float, default=20.0)
     p.add_argument("--idle", type=float, default=3.0, help="stop this long after the last truth message")
+    p.add_argument("--joints", action="store_true", help="check the joints, skeleton markers and joint frames")
+    p.add_argument("--hands", default="/hand_orientation/hands")
+    p.add_argument("--markers", default="/hand_orientation/markers")
     args = p.parse_args()
     rospy.init_node("tf_checker", anonymous=True)
     buffer = tf2_ros.Buffer(cache_time=rospy.Duration(60))
@@ -56,6 +69,20 @@ def main():
             last[0] = time.time()
 
     rospy.Subscriber(args.truth, HandOrientationArray, on_truth, queue_size=100)
+    estimates = {}  # image stamp → the node's message
+    skeletons = []  # points per skeleton marker
+
+    def on_hands(msg):
+        with lock:
+            estimates[msg.header.stamp.to_nsec()] = msg
+
+    def on_markers(msg):
+        with lock:
+            skeletons.extend(len(m.points) for m in msg.markers if m.ns == "hand_skeleton")
+
+    if args.joints:
+        rospy.Subscriber(args.hands, HandOrientationArray, on_hands, queue_size=100)
+        rospy.Subscriber(args.markers, MarkerArray, on_markers, queue_size=100)
     start = time.time()
     while not rospy.is_shutdown() and time.time() - start < args.seconds:
         with lock:
@@ -65,8 +92,11 @@ def main():
     time.sleep(0.5)  # the node's answer to the last frame
     seen = found = 0
     errors, centres = [], []
+    joint_errors, joint_frames, joint_frame_errors, joint_counts = [], 0, [], set()
     with lock:
         batch = list(truths)
+        by_stamp = dict(estimates)
+        skeleton_points = sorted(set(skeletons))
     for msg in batch:
         for hand in msg.hands:
             seen += 1
@@ -80,6 +110,24 @@ def main():
             d = t.transform.translation
             c = hand.center
             centres.append(math.sqrt((d.x - c.x) ** 2 + (d.y - c.y) ** 2 + (d.z - c.z) ** 2))
+            if not args.joints:
+                continue
+            estimate = by_stamp.get(msg.header.stamp.to_nsec())
+            mine = [h for h in (estimate.hands if estimate else []) if h.tracker_frame == hand.tracker_frame]
+            if not mine:
+                continue
+            joints = mine[0].joints
+            joint_counts.add(len(joints))
+            if len(joints) != len(hand.joints) or not joints:
+                continue
+            joint_errors.append(sum(distance(a, b) for a, b in zip(joints, hand.joints)) / len(joints))
+            for name, j in JOINT_FRAMES.items():
+                try:
+                    f = buffer.lookup_transform(msg.header.frame_id, f"{child}_{name}", msg.header.stamp, rospy.Duration(0.0))
+                except (tf2_ros.LookupException, tf2_ros.ExtrapolationException, tf2_ros.ConnectivityException):
+                    continue
+                joint_frames += 1
+                joint_frame_errors.append(distance(f.transform.translation, joints[j]))
     result = {
         "truth_messages": len(batch),
         "truth_hands": seen,
@@ -87,6 +135,15 @@ def main():
         "orientation_mean_deg": sum(errors) / len(errors) if errors else None,
         "center_mean_m": sum(centres) / len(centres) if centres else None,
     }
+    if args.joints:
+        result.update({
+            "joint_counts": sorted(joint_counts),
+            "joint_hands": len(joint_errors),
+            "joint_error_mean_m": sum(joint_errors) / len(joint_errors) if joint_errors else None,
+            "skeleton_points": skeleton_points,
+            "joint_frames_found": joint_frames,
+            "joint_frame_error_max_m": max(joint_frame_errors) if joint_frame_errors else None,
+        })
     print(json.dumps(result), flush=True)
 
 

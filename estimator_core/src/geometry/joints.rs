@@ -42,6 +42,23 @@ pub const JOINT_NAMES: [&str; 25] = [
 /// Number of joints.
 pub const JOINTS: usize = JOINT_NAMES.len();
 
+/// The parent of each joint in the skeleton (the wrist has none): each finger's chain starts
+/// at the wrist. The bones are the pairs (joint, parent).
+pub const JOINT_PARENTS: [Option<usize>; JOINTS] = {
+    let mut parents = [None; JOINTS];
+    let mut j = 1;
+    while j < JOINTS {
+        // a finger's first joint (1, 5, 10, 15, 20) hangs from the wrist, the rest from the last
+        parents[j] = Some(if j == 1 || (j >= 5 && j % 5 == 0) {
+            0
+        } else {
+            j - 1
+        });
+        j += 1;
+    }
+    parents
+};
+
 /// Indices (into [`JOINT_NAMES`]) of the rigid palm: the wrist and the metacarpal and proximal
 /// joints of index, middle, ring and little finger.
 pub const PALM_JOINTS: [usize; 9] = [0, 5, 6, 10, 11, 15, 16, 20, 21];
@@ -136,6 +153,22 @@ mod tests {
             Point3::new(0.025, 0.03, -0.004),
             Point3::new(0.035, 0.08, 0.0),
         ]
+    }
+
+    #[test]
+    fn every_bone_joins_a_joint_to_the_previous_one_of_its_finger_or_to_the_wrist() {
+        let finger = |name: &str| name.split('-').next().unwrap_or_default().to_string();
+        assert_eq!(JOINT_PARENTS[WRIST], None);
+        for (j, parent) in JOINT_PARENTS.iter().enumerate().skip(1) {
+            let p = parent.expect("every joint but the wrist has a parent");
+            let name = JOINT_NAMES[j];
+            if name.ends_with("metacarpal") {
+                assert_eq!(p, WRIST, "{name}");
+            } else {
+                assert_eq!(p, j - 1, "{name}");
+                assert_eq!(finger(JOINT_NAMES[p]), finger(name), "{name}");
+            }
+        }
     }
 
     proptest! {

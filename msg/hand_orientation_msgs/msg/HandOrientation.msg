@@ -12,7 +12,12 @@ float64 center_u                     # ... in image pixels
 float64 center_v
 geometry_msgs/Quaternion orientation # hand -> image frame rotation of the selected head
 string head                          # which head "orientation" comes from
-geometry_msgs/Point[] keypoints      # wrist, index root, pinkie root (empty unless the keypoint head ran)
+geometry_msgs/Point[] keypoints      # wrist, index root, pinkie root (empty unless the keypoint or dense head ran)
+geometry_msgs/Point[] joints         # the 25 joints of the WebXR hand skeleton, in its order (wrist,
+                                     # thumb metacarpal .. tip, index .. pinky metacarpal .. tip);
+                                     # empty unless the dense head ran
+float64[] joint_spread               # per joint: the spread of the dense head's votes (m)
 HeadResult[] heads                   # every head that ran
 float64 disagreement_deg             # largest angle between two heads (0 with one head)
 float64 confidence                   # 0..1: valid depth in the crop times agreement of the heads
+                                     # (times the tightness of the dense head's palm votes)

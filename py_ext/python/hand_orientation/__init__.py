@@ -32,6 +32,8 @@ import numpy as np
 from . import _native
 from ._native import (
     DEFAULT_HEAD,
+    JOINT_NAMES,
+    JOINT_PARENTS,
     CameraError,
     Error,
     InputError,
@@ -47,6 +49,8 @@ from ._native import (
 __all__ = [
     "__version__",
     "DEFAULT_HEAD",
+    "JOINT_NAMES",
+    "JOINT_PARENTS",
     "Camera",
     "Hand",
     "HandResult",
@@ -142,6 +146,8 @@ class HandResult:
     quaternion: Optional[tuple] = None  # (x, y, z, w), hand → camera
     rotation: Optional[np.ndarray] = None  # 3×3, columns = hand axes in the camera frame
     keypoints: Optional[np.ndarray] = None  # 3×3 rows: wrist, index root, pinkie root
+    joints: Optional[np.ndarray] = None  # 25×3 rows in JOINT_NAMES order (the dense head only)
+    joint_spread: Optional[np.ndarray] = None  # 25: the spread of each joint's votes (m)
     heads: dict = field(default_factory=dict)  # head name → (x, y, z, w)
     disagreement_deg: Optional[float] = None
     confidence: Optional[float] = None
@@ -165,6 +171,8 @@ def _result(raw: dict, hand: Hand) -> HandResult:
         quaternion=tuple(raw["quaternion"]),
         rotation=np.asarray(raw["rotation"]),
         keypoints=None if raw["keypoints"] is None else np.asarray(raw["keypoints"]),
+        joints=None if raw["joints"] is None else np.asarray(raw["joints"]),
+        joint_spread=None if raw["joint_spread"] is None else np.asarray(raw["joint_spread"]),
         heads={k: tuple(v) for k, v in raw["heads"].items()},
         disagreement_deg=raw["disagreement_deg"],
         confidence=raw["confidence"],
@@ -233,7 +241,8 @@ class Estimator:
 def render_scene(seed: int = 0, *, noise: bool = True):
     """One synthetic frame, made as the training data is: ``(depth, labels)`` with ``depth`` a
     480×640 float32 array (metres, NaN = no reading) and ``labels`` a dict (camera, side,
-    center, center_px, quaternion (x, y, z, w), rotation, keypoints, tracker_guess, pose_class)."""
+    center, center_px, quaternion (x, y, z, w), rotation, keypoints, joints (25×3), tracker_guess,
+    pose_class)."""
     depth, labels = _native.render_scene(int(seed), noise=noise)
     labels["camera"] = Camera(*labels["camera"])
     return depth, labels

@@ -7,6 +7,8 @@ import numpy as np
 
 __version__: str
 DEFAULT_HEAD: str
+JOINT_NAMES: list[str]
+JOINT_PARENTS: list[int]
 
 class Error(Exception): ...
 class InputError(Error): ...

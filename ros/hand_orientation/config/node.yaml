@@ -1,6 +1,7 @@
 # hand_orientation_node's private parameters with their defaults (load with rosparam).
-head: rot6d                 # whose rotation is published: rot6d | quaternion | keypoint
-heads: all                  # heads run (comma-separated or "all"): disagreement, confidence, keypoints
+head: rot6d                 # whose rotation is published: rot6d | quaternion | keypoint | dense
+heads: all                  # heads run (comma-separated or "all"): disagreement, confidence, keypoints;
+                            # "rot6d,dense" adds every joint of the hand
 # models: <checkout>/models   (default: the shipped models)
 tolerance: 0.1              # s: newest tracker tf may be this far from the image stamp
 queue_size: 1               # depth images queued; 1 drops old frames when processing is slow
@@ -13,4 +14,5 @@ max_users: 15
 hand_frames: []             # explicit tracker frames instead of the pattern
 swap_sides: false           # exchange left and right (trackers that mirror the user)
 frame_suffix: _orientation
+joint_frames: false         # a tf frame per joint of the dense head (<hand frame>_<joint>)
 cameras: [""]               # namespaces of depth cameras served by this one process

@@ -6,16 +6,20 @@
 //!  /tf, /tf_static ───────┘   (one model, shared)    ├─► ~markers     MarkerArray
 //!                                                    └─► ~debug_image (only while subscribed)
 //! ```
-//! Private parameters (defaults): `~models` (the shipped models), `~head` (rot6d), `~heads`
-//! ("all"), `~tolerance` (0.1 s), `~queue_size` (1: a slow frame drops the older ones),
-//! `~threads` (1), `~views` (1; up to 16 test-time in-plane views per crop, averaged: more
-//! accurate for as many network passes), `~refine` (true; false centres the pose crop on the
-//! tracker's positions themselves, for trackers that are exact), `~smoothing` (0 = off), `~tracker_parent`
-//! (openni_depth_frame), `~hand_frame_pattern` ("{side}_hand_{user}"), `~hand_frames` ([]), `~max_users` (15),
-//! `~swap_sides` (false), `~frame_suffix` ("_orientation"), `~cameras` ([""]: the node's own
-//! namespace; several namespaces share one model, each with its own topics under `~<ns>/`).
-//! Every setting from `~tolerance` on can be given per camera as `~<ns>/<name>`, which
-//! overrides `~<name>` for that camera (e.g. a `~<ns>/frame_suffix` of its own, so that two
+//! Private parameters (defaults). For the whole process, since its cameras share one model:
+//! `~models` (the shipped models), `~head` (rot6d), `~heads` ("all"), `~threads` (1), `~views`
+//! (1; up to 16 test-time in-plane views per crop, averaged: more accurate for as many network
+//! passes), `~refine` (true; false centres the pose crop on the tracker's positions themselves,
+//! for trackers that are exact), `~cameras` ([""]: the node's own namespace; several namespaces
+//! share one model, each with its own topics under `~<ns>/`).
+//!
+//! Per camera: `~tolerance` (0.1 s), `~queue_size` (1: a slow frame drops the older ones),
+//! `~smoothing` (0 = off), `~tracker_parent` (openni_depth_frame), `~hand_frame_pattern`
+//! ("{side}_hand_{user}"), `~hand_frames` ([]), `~max_users` (15), `~swap_sides` (false),
+//! `~frame_suffix` ("_orientation"), `~joint_frames` (false; true adds a tf frame per joint of
+//! the dense head, `<hand's frame>_<joint name>`, e.g.
+//! `left_hand_1_orientation_index_finger_tip`). Each is
+//! `~<ns>/<name>` where set, else `~<name>` (e.g. a `~<ns>/frame_suffix` of its own, so that two
 //! cameras estimating the same tracker's hands publish different frames).
 //!
 //! A bad frame (wrong encoding, size not matching camera_info, no valid depth) or a hand that
@@ -273,9 +277,9 @@ fn run() -> Result<()> {
         head,
         frame_suffix: camera_param(ns, "frame_suffix", "_orientation".to_string()),
         smoothing: camera_param(ns, "smoothing", 0.0f64).clamp(0.0, 0.99),
+        joint_frames: camera_param(ns, "joint_frames", false),
         ..Default::default()
     };
-    let queue: usize = param("~queue_size", 1usize).max(1);
 
     let tf = Arc::new(Mutex::new(TfBuffer::default()));
     let tf_subscribers = [("/tf", false), ("/tf_static", true)]
@@ -297,6 +301,7 @@ fn run() -> Result<()> {
     let mut counted = Vec::new();
     for ns in &cameras {
         let config = camera_config(ns);
+        let queue: usize = camera_param(ns, "queue_size", 1usize).max(1);
         let info = Arc::new(Mutex::new(None));
         let camera = Arc::new(Camera {
             name: if ns.is_empty() {
@@ -335,7 +340,7 @@ fn run() -> Result<()> {
             .map_err(ros_error)?,
         );
         ros_info!(
-            "{}: depth from {}, head {} (of {:?}), models {models}",
+            "{}: depth from {} (queue {queue}), head {} (of {:?}), models {models}",
             camera.name,
             join(ns, "depth/image_raw"),
             head.name(),
