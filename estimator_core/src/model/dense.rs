@@ -34,8 +34,10 @@ const BACKGROUND: f64 = 0.99;
 /// The layers of the dense network.
 #[derive(Debug)]
 pub struct DenseNet {
-    convs: Vec<(nn::Conv2D, nn::BatchNorm)>,
-    head: nn::Conv2D,
+    pub(super) convs: Vec<(nn::Conv2D, nn::BatchNorm)>,
+    /// Dilation of each convolution.
+    pub(super) dilations: Vec<i64>,
+    pub(super) head: nn::Conv2D,
     /// Crop coordinates of the cell centres, `[1, 1, 2, GRID²]`.
     grid: Tensor,
     /// Output units → metres, `[1, 1, 3, 1]`: a crop unit is half the box side.
@@ -71,8 +73,11 @@ impl DenseNet {
     ) -> Self {
         let mut convs = Vec::new();
         let mut input = 1;
+        let dilations: Vec<i64> = (0..channels.len())
+            .map(|i| dilations.get(i).copied().unwrap_or(1))
+            .collect();
         for (i, (&c, &k)) in channels.iter().zip(kernels).enumerate() {
-            let d = dilations.get(i).copied().unwrap_or(1);
+            let d = dilations[i];
             let config = nn::ConvConfig {
                 padding: d * (k / 2),
                 dilation: d,
@@ -107,6 +112,7 @@ impl DenseNet {
             Tensor::of_slice(&[1.0f32, 1.0, DEPTH_OFFSET_SCALE_M as f32]).view([1, 1, 3, 1]);
         Self {
             convs,
+            dilations,
             head,
             grid,
             offset_scale,
@@ -131,8 +137,6 @@ impl DenseNet {
 
     /// The votes, weights and joints of crops `xs` (`[n, 1, 64, 64]`, values in [0.05, 1]).
     pub fn dense(&self, xs: &Tensor, train: bool) -> DenseOut {
-        let n = xs.size()[0];
-        let (j, cells) = (JOINTS as i64, GRID * GRID);
         let mut x = (xs - 0.5) * 2.0;
         for (i, (conv, bn)) in self.convs.iter().enumerate() {
             x = x.apply(conv).apply_t(bn, train).relu();
@@ -140,7 +144,15 @@ impl DenseNet {
                 x = x.max_pool2d_default(2);
             }
         }
-        let out = x.apply(&self.head).view([n, 4 * j, cells]);
+        self.vote(&x.apply(&self.head), xs)
+    }
+
+    /// The votes, weights and joints from the head's output maps `maps` (`[n, 4·J, GRID,
+    /// GRID]`: offsets, then weight logits) for the crops `xs` they came from.
+    pub fn vote(&self, maps: &Tensor, xs: &Tensor) -> DenseOut {
+        let n = xs.size()[0];
+        let (j, cells) = (JOINTS as i64, GRID * GRID);
+        let out = maps.view([n, 4 * j, cells]);
         let offsets = out.narrow(1, 0, 3 * j).view([n, j, 3, cells]);
         let logits = out.narrow(1, 3 * j, j);
         // each cell's point: its centre and the nearest depth of its pixels
@@ -201,12 +213,24 @@ impl DenseNet {
     }
 }
 
+impl DenseOut {
+    /// `[n, 4·J]`: the joints (x, y, depth each), then their spreads (m): the network's output.
+    pub fn flat(&self) -> Tensor {
+        let n = self.joints.size()[0];
+        Tensor::cat(
+            &[
+                self.joints.view([n, 3 * JOINTS as i64]),
+                self.spread_m.shallow_clone(),
+            ],
+            1,
+        )
+    }
+}
+
 impl ModuleT for DenseNet {
     /// `[n, 4·J]`: the joints (x, y, depth each), then their spreads (m).
     fn forward_t(&self, xs: &Tensor, train: bool) -> Tensor {
-        let n = xs.size()[0];
-        let out = self.dense(xs, train);
-        Tensor::cat(&[out.joints.view([n, 3 * JOINTS as i64]), out.spread_m], 1)
+        self.dense(xs, train).flat()
     }
 }
 

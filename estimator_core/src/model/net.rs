@@ -246,6 +246,8 @@ impl ModuleT for Holistic {
 pub struct InferenceNet {
     layers: Vec<Layer>,
     onednn: bool,
+    /// The holistic form's outputs are a vector per crop, the dense form's its vote maps.
+    flatten: bool,
 }
 
 #[derive(Debug)]
@@ -253,6 +255,7 @@ struct Layer {
     weight: Tensor,
     bias: Tensor,
     padding: i64,
+    dilation: i64,
     pool: bool,
     relu: bool,
 }
@@ -302,23 +305,44 @@ pub fn flush_denormals() -> bool {
 /// `nn::BatchNormConfig::default().eps`, which [`Network`] uses.
 const BATCH_NORM_EPS: f64 = 1e-5;
 
+/// The weight and bias of `conv` followed by `bn` in evaluation mode, as one convolution.
+fn fold_batch_norm(conv: &nn::Conv2D, bn: &nn::BatchNorm) -> Result<(Tensor, Tensor), ModelError> {
+    let scale = bn
+        .ws
+        .as_ref()
+        .map_or_else(|| bn.running_var.ones_like(), Tensor::shallow_clone)
+        / (&bn.running_var + BATCH_NORM_EPS).f_sqrt()?;
+    let shift = bn
+        .bs
+        .as_ref()
+        .map_or_else(|| bn.running_mean.zeros_like(), Tensor::shallow_clone);
+    let weight = (&conv.ws * scale.f_view([-1, 1, 1, 1])?).f_contiguous()?;
+    let bias = (shift - &bn.running_mean * &scale).f_contiguous()?;
+    Ok((weight, bias))
+}
+
 impl InferenceNet {
-    /// Folds and (with `onednn`) prepacks the weights of `net`.
-    pub fn new(net: &Holistic, onednn: bool) -> Result<Self, ModelError> {
+    /// Folds and (with `onednn`) prepacks the weights of `net`. For the dense network the
+    /// form ends at the vote maps ([`DenseNet::vote`] turns them into joints).
+    pub fn new(net: &Network, onednn: bool) -> Result<Self, ModelError> {
         tch::no_grad(|| {
+            // a convolution keeps its map's size (padding = dilation × half its kernel); a fully
+            // connected layer is a convolution without padding whose kernel covers its input
             let layer = |weight: Tensor,
                          bias: Tensor,
-                         padding: i64,
+                         dilation: Option<i64>,
                          pool: bool,
                          relu: bool|
              -> Result<Layer, ModelError> {
+                let padding = dilation.map_or(0, |d| d * (weight.size()[2] / 2));
+                let dilation = dilation.unwrap_or(1);
                 let (weight, bias) = (flush_negligible(&weight)?, flush_negligible(&bias)?);
                 let (weight, bias) = if onednn {
-                    let p = [padding, padding];
+                    let (p, d) = ([padding, padding], [dilation, dilation]);
                     (
                         weight
                             .f_to_mkldnn(Kind::Float)?
-                            .f_mkldnn_reorder_conv2d_weight(&p, &[1, 1], &[1, 1], 1)?,
+                            .f_mkldnn_reorder_conv2d_weight(&p, &[1, 1], &d, 1)?,
                         bias.f_to_mkldnn(Kind::Float)?,
                     )
                 } else {
@@ -328,43 +352,57 @@ impl InferenceNet {
                     weight,
                     bias,
                     padding,
+                    dilation,
                     pool,
                     relu,
                 })
             };
-            let mut layers = Vec::with_capacity(net.convs.len() + 2);
-            for (conv, bn) in &net.convs {
-                let scale = bn
-                    .ws
-                    .as_ref()
-                    .map_or_else(|| bn.running_var.ones_like(), Tensor::shallow_clone)
-                    / (&bn.running_var + BATCH_NORM_EPS).f_sqrt()?;
-                let shift = bn
-                    .bs
-                    .as_ref()
-                    .map_or_else(|| bn.running_mean.zeros_like(), Tensor::shallow_clone);
-                let weight = (&conv.ws * scale.f_view([-1, 1, 1, 1])?).f_contiguous()?;
-                let bias = (shift - &bn.running_mean * &scale).f_contiguous()?;
-                layers.push(layer(weight, bias, conv.ws.size()[2] / 2, true, true)?);
-            }
-            let channels = net.convs.last().map_or(1, |(c, _)| c.ws.size()[0]);
-            let size = CROP_SIZE as i64 >> net.convs.len();
-            for (fc, input, relu) in [
-                (&net.fc1, [channels, size, size], true),
-                (&net.fc2, [net.fc1.ws.size()[0], 1, 1], false),
-            ] {
-                let outputs = fc.ws.size()[0];
-                let bias = fc.bs.as_ref().map_or_else(
-                    || Tensor::zeros(&[outputs], (Kind::Float, Device::Cpu)),
+            let bias_of = |conv: &nn::Conv2D| {
+                conv.bs.as_ref().map_or_else(
+                    || Tensor::zeros(&[conv.ws.size()[0]], (Kind::Float, Device::Cpu)),
                     Tensor::copy,
-                );
-                let weight = fc
-                    .ws
-                    .f_reshape(&[outputs, input[0], input[1], input[2]])?
-                    .f_contiguous()?;
-                layers.push(layer(weight, bias, 0, false, relu)?);
+                )
+            };
+            let mut layers = Vec::new();
+            match net {
+                Network::Holistic(net) => {
+                    for (conv, bn) in &net.convs {
+                        let (weight, bias) = fold_batch_norm(conv, bn)?;
+                        layers.push(layer(weight, bias, Some(1), true, true)?);
+                    }
+                    let channels = net.convs.last().map_or(1, |(c, _)| c.ws.size()[0]);
+                    let size = CROP_SIZE as i64 >> net.convs.len();
+                    for (fc, input, relu) in [
+                        (&net.fc1, [channels, size, size], true),
+                        (&net.fc2, [net.fc1.ws.size()[0], 1, 1], false),
+                    ] {
+                        let outputs = fc.ws.size()[0];
+                        let bias = fc.bs.as_ref().map_or_else(
+                            || Tensor::zeros(&[outputs], (Kind::Float, Device::Cpu)),
+                            Tensor::copy,
+                        );
+                        let weight = fc
+                            .ws
+                            .f_reshape(&[outputs, input[0], input[1], input[2]])?
+                            .f_contiguous()?;
+                        layers.push(layer(weight, bias, None, false, relu)?);
+                    }
+                }
+                Network::Dense(net) => {
+                    for (i, (conv, bn)) in net.convs.iter().enumerate() {
+                        let (weight, bias) = fold_batch_norm(conv, bn)?;
+                        let pool = i < super::dense::POOLS;
+                        layers.push(layer(weight, bias, Some(net.dilations[i]), pool, true)?);
+                    }
+                    let head = net.head.ws.f_contiguous()?;
+                    layers.push(layer(head, bias_of(&net.head), Some(1), false, false)?);
+                }
             }
-            Ok(Self { layers, onednn })
+            Ok(Self {
+                layers,
+                onednn,
+                flatten: matches!(net, Network::Holistic(_)),
+            })
         })
     }
 
@@ -373,7 +411,8 @@ impl InferenceNet {
         self.onednn
     }
 
-    /// Forward of `xs` (n × 1 × 64 × 64, inputs in [0.05, 1]) → n × outputs.
+    /// Forward of `xs` (n × 1 × 64 × 64, inputs in [0.05, 1]) → n × outputs (the holistic
+    /// form) or the vote maps, n × 4·J × 16 × 16 (the dense form).
     pub fn forward(&self, xs: &Tensor) -> Result<Tensor, ModelError> {
         tch::no_grad(|| {
             let mut x = (xs - 0.5) * 2.0;
@@ -381,11 +420,11 @@ impl InferenceNet {
                 x = x.f_to_mkldnn(Kind::Float)?;
             }
             for l in &self.layers {
-                let p = [l.padding, l.padding];
+                let (p, d) = ([l.padding, l.padding], [l.dilation, l.dilation]);
                 x = if self.onednn {
-                    x.f_mkldnn_convolution(&l.weight, Some(&l.bias), &p, &[1, 1], &[1, 1], 1)?
+                    x.f_mkldnn_convolution(&l.weight, Some(&l.bias), &p, &[1, 1], &d, 1)?
                 } else {
-                    x.f_conv2d(&l.weight, Some(&l.bias), &[1, 1], &p, &[1, 1], 1)?
+                    x.f_conv2d(&l.weight, Some(&l.bias), &[1, 1], &p, &d, 1)?
                 };
                 if l.pool {
                     x = x.f_max_pool2d(&[2, 2], &[2, 2], &[0, 0], &[1, 1], false)?;
@@ -397,7 +436,10 @@ impl InferenceNet {
             if self.onednn {
                 x = x.f_to_dense(Kind::Float)?;
             }
-            Ok(x.f_flatten(1, -1)?)
+            if self.flatten {
+                x = x.f_flatten(1, -1)?;
+            }
+            Ok(x)
         })
     }
 }
@@ -487,10 +529,7 @@ impl StageNet {
     /// again after changing the weights). Uses oneDNN when this libtorch has it and it gives the
     /// training graph's outputs on a probe batch; the dense folded form otherwise.
     pub fn prepare_inference(&mut self) -> Result<(), ModelError> {
-        let Network::Holistic(holistic) = &self.net else {
-            self.inference = None; // the dense network runs its training graph in evaluation mode
-            return Ok(());
-        };
+        self.inference = None;
         let probe = tch::no_grad(|| {
             Tensor::f_rand(
                 &[2, 1, CROP_SIZE as i64, CROP_SIZE as i64],
@@ -499,17 +538,27 @@ impl StageNet {
         })?;
         let expected = tch::no_grad(|| self.net.forward_t(&probe, false));
         let agrees = |f: &InferenceNet| {
-            f.forward(&probe)
+            self.forward_with(f, &probe)
                 .map(|y| y.allclose(&expected, 1e-4, 1e-4, false))
                 .unwrap_or(false)
         };
-        let onednn = InferenceNet::new(holistic, true).ok().filter(agrees);
+        let onednn = InferenceNet::new(&self.net, true).ok().filter(agrees);
         let inference = match onednn {
             Some(f) => f,
-            None => InferenceNet::new(holistic, false)?,
+            None => InferenceNet::new(&self.net, false)?,
         };
         self.inference = Some(inference);
         Ok(())
+    }
+
+    /// The network's outputs for `xs` through the inference form `f` (the dense network's
+    /// votes counted from its maps).
+    fn forward_with(&self, f: &InferenceNet, xs: &Tensor) -> Result<Tensor, ModelError> {
+        let y = f.forward(xs)?;
+        Ok(match &self.net {
+            Network::Holistic(_) => y,
+            Network::Dense(d) => tch::no_grad(|| d.vote(&y, xs).flat()),
+        })
     }
 
     /// The inference form, once prepared.
@@ -527,7 +576,7 @@ impl StageNet {
         let n = (inputs.len() / CROP_LEN) as i64;
         let x = Tensor::f_of_slice(inputs)?.f_view([n, 1, CROP_SIZE as i64, CROP_SIZE as i64])?;
         let out = match &self.inference {
-            Some(f) => f.forward(&x)?,
+            Some(f) => self.forward_with(f, &x)?,
             None => tch::no_grad(|| self.net.forward_t(&x, false)),
         };
         let mut values = vec![0f32; out.numel()];
@@ -637,7 +686,7 @@ mod tests {
                 let kept = Tensor::rand(&w.size(), (Kind::Float, Device::Cpu)).ge(0.5);
                 w.copy_(&w.where_self(&kept, &(&w * 1e-39)));
             });
-            let dense = InferenceNet::new(holistic, false).unwrap();
+            let dense = InferenceNet::new(&net.net, false).unwrap();
             for l in &dense.layers {
                 let a = l.weight.abs();
                 let negligible = a
@@ -656,7 +705,7 @@ mod tests {
             );
             let expected = tch::no_grad(|| net.net.forward_t(&x, false));
             for onednn in [false, true] {
-                let got = InferenceNet::new(holistic, onednn).and_then(|f| f.forward(&x));
+                let got = InferenceNet::new(&net.net, onednn).and_then(|f| f.forward(&x));
                 match got {
                     Ok(y) => assert!(
                         y.allclose(&expected, 1e-4, 1e-4, false),
@@ -671,6 +720,55 @@ mod tests {
             let got = Tensor::of_slice(&net.infer(&input).unwrap());
             assert!(got.allclose(&expected.flatten(0, -1), 1e-4, 1e-4, false));
         }
+    }
+
+    #[test]
+    fn the_dense_networks_inference_form_gives_its_training_graphs_outputs() {
+        tch::manual_seed(6);
+        let mut net = StageNet::new(ModelMeta::new(
+            Stage::Pose,
+            Some(Head::Dense),
+            Preprocess::default(),
+            true,
+        ));
+        let Network::Dense(dense) = &net.net else {
+            unreachable!("a dense meta")
+        };
+        tch::no_grad(|| {
+            for (conv, bn) in &dense.convs {
+                let c = conv.ws.size()[0];
+                let mut var = bn.running_var.shallow_clone();
+                var.copy_(&(Tensor::rand(&[c], (Kind::Float, Device::Cpu)) + 0.2));
+                let mut mean = bn.running_mean.shallow_clone();
+                mean.copy_(&(Tensor::randn(&[c], (Kind::Float, Device::Cpu)) * 0.3));
+            }
+        });
+        // crops with background (1.0) around a hand, as the votes need foreground cells
+        let x = Tensor::ones(
+            &[3, 1, CROP_SIZE as i64, CROP_SIZE as i64],
+            (Kind::Float, Device::Cpu),
+        );
+        let hand = Tensor::rand(&[3, 1, 30, 24], (Kind::Float, Device::Cpu)) * 0.2 + 0.3;
+        let _ = x.narrow(2, 16, 30).narrow(3, 20, 24).copy_(&hand);
+        let expected = tch::no_grad(|| net.net.forward_t(&x, false));
+        for onednn in [false, true] {
+            match InferenceNet::new(&net.net, onednn) {
+                Ok(f) => {
+                    let y = net.forward_with(&f, &x).unwrap();
+                    assert!(
+                        y.allclose(&expected, 1e-4, 1e-4, false),
+                        "onednn {onednn}: {:?}",
+                        (y - &expected).abs().max()
+                    );
+                }
+                Err(e) => assert!(onednn, "the plain form must always work: {e}"),
+            }
+        }
+        net.prepare_inference().unwrap();
+        assert!(net.inference().is_some());
+        let input: Vec<f32> = Vec::<f32>::from(x.flatten(0, -1));
+        let got = Tensor::of_slice(&net.infer(&input).unwrap());
+        assert!(got.allclose(&expected.flatten(0, -1), 1e-4, 1e-4, false));
     }
 
     #[test]
