@@ -7,12 +7,15 @@ Per frame, like `hand_orientation bench` does for the Rust pipeline: deserialise
 sensor_msgs/Image bytes, look the tracker's hands up in a tf2 buffer at the image stamp, cut
 the localization crop of every hand (metric box, 3×3-sample median, depth window, right hands
 mirrored), one batched forward, refined centre, hand depth (quantile), pose crop, one batched
-forward of the rot6d head, Gram–Schmidt, mirror and ray rotation undone, then build and
+forward of the pose head, then its rotation: rot6d by Gram–Schmidt with mirror and ray rotation
+undone; dense by the weighted votes of every cell for every joint, the joints back in the
+camera frame and the canonical palm aligned to the voted one (Umeyama). Then build and
 serialise HandOrientationArray + TFMessage. Timed per stage; results of the last pass are
 written for the agreement check.
 
     python3 scripts/reference_pipeline.py --bag bags/demo.bag --models models --json out.json
-    [--threads 2] [--repeat 5] [--optimize]   (--optimize: torch.jit.optimize_for_inference)
+    [--head rot6d|dense] [--threads 2] [--repeat 5] [--optimize]
+    (--optimize: torch.jit.optimize_for_inference)
 
 OpenBLAS gets one thread (OPENBLAS_NUM_THREADS=1 unless already set), as a careful user would
 set it: Debian's OpenBLAS keeps threads of its own that spin beside torch's OpenMP threads and
@@ -45,22 +48,67 @@ from bag_frames import HANDS, read_bag
 CROP = 64
 
 
+class DenseVotes(nn.Module):
+    """The dense network's voting (estimator_core's DenseNet::vote): per cell of the 16×16 grid
+    and joint an offset and a weight logit; joints = softmax-weighted votes over the cells with
+    depth; spreads in metres. Outputs [n, 4·J]: joints (crop x, y, window depth), spreads."""
+
+    def __init__(self, trunk: nn.Module, half_side_m: float, joints: int):
+        super().__init__()
+        self.trunk, self.joints = trunk, joints
+        grid = (torch.arange(16, dtype=torch.float32) + 0.5) * 2.0 / 16 - 1.0
+        ys, xs = torch.meshgrid(grid, grid, indexing="ij")
+        self.register_buffer("grid", torch.stack([xs.reshape(-1), ys.reshape(-1)]).reshape(1, 1, 2, 256))
+        self.register_buffer("offset_scale", torch.tensor([1.0, 1.0, 0.12]).reshape(1, 1, 3, 1))
+        self.register_buffer("to_metres", torch.tensor([half_side_m, half_side_m, 1.0]).reshape(1, 1, 3, 1))
+
+    def forward(self, xs: torch.Tensor) -> torch.Tensor:
+        n, j = xs.shape[0], self.joints
+        out = self.trunk((xs - 0.5) * 2.0).reshape(n, 4 * j, 256)
+        offsets, logits = out[:, : 3 * j].reshape(n, j, 3, 256), out[:, 3 * j :]
+        depth = -torch.nn.functional.max_pool2d(-xs, 4).reshape(n, 1, 1, 256)
+        foreground = (depth < 0.99).float().reshape(n, 1, 256)
+        votes = torch.cat([self.grid.expand(n, 1, 2, 256), depth], 2) + offsets * self.offset_scale
+        weights = torch.softmax(logits + (foreground - 1.0) * 1e4, -1)
+        joints = (votes * weights.unsqueeze(2)).sum(-1)
+        deviation = (votes - joints.unsqueeze(-1)) * self.to_metres
+        spread = ((deviation.square().sum(2) * weights).sum(-1) + 1e-12).sqrt()
+        return torch.cat([joints.reshape(n, 3 * j), spread], 1)
+
+
 def load_net(path: Path, optimize: bool):
-    """nn.Sequential of the thesis-shaped network, weights from the tch VarStore file."""
+    """The network of a tch VarStore file as PyTorch modules: the thesis-shaped nn.Sequential,
+    or the dense network (its convolutions, then DenseVotes)."""
     meta = json.loads(path.with_suffix(".json").read_text())
     state = torch.jit.load(str(path)).state_dict()
     # as the Rust inference form does (NEGLIGIBLE_WEIGHT): weights below 1e-30, many of them
     # denormal, are zero, so neither side pays for denormal arithmetic
     state = {k: v * (v.abs() >= 1e-30) if v.is_floating_point() else v for k, v in state.items()}
+    dense = meta.get("head") == "dense"
+    dilations = meta.get("conv_dilations") or [1] * len(meta["conv_channels"])
     layers, channels = [], 1
     for i, (c, k) in enumerate(zip(meta["conv_channels"], meta["conv_kernels"])):
-        conv = nn.Conv2d(channels, c, k, padding=k // 2, bias=False)
+        d = dilations[i] if dense else 1
+        conv = nn.Conv2d(channels, c, k, padding=d * (k // 2), dilation=d, bias=False)
         bn = nn.BatchNorm2d(c)
         conv.weight.data = state[f"conv{i}|weight"]
         for name in ("weight", "bias", "running_mean", "running_var"):
             getattr(bn, name).data = state[f"bn{i}|{name}"]
-        layers += [conv, bn, nn.ReLU(), nn.MaxPool2d(2)]
+        layers += [conv, bn, nn.ReLU()] + ([nn.MaxPool2d(2)] if not dense or i < 2 else [])
         channels = c
+    if dense:
+        head = nn.Conv2d(channels, state["votes|weight"].shape[0], 1)
+        head.weight.data, head.bias.data = state["votes|weight"], state["votes|bias"]
+        joints = head.weight.shape[0] // 4
+        net = DenseVotes(nn.Sequential(*layers, head), meta["preprocess"]["pose_side_m"] / 2.0, joints).eval()
+        if optimize:
+            net = torch.jit.optimize_for_inference(torch.jit.script(net))
+
+        def forward_dense(crops: np.ndarray) -> np.ndarray:
+            with torch.no_grad():
+                return net(torch.from_numpy(crops).reshape(-1, 1, CROP, CROP)).numpy()
+
+        return forward_dense, dict(meta["preprocess"], canonical_joints=meta["canonical_joints"])
     fc1 = nn.Linear(state["fc1|weight"].shape[1], meta["fc_width"])
     fc2 = nn.Linear(meta["fc_width"], state["fc2|weight"].shape[0])
     for fc, name in ((fc1, "fc1"), (fc2, "fc2")):
@@ -146,9 +194,35 @@ def quaternion_xyzw(r):
 
 
 MIRROR = np.diag([-1.0, 1.0, 1.0])
+# the rigid palm: the wrist, and the metacarpal and proximal joints of the four long fingers
+PALM = [0, 5, 6, 10, 11, 15, 16, 20, 21]
+
+
+def align_rotation(source: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """Rotation of the best similarity transform from `source` onto `target` (Umeyama)."""
+    a, b = source - source.mean(0), target - target.mean(0)
+    u, _, vt = np.linalg.svd(b.T @ a)
+    d = np.diag([1.0, 1.0, np.sign(np.linalg.det(u @ vt))])
+    return u @ d @ vt
+
+
+def dense_rotation(raw, cam, centre, size, hand_m, right, pre):
+    """Camera-frame joints from the dense output (crop units, mirrored for right hands), then
+    the rotation that aligns the canonical palm (a left hand; x mirrored for a right one)."""
+    j = raw[: 3 * len(pre["canonical_joints"])].reshape(-1, 3).astype(np.float64)
+    x = -j[:, 0] if right else j[:, 0]
+    u = centre[0] + x * size[0] * 0.5
+    v = centre[1] + j[:, 1] * size[1] * 0.5
+    z = j[:, 2] - pre["pose_window"]["center_m"] + hand_m
+    points = np.stack([(u - cam["cx"]) * z / cam["fx"], (v - cam["cy"]) * z / cam["fy"], z], 1)
+    canonical = np.asarray(pre["canonical_joints"], dtype=np.float64)
+    if right:
+        canonical = canonical @ MIRROR
+    return align_rotation(canonical[PALM], points[PALM])
 
 
 def process(raw: bytes, cam, buffer, loc, pose, pre, times):
+    head = pre["head"]
     t = time.perf_counter()
     image = Image().deserialize(raw)
     mm = np.frombuffer(image.data, dtype="<u2").reshape(image.height, image.width)
@@ -209,10 +283,14 @@ def process(raw: bytes, cam, buffer, loc, pose, pre, times):
     t = time.perf_counter()
     results = []
     for (frame, p, centre, hand_m, right), raw6, pixels in zip(hands, raws, pose_inputs):
-        r = rotation_from_6d(raw6)
-        if right:
-            r = MIRROR @ r @ MIRROR
-        r = camera_from_ray(cam, centre) @ r
+        if pre["head"] == "dense":
+            size = metric_size(cam, pre["pose_side_m"], hand_m)
+            r = dense_rotation(raw6, cam, centre, size, hand_m, right, pre)
+        else:
+            r = rotation_from_6d(raw6)
+            if right:
+                r = MIRROR @ r @ MIRROR
+            r = camera_from_ray(cam, centre) @ r
         centre_m = np.array([(centre[0] - cam["cx"]) * hand_m / cam["fx"], (centre[1] - cam["cy"]) * hand_m / cam["fy"], hand_m])
         results.append((frame, p, centre, centre_m, quaternion_xyzw(r), float(min(1.0, (pixels < 1.0).mean() / 0.25))))
     times["decode_heads_ms"] += time.perf_counter() - t
@@ -223,7 +301,7 @@ def process(raw: bytes, cam, buffer, loc, pose, pre, times):
     tf = TFMessage()
     for frame, p, centre, centre_m, q, confidence in results:
         h = HandOrientation(side="right" if "right" in frame else "left", user_id=int(frame[-1]), tracker_frame=frame,
-                            frame=frame + "_orientation", center_u=centre[0], center_v=centre[1], head="rot6d",
+                            frame=frame + "_orientation", center_u=centre[0], center_v=centre[1], head=head,
                             confidence=confidence)
         h.tracker_position.x, h.tracker_position.y, h.tracker_position.z = p
         h.center.x, h.center.y, h.center.z = centre_m
@@ -246,6 +324,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--bag", required=True, type=Path)
     ap.add_argument("--models", required=True, type=Path)
+    ap.add_argument("--head", choices=["rot6d", "dense"], default="rot6d")
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--optimize", action="store_true", help="torch.jit.optimize_for_inference (oneDNN, folded batch norm)")
@@ -253,9 +332,10 @@ def main():
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
     loc, pre = load_net(args.models / "localization.ot", args.optimize)
-    pose, pose_pre = load_net(args.models / "pose_rot6d.ot", args.optimize)
+    pose, pose_pre = load_net(args.models / f"pose_{args.head}.ot", args.optimize)
     pre = dict(pre, pose_side_m=pose_pre["pose_side_m"], pose_window=pose_pre["pose_window"],
-               hand_depth_radius_m=pose_pre["hand_depth_radius_m"], hand_depth_quantile=pose_pre["hand_depth_quantile"])
+               hand_depth_radius_m=pose_pre["hand_depth_radius_m"], hand_depth_quantile=pose_pre["hand_depth_quantile"],
+               head=args.head, canonical_joints=pose_pre.get("canonical_joints"))
 
     buffer, info, _, images = read_bag(args.bag)
     cam = dict(fx=info.K[0], fy=info.K[4], cx=info.K[2], cy=info.K[5], width=info.width, height=info.height)
@@ -289,6 +369,7 @@ def main():
         "frames": n,
         "hands_per_frame": float(np.mean(hands)),
         "stages_ms": {k: v * 1e3 / n for k, v in totals.items()},
+        "head": args.head,
         "torch": {"version": torch.__version__, "threads": torch.get_num_threads(), "optimize_for_inference": args.optimize},
         "results": last,
     }

@@ -255,9 +255,16 @@ fn python_reference(
     args: &Args,
     bag: &Path,
     models: &Path,
+    head: Head,
     threads: i32,
     optimize: bool,
 ) -> Result<Value> {
+    if !matches!(head, Head::Rot6d | Head::Dense) {
+        bail!(
+            "the Python reference runs the rot6d or the dense head, not {} (--no-python skips it)",
+            head.name()
+        );
+    }
     let script = crate::repo_root().join("scripts/reference_pipeline.py");
     let out = std::env::temp_dir().join(format!("reference_{}.json", std::process::id()));
     let python = python_interpreter(args);
@@ -268,6 +275,8 @@ fn python_reference(
         .arg("--models")
         .arg(models)
         .args([
+            "--head",
+            head.name(),
             "--threads",
             &threads.to_string(),
             "--repeat",
@@ -434,7 +443,8 @@ pub fn run(args: &Args) -> Result<()> {
     let mut ratio = [Value::Null, Value::Null];
     if !args.no_python {
         for (k, optimize) in [false, true].into_iter().enumerate() {
-            let reference = python_reference(args, &bag, &models, headline_threads, optimize)?;
+            let reference =
+                python_reference(args, &bag, &models, head, headline_threads, optimize)?;
             let py_p50 = reference["latency_ms"]["p50"].as_f64().unwrap_or(f64::NAN);
             let (deg, px, n) = agreement(&headline, &reference);
             let name = if optimize {

@@ -662,16 +662,26 @@ fn replay_reads_a_bag_written_by_pythons_rosbag_with_lz4_chunks() {
 
 #[test]
 fn bench_reports_every_stage_and_the_python_reference_computes_the_same_answers() {
-    let json = std::env::temp_dir().join(format!("bench_{}.json", std::process::id()));
+    for head in ["rot6d", "dense"] {
+        bench_agrees_with_the_python_reference(head);
+    }
+}
+
+fn bench_agrees_with_the_python_reference(head: &str) {
+    let json = std::env::temp_dir().join(format!("bench_{}_{head}.json", std::process::id()));
     let run = cli()
         .args([
             "bench",
+            "--heads",
+            head,
             "--repeat",
             "1",
             "--threads",
             "1",
             "--also-heads",
             "",
+            "--also-views",
+            "1",
             "--json",
         ])
         .arg(&json)
@@ -708,7 +718,7 @@ fn bench_reports_every_stage_and_the_python_reference_computes_the_same_answers(
     ] {
         assert!(positive(&r["stages_ms"][stage]), "{stage}");
     }
-    assert!(positive(&r["stages_ms"]["pose_forward_ms"]["rot6d"]));
+    assert!(positive(&r["stages_ms"]["pose_forward_ms"][head]), "{head}");
     // the configurations track the hands they say (the demo bag has two people in view)
     for c in r["configurations"].as_array().unwrap() {
         let hands = c["hands"].as_f64().unwrap();
