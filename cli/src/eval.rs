@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
-use estimator_core::geometry::joints::PALM_JOINTS;
+use estimator_core::geometry::joints::{MIDDLE_ROOT, PALM_JOINTS, RING_ROOT};
 use estimator_core::metrics::{geodesic_angle_rad, localization_error_px, orientation_error_rad};
 use estimator_core::model::{Head, StageNet};
 use estimator_core::pipeline::{
@@ -643,6 +643,8 @@ fn eval_end_to_end(
     let mut joints: BTreeMap<&'static str, Vec<(f64, f64, f64)>> = BTreeMap::new();
     let mut confidence_and_error = Vec::new();
     let mut center_px = Vec::new();
+    // the hand centre as the dense head votes it (midpoint of the middle and ring roots)
+    let mut voted_center_px = Vec::new();
     let (mut attempted, mut failed) = (0usize, 0usize);
     let mut index = 0u64;
     while attempted < n {
@@ -684,8 +686,11 @@ fn eval_end_to_end(
                 .next()
             {
                 Some(Ok(est)) => {
+                    // the localization stage's centre (the pose crop's): the published
+                    // centre where the dense head did not run
                     if let Ok(true_px) = scene.camera.project(&scene.hand.center) {
-                        center_px.push(localization_error_px(&est.center_px, &true_px));
+                        let refined = est.pose_input.crop_box.center_px;
+                        center_px.push(localization_error_px(&refined, &true_px));
                     }
                     for h in &est.heads {
                         let e = per_head.entry(h.head.name()).or_default();
@@ -699,6 +704,13 @@ fn eval_end_to_end(
                             confidence_and_error.push((est.confidence(), error));
                         }
                         if let Some(j) = &h.joints {
+                            let voted = nalgebra::center(&j[MIDDLE_ROOT].0, &j[RING_ROOT].0);
+                            if let (Ok(px), Ok(true_px)) = (
+                                scene.camera.project(&voted),
+                                scene.camera.project(&scene.hand.center),
+                            ) {
+                                voted_center_px.push(localization_error_px(&px, &true_px));
+                            }
                             let truth = &scene.hand.joints;
                             let d = mean_of(j.iter().zip(truth).map(|((p, _), t)| (p - t).norm()));
                             let spread = mean_of(PALM_JOINTS.iter().map(|&k| j[k].1));
@@ -725,6 +737,13 @@ fn eval_end_to_end(
     }
     let mut v = json!({ "center_mean_px": mean(&center_px), "center_sd_px": sigma(&center_px), "center_within_8px_pct": 100.0 * center_px.iter().filter(|&&e| e <= 8.0).count() as f64 / center_px.len().max(1) as f64, "failed_pct": 100.0 * failed as f64 / attempted.max(1) as f64, "samples": attempted });
     v["confidence_error_spearman"] = json!(spearman(&confidence_and_error));
+    if !voted_center_px.is_empty() {
+        v["dense_voted_center_mean_px"] = json!(mean(&voted_center_px));
+        v["dense_voted_center_within_8px_pct"] = json!(
+            100.0 * voted_center_px.iter().filter(|&&e| e <= 8.0).count() as f64
+                / voted_center_px.len() as f64
+        );
+    }
     for (name, (thesis, geo)) in per_head {
         v[name] = summary(&thesis, &geo);
         if let Some(j) = joints.get(name) {

@@ -16,7 +16,8 @@ use std::time::Instant;
 use nalgebra::{Point2, Point3, Rotation3};
 
 use crate::geometry::joints::{
-    align_rotation, canonical_for_side, INDEX_ROOT, PALM_JOINTS, PINKIE_ROOT, WRIST,
+    align_rotation, canonical_for_side, INDEX_ROOT, MIDDLE_ROOT, PALM_JOINTS, PINKIE_ROOT,
+    RING_ROOT, WRIST,
 };
 use crate::metrics::geodesic_angle_rad;
 use crate::model::{Head, HeadOutput, ModelError, ModelMeta, StageNet};
@@ -48,7 +49,9 @@ pub struct HeadEstimate {
 #[derive(Debug, Clone)]
 pub struct HandEstimate {
     pub side: Side,
-    /// Refined hand centre in image pixels, and in the camera frame (at the hand's surface depth).
+    /// Refined hand centre in image pixels, and in the camera frame: where the dense head ran,
+    /// its voted centre (the midpoint of the middle and ring fingers' roots); else the
+    /// localization stage's, at the hand's surface depth.
     pub center_px: Point2<f64>,
     pub center_in_camera: Point3<f64>,
     pub heads: Vec<HeadEstimate>,
@@ -636,11 +639,14 @@ impl Estimator {
                             .max(geodesic_angle_rad(&a.camera_from_hand, &b.camera_from_hand));
                     }
                 }
-                let center_px = input.crop_box.center_px;
+                let crop_center = input.crop_box.center_px;
+                let (center_px, center_in_camera) = self
+                    .voted_center(&heads, camera)
+                    .unwrap_or_else(|| (crop_center, camera.unproject(&crop_center, depth_m)));
                 Ok(HandEstimate {
                     side: input.side,
                     center_px,
-                    center_in_camera: camera.unproject(&center_px, depth_m),
+                    center_in_camera,
                     heads,
                     disagreement_rad,
                     pose_input: input,
@@ -649,6 +655,32 @@ impl Estimator {
             .collect();
         times.decode_ms += ms_since(started);
         estimates
+    }
+
+    /// The hand centre as the dense head voted it (the midpoint of the middle and ring
+    /// fingers' roots), in pixels and in the camera frame, where that head ran, the
+    /// localization stage refined the centre (with `refine` off, the caller's positions stay
+    /// the centres) and the centre is in the image. It is nearer the true centre than the
+    /// localization's (`eval` reports both: `end_to_end.center_mean_px` and
+    /// `end_to_end.dense_voted_center_mean_px`).
+    fn voted_center(
+        &self,
+        heads: &[HeadEstimate],
+        camera: &PinholeCamera,
+    ) -> Option<(Point2<f64>, Point3<f64>)> {
+        if !self.refine {
+            return None;
+        }
+        let joints = heads
+            .iter()
+            .find_map(|h| h.joints.as_deref())
+            .filter(|j| j.len() == crate::JOINTS)?;
+        let center = nalgebra::center(&joints[MIDDLE_ROOT].0, &joints[RING_ROOT].0);
+        let px = camera
+            .project(&center)
+            .ok()
+            .filter(|p| camera.contains(p))?;
+        Some((px, center))
     }
 
     /// Both stages for every guess of one frame: two batched forwards plus one per extra head.
@@ -927,6 +959,45 @@ mod tests {
     }
 
     #[test]
+    fn the_published_centre_is_the_dense_heads_voted_one_where_it_ran() {
+        let model = HandModel::embedded().unwrap();
+        let scene = Scene::sample(42, &SceneConfig::default(), &model);
+        let (image, _) = scene.render_frame();
+        let cam = scene.camera;
+        let guess = HandGuess {
+            side: scene.hand.side,
+            position_in_camera: scene.hand.tracker_guess,
+        };
+        let est = estimator();
+        let e = est
+            .estimate(&image.view(), &cam, &[guess])
+            .remove(0)
+            .unwrap();
+        let joints = e.head(Head::Dense).and_then(|h| h.joints.clone()).unwrap();
+        let voted = nalgebra::center(&joints[MIDDLE_ROOT].0, &joints[RING_ROOT].0);
+        assert!((e.center_in_camera - voted).norm() < 1e-12);
+        assert!((e.center_px - cam.project(&voted).unwrap()).norm() < 1e-9);
+        assert!((e.center_px - e.pose_input.crop_box.center_px).norm() > 1e-6);
+        // without the dense head, the localization stage's centre
+        let pre = Preprocess::default();
+        let holistic = Estimator::new(
+            StageNet::new(ModelMeta::new(Stage::Localization, None, pre, true)),
+            vec![StageNet::new(ModelMeta::new(
+                Stage::Pose,
+                Some(Head::Rot6d),
+                pre,
+                true,
+            ))],
+        )
+        .unwrap();
+        let h = holistic
+            .estimate(&image.view(), &cam, &[guess])
+            .remove(0)
+            .unwrap();
+        assert!((h.center_px - h.pose_input.crop_box.center_px).norm() < 1e-12);
+    }
+
+    #[test]
     fn in_plane_views_average_the_answers_of_the_turned_crops() {
         let model = HandModel::embedded().unwrap();
         let scene = Scene::sample(42, &SceneConfig::default(), &model);
@@ -984,10 +1055,10 @@ mod tests {
             "the turned crops should answer differently"
         );
         for r in &both {
+            let crop_centre = r.as_ref().unwrap().pose_input.crop_box.center_px;
             assert!(
-                (r.as_ref().unwrap().center_px - centre).norm() < 1e-3,
-                "{:?} vs {centre:?}",
-                r.as_ref().unwrap().center_px
+                (crop_centre - centre).norm() < 1e-3,
+                "{crop_centre:?} vs {centre:?}"
             );
         }
         let pre = est.pose[0].meta.preprocess;

@@ -67,6 +67,9 @@ pub const PALM_JOINTS: [usize; 9] = [0, 5, 6, 10, 11, 15, 16, 20, 21];
 pub const WRIST: usize = 0;
 pub const INDEX_ROOT: usize = 6;
 pub const PINKIE_ROOT: usize = 21;
+/// The middle and ring fingers' roots (proximal joints): the hand centre is their midpoint.
+pub const MIDDLE_ROOT: usize = 11;
+pub const RING_ROOT: usize = 16;
 
 /// A left hand's joint in its own hand frame as the same joint of a right hand (the frames of
 /// the two sides are mirror images: x points away from the thumb on a left hand, towards it on
