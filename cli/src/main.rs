@@ -7,6 +7,7 @@ mod bench;
 mod doctor;
 mod eval;
 mod eval_report;
+mod fuzz;
 mod plot;
 mod replay;
 mod sim_bag;
@@ -48,6 +49,8 @@ enum Command {
     Replay(replay::Args),
     /// Latency per frame and per stage on recorded frames, against a Python + PyTorch reference.
     Bench(bench::Args),
+    /// Seeded random and mutated inputs through every input path: crashes, hangs, outcomes.
+    Fuzz(fuzz::Args),
 }
 
 /// Training shares the two cores with its data-generator thread, and libgomp's spinning idle
@@ -84,5 +87,6 @@ fn main() -> Result<()> {
         Command::SimBag(args) => sim_bag::run(&args),
         Command::Replay(args) => replay::run(&args),
         Command::Bench(args) => bench::run(&args),
+        Command::Fuzz(args) => fuzz::run(&args),
     }
 }

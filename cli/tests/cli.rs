@@ -740,3 +740,42 @@ fn bench_agrees_with_the_python_reference(head: &str) {
     }
     std::fs::remove_file(&json).unwrap();
 }
+
+#[test]
+fn a_short_fuzz_pass_over_every_input_class_finds_no_crash_hang_or_unbounded_state() {
+    let json = std::env::temp_dir().join(format!("fuzz_{}.json", std::process::id()));
+    let run = cli()
+        .args(["fuzz", "--cases", "300", "--seed", "7", "--json"])
+        .arg(&json)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}\n{}",
+        String::from_utf8_lossy(&run.stdout),
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(r["failures"], 0);
+    for class in ["image", "camera_info", "tf", "hands", "bag", "model"] {
+        let c = &r["classes"][class];
+        assert_eq!(c["cases"], 300, "{class}");
+        assert_eq!(c["panics"], 0, "{class}");
+        assert_eq!(c["over_limit"], 0, "{class}");
+        // the cases reach both sides: some inputs are used, some refused with a typed error
+        let outcomes = c["outcomes"].as_object().unwrap();
+        let used = |o: &str| {
+            ["answered", "estimated", "read:", "loaded", "lookup ok"]
+                .iter()
+                .any(|p| o.starts_with(p))
+        };
+        assert!(outcomes.keys().any(|o| used(o)), "{class}: {outcomes:?}");
+        assert!(
+            outcomes.keys().any(|o| o.contains("Error")),
+            "{class}: {outcomes:?}"
+        );
+    }
+    assert!(r["classes"]["tf"]["tf_links_at_end"].as_u64().unwrap() <= 4096);
+    std::fs::remove_file(&json).unwrap();
+}

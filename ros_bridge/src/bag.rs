@@ -10,7 +10,7 @@ use std::io::{BufWriter, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use rosrust::{Message, RosMsg};
+use rosrust::Message;
 
 use crate::tf::Nanos;
 
@@ -48,16 +48,29 @@ pub struct BagMessage {
 
 impl BagMessage {
     /// Decodes the bytes as `T`.
-    pub fn decode<T: RosMsg>(&self, path: &Path) -> Result<T, BagError> {
-        // bag records hold the bare serialisation (rosrust's `decode_slice` expects TCPROS's
-        // length prefix in front of it)
-        T::decode(std::io::Cursor::new(&self.data)).map_err(|e| BagError::Decode {
+    /// Decodes the bytes as `T`. A message recorded as another type, or whose lengths do not
+    /// fit in its bytes ([`crate::wire::check`]), is refused before it is decoded.
+    pub fn decode<T: Message>(&self, path: &Path) -> Result<T, BagError> {
+        let err = |reason: String| BagError::Decode {
             path: path.to_path_buf(),
             topic: self.topic.clone(),
             tp: self.tp.clone(),
             time_ns: self.time_ns,
-            reason: e.to_string(),
-        })
+            reason,
+        };
+        if self.tp != T::msg_type() || (&*self.md5 != "*" && *self.md5 != T::md5sum()) {
+            return Err(err(format!(
+                "recorded as {} (md5 {}), not {} (md5 {})",
+                self.tp,
+                self.md5,
+                T::msg_type(),
+                T::md5sum()
+            )));
+        }
+        crate::wire::check(&T::msg_definition(), &T::msg_type(), &self.data).map_err(err)?;
+        // bag records hold the bare serialisation (rosrust's `decode_slice` expects TCPROS's
+        // length prefix in front of it)
+        T::decode(std::io::Cursor::new(&self.data)).map_err(|e| err(e.to_string()))
     }
 }
 

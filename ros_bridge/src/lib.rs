@@ -32,6 +32,7 @@ pub mod draw;
 pub mod processor;
 pub mod sim;
 pub mod tf;
+pub mod wire;
 
 pub use convert::{
     camera_from_info, depth_from_image, depth_of_image, point, point_msg, quaternion_msg,

@@ -10,6 +10,7 @@
 //! Convolutions are zero-padded to keep their size, each followed by batch norm and ReLU;
 //! pools are 2×2 max-pools. Inference is batched: every hand of a frame in one forward.
 
+pub mod archive;
 pub mod dense;
 mod heads;
 mod net;

@@ -8,8 +8,9 @@ use tch::{Device, Kind, Tensor};
 
 use super::dense::DenseNet;
 use super::Head;
-use crate::preprocess::Preprocess;
+use crate::preprocess::{LocalizationBox, Preprocess};
 use crate::synth::Stage;
+use crate::DepthWindow;
 use crate::{CROP_LEN, CROP_SIZE};
 
 /// Why a model could not be loaded, saved or run — always naming the file.
@@ -109,6 +110,82 @@ impl ModelMeta {
             None => "localization".into(),
             Some(h) => format!("pose/{}", h.name()),
         }
+    }
+
+    /// Weights of the network this metadata describes (convolutions, batch norms, fully
+    /// connected layers or the vote head).
+    pub fn weights(&self) -> f64 {
+        let mut input = 1.0;
+        let mut total = 0.0;
+        for (&c, &k) in self.conv_channels.iter().zip(&self.conv_kernels) {
+            total += input * c as f64 * (k * k) as f64 + 4.0 * c as f64;
+            input = c as f64;
+        }
+        if self.is_dense() {
+            return total + (input + 1.0) * 4.0 * crate::JOINTS as f64;
+        }
+        let size = (CROP_SIZE >> self.conv_channels.len().min(6)) as f64;
+        let flat = input * size * size;
+        let fc = self.fc_width as f64;
+        total + (flat + 1.0) * fc + (fc + 1.0) * self.outputs() as f64
+    }
+
+    /// Refuses metadata whose numbers make no network or no preprocessing (checked before the
+    /// network is built; [`StageNet::load`] also refuses a network larger than its weights
+    /// file, so that damaged metadata cannot ask for more memory than the weights hold).
+    pub fn validate(&self) -> Result<(), String> {
+        let n = self.conv_channels.len();
+        if n == 0 || n > 6 || self.conv_kernels.len() != n {
+            return Err(format!(
+                "{n} convolutions with {} kernel sizes (1 to 6 of each, as many of both)",
+                self.conv_kernels.len()
+            ));
+        }
+        let positive = |v: i64, max: i64| (1..=max).contains(&v);
+        if !self.conv_channels.iter().all(|&c| positive(c, 4096))
+            || !self
+                .conv_kernels
+                .iter()
+                .all(|&k| positive(k, 15) && k % 2 == 1)
+            || !self.conv_dilations.iter().all(|&d| positive(d, 16))
+            || (!self.is_dense() && !positive(self.fc_width, 1 << 16))
+        {
+            return Err(
+                "channels (1 to 4096), odd kernels (1 to 15), dilations (1 to 16) or the \
+                 fully connected width (1 to 65536) out of range"
+                    .into(),
+            );
+        }
+        let p = &self.preprocess;
+        let length = |v: f64| v.is_finite() && v > 0.0 && v < 100.0;
+        let window = |w: &DepthWindow| {
+            [w.center_m, w.near_m, w.far_m, w.background]
+                .iter()
+                .all(|v| v.is_finite())
+                && w.near_m < w.far_m
+        };
+        let boxed = match p.localization_box {
+            LocalizationBox::Metric { side_m } => length(side_m),
+            LocalizationBox::Fixed { side_px } => (1.0..1e5).contains(&side_px),
+        };
+        if !boxed
+            || !length(p.pose_side_m)
+            || !length(p.hand_depth_radius_m)
+            || !(0.0..=1.0).contains(&p.hand_depth_quantile)
+            || !window(&p.localization_window)
+            || !window(&p.pose_window)
+        {
+            return Err(format!("preprocessing out of range: {p:?}"));
+        }
+        if self
+            .canonical_joints
+            .iter()
+            .flatten()
+            .any(|v| !v.is_finite())
+        {
+            return Err("canonical joints are not all finite".into());
+        }
+        Ok(())
     }
 
     /// Multiply–adds ×2 of one forward on one crop.
@@ -498,11 +575,41 @@ impl StageNet {
                 expected: expected.kind(),
             });
         }
+        let weights_bytes = std::fs::metadata(path)
+            .map_err(|e| file_err(path, e.to_string()))?
+            .len();
+        if weights_bytes > super::archive::MAX_WEIGHTS_BYTES {
+            return Err(file_err(
+                path,
+                format!("{weights_bytes} bytes, more than a weights file may have"),
+            ));
+        }
+        meta.validate().map_err(|e| file_err(&mp, e))?;
+        // a weights file holds every weight as 4 bytes at least
+        if meta.weights() * 4.0 > weights_bytes as f64 {
+            return Err(file_err(
+                path,
+                format!(
+                    "{weights_bytes} bytes cannot hold the {:.0} weights its metadata describes",
+                    meta.weights()
+                ),
+            ));
+        }
+        let archive = std::fs::read(path).map_err(|e| file_err(path, e.to_string()))?;
+        super::archive::check(&archive).map_err(|e| file_err(path, e))?;
         let mut this = Self::new(meta);
         this.vs
             .load(path)
             .map_err(|e| file_err(path, e.to_string()))?;
         this.vs.freeze();
+        let finite = this
+            .vs
+            .variables()
+            .values()
+            .all(|t| t.isfinite().all().int64_value(&[]).eq(&1));
+        if !finite {
+            return Err(file_err(path, "weights are not all finite".into()));
+        }
         this.prepare_inference()?;
         Ok(this)
     }
@@ -749,7 +856,7 @@ mod tests {
             (Kind::Float, Device::Cpu),
         );
         let hand = Tensor::rand(&[3, 1, 30, 24], (Kind::Float, Device::Cpu)) * 0.2 + 0.3;
-        let _ = x.narrow(2, 16, 30).narrow(3, 20, 24).copy_(&hand);
+        x.narrow(2, 16, 30).narrow(3, 20, 24).copy_(&hand);
         let expected = tch::no_grad(|| net.net.forward_t(&x, false));
         for onednn in [false, true] {
             match InferenceNet::new(&net.net, onednn) {
