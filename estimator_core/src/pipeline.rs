@@ -103,7 +103,13 @@ pub enum EstimateError {
     Inference { model: String, reason: String },
     #[error("no pose model loaded")]
     NoPoseModel,
+    #[error("more than {max} hands in one frame: this one is not estimated")]
+    TooManyHands { max: usize },
 }
+
+/// The most hands estimated in one frame (15 tracked users have 30): the crops of one frame's
+/// hands are batched, so their number bounds the memory a call may take.
+pub const MAX_HANDS: usize = 64;
 
 fn inference_failed(net: &StageNet, e: &ModelError) -> EstimateError {
     EstimateError::Inference {
@@ -726,6 +732,16 @@ impl Estimator {
         times: &mut StageTimes,
         threads: usize,
     ) -> Vec<Result<HandEstimate, EstimateError>> {
+        if guesses.len() > MAX_HANDS {
+            // the first MAX_HANDS are answered; each one beyond gets its own error
+            let mut results =
+                self.estimate_on(depth, camera, &guesses[..MAX_HANDS], times, threads);
+            results.extend(
+                (MAX_HANDS..guesses.len())
+                    .map(|_| Err(EstimateError::TooManyHands { max: MAX_HANDS })),
+            );
+            return results;
+        }
         let groups = threads.min(guesses.len());
         if groups < 2 {
             return self.estimate_group(depth, camera, guesses, times);

@@ -443,6 +443,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("DEFAULT_HEAD", DEFAULT_HEAD.name())?;
     m.add("JOINT_NAMES", estimator_core::JOINT_NAMES.to_vec())?;
+    m.add("MAX_HANDS", estimator_core::pipeline::MAX_HANDS)?;
     m.add(
         "JOINT_PARENTS",
         estimator_core::JOINT_PARENTS

@@ -400,6 +400,9 @@ impl FrameProcessor {
                         estimator_core::pipeline::EstimateError::Input(e) => {
                             SkipKind::Input(e.kind())
                         }
+                        estimator_core::pipeline::EstimateError::TooManyHands { .. } => {
+                            SkipKind::Input("too_many_hands")
+                        }
                         _ => SkipKind::Model,
                     };
                     skipped.push(Skipped {

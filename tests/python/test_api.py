@@ -132,6 +132,38 @@ def test_hands_as_dicts_and_tuples_and_a_bad_hand_gets_its_own_error(estimator, 
 
 
 @pytest.mark.parametrize(
+    "hands, match",
+    [
+        (3, "iterable"),
+        ([{"side": "left"}], "KeyError"),
+        ([(None, (0.0, 0.0, 1.0))], "side"),
+        ([("left", (0.0, 1.0))], "3 numbers"),
+        ([("left", ("a", 0.0, 1.0))], "ValueError"),
+        (iter(lambda: ("left", (0.0, 0.0, 1.0)), None), "more than 4096"),
+    ],
+)
+def test_malformed_hand_guesses_raise_input_error(estimator, scene, hands, match):
+    depth, labels = scene
+    with pytest.raises(ho.InputError, match=match):
+        estimator.estimate(depth, labels["camera"], hands)
+
+
+def test_beyond_max_hands_each_extra_hand_gets_its_own_error(estimator, scene):
+    depth, labels = scene
+    out = estimator.estimate(depth, labels["camera"], [guess(labels)] * (ho.MAX_HANDS + 2))
+    assert len(out) == ho.MAX_HANDS + 2
+    assert all(r.ok for r in out[: ho.MAX_HANDS])
+    assert all("more than 64 hands" in r.error for r in out[ho.MAX_HANDS:])
+
+
+@pytest.mark.parametrize("camera", [{"fx": "x", "fy": 1, "cx": 1, "cy": 1}, (1.0, 2.0, "c", 4.0), (1, 1, 1, 1, float("inf"), 480)])
+def test_cameras_of_other_things_than_numbers_raise_camera_error(estimator, scene, camera):
+    depth, _ = scene
+    with pytest.raises(ho.CameraError):
+        estimator.estimate(depth, camera, [])
+
+
+@pytest.mark.parametrize(
     "bad, match",
     [
         (np.zeros((480, 640), dtype=np.float64), "dtype float64"),

@@ -24,6 +24,7 @@ of :meth:`Estimator.estimate`; :meth:`Estimator.estimate_ros` does all three.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, field
 from typing import Any, Iterable, Mapping, Optional, Sequence
 
@@ -34,6 +35,7 @@ from ._native import (
     DEFAULT_HEAD,
     JOINT_NAMES,
     JOINT_PARENTS,
+    MAX_HANDS,
     CameraError,
     Error,
     InputError,
@@ -46,11 +48,15 @@ from ._native import (
     unproject,
 )
 
+# the most guesses one call takes (the first MAX_HANDS are estimated, the rest get an error)
+_MAX_GUESSES = 4096
+
 __all__ = [
     "__version__",
     "DEFAULT_HEAD",
     "JOINT_NAMES",
     "JOINT_PARENTS",
+    "MAX_HANDS",
     "Camera",
     "Hand",
     "HandResult",
@@ -90,23 +96,30 @@ class Camera:
     @staticmethod
     def of(camera: Any) -> "Camera":
         """A :class:`Camera` from a Camera, a dict (fx, fy, cx, cy, width, height), a
-        ``sensor_msgs/CameraInfo`` (its ``K``) or any object with those attributes."""
-        if isinstance(camera, Camera):
-            return camera
-        if isinstance(camera, Mapping):
-            try:
-                return Camera(float(camera["fx"]), float(camera["fy"]), float(camera["cx"]), float(camera["cy"]),
-                              int(camera.get("width", 640)), int(camera.get("height", 480)))
-            except KeyError as e:
-                raise CameraError(f"camera dict lacks {e.args[0]!r} (needs fx, fy, cx, cy; width, height)") from None
-        if hasattr(camera, "K") and hasattr(camera, "width"):
-            return camera_from_info(camera)
-        if all(hasattr(camera, a) for a in ("fx", "fy", "cx", "cy")):
-            return Camera(float(camera.fx), float(camera.fy), float(camera.cx), float(camera.cy),
-                          int(getattr(camera, "width", 640)), int(getattr(camera, "height", 480)))
-        if isinstance(camera, (tuple, list)) and len(camera) in (4, 6):
-            return Camera(*camera)
-        raise CameraError(f"cannot read camera intrinsics from {type(camera).__name__}")
+        ``sensor_msgs/CameraInfo`` (its ``K``) or any object with those attributes.
+        Raises :class:`CameraError` for anything else, or for values that are not numbers."""
+        try:
+            if isinstance(camera, Camera):
+                cam = camera
+            elif isinstance(camera, Mapping):
+                try:
+                    cam = Camera(float(camera["fx"]), float(camera["fy"]), float(camera["cx"]), float(camera["cy"]),
+                                 int(camera.get("width", 640)), int(camera.get("height", 480)))
+                except KeyError as e:
+                    raise CameraError(f"camera dict lacks {e.args[0]!r} (needs fx, fy, cx, cy; width, height)") from None
+            elif hasattr(camera, "K") and hasattr(camera, "width"):
+                return camera_from_info(camera)
+            elif all(hasattr(camera, a) for a in ("fx", "fy", "cx", "cy")):
+                cam = Camera(float(camera.fx), float(camera.fy), float(camera.cx), float(camera.cy),
+                             int(getattr(camera, "width", 640)), int(getattr(camera, "height", 480)))
+            elif isinstance(camera, (tuple, list)) and len(camera) in (4, 6):
+                cam = Camera(*camera)
+            else:
+                raise CameraError(f"cannot read camera intrinsics from {type(camera).__name__}")
+            cam._tuple()
+            return cam
+        except (TypeError, ValueError, OverflowError) as e:
+            raise CameraError(f"camera intrinsics are not numbers: {e}") from None
 
     def _tuple(self):
         return (float(self.fx), float(self.fy), float(self.cx), float(self.cy), int(self.width), int(self.height))
@@ -123,13 +136,25 @@ class Hand:
 
     @staticmethod
     def of(hand: Any) -> "Hand":
-        if isinstance(hand, Hand):
-            return hand
-        if isinstance(hand, Mapping):
-            return Hand(hand["side"], tuple(hand["position"]), int(hand.get("user_id", 0)), hand.get("tracker_frame", ""))
-        if isinstance(hand, (tuple, list)) and len(hand) in (2, 3):
-            return Hand(*hand)
-        raise InputError(f"a hand guess is a Hand, a dict (side, position[, user_id]) or (side, position); got {hand!r}")
+        """A :class:`Hand` from a Hand, a dict (side, position[, user_id, tracker_frame]) or a
+        tuple (side, position[, user_id]). Raises :class:`InputError` for anything else, a side
+        that is not a string or a position that is not three numbers."""
+        what = "a hand guess is a Hand, a dict (side, position[, user_id]) or (side, position)"
+        try:
+            if isinstance(hand, Hand):
+                h = hand
+            elif isinstance(hand, Mapping):
+                h = Hand(hand["side"], tuple(hand["position"]), int(hand.get("user_id", 0)), str(hand.get("tracker_frame", "")))
+            elif isinstance(hand, (tuple, list)) and len(hand) in (2, 3):
+                h = Hand(hand[0], tuple(hand[1]), *(int(v) for v in hand[2:]))
+            else:
+                raise InputError(f"{what}; got {type(hand).__name__}")
+            position = tuple(float(v) for v in h.position)
+        except (KeyError, TypeError, ValueError, OverflowError) as e:
+            raise InputError(f"{what}; got {repr(hand)[:120]} ({type(e).__name__}: {e})") from None
+        if not isinstance(h.side, str) or len(position) != 3:
+            raise InputError(f"a hand guess needs a side (str) and a position of 3 numbers; got {repr(hand)[:120]}")
+        return h
 
 
 @dataclass
@@ -219,11 +244,19 @@ class Estimator:
 
         ``depth``: 2-D ``uint16`` (millimetres, 0 = no reading) or ``float32`` (metres, NaN = no
         reading) of the camera's size; C-contiguous arrays are read in place, without a copy.
-        ``camera``: see :meth:`Camera.of`. ``hands``: guesses, see :meth:`Hand.of`.
-        Returns one :class:`HandResult` per guess, in order.
+        ``camera``: see :meth:`Camera.of`. ``hands``: guesses, see :meth:`Hand.of`; the first
+        :data:`MAX_HANDS` are estimated, each one beyond gets its own error, and more than
+        4096 raise :class:`InputError`. Returns one :class:`HandResult` per guess, in order.
         """
         cam = Camera.of(camera)
-        guesses = [Hand.of(h) for h in hands]
+        # beyond MAX_HANDS a hand gets its own error; an endless iterable is refused
+        try:
+            hands = iter(hands)
+        except TypeError:
+            raise InputError(f"hands must be an iterable of hand guesses, not {type(hands).__name__}") from None
+        guesses = [Hand.of(h) for h in itertools.islice(hands, _MAX_GUESSES + 1)]
+        if len(guesses) > _MAX_GUESSES:
+            raise InputError(f"more than {_MAX_GUESSES} hand guesses in one call")
         if not isinstance(depth, np.ndarray):
             raise InputError(f"depth must be a numpy array, not {type(depth).__name__}")
         raw = self._native.estimate(depth, cam._tuple(), [(h.side, tuple(float(v) for v in h.position)) for h in guesses])

@@ -9,6 +9,7 @@ __version__: str
 DEFAULT_HEAD: str
 JOINT_NAMES: list[str]
 JOINT_PARENTS: list[int]
+MAX_HANDS: int
 
 class Error(Exception): ...
 class InputError(Error): ...
