@@ -14,6 +14,15 @@ live camera, not a replay. Measures:
 
     python3 scripts/soak.py --rate 30 --minutes 10 --json out/soak/30hz.json
     python3 scripts/soak.py --rate 0 --minutes 10 --json out/soak/max.json
+    python3 scripts/soak.py --rate 30 --minutes 30 --faults --json out/soak/faults.json
+
+With --faults, one fault every --fault-every seconds, in turn: the tracker's tf stops for 10 s;
+camera_info switches to half the resolution for 5 s (the images do not: those frames are bad);
+a burst of 1000 bad depth frames (wrong encoding, truncated, empty) as fast as they go;
+roscore killed and restarted on its port (the node and this publisher keep their
+connections). A good frame is one sent with valid camera_info and the tracker's tf: the report
+counts how many of them the node answered with hands, latency p50 / p99 and RSS at start and
+end.
 """
 
 import argparse
@@ -54,6 +63,14 @@ def quantile(values, q):
     return s[round((len(s) - 1) * q)]
 
 
+def _serialized(msg):
+    import io
+
+    buf = io.BytesIO()
+    msg.serialize(buf)
+    return buf.getvalue()
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--rate", type=float, default=30.0, help="frames per second offered (0: as fast as possible)")
@@ -61,19 +78,32 @@ def main():
     ap.add_argument("--bag", type=pathlib.Path, default=ROOT / "bags" / "demo.bag")
     ap.add_argument("--param", action="append", default=[], help="node private parameter name=value (YAML value)")
     ap.add_argument("--json", type=pathlib.Path, required=True)
+    ap.add_argument("--faults", action="store_true", help="inject faults on a schedule (see above)")
+    ap.add_argument("--fault-every", type=float, default=30.0, help="seconds between faults")
     args = ap.parse_args()
 
     port = free_port()
     env = dict(os.environ, ROS_MASTER_URI=f"http://127.0.0.1:{port}", ROS_HOSTNAME="127.0.0.1", PYTHONUNBUFFERED="1")
     os.environ.update(env)
-    core = subprocess.Popen(["roscore", "-p", str(port)], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
-    node = None
-    try:
+    def start_core():
+        proc = subprocess.Popen(["roscore", "-p", str(port)], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
         deadline = time.time() + 40
         while subprocess.run(["rosparam", "get", "/run_id"], env=env, capture_output=True).returncode != 0:
             if time.time() > deadline:
                 sys.exit("roscore does not answer")
             time.sleep(0.2)
+        return proc
+
+    def stop_core(proc):
+        os.killpg(proc.pid, signal.SIGINT)
+        try:
+            proc.wait(10)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+
+    cores = [start_core()]
+    node = None
+    try:
         for p in args.param:
             name, value = p.split("=", 1)
             subprocess.run(["rosparam", "set", f"/hand_orientation/{name}", value], env=env, check=True)
@@ -106,10 +136,14 @@ def main():
         answers = []
         lock = threading.Lock()
 
+        answered_stamps = set()
+
         def on_hands(msg):
             now = rospy.Time.now()
             with lock:
                 answers.append(((now - msg.header.stamp).to_sec() * 1e3, msg.latency_ms, len(msg.hands)))
+                if msg.hands:
+                    answered_stamps.add(msg.header.stamp.to_nsec())
 
         rospy.Subscriber("/hand_orientation/hands", HandOrientationArray, on_hands, queue_size=100)
         static_pub.publish(TFMessage(transforms=statics))
@@ -145,22 +179,69 @@ def main():
         next_rss = start
         period = 1.0 / args.rate if args.rate > 0 else 0.0
         info.header.stamp = rospy.Time.now()
+        start_stamp = info.header.stamp.to_sec()
         info_pub.publish(info)
+        time.sleep(0.5)  # camera_info reaches the node before the first image
+        half = CameraInfo()
+        half.deserialize(_serialized(info))
+        half.width, half.height = info.width // 2, info.height // 2
+        half.K = [v / 2 if i in (0, 2, 4, 5) else v for i, v in enumerate(info.K)]
+        faults = ["tf_gone", "resolution", "burst", "roscore_restart"]
+        fault_log = []
+        good_stamps = []
+        next_fault = start + args.fault_every
+        next_send = start
+        fault, fault_until = None, 0.0
         while time.time() < end:
+            now = time.time()
+            if args.faults and fault is None and now >= next_fault:
+                fault = faults[len(fault_log) % len(faults)]
+                fault_log.append({"fault": fault, "at_s": now - start})
+                next_fault += args.fault_every
+                if fault == "tf_gone":
+                    fault_until = now + 10.0
+                elif fault == "resolution":
+                    info_pub.publish(half)
+                    fault_until = now + 5.0
+                elif fault == "burst":
+                    header = Image().deserialize(bytes(frames[0][0])).header
+                    for k in range(1000):
+                        bad = Image(header=header, height=480, width=640)
+                        bad.header.stamp = rospy.Time.now()
+                        bad.encoding, bad.step, bad.data = [("rgb8", 1920, b"\0" * 64), ("16UC1", 1280, b"\0" * 1000), ("16UC1", 0, b"")][k % 3]
+                        image_pub.publish(bad)
+                    offered += 1000
+                    time.sleep(0.5)  # the node's queue of one takes the last bad frame, not a good one
+                    fault = None
+                elif fault == "roscore_restart":
+                    stop_core(cores[-1])
+                    time.sleep(2.0)
+                    cores.append(start_core())
+                    fault = None
+            if fault is not None and now >= fault_until:
+                if fault == "resolution":
+                    info_pub.publish(info)
+                    time.sleep(0.2)  # the camera_info before the next image
+                fault = None
             buf, tracker = frames[offered % len(frames)]
             stamp = rospy.Time.now()
             for t in tracker:
                 t.header.stamp = stamp
-            tf_pub.publish(TFMessage(transforms=tracker))
+            if fault != "tf_gone":
+                tf_pub.publish(TFMessage(transforms=tracker))
             struct.pack_into("<II", buf, 4, stamp.secs, stamp.nsecs)
             image_pub.publish(Raw(bytes(buf)))
+            if fault is None and tracker:
+                good_stamps.append(stamp.to_nsec())
             offered += 1
             now = time.time()
             if now >= next_rss:
                 rss.append((now - start, rss_mb(node.pid)))
                 next_rss += 5.0
             if period:
-                time.sleep(max(0.0, start + offered * period - time.time()))
+                # a fault that paused the publisher is not made up for with a burst of frames
+                next_send = max(next_send + period, time.time())
+                time.sleep(max(0.0, next_send - time.time()))
         time.sleep(1.0)
         duration = time.time() - start - 1.0
         os.killpg(node.pid, signal.SIGINT)
@@ -169,6 +250,7 @@ def main():
         final = [l for l in log if "frames accepted" in l]
         accepted = int(final[-1].split("frames accepted")[0].split()[-1]) if final else None
         node_answered = int(final[-1].split(" answered")[0].split()[-1]) if final else None
+        node_bad = int(final[-1].split(" dropped as bad")[0].split()[-1]) if final and "dropped as bad" in final[-1] else 0
         with lock:
             e2e = [a[0] for a in answers]
             node_latency = [a[1] for a in answers]
@@ -190,6 +272,18 @@ def main():
                        "max": max((r for _, r in rss if r), default=None), "samples": rss},
             "node_log_tail": log[-5:],
         }
+        if args.faults:
+            with lock:
+                missed = [s for s in good_stamps if s not in answered_stamps]
+            report["faults"] = {
+                "every_s": args.fault_every, "injected": fault_log,
+                "good_frames": len(good_stamps), "good_frames_answered": len(good_stamps) - len(missed),
+                "good_frames_missed": len(missed), "node_alive_at_end": node.returncode in (0, None) and bool(final),
+                # frames the node took from its queue and neither answered nor counted as bad
+                "accepted_frames_lost": None if accepted is None else accepted - node_answered - node_bad,
+                "dropped_as_bad_by_node": node_bad,
+                "missed_at_s": [round(s / 1e9 - start_stamp, 2) for s in missed],
+            }
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(report, indent=1) + "\n")
         print(json.dumps({k: v for k, v in report.items() if k not in ("rss_mb", "node_log_tail")}, indent=1))
@@ -197,11 +291,7 @@ def main():
     finally:
         if node is not None and node.poll() is None:
             os.killpg(node.pid, signal.SIGKILL)
-        os.killpg(core.pid, signal.SIGINT)
-        try:
-            core.wait(10)
-        except subprocess.TimeoutExpired:
-            os.killpg(core.pid, signal.SIGKILL)
+        stop_core(cores[-1])
 
 
 if __name__ == "__main__":

@@ -218,6 +218,12 @@ pub fn check(definition: &str, msg_type: &str, data: &[u8]) -> Result<(), String
     walker.value(&Kind::Message(msg_type.to_string()), 0)
 }
 
+/// `bytes` (a bare serialisation) as a `T`, after [`check`].
+pub fn decode_checked<T: rosrust::Message>(bytes: &[u8]) -> Result<T, String> {
+    check(&T::msg_definition(), &T::msg_type(), bytes)?;
+    T::decode(std::io::Cursor::new(bytes)).map_err(|e| e.to_string())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

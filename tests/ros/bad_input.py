@@ -5,13 +5,18 @@
 
 Sequence (0.4 s apart): good, rgb8 encoding, image smaller than camera_info, all-invalid depth,
 hand behind the camera, hand out of view, stale tracker tf, a camera frame tf does not know
-(missing tf), a camera_info with a focal length of 10^7 px, good, good. Prints one JSON line with
+(missing tf), a camera_info with a focal length of 10^7 px, crafted bytes (a camera_info whose
+distortion array claims 2^32 - 1 values, a depth image whose data claims 4 GB, a tf message
+claiming 2^32 - 1 transforms: each would make a trusting decoder allocate tens of GB), good,
+good. Prints one JSON line with
 how many HandOrientationArray messages with hands came back after the first good frame and
 after the bad ones.
 """
 
 import copy
+import io
 import json
+import struct
 import sys
 import time
 
@@ -94,6 +99,33 @@ def main():
     telephoto = copy.deepcopy(frame["/camera/depth/camera_info"])
     telephoto.K = [1e7, 0.0, 319.5, 0.0, 1e7, 239.5, 0.0, 0.0, 1.0]
     send(info=telephoto)  # a focal length no depth camera has (once: a window of hundreds of GB)
+    # crafted bytes: the serialisations of good messages with one count or length gone wild
+    def crafted(msg, offset_of_count):
+        buf = io.BytesIO()
+        msg.serialize(buf)
+        data = bytearray(buf.getvalue())
+        struct.pack_into("<I", data, offset_of_count(msg), 0xFFFFFFFF)
+
+        class Crafted(type(msg)):
+            __slots__ = []
+            _has_header = False
+
+            def serialize(self, buff):
+                buff.write(bytes(data))
+
+        return Crafted()
+
+    def after_header(m):
+        return 4 + 8 + 4 + len(m.header.frame_id)
+
+    info = frame["/camera/depth/camera_info"]
+    image = frame["/camera/depth/image_raw"]
+    info_pub.publish(crafted(info, lambda m: after_header(m) + 8 + 4 + len(m.distortion_model)))
+    time.sleep(0.2)
+    image_pub.publish(crafted(image, lambda m: after_header(m) + 8 + 4 + len(m.encoding) + 1 + 4))
+    time.sleep(0.2)
+    tf_pub.publish(crafted(frame["/tf"], lambda m: 0))
+    time.sleep(0.4)
     before_good = len([a for a in answers if a[1] > 0])
     send()
     send()

@@ -22,6 +22,10 @@
 //! `~<ns>/<name>` where set, else `~<name>` (e.g. a `~<ns>/frame_suffix` of its own, so that two
 //! cameras estimating the same tracker's hands publish different frames).
 //!
+//! Messages arrive as bytes and are checked against their type's definition before they are
+//! decoded ([`ros_bridge::wire`]): a length or count that does not fit in its message drops
+//! the message, where rosrust's own decoder would size a buffer by it.
+//!
 //! A bad frame (wrong encoding, size not matching camera_info, no valid depth) or a hand that
 //! cannot be estimated (missing or stale tf, out of view, behind the camera) is logged at most
 //! every few seconds and dropped; the node keeps running.
@@ -40,7 +44,9 @@ use ros_bridge::msg::tf2_msgs::TFMessage;
 use ros_bridge::msg::visualization_msgs::MarkerArray;
 use ros_bridge::processor::{FrameProcessor, ProcessorConfig, SkipKind, TrackerConfig};
 use ros_bridge::tf::TfBuffer;
+use ros_bridge::wire::decode_checked;
 use ros_bridge::{param, point, ros_error, unit_quaternion};
+use rosrust::RawMessage;
 use rosrust::{ros_err, ros_info, ros_info_throttle, ros_warn, ros_warn_throttle};
 
 /// Logs each kind of problem at most once per period (rosrust's throttle is per source line,
@@ -54,6 +60,8 @@ struct Throttle(Mutex<std::collections::HashMap<LogKey, Instant>>);
 enum LogKey {
     /// A dropped depth frame, by its error's kind.
     Dropped(&'static str),
+    /// A message whose bytes do not fit its type, by the kind of message.
+    Malformed(&'static str),
     /// A hand without an estimate, by kind, expected (a user who left) or not.
     Skipped(SkipKind, bool),
     NoHands,
@@ -91,6 +99,18 @@ struct Camera {
 }
 
 impl Camera {
+    /// A message on this camera's topics whose bytes do not fit its type: counted (a depth
+    /// image as a dropped frame) and logged at most every few seconds.
+    fn malformed(&self, what: &'static str, e: &str) {
+        if what == "depth image" {
+            self.frames.fetch_add(1, Ordering::Relaxed);
+            self.dropped.fetch_add(1, Ordering::Relaxed);
+        }
+        if self.throttle.due(LogKey::Malformed(what), 5.0) {
+            ros_warn!("{}: dropped a malformed {what} message: {e}", self.name);
+        }
+    }
+
     fn counts(&self) -> String {
         let load = |c: &AtomicU64| c.load(Ordering::Relaxed);
         format!(
@@ -286,9 +306,16 @@ fn run() -> Result<()> {
         .into_iter()
         .map(|(topic, is_static)| {
             let tf = Arc::clone(&tf);
-            rosrust::subscribe(topic, 200, move |m: TFMessage| {
-                if let Ok(mut tf) = tf.lock() {
-                    tf.insert_all(&m, is_static);
+            rosrust::subscribe(topic, 200, move |raw: RawMessage| {
+                match decode_checked::<TFMessage>(&raw.0) {
+                    Ok(m) => {
+                        if let Ok(mut tf) = tf.lock() {
+                            tf.insert_all(&m, is_static);
+                        }
+                    }
+                    Err(e) => {
+                        ros_warn_throttle!(5.0, "dropped a malformed tf message: {e}");
+                    }
                 }
             })
             .map_err(ros_error)
@@ -319,10 +346,16 @@ fn run() -> Result<()> {
             dropped: AtomicU64::new(0),
             throttle: Throttle::default(),
         });
+        let cam = Arc::clone(&camera);
         keep.push(
-            rosrust::subscribe(&join(ns, "depth/camera_info"), 1, move |m: CameraInfo| {
-                if let Ok(mut i) = info.lock() {
-                    *i = Some(m);
+            rosrust::subscribe(&join(ns, "depth/camera_info"), 1, move |raw: RawMessage| {
+                match decode_checked::<CameraInfo>(&raw.0) {
+                    Ok(m) => {
+                        if let Ok(mut i) = info.lock() {
+                            *i = Some(m);
+                        }
+                    }
+                    Err(e) => cam.malformed("camera_info", &e),
                 }
             })
             .map_err(ros_error)?,
@@ -334,9 +367,14 @@ fn run() -> Result<()> {
             Arc::clone(&camera),
         );
         keep.push(
-            rosrust::subscribe(&join(ns, "depth/image_raw"), queue, move |m: Image| {
-                handle_image(&cam, &estimator, &tf, &tf_pub, &m);
-            })
+            rosrust::subscribe(
+                &join(ns, "depth/image_raw"),
+                queue,
+                move |raw: RawMessage| match decode_checked::<Image>(&raw.0) {
+                    Ok(m) => handle_image(&cam, &estimator, &tf, &tf_pub, &m),
+                    Err(e) => cam.malformed("depth image", &e),
+                },
+            )
             .map_err(ros_error)?,
         );
         ros_info!(
