@@ -340,8 +340,8 @@ struct Layer {
 /// Weights below this size are set to zero in the inference form. Weight decay drives the
 /// weights training leaves unused towards zero: the shipped localization net has two thirds of
 /// its weights below 1e-30, a fifth of them denormal, and denormal operands (and the denormal
-/// products of tiny weights) cost x86 CPUs many times a normal multiply: on session 7's machine
-/// the localization forward took 8× longer for it (docs/performance.md). Their share of any
+/// products of tiny weights) cost x86 CPUs many times a normal multiply: on some x86 CPUs the
+/// localization forward took 8× longer for it (docs/performance.md). Their share of any
 /// output is below 1e-28.
 pub const NEGLIGIBLE_WEIGHT: f64 = 1e-30;
 
