@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Runs every test of hand_orientation: set-up check, clippy, Rust unit / property / integration
+# Runs every test of hand_orientation: set-up check, rustfmt, clippy, rustdoc, Rust unit / property / integration
 # tests, the Python extension built into .venv and its pytest suite.
 #
 #   bash scripts/test.sh
@@ -16,6 +16,9 @@ cargo fmt --all --check
 
 echo "==> clippy"
 cargo clippy --workspace --all-targets --quiet -- -D warnings
+
+echo "==> cargo doc (warnings are errors)"
+RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
 
 echo "==> cargo test"
 # default-members: everything but py_ext, whose cdylib links against the interpreter that loads it

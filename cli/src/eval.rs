@@ -24,7 +24,7 @@ use crate::plot;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Folder with localization.ot and pose_<head>.ot (and ablation/ for the ablations).
+    /// Folder with `localization.ot` and `pose_<head>.ot` (and `ablation/` for the ablations).
     #[arg(long, default_value = "models")]
     pub models: PathBuf,
     /// Write all figures as JSON here.
