@@ -355,28 +355,32 @@ pub fn shipped_models_dir() -> std::path::PathBuf {
     }
 }
 
+/// A setting of the estimator that it cannot take.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ConfigError {
+    #[error("unknown head {0:?} (keypoint, quaternion, rot6d, dense, or all for a list)")]
+    UnknownHead(String),
+    #[error("views must be 1 to {MAX_VIEWS}, not {0}")]
+    Views(usize),
+}
+
 /// Parses a comma-separated list of heads, or "all" (the three holistic heads; the dense head
 /// runs when named).
-pub fn parse_heads(list: &str) -> Result<Vec<Head>, String> {
+pub fn parse_heads(list: &str) -> Result<Vec<Head>, ConfigError> {
     if list.trim() == "all" {
         return Ok(Head::HOLISTIC.to_vec());
     }
     list.split(',')
-        .map(|h| {
-            Head::from_name(h.trim()).ok_or_else(|| {
-                format!("unknown head {h:?} (keypoint, quaternion, rot6d, dense or all)")
-            })
-        })
+        .map(|h| Head::from_name(h.trim()).ok_or_else(|| ConfigError::UnknownHead(h.to_string())))
         .collect()
 }
 
 /// The published head (`None`: [`DEFAULT_HEAD`]) and the heads to run (a [`parse_heads`]
 /// list), the published one always among them.
-pub fn select_heads(head: Option<&str>, heads: &str) -> Result<(Head, Vec<Head>), String> {
+pub fn select_heads(head: Option<&str>, heads: &str) -> Result<(Head, Vec<Head>), ConfigError> {
     let head = match head {
         None => DEFAULT_HEAD,
-        Some(h) => Head::from_name(h)
-            .ok_or_else(|| format!("unknown head {h:?} (keypoint, quaternion, rot6d, dense)"))?,
+        Some(h) => Head::from_name(h).ok_or_else(|| ConfigError::UnknownHead(h.to_string()))?,
     };
     let mut heads = parse_heads(heads)?;
     if !heads.contains(&head) {
@@ -447,9 +451,9 @@ impl Estimator {
     /// frames: centres as points, rotations as the nearest rotation to their mean matrix,
     /// keypoints as points. 1 (the default) is the plain pipeline; `views` times the network
     /// work buys accuracy (docs/evaluation.md has the figures, docs/performance.md the cost).
-    pub fn set_views(&mut self, views: usize) -> Result<(), String> {
+    pub fn set_views(&mut self, views: usize) -> Result<(), ConfigError> {
         if !(1..=MAX_VIEWS).contains(&views) {
-            return Err(format!("views must be 1 to {MAX_VIEWS}, not {views}"));
+            return Err(ConfigError::Views(views));
         }
         self.views = views;
         Ok(())

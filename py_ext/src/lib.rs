@@ -303,13 +303,16 @@ impl NativeEstimator {
         views: usize,
         refine: bool,
     ) -> PyResult<Self> {
-        let (head, heads) = select_heads(head, heads).map_err(InputError::new_err)?;
+        let (head, heads) =
+            select_heads(head, heads).map_err(|e| InputError::new_err(e.to_string()))?;
         set_threads(threads);
         let models = models.unwrap_or_else(shipped_models_dir);
         let mut inner = py
             .detach(|| CoreEstimator::load(&models, &heads))
             .map_err(|e| ModelError::new_err(e.to_string()))?;
-        inner.set_views(views).map_err(InputError::new_err)?;
+        inner
+            .set_views(views)
+            .map_err(|e| InputError::new_err(e.to_string()))?;
         inner.set_refine(refine);
         Ok(Self {
             inner: Mutex::new(inner),
