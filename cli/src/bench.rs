@@ -30,7 +30,7 @@ use ros_bridge::unit_quaternion;
 use rosrust::RosMsg;
 use serde_json::{json, Value};
 
-use crate::eval::{mean_of as mean, quantile};
+use crate::stats::{mean_of as mean, quantile};
 
 #[derive(Debug, Clone, ClapArgs)]
 pub struct Args {

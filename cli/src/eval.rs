@@ -21,6 +21,7 @@ use rayon::prelude::*;
 use serde_json::{json, Value};
 
 use crate::plot;
+use crate::stats::{mean, mean_of, median, sigma, spearman};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -170,67 +171,6 @@ fn predict_rotations(
             decode_head(head, &net.meta, &raw[k * n..(k + 1) * n], &s.input, cam).camera_from_hand
         })
         .collect())
-}
-
-/// Spearman's rank correlation of the pairs' two values (`None` for fewer than 3 pairs or a
-/// constant side); ties rank in input order.
-pub fn spearman(pairs: &[(f64, f64)]) -> Option<f64> {
-    if pairs.len() < 3 {
-        return None;
-    }
-    let ranks = |v: Vec<f64>| {
-        let mut idx: Vec<usize> = (0..v.len()).collect();
-        idx.sort_by(|a, b| v[*a].total_cmp(&v[*b]));
-        let mut r = vec![0.0; v.len()];
-        for (rank, i) in idx.into_iter().enumerate() {
-            r[i] = rank as f64;
-        }
-        r
-    };
-    let a = ranks(pairs.iter().map(|p| p.0).collect());
-    let b = ranks(pairs.iter().map(|p| p.1).collect());
-    let n = a.len() as f64;
-    let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
-    let cov: f64 = a.iter().zip(&b).map(|(x, y)| (x - ma) * (y - mb)).sum();
-    let va: f64 = a.iter().map(|x| (x - ma).powi(2)).sum();
-    let vb: f64 = b.iter().map(|y| (y - mb).powi(2)).sum();
-    (va > 0.0 && vb > 0.0).then(|| cov / (va * vb).sqrt())
-}
-
-/// Mean (NaN for no values: `null` in the JSON).
-pub fn mean(v: &[f64]) -> f64 {
-    mean_of(v.iter().copied())
-}
-
-/// [`mean`] of any sequence of values.
-pub fn mean_of(values: impl IntoIterator<Item = f64>) -> f64 {
-    let (sum, n) = values
-        .into_iter()
-        .fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
-    if n == 0 {
-        f64::NAN
-    } else {
-        sum / n as f64
-    }
-}
-
-/// The value at rank `round((n − 1)·q)` of the sorted values (NaN for no values).
-pub fn quantile(v: &[f64], q: f64) -> f64 {
-    let mut s = v.to_vec();
-    s.sort_by(f64::total_cmp);
-    s.get(((s.len().max(1) - 1) as f64 * q).round() as usize)
-        .copied()
-        .unwrap_or(f64::NAN)
-}
-
-/// Median (the upper one of an even count; NaN for no values).
-pub fn median(v: &[f64]) -> f64 {
-    quantile(v, 0.5)
-}
-
-fn sigma(v: &[f64]) -> f64 {
-    let m = mean(v);
-    (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / v.len().max(1) as f64).sqrt()
 }
 
 /// Errors (degrees) of predictions against the samples' truth: thesis metric and geodesic.

@@ -11,6 +11,7 @@ mod fuzz;
 mod plot;
 mod replay;
 mod sim_bag;
+mod stats;
 mod synth;
 mod synth_report;
 mod train;

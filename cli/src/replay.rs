@@ -23,7 +23,7 @@ use ros_bridge::processor::{FrameProcessor, ProcessorConfig, TrackerConfig};
 use ros_bridge::tf::{nanos, TfBuffer};
 use ros_bridge::{point, unit_quaternion};
 
-use crate::eval::{mean, median, spearman};
+use crate::stats::{mean, median, spearman};
 use serde_json::json;
 
 #[derive(Debug, Clone, ClapArgs)]

@@ -16,6 +16,7 @@ use image::{Rgb, RgbImage};
 use nalgebra::{Point2, Vector3};
 use rayon::prelude::*;
 
+use crate::stats::mean_of as mean;
 use ros_bridge::draw;
 
 #[derive(Debug, clap::Args)]
@@ -78,15 +79,6 @@ fn measure(scene: &Scene) -> FrameStats {
         }
     }
     s
-}
-
-fn mean(v: impl Iterator<Item = f64>) -> f64 {
-    let (sum, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
-    if n == 0 {
-        f64::NAN
-    } else {
-        sum / n as f64
-    }
 }
 
 /// Robust σ (1.4826 · median absolute deviation): the axial noise, without the outliers that

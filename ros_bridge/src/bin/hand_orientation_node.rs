@@ -285,20 +285,25 @@ fn run() -> Result<()> {
         .map_err(|e| anyhow::anyhow!("~views: {e}"))?;
     estimator.set_refine(param("~refine", true));
     let estimator = Arc::new(Mutex::new(estimator));
-    let camera_config = |ns: &str| ProcessorConfig {
-        tracker: TrackerConfig {
-            parent: camera_param(ns, "tracker_parent", "openni_depth_frame".to_string()),
-            pattern: camera_param(ns, "hand_frame_pattern", "{side}_hand_{user}".to_string()),
-            max_users: camera_param(ns, "max_users", 15u8),
-            frames: camera_param(ns, "hand_frames", Vec::<String>::new()),
-            swap_sides: camera_param(ns, "swap_sides", false),
-            tolerance_s: camera_param(ns, "tolerance", 0.1),
-        },
-        head,
-        frame_suffix: camera_param(ns, "frame_suffix", "_orientation".to_string()),
-        smoothing: camera_param(ns, "smoothing", 0.0f64).clamp(0.0, 0.99),
-        joint_frames: camera_param(ns, "joint_frames", false),
-        ..Default::default()
+    // every default is the processor's own (ProcessorConfig::default), so the node and the
+    // replay agree by construction
+    let camera_config = |ns: &str| {
+        let d = ProcessorConfig::default();
+        ProcessorConfig {
+            tracker: TrackerConfig {
+                parent: camera_param(ns, "tracker_parent", d.tracker.parent),
+                pattern: camera_param(ns, "hand_frame_pattern", d.tracker.pattern),
+                max_users: camera_param(ns, "max_users", d.tracker.max_users),
+                frames: camera_param(ns, "hand_frames", d.tracker.frames),
+                swap_sides: camera_param(ns, "swap_sides", d.tracker.swap_sides),
+                tolerance_s: camera_param(ns, "tolerance", d.tracker.tolerance_s),
+            },
+            head,
+            frame_suffix: camera_param(ns, "frame_suffix", d.frame_suffix),
+            smoothing: camera_param(ns, "smoothing", d.smoothing).clamp(0.0, 0.99),
+            joint_frames: camera_param(ns, "joint_frames", d.joint_frames),
+            marker_lifetime_s: d.marker_lifetime_s,
+        }
     };
 
     let tf = Arc::new(Mutex::new(TfBuffer::default()));
