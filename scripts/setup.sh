@@ -63,8 +63,8 @@ fi
 
 # ---------------------------------------------------------------------------------------------
 say "hand mesh asset"
-# Vendored (see estimator_core/assets/PROVENANCE.md): the npm tarball it comes from is 93 MB.
-mesh="${root}/estimator_core/assets/left.glb"
+# Vendored (see synth/assets/PROVENANCE.md): the npm tarball it comes from is 93 MB.
+mesh="${root}/synth/assets/left.glb"
 mesh_sha256="bc67783144944ea1cda54d9247885825ea5fb9d4651469fe7d00be517a5c2b87"
 echo "${mesh_sha256}  ${mesh}" | sha256sum --check --quiet \
     || { echo "hand mesh ${mesh} is missing or not the vendored file" >&2; false; }

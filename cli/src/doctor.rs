@@ -7,9 +7,8 @@ use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use estimator_core::crop::{crop, mirror_crop};
-use estimator_core::{
-    assets, geometry, CropBox, DepthData, DepthImage, DepthWindow, PinholeCamera,
-};
+use estimator_core::{geometry, CropBox, DepthData, DepthImage, DepthWindow, PinholeCamera};
+use hand_synth::assets;
 use nalgebra::{Point2, Point3, Vector3};
 
 #[derive(Debug, clap::Args)]

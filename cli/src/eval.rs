@@ -11,11 +11,11 @@ use estimator_core::model::{Head, StageNet};
 use estimator_core::pipeline::{
     decode_head, model_file, Estimator, HandGuess, DEFAULT_HEAD, MAX_VIEWS,
 };
-use estimator_core::synth::samples::visible_hand_pixels;
-use estimator_core::synth::{
+use estimator_core::{PinholeCamera, CROP_SIZE};
+use hand_synth::samples::visible_hand_pixels;
+use hand_synth::{
     item_seed, HandModel, Sample, SampleConfig, SampleMeta, SampleStream, Scene, Stage, Viewport,
 };
-use estimator_core::{PinholeCamera, CROP_SIZE};
 use nalgebra::{Point2, Rotation3};
 use rayon::prelude::*;
 use serde_json::{json, Value};

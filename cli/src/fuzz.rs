@@ -24,8 +24,8 @@ use clap::Args as ClapArgs;
 use estimator_core::model::{Head, ModelMeta, StageNet};
 use estimator_core::pipeline::{shipped_models_dir, Estimator, HandGuess};
 use estimator_core::preprocess::Preprocess;
-use estimator_core::synth::Stage;
 use estimator_core::{Side, CROP_LEN};
+use hand_synth::Stage;
 use nalgebra::{Point3, Quaternion, UnitQuaternion};
 use ros_bridge::bag::{read_messages, BagWriter};
 use ros_bridge::msg::geometry_msgs::{Transform, TransformStamped, Vector3};
@@ -34,8 +34,8 @@ use ros_bridge::msg::sensor_msgs::{CameraInfo, Image};
 use ros_bridge::msg::std_msgs::Header;
 use ros_bridge::msg::tf2_msgs::TFMessage;
 use ros_bridge::processor::{FrameError, FrameProcessor, ProcessorConfig};
-use ros_bridge::sim::{OPTICAL_FRAME, TRACKER_FRAME};
 use ros_bridge::tf::{nanos, ros_time, TfBuffer, MAX_LINKS};
+use ros_sim::{OPTICAL_FRAME, TRACKER_FRAME};
 use serde_json::json;
 
 #[derive(Debug, Clone, ClapArgs)]

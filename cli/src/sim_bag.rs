@@ -9,9 +9,9 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use clap::Args as ClapArgs;
-use estimator_core::synth::{HandModel, KinectNoise, SimConfig, SimWorld};
+use hand_synth::{HandModel, KinectNoise, SimConfig, SimWorld};
 use ros_bridge::bag::BagWriter;
-use ros_bridge::sim::{self, SimTiming};
+use ros_sim::{self as sim, SimTiming};
 
 #[derive(Debug, Clone, ClapArgs)]
 pub struct Args {

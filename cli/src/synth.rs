@@ -6,10 +6,8 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use estimator_core::synth::{
-    item_seed, HandModel, KinectNoise, OrientationSampler, Scene, SceneConfig,
-};
 use estimator_core::PinholeCamera;
+use hand_synth::{item_seed, HandModel, KinectNoise, OrientationSampler, Scene, SceneConfig};
 use image::{ImageBuffer, Luma, RgbImage};
 use indicatif::{ProgressBar, ProgressStyle};
 use nalgebra::Point3;
@@ -54,7 +52,7 @@ struct FrameLabel {
     depth_png: String,
     intrinsics: PinholeCamera,
     side: estimator_core::Side,
-    pose_class: estimator_core::synth::articulation::PoseClass,
+    pose_class: hand_synth::articulation::PoseClass,
     hand_scale: f64,
     distance_m: f64,
     center: [f64; 3],
@@ -142,7 +140,13 @@ pub fn preview_tile(scene: &Scene, metres: &[f32]) -> RgbImage {
     let mut frame = RgbImage::from_fn(cam.width, cam.height, |x, y| {
         draw::colour_depth(metres[(y * cam.width + x) as usize], 0.5, 5.0)
     });
-    draw::hand_overlay(&mut frame, &cam, hand, nalgebra::Point2::origin(), 1.0);
+    draw::hand_overlay(
+        &mut frame,
+        &cam,
+        overlay(hand),
+        nalgebra::Point2::origin(),
+        1.0,
+    );
     let frame = image::imageops::resize(
         &frame,
         cam.width / 2,
@@ -163,7 +167,7 @@ pub fn preview_tile(scene: &Scene, metres: &[f32]) -> RgbImage {
         cam.height / 2,
         (z - 0.25, z + 0.25),
     );
-    draw::hand_overlay(&mut close, &cam, hand, origin, scale);
+    draw::hand_overlay(&mut close, &cam, overlay(hand), origin, scale);
     draw::beside(&frame, &close)
 }
 
@@ -195,7 +199,7 @@ fn render_one(
         .object
         .iter()
         .zip(metres)
-        .filter(|(&o, z)| o == estimator_core::synth::scene::object::HAND && z.is_finite())
+        .filter(|(&o, z)| o == hand_synth::scene::object::HAND && z.is_finite())
         .count();
     let label = FrameLabel {
         frame: i,
@@ -225,4 +229,14 @@ fn render_one(
     };
     let tile = ((i as usize) < args.preview).then(|| preview_tile(&scene, metres));
     Ok((label, tile))
+}
+
+/// What the preview draws of a hand's labels.
+fn overlay(hand: &hand_synth::HandLabel) -> draw::OverlayHand<'_> {
+    draw::OverlayHand {
+        center: &hand.center,
+        camera_from_hand: &hand.camera_from_hand,
+        keypoints: &hand.keypoints,
+        tracker_guess: &hand.tracker_guess,
+    }
 }

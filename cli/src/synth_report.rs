@@ -7,11 +7,11 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use estimator_core::synth::scene::object;
-use estimator_core::synth::{
+use estimator_core::{DepthData, CROP_SIZE};
+use hand_synth::scene::object;
+use hand_synth::{
     item_seed, HandModel, KinectNoise, Sample, SampleConfig, Scene, SceneConfig, Stage,
 };
-use estimator_core::{DepthData, CROP_SIZE};
 use image::{Rgb, RgbImage};
 use nalgebra::{Point2, Vector3};
 use rayon::prelude::*;
@@ -274,8 +274,7 @@ pub fn run(args: &Args) -> Result<()> {
         (0..frames).for_each(|i| drop(Scene::sample(item_seed(7, i), &config, &model)));
         1000.0 * start.elapsed().as_secs_f64() / frames as f64
     };
-    let raster_ms =
-        per_frame_ms(&|s| drop(s.rasterize(estimator_core::synth::Viewport::full(&s.camera))));
+    let raster_ms = per_frame_ms(&|s| drop(s.rasterize(hand_synth::Viewport::full(&s.camera))));
     let render_ms = per_frame_ms(&|s| drop(s.render_frame()));
     writeln!(md, "One VGA frame on one core: scene sampling with skinning {sample_ms:.2} ms, rasterising {raster_ms:.1} ms, noise model {:.1} ms.\n", render_ms - raster_ms)?;
     writeln!(md, "| what | 1 core | all cores |\n|---|---|---|")?;

@@ -21,7 +21,6 @@
 //! frame `R = [x y z]` maps hand → camera (see [`geometry::HandKeypoints::frame`]). Units are
 //! metres and radians; degrees only in reports.
 
-pub mod assets;
 pub mod crop;
 pub mod depth;
 mod error;
@@ -31,11 +30,11 @@ pub mod model;
 pub mod normalize;
 pub mod pipeline;
 pub mod preprocess;
-pub mod synth;
 
 pub use crop::{crop, crop_into, mirror_crop, CropBox, CROP_LEN, CROP_SIZE};
 pub use depth::{DepthData, DepthImage, DepthPixels, DepthView, Encoding, RosDepth};
 pub use error::{Error, Result};
 pub use geometry::joints::{JOINTS, JOINT_NAMES, JOINT_PARENTS};
 pub use geometry::{HandKeypoints, PinholeCamera, Side, MIN_DEPTH_M};
+pub use model::Stage;
 pub use normalize::DepthWindow;

@@ -20,9 +20,9 @@ use crate::geometry::joints::{
     RING_ROOT, WRIST,
 };
 use crate::metrics::geodesic_angle_rad;
+use crate::model::Stage;
 use crate::model::{Head, HeadOutput, ModelError, ModelMeta, StageNet};
 use crate::preprocess::{Preprocess, StageInput};
-use crate::synth::Stage;
 use crate::{DepthView, DepthWindow, HandKeypoints, PinholeCamera, Side};
 
 /// A tracker's rough hand position.
@@ -838,7 +838,45 @@ mod tests {
     use super::*;
     use crate::model::ModelMeta;
     use crate::preprocess::Preprocess;
-    use crate::synth::{HandModel, Scene, SceneConfig};
+    use crate::{DepthData, DepthImage};
+
+    /// A frame of hand-sized blobs (4.5 cm radius) in front of a wall at 2.5 m, and the camera;
+    /// enough for untrained networks, whose answers the tests compare with each other.
+    struct Blobs {
+        image: DepthImage,
+        camera: PinholeCamera,
+        centres: Vec<Point3<f64>>,
+    }
+
+    fn blobs(centres: &[Point3<f64>]) -> Blobs {
+        let camera = PinholeCamera::xtion_vga();
+        let (w, h) = (camera.width as usize, camera.height as usize);
+        let mut depth = vec![2.5f32; w * h];
+        for c in centres {
+            for (k, d) in depth.iter_mut().enumerate() {
+                let p = camera.unproject(&Point2::new((k % w) as f64, (k / w) as f64), c.z);
+                let r = ((p.x - c.x).powi(2) + (p.y - c.y).powi(2)).sqrt();
+                if r < 0.045 {
+                    *d = d.min((c.z - (0.045f64.powi(2) - r * r).sqrt() * 0.5) as f32);
+                }
+            }
+        }
+        Blobs {
+            image: DepthImage::new(camera.width, camera.height, DepthData::Metres(depth)).unwrap(),
+            camera,
+            centres: centres.to_vec(),
+        }
+    }
+
+    /// One blob at 1.2 m and the tracker's guess of it, 2 cm off.
+    fn one_hand() -> (Blobs, HandGuess) {
+        let b = blobs(&[Point3::new(0.1, -0.05, 1.2)]);
+        let guess = HandGuess {
+            side: Side::Left,
+            position_in_camera: b.centres[0] + nalgebra::Vector3::new(0.0, 0.02, 0.0),
+        };
+        (b, guess)
+    }
 
     fn estimator() -> Estimator {
         tch::manual_seed(3);
@@ -853,14 +891,8 @@ mod tests {
 
     #[test]
     fn every_hand_gets_an_answer_or_its_own_error_and_batching_changes_nothing() {
-        let model = HandModel::embedded().unwrap();
-        let scene = Scene::sample(42, &SceneConfig::default(), &model);
-        let (image, _) = scene.render_frame();
-        let cam = scene.camera;
-        let good = HandGuess {
-            side: scene.hand.side,
-            position_in_camera: scene.hand.tracker_guess,
-        };
+        let (b, good) = one_hand();
+        let (image, cam) = (b.image, b.camera);
         let behind = HandGuess {
             side: Side::Left,
             position_in_camera: Point3::new(0.0, 0.0, -1.0),
@@ -890,18 +922,21 @@ mod tests {
 
     #[test]
     fn hands_split_across_threads_get_the_answers_of_one_batch_in_order() {
-        let model = HandModel::embedded().unwrap();
-        let scenes: Vec<_> = (0..5)
-            .map(|k| Scene::sample(100 + k, &SceneConfig::default(), &model))
-            .collect();
-        // one image, five guesses of different hands of other scenes (and one behind the camera)
-        let (image, _) = scenes[0].render_frame();
-        let cam = scenes[0].camera;
-        let mut guesses: Vec<HandGuess> = scenes
+        let b = blobs(&[
+            Point3::new(-0.3, -0.1, 1.0),
+            Point3::new(0.0, 0.0, 1.4),
+            Point3::new(0.3, 0.1, 1.1),
+            Point3::new(0.1, 0.25, 2.0),
+            Point3::new(-0.2, 0.2, 0.9),
+        ]);
+        let (image, cam) = (&b.image, b.camera);
+        let mut guesses: Vec<HandGuess> = b
+            .centres
             .iter()
-            .map(|s| HandGuess {
-                side: s.hand.side,
-                position_in_camera: s.hand.tracker_guess,
+            .enumerate()
+            .map(|(k, c)| HandGuess {
+                side: if k % 2 == 0 { Side::Left } else { Side::Right },
+                position_in_camera: *c,
             })
             .collect();
         guesses.insert(
@@ -946,20 +981,18 @@ mod tests {
 
     #[test]
     fn without_refinement_the_pose_crop_is_centred_on_the_given_position() {
-        let model = HandModel::embedded().unwrap();
-        let scene = Scene::sample(42, &SceneConfig::default(), &model);
-        let (image, _) = scene.render_frame();
-        let cam = scene.camera;
+        let (b, _) = one_hand();
+        let (image, cam) = (b.image, b.camera);
         let exact = HandGuess {
-            side: scene.hand.side,
-            position_in_camera: scene.hand.center,
+            side: Side::Left,
+            position_in_camera: b.centres[0],
         };
         let mut est = estimator();
         let refined = est.estimate(&image.view(), &cam, &[exact]);
         est.set_refine(false);
         assert!(!est.refine());
         let given = est.estimate(&image.view(), &cam, &[exact]);
-        let truth = cam.project(&scene.hand.center).unwrap();
+        let truth = cam.project(&b.centres[0]).unwrap();
         let e = given[0].as_ref().unwrap();
         assert!(
             (e.center_px - truth).norm() < 1e-9,
@@ -980,14 +1013,8 @@ mod tests {
 
     #[test]
     fn the_published_centre_is_the_dense_heads_voted_one_where_it_ran() {
-        let model = HandModel::embedded().unwrap();
-        let scene = Scene::sample(42, &SceneConfig::default(), &model);
-        let (image, _) = scene.render_frame();
-        let cam = scene.camera;
-        let guess = HandGuess {
-            side: scene.hand.side,
-            position_in_camera: scene.hand.tracker_guess,
-        };
+        let (b, guess) = one_hand();
+        let (image, cam) = (b.image, b.camera);
         let est = estimator();
         let e = est
             .estimate(&image.view(), &cam, &[guess])
@@ -1019,14 +1046,8 @@ mod tests {
 
     #[test]
     fn in_plane_views_average_the_answers_of_the_turned_crops() {
-        let model = HandModel::embedded().unwrap();
-        let scene = Scene::sample(42, &SceneConfig::default(), &model);
-        let (image, _) = scene.render_frame();
-        let (cam, depth) = (scene.camera, image.view());
-        let guess = HandGuess {
-            side: scene.hand.side,
-            position_in_camera: scene.hand.tracker_guess,
-        };
+        let (b, guess) = one_hand();
+        let (cam, depth) = (b.camera, b.image.view());
         let mut est = estimator();
         assert!(est.set_views(0).is_err() && est.set_views(MAX_VIEWS + 1).is_err());
         assert_eq!(est.views(), 1);

@@ -15,8 +15,8 @@ use estimator_core::pipeline::{
     select_heads, shipped_models_dir, Estimator as CoreEstimator, HandEstimate, HandGuess,
     DEFAULT_HEAD,
 };
-use estimator_core::synth::{HandModel, KinectNoise, Scene, SceneConfig};
 use estimator_core::{DepthView, PinholeCamera, Side};
+use hand_synth::{HandModel, KinectNoise, Scene, SceneConfig};
 use nalgebra::{Matrix3, Point2, Point3, Rotation3, UnitQuaternion};
 use numpy::{PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::create_exception;

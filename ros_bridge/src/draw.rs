@@ -1,6 +1,5 @@
 //! Pictures of depth: colour maps, projected hand axes, contact sheets.
 
-use estimator_core::synth::HandLabel;
 use estimator_core::{DepthView, PinholeCamera};
 use image::{Rgb, RgbImage};
 use nalgebra::{Point2, Point3, Rotation3};
@@ -56,12 +55,21 @@ pub fn dot(img: &mut RgbImage, p: Point2<f64>, colour: Rgb<u8>, radius: i64) {
 
 pub const AXIS_COLOURS: [Rgb<u8>; 3] = [Rgb([255, 40, 40]), Rgb([40, 230, 40]), Rgb([60, 90, 255])];
 
+/// What [`hand_overlay`] draws of a hand (camera frame).
+#[derive(Debug, Clone, Copy)]
+pub struct OverlayHand<'a> {
+    pub center: &'a Point3<f64>,
+    pub camera_from_hand: &'a Rotation3<f64>,
+    pub keypoints: &'a estimator_core::HandKeypoints,
+    pub tracker_guess: &'a Point3<f64>,
+}
+
 /// The hand frame's axes (8 cm long) at the hand centre, the keypoints and the tracker guess,
 /// drawn into an image whose pixel `q` shows camera pixel `origin + q / scale`.
 pub fn hand_overlay(
     img: &mut RgbImage,
     camera: &PinholeCamera,
-    hand: &HandLabel,
+    hand: OverlayHand<'_>,
     origin: Point2<f64>,
     scale: f64,
 ) {
@@ -74,8 +82,8 @@ pub fn hand_overlay(
     axes_overlay(
         img,
         camera,
-        &hand.center,
-        &hand.camera_from_hand,
+        hand.center,
+        hand.camera_from_hand,
         origin,
         scale,
         2,
@@ -89,7 +97,7 @@ pub fn hand_overlay(
             dot(img, q, Rgb([255, 255, 255]), 1);
         }
     }
-    if let Some(g) = project(&hand.tracker_guess) {
+    if let Some(g) = project(hand.tracker_guess) {
         let w = Rgb([255, 0, 255]);
         line(
             img,

@@ -30,7 +30,6 @@ pub mod bag;
 mod convert;
 pub mod draw;
 pub mod processor;
-pub mod sim;
 pub mod tf;
 pub mod wire;
 

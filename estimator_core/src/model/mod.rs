@@ -19,6 +19,14 @@ pub use dense::DenseNet;
 pub use heads::{Head, HeadOutput, Loss};
 pub use net::{flush_denormals, Holistic, InferenceNet, ModelError, ModelMeta, Network, StageNet};
 
+/// The two stages: localization (the hand centre) and pose (the orientation).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Stage {
+    Localization,
+    Pose,
+}
+
 use std::cell::Cell;
 use std::sync::atomic::{AtomicI32, Ordering};
 

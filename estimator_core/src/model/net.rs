@@ -8,8 +8,8 @@ use tch::{Device, Kind, Tensor};
 
 use super::dense::DenseNet;
 use super::Head;
+use crate::model::Stage;
 use crate::preprocess::{LocalizationBox, Preprocess};
-use crate::synth::Stage;
 use crate::DepthWindow;
 use crate::{CROP_LEN, CROP_SIZE};
 

@@ -14,13 +14,13 @@
 use std::time::{Duration, Instant};
 
 use anyhow::Result;
-use estimator_core::synth::{HandModel, KinectNoise, SimConfig, SimWorld};
+use hand_synth::{HandModel, KinectNoise, SimConfig, SimWorld};
 use ros_bridge::msg::hand_orientation_msgs::HandOrientationArray;
 use ros_bridge::msg::sensor_msgs::{CameraInfo, Image};
 use ros_bridge::msg::tf2_msgs::TFMessage;
-use ros_bridge::sim::{self, SimTiming};
 use ros_bridge::tf::nanos;
 use ros_bridge::{param, ros_error};
+use ros_sim::{self as sim, SimTiming};
 use rosrust::{ros_info, ros_warn_throttle};
 
 fn run() -> Result<()> {

@@ -8,7 +8,7 @@
 
 use nalgebra::{Matrix4, Point3, Rotation3, Vector3};
 
-use crate::geometry::HandKeypoints;
+use estimator_core::geometry::HandKeypoints;
 
 /// The fingers, in the order their joints are listed.
 pub const FINGERS: [&str; 5] = [
@@ -155,7 +155,7 @@ impl HandModel {
         };
         for name in Self::keypoint_joints()
             .into_iter()
-            .chain(crate::JOINT_NAMES)
+            .chain(estimator_core::JOINT_NAMES)
         {
             model
                 .joint(name)
@@ -174,9 +174,9 @@ impl HandModel {
         ]
     }
 
-    /// The joints of `posed` in [`crate::JOINT_NAMES`] order (all of them exist: checked at load).
+    /// The joints of `posed` in [`estimator_core::JOINT_NAMES`] order (all of them exist: checked at load).
     pub fn joints_in_order(&self, posed: &PosedHand) -> Vec<Point3<f64>> {
-        crate::JOINT_NAMES
+        estimator_core::JOINT_NAMES
             .iter()
             .map(|name| {
                 self.joint(name)
@@ -188,11 +188,11 @@ impl HandModel {
     /// Every joint of the unarticulated hand, scale 1, in its own (left) hand frame: the
     /// canonical hand the dense pose network's palm is aligned with.
     pub fn canonical_joints(&self) -> Vec<Point3<f64>> {
-        use crate::synth::scene::PlacedHand;
+        use crate::scene::PlacedHand;
         let placed = PlacedHand::new(
             self,
             &JointAngles::default(),
-            crate::Side::Left,
+            estimator_core::Side::Left,
             1.0,
             Point3::origin(),
             Rotation3::identity(),
@@ -320,7 +320,7 @@ impl PosedHand {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::Side;
+    use estimator_core::Side;
 
     #[test]
     fn the_embedded_mesh_loads_with_its_skeleton() {

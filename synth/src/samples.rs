@@ -1,5 +1,5 @@
 //! Training and test samples of both stages, made with the runtime's own preprocessing
-//! ([`crate::preprocess`]) from rendered scenes.
+//! ([`estimator_core::preprocess`]) from rendered scenes.
 //!
 //! Each scene is rendered once, in a viewport just big enough for its crops (plus the margins
 //! the IR shadow and jitter need), and gives `samples_per_scene` augmented samples: random
@@ -18,17 +18,11 @@ use super::hand_model::HandModel;
 use super::item_seed;
 use super::raster::Viewport;
 use super::scene::{object, Scene, SceneConfig};
-use crate::geometry::angle_between;
-use crate::preprocess::{Preprocess, StageInput};
-use crate::{CropBox, DepthImage, Side};
+use estimator_core::geometry::angle_between;
+use estimator_core::preprocess::{Preprocess, StageInput};
+use estimator_core::{CropBox, DepthImage, Side};
 
-/// The two stages.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Stage {
-    Localization,
-    Pose,
-}
+pub use estimator_core::Stage;
 
 /// How samples are made.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -102,7 +96,7 @@ pub struct Sample {
     /// Pose: the hand rotation as the orientation networks output it.
     pub rotation_target: Rotation3<f64>,
     /// Pose, with [`SampleConfig::dense_labels`]: every joint as the keypoint network's labels
-    /// are (crop x, y and window depth), in [`crate::JOINT_NAMES`] order; else empty.
+    /// are (crop x, y and window depth), in [`estimator_core::JOINT_NAMES`] order; else empty.
     pub joints_target: Vec<[f32; 3]>,
     /// Pose, with [`SampleConfig::dense_labels`]: 1 where the crop shows the hand, 0 elsewhere
     /// (64×64, mirrored like the input); else empty.
@@ -122,7 +116,7 @@ fn hand_only(image: &DepthImage, buffer: &super::raster::DepthBuffer) -> DepthIm
     DepthImage::new(
         view.width(),
         view.height(),
-        crate::DepthData::Metres(metres),
+        estimator_core::DepthData::Metres(metres),
     )
     .unwrap_or_else(|_| unreachable!("same size as the image"))
 }
@@ -323,12 +317,12 @@ impl SampleConfig {
                                 Err(_) => ok = false,
                             }
                         }
-                        hand_mask = crate::crop::crop(&hand_image.view(), &input.crop_box)
+                        hand_mask = estimator_core::crop::crop(&hand_image.view(), &input.crop_box)
                             .iter()
                             .map(|z| if z.is_nan() { 0.0 } else { 1.0 })
                             .collect();
                         if hand.side == Side::Right {
-                            crate::crop::mirror_crop(&mut hand_mask);
+                            estimator_core::crop::mirror_crop(&mut hand_mask);
                         }
                     }
                     if !ok {
@@ -426,7 +420,7 @@ impl<'a> SampleStream<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::metrics::orientation_error_rad;
+    use estimator_core::metrics::orientation_error_rad;
 
     #[test]
     fn localization_targets_are_the_centre_and_inputs_are_windowed() {
@@ -476,7 +470,7 @@ mod tests {
                     s.input
                         .keypoint_from_network(&cam, &config.preprocess.pose_window, &v)
                 };
-                let kp = crate::HandKeypoints {
+                let kp = estimator_core::HandKeypoints {
                     wrist: k(0),
                     index_root: k(1),
                     pinkie_root: k(2),
@@ -513,12 +507,12 @@ mod tests {
         for (s, p) in samples.iter().zip(&plain) {
             assert_eq!(s.input.pixels, p.input.pixels);
             assert!(p.joints_target.is_empty() && p.hand_mask.is_empty());
-            assert_eq!(s.joints_target.len(), crate::JOINTS);
+            assert_eq!(s.joints_target.len(), estimator_core::JOINTS);
             // the labels are the keypoint labels for the three keypoints
             for (j, k) in [
-                crate::geometry::joints::WRIST,
-                crate::geometry::joints::INDEX_ROOT,
-                crate::geometry::joints::PINKIE_ROOT,
+                estimator_core::geometry::joints::WRIST,
+                estimator_core::geometry::joints::INDEX_ROOT,
+                estimator_core::geometry::joints::PINKIE_ROOT,
             ]
             .iter()
             .enumerate()
@@ -538,7 +532,8 @@ mod tests {
                     )
                 })
                 .collect();
-            let r = crate::pipeline::palm_rotation(&canonical, &joints, s.meta.side).unwrap();
+            let r =
+                estimator_core::pipeline::palm_rotation(&canonical, &joints, s.meta.side).unwrap();
             errors.push(orientation_error_rad(&r, &s.meta.camera_from_hand).to_degrees());
             // the mask covers hand pixels only: they are in the hand's depth window
             let (hand, in_window) =
@@ -625,7 +620,7 @@ mod tests {
             let flushed = std::thread::scope(|scope| {
                 scope
                     .spawn(|| {
-                        let flushes = crate::model::flush_denormals();
+                        let flushes = estimator_core::model::flush_denormals();
                         // as train's generator: a pool of its own, started after the flush
                         rayon::ThreadPoolBuilder::new()
                             .num_threads(2)

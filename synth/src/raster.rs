@@ -8,7 +8,7 @@
 
 use nalgebra::{Point2, Point3, Vector3};
 
-use crate::PinholeCamera;
+use estimator_core::PinholeCamera;
 
 /// Geometry closer than this to the camera is clipped away.
 pub const NEAR_M: f64 = 0.05;

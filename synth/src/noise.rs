@@ -307,9 +307,9 @@ fn median3x3_border(
 #[allow(clippy::float_cmp)] // medians return input values exactly
 mod tests {
     use super::*;
-    use crate::synth::raster::Viewport;
-    use crate::synth::shapes;
-    use crate::PinholeCamera;
+    use crate::raster::Viewport;
+    use crate::shapes;
+    use estimator_core::PinholeCamera;
     use nalgebra::{Point3, Vector3};
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;

@@ -1,4 +1,14 @@
-//! Synthetic Kinect-like depth frames of articulated hands with exact labels.
+//! # hand_synth
+//!
+//! Synthetic Kinect-like depth frames of articulated hands with exact labels: the training and
+//! test data of hand_orientation. The embedded WebXR hand mesh, posed by linear-blend skinning
+//! ([`hand_model`]); scenes of a hand, its arm and body, a room and occluders ([`scene`]),
+//! rasterised ([`raster`]) through the Kinect noise model ([`noise`]); people moving over time
+//! for the simulator ([`people`]); the seeded training sample stream ([`samples`]).
+//!
+//! The runtime (`estimator_core`) does not depend on this crate.
+
+pub mod assets;
 
 pub mod articulation;
 pub mod hand_model;

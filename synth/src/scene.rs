@@ -20,8 +20,8 @@ use super::hand_model::{HandModel, JointAngles};
 use super::noise::KinectNoise;
 use super::raster::{DepthBuffer, Viewport};
 use super::shapes::{self, Mesh};
-use crate::geometry::{mirror_point, quaternion_to_xyzw, HandKeypoints, Side};
-use crate::{DepthData, DepthImage, PinholeCamera};
+use estimator_core::geometry::{mirror_point, quaternion_to_xyzw, HandKeypoints, Side};
+use estimator_core::{DepthData, DepthImage, PinholeCamera};
 
 /// Object ids in the z-buffer.
 pub mod object {
@@ -95,7 +95,7 @@ pub struct HandLabel {
     pub center: Point3<f64>,
     /// Hand frame `R = [x y z]` (hand → camera).
     pub camera_from_hand: Rotation3<f64>,
-    /// Every joint of the hand model (in [`crate::JOINT_NAMES`] order), in the camera frame.
+    /// Every joint of the hand model (in [`estimator_core::JOINT_NAMES`] order), in the camera frame.
     #[serde(default)]
     pub joints: Vec<Point3<f64>>,
     /// Where the simulated openni_tracker reports the hand.
@@ -175,7 +175,7 @@ pub struct PlacedHand {
     pub center: Point3<f64>,
     /// The hand frame of the placed keypoints (equal to the requested rotation up to rounding).
     pub camera_from_hand: Rotation3<f64>,
-    /// Every joint, in [`crate::JOINT_NAMES`] order.
+    /// Every joint, in [`estimator_core::JOINT_NAMES`] order.
     pub joints: Vec<Point3<f64>>,
 }
 
@@ -501,7 +501,7 @@ impl Scene {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::metrics::orientation_error_rad;
+    use estimator_core::metrics::orientation_error_rad;
 
     fn scenes(n: u64, config: &SceneConfig) -> Vec<Scene> {
         let model = HandModel::embedded().unwrap();

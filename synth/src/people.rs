@@ -25,8 +25,8 @@ use super::scene::{
     arm_meshes, body_meshes, object, render_meshes, HandLabel, PlacedHand, FOREARM_M, UPPER_ARM_M,
 };
 use super::shapes::{self, Mesh};
-use crate::geometry::Side;
-use crate::{DepthImage, PinholeCamera};
+use estimator_core::geometry::Side;
+use estimator_core::{DepthImage, PinholeCamera};
 
 /// What the simulated world looks like.
 #[derive(Debug, Clone, PartialEq)]
@@ -362,7 +362,7 @@ impl PlacedHand {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::metrics::geodesic_angle_rad;
+    use estimator_core::metrics::geodesic_angle_rad;
 
     #[test]
     fn hands_move_smoothly_stay_in_view_and_sit_on_their_arms() {

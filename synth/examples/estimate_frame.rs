@@ -2,13 +2,13 @@
 //! with the truth:
 //!
 //! ```text
-//! cargo run --release -p estimator_core --example estimate_frame [SEED]
+//! cargo run --release -p hand_synth --example estimate_frame [SEED]
 //! ```
 
 use estimator_core::metrics::orientation_error_rad;
 use estimator_core::pipeline::{shipped_models_dir, Estimator, HandGuess};
-use estimator_core::synth::{HandModel, Scene, SceneConfig};
 use estimator_core::JOINT_NAMES;
+use hand_synth::{HandModel, Scene, SceneConfig};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let seed = std::env::args()

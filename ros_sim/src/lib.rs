@@ -1,5 +1,8 @@
+//! # ros_sim
+//!
 //! What a Kinect + openni driver + openni_tracker would publish for a simulated world: the
-//! messages of one frame, shared by the simulator node and the bag writer.
+//! messages of one frame, shared by the simulator node (`hand_orientation_sim`) and the bag
+//! writer (`hand_orientation sim-bag`). The estimator's node does not link it.
 //!
 //! ```text
 //!  camera_link ─(0, −0.02, 0)─► camera_depth_frame ─(rpy −π/2, 0, −π/2)─► camera_depth_optical_frame
@@ -10,17 +13,17 @@
 //! (`setEulerZYX(π/2, 0, π/2)` applied to NiTE's identity hand orientation: hand z forward, y up)
 //! and `now()` stamps.
 
-use estimator_core::synth::{HandModel, SimHand, SimWorld};
 use estimator_core::PinholeCamera;
+use hand_synth::{HandModel, SimHand, SimWorld};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 
-use crate::msg::geometry_msgs::TransformStamped;
-use crate::msg::hand_orientation_msgs::{HandOrientation, HandOrientationArray};
-use crate::msg::sensor_msgs::{CameraInfo, Image, RegionOfInterest};
-use crate::msg::std_msgs::Header;
-use crate::msg::tf2_msgs::TFMessage;
-use crate::tf::{ros_time, transform_msg, Nanos};
-use crate::{point_msg, quaternion_msg};
+use ros_bridge::msg::geometry_msgs::TransformStamped;
+use ros_bridge::msg::hand_orientation_msgs::{HandOrientation, HandOrientationArray};
+use ros_bridge::msg::sensor_msgs::{CameraInfo, Image, RegionOfInterest};
+use ros_bridge::msg::std_msgs::Header;
+use ros_bridge::msg::tf2_msgs::TFMessage;
+use ros_bridge::tf::{ros_time, transform_msg, Nanos};
+use ros_bridge::{point_msg, quaternion_msg};
 
 pub const CAMERA_LINK: &str = "camera_link";
 pub const DEPTH_FRAME: &str = "camera_depth_frame";
@@ -235,9 +238,9 @@ pub fn sim_frame(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::tf::TfBuffer;
-    use estimator_core::synth::SimConfig;
+    use hand_synth::SimConfig;
     use nalgebra::{Point3, Vector3};
+    use ros_bridge::tf::TfBuffer;
 
     #[test]
     fn the_tracker_frames_come_back_to_the_guess_in_the_optical_frame() {
@@ -273,7 +276,7 @@ mod tests {
         assert_eq!(f.image.data.len(), 640 * 480 * 2);
         assert_eq!(f.truth.hands.len(), 4);
         assert_eq!(
-            crate::camera_from_info(&f.info).unwrap(),
+            ros_bridge::camera_from_info(&f.info).unwrap(),
             world.config.camera
         );
     }
