@@ -57,14 +57,16 @@ struct Link {
     /// (stamp, parent_from_child), sorted by stamp; one entry with stamp 0 for static links.
     history: Vec<(Nanos, Isometry3<f64>)>,
     is_static: bool,
+    /// When it was last written, counted in inserts (static links have no stamps to age by).
+    written: u64,
 }
 
 /// Transforms by child frame.
 ///
 /// Bounded: a dynamic link whose newest transform is older than the cache time (behind the
-/// newest transform the buffer has seen) is forgotten, and beyond [`MAX_LINKS`] links the
-/// dynamic ones with the oldest transforms go first, so a publisher that invents frame names
-/// cannot grow it without end.
+/// newest transform the buffer has seen) is forgotten, and at [`MAX_LINKS`] links the dynamic
+/// ones with the oldest transforms go first, then the static ones written longest ago, so a
+/// publisher that invents frame names (on `/tf` or `/tf_static`) cannot grow it without end.
 #[derive(Debug, Clone)]
 pub struct TfBuffer {
     links: HashMap<String, Link>,
@@ -74,6 +76,8 @@ pub struct TfBuffer {
     newest_ns: Nanos,
     /// `newest_ns` at the last eviction (stale links are looked for once per second of stamps).
     evicted_at_ns: Nanos,
+    /// Inserts so far (the age of a static link).
+    writes: u64,
 }
 
 /// The most links a buffer keeps (openni_tracker publishes 15 frames per user).
@@ -123,6 +127,7 @@ impl TfBuffer {
             cache_ns: (cache_s * 1e9) as Nanos,
             newest_ns: Nanos::MIN,
             evicted_at_ns: Nanos::MIN,
+            writes: 0,
         }
     }
 
@@ -136,24 +141,28 @@ impl TfBuffer {
         self.links.is_empty()
     }
 
-    /// Forgets dynamic links older than the cache time behind the newest transform, and, above
-    /// [`MAX_LINKS`], the oldest dynamic links until a quarter of the room is free again.
+    /// Forgets dynamic links older than the cache time behind the newest transform, and, at
+    /// [`MAX_LINKS`], the oldest dynamic links, then the static ones written longest ago, until
+    /// a quarter of the room is free again.
     fn evict(&mut self, keep: &str) {
         self.evicted_at_ns = self.newest_ns;
         let stale_before = self.newest_ns.saturating_sub(self.cache_ns);
         let newest = |l: &Link| l.history.last().map_or(Nanos::MIN, |(s, _)| *s);
         self.links
             .retain(|child, l| l.is_static || child == keep || newest(l) >= stale_before);
-        if self.links.len() > MAX_LINKS {
-            let mut dynamic: Vec<(Nanos, String)> = self
+        if self.links.len() >= MAX_LINKS {
+            // dynamic links by their newest stamp first, then static ones by their last write
+            let mut order: Vec<(bool, Nanos, u64, String)> = self
                 .links
                 .iter()
-                .filter(|(c, l)| !l.is_static && c.as_str() != keep)
-                .map(|(c, l)| (newest(l), c.clone()))
+                .filter(|(c, _)| c.as_str() != keep)
+                .map(|(c, l)| (l.is_static, newest(l), l.written, c.clone()))
                 .collect();
-            dynamic.sort_unstable();
+            order.sort_unstable_by(|a, b| {
+                (a.0, if a.0 { 0 } else { a.1 }, a.2).cmp(&(b.0, if b.0 { 0 } else { b.1 }, b.2))
+            });
             let excess = self.links.len() - MAX_LINKS * 3 / 4;
-            for (_, child) in dynamic.into_iter().take(excess) {
+            for (_, _, _, child) in order.into_iter().take(excess) {
                 self.links.remove(&child);
             }
         }
@@ -178,20 +187,26 @@ impl TfBuffer {
         // what is stale first (a known frame's update costs nothing more)
         let second_passed = self.newest_ns.saturating_sub(self.evicted_at_ns) >= 1_000_000_000
             || self.newest_ns < self.evicted_at_ns;
-        if (second_passed && !self.links.contains_key(&child)) || self.links.len() > MAX_LINKS {
+        let new = !self.links.contains_key(&child);
+        if (second_passed && new) || (new && self.links.len() >= MAX_LINKS) {
             self.evict(&child);
         }
+        self.writes += 1;
+        let written = self.writes;
         let link = self.links.entry(child).or_insert_with(|| Link {
             parent: parent.clone(),
             history: Vec::new(),
             is_static,
+            written,
         });
+        link.written = written;
         if link.parent != parent || link.is_static != is_static {
             // re-parented (or static ↔ dynamic): the old history no longer applies
             *link = Link {
                 parent,
                 history: Vec::new(),
                 is_static,
+                written,
             };
         }
         if is_static {
@@ -385,6 +400,21 @@ mod tests {
     const S: Nanos = 1_000_000_000;
 
     #[test]
+    fn a_flood_of_static_frame_names_stays_bounded_too() {
+        let mut tf = TfBuffer::new(10.0);
+        tf.insert(&stamped("world", "camera", 0, [0.0; 3], 0.0), true);
+        for i in 0..20_000i64 {
+            tf.insert(
+                &stamped("camera", &format!("s_{i}"), 0, [0.0; 3], 0.0),
+                true,
+            );
+            assert!(tf.len() <= MAX_LINKS, "{} links after {i}", tf.len());
+        }
+        assert!(tf.knows("s_19999"), "the newest static names stay");
+        assert!(!tf.knows("s_0"), "the oldest went first");
+    }
+
+    #[test]
     fn a_flood_of_frame_names_stays_bounded_and_stale_links_are_forgotten() {
         let mut tf = TfBuffer::new(10.0);
         tf.insert(&stamped("world", "camera", 0, [0.0; 3], 0.0), true);
@@ -401,7 +431,7 @@ mod tests {
                 ),
                 false,
             );
-            assert!(tf.len() <= MAX_LINKS + 1, "{} links after {i}", tf.len());
+            assert!(tf.len() <= MAX_LINKS, "{} links after {i}", tf.len());
         }
         assert!(
             started.elapsed().as_secs_f64() < 20.0,
