@@ -9,7 +9,8 @@ the localization crop of every hand (metric box, 3×3-sample median, depth windo
 mirrored), one batched forward, refined centre, hand depth (quantile), pose crop, one batched
 forward of the pose head, then its rotation: rot6d by Gram–Schmidt with mirror and ray rotation
 undone; dense by the weighted votes of every cell for every joint, the joints back in the
-camera frame and the canonical palm aligned to the voted one (Umeyama). Then build and
+camera frame and the canonical palm aligned to the voted one (Umeyama), the voted centre
+published. Then build and
 serialise HandOrientationArray + TFMessage. Timed per stage; results of the last pass are
 written for the agreement check.
 
@@ -218,7 +219,7 @@ def dense_rotation(raw, cam, centre, size, hand_m, right, pre):
     canonical = np.asarray(pre["canonical_joints"], dtype=np.float64)
     if right:
         canonical = canonical @ MIRROR
-    return align_rotation(canonical[PALM], points[PALM])
+    return align_rotation(canonical[PALM], points[PALM]), points
 
 
 def process(raw: bytes, cam, buffer, loc, pose, pre, times):
@@ -283,15 +284,20 @@ def process(raw: bytes, cam, buffer, loc, pose, pre, times):
     t = time.perf_counter()
     results = []
     for (frame, p, centre, hand_m, right), raw6, pixels in zip(hands, raws, pose_inputs):
+        centre_m = np.array([(centre[0] - cam["cx"]) * hand_m / cam["fx"], (centre[1] - cam["cy"]) * hand_m / cam["fy"], hand_m])
         if pre["head"] == "dense":
             size = metric_size(cam, pre["pose_side_m"], hand_m)
-            r = dense_rotation(raw6, cam, centre, size, hand_m, right, pre)
+            r, joints = dense_rotation(raw6, cam, centre, size, hand_m, right, pre)
+            # the published centre: the voted midpoint of the middle and ring fingers' roots
+            voted = (joints[11] + joints[16]) / 2.0
+            px = np.array([cam["fx"] * voted[0] / voted[2] + cam["cx"], cam["fy"] * voted[1] / voted[2] + cam["cy"]])
+            if voted[2] > 0 and -0.5 <= px[0] < cam["width"] - 0.5 and -0.5 <= px[1] < cam["height"] - 0.5:
+                centre, centre_m = px, voted
         else:
             r = rotation_from_6d(raw6)
             if right:
                 r = MIRROR @ r @ MIRROR
             r = camera_from_ray(cam, centre) @ r
-        centre_m = np.array([(centre[0] - cam["cx"]) * hand_m / cam["fx"], (centre[1] - cam["cy"]) * hand_m / cam["fy"], hand_m])
         results.append((frame, p, centre, centre_m, quaternion_xyzw(r), float(min(1.0, (pixels < 1.0).mean() / 0.25))))
     times["decode_heads_ms"] += time.perf_counter() - t
 

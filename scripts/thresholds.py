@@ -34,10 +34,14 @@ def derive(report):
         maxima[f"/end_to_end/{head}/mean_deg"] = limit(e["mean_deg"], e["sd_deg"], e["samples"])
     e2e = report["end_to_end"]
     maxima["/end_to_end/center_mean_px"] = limit(e2e["center_mean_px"], e2e["center_sd_px"], e2e["samples"])
+    if "dense_voted_center_sd_px" in e2e:  # the published centre where the dense head runs
+        maxima["/end_to_end/dense_voted_center_mean_px"] = limit(e2e["dense_voted_center_mean_px"], e2e["dense_voted_center_sd_px"], e2e["samples"])
     # test-time views: CI's eval runs its default view counts on the same hands
     for views, v in report.get("end_to_end_views", {}).items():
         maxima[f"/end_to_end_views/{views}/center_mean_px"] = limit(v["center_mean_px"], v["center_sd_px"], v["samples"])
-        maxima[f"/end_to_end_views/{views}/rot6d/mean_deg"] = limit(v["rot6d"]["mean_deg"], v["rot6d"]["sd_deg"], v["rot6d"]["samples"])
+        for head in ("rot6d", "dense"):
+            if head in v:
+                maxima[f"/end_to_end_views/{views}/{head}/mean_deg"] = limit(v[head]["mean_deg"], v[head]["sd_deg"], v[head]["samples"])
     return {"max": maxima, "min": minima}
 
 

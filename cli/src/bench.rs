@@ -20,7 +20,9 @@ use anyhow::{bail, Context, Result};
 use clap::Args as ClapArgs;
 use estimator_core::metrics::geodesic_angle_rad;
 use estimator_core::model::{set_threads, Head};
-use estimator_core::pipeline::{ms_since, select_heads, shipped_models_dir, Estimator, StageTimes};
+use estimator_core::pipeline::{
+    ms_since, parse_heads, select_heads, shipped_models_dir, Estimator, StageTimes, DEFAULT_HEAD,
+};
 use ros_bridge::bag::read_messages;
 use ros_bridge::msg::sensor_msgs::{CameraInfo, Image};
 use ros_bridge::msg::tf2_msgs::TFMessage;
@@ -40,8 +42,9 @@ pub struct Args {
     /// Model folder (default: the shipped models).
     #[arg(long)]
     pub models: Option<PathBuf>,
-    /// Heads run (the first is published): the thesis's pipeline is one head.
-    #[arg(long, default_value = "rot6d")]
+    /// Heads run (the first is published): the default pipeline is the localization net and
+    /// the default head, one pose network as in the thesis.
+    #[arg(long, default_value = DEFAULT_HEAD.name())]
     pub heads: String,
     /// Also measure this list of heads with 4 hands (e.g. "all"); empty: skip.
     #[arg(long, default_value = "all")]
@@ -357,8 +360,8 @@ pub fn run(args: &Args) -> Result<()> {
     let Some(&headline_threads) = threads.last() else {
         bail!("--threads is empty")
     };
-    let (_, heads) =
-        select_heads(None, &args.heads).map_err(|e| anyhow::anyhow!("--heads: {e}"))?;
+    // exactly the heads asked for (no default head added: the reference runs the first one)
+    let heads = parse_heads(&args.heads).map_err(|e| anyhow::anyhow!("--heads: {e}"))?;
     let head = heads[0];
     let frames = load_frames(&bag)?;
     // before libtorch's OpenMP threads exist: they would spin beside OpenBLAS's

@@ -679,6 +679,7 @@ fn eval_end_to_end(
     v["confidence_error_spearman"] = json!(spearman(&confidence_and_error));
     if !voted_center_px.is_empty() {
         v["dense_voted_center_mean_px"] = json!(mean(&voted_center_px));
+        v["dense_voted_center_sd_px"] = json!(sigma(&voted_center_px));
         v["dense_voted_center_within_8px_pct"] = json!(
             100.0 * voted_center_px.iter().filter(|&&e| e <= 8.0).count() as f64
                 / voted_center_px.len() as f64

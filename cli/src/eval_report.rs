@@ -17,6 +17,13 @@ fn f(v: &Value) -> String {
     })
 }
 
+/// Two decimals (rank correlations).
+fn f2(v: &Value) -> String {
+    v.as_f64()
+        .filter(|x| x.is_finite())
+        .map_or("—".into(), |x| format!("{x:.2}"))
+}
+
 /// One line for the terminal.
 pub fn headline(out: &Value) -> String {
     let l = &out["localization"];
@@ -237,6 +244,18 @@ pub fn markdown(out: &Value, args: &Args) -> String {
         f(&e["failed_pct"]),
         crate::eval::FAILURE_DEG
     );
+    if e["dense_voted_center_mean_px"].is_number() {
+        let _ = writeln!(
+            md,
+            "The dense head's voted centre, the published one where it runs: {} px mean error ({} % ≤ 8 px). Its joints: {} mm from the truth on average (median {} mm); the rank correlation of its palm votes' spread with its orientation error: {}. The rank correlation of the published `confidence` with the default head's error: {} (negative: confident answers are the better ones).\n",
+            f(&e["dense_voted_center_mean_px"]),
+            f(&e["dense_voted_center_within_8px_pct"]),
+            f(&e["dense"]["joint_error_mean_mm"]),
+            f(&e["dense"]["joint_error_median_mm"]),
+            f2(&e["dense"]["spread_error_spearman"]),
+            f2(&e["confidence_error_spearman"])
+        );
+    }
     let _ = writeln!(
         md,
         "| head | mean (eq. 5.5) | median | geodesic |\n|---|---|---|---|"
@@ -331,11 +350,25 @@ pub fn markdown(out: &Value, args: &Args) -> String {
             }),
         ),
     ];
-    let loc_mean = l["mean_px"].as_f64().unwrap_or(f64::NAN);
-    let loc_within = l["within_8px_pct"].as_f64().unwrap_or(f64::NAN);
+    // the published centre: the dense head's voted one where the default runs it
+    let voted = e["dense_voted_center_mean_px"].as_f64();
+    let (loc_mean, loc_within, which) = match voted {
+        Some(v) if estimator_core::pipeline::DEFAULT_HEAD == Head::Dense => (
+            v,
+            e["dense_voted_center_within_8px_pct"]
+                .as_f64()
+                .unwrap_or(f64::NAN),
+            "the published (voted) centre",
+        ),
+        _ => (
+            l["mean_px"].as_f64().unwrap_or(f64::NAN),
+            l["within_8px_pct"].as_f64().unwrap_or(f64::NAN),
+            "the localization net",
+        ),
+    };
     let _ = writeln!(
         md,
-        "| localization ≤ 3.0 px and ≥ 95 % ≤ 8 px | {loc_mean:.1} px, {loc_within:.1} % | {} |",
+        "| localization ≤ 3.0 px and ≥ 95 % ≤ 8 px | {which}: {loc_mean:.1} px, {loc_within:.1} % | {} |",
         if loc_mean <= 3.0 && loc_within >= 95.0 {
             "yes"
         } else {
@@ -398,7 +431,8 @@ pub fn markdown(out: &Value, args: &Args) -> String {
             narrower.join(" and ")
         )
     };
-    let rot6d = &out["orientation"]["rot6d"];
+    let default = estimator_core::pipeline::DEFAULT_HEAD.name();
+    let rot6d = &out["orientation"][default];
     let fit = |field: &str| {
         rot6d[field]["mean_deg"]
             .as_f64()
@@ -428,13 +462,13 @@ pub fn markdown(out: &Value, args: &Args) -> String {
             format!("{lo:.1}–{hi:.1}°")
         }
     };
-    let tail = &out["orientation"]["rot6d"]["tail_shift_0"];
+    let tail = &rot6d["tail_shift_0"];
     let tail = if tail.is_object() {
         format!(
             "Its mean is made large by a tail: at 0 px {} % of the hands err by more than 45° and make {}° of the {}° mean ({} % beyond 90° make {}°), and {} % of those beyond 90° are the hand turned by more than 120° about its finger axis — palm and back swapped, thumb on the wrong side. ",
             f(&tail["over_45_pct"]),
             f(&tail["over_45_share_deg"]),
-            f(&out["orientation"]["rot6d"]["shift_0"]["mean_deg"]),
+            f(&rot6d["shift_0"]["mean_deg"]),
             f(&tail["over_90_pct"]),
             f(&tail["over_90_share_deg"]),
             f(&tail["over_90_finger_axis_flip_pct"])
@@ -442,7 +476,7 @@ pub fn markdown(out: &Value, args: &Args) -> String {
     } else {
         String::new()
     };
-    let _ = writeln!(md, "\nWhat limits the figures: how well the nets fit, not memorisation. On its own training stream's scenes the rot6d head errs by {} at 0 px, on held-out scenes by {}: it has not memorised what it saw, and no kind of hand stands out — its mean error is {} over the six hand poses, {} over the two sides (the table above), {} over the distance bins and {} over the 10° palm-angle bins with at least 20 hands. {tail}That is the training budget on 2 CPU cores — each network saw {seen} ({}), {share:.2} % of the thesis's 300 000 iterations of 256, and the pose losses are still falling when their schedules end — and the capacity of a net small enough for the real-time budget. The steep rise with the centre shift has a second cause: the pose heads learnt with a random centre shift of σ per axis ({}; models/README.md has each run's phases), while the test shifts are diagonal, s px on both axes, and in image pixels: for the far half of the 0.8–3.5 m range a 12 px shift moves the 0.24 m box by a third of its width (the thesis's hands were mostly nearer). What would close the gap: many times longer training (`train --resume` with a longer `--steps`, over several sessions or on a GPU machine; models/README.md has the rot6d head's error against its steps, and how far along that trend each target lies), a larger pose net trained as long (models/README.md has a first comparison of shapes),{wider_shift} and where the frame rate allows, test-time views (above).", fit("training_scenes_shift_0"), fit("shift_0"), range("by_pose_class"), range("by_side"), range("by_distance"), range("by_palm_angle_shift_0"), steps.join(", "), sigmas.join(", "));
+    let _ = writeln!(md, "\nWhat limits the figures: how well the nets fit, not memorisation. On its own training stream's scenes the {default} head (the default) errs by {} at 0 px, on held-out scenes by {}: it has not memorised what it saw, and no kind of hand stands out — its mean error is {} over the six hand poses, {} over the two sides (the table above), {} over the distance bins and {} over the 10° palm-angle bins with at least 20 hands. {tail}That is the training budget on 2 CPU cores — each network saw {seen} ({}), {share:.2} % of the thesis's 300 000 iterations of 256, and the pose losses are still falling when their schedules end — and the capacity of a net small enough for the real-time budget. The steep rise with the centre shift has a second cause: the pose heads learnt with a random centre shift of σ per axis ({}; models/README.md has each run's phases), while the test shifts are diagonal, s px on both axes, and in image pixels: for the far half of the 0.8–3.5 m range a 12 px shift moves the 0.24 m box by a third of its width (the thesis's hands were mostly nearer). What would close the gap: many times longer training (`train --resume` with a longer `--steps`, or on a GPU machine), a larger pose net trained as long,{wider_shift} and where the frame rate allows, test-time views (above).", fit("training_scenes_shift_0"), fit("shift_0"), range("by_pose_class"), range("by_side"), range("by_distance"), range("by_palm_angle_shift_0"), steps.join(", "), sigmas.join(", "));
 
     if let Some(a) = out["ablation"].as_object() {
         let _ = writeln!(md, "\n## Ablations (both arms of a comparison trained with the same budget, 500 steps unless it says otherwise; see models/README.md)\n");

@@ -341,9 +341,9 @@ struct ForwardsOnly<'a>(&'a Estimator);
 #[allow(unsafe_code)]
 unsafe impl Send for ForwardsOnly<'_> {}
 
-/// The head published when none is chosen: the best of the shipped heads on held-out data
-/// (docs/evaluation.md).
-pub const DEFAULT_HEAD: Head = Head::Rot6d;
+/// The head published when none is chosen: the shipped head with the lowest end-to-end mean on
+/// the validation seed (models/README.md), the dense one.
+pub const DEFAULT_HEAD: Head = Head::Dense;
 
 /// The shipped models: `$HAND_ORIENTATION_MODELS` if set, else this checkout's `models/`.
 pub fn shipped_models_dir() -> std::path::PathBuf {

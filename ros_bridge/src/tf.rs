@@ -188,7 +188,7 @@ impl TfBuffer {
         let second_passed = self.newest_ns.saturating_sub(self.evicted_at_ns) >= 1_000_000_000
             || self.newest_ns < self.evicted_at_ns;
         let new = !self.links.contains_key(&child);
-        if (second_passed && new) || (new && self.links.len() >= MAX_LINKS) {
+        if new && (second_passed || self.links.len() >= MAX_LINKS) {
             self.evict(&child);
         }
         self.writes += 1;

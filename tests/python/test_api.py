@@ -28,7 +28,9 @@ def guess(labels):
 def test_estimates_a_rendered_hand_with_no_arguments(estimator, scene):
     depth, labels = scene
     assert depth.shape == (480, 640) and depth.dtype == np.float32
-    assert estimator.head == ho.DEFAULT_HEAD and set(estimator.heads) == {"quaternion", "keypoint", "rot6d"}
+    # the default: the three holistic heads for their disagreement, and the published default
+    assert estimator.head == ho.DEFAULT_HEAD == "dense"
+    assert set(estimator.heads) == {"quaternion", "keypoint", "rot6d", "dense"}
     [h] = estimator.estimate(depth, labels["camera"], [guess(labels)])
     assert h.ok and h.side == labels["side"]
     q = np.array(h.quaternion)
@@ -41,9 +43,11 @@ def test_estimates_a_rendered_hand_with_no_arguments(estimator, scene):
                        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
                        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
     assert np.allclose(from_q, r, atol=1e-9)
-    assert set(h.heads) == {"quaternion", "keypoint", "rot6d"}
+    assert set(h.heads) == {"quaternion", "keypoint", "rot6d", "dense"}
     assert h.keypoints.shape == (3, 3)
-    assert h.joints is None and h.joint_spread is None, "joints come from the dense head only"
+    assert h.joints.shape == (25, 3) and h.joint_spread.shape == (25,)
+    [holistic] = ho.Estimator(head="rot6d", heads="rot6d").estimate(depth, labels["camera"], [guess(labels)])
+    assert holistic.joints is None and holistic.joint_spread is None, "joints come from the dense head only"
     assert 0.0 <= h.confidence <= 1.0
     # the refined centre is nearer the true centre than a 15 cm miss
     assert np.linalg.norm(h.center - np.array(labels["center"])) < 0.15

@@ -1,7 +1,7 @@
 # hand_orientation_node's private parameters with their defaults (load with rosparam).
-head: rot6d                 # whose rotation is published: rot6d | quaternion | keypoint | dense
-heads: all                  # heads run (comma-separated or "all"): disagreement, confidence, keypoints;
-                            # "rot6d,dense" adds every joint of the hand
+head: dense                 # whose rotation is published: dense | rot6d | quaternion | keypoint
+heads: all                  # heads run beside the published one (comma-separated; "all": the three
+                            # holistic ones): disagreement, confidence; "dense" alone is the fastest
 # models: <checkout>/models   (default: the shipped models)
 tolerance: 0.1              # s: newest tracker tf may be this far from the image stamp
 queue_size: 1               # depth images queued; 1 drops old frames when processing is slow

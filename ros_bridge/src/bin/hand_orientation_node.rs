@@ -7,7 +7,7 @@
 //!                                                    └─► ~debug_image (only while subscribed)
 //! ```
 //! Private parameters (defaults). For the whole process, since its cameras share one model:
-//! `~models` (the shipped models), `~head` (rot6d), `~heads` ("all"), `~threads` (1), `~views`
+//! `~models` (the shipped models), `~head` (dense), `~heads` ("all": the holistic heads, beside the published one), `~threads` (1), `~views`
 //! (1; up to 16 test-time in-plane views per crop, averaged: more accurate for as many network
 //! passes), `~refine` (true; false centres the pose crop on the tracker's positions themselves,
 //! for trackers that are exact), `~cameras` ([""]: the node's own namespace; several namespaces
