@@ -5,11 +5,11 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
-use estimator_core::geometry::joints::{MIDDLE_ROOT, PALM_JOINTS, RING_ROOT};
+use estimator_core::geometry::joints::PALM_JOINTS;
 use estimator_core::metrics::{geodesic_angle_rad, localization_error_px, orientation_error_rad};
 use estimator_core::model::{Head, StageNet};
 use estimator_core::pipeline::{
-    decode_head, model_file, Estimator, HandGuess, DEFAULT_HEAD, MAX_VIEWS,
+    decode_head, model_file, voted_center, Estimator, HandGuess, DEFAULT_HEAD, MAX_VIEWS,
 };
 use estimator_core::{PinholeCamera, CROP_SIZE};
 use hand_synth::samples::visible_hand_pixels;
@@ -644,7 +644,7 @@ fn eval_end_to_end(
                             confidence_and_error.push((est.confidence(), error));
                         }
                         if let Some(j) = &h.joints {
-                            let voted = nalgebra::center(&j[MIDDLE_ROOT].0, &j[RING_ROOT].0);
+                            let voted = voted_center(j);
                             if let (Ok(px), Ok(true_px)) = (
                                 scene.camera.project(&voted),
                                 scene.camera.project(&scene.hand.center),

@@ -70,23 +70,37 @@ impl HandEstimate {
         let px = &self.pose_input.pixels;
         let foreground = px.iter().filter(|v| **v < 1.0).count() as f64 / px.len().max(1) as f64;
         let agreement = (-self.disagreement_rad / 45f64.to_radians()).exp();
-        let votes = self
-            .heads
-            .iter()
-            .find_map(|h| h.joints.as_deref())
-            .filter(|j| j.len() == crate::JOINTS)
-            .map_or(1.0, |j| {
-                let spread =
-                    PALM_JOINTS.iter().map(|&k| j[k].1).sum::<f64>() / PALM_JOINTS.len() as f64;
-                (-spread / PALM_SPREAD_SCALE_M).exp()
-            });
+        let votes = self.joints().map_or(1.0, |j| {
+            let spread =
+                PALM_JOINTS.iter().map(|&k| j[k].1).sum::<f64>() / PALM_JOINTS.len() as f64;
+            (-spread / PALM_SPREAD_SCALE_M).exp()
+        });
         (foreground / 0.25).min(1.0) * agreement * votes
+    }
+
+    /// The dense head's joints and their vote spreads, where it ran.
+    pub fn joints(&self) -> Option<&[(Point3<f64>, f64)]> {
+        dense_joints(&self.heads)
     }
 
     /// The answer of `head`, if it was run.
     pub fn head(&self, head: Head) -> Option<&HeadEstimate> {
         self.heads.iter().find(|h| h.head == head)
     }
+}
+
+/// The joints (and spreads) of the first head among `heads` that voted all of them.
+fn dense_joints(heads: &[HeadEstimate]) -> Option<&[(Point3<f64>, f64)]> {
+    heads
+        .iter()
+        .find_map(|h| h.joints.as_deref())
+        .filter(|j| j.len() == crate::JOINTS)
+}
+
+/// The hand centre voted joints (all [`crate::JOINTS`]) give: the midpoint of the middle and
+/// ring fingers' roots.
+pub fn voted_center(joints: &[(Point3<f64>, f64)]) -> Point3<f64> {
+    nalgebra::center(&joints[MIDDLE_ROOT].0, &joints[RING_ROOT].0)
 }
 
 /// The palm spread (m) at which the dense head's votes take a factor 1/e off the confidence.
@@ -681,11 +695,7 @@ impl Estimator {
         if !self.refine {
             return None;
         }
-        let joints = heads
-            .iter()
-            .find_map(|h| h.joints.as_deref())
-            .filter(|j| j.len() == crate::JOINTS)?;
-        let center = nalgebra::center(&joints[MIDDLE_ROOT].0, &joints[RING_ROOT].0);
+        let center = voted_center(dense_joints(heads)?);
         let px = camera
             .project(&center)
             .ok()
@@ -1021,7 +1031,7 @@ mod tests {
             .remove(0)
             .unwrap();
         let joints = e.head(Head::Dense).and_then(|h| h.joints.clone()).unwrap();
-        let voted = nalgebra::center(&joints[MIDDLE_ROOT].0, &joints[RING_ROOT].0);
+        let voted = voted_center(&joints);
         assert!((e.center_in_camera - voted).norm() < 1e-12);
         assert!((e.center_px - cam.project(&voted).unwrap()).norm() < 1e-9);
         assert!((e.center_px - e.pose_input.crop_box.center_px).norm() > 1e-6);

@@ -269,7 +269,7 @@ fn result_dict<'py>(py: Python<'py>, e: &HandEstimate, head: Head) -> PyResult<B
         .find_map(|h| h.keypoints)
         .map(|k| [k.wrist, k.index_root, k.pinkie_root].map(|p| [p.x, p.y, p.z]));
     d.set_item("keypoints", kp)?;
-    let joints = e.heads.iter().find_map(|h| h.joints.as_deref());
+    let joints = e.joints();
     d.set_item(
         "joints",
         joints.map(|j| j.iter().map(|(p, _)| [p.x, p.y, p.z]).collect::<Vec<_>>()),

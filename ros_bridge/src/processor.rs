@@ -447,11 +447,7 @@ impl FrameProcessor {
                     ]
                 })
                 .unwrap_or_default();
-            let joints = estimate
-                .heads
-                .iter()
-                .find_map(|h| h.joints.as_deref())
-                .unwrap_or_default();
+            let joints = estimate.joints().unwrap_or_default();
             if self.config.joint_frames {
                 for ((p, _), name) in joints.iter().zip(estimator_core::JOINT_NAMES) {
                     transforms.push(TransformStamped {

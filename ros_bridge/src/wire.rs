@@ -130,6 +130,17 @@ impl Walker<'_> {
         Ok(u32::from_le_bytes([bytes[0], bytes[1], bytes[2], bytes[3]]) as usize)
     }
 
+    /// The fields of message type `t`, met at nesting `depth`.
+    fn fields(&self, t: &str, depth: usize) -> Result<Vec<Field>, String> {
+        if depth > MAX_DEPTH {
+            return Err(format!("{t}: nested deeper than {MAX_DEPTH}"));
+        }
+        self.types
+            .get(t)
+            .cloned()
+            .ok_or_else(|| format!("no definition of {t}"))
+    }
+
     /// The fewest bytes a value of `kind` takes on the wire.
     fn min_size(&mut self, kind: &Kind, depth: usize) -> Result<usize, String> {
         Ok(match kind {
@@ -139,14 +150,7 @@ impl Walker<'_> {
                 if let Some(s) = self.min_sizes.get(t) {
                     return Ok(*s);
                 }
-                if depth > MAX_DEPTH {
-                    return Err(format!("{t}: nested deeper than {MAX_DEPTH}"));
-                }
-                let fields = self
-                    .types
-                    .get(t)
-                    .cloned()
-                    .ok_or_else(|| format!("no definition of {t}"))?;
+                let fields = self.fields(t, depth)?;
                 let mut total = 0usize;
                 for f in &fields {
                     total = total.saturating_add(match f.shape {
@@ -169,14 +173,7 @@ impl Walker<'_> {
                 self.skip(n, "a string")
             }
             Kind::Message(t) => {
-                if depth > MAX_DEPTH {
-                    return Err(format!("{t}: nested deeper than {MAX_DEPTH}"));
-                }
-                let fields = self
-                    .types
-                    .get(t)
-                    .cloned()
-                    .ok_or_else(|| format!("no definition of {t}"))?;
+                let fields = self.fields(t, depth)?;
                 for f in &fields {
                     let n = match f.shape {
                         Shape::One => 1,

@@ -37,16 +37,12 @@ fn replay_demo() -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap()
 }
 
-#[test]
-fn a_played_bag_gives_orientation_frames_that_a_tf2_listener_finds_and_checks() {
-    let core = RosCore::start("bag");
-    let mut node = core.spawn("node", release_bin("hand_orientation_node"), &node_args());
-    node.wait_for("depth from", Duration::from_secs(30));
-    let checker = core.spawn(
-        "checker",
-        "/usr/bin/python3",
-        &["tests/ros/tf_checker.py", "--seconds", "60", "--idle", "3"],
-    );
+/// Plays the demo bag into the running node while `tests/ros/tf_checker.py` (with `extra`
+/// arguments) watches; the checker's JSON line.
+fn play_demo_bag_checked(core: &RosCore, extra: &[&str]) -> serde_json::Value {
+    let mut args = vec!["tests/ros/tf_checker.py", "--seconds", "60", "--idle", "3"];
+    args.extend(extra);
+    let mut checker = core.spawn("checker", "/usr/bin/python3", &args);
     std::thread::sleep(Duration::from_secs(2));
     let mut play = core.spawn("play", "rosbag", &["play", "-d", "1", "bags/demo.bag"]);
     assert!(
@@ -54,9 +50,16 @@ fn a_played_bag_gives_orientation_frames_that_a_tf2_listener_finds_and_checks() 
         "{}",
         play.output()
     );
-    let mut checker = checker;
     checker.wait(Duration::from_secs(60));
-    let live = json_line(&checker.output());
+    json_line(&checker.output())
+}
+
+#[test]
+fn a_played_bag_gives_orientation_frames_that_a_tf2_listener_finds_and_checks() {
+    let core = RosCore::start("bag");
+    let mut node = core.spawn("node", release_bin("hand_orientation_node"), &node_args());
+    node.wait_for("depth from", Duration::from_secs(30));
+    let live = play_demo_bag_checked(&core, &[]);
     let offline = replay_demo();
     let truth_hands = live["truth_hands"].as_u64().unwrap();
     let found = live["found"].as_u64().unwrap();
@@ -92,28 +95,7 @@ fn the_dense_head_publishes_every_joint_in_the_message_the_markers_and_tf() {
     args.extend(["_heads:=rot6d,dense", "_joint_frames:=true"]);
     let mut node = core.spawn("node", release_bin("hand_orientation_node"), &args);
     node.wait_for("depth from", Duration::from_secs(30));
-    let checker = core.spawn(
-        "checker",
-        "/usr/bin/python3",
-        &[
-            "tests/ros/tf_checker.py",
-            "--seconds",
-            "60",
-            "--idle",
-            "3",
-            "--joints",
-        ],
-    );
-    std::thread::sleep(Duration::from_secs(2));
-    let mut play = core.spawn("play", "rosbag", &["play", "-d", "1", "bags/demo.bag"]);
-    assert!(
-        play.wait(Duration::from_secs(60)).success(),
-        "{}",
-        play.output()
-    );
-    let mut checker = checker;
-    checker.wait(Duration::from_secs(60));
-    let live = json_line(&checker.output());
+    let live = play_demo_bag_checked(&core, &["--joints"]);
     let found = live["found"].as_u64().unwrap();
     // the replay estimates 236 hands on this bag; live, a loaded machine loses some frames
     assert!(found >= 120, "{live}\n{}", node.output());
