@@ -102,6 +102,6 @@ echo "hand_orientation_msgs for Python in ${msgs_out#"${root}/"}"
 
 # ---------------------------------------------------------------------------------------------
 say "build (release): hand_orientation, hand_orientation_node, hand_orientation_sim"
-(cd "${root}" && cargo build --quiet --release -p hand_orientation_cli -p ros_bridge --bins)
+(cd "${root}" && cargo build --quiet --release -p hand_orientation_cli -p ros_bridge -p ros_sim --bins)
 
 echo "==> setup complete; for a shell with the ROS packages and tools:  source scripts/env.sh"
