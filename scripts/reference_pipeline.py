@@ -7,15 +7,16 @@ Per frame, like `hand_orientation bench` does for the Rust pipeline: deserialise
 sensor_msgs/Image bytes, look the tracker's hands up in a tf2 buffer at the image stamp, cut
 the localization crop of every hand (metric box, 3×3-sample median, depth window, right hands
 mirrored), one batched forward, refined centre, hand depth (quantile), pose crop, one batched
-forward of the pose head, then its rotation: rot6d by Gram–Schmidt with mirror and ray rotation
+forward of each pose head, then its rotation: rot6d by Gram–Schmidt with mirror and ray rotation
 undone; dense by the weighted votes of every cell for every joint, the joints back in the
 camera frame and the canonical palm aligned to the voted one (Umeyama), the voted centre
-published. Then build and
+published; with two heads (dense+rot6d) the rotation nearest the mean of their matrices. Then
+build and
 serialise HandOrientationArray + TFMessage. Timed per stage; results of the last pass are
 written for the agreement check.
 
     python3 scripts/reference_pipeline.py --bag bags/demo.bag --models models --json out.json
-    [--head rot6d|dense] [--threads 2] [--repeat 5] [--optimize]
+    [--head dense+rot6d|dense|rot6d] [--threads 2] [--repeat 5] [--optimize]
     (--optimize: torch.jit.optimize_for_inference)
 
 OpenBLAS gets one thread (OPENBLAS_NUM_THREADS=1 unless already set), as a careful user would
@@ -222,7 +223,14 @@ def dense_rotation(raw, cam, centre, size, hand_m, right, pre):
     return align_rotation(canonical[PALM], points[PALM]), points
 
 
-def process(raw: bytes, cam, buffer, loc, pose, pre, times):
+def nearest_rotation(m):
+    """The rotation nearest (Frobenius) to m: the chordal mean of the matrices summed in m."""
+    u, _, vt = np.linalg.svd(m)
+    d = np.diag([1.0, 1.0, np.sign(np.linalg.det(u @ vt))])
+    return u @ d @ vt
+
+
+def process(raw: bytes, cam, buffer, loc, poses, pre, times):
     head = pre["head"]
     t = time.perf_counter()
     image = Image().deserialize(raw)
@@ -278,26 +286,32 @@ def process(raw: bytes, cam, buffer, loc, pose, pre, times):
     if not hands:
         return []
     t = time.perf_counter()
-    raws = pose(np.stack(pose_inputs))
+    batch = np.stack(pose_inputs)
+    raws = [(name, net(batch)) for name, net in poses]
     times["pose_forward_ms"] += time.perf_counter() - t
 
     t = time.perf_counter()
     results = []
-    for (frame, p, centre, hand_m, right), raw6, pixels in zip(hands, raws, pose_inputs):
+    for i, ((frame, p, centre, hand_m, right), pixels) in enumerate(zip(hands, pose_inputs)):
         centre_m = np.array([(centre[0] - cam["cx"]) * hand_m / cam["fx"], (centre[1] - cam["cy"]) * hand_m / cam["fy"], hand_m])
-        if pre["head"] == "dense":
-            size = metric_size(cam, pre["pose_side_m"], hand_m)
-            r, joints = dense_rotation(raw6, cam, centre, size, hand_m, right, pre)
-            # the published centre: the voted midpoint of the middle and ring fingers' roots
-            voted = (joints[11] + joints[16]) / 2.0
+        rotations, voted = [], None
+        for name, raw in raws:
+            if name == "dense":
+                size = metric_size(cam, pre["pose_side_m"], hand_m)
+                r, joints = dense_rotation(raw[i], cam, centre, size, hand_m, right, pre)
+                # the published centre: the voted midpoint of the middle and ring fingers' roots
+                voted = (joints[11] + joints[16]) / 2.0
+            else:
+                r = rotation_from_6d(raw[i])
+                if right:
+                    r = MIRROR @ r @ MIRROR
+                r = camera_from_ray(cam, centre) @ r
+            rotations.append(r)
+        r = rotations[0] if len(rotations) == 1 else nearest_rotation(sum(rotations) / len(rotations))
+        if voted is not None:
             px = np.array([cam["fx"] * voted[0] / voted[2] + cam["cx"], cam["fy"] * voted[1] / voted[2] + cam["cy"]])
             if voted[2] > 0 and -0.5 <= px[0] < cam["width"] - 0.5 and -0.5 <= px[1] < cam["height"] - 0.5:
                 centre, centre_m = px, voted
-        else:
-            r = rotation_from_6d(raw6)
-            if right:
-                r = MIRROR @ r @ MIRROR
-            r = camera_from_ray(cam, centre) @ r
         results.append((frame, p, centre, centre_m, quaternion_xyzw(r), float(min(1.0, (pixels < 1.0).mean() / 0.25))))
     times["decode_heads_ms"] += time.perf_counter() - t
 
@@ -330,7 +344,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--bag", required=True, type=Path)
     ap.add_argument("--models", required=True, type=Path)
-    ap.add_argument("--head", choices=["rot6d", "dense"], default="rot6d")
+    ap.add_argument("--head", default="dense+rot6d", help="rot6d, dense, or both joined by + (the mean of their rotations)")
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--optimize", action="store_true", help="torch.jit.optimize_for_inference (oneDNN, folded batch norm)")
@@ -338,10 +352,15 @@ def main():
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
     loc, pre = load_net(args.models / "localization.ot", args.optimize)
-    pose, pose_pre = load_net(args.models / f"pose_{args.head}.ot", args.optimize)
+    names = args.head.split("+")
+    if not names or len(set(names)) != len(names) or not set(names) <= {"rot6d", "dense"}:
+        ap.error(f"--head: rot6d, dense or dense+rot6d, not {args.head}")
+    loaded = [(name, load_net(args.models / f"pose_{name}.ot", args.optimize)) for name in names]
+    poses = [(name, net) for name, (net, _) in loaded]
+    pose_pre = loaded[0][1][1]
     pre = dict(pre, pose_side_m=pose_pre["pose_side_m"], pose_window=pose_pre["pose_window"],
                hand_depth_radius_m=pose_pre["hand_depth_radius_m"], hand_depth_quantile=pose_pre["hand_depth_quantile"],
-               head=args.head, canonical_joints=pose_pre.get("canonical_joints"))
+               head=args.head, canonical_joints=dict(loaded)["dense"][1].get("canonical_joints") if "dense" in names else None)
 
     buffer, info, _, images = read_bag(args.bag)
     cam = dict(fx=info.K[0], fy=info.K[4], cx=info.K[2], cy=info.K[5], width=info.width, height=info.height)
@@ -353,7 +372,7 @@ def main():
         times = dict.fromkeys(totals, 0.0)
         for raw in images:
             t = time.perf_counter()
-            results = process(raw, cam, buffer, loc, pose, pre, times)
+            results = process(raw, cam, buffer, loc, poses, pre, times)
             elapsed = (time.perf_counter() - t) * 1e3
             if rep == 0:
                 continue  # warm-up

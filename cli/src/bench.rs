@@ -21,7 +21,7 @@ use clap::Args as ClapArgs;
 use estimator_core::metrics::geodesic_angle_rad;
 use estimator_core::model::{set_threads, Head};
 use estimator_core::pipeline::{
-    ms_since, parse_heads, select_heads, shipped_models_dir, Estimator, StageTimes, DEFAULT_HEAD,
+    ms_since, select_heads, shipped_models_dir, Estimator, Published, StageTimes, DEFAULT_PUBLISHED,
 };
 use ros_bridge::bag::read_messages;
 use ros_bridge::msg::sensor_msgs::{CameraInfo, Image};
@@ -42,10 +42,10 @@ pub struct Args {
     /// Model folder (default: the shipped models).
     #[arg(long)]
     pub models: Option<PathBuf>,
-    /// Heads run (the first is published): the default pipeline is the localization net and
-    /// the default head, one pose network as in the thesis.
-    #[arg(long, default_value = DEFAULT_HEAD.name())]
-    pub heads: String,
+    /// What is published, and exactly the heads that run: the default pipeline is the
+    /// localization net and the dense and rot6d heads, their rotations averaged.
+    #[arg(long, default_value = DEFAULT_PUBLISHED)]
+    pub head: String,
     /// Also measure this list of heads with 4 hands (e.g. "all"); empty: skip.
     #[arg(long, default_value = "all")]
     pub also_heads: String,
@@ -129,13 +129,13 @@ struct Run {
 
 fn run_config(
     estimator: &Estimator,
-    head: Head,
+    head: &Published,
     frames: &Frames,
     hands: usize,
     repeat: usize,
 ) -> Result<Run> {
     let config = ProcessorConfig {
-        head,
+        head: head.clone(),
         tracker: TrackerConfig {
             frames: tracker_frames(hands),
             ..Default::default()
@@ -258,15 +258,16 @@ fn python_reference(
     args: &Args,
     bag: &Path,
     models: &Path,
-    head: Head,
+    head: &Published,
     threads: i32,
     optimize: bool,
 ) -> Result<Value> {
-    if !matches!(head, Head::Rot6d | Head::Dense) {
-        bail!(
-            "the Python reference runs the rot6d or the dense head, not {} (--no-python skips it)",
-            head.name()
-        );
+    if !head
+        .heads()
+        .iter()
+        .all(|h| matches!(h, Head::Rot6d | Head::Dense))
+    {
+        bail!("the Python reference runs the rot6d and dense heads, not {head} (--no-python skips it)");
     }
     let script = crate::repo_root().join("scripts/reference_pipeline.py");
     let out = std::env::temp_dir().join(format!("reference_{}.json", std::process::id()));
@@ -279,7 +280,7 @@ fn python_reference(
         .arg(models)
         .args([
             "--head",
-            head.name(),
+            &head.name(),
             "--threads",
             &threads.to_string(),
             "--repeat",
@@ -360,9 +361,9 @@ pub fn run(args: &Args) -> Result<()> {
     let Some(&headline_threads) = threads.last() else {
         bail!("--threads is empty")
     };
-    // exactly the heads asked for (no default head added: the reference runs the first one)
-    let heads = parse_heads(&args.heads).map_err(|e| anyhow::anyhow!("--heads: {e}"))?;
-    let head = heads[0];
+    // exactly the heads published, as the reference runs them
+    let head = Published::parse(&args.head).map_err(|e| anyhow::anyhow!("--head: {e}"))?;
+    let heads = head.heads().to_vec();
     let frames = load_frames(&bag)?;
     // before libtorch's OpenMP threads exist: they would spin beside OpenBLAS's
     let gflops = sgemm_gflops()?;
@@ -374,11 +375,11 @@ pub fn run(args: &Args) -> Result<()> {
     for &t in &threads {
         set_threads(t);
         for hands in [1, 2, 4] {
-            let run = run_config(&estimator, head, &frames, hands, args.repeat)?;
+            let run = run_config(&estimator, &head, &frames, hands, args.repeat)?;
             let s = summary(&run);
             eprintln!(
                 "threads {t}, {hands} hand(s), heads {}: p50 {:.2} ms, p99 {:.2} ms, {:.0} fps",
-                args.heads,
+                args.head,
                 s["latency_ms"]["p50"].as_f64().unwrap_or(f64::NAN),
                 s["latency_ms"]["p99"].as_f64().unwrap_or(f64::NAN),
                 s["fps"].as_f64().unwrap_or(f64::NAN)
@@ -400,10 +401,10 @@ pub fn run(args: &Args) -> Result<()> {
 
     let mut all_heads = Value::Null;
     if !args.also_heads.is_empty() {
-        let (_, more) = select_heads(Some(head.name()), &args.also_heads)
+        let (_, more) = select_heads(Some(&head.name()), &args.also_heads)
             .map_err(|e| anyhow::anyhow!("--also-heads: {e}"))?;
         let more_estimator = Estimator::load(&models, &more)?;
-        let run = run_config(&more_estimator, head, &frames, 4, args.repeat)?;
+        let run = run_config(&more_estimator, &head, &frames, 4, args.repeat)?;
         let s = summary(&run);
         eprintln!(
             "threads {headline_threads}, 4 hands, heads {}: p50 {:.2} ms",
@@ -422,7 +423,7 @@ pub fn run(args: &Args) -> Result<()> {
             .context("--also-views")?;
         let mut runs = Vec::new();
         for hands in [2, 4] {
-            let s = summary(&run_config(&viewed, head, &frames, hands, args.repeat)?);
+            let s = summary(&run_config(&viewed, &head, &frames, hands, args.repeat)?);
             eprintln!(
                 "threads {headline_threads}, {hands} hands, {} views: p50 {:.2} ms, {:.0} fps",
                 args.also_views,
@@ -447,7 +448,7 @@ pub fn run(args: &Args) -> Result<()> {
     if !args.no_python {
         for (k, optimize) in [false, true].into_iter().enumerate() {
             let reference =
-                python_reference(args, &bag, &models, head, headline_threads, optimize)?;
+                python_reference(args, &bag, &models, &head, headline_threads, optimize)?;
             let py_p50 = reference["latency_ms"]["p50"].as_f64().unwrap_or(f64::NAN);
             let (deg, px, n) = agreement(&headline, &reference);
             let name = if optimize {
@@ -475,7 +476,7 @@ pub fn run(args: &Args) -> Result<()> {
         "latency_ms": summary(&headline)["latency_ms"],
         "fps_2_hands": fps_2,
         "stages_ms": stage_means(&headline),
-        "headline": {"threads": headline_threads, "hands": 4, "heads": heads.iter().map(|h| h.name()).collect::<Vec<_>>()},
+        "headline": {"threads": headline_threads, "hands": 4, "published": head.name(), "heads": heads.iter().map(|h| h.name()).collect::<Vec<_>>()},
         "configurations": configs,
         "all_heads_4_hands": all_heads,
         "in_plane_views": views,

@@ -9,7 +9,8 @@ use estimator_core::geometry::joints::PALM_JOINTS;
 use estimator_core::metrics::{geodesic_angle_rad, localization_error_px, orientation_error_rad};
 use estimator_core::model::{Head, StageNet};
 use estimator_core::pipeline::{
-    decode_head, model_file, voted_center, Estimator, HandGuess, DEFAULT_HEAD, MAX_VIEWS,
+    decode_head, model_file, voted_center, Estimator, HandGuess, Published, DEFAULT_PUBLISHED,
+    MAX_VIEWS,
 };
 use estimator_core::{PinholeCamera, CROP_SIZE};
 use hand_synth::samples::visible_hand_pixels;
@@ -441,6 +442,43 @@ pub fn run(args: &Args) -> Result<()> {
         by_shift_series.push((head.name().to_string(), series));
         orientation.insert(head.name().into(), Value::Object(h));
     }
+    // what the default pipeline publishes where it combines heads: the chordal mean of their
+    // rotations, on the same hands
+    let published = Published::default();
+    let nets: Option<Vec<&StageNet>> = published
+        .heads()
+        .iter()
+        .map(|p| heads.iter().find(|(h, _)| h == p).map(|(_, n)| n))
+        .collect();
+    if let Some(nets) = nets.filter(|n| n.len() > 1) {
+        let mut h = serde_json::Map::new();
+        for (shift, set) in &sets {
+            let preds = nets
+                .iter()
+                .map(|n| set_errors(n, set, &truth, &base.scene.camera).map(|e| e.2))
+                .collect::<Result<Vec<_>>>()?;
+            let (mut thesis, mut geo, mut rotations) = (Vec::new(), Vec::new(), Vec::new());
+            for (i, (s, t)) in set.iter().zip(&truth).enumerate() {
+                let fused = s.as_ref().and_then(|_| {
+                    estimator_core::geometry::chordal_mean(preds.iter().map(|p| (&p[i], 1.0)))
+                });
+                let (r, (e, g)) = match fused {
+                    Some(r) => (r, error_deg(&r, &t.camera_from_hand)),
+                    None => (t.camera_from_hand, (FAILURE_DEG, FAILURE_DEG)),
+                };
+                thesis.push(e);
+                geo.push(g);
+                rotations.push(r);
+            }
+            h.insert(format!("shift_{shift}"), summary(&thesis, &geo));
+            if *shift == 0 {
+                let truths: Vec<Rotation3<f64>> =
+                    truth.iter().map(|m| m.camera_from_hand).collect();
+                h.insert("tail_shift_0".into(), tail(&rotations, &truths, &thesis));
+            }
+        }
+        orientation.insert(DEFAULT_PUBLISHED.into(), Value::Object(h));
+    }
     out["orientation"] = Value::Object(orientation);
     if args.report.is_some() {
         plot::lines(
@@ -577,6 +615,8 @@ fn eval_end_to_end(
     model: &HandModel,
 ) -> Result<Value> {
     let config = &base.scene;
+    let published = Published::default();
+    let published_name = DEFAULT_PUBLISHED;
     let mut per_head: BTreeMap<&'static str, (Vec<f64>, Vec<f64>)> = BTreeMap::new();
     // heads with joints: per hand the mean joint error (mm), the mean spread of the palm's votes
     // and the orientation error, to rank the spread against the error
@@ -640,9 +680,6 @@ fn eval_end_to_end(
                         )
                         .to_degrees();
                         e.0.push(error);
-                        if h.head == DEFAULT_HEAD {
-                            confidence_and_error.push((est.confidence(), error));
-                        }
                         if let Some(j) = &h.joints {
                             let voted = voted_center(j);
                             if let (Ok(px), Ok(true_px)) = (
@@ -665,6 +702,19 @@ fn eval_end_to_end(
                                 .to_degrees(),
                         );
                     }
+                    // what the default pipeline publishes, where it is more than one head
+                    if let (Some(rotation), true) =
+                        (published.rotation(&est), published.heads().len() > 1)
+                    {
+                        let (thesis, geodesic) = error_deg(&rotation, &scene.hand.camera_from_hand);
+                        let e = per_head.entry(published_name).or_default();
+                        e.0.push(thesis);
+                        e.1.push(geodesic);
+                    }
+                    if let Some(rotation) = published.rotation(&est) {
+                        let error = orientation_error_rad(&rotation, &scene.hand.camera_from_hand);
+                        confidence_and_error.push((est.confidence(), error.to_degrees()));
+                    }
                 }
                 _ => failed += 1,
             }
@@ -685,8 +735,17 @@ fn eval_end_to_end(
                 / voted_center_px.len() as f64
         );
     }
+    let default = per_head.get(published_name).map(|(t, _)| t.clone());
     for (name, (thesis, geo)) in per_head {
         v[name] = summary(&thesis, &geo);
+        if let Some(default) = default.as_ref().filter(|d| d.len() == thesis.len()) {
+            // paired with what is published by default, hand by hand: its standard error is
+            // what tells a difference from the sample's noise
+            let diff: Vec<f64> = thesis.iter().zip(default).map(|(a, b)| a - b).collect();
+            v[name]["minus_default_mean_deg"] = json!(mean(&diff));
+            v[name]["minus_default_se_deg"] =
+                json!(sigma(&diff) / (diff.len().max(1) as f64).sqrt());
+        }
         if let Some(j) = joints.get(name) {
             let error_mm: Vec<f64> = j.iter().map(|t| t.0).collect();
             v[name]["joint_error_mean_mm"] = json!(mean(&error_mm));

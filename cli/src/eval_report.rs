@@ -3,9 +3,19 @@
 use std::fmt::Write as _;
 
 use estimator_core::model::Head;
+use estimator_core::pipeline::DEFAULT_PUBLISHED;
 use serde_json::Value;
 
 use crate::eval::{Args, SHIFTS};
+
+/// The report's rows: each head, then what the default pipeline publishes from them.
+const HEADS_AND_PUBLISHED: [&str; 5] = [
+    "quaternion",
+    "keypoint",
+    "rot6d",
+    "dense",
+    DEFAULT_PUBLISHED,
+];
 
 fn f(v: &Value) -> String {
     v.as_f64().map_or("—".into(), |x| {
@@ -179,7 +189,15 @@ pub fn markdown(out: &Value, args: &Args) -> String {
     ] {
         let _ = writeln!(md, "![{what}]({png})\n");
     }
-    if let Some(o) = out["orientation"].as_object() {
+    // the breakdowns are the heads' own (the published combination has none)
+    let per_head: Option<serde_json::Map<String, Value>> =
+        out["orientation"].as_object().map(|o| {
+            o.iter()
+                .filter(|(_, v)| v["by_distance"].is_array())
+                .map(|(k, v)| (k.clone(), v.clone()))
+                .collect()
+        });
+    if let Some(o) = per_head.as_ref() {
         let _ = writeln!(
             md,
             "### By distance (shift 0)\n\n| distance (m) | {} |\n|---|{}",
@@ -207,7 +225,7 @@ pub fn markdown(out: &Value, args: &Args) -> String {
         }
     }
 
-    if let Some(o) = out["orientation"].as_object() {
+    if let Some(o) = per_head.as_ref() {
         let _ = writeln!(md, "\n### By hand pose and side (shift 0), and on the training stream's own scenes\n\n| group | {} |\n|---|{}", o.keys().cloned().collect::<Vec<_>>().join(" | "), "---|".repeat(o.len()));
         let first = o.values().next().cloned().unwrap_or(Value::Null);
         // one row: the label, then each head's mean of the group `at` picks
@@ -247,7 +265,7 @@ pub fn markdown(out: &Value, args: &Args) -> String {
     if e["dense_voted_center_mean_px"].is_number() {
         let _ = writeln!(
             md,
-            "The dense head's voted centre, the published one where it runs: {} px mean error ({} % ≤ 8 px). Its joints: {} mm from the truth on average (median {} mm); the rank correlation of its palm votes' spread with its orientation error: {}. The rank correlation of the published `confidence` with the default head's error: {} (negative: confident answers are the better ones).\n",
+            "The dense head's voted centre, the published one where it runs: {} px mean error ({} % ≤ 8 px). Its joints: {} mm from the truth on average (median {} mm); the rank correlation of its palm votes' spread with its orientation error: {}. The rank correlation of the published `confidence` with the published rotation's error: {} (negative: confident answers are the better ones).\n",
             f(&e["dense_voted_center_mean_px"]),
             f(&e["dense_voted_center_within_8px_pct"]),
             f(&e["dense"]["joint_error_mean_mm"]),
@@ -260,7 +278,7 @@ pub fn markdown(out: &Value, args: &Args) -> String {
         md,
         "| head | mean (eq. 5.5) | median | geodesic |\n|---|---|---|---|"
     );
-    for head in ["quaternion", "keypoint", "rot6d", "dense"] {
+    for head in HEADS_AND_PUBLISHED {
         if e[head].is_object() {
             let _ = writeln!(
                 md,
@@ -280,17 +298,18 @@ pub fn markdown(out: &Value, args: &Args) -> String {
             md,
             "\n### Test-time in-plane views (same hands)\n\nEach stage also cuts every crop turned by 360°·j/K about its centre and averages the K answers (`views`: the node's `~views`, Python's `Estimator(views=K)`, `replay --views K`); K times the network work (docs/performance.md has the cost). The shipped default is 1 view.\n"
         );
-        let _ = writeln!(md, "| views | refined centre (px) | ≤ 8 px | quaternion | keypoint | rot6d | dense |\n|---|---|---|---|---|---|---|");
+        let _ = writeln!(md, "| views | refined centre (px) | ≤ 8 px | quaternion | keypoint | rot6d | dense | {DEFAULT_PUBLISHED} |\n|---|---|---|---|---|---|---|---|");
         for (k, v) in std::iter::once(("1", e)).chain(views.iter().map(|(k, v)| (k.as_str(), v))) {
             let _ = writeln!(
                 md,
-                "| {k} | {} | {} % | {} | {} | {} | {} |",
+                "| {k} | {} | {} % | {} | {} | {} | {} | {} |",
                 f(&v["center_mean_px"]),
                 f(&v["center_within_8px_pct"]),
                 f(&v["quaternion"]["mean_deg"]),
                 f(&v["keypoint"]["mean_deg"]),
                 f(&v["rot6d"]["mean_deg"]),
-                f(&v["dense"]["mean_deg"])
+                f(&v["dense"]["mean_deg"]),
+                f(&v[DEFAULT_PUBLISHED]["mean_deg"])
             );
         }
     }
@@ -300,7 +319,7 @@ pub fn markdown(out: &Value, args: &Args) -> String {
         "\n## Where the targets stand\n\n| target | best head | met |\n|---|---|---|"
     );
     let best = |field: &dyn Fn(&Value) -> f64| -> (String, f64) {
-        ["quaternion", "keypoint", "rot6d", "dense"]
+        HEADS_AND_PUBLISHED
             .iter()
             .filter_map(|h| {
                 let v = field(&Value::String((*h).into()));
@@ -476,7 +495,7 @@ pub fn markdown(out: &Value, args: &Args) -> String {
     } else {
         String::new()
     };
-    let _ = writeln!(md, "\nWhat limits the figures: how well the nets fit, not memorisation. On its own training stream's scenes the {default} head (the default) errs by {} at 0 px, on held-out scenes by {}: it has not memorised what it saw, and no kind of hand stands out — its mean error is {} over the six hand poses, {} over the two sides (the table above), {} over the distance bins and {} over the 10° palm-angle bins with at least 20 hands. {tail}That is the training budget on 2 CPU cores — each network saw {seen} ({}), {share:.2} % of the thesis's 300 000 iterations of 256, and the pose losses are still falling when their schedules end — and the capacity of a net small enough for the real-time budget. The steep rise with the centre shift has a second cause: the pose heads learnt with a random centre shift of σ per axis ({}; models/README.md has each run's phases), while the test shifts are diagonal, s px on both axes, and in image pixels: for the far half of the 0.8–3.5 m range a 12 px shift moves the 0.24 m box by a third of its width (the thesis's hands were mostly nearer). What would close the gap: many times longer training (`train --resume` with a longer `--steps`, or on a GPU machine), a larger pose net trained as long,{wider_shift} and where the frame rate allows, test-time views (above).", fit("training_scenes_shift_0"), fit("shift_0"), range("by_pose_class"), range("by_side"), range("by_distance"), range("by_palm_angle_shift_0"), steps.join(", "), sigmas.join(", "));
+    let _ = writeln!(md, "\nWhat limits the figures: how well the nets fit, not memorisation. On its own training stream's scenes the {default} head (the default's dense part) errs by {} at 0 px, on held-out scenes by {}: it has not memorised what it saw, and no kind of hand stands out — its mean error is {} over the six hand poses, {} over the two sides (the table above), {} over the distance bins and {} over the 10° palm-angle bins with at least 20 hands. {tail}That is the training budget on 2 CPU cores — each network saw {seen} ({}), {share:.2} % of the thesis's 300 000 iterations of 256, and the pose losses are still falling when their schedules end — and the capacity of a net small enough for the real-time budget. The steep rise with the centre shift has a second cause: the pose heads learnt with a random centre shift of σ per axis ({}; models/README.md has each run's phases), while the test shifts are diagonal, s px on both axes, and in image pixels: for the far half of the 0.8–3.5 m range a 12 px shift moves the 0.24 m box by a third of its width (the thesis's hands were mostly nearer). What would close the gap: many times longer training (`train --resume` with a longer `--steps`, or on a GPU machine), a larger pose net trained as long,{wider_shift} and where the frame rate allows, test-time views (above).", fit("training_scenes_shift_0"), fit("shift_0"), range("by_pose_class"), range("by_side"), range("by_distance"), range("by_palm_angle_shift_0"), steps.join(", "), sigmas.join(", "));
 
     if let Some(a) = out["ablation"].as_object() {
         let _ = writeln!(md, "\n## Ablations (both arms of a comparison trained with the same budget, 500 steps unless it says otherwise; see models/README.md)\n");

@@ -12,7 +12,7 @@ use anyhow::{bail, Context, Result};
 use clap::Args as ClapArgs;
 use estimator_core::metrics::{geodesic_angle_rad, localization_error_px, orientation_error_rad};
 use estimator_core::model::set_threads;
-use estimator_core::pipeline::{select_heads, shipped_models_dir, Estimator, DEFAULT_HEAD};
+use estimator_core::pipeline::{select_heads, shipped_models_dir, Estimator, DEFAULT_PUBLISHED};
 use nalgebra::{Point2, Rotation3};
 use ros_bridge::bag::{read_messages, BagWriter};
 use ros_bridge::msg::geometry_msgs::Quaternion;
@@ -33,8 +33,8 @@ pub struct Args {
     /// Model folder (default: the shipped models).
     #[arg(long)]
     pub models: Option<PathBuf>,
-    /// The head whose rotation is published.
-    #[arg(long, default_value = DEFAULT_HEAD.name())]
+    /// Whose rotation is published: a head, or heads joined by + for their mean.
+    #[arg(long, default_value = DEFAULT_PUBLISHED)]
     pub head: String,
     /// Heads to run: comma-separated, or "all".
     #[arg(long, default_value = "all")]
@@ -134,7 +134,7 @@ pub fn run(args: &Args) -> Result<()> {
         bail!("{}: no topic {image_topic}", args.bag.display());
     }
     let config = ProcessorConfig {
-        head,
+        head: head.clone(),
         smoothing: args.smoothing,
         tracker: TrackerConfig {
             tolerance_s: args.tolerance,

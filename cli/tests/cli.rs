@@ -665,7 +665,8 @@ fn replay_reads_a_bag_written_by_pythons_rosbag_with_lz4_chunks() {
 
 #[test]
 fn bench_reports_every_stage_and_the_python_reference_computes_the_same_answers() {
-    for head in ["rot6d", "dense"] {
+    // one holistic head alone, and the default: the dense head and the mean of both rotations
+    for head in ["rot6d", "dense+rot6d"] {
         bench_agrees_with_the_python_reference(head);
     }
 }
@@ -675,7 +676,7 @@ fn bench_agrees_with_the_python_reference(head: &str) {
     let run = cli()
         .args([
             "bench",
-            "--heads",
+            "--head",
             head,
             "--repeat",
             "1",
@@ -721,7 +722,9 @@ fn bench_agrees_with_the_python_reference(head: &str) {
     ] {
         assert!(positive(&r["stages_ms"][stage]), "{stage}");
     }
-    assert!(positive(&r["stages_ms"]["pose_forward_ms"][head]), "{head}");
+    for one in head.split('+') {
+        assert!(positive(&r["stages_ms"]["pose_forward_ms"][one]), "{one}");
+    }
     // the configurations track the hands they say (the demo bag has two people in view)
     for c in r["configurations"].as_array().unwrap() {
         let hands = c["hands"].as_f64().unwrap();

@@ -217,13 +217,8 @@ fn fuse_views(mut views: Vec<HeadEstimate>, side: Side) -> HeadEstimate {
         return views.remove(0);
     }
     let n = views.len() as f64;
-    let mean = views
-        .iter()
-        .map(|v| v.camera_from_hand.into_inner())
-        .sum::<nalgebra::Matrix3<f64>>()
-        / n;
-    let rotation =
-        crate::geometry::matrix_from_quaternion(&crate::geometry::quaternion_from_matrix(&mean));
+    let rotation = crate::geometry::chordal_mean(views.iter().map(|v| (&v.camera_from_hand, 1.0)))
+        .unwrap_or_else(|| unreachable!("two or more views of weight 1"));
     let keypoints = views
         .iter()
         .map(|v| v.keypoints)
@@ -355,9 +350,80 @@ struct ForwardsOnly<'a>(&'a Estimator);
 #[allow(unsafe_code)]
 unsafe impl Send for ForwardsOnly<'_> {}
 
-/// The head published when none is chosen: the shipped head with the lowest end-to-end mean on
-/// the validation seed (models/README.md), the dense one.
+/// The single shipped head with the lowest end-to-end mean on the validation seed
+/// (models/README.md): the one whose joints, centre and confidence the pipeline uses.
 pub const DEFAULT_HEAD: Head = Head::Dense;
+
+/// What is published when nothing is chosen: the chordal mean of the dense and rot6d heads'
+/// rotations, lower end to end on the validation seed than either head alone
+/// (models/README.md).
+pub const DEFAULT_PUBLISHED: &str = "dense+rot6d";
+
+/// The rotation published for a hand: one head's, or the chordal mean
+/// ([`crate::geometry::chordal_mean`]) of several heads' rotations, written as their names
+/// joined by `+` (`"dense+rot6d"`). Every head it names is run.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Published(Vec<Head>);
+
+impl Published {
+    /// `"dense"`, `"dense+rot6d"`, …: distinct head names joined by `+`.
+    pub fn parse(text: &str) -> Result<Self, ConfigError> {
+        let mut heads = Vec::new();
+        for name in text.split('+') {
+            let head = Head::from_name(name.trim())
+                .ok_or_else(|| ConfigError::UnknownHead(text.to_string()))?;
+            if heads.contains(&head) {
+                return Err(ConfigError::UnknownHead(text.to_string()));
+            }
+            heads.push(head);
+        }
+        Ok(Self(heads))
+    }
+
+    /// One head's rotation.
+    pub fn head(head: Head) -> Self {
+        Self(vec![head])
+    }
+
+    /// The heads it combines, at least one.
+    pub fn heads(&self) -> &[Head] {
+        &self.0
+    }
+
+    /// The names joined by `+`, as [`Published::parse`] reads them.
+    pub fn name(&self) -> String {
+        self.0
+            .iter()
+            .map(|h| h.name())
+            .collect::<Vec<_>>()
+            .join("+")
+    }
+
+    /// The published rotation of an estimate (`None` where one of its heads did not run).
+    pub fn rotation(&self, estimate: &HandEstimate) -> Option<Rotation3<f64>> {
+        let rotations = self
+            .0
+            .iter()
+            .map(|&h| estimate.head(h).map(|e| &e.camera_from_hand))
+            .collect::<Option<Vec<_>>>()?;
+        match rotations.as_slice() {
+            [one] => Some(**one),
+            many => crate::geometry::chordal_mean(many.iter().map(|r| (*r, 1.0))),
+        }
+    }
+}
+
+impl Default for Published {
+    fn default() -> Self {
+        Self::parse(DEFAULT_PUBLISHED).unwrap_or_else(|_| unreachable!("shipped head names"))
+    }
+}
+
+impl std::fmt::Display for Published {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.name())
+    }
+}
 
 /// The shipped models: `$HAND_ORIENTATION_MODELS` if set, else this checkout's `models/`.
 pub fn shipped_models_dir() -> std::path::PathBuf {
@@ -372,7 +438,10 @@ pub fn shipped_models_dir() -> std::path::PathBuf {
 /// A setting of the estimator that it cannot take.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum ConfigError {
-    #[error("unknown head {0:?} (keypoint, quaternion, rot6d, dense, or all for a list)")]
+    #[error(
+        "unknown head {0:?} (keypoint, quaternion, rot6d, dense; heads joined by + for their \
+         mean; all for a list)"
+    )]
     UnknownHead(String),
     #[error("views must be 1 to {MAX_VIEWS}, not {0}")]
     Views(usize),
@@ -389,18 +458,23 @@ pub fn parse_heads(list: &str) -> Result<Vec<Head>, ConfigError> {
         .collect()
 }
 
-/// The published head (`None`: [`DEFAULT_HEAD`]) and the heads to run (a [`parse_heads`]
-/// list), the published one always among them.
-pub fn select_heads(head: Option<&str>, heads: &str) -> Result<(Head, Vec<Head>), ConfigError> {
-    let head = match head {
-        None => DEFAULT_HEAD,
-        Some(h) => Head::from_name(h).ok_or_else(|| ConfigError::UnknownHead(h.to_string()))?,
+/// What is published (`None`: [`DEFAULT_PUBLISHED`]) and the heads to run (a [`parse_heads`]
+/// list), the published ones always among them.
+pub fn select_heads(
+    head: Option<&str>,
+    heads: &str,
+) -> Result<(Published, Vec<Head>), ConfigError> {
+    let published = match head {
+        None => Published::default(),
+        Some(h) => Published::parse(h)?,
     };
     let mut heads = parse_heads(heads)?;
-    if !heads.contains(&head) {
-        heads.push(head);
+    for &h in published.heads() {
+        if !heads.contains(&h) {
+            heads.push(h);
+        }
     }
-    Ok((head, heads))
+    Ok((published, heads))
 }
 
 /// File name of a model inside a model folder: the localization net, or a pose head's.
@@ -1052,6 +1126,42 @@ mod tests {
             .remove(0)
             .unwrap();
         assert!((h.center_px - h.pose_input.crop_box.center_px).norm() < 1e-12);
+    }
+
+    #[test]
+    fn published_heads_parse_run_and_average() {
+        assert_eq!(Published::default().name(), DEFAULT_PUBLISHED);
+        assert_eq!(
+            Published::parse("dense+rot6d").unwrap().heads(),
+            &[Head::Dense, Head::Rot6d]
+        );
+        for bad in ["", "dense+", "dense+dense", "rot7d", "dense,rot6d"] {
+            assert!(Published::parse(bad).is_err(), "{bad:?} was taken");
+        }
+        // the published heads always run, beside the listed ones
+        let (published, heads) = select_heads(Some("dense+rot6d"), "keypoint").unwrap();
+        assert_eq!(heads, [Head::Keypoint, Head::Dense, Head::Rot6d]);
+        let (b, guess) = one_hand();
+        let e = estimator()
+            .estimate(&b.image.view(), &b.camera, &[guess])
+            .remove(0)
+            .unwrap();
+        let (dense, rot6d) = (
+            e.head(Head::Dense).unwrap().camera_from_hand,
+            e.head(Head::Rot6d).unwrap().camera_from_hand,
+        );
+        // two rotations' chordal mean lies halfway along the geodesic between them
+        let mean = published.rotation(&e).unwrap();
+        let apart = geodesic_angle_rad(&dense, &rot6d);
+        assert!(apart > 1e-3, "the untrained heads agree: no test");
+        for r in [&dense, &rot6d] {
+            assert!((geodesic_angle_rad(&mean, r) - apart / 2.0).abs() < 1e-6);
+        }
+        assert_eq!(Published::head(Head::Rot6d).rotation(&e), Some(rot6d));
+        // a head that did not run publishes nothing
+        let mut without = e.clone();
+        without.heads.retain(|h| h.head != Head::Rot6d);
+        assert!(published.rotation(&without).is_none());
     }
 
     #[test]

@@ -13,7 +13,7 @@ use estimator_core::metrics::{geodesic_angle_rad, localization_error_px, orienta
 use estimator_core::model::{set_threads, Head};
 use estimator_core::pipeline::{
     select_heads, shipped_models_dir, Estimator as CoreEstimator, HandEstimate, HandGuess,
-    DEFAULT_HEAD,
+    Published, DEFAULT_PUBLISHED,
 };
 use estimator_core::{DepthView, PinholeCamera, Side};
 use hand_synth::{HandModel, KinectNoise, Scene, SceneConfig};
@@ -235,16 +235,20 @@ fn render_scene<'py>(
 struct NativeEstimator {
     inner: Mutex<CoreEstimator>,
     views: usize,
-    head: Head,
+    head: Published,
     heads: Vec<Head>,
     models: PathBuf,
 }
 
-fn result_dict<'py>(py: Python<'py>, e: &HandEstimate, head: Head) -> PyResult<Bound<'py, PyDict>> {
+fn result_dict<'py>(
+    py: Python<'py>,
+    e: &HandEstimate,
+    head: &Published,
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    let selected = e
-        .head(head)
-        .ok_or_else(|| Error::new_err(format!("head {} was not run", head.name())))?;
+    let rotation = head
+        .rotation(e)
+        .ok_or_else(|| Error::new_err(format!("head {head} was not run")))?;
     d.set_item("side", e.side.as_str())?;
     d.set_item(
         "center",
@@ -256,8 +260,8 @@ fn result_dict<'py>(py: Python<'py>, e: &HandEstimate, head: Head) -> PyResult<B
     )?;
     d.set_item("center_px", (e.center_px.x, e.center_px.y))?;
     d.set_item("head", head.name())?;
-    d.set_item("quaternion", xyzw(&selected.camera_from_hand))?;
-    d.set_item("rotation", rows(&selected.camera_from_hand))?;
+    d.set_item("quaternion", xyzw(&rotation))?;
+    d.set_item("rotation", rows(&rotation))?;
     let heads = PyDict::new(py);
     for h in &e.heads {
         heads.set_item(h.head.name(), xyzw(&h.camera_from_hand))?;
@@ -324,7 +328,7 @@ impl NativeEstimator {
     }
 
     #[getter]
-    fn head(&self) -> &'static str {
+    fn head(&self) -> String {
         self.head.name()
     }
 
@@ -428,7 +432,7 @@ impl NativeEstimator {
             .iter()
             .zip(&guesses)
             .map(|(r, g)| match r {
-                Ok(e) => result_dict(py, e, self.head),
+                Ok(e) => result_dict(py, e, &self.head),
                 Err(err) => {
                     let d = PyDict::new(py);
                     d.set_item("side", g.side.as_str())?;
@@ -444,7 +448,7 @@ impl NativeEstimator {
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
-    m.add("DEFAULT_HEAD", DEFAULT_HEAD.name())?;
+    m.add("DEFAULT_HEAD", DEFAULT_PUBLISHED)?;
     m.add("JOINT_NAMES", estimator_core::JOINT_NAMES.to_vec())?;
     m.add("MAX_HANDS", estimator_core::pipeline::MAX_HANDS)?;
     m.add(

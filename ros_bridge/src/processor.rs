@@ -11,8 +11,9 @@
 use std::collections::HashMap;
 use std::time::Instant;
 
-use estimator_core::model::Head;
-use estimator_core::pipeline::{ms_since, Estimator, HandEstimate, HandGuess, StageTimes};
+use estimator_core::pipeline::{
+    ms_since, Estimator, HandEstimate, HandGuess, Published, StageTimes,
+};
 use estimator_core::{PinholeCamera, RosDepth, Side};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion};
 
@@ -111,8 +112,8 @@ impl TrackerConfig {
 #[derive(Debug, Clone, PartialEq)]
 pub struct ProcessorConfig {
     pub tracker: TrackerConfig,
-    /// The head whose rotation is published (must be loaded).
-    pub head: Head,
+    /// Whose rotation is published: one head's or the mean of several (each must be loaded).
+    pub head: Published,
     /// Appended to the tracker frame's name for the published frame.
     pub frame_suffix: String,
     /// Temporal filter on SO(3) and the centre: 0 = off; `s` in (0, 1) keeps `s` of the previous
@@ -129,7 +130,7 @@ impl Default for ProcessorConfig {
     fn default() -> Self {
         Self {
             tracker: TrackerConfig::default(),
-            head: estimator_core::pipeline::DEFAULT_HEAD,
+            head: Published::default(),
             frame_suffix: "_orientation".into(),
             smoothing: 0.0,
             marker_lifetime_s: 0.25,
@@ -414,16 +415,16 @@ impl FrameProcessor {
                     continue;
                 }
             };
-            let Some(selected) = estimate.head(self.config.head) else {
+            let Some(published) = self.config.head.rotation(&estimate) else {
                 skipped.push(Skipped {
                     frame: frame.name.clone(),
                     kind: SkipKind::Head,
-                    reason: format!("head {} is not loaded", self.config.head.name()),
+                    reason: format!("head {} is not loaded", self.config.head),
                     expected: false,
                 });
                 continue;
             };
-            let raw_rotation = UnitQuaternion::from_rotation_matrix(&selected.camera_from_hand);
+            let raw_rotation = UnitQuaternion::from_rotation_matrix(&published);
             let (rotation, center) =
                 self.filter(&frame.name, stamp, raw_rotation, estimate.center_in_camera);
             let child = format!("{}{}", frame.name, self.config.frame_suffix);
@@ -470,7 +471,7 @@ impl FrameProcessor {
                 center_u: estimate.center_px.x,
                 center_v: estimate.center_px.y,
                 orientation: quaternion_msg(&rotation),
-                head: self.config.head.name().into(),
+                head: self.config.head.name(),
                 keypoints,
                 joints: joints.iter().map(|(p, _)| point_msg(p)).collect(),
                 joint_spread: joints.iter().map(|(_, s)| *s).collect(),

@@ -29,7 +29,7 @@ def test_estimates_a_rendered_hand_with_no_arguments(estimator, scene):
     depth, labels = scene
     assert depth.shape == (480, 640) and depth.dtype == np.float32
     # the default: the three holistic heads for their disagreement, and the published default
-    assert estimator.head == ho.DEFAULT_HEAD == "dense"
+    assert estimator.head == ho.DEFAULT_HEAD == "dense+rot6d"
     assert set(estimator.heads) == {"quaternion", "keypoint", "rot6d", "dense"}
     [h] = estimator.estimate(depth, labels["camera"], [guess(labels)])
     assert h.ok and h.side == labels["side"]

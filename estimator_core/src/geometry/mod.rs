@@ -10,8 +10,8 @@ pub use camera::{PinholeCamera, MIN_DEPTH_M};
 pub use hand_frame::{angle_between, HandKeypoints, Side};
 pub use ray::{camera_from_hand, camera_from_ray, ray_from_hand, rotation_from_optical_axis};
 pub use rotation::{
-    matrix_from_quaternion, mirror_matrix, mirror_point, mirror_quaternion, mirror_rotation,
-    quaternion_from_matrix, quaternion_from_xyzw, quaternion_to_xyzw,
+    chordal_mean, matrix_from_quaternion, mirror_matrix, mirror_point, mirror_quaternion,
+    mirror_rotation, quaternion_from_matrix, quaternion_from_xyzw, quaternion_to_xyzw,
 };
 
 #[cfg(test)]

@@ -63,6 +63,22 @@ pub fn quaternion_from_matrix(m: &Matrix3<f64>) -> UnitQuaternion<f64> {
     UnitQuaternion::from_quaternion(q)
 }
 
+/// The chordal L2 mean of rotations: the rotation nearest (Frobenius) to the weighted mean of
+/// their matrices ([`quaternion_from_matrix`] projects it). Rotations a few tens of degrees
+/// apart average as expected; two half a turn apart have no meaningful mean. `None` for no
+/// rotations or weights that do not sum to a positive number.
+pub fn chordal_mean<'a>(
+    rotations: impl IntoIterator<Item = (&'a Rotation3<f64>, f64)>,
+) -> Option<Rotation3<f64>> {
+    let (mut sum, mut total) = (Matrix3::zeros(), 0.0);
+    for (r, w) in rotations {
+        sum += r.matrix() * w;
+        total += w;
+    }
+    (total > 0.0 && total.is_finite())
+        .then(|| matrix_from_quaternion(&quaternion_from_matrix(&(sum / total))))
+}
+
 /// Quaternion → rotation matrix (the columns are the hand axes x, y, z in the camera frame).
 pub fn matrix_from_quaternion(q: &UnitQuaternion<f64>) -> Rotation3<f64> {
     q.to_rotation_matrix()
@@ -112,6 +128,20 @@ mod tests {
             let m = q.to_rotation_matrix();
             assert_same_rotation(&quaternion_from_matrix(m.matrix()), &q);
         }
+    }
+
+    #[test]
+    fn the_chordal_mean_of_two_rotations_about_one_axis_is_halfway() {
+        let axis = nalgebra::Vector3::y_axis();
+        let a = Rotation3::from_axis_angle(&axis, 0.2);
+        let b = Rotation3::from_axis_angle(&axis, 0.8);
+        let mean = chordal_mean([(&a, 1.0), (&b, 1.0)]).unwrap();
+        assert_relative_eq!(mean, Rotation3::from_axis_angle(&axis, 0.5), epsilon = 1e-9);
+        // weights pull it: three times the weight on b, nearer b
+        let pulled = chordal_mean([(&a, 1.0), (&b, 3.0)]).unwrap();
+        assert!(pulled.angle_to(&b) < mean.angle_to(&b));
+        assert!(chordal_mean(std::iter::empty()).is_none());
+        assert!(chordal_mean([(&a, 0.0)]).is_none());
     }
 
     #[test]

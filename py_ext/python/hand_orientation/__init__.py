@@ -207,9 +207,11 @@ def _result(raw: dict, hand: Hand) -> HandResult:
 class Estimator:
     """The two-stage estimator (localization CNN, then pose CNNs), loaded once.
 
-    ``head``: whose rotation is reported as ``quaternion`` / ``rotation`` (default
-    :data:`DEFAULT_HEAD`, the best shipped head on held-out data); ``heads``: which heads run
-    (``"all"`` or e.g. ``"rot6d,keypoint"``; more heads give keypoints and a disagreement);
+    ``head``: whose rotation is reported as ``quaternion`` / ``rotation``: one head
+    (``"dense"``, ``"rot6d"``, ...) or heads joined by ``+`` for the rotation nearest the mean
+    of theirs (default :data:`DEFAULT_HEAD`, ``"dense+rot6d"``, the lowest error on held-out
+    data); ``heads``: which heads run beside those (``"all"`` or e.g. ``"rot6d,keypoint"``;
+    more heads give a disagreement; ``heads="dense"`` with ``head="dense"`` is the fastest);
     ``models``: a model folder (default: the shipped models); ``threads``: libtorch threads
     (with several hands, each thread runs a group of them); ``views``: test-time in-plane
     views, 1 to 16 — each crop is also cut turned by 360°·j/views and the answers are

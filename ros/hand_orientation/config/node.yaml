@@ -1,5 +1,6 @@
 # hand_orientation_node's private parameters with their defaults (load with rosparam).
-head: dense                 # whose rotation is published: dense | rot6d | quaternion | keypoint
+head: dense+rot6d           # whose rotation is published: a head (dense, rot6d, quaternion, keypoint)
+                            # or heads joined by + for the mean of their rotations
 heads: all                  # heads run beside the published one (comma-separated; "all": the three
                             # holistic ones): disagreement, confidence; "dense" alone is the fastest
 # models: <checkout>/models   (default: the shipped models)

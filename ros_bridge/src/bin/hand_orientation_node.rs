@@ -7,7 +7,8 @@
 //!                                                    └─► ~debug_image (only while subscribed)
 //! ```
 //! Private parameters (defaults). For the whole process, since its cameras share one model:
-//! `~models` (the shipped models), `~head` (dense), `~heads` ("all": the holistic heads, beside the published one), `~threads` (1), `~views`
+//! `~models` (the shipped models), `~head` (dense+rot6d: the mean of the two heads' rotations; or one head),
+//! `~heads` ("all": the holistic heads, beside the published ones), `~threads` (1), `~views`
 //! (1; up to 16 test-time in-plane views per crop, averaged: more accurate for as many network
 //! passes), `~refine` (true; false centres the pose crop on the tracker's positions themselves,
 //! for trackers that are exact), `~cameras` ([""]: the node's own namespace; several namespaces
@@ -36,7 +37,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use estimator_core::model::set_threads;
-use estimator_core::pipeline::{select_heads, shipped_models_dir, Estimator, DEFAULT_HEAD};
+use estimator_core::pipeline::{select_heads, shipped_models_dir, Estimator, DEFAULT_PUBLISHED};
 use ros_bridge::draw::{estimates_sheet, SheetHand};
 use ros_bridge::msg::hand_orientation_msgs::HandOrientationArray;
 use ros_bridge::msg::sensor_msgs::{CameraInfo, Image};
@@ -273,7 +274,7 @@ fn handle_image(
 
 fn run() -> Result<()> {
     rosrust::init("hand_orientation_node");
-    let head_name: String = param("~head", DEFAULT_HEAD.name().to_string());
+    let head_name: String = param("~head", DEFAULT_PUBLISHED.to_string());
     let (head, heads) = select_heads(Some(&head_name), &param("~heads", "all".to_string()))
         .map_err(|e| anyhow::anyhow!("~head / ~heads: {e}"))?;
     let models: String = param("~models", shipped_models_dir().display().to_string());
@@ -298,7 +299,7 @@ fn run() -> Result<()> {
                 swap_sides: camera_param(ns, "swap_sides", d.tracker.swap_sides),
                 tolerance_s: camera_param(ns, "tolerance", d.tracker.tolerance_s),
             },
-            head,
+            head: head.clone(),
             frame_suffix: camera_param(ns, "frame_suffix", d.frame_suffix),
             smoothing: camera_param(ns, "smoothing", d.smoothing).clamp(0.0, 0.99),
             joint_frames: camera_param(ns, "joint_frames", d.joint_frames),
@@ -386,7 +387,7 @@ fn run() -> Result<()> {
             "{}: depth from {} (queue {queue}), head {} (of {:?}), models {models}",
             camera.name,
             join(ns, "depth/image_raw"),
-            head.name(),
+            head,
             heads.iter().map(|h| h.name()).collect::<Vec<_>>()
         );
         counted.push(camera);
