@@ -32,7 +32,7 @@ run() { # out steps seed args...
 run models/localization.ot 29000 2 --stage localization
 run models/pose_rot6d.ot 90000 3 --stage rot6d --shift-sigma-px 8
 run models/pose_quaternion.ot 9000 1 --stage quaternion --shift-sigma-px 8
-run models/pose_dense.ot 61595 3 --stage dense --shift-sigma-px 8 --loss distance
+run models/pose_dense.ot 91716 3 --stage dense --shift-sigma-px 8 --loss distance
 run models/pose_keypoint.ot 9000 4 --stage keypoint --shift-sigma-px 8
 
 # ablations: both arms of each comparison at the same short budget (500 steps)

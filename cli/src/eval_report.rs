@@ -290,6 +290,32 @@ pub fn markdown(out: &Value, args: &Args) -> String {
         }
     }
 
+    // the large errors of what is published, beside those of its heads alone
+    let tails: Vec<String> = ["dense", "rot6d", DEFAULT_PUBLISHED]
+        .iter()
+        .filter_map(|h| {
+            let t = &out["orientation"][*h]["tail_shift_0"];
+            t.is_object().then(|| {
+                format!(
+                    "{h}: {} % beyond 45° make {}° of its {}° mean, {} % beyond 90° make {}°, and {} % of those are palm-for-back flips",
+                    f(&t["over_45_pct"]),
+                    f(&t["over_45_share_deg"]),
+                    f(&out["orientation"][*h]["shift_0"]["mean_deg"]),
+                    f(&t["over_90_pct"]),
+                    f(&t["over_90_share_deg"]),
+                    f(&t["over_90_finger_axis_flip_pct"])
+                )
+            })
+        })
+        .collect();
+    if tails.len() > 1 {
+        let _ = writeln!(
+            md,
+            "\nThe tail at 0 px (the pose stage alone, the same hands): {}.",
+            tails.join("; ")
+        );
+    }
+
     if let Some(views) = out["end_to_end_views"]
         .as_object()
         .filter(|v| !v.is_empty())

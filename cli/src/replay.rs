@@ -12,7 +12,9 @@ use anyhow::{bail, Context, Result};
 use clap::Args as ClapArgs;
 use estimator_core::metrics::{geodesic_angle_rad, localization_error_px, orientation_error_rad};
 use estimator_core::model::set_threads;
-use estimator_core::pipeline::{select_heads, shipped_models_dir, Estimator, DEFAULT_PUBLISHED};
+use estimator_core::pipeline::{
+    select_heads, shipped_models_dir, Estimator, DEFAULT_HEADS, DEFAULT_PUBLISHED,
+};
 use nalgebra::{Point2, Rotation3};
 use ros_bridge::bag::{read_messages, BagWriter};
 use ros_bridge::msg::geometry_msgs::Quaternion;
@@ -36,8 +38,9 @@ pub struct Args {
     /// Whose rotation is published: a head, or heads joined by + for their mean.
     #[arg(long, default_value = DEFAULT_PUBLISHED)]
     pub head: String,
-    /// Heads to run: comma-separated, or "all".
-    #[arg(long, default_value = "all")]
+    /// Heads run beside the published ones: comma-separated, "all" (the holistic heads) or
+    /// "none".
+    #[arg(long, default_value = DEFAULT_HEADS)]
     pub heads: String,
     /// Depth image topic (default: the bag's sensor_msgs/Image topic ending in depth/image_raw or depth/image).
     #[arg(long)]

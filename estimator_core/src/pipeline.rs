@@ -359,6 +359,12 @@ pub const DEFAULT_HEAD: Head = Head::Dense;
 /// (models/README.md).
 pub const DEFAULT_PUBLISHED: &str = "dense+rot6d";
 
+/// The heads run beside the published ones when nothing is chosen: none. (The holistic
+/// quaternion and keypoint heads add nothing to the published rotation and cost two more pose
+/// networks; with only the two published heads the confidence ranks the error as well: rank
+/// correlation −0.54 on the validation seed with two heads or four.)
+pub const DEFAULT_HEADS: &str = "none";
+
 /// The rotation published for a hand: one head's, or the chordal mean
 /// ([`crate::geometry::chordal_mean`]) of several heads' rotations, written as their names
 /// joined by `+` (`"dense+rot6d"`). Every head it names is run.
@@ -447,11 +453,13 @@ pub enum ConfigError {
     Views(usize),
 }
 
-/// Parses a comma-separated list of heads, or "all" (the three holistic heads; the dense head
-/// runs when named).
+/// Parses a comma-separated list of heads, "all" (the three holistic heads; the dense head
+/// runs when named), or "none" / "" (no heads beyond the published ones).
 pub fn parse_heads(list: &str) -> Result<Vec<Head>, ConfigError> {
-    if list.trim() == "all" {
-        return Ok(Head::HOLISTIC.to_vec());
+    match list.trim() {
+        "all" => return Ok(Head::HOLISTIC.to_vec()),
+        "" | "none" => return Ok(Vec::new()),
+        _ => {}
     }
     list.split(',')
         .map(|h| Head::from_name(h.trim()).ok_or_else(|| ConfigError::UnknownHead(h.to_string())))
@@ -1141,6 +1149,12 @@ mod tests {
         // the published heads always run, beside the listed ones
         let (published, heads) = select_heads(Some("dense+rot6d"), "keypoint").unwrap();
         assert_eq!(heads, [Head::Keypoint, Head::Dense, Head::Rot6d]);
+        for none in ["none", ""] {
+            assert_eq!(
+                select_heads(None, none).unwrap().1,
+                [Head::Dense, Head::Rot6d]
+            );
+        }
         let (b, guess) = one_hand();
         let e = estimator()
             .estimate(&b.image.view(), &b.camera, &[guess])

@@ -13,7 +13,7 @@ use estimator_core::metrics::{geodesic_angle_rad, localization_error_px, orienta
 use estimator_core::model::{set_threads, Head};
 use estimator_core::pipeline::{
     select_heads, shipped_models_dir, Estimator as CoreEstimator, HandEstimate, HandGuess,
-    Published, DEFAULT_PUBLISHED,
+    Published, DEFAULT_HEADS, DEFAULT_PUBLISHED,
 };
 use estimator_core::{DepthView, PinholeCamera, Side};
 use hand_synth::{HandModel, KinectNoise, Scene, SceneConfig};
@@ -296,19 +296,19 @@ enum Depth<'a> {
 #[pymethods]
 impl NativeEstimator {
     #[new]
-    #[pyo3(signature = (head = None, models = None, heads = "all", threads = 1, views = 1, refine = true))]
+    #[pyo3(signature = (head = None, models = None, heads = None, threads = 1, views = 1, refine = true))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         head: Option<&str>,
         models: Option<PathBuf>,
-        heads: &str,
+        heads: Option<&str>,
         threads: i32,
         views: usize,
         refine: bool,
     ) -> PyResult<Self> {
-        let (head, heads) =
-            select_heads(head, heads).map_err(|e| InputError::new_err(e.to_string()))?;
+        let (head, heads) = select_heads(head, heads.unwrap_or(DEFAULT_HEADS))
+            .map_err(|e| InputError::new_err(e.to_string()))?;
         set_threads(threads);
         let models = models.unwrap_or_else(shipped_models_dir);
         let mut inner = py

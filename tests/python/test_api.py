@@ -25,12 +25,19 @@ def guess(labels):
     return ho.Hand(labels["side"], labels["tracker_guess"])
 
 
+def quaternion_matrix(q):
+    x, y, z, w = q
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
 def test_estimates_a_rendered_hand_with_no_arguments(estimator, scene):
     depth, labels = scene
     assert depth.shape == (480, 640) and depth.dtype == np.float32
-    # the default: the three holistic heads for their disagreement, and the published default
+    # the default: the two heads whose rotations are averaged, nothing beside them
     assert estimator.head == ho.DEFAULT_HEAD == "dense+rot6d"
-    assert set(estimator.heads) == {"quaternion", "keypoint", "rot6d", "dense"}
+    assert set(estimator.heads) == {"dense", "rot6d"}
     [h] = estimator.estimate(depth, labels["camera"], [guess(labels)])
     assert h.ok and h.side == labels["side"]
     q = np.array(h.quaternion)
@@ -38,12 +45,13 @@ def test_estimates_a_rendered_hand_with_no_arguments(estimator, scene):
     r = h.rotation
     assert np.allclose(r.T @ r, np.eye(3), atol=1e-9)
     # the quaternion (x, y, z, w) and the matrix are the same rotation
-    x, y, z, w = q
-    from_q = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                       [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                       [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
-    assert np.allclose(from_q, r, atol=1e-9)
-    assert set(h.heads) == {"quaternion", "keypoint", "rot6d", "dense"}
+    assert np.allclose(quaternion_matrix(q), r, atol=1e-9)
+    assert set(h.heads) == {"rot6d", "dense"}
+    # what is published: the rotation nearest the mean of the two heads' matrices, which for
+    # two rotations lies halfway along the geodesic between them
+    apart = ho.geodesic_deg(quaternion_matrix(h.heads["dense"]), quaternion_matrix(h.heads["rot6d"]))
+    for name in ("dense", "rot6d"):
+        assert abs(ho.geodesic_deg(r, quaternion_matrix(h.heads[name])) - apart / 2) < 1e-6
     assert h.keypoints.shape == (3, 3)
     assert h.joints.shape == (25, 3) and h.joint_spread.shape == (25,)
     [holistic] = ho.Estimator(head="rot6d", heads="rot6d").estimate(depth, labels["camera"], [guess(labels)])

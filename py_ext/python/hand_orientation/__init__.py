@@ -210,8 +210,8 @@ class Estimator:
     ``head``: whose rotation is reported as ``quaternion`` / ``rotation``: one head
     (``"dense"``, ``"rot6d"``, ...) or heads joined by ``+`` for the rotation nearest the mean
     of theirs (default :data:`DEFAULT_HEAD`, ``"dense+rot6d"``, the lowest error on held-out
-    data); ``heads``: which heads run beside those (``"all"`` or e.g. ``"rot6d,keypoint"``;
-    more heads give a disagreement; ``heads="dense"`` with ``head="dense"`` is the fastest);
+    data); ``heads``: which heads run beside those (default ``"none"``; ``"all"`` for the three
+    holistic ones or e.g. ``"keypoint"``; ``head="dense"`` alone is the fastest);
     ``models``: a model folder (default: the shipped models); ``threads``: libtorch threads
     (with several hands, each thread runs a group of them); ``views``: test-time in-plane
     views, 1 to 16 — each crop is also cut turned by 360°·j/views and the answers are
@@ -222,7 +222,7 @@ class Estimator:
     :class:`InputError` for a bad ``head``, ``heads`` or ``views``.
     """
 
-    def __init__(self, head: Optional[str] = None, models: Optional[str] = None, heads: str = "all", threads: int = 1, views: int = 1, refine: bool = True):
+    def __init__(self, head: Optional[str] = None, models: Optional[str] = None, heads: Optional[str] = None, threads: int = 1, views: int = 1, refine: bool = True):
         self._native = _native._Estimator(head=head, models=None if models is None else str(models), heads=heads, threads=threads, views=views, refine=bool(refine))
 
     @property

@@ -1,8 +1,8 @@
 # hand_orientation_node's private parameters with their defaults (load with rosparam).
 head: dense+rot6d           # whose rotation is published: a head (dense, rot6d, quaternion, keypoint)
                             # or heads joined by + for the mean of their rotations
-heads: all                  # heads run beside the published one (comma-separated; "all": the three
-                            # holistic ones): disagreement, confidence; "dense" alone is the fastest
+heads: none                 # heads run beside the published ones (comma-separated; "all": the three
+                            # holistic ones); head: dense alone is the fastest
 # models: <checkout>/models   (default: the shipped models)
 tolerance: 0.1              # s: newest tracker tf may be this far from the image stamp
 queue_size: 1               # depth images queued; 1 drops old frames when processing is slow

@@ -3,7 +3,7 @@
 <launch>
   <arg name="camera" default="camera" doc="namespace of the depth camera (its depth/image_raw and depth/camera_info)"/>
   <arg name="head" default="dense+rot6d"/>
-  <arg name="heads" default="all"/>
+  <arg name="heads" default="none"/>
   <arg name="smoothing" default="0.0"/>
   <arg name="views" default="1" doc="test-time in-plane views per crop (1-16)"/>
   <arg name="tolerance" default="0.1"/>

@@ -8,7 +8,7 @@
 //! ```
 //! Private parameters (defaults). For the whole process, since its cameras share one model:
 //! `~models` (the shipped models), `~head` (dense+rot6d: the mean of the two heads' rotations; or one head),
-//! `~heads` ("all": the holistic heads, beside the published ones), `~threads` (1), `~views`
+//! `~heads` ("none" beside the published ones; "all": the holistic heads), `~threads` (1), `~views`
 //! (1; up to 16 test-time in-plane views per crop, averaged: more accurate for as many network
 //! passes), `~refine` (true; false centres the pose crop on the tracker's positions themselves,
 //! for trackers that are exact), `~cameras` ([""]: the node's own namespace; several namespaces
@@ -37,7 +37,9 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use estimator_core::model::set_threads;
-use estimator_core::pipeline::{select_heads, shipped_models_dir, Estimator, DEFAULT_PUBLISHED};
+use estimator_core::pipeline::{
+    select_heads, shipped_models_dir, Estimator, DEFAULT_HEADS, DEFAULT_PUBLISHED,
+};
 use ros_bridge::draw::{estimates_sheet, SheetHand};
 use ros_bridge::msg::hand_orientation_msgs::HandOrientationArray;
 use ros_bridge::msg::sensor_msgs::{CameraInfo, Image};
@@ -275,8 +277,11 @@ fn handle_image(
 fn run() -> Result<()> {
     rosrust::init("hand_orientation_node");
     let head_name: String = param("~head", DEFAULT_PUBLISHED.to_string());
-    let (head, heads) = select_heads(Some(&head_name), &param("~heads", "all".to_string()))
-        .map_err(|e| anyhow::anyhow!("~head / ~heads: {e}"))?;
+    let (head, heads) = select_heads(
+        Some(&head_name),
+        &param("~heads", DEFAULT_HEADS.to_string()),
+    )
+    .map_err(|e| anyhow::anyhow!("~head / ~heads: {e}"))?;
     let models: String = param("~models", shipped_models_dir().display().to_string());
     set_threads(param("~threads", 1));
     let mut estimator = Estimator::load(std::path::Path::new(&models), &heads)
