@@ -16,8 +16,12 @@ use crate::{CROP_LEN, CROP_SIZE};
 /// Why a model could not be loaded, saved or run — always naming the file.
 #[derive(Debug, thiserror::Error)]
 pub enum ModelError {
-    #[error("model file {path}: {reason}")]
-    File { path: PathBuf, reason: String },
+    #[error("model file {path}: {source}")]
+    File {
+        path: PathBuf,
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
     #[error("model file {path} is a {found} model, expected {expected}")]
     Mismatch {
         path: PathBuf,
@@ -530,6 +534,17 @@ pub struct StageNet {
     inference: Option<InferenceNet>,
 }
 
+/// A [`ModelError::File`] of `path`, keeping what went wrong as its source.
+fn file_err(
+    path: &Path,
+    source: impl Into<Box<dyn std::error::Error + Send + Sync>>,
+) -> ModelError {
+    ModelError::File {
+        path: path.to_owned(),
+        source: source.into(),
+    }
+}
+
 fn meta_path(weights: &Path) -> PathBuf {
     weights.with_extension("json")
 }
@@ -549,12 +564,8 @@ impl StageNet {
 
     /// Loads `<path>` (weights) and `<path with .json>` (meta); checks the stage and head.
     pub fn load(path: &Path, stage: Stage, head: Option<Head>) -> Result<Self, ModelError> {
-        let file_err = |path: &Path, reason: String| ModelError::File {
-            path: path.to_owned(),
-            reason,
-        };
         let mp = meta_path(path);
-        let text = std::fs::read_to_string(&mp).map_err(|e| file_err(&mp, e.to_string()))?;
+        let text = std::fs::read_to_string(&mp).map_err(|e| file_err(&mp, e))?;
         let meta: ModelMeta = serde_json::from_str(&text)
             .map_err(|e| file_err(&mp, format!("not valid model metadata: {e}")))?;
         if meta.format != FORMAT {
@@ -576,7 +587,7 @@ impl StageNet {
             });
         }
         let weights_bytes = std::fs::metadata(path)
-            .map_err(|e| file_err(path, e.to_string()))?
+            .map_err(|e| file_err(path, e))?
             .len();
         if weights_bytes > super::archive::MAX_WEIGHTS_BYTES {
             return Err(file_err(
@@ -595,12 +606,10 @@ impl StageNet {
                 ),
             ));
         }
-        let archive = std::fs::read(path).map_err(|e| file_err(path, e.to_string()))?;
+        let archive = std::fs::read(path).map_err(|e| file_err(path, e))?;
         super::archive::check(&archive).map_err(|e| file_err(path, e))?;
         let mut this = Self::new(meta);
-        this.vs
-            .load(path)
-            .map_err(|e| file_err(path, e.to_string()))?;
+        this.vs.load(path).map_err(|e| file_err(path, e))?;
         this.vs.freeze();
         let finite = this
             .vs
@@ -608,7 +617,7 @@ impl StageNet {
             .values()
             .all(|t| t.isfinite().all().int64_value(&[]).eq(&1));
         if !finite {
-            return Err(file_err(path, "weights are not all finite".into()));
+            return Err(file_err(path, "weights are not all finite"));
         }
         this.prepare_inference()?;
         Ok(this)
@@ -616,20 +625,13 @@ impl StageNet {
 
     /// Saves weights to `path` and metadata beside it.
     pub fn save(&self, path: &Path) -> Result<(), ModelError> {
-        let file_err = |path: &Path, reason: String| ModelError::File {
-            path: path.to_owned(),
-            reason,
-        };
         if let Some(dir) = path.parent() {
-            std::fs::create_dir_all(dir).map_err(|e| file_err(dir, e.to_string()))?;
+            std::fs::create_dir_all(dir).map_err(|e| file_err(dir, e))?;
         }
-        self.vs
-            .save(path)
-            .map_err(|e| file_err(path, e.to_string()))?;
+        self.vs.save(path).map_err(|e| file_err(path, e))?;
         let mp = meta_path(path);
-        let text =
-            serde_json::to_string_pretty(&self.meta).map_err(|e| file_err(&mp, e.to_string()))?;
-        std::fs::write(&mp, text + "\n").map_err(|e| file_err(&mp, e.to_string()))
+        let text = serde_json::to_string_pretty(&self.meta).map_err(|e| file_err(&mp, e))?;
+        std::fs::write(&mp, text + "\n").map_err(|e| file_err(&mp, e))
     }
 
     /// Builds the inference form from the current weights (done by [`StageNet::load`]; call it
@@ -735,6 +737,13 @@ mod tests {
         let path = dir.join("m.ot");
         let err = StageNet::load(&path, Stage::Pose, Some(Head::Quaternion)).unwrap_err();
         assert!(err.to_string().contains("m.json"), "{err}");
+        // the error keeps the I/O error it comes from, not only its text
+        let io = std::error::Error::source(&err).and_then(|e| e.downcast_ref::<std::io::Error>());
+        assert_eq!(
+            io.map(|e| e.kind()),
+            Some(std::io::ErrorKind::NotFound),
+            "{err:?}"
+        );
 
         tch::manual_seed(2);
         StageNet::new(meta()).save(&path).unwrap();
