@@ -5,6 +5,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
+use estimator_core::geometry::chordal_mean;
 use estimator_core::geometry::joints::PALM_JOINTS;
 use estimator_core::metrics::{geodesic_angle_rad, localization_error_px, orientation_error_rad};
 use estimator_core::model::{Head, StageNet};
@@ -136,9 +137,21 @@ fn set_errors(
 ) -> Result<SetErrors> {
     let made: Vec<Sample> = set.iter().flatten().cloned().collect();
     let mut pred = predict_rotations(net, &made, cam)?.into_iter();
+    Ok(scored(
+        set.iter().map(|s| s.as_ref().and_then(|_| pred.next())),
+        truth,
+    ))
+}
+
+/// Errors (degrees, thesis metric and geodesic) of one prediction per scene against `truth`,
+/// [`FAILURE_DEG`] where there is none; with the predictions (the truth for failures).
+fn scored(
+    predictions: impl Iterator<Item = Option<Rotation3<f64>>>,
+    truth: &[SampleMeta],
+) -> SetErrors {
     let (mut thesis, mut geo, mut rotations) = (Vec::new(), Vec::new(), Vec::new());
-    for (s, t) in set.iter().zip(truth) {
-        let (r, (e, g)) = match s.as_ref().and_then(|_| pred.next()) {
+    for (p, t) in predictions.zip(truth) {
+        let (r, (e, g)) = match p {
             Some(r) => (r, error_deg(&r, &t.camera_from_hand)),
             None => (t.camera_from_hand, (FAILURE_DEG, FAILURE_DEG)),
         };
@@ -146,7 +159,7 @@ fn set_errors(
         geo.push(g);
         rotations.push(r);
     }
-    Ok((thesis, geo, rotations))
+    (thesis, geo, rotations)
 }
 
 fn inputs(samples: &[Sample]) -> Vec<f32> {
@@ -351,9 +364,15 @@ pub fn run(args: &Args) -> Result<()> {
             ]
         })
         .collect();
+    let truth_rotations: Vec<Rotation3<f64>> = truth.iter().map(|m| m.camera_from_hand).collect();
+    // what the default pipeline publishes: each of its heads' predictions per shift, kept to
+    // combine below
+    let published = Published::default();
+    let mut published_preds: Vec<(Head, Vec<Vec<Rotation3<f64>>>)> = Vec::new();
     for (head, net) in &heads {
         let mut h = serde_json::Map::new();
         let mut series = Vec::new();
+        let mut per_shift = Vec::new();
         for (shift, set) in &sets {
             let (thesis, geo, pred) = set_errors(net, set, &truth, &base.scene.camera)?;
             series.push((f64::from(*shift), mean(&thesis)));
@@ -411,9 +430,10 @@ pub fn run(args: &Args) -> Result<()> {
                             .into(),
                     );
                 }
-                let rotations: Vec<Rotation3<f64>> =
-                    truth.iter().map(|m| m.camera_from_hand).collect();
-                h.insert("tail_shift_0".into(), tail(&pred, &rotations, &thesis));
+                h.insert(
+                    "tail_shift_0".into(),
+                    tail(&pred, &truth_rotations, &thesis),
+                );
                 let beyond_3: Vec<f64> = thesis
                     .iter()
                     .zip(&dist)
@@ -423,6 +443,10 @@ pub fn run(args: &Args) -> Result<()> {
                 h.insert("beyond_3m_mean_deg".into(), json!(mean(&beyond_3)));
                 hist5.push((head.name().to_string(), thesis));
             }
+            per_shift.push(pred);
+        }
+        if published.heads().contains(head) {
+            published_preds.push((*head, per_shift));
         }
         // the fit check: scenes of the head's own training stream (rendered without the
         // training augmentation) against the held-out ones above
@@ -442,39 +466,22 @@ pub fn run(args: &Args) -> Result<()> {
         by_shift_series.push((head.name().to_string(), series));
         orientation.insert(head.name().into(), Value::Object(h));
     }
-    // what the default pipeline publishes where it combines heads: the chordal mean of their
-    // rotations, on the same hands
-    let published = Published::default();
-    let nets: Option<Vec<&StageNet>> = published
-        .heads()
-        .iter()
-        .map(|p| heads.iter().find(|(h, _)| h == p).map(|(_, n)| n))
-        .collect();
-    if let Some(nets) = nets.filter(|n| n.len() > 1) {
+    // where it combines heads, the chordal mean of their rotations on the same hands
+    if published.heads().len() > 1 && published_preds.len() == published.heads().len() {
         let mut h = serde_json::Map::new();
-        for (shift, set) in &sets {
-            let preds = nets
-                .iter()
-                .map(|n| set_errors(n, set, &truth, &base.scene.camera).map(|e| e.2))
-                .collect::<Result<Vec<_>>>()?;
-            let (mut thesis, mut geo, mut rotations) = (Vec::new(), Vec::new(), Vec::new());
-            for (i, (s, t)) in set.iter().zip(&truth).enumerate() {
-                let fused = s.as_ref().and_then(|_| {
-                    estimator_core::geometry::chordal_mean(preds.iter().map(|p| (&p[i], 1.0)))
-                });
-                let (r, (e, g)) = match fused {
-                    Some(r) => (r, error_deg(&r, &t.camera_from_hand)),
-                    None => (t.camera_from_hand, (FAILURE_DEG, FAILURE_DEG)),
-                };
-                thesis.push(e);
-                geo.push(g);
-                rotations.push(r);
-            }
+        for (k, (shift, set)) in sets.iter().enumerate() {
+            let fused = set.iter().enumerate().map(|(i, s)| {
+                s.as_ref().and_then(|_| {
+                    chordal_mean(published_preds.iter().map(|(_, p)| (&p[k][i], 1.0)))
+                })
+            });
+            let (thesis, geo, rotations) = scored(fused, &truth);
             h.insert(format!("shift_{shift}"), summary(&thesis, &geo));
             if *shift == 0 {
-                let truths: Vec<Rotation3<f64>> =
-                    truth.iter().map(|m| m.camera_from_hand).collect();
-                h.insert("tail_shift_0".into(), tail(&rotations, &truths, &thesis));
+                h.insert(
+                    "tail_shift_0".into(),
+                    tail(&rotations, &truth_rotations, &thesis),
+                );
             }
         }
         orientation.insert(DEFAULT_PUBLISHED.into(), Value::Object(h));
@@ -702,18 +709,16 @@ fn eval_end_to_end(
                                 .to_degrees(),
                         );
                     }
-                    // what the default pipeline publishes, where it is more than one head
-                    if let (Some(rotation), true) =
-                        (published.rotation(&est), published.heads().len() > 1)
-                    {
-                        let (thesis, geodesic) = error_deg(&rotation, &scene.hand.camera_from_hand);
-                        let e = per_head.entry(published_name).or_default();
-                        e.0.push(thesis);
-                        e.1.push(geodesic);
-                    }
+                    // what the default pipeline publishes (a row of its own where it combines
+                    // heads), and the confidence ranked against its error
                     if let Some(rotation) = published.rotation(&est) {
-                        let error = orientation_error_rad(&rotation, &scene.hand.camera_from_hand);
-                        confidence_and_error.push((est.confidence(), error.to_degrees()));
+                        let (thesis, geodesic) = error_deg(&rotation, &scene.hand.camera_from_hand);
+                        if published.heads().len() > 1 {
+                            let e = per_head.entry(published_name).or_default();
+                            e.0.push(thesis);
+                            e.1.push(geodesic);
+                        }
+                        confidence_and_error.push((est.confidence(), thesis));
                     }
                 }
                 _ => failed += 1,

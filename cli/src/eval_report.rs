@@ -324,18 +324,23 @@ pub fn markdown(out: &Value, args: &Args) -> String {
             md,
             "\n### Test-time in-plane views (same hands)\n\nEach stage also cuts every crop turned by 360°·j/K about its centre and averages the K answers (`views`: the node's `~views`, Python's `Estimator(views=K)`, `replay --views K`); K times the network work (docs/performance.md has the cost). The shipped default is 1 view.\n"
         );
-        let _ = writeln!(md, "| views | refined centre (px) | ≤ 8 px | quaternion | keypoint | rot6d | dense | {DEFAULT_PUBLISHED} |\n|---|---|---|---|---|---|---|---|");
+        let _ = writeln!(
+            md,
+            "| views | refined centre (px) | ≤ 8 px | {} |\n|---|---|---|{}",
+            HEADS_AND_PUBLISHED.join(" | "),
+            "---|".repeat(HEADS_AND_PUBLISHED.len())
+        );
         for (k, v) in std::iter::once(("1", e)).chain(views.iter().map(|(k, v)| (k.as_str(), v))) {
+            let heads: Vec<String> = HEADS_AND_PUBLISHED
+                .iter()
+                .map(|h| f(&v[*h]["mean_deg"]))
+                .collect();
             let _ = writeln!(
                 md,
-                "| {k} | {} | {} % | {} | {} | {} | {} | {} |",
+                "| {k} | {} | {} % | {} |",
                 f(&v["center_mean_px"]),
                 f(&v["center_within_8px_pct"]),
-                f(&v["quaternion"]["mean_deg"]),
-                f(&v["keypoint"]["mean_deg"]),
-                f(&v["rot6d"]["mean_deg"]),
-                f(&v["dense"]["mean_deg"]),
-                f(&v[DEFAULT_PUBLISHED]["mean_deg"])
+                heads.join(" | ")
             );
         }
     }
