@@ -151,6 +151,51 @@ def crop(depth: np.ndarray, center, size) -> np.ndarray:
     return np.where((2 * valid < n * n) | (valid == 0), np.nan, median).astype(np.float32)
 
 
+def crop_turned(depth: np.ndarray, center, size, angle: float) -> np.ndarray:
+    """crop() of a box turned in-plane by `angle` (radians) about its centre, the samples
+    placed with the arithmetic of estimator_core's crop_with."""
+    if angle == 0.0:
+        return crop(depth, center, size)
+    h, w = depth.shape
+    cell = np.asarray(size, dtype=np.float64) / CROP
+    n = 3 if cell.max() > 1.0 else 1
+    c, s = np.cos(angle), np.sin(angle)
+    step_x = np.array([c * cell[0] / n, s * cell[0] / n])
+    step_y = np.array([-s * cell[1] / n, c * cell[1] / n])
+    first = -(step_x + step_y) * ((n - 1) * 0.5)
+    grid = (np.arange(CROP) + 0.5) * 2.0 / CROP - 1.0
+    gx, gy = grid[None, :] * size[0] * 0.5, grid[:, None] * size[1] * 0.5
+    sx = center[0] + (c * gx + -s * gy) + first[0]
+    sy = center[1] + (s * gx + c * gy) + first[1]
+    i = np.arange(n)[None, None, None, :]
+    j = np.arange(n)[None, None, :, None]
+    px = np.floor(sx[..., None, None] + step_x[0] * i + step_y[0] * j + 0.5).astype(np.int64)
+    py = np.floor(sy[..., None, None] + step_x[1] * i + step_y[1] * j + 0.5).astype(np.int64)
+    inside = (px >= 0) & (py >= 0) & (px < w) & (py < h)
+    samples = depth[np.clip(py, 0, h - 1), np.clip(px, 0, w - 1)]
+    samples = np.where(inside, samples, np.nan).reshape(CROP, CROP, n * n)
+    valid = np.isfinite(samples).sum(axis=-1)
+    ordered = np.sort(samples, axis=-1)
+    median = np.take_along_axis(ordered, np.minimum(valid // 2, n * n - 1)[..., None], axis=-1)[..., 0]
+    return np.where((2 * valid < n * n) | (valid == 0), np.nan, median).astype(np.float32)
+
+
+def principal_axis_turn(pixels: np.ndarray, background: float) -> float:
+    """estimator_core's principal_axis_turn: the box turn in (-90°, 90°] that makes the principal
+    axis of the crop's foreground within its inscribed circle vertical (0 with fewer than 3
+    foreground cells)."""
+    ys, xs = np.nonzero(np.isfinite(pixels) & (pixels != background))
+    xs, ys = xs + 0.5 - CROP / 2, ys + 0.5 - CROP / 2
+    inside = xs * xs + ys * ys <= (CROP / 2) ** 2
+    xs, ys = xs[inside], ys[inside]
+    if len(xs) < 3:
+        return 0.0
+    mx, my = xs.mean(), ys.mean()
+    cxx, cyy, cxy = (xs * xs).mean() - mx * mx, (ys * ys).mean() - my * my, (xs * ys).mean() - mx * my
+    turn = 0.5 * np.arctan2(2.0 * cxy, cxx - cyy) - np.pi / 2
+    return float(turn + np.pi if turn <= -np.pi / 2 else turn)
+
+
 def window(c: np.ndarray, reference_m: float, win: dict, right: bool) -> np.ndarray:
     v = c + np.float32(win["center_m"] - reference_m)
     with np.errstate(invalid="ignore"):
@@ -208,13 +253,21 @@ def align_rotation(source: np.ndarray, target: np.ndarray) -> np.ndarray:
     return u @ d @ vt
 
 
-def dense_rotation(raw, cam, centre, size, hand_m, right, pre):
-    """Camera-frame joints from the dense output (crop units, mirrored for right hands), then
-    the rotation that aligns the canonical palm (a left hand; x mirrored for a right one)."""
+def about_z(angle: float) -> np.ndarray:
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def dense_rotation(raw, cam, centre, size, hand_m, right, turn, pre):
+    """Camera-frame joints from the dense output (crop units, mirrored for right hands, in a box
+    turned by `turn`), then the rotation that aligns the canonical palm (a left hand; x mirrored
+    for a right one)."""
     j = raw[: 3 * len(pre["canonical_joints"])].reshape(-1, 3).astype(np.float64)
-    x = -j[:, 0] if right else j[:, 0]
-    u = centre[0] + x * size[0] * 0.5
-    v = centre[1] + j[:, 1] * size[1] * 0.5
+    x = (-j[:, 0] if right else j[:, 0]) * size[0] * 0.5
+    y = j[:, 1] * size[1] * 0.5
+    c, s = np.cos(turn), np.sin(turn)
+    u = centre[0] + (c * x - s * y)
+    v = centre[1] + (s * x + c * y)
     z = j[:, 2] - pre["pose_window"]["center_m"] + hand_m
     points = np.stack([(u - cam["cx"]) * z / cam["fx"], (v - cam["cy"]) * z / cam["fy"], z], 1)
     canonical = np.asarray(pre["canonical_joints"], dtype=np.float64)
@@ -280,8 +333,12 @@ def process(raw: bytes, cam, buffer, loc, poses, pre, times):
             continue
         hand_m = float(values[int(rust_round((len(values) - 1) * pre["hand_depth_quantile"]))])
         size = metric_size(cam, pre["pose_side_m"], hand_m)
-        pose_inputs.append(window(crop(depth, centre, size), hand_m, pre["pose_window"], right))
-        hands.append((frame, p, centre, hand_m, right))
+        turn = 0.0
+        if pre.get("pose_align") == "principal_axis":
+            upright = window(crop(depth, centre, size), hand_m, pre["pose_window"], False)
+            turn = principal_axis_turn(upright, pre["pose_window"]["background"])
+        pose_inputs.append(window(crop_turned(depth, centre, size, turn), hand_m, pre["pose_window"], right))
+        hands.append((frame, p, centre, hand_m, right, turn))
     times["pose_crop_ms"] += time.perf_counter() - t
     if not hands:
         return []
@@ -292,20 +349,20 @@ def process(raw: bytes, cam, buffer, loc, poses, pre, times):
 
     t = time.perf_counter()
     results = []
-    for i, ((frame, p, centre, hand_m, right), pixels) in enumerate(zip(hands, pose_inputs)):
+    for i, ((frame, p, centre, hand_m, right, turn), pixels) in enumerate(zip(hands, pose_inputs)):
         centre_m = np.array([(centre[0] - cam["cx"]) * hand_m / cam["fx"], (centre[1] - cam["cy"]) * hand_m / cam["fy"], hand_m])
         rotations, voted = [], None
         for name, raw in raws:
             if name == "dense":
                 size = metric_size(cam, pre["pose_side_m"], hand_m)
-                r, joints = dense_rotation(raw[i], cam, centre, size, hand_m, right, pre)
+                r, joints = dense_rotation(raw[i], cam, centre, size, hand_m, right, turn, pre)
                 # the published centre: the voted midpoint of the middle and ring fingers' roots
                 voted = (joints[11] + joints[16]) / 2.0
             else:
                 r = rotation_from_6d(raw[i])
                 if right:
                     r = MIRROR @ r @ MIRROR
-                r = camera_from_ray(cam, centre) @ r
+                r = camera_from_ray(cam, centre) @ about_z(turn) @ r
             rotations.append(r)
         r = rotations[0] if len(rotations) == 1 else nearest_rotation(sum(rotations) / len(rotations))
         if voted is not None:
@@ -360,6 +417,8 @@ def main():
     pose_pre = loaded[0][1][1]
     pre = dict(pre, pose_side_m=pose_pre["pose_side_m"], pose_window=pose_pre["pose_window"],
                hand_depth_radius_m=pose_pre["hand_depth_radius_m"], hand_depth_quantile=pose_pre["hand_depth_quantile"],
+               # as the Rust estimator: where one head was trained on aligned boxes, all see them
+               pose_align="principal_axis" if any(p.get("pose_align") == "principal_axis" for _, (_, p) in loaded) else "none",
                head=args.head, canonical_joints=dict(loaded)["dense"][1].get("canonical_joints") if "dense" in names else None)
 
     buffer, info, _, images = read_bag(args.bag)

@@ -13,7 +13,7 @@ use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use estimator_core::model::{dense, flush_denormals, Head, Loss, ModelMeta, StageNet};
-use estimator_core::preprocess::{LocalizationBox, Preprocess};
+use estimator_core::preprocess::{LocalizationBox, PoseAlign, Preprocess};
 use estimator_core::{CROP_LEN, CROP_SIZE};
 use hand_synth::{HandModel, KinectNoise, Sample, SampleConfig, SampleStream, Stage};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -40,6 +40,24 @@ impl Target {
             Target::Quaternion => (Stage::Pose, Some(Head::Quaternion)),
             Target::Rot6d => (Stage::Pose, Some(Head::Rot6d)),
             Target::Dense => (Stage::Pose, Some(Head::Dense)),
+        }
+    }
+}
+
+/// `--align`: [`PoseAlign`] on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Align {
+    #[default]
+    None,
+    PrincipalAxis,
+}
+
+impl From<Align> for PoseAlign {
+    fn from(a: Align) -> Self {
+        match a {
+            Align::None => PoseAlign::None,
+            Align::PrincipalAxis => PoseAlign::PrincipalAxis,
         }
     }
 }
@@ -112,6 +130,12 @@ pub struct Args {
     #[arg(long, default_value_t = Loss::Squared)]
     #[serde(default)]
     pub loss: Loss,
+    /// Pose boxes turned so the hand's principal axis is vertical (`principal-axis`; the
+    /// network then learns that turn and its 180° flip instead of every in-plane rotation) or
+    /// upright (`none`). A resumed run may change it: the network is fine-tuned on the new boxes.
+    #[arg(long, value_enum, default_value_t = Align::None)]
+    #[serde(default)]
+    pub align: Align,
     /// libtorch intra-op threads (the data generator uses one more).
     #[arg(long, default_value_t = 1)]
     pub threads: i32,
@@ -131,6 +155,7 @@ impl Args {
             dense_labels: self.stage == Target::Dense,
             ..SampleConfig::default()
         };
+        c.preprocess.pose_align = self.align.into();
         if self.fixed_box {
             c.preprocess = Preprocess {
                 localization_box: LocalizationBox::Fixed { side_px: 200.0 },
@@ -265,6 +290,9 @@ pub fn run(args: &Args) -> Result<()> {
             args.shift_sigma_px
         );
     }
+    if stage == Stage::Localization && args.align != Align::None {
+        bail!("--align turns the pose stage's boxes; the localization stage has none to turn");
+    }
     if args.seed >= 1_000_000 {
         bail!("--seed {} is in the held-out range (≥ 1 000 000) that evaluation uses; train with seeds < 1000", args.seed);
     }
@@ -300,6 +328,13 @@ pub fn run(args: &Args) -> Result<()> {
                 loaded.conv_kernels,
                 loaded.fc_width
             );
+        }
+        if net.meta.preprocess.pose_align != config.preprocess.pose_align {
+            println!(
+                "--align: {:?} boxes from here on (the checkpoint was trained on {:?})",
+                config.preprocess.pose_align, net.meta.preprocess.pose_align
+            );
+            net.meta.preprocess.pose_align = config.preprocess.pose_align;
         }
         net.vs.unfreeze();
         truncate_loss_log(&loss_path, p.step)?;

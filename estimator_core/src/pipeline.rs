@@ -22,7 +22,7 @@ use crate::geometry::joints::{
 use crate::metrics::geodesic_angle_rad;
 use crate::model::Stage;
 use crate::model::{Head, HeadOutput, ModelError, ModelMeta, StageNet};
-use crate::preprocess::{Preprocess, StageInput};
+use crate::preprocess::{PoseAlign, Preprocess, StageInput};
 use crate::{DepthView, DepthWindow, HandKeypoints, PinholeCamera, Side};
 
 /// A tracker's rough hand position.
@@ -328,6 +328,8 @@ pub fn ms_since(t: Instant) -> f64 {
 pub struct Estimator {
     localization: StageNet,
     pose: Vec<StageNet>,
+    /// The pose heads' shared preprocessing (aligned where one head is); none without heads.
+    pose_preprocess: Option<Preprocess>,
     views: usize,
     refine: bool,
 }
@@ -504,11 +506,18 @@ impl Estimator {
         Self::new(localization, pose)
     }
 
-    /// From loaded networks; the pose heads must share their preprocessing.
+    /// From loaded networks; the pose heads must share their preprocessing, except its
+    /// [`PoseAlign`]: where one head was trained on aligned boxes, every head sees them (a head
+    /// trained on upright boxes learnt every in-plane rotation, so aligned boxes are among its
+    /// inputs).
     pub fn new(localization: StageNet, pose: Vec<StageNet>) -> Result<Self, ModelError> {
+        let unaligned = |p: &StageNet| Preprocess {
+            pose_align: PoseAlign::None,
+            ..p.meta.preprocess
+        };
         if let Some(first) = pose.first() {
             for p in &pose[1..] {
-                if p.meta.preprocess != first.meta.preprocess {
+                if unaligned(p) != unaligned(first) {
                     return Err(ModelError::Mismatch {
                         path: "pose models".into(),
                         found: format!("{} with other preprocessing", p.meta.kind()),
@@ -517,9 +526,18 @@ impl Estimator {
                 }
             }
         }
+        let pose_preprocess = pose.first().map(|first| Preprocess {
+            pose_align: pose
+                .iter()
+                .map(|p| p.meta.preprocess.pose_align)
+                .find(|&a| a != PoseAlign::None)
+                .unwrap_or_default(),
+            ..first.meta.preprocess
+        });
         Ok(Self {
             localization,
             pose,
+            pose_preprocess,
             views: 1,
             refine: true,
         })
@@ -542,7 +560,9 @@ impl Estimator {
     }
 
     /// Test-time in-plane views: each stage cuts every hand's crop `views` times, turned by
-    /// 360°·j/`views` about its centre (the rotations the networks were trained with), runs
+    /// 360°·j/`views` about its centre (the rotations the networks were trained with; a pose
+    /// stage on aligned boxes, [`PoseAlign::PrincipalAxis`], has two: its box and the box
+    /// turned by 180°, and cuts `min(views, 2)`), runs
     /// them in the same batched forward and averages the answers in the image and camera
     /// frames: centres as points, rotations as the nearest rotation to their mean matrix,
     /// keypoints as points. 1 (the default) is the plain pipeline; `views` times the network
@@ -570,17 +590,18 @@ impl Estimator {
         self.refine
     }
 
-    /// `first` and its `views − 1` in-plane turns about the same centre, cut with `window`.
+    /// `first` and its `views − 1` in-plane turns (by 360°/`views`) about the same centre, cut
+    /// with `window`.
     fn views_of(
-        &self,
         first: StageInput,
+        views: usize,
         depth: &DepthView<'_>,
         pre: &Preprocess,
         window: &DepthWindow,
     ) -> Vec<StageInput> {
-        let turns: Vec<StageInput> = (1..self.views)
+        let turns: Vec<StageInput> = (1..views)
             .map(|j| {
-                let angle = std::f64::consts::TAU * j as f64 / self.views as f64;
+                let angle = std::f64::consts::TAU * j as f64 / views as f64;
                 pre.cut(
                     depth,
                     first.crop_box.rotated(angle),
@@ -606,8 +627,9 @@ impl Estimator {
         let inputs: Vec<Result<Vec<StageInput>, EstimateError>> = guesses
             .iter()
             .map(|g| {
-                Ok(self.views_of(
+                Ok(Self::views_of(
                     pre.localization_input(depth, camera, &g.position_in_camera, g.side)?,
+                    self.views,
                     depth,
                     pre,
                     &pre.localization_window,
@@ -667,20 +689,24 @@ impl Estimator {
         times: &mut StageTimes,
     ) -> Vec<Result<HandEstimate, EstimateError>> {
         let started = Instant::now();
-        let Some(first) = self.pose.first() else {
+        let Some(pre) = self.pose_preprocess else {
             return hands
                 .iter()
                 .map(|_| Err(EstimateError::NoPoseModel))
                 .collect();
         };
-        let pre = first.meta.preprocess;
+        let views = match pre.pose_align {
+            PoseAlign::None => self.views,
+            PoseAlign::PrincipalAxis => self.views.min(2),
+        };
         let inputs: Vec<Result<(Vec<StageInput>, f64), EstimateError>> = hands
             .iter()
             .map(|&(side, center_px, approx_depth_m)| {
                 let depth_m = pre.hand_depth_m(depth, camera, &center_px, approx_depth_m)?;
                 Ok((
-                    self.views_of(
+                    Self::views_of(
                         pre.pose_input(depth, camera, center_px, depth_m, side)?,
+                        views,
                         depth,
                         &pre,
                         &pre.pose_window,
@@ -1295,6 +1321,86 @@ mod tests {
                 geodesic_angle_rad(&fused.camera_from_hand, &expected) < 1e-4,
                 "{head:?}"
             );
+        }
+    }
+
+    #[test]
+    fn an_aligned_head_turns_every_heads_box_and_has_two_views() {
+        // an elongated blob at 1.2 m, its long axis at 0.6 rad in the image
+        let camera = PinholeCamera::xtion_vga();
+        let (w, h) = (camera.width as usize, camera.height as usize);
+        let centre = Point3::new(0.05, 0.0, 1.2);
+        let c_px = camera.project(&centre).unwrap();
+        let (cos, sin) = (0.6f64.cos(), 0.6f64.sin());
+        let depth: Vec<f32> = (0..w * h)
+            .map(|k| {
+                let (dx, dy) = ((k % w) as f64 - c_px.x, (k / w) as f64 - c_px.y);
+                let (a, b) = ((cos * dx + sin * dy) / 40.0, (-sin * dx + cos * dy) / 15.0);
+                if a * a + b * b < 1.0 {
+                    1.2
+                } else {
+                    2.5
+                }
+            })
+            .collect();
+        let image = DepthImage::new(camera.width, camera.height, DepthData::Metres(depth)).unwrap();
+        let guess = HandGuess {
+            side: Side::Right,
+            position_in_camera: centre,
+        };
+        tch::manual_seed(4);
+        let pre = Preprocess::default();
+        let aligned = Preprocess {
+            pose_align: PoseAlign::PrincipalAxis,
+            ..pre
+        };
+        let loc = StageNet::new(ModelMeta::new(Stage::Localization, None, pre, true));
+        let pose = vec![
+            StageNet::new(ModelMeta::new(
+                Stage::Pose,
+                Some(Head::Rot6d),
+                aligned,
+                true,
+            )),
+            // trained on every in-plane turn: it takes the aligned boxes too
+            StageNet::new(ModelMeta::new(
+                Stage::Pose,
+                Some(Head::Quaternion),
+                pre,
+                true,
+            )),
+        ];
+        let mut est = Estimator::new(loc, pose).unwrap();
+        est.set_refine(false);
+        let run = |est: &Estimator| {
+            est.estimate(&image.view(), &camera, &[guess])
+                .remove(0)
+                .unwrap()
+        };
+        let one = run(&est);
+        let turn = one.pose_input.crop_box.angle_rad;
+        let along = nalgebra::Rotation2::new(turn) * nalgebra::Vector2::y();
+        assert!(
+            along.dot(&nalgebra::Vector2::new(cos, sin)).abs() > 0.99,
+            "turn {turn}"
+        );
+        let upright = crate::CropBox {
+            angle_rad: 0.0,
+            ..one.pose_input.crop_box
+        };
+        let expected =
+            aligned.pose_aligned(&image.view(), upright, one.pose_input.reference_depth_m);
+        assert!((expected.angle_rad - turn).abs() < 1e-12);
+        // the box and its 180° turn are the only views; more ask for nothing more
+        est.set_views(2).unwrap();
+        let two = run(&est);
+        est.set_views(4).unwrap();
+        let four = run(&est);
+        for head in [Head::Rot6d, Head::Quaternion] {
+            let r = |e: &HandEstimate| e.head(head).unwrap().camera_from_hand;
+            assert!(geodesic_angle_rad(&r(&one), &r(&two)) > 1e-4, "{head:?}");
+            let d = geodesic_angle_rad(&r(&two), &r(&four));
+            assert!(d < 1e-6, "{head:?} {d}");
         }
     }
 

@@ -5,13 +5,19 @@
 //!  localization: tracker guess (3D) ─project─► box (metric side at the guess depth, or fixed px)
 //!                ─crop─► window around the guess depth ─mirror (right)─► 64×64
 //!  pose:         centre pixel ─hand depth (low quantile around it)─► 0.24 m box
-//!                ─crop─► thesis window (0.27 m, 0.1–0.4 m, else 1.0) ─mirror (right)─► 64×64
+//!                ─crop─► thesis window (0.27 m, 0.1–0.4 m, else 1.0)
+//!                [─turn the box so the hand's principal axis is vertical, cut again]
+//!                ─mirror (right)─► 64×64
 //! ```
+//!
+//! The turn ([`PoseAlign::PrincipalAxis`]) is the in-plane analogue of Hand PointNet's
+//! oriented bounding box (Ge et al., CVPR 2018): the pose network no longer has to learn every
+//! rotation about the optical axis, only the two directions of the axis.
 
 use nalgebra::{Point2, Point3, Rotation3};
 use serde::{Deserialize, Serialize};
 
-use crate::crop::{crop_into, mirror_crop, CropBox, CROP_LEN};
+use crate::crop::{crop_into, mirror_crop, CropBox, CROP_LEN, CROP_SIZE};
 use crate::geometry::{camera_from_ray, mirror_rotation};
 use crate::{DepthView, DepthWindow, Error, PinholeCamera, Result, Side};
 
@@ -23,6 +29,19 @@ pub enum LocalizationBox {
     Metric { side_m: f64 },
     /// The thesis's constant pixel box.
     Fixed { side_px: f64 },
+}
+
+/// How the pose stage turns its box about the crop centre before cutting.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PoseAlign {
+    /// Upright boxes; the network learnt every in-plane rotation.
+    #[default]
+    None,
+    /// The box turned so that the principal axis of the hand's cells (the window's foreground
+    /// in the upright crop) is vertical, its turn in (−90°, 90°]; the network learnt that turn
+    /// and the same turn plus 180°.
+    PrincipalAxis,
 }
 
 /// Parameters of both stages' inputs.
@@ -38,6 +57,8 @@ pub struct Preprocess {
     /// Radius of the window the hand depth is read from (m), and its quantile.
     pub hand_depth_radius_m: f64,
     pub hand_depth_quantile: f64,
+    /// The pose box's in-plane turn (networks saved before it existed: upright boxes).
+    pub pose_align: PoseAlign,
 }
 
 impl Default for Preprocess {
@@ -56,6 +77,7 @@ impl Default for Preprocess {
             // wide and low: a centre estimate a few px off the hand still reads the hand's depth
             hand_depth_radius_m: 0.02,
             hand_depth_quantile: 0.25,
+            pose_align: PoseAlign::None,
         }
     }
 }
@@ -238,7 +260,33 @@ impl Preprocess {
         side: Side,
     ) -> Result<StageInput> {
         let crop_box = CropBox::metric(camera, center_px, self.pose_side_m, hand_depth_m)?;
+        let crop_box = self.pose_aligned(depth, crop_box, hand_depth_m);
         Ok(self.cut(depth, crop_box, hand_depth_m, &self.pose_window, side))
+    }
+
+    /// `crop_box` turned as [`Self::pose_align`] asks (unchanged for [`PoseAlign::None`]):
+    /// the principal axis of the window's foreground in the upright crop made vertical.
+    /// Independent of the side: the axis of a mirrored crop is the mirrored axis.
+    pub fn pose_aligned(
+        &self,
+        depth: &DepthView<'_>,
+        crop_box: CropBox,
+        reference_depth_m: f64,
+    ) -> CropBox {
+        match self.pose_align {
+            PoseAlign::None => crop_box,
+            PoseAlign::PrincipalAxis => {
+                let upright = self.cut(
+                    depth,
+                    crop_box,
+                    reference_depth_m,
+                    &self.pose_window,
+                    Side::Left,
+                );
+                let turn = principal_axis_turn(&upright.pixels, self.pose_window.background);
+                crop_box.rotated(turn)
+            }
+        }
     }
 
     /// Crop, window and mirror: the common tail of both stages (also used with augmented boxes).
@@ -265,11 +313,54 @@ impl Preprocess {
     }
 }
 
+/// The in-plane turn (radians, in (−π/2, π/2]) of a box that makes the principal axis of a
+/// crop's foreground vertical: the axis at angle φ in the crop (x right, y down) is vertical
+/// in the box turned by φ − 90° (or φ + 90°). The foreground is the cells whose value is not
+/// `background` within the crop's inscribed circle, which a turn of the box does not change:
+/// a hand turned in the image turns the box with it. 0 for fewer than 3 foreground cells.
+#[allow(clippy::float_cmp)] // the window writes `background` itself
+pub fn principal_axis_turn(pixels: &[f32], background: f32) -> f64 {
+    let (mut n, mut sx, mut sy, mut sxx, mut syy, mut sxy) = (0.0f64, 0.0, 0.0, 0.0, 0.0, 0.0);
+    let half = CROP_SIZE as f64 / 2.0;
+    for (i, &z) in pixels.iter().enumerate() {
+        if z == background || z.is_nan() {
+            continue;
+        }
+        // cell centres relative to the crop centre
+        let (x, y) = (
+            (i % CROP_SIZE) as f64 + 0.5 - half,
+            (i / CROP_SIZE) as f64 + 0.5 - half,
+        );
+        if x * x + y * y > half * half {
+            continue;
+        }
+        n += 1.0;
+        sx += x;
+        sy += y;
+        sxx += x * x;
+        syy += y * y;
+        sxy += x * y;
+    }
+    if n < 3.0 {
+        return 0.0;
+    }
+    let (mx, my) = (sx / n, sy / n);
+    let (cxx, cyy, cxy) = (sxx / n - mx * mx, syy / n - my * my, sxy / n - mx * my);
+    let phi = 0.5 * (2.0 * cxy).atan2(cxx - cyy);
+    let turn = phi - std::f64::consts::FRAC_PI_2;
+    if turn <= -std::f64::consts::FRAC_PI_2 {
+        turn + std::f64::consts::PI
+    } else {
+        turn
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::{DepthData, DepthImage};
     use approx::assert_relative_eq;
+    use nalgebra::Rotation2;
 
     fn wall(depth_m: f32) -> DepthImage {
         DepthImage::new(640, 480, DepthData::Metres(vec![depth_m; 640 * 480])).unwrap()
@@ -391,5 +482,62 @@ mod tests {
         assert!(pre
             .hand_depth_m(&holes.view(), &cam, &Point2::new(303.0, 240.0), 1.0)
             .is_err());
+    }
+
+    /// A bar at 2 m in front of a wall at 3 m, its long axis at `phi` in the image (y down).
+    fn bar(phi: f64) -> DepthImage {
+        let mut m = vec![3.0f32; 640 * 480];
+        let (c, s) = (phi.cos(), phi.sin());
+        for y in 0..480 {
+            for x in 0..640 {
+                let (dx, dy) = (x as f64 - 320.0, y as f64 - 240.0);
+                let (along, across) = (c * dx + s * dy, -s * dx + c * dy);
+                if along.abs() < 40.0 && across.abs() < 10.0 {
+                    m[y * 640 + x] = 2.0;
+                }
+            }
+        }
+        DepthImage::new(640, 480, DepthData::Metres(m)).unwrap()
+    }
+
+    #[test]
+    fn aligned_pose_boxes_turn_the_principal_axis_upright_for_either_side() {
+        let cam = PinholeCamera::xtion_vga();
+        let pre = Preprocess {
+            pose_align: PoseAlign::PrincipalAxis,
+            ..Preprocess::default()
+        };
+        for phi in [0.0, 0.3, 1.2, -0.7, 2.5, std::f64::consts::FRAC_PI_2] {
+            let img = bar(phi);
+            for side in [Side::Left, Side::Right] {
+                let input = pre
+                    .pose_input(&img.view(), &cam, Point2::new(320.0, 240.0), 2.0, side)
+                    .unwrap();
+                let turn = input.crop_box.angle_rad;
+                assert!(
+                    turn > -std::f64::consts::FRAC_PI_2 - 1e-9
+                        && turn <= std::f64::consts::FRAC_PI_2 + 1e-9
+                );
+                // the box's axes: the bar lies along its y axis, up to the sign
+                let along = Rotation2::new(turn) * nalgebra::Vector2::y();
+                let cos = along.dot(&nalgebra::Vector2::new(phi.cos(), phi.sin()));
+                assert!(cos.abs() > 0.999, "phi {phi} {side}: turn {turn}");
+                // and the turned crop's own axis is vertical: no further turn
+                let again = principal_axis_turn(&input.pixels, pre.pose_window.background);
+                assert!(again.abs() < 0.05, "phi {phi} {side}: {again}");
+            }
+        }
+        // without foreground: upright
+        assert!(principal_axis_turn(&[1.0; CROP_LEN], 1.0).abs() < 1e-12);
+        let upright = Preprocess::default()
+            .pose_input(
+                &bar(0.3).view(),
+                &cam,
+                Point2::new(320.0, 240.0),
+                2.0,
+                Side::Left,
+            )
+            .unwrap();
+        assert!(upright.crop_box.angle_rad.abs() < 1e-12);
     }
 }

@@ -3,7 +3,8 @@
 //!
 //! Each scene is rendered once, in a viewport just big enough for its crops (plus the margins
 //! the IR shadow and jitter need), and gives `samples_per_scene` augmented samples: random
-//! in-plane rotation (labels rotated to match), translation, depth shift — or, for test sets,
+//! in-plane rotation (labels rotated to match; for aligned pose boxes the runtime's turn and a
+//! random 180° one), translation, depth shift — or, for test sets,
 //! a fixed centre shift of `s` px in a random diagonal direction (thesis fig. 5.2).
 //! Deterministic in `(stream seed, scene index)`; scenes are made in parallel (rayon).
 
@@ -19,7 +20,7 @@ use super::item_seed;
 use super::raster::Viewport;
 use super::scene::{object, Scene, SceneConfig};
 use estimator_core::geometry::angle_between;
-use estimator_core::preprocess::{Preprocess, StageInput};
+use estimator_core::preprocess::{PoseAlign, Preprocess, StageInput};
 use estimator_core::{CropBox, DepthImage, Side};
 
 pub use estimator_core::Stage;
@@ -282,7 +283,19 @@ impl SampleConfig {
                     else {
                         continue;
                     };
-                    let crop_box = crop_box.rotated(angle(&mut rng));
+                    let crop_box = match pre.pose_align {
+                        PoseAlign::None => crop_box.rotated(angle(&mut rng)),
+                        // the runtime's turn, and in training the same turned by 180° half the
+                        // time: the in-plane rotations an aligned network has to tell apart
+                        PoseAlign::PrincipalAxis => {
+                            let aligned = pre.pose_aligned(&image.view(), crop_box, reference);
+                            if self.test_shift_px.is_none() && rng.gen::<bool>() {
+                                aligned.rotated(std::f64::consts::PI)
+                            } else {
+                                aligned
+                            }
+                        }
+                    };
                     let input = pre.cut(
                         &image.view(),
                         crop_box,
@@ -479,6 +492,54 @@ mod tests {
                 assert!(orientation_error_rad(&r_kp, &s.meta.camera_from_hand).to_degrees() < 0.05);
                 // the hand is in the crop: some pixels inside the thesis window
                 assert!(s.input.pixels.iter().filter(|&&v| v < 1.0).count() > 20);
+            }
+        }
+    }
+
+    #[test]
+    fn aligned_pose_boxes_stand_the_hand_upright_and_the_labels_follow() {
+        use estimator_core::preprocess::principal_axis_turn;
+        use std::f64::consts::FRAC_PI_2;
+        let model = HandModel::embedded().unwrap();
+        let aligned = |test_shift_px| SampleConfig {
+            preprocess: Preprocess {
+                pose_align: PoseAlign::PrincipalAxis,
+                ..Preprocess::default()
+            },
+            test_shift_px,
+            ..SampleConfig::default()
+        };
+        for config in [aligned(None), aligned(Some(4.0))] {
+            let samples = config.batch(Stage::Pose, 12, 0, 24, &model);
+            assert!(samples.len() >= 48, "{}", samples.len());
+            let cam = config.scene.camera;
+            let mut upright = 0;
+            let mut flipped = 0;
+            for s in &samples {
+                let r = s
+                    .input
+                    .rotation_from_network(&cam, &s.rotation_target, true);
+                assert!(orientation_error_rad(&r, &s.meta.camera_from_hand) < 1e-9);
+                // the crop's hand stands upright: turning it again would barely turn it
+                let again =
+                    principal_axis_turn(&s.input.pixels, config.preprocess.pose_window.background);
+                upright += usize::from(again.abs() < 0.05);
+                // the runtime's turns lie in (-90°, 90°]; the training's flip adds 180°
+                flipped += usize::from(s.input.crop_box.angle_rad.abs() > FRAC_PI_2 + 1e-9);
+            }
+            assert!(
+                upright * 10 >= samples.len() * 9,
+                "{upright} of {} upright",
+                samples.len()
+            );
+            if config.test_shift_px.is_some() {
+                assert_eq!(flipped, 0, "a test box is the runtime's, never flipped");
+            } else {
+                let n = samples.len();
+                assert!(
+                    flipped * 4 > n && flipped * 4 < 3 * n,
+                    "{flipped} of {n} flipped"
+                );
             }
         }
     }
