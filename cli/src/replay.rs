@@ -16,7 +16,7 @@ use estimator_core::pipeline::{
     select_heads, shipped_models_dir, Estimator, DEFAULT_HEADS, DEFAULT_PUBLISHED,
 };
 use nalgebra::{Point2, Rotation3};
-use ros_bridge::bag::{read_messages, BagWriter};
+use ros_bridge::bag::{BagMessage, BagReader, BagWriter};
 use ros_bridge::msg::geometry_msgs::Quaternion;
 use ros_bridge::msg::hand_orientation_msgs::HandOrientationArray;
 use ros_bridge::msg::sensor_msgs::{CameraInfo, Image};
@@ -107,6 +107,11 @@ struct Accuracy {
     truth_hands_in_view: usize,
 }
 
+/// The tracker's tf topic (with or without the leading slash).
+fn is_tf(topic: &str) -> bool {
+    topic.trim_start_matches('/') == "tf"
+}
+
 pub fn run(args: &Args) -> Result<()> {
     let (head, heads) = select_heads(Some(&args.head), &args.heads)
         .map_err(|e| anyhow::anyhow!("--head / --heads: {e}"))?;
@@ -117,11 +122,25 @@ pub fn run(args: &Args) -> Result<()> {
         .set_views(args.views)
         .map_err(anyhow::Error::msg)
         .context("--views")?;
-    let messages = read_messages(&args.bag)?;
-    let types: HashMap<String, String> = messages
-        .iter()
-        .map(|m| (m.topic.clone(), m.tp.clone()))
-        .collect();
+    // Two passes over the bag, each holding one chunk at a time: the first gathers the topics,
+    // the truth and the tracker's tf (small beside the images), the second runs the frames. A
+    // damaged bag fails in the first, before anything is estimated.
+    let mut types: HashMap<String, String> = HashMap::new();
+    let mut truth: HashMap<i64, HandOrientationArray> = HashMap::new();
+    let mut tf_messages: Vec<BagMessage> = Vec::new();
+    for m in BagReader::open(&args.bag)? {
+        let m = m?;
+        if !types.contains_key(&m.topic) {
+            types.insert(m.topic.clone(), m.tp.clone());
+        }
+        if m.topic == args.truth_topic {
+            let t: HandOrientationArray = m.decode(&args.bag)?;
+            truth.insert(nanos(&t.header.stamp), t);
+        } else if is_tf(&m.topic) {
+            tf_messages.push(m);
+        }
+    }
+    tf_messages.sort_by_key(|m| m.time_ns);
     let image_topic = match &args.image_topic {
         Some(t) => t.clone(),
         None => pick_image_topic(&types)?,
@@ -148,12 +167,6 @@ pub fn run(args: &Args) -> Result<()> {
     let mut processor = FrameProcessor::new(config);
     let mut tf = TfBuffer::default();
     let mut info: Option<CameraInfo> = None;
-    // ground truth by image stamp
-    let mut truth: HashMap<i64, HandOrientationArray> = HashMap::new();
-    for m in messages.iter().filter(|m| m.topic == args.truth_topic) {
-        let t: HandOrientationArray = m.decode(&args.bag)?;
-        truth.insert(nanos(&t.header.stamp), t);
-    }
     let mut out_bag = match &args.out_bag {
         Some(p) => Some(BagWriter::create(p, true)?),
         None => None,
@@ -175,18 +188,16 @@ pub fn run(args: &Args) -> Result<()> {
     let started = Instant::now();
     // The live node waits up to the tolerance for the tracker's answer to a frame (published
     // after the frame): the replay feeds tf up to that far ahead of each image.
-    let tf_messages: Vec<&ros_bridge::bag::BagMessage> = messages
-        .iter()
-        .filter(|m| m.topic.trim_start_matches('/') == "tf")
-        .collect();
     let mut tf_fed = 0usize;
     let lookahead_ns = (args.tolerance * 1e9) as i64;
-    for m in &messages {
+    // the bag's order: chunk by chunk, as it was recorded, each chunk in time order
+    for m in BagReader::open(&args.bag)? {
+        let m = m?;
         if let Some(w) = out_bag.as_mut() {
             w.write_raw(&m.topic, &m.tp, &m.md5, &m.definition, m.time_ns, &m.data)?;
         }
         match m.topic.as_str() {
-            "/tf" | "tf" => {}
+            t if is_tf(t) => {}
             "/tf_static" | "tf_static" => tf.insert_all(&m.decode::<TFMessage>(&args.bag)?, true),
             t if t == info_topic => info = Some(m.decode(&args.bag)?),
             t if t == image_topic => {
