@@ -49,19 +49,62 @@ create_exception!(
     "A missing, corrupt or mismatched model file."
 );
 
+/// Every failure of this module, raised as its Python class by the one conversion below: the
+/// core's errors keep their type up to here.
+#[derive(Debug, thiserror::Error)]
+enum Failure {
+    /// Bad intrinsics (CameraError).
+    #[error("{0}")]
+    Camera(estimator_core::Error),
+    /// Bad input: arrays, guesses, points, options (InputError).
+    #[error("{0}")]
+    Input(String),
+    #[error(transparent)]
+    Model(#[from] estimator_core::model::ModelError),
+    /// Anything else (Error).
+    #[error("{0}")]
+    Other(String),
+}
+
+impl From<estimator_core::Error> for Failure {
+    fn from(e: estimator_core::Error) -> Self {
+        match e {
+            estimator_core::Error::BadIntrinsics { .. } => Self::Camera(e),
+            other => Self::Input(other.to_string()),
+        }
+    }
+}
+
+impl From<estimator_core::pipeline::ConfigError> for Failure {
+    fn from(e: estimator_core::pipeline::ConfigError) -> Self {
+        Self::Input(e.to_string())
+    }
+}
+
+impl From<Failure> for PyErr {
+    fn from(f: Failure) -> Self {
+        let text = f.to_string();
+        match f {
+            Failure::Camera(_) => CameraError::new_err(text),
+            Failure::Input(_) => InputError::new_err(text),
+            Failure::Model(_) => ModelError::new_err(text),
+            Failure::Other(_) => Error::new_err(text),
+        }
+    }
+}
+
 /// Intrinsics as the Python layer passes them: (fx, fy, cx, cy, width, height).
 type Intrinsics = (f64, f64, f64, f64, u32, u32);
 
-fn camera(k: Intrinsics) -> PyResult<PinholeCamera> {
-    PinholeCamera::new(k.0, k.1, k.2, k.3, k.4, k.5)
-        .map_err(|e| CameraError::new_err(e.to_string()))
+fn camera(k: Intrinsics) -> Result<PinholeCamera, Failure> {
+    Ok(PinholeCamera::new(k.0, k.1, k.2, k.3, k.4, k.5)?)
 }
 
-fn side(name: &str) -> PyResult<Side> {
+fn side(name: &str) -> Result<Side, Failure> {
     match name {
         "left" => Ok(Side::Left),
         "right" => Ok(Side::Right),
-        other => Err(InputError::new_err(format!(
+        other => Err(Failure::Input(format!(
             "hand side must be \"left\" or \"right\", not {other:?}"
         ))),
     }
@@ -81,13 +124,13 @@ fn rows(r: &Rotation3<f64>) -> [[f64; 3]; 3] {
     ]
 }
 
-fn rotation_from_rows(m: [[f64; 3]; 3]) -> PyResult<Rotation3<f64>> {
+fn rotation_from_rows(m: [[f64; 3]; 3]) -> Result<Rotation3<f64>, Failure> {
     let m = Matrix3::from_fn(|i, j| m[i][j]);
     let orthonormal = (m.transpose() * m - Matrix3::identity()).norm() < 1e-4
         && (m.determinant() - 1.0).abs() < 1e-4;
     if !orthonormal {
-        return Err(InputError::new_err(
-            "not a rotation matrix (orthonormal, determinant 1)",
+        return Err(Failure::Input(
+            "not a rotation matrix (orthonormal, determinant 1)".into(),
         ));
     }
     Ok(Rotation3::from_matrix_unchecked(m))
@@ -105,10 +148,8 @@ fn project(
     cy: f64,
     width: u32,
     height: u32,
-) -> PyResult<(f64, f64)> {
-    let px = camera((fx, fy, cx, cy, width, height))?
-        .project(&Point3::from(point))
-        .map_err(|e| InputError::new_err(e.to_string()))?;
+) -> Result<(f64, f64), Failure> {
+    let px = camera((fx, fy, cx, cy, width, height))?.project(&Point3::from(point))?;
     Ok((px.x, px.y))
 }
 
@@ -125,7 +166,7 @@ fn unproject(
     cy: f64,
     width: u32,
     height: u32,
-) -> PyResult<(f64, f64, f64)> {
+) -> Result<(f64, f64, f64), Failure> {
     let p =
         camera((fx, fy, cx, cy, width, height))?.unproject(&Point2::new(pixel.0, pixel.1), depth_m);
     Ok((p.x, p.y, p.z))
@@ -133,7 +174,7 @@ fn unproject(
 
 /// The thesis's orientation error (mean of the three axis angles, eq. 5.2–5.5), degrees.
 #[pyfunction]
-fn orientation_error_deg(predicted: [[f64; 3]; 3], truth: [[f64; 3]; 3]) -> PyResult<f64> {
+fn orientation_error_deg(predicted: [[f64; 3]; 3], truth: [[f64; 3]; 3]) -> Result<f64, Failure> {
     Ok(
         orientation_error_rad(&rotation_from_rows(predicted)?, &rotation_from_rows(truth)?)
             .to_degrees(),
@@ -142,7 +183,7 @@ fn orientation_error_deg(predicted: [[f64; 3]; 3], truth: [[f64; 3]; 3]) -> PyRe
 
 /// The geodesic angle between two rotations, degrees.
 #[pyfunction]
-fn geodesic_deg(predicted: [[f64; 3]; 3], truth: [[f64; 3]; 3]) -> PyResult<f64> {
+fn geodesic_deg(predicted: [[f64; 3]; 3], truth: [[f64; 3]; 3]) -> Result<f64, Failure> {
     Ok(
         geodesic_angle_rad(&rotation_from_rows(predicted)?, &rotation_from_rows(truth)?)
             .to_degrees(),
@@ -166,7 +207,7 @@ fn render_scene<'py>(
     seed: u64,
     noise: bool,
 ) -> PyResult<(Bound<'py, PyArray2<f32>>, Bound<'py, PyDict>)> {
-    let model = HandModel::embedded().map_err(|e| Error::new_err(e.to_string()))?;
+    let model = HandModel::embedded().map_err(|e| Failure::Other(e.to_string()))?;
     let config = SceneConfig {
         noise: if noise {
             KinectNoise::default()
@@ -248,7 +289,7 @@ fn result_dict<'py>(
     let d = PyDict::new(py);
     let rotation = head
         .rotation(e)
-        .ok_or_else(|| Error::new_err(format!("head {head} was not run")))?;
+        .ok_or_else(|| Failure::Other(format!("head {head} was not run")))?;
     d.set_item("side", e.side.as_str())?;
     d.set_item(
         "center",
@@ -307,16 +348,14 @@ impl NativeEstimator {
         views: usize,
         refine: bool,
     ) -> PyResult<Self> {
-        let (head, heads) = select_heads(head, heads.unwrap_or(DEFAULT_HEADS))
-            .map_err(|e| InputError::new_err(e.to_string()))?;
+        let (head, heads) =
+            select_heads(head, heads.unwrap_or(DEFAULT_HEADS)).map_err(Failure::from)?;
         set_threads(threads);
         let models = models.unwrap_or_else(shipped_models_dir);
         let mut inner = py
             .detach(|| CoreEstimator::load(&models, &heads))
-            .map_err(|e| ModelError::new_err(e.to_string()))?;
-        inner
-            .set_views(views)
-            .map_err(|e| InputError::new_err(e.to_string()))?;
+            .map_err(Failure::from)?;
+        inner.set_views(views).map_err(Failure::from)?;
         inner.set_refine(refine);
         Ok(Self {
             inner: Mutex::new(inner),
@@ -376,19 +415,21 @@ impl NativeEstimator {
                 .getattr("ndim")
                 .map(|d| d.to_string())
                 .unwrap_or_else(|_| "?".into());
-            return Err(InputError::new_err(format!(
+            return Err(Failure::Input(format!(
                 "depth must be a 2-D numpy array of uint16 (millimetres) or float32 (metres); got dtype {dtype} with ndim {ndim}"
-            )));
+            ))
+            .into());
         };
         let shape = match &array {
             Depth::Mm(a) => a.shape().to_vec(),
             Depth::M(a) => a.shape().to_vec(),
         };
         if shape != [cam.height as usize, cam.width as usize] {
-            return Err(InputError::new_err(format!(
+            return Err(Failure::Input(format!(
                 "depth has shape {shape:?} but the camera is {}×{} (expected ({}, {}))",
                 cam.width, cam.height, cam.height, cam.width
-            )));
+            ))
+            .into());
         }
         let guesses = hands
             .iter()
@@ -417,7 +458,7 @@ impl NativeEstimator {
                 }
             },
         }
-        .map_err(|e| InputError::new_err(e.to_string()))?;
+        .map_err(Failure::from)?;
         let inner = &self.inner;
         let results = py.detach(|| {
             inner
@@ -426,7 +467,7 @@ impl NativeEstimator {
                 .map_err(|_| ())
         });
         let results = results.map_err(|_| {
-            Error::new_err("the estimator is unusable after a panic in another thread")
+            Failure::Other("the estimator is unusable after a panic in another thread".into())
         })?;
         results
             .iter()
