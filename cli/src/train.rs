@@ -92,6 +92,11 @@ pub struct Args {
     #[arg(long, requires = "minutes")]
     #[serde(default)]
     pub time_schedule: bool,
+    /// With `--resume`: the cosine schedule restarts at the resumed step and runs to `--steps`
+    /// (a warm restart counted in steps; `--time-schedule` is the same counted in minutes).
+    #[arg(long, requires = "resume", conflicts_with = "time_schedule")]
+    #[serde(default)]
+    pub restart_schedule: bool,
     #[arg(long, default_value_t = 250)]
     pub checkpoint_every: u64,
     /// Continue from the checkpoint at `--out`.
@@ -425,6 +430,9 @@ pub fn run(args: &Args) -> Result<()> {
         let warmup = 100.0;
         let t = match (args.time_schedule, args.minutes) {
             (true, Some(m)) => (start.elapsed().as_secs_f64() / (m * 60.0)).min(1.0),
+            _ if args.restart_schedule => {
+                (step - warmup_from) as f64 / (args.steps - warmup_from) as f64
+            }
             _ => step as f64 / args.steps as f64,
         };
         let lr = args.lr

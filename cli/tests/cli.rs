@@ -272,6 +272,84 @@ fn training_takes_a_network_shape_records_it_and_keeps_it_on_resume() {
 }
 
 #[test]
+fn a_resumed_run_may_align_its_boxes_and_restart_its_schedule() {
+    let dir = std::env::temp_dir().join(format!("train_align_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = dir.join("pose_rot6d.ot");
+    let train = |extra: &[&str]| {
+        let run = cli()
+            .args([
+                "train", "--stage", "rot6d", "--batch", "8", "--seed", "902", "--lr", "1e-3",
+                "--out",
+            ])
+            .arg(&out)
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(
+            run.status.success(),
+            "{extra:?}: {}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+    };
+    let align = || -> serde_json::Value {
+        let meta: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("pose_rot6d.json")).unwrap())
+                .unwrap();
+        meta["preprocess"]["pose_align"].clone()
+    };
+    train(&["--steps", "4"]);
+    assert_eq!(align(), "none");
+    train(&[
+        "--steps",
+        "8",
+        "--resume",
+        "--align",
+        "principal-axis",
+        "--restart-schedule",
+    ]);
+    assert_eq!(align(), "principal_axis");
+    // the learning rate of the steps after the resumption: warm-up from 0 again, times a
+    // cosine that starts again at 1 and ends at 0.05 over steps 4..8
+    let lrs: Vec<f64> = std::fs::read_to_string(dir.join("pose_rot6d.loss.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(2).unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(lrs.len(), 8);
+    for (k, lr) in lrs[4..].iter().enumerate() {
+        let t = k as f64 / 4.0;
+        let expected = 1e-3
+            * (k as f64 / 100.0)
+            * (0.05 + 0.95 * 0.5 * (1.0 + (std::f64::consts::PI * t).cos()));
+        assert!(
+            (lr - expected).abs() <= 1e-3 * expected + 1e-12,
+            "step {}: {lr} vs {expected}",
+            k + 4
+        );
+    }
+    // the localization stage has no pose box to turn
+    let run = cli()
+        .args([
+            "train",
+            "--stage",
+            "localization",
+            "--steps",
+            "2",
+            "--align",
+            "principal-axis",
+            "--out",
+        ])
+        .arg(dir.join("localization.ot"))
+        .output()
+        .unwrap();
+    assert!(!run.status.success());
+    assert!(String::from_utf8_lossy(&run.stderr).contains("--align"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn eval_writes_its_report_into_a_new_folder_with_every_breakdown() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let dir = std::env::temp_dir().join(format!("eval_report_{}", std::process::id()));
