@@ -13,6 +13,7 @@ use estimator_core::pipeline::{
     decode_head, model_file, voted_center, Estimator, HandGuess, Published, DEFAULT_PUBLISHED,
     MAX_VIEWS,
 };
+use estimator_core::preprocess::{PoseAlign, Preprocess};
 use estimator_core::{PinholeCamera, CROP_SIZE};
 use hand_synth::samples::visible_hand_pixels;
 use hand_synth::{
@@ -333,6 +334,22 @@ pub fn run(args: &Args) -> Result<()> {
     let distance_edges: Vec<f64> = (0..=10).map(|k| 0.8 + 0.27 * f64::from(k)).collect();
     let palm_edges: Vec<f64> = (0..=18).map(|k| 10.0 * f64::from(k)).collect();
     let (truth, sets) = shift_sets(&base, args.seed + 10, args.samples, &model);
+    // the same scenes and shifts cut in aligned boxes, for heads trained on them
+    let aligned_config = SampleConfig {
+        preprocess: Preprocess {
+            pose_align: PoseAlign::PrincipalAxis,
+            ..base.preprocess
+        },
+        ..base.clone()
+    };
+    let aligned_sets = heads
+        .iter()
+        .any(|(_, n)| n.meta.preprocess.pose_align == PoseAlign::PrincipalAxis)
+        .then(|| shift_sets(&aligned_config, args.seed + 10, args.samples, &model).1);
+    let config_of = |net: &StageNet| match net.meta.preprocess.pose_align {
+        PoseAlign::None => &base,
+        PoseAlign::PrincipalAxis => &aligned_config,
+    };
     // how many of each set's hands were kept although the depth read at their shifted centre
     // is not the hand's, and how many got no crop at all
     out["pose_test_sets"] = sets
@@ -373,7 +390,11 @@ pub fn run(args: &Args) -> Result<()> {
         let mut h = serde_json::Map::new();
         let mut series = Vec::new();
         let mut per_shift = Vec::new();
-        for (shift, set) in &sets {
+        let own_sets = match (net.meta.preprocess.pose_align, &aligned_sets) {
+            (PoseAlign::PrincipalAxis, Some(a)) => a,
+            _ => &sets,
+        };
+        for (shift, set) in own_sets {
             let (thesis, geo, pred) = set_errors(net, set, &truth, &base.scene.camera)?;
             series.push((f64::from(*shift), mean(&thesis)));
             h.insert(format!("shift_{shift}"), summary(&thesis, &geo));
@@ -452,7 +473,7 @@ pub fn run(args: &Args) -> Result<()> {
         // training augmentation) against the held-out ones above
         if let Some(train_seed) = net.meta.training["seed"].as_u64() {
             let seen = test_set(
-                &base,
+                config_of(net),
                 Stage::Pose,
                 train_seed,
                 args.samples,

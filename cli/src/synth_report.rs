@@ -227,9 +227,26 @@ pub fn run(args: &Args) -> Result<()> {
     draw::sheet(&pairs, 2).save(args.out.join("synth_clean_vs_noisy.png"))?;
     writeln!(md, "Clean z-buffer (left) and the same scene through the noise model (right):\n\n![synth_clean_vs_noisy.png](synth_clean_vs_noisy.png)\n")?;
     let sample_config = SampleConfig::default();
-    for (stage, name) in [
-        (Stage::Localization, "synth_localization_samples.png"),
-        (Stage::Pose, "synth_pose_samples.png"),
+    // the pose samples again in boxes turned to the hand's principal axis (`--align`)
+    let aligned_config = SampleConfig {
+        preprocess: estimator_core::preprocess::Preprocess {
+            pose_align: estimator_core::preprocess::PoseAlign::PrincipalAxis,
+            ..sample_config.preprocess
+        },
+        ..sample_config.clone()
+    };
+    for (stage, name, sample_config) in [
+        (
+            Stage::Localization,
+            "synth_localization_samples.png",
+            &sample_config,
+        ),
+        (Stage::Pose, "synth_pose_samples.png", &sample_config),
+        (
+            Stage::Pose,
+            "synth_pose_samples_aligned.png",
+            &aligned_config,
+        ),
     ] {
         let samples = sample_config.batch(stage, args.seed + 1, 0, 10, &model);
         let tiles: Vec<RgbImage> = samples
