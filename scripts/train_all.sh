@@ -18,8 +18,10 @@ bin=./target/release/hand_orientation
 run() { # out steps seed args...
     local out=$1 steps=$2 seed=$3
     shift 3
-    if [[ -f "${out%.ot}.train.json" ]] && grep -q "\"step\": ${steps}," "${out%.ot}.train.json"; then
-        echo "done already: ${out}"
+    local done_steps=0
+    [[ -f "${out%.ot}.train.json" ]] && done_steps=$(grep -o '"step": [0-9]*' "${out%.ot}.train.json" | grep -o '[0-9]*$')
+    if ((done_steps >= steps)); then
+        echo "done already: ${out} (${done_steps} steps)"
         return
     fi
     local resume=()
@@ -30,9 +32,13 @@ run() { # out steps seed args...
 
 # shipped models: batches of 64 samples
 run models/localization.ot 29000 2 --stage localization
+# the published pair: upright boxes, then fine-tuned on boxes turned to the hand's principal
+# axis (--align) in a warm restart of the schedule
 run models/pose_rot6d.ot 90000 3 --stage rot6d --shift-sigma-px 8
+run models/pose_rot6d.ot 99244 3 --stage rot6d --shift-sigma-px 8 --align principal-axis --restart-schedule --lr 5e-4
 run models/pose_quaternion.ot 9000 1 --stage quaternion --shift-sigma-px 8
 run models/pose_dense.ot 91716 3 --stage dense --shift-sigma-px 8 --loss distance
+run models/pose_dense.ot 100333 3 --stage dense --shift-sigma-px 8 --loss distance --align principal-axis --restart-schedule --lr 1e-3
 run models/pose_keypoint.ot 9000 4 --stage keypoint --shift-sigma-px 8
 
 # ablations: both arms of each comparison at the same short budget (500 steps)
