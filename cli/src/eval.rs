@@ -48,7 +48,7 @@ pub struct Args {
     pub skip_ablations: bool,
     /// Also run the end-to-end experiment with these numbers of test-time in-plane views
     /// (`Estimator::set_views`; the plain pipeline, 1 view, always runs). Comma-separated.
-    #[arg(long, value_delimiter = ',', default_values_t = [4])]
+    #[arg(long, value_delimiter = ',', default_values_t = [2])]
     pub views: Vec<usize>,
 }
 
@@ -244,6 +244,97 @@ fn tail(pred: &[Rotation3<f64>], truth: &[Rotation3<f64>], thesis: &[f64]) -> Va
     })
 }
 
+/// The breakdowns of one head's (or the published combination's) errors on the shift sets:
+/// by palm angle (shifts 0 and 12), and at shift 0 by distance, hand pose, side, the tail and
+/// beyond 3 m; with the series of the plots.
+struct Breakdowns<'a> {
+    truth: &'a [SampleMeta],
+    truth_rotations: &'a [Rotation3<f64>],
+    /// Each test hand's pose class and side.
+    labels: &'a [[String; 2]],
+    palm_series: Vec<plot::Series>,
+    distance_series: Vec<plot::Series>,
+    hist5: Vec<(String, Vec<f64>)>,
+}
+
+impl Breakdowns<'_> {
+    /// Adds to `h` the breakdowns of `name`'s errors `thesis` (predictions `pred`) at `shift`.
+    fn add(
+        &mut self,
+        h: &mut serde_json::Map<String, Value>,
+        name: &str,
+        shift: u32,
+        thesis: &[f64],
+        pred: &[Rotation3<f64>],
+    ) {
+        let truth = self.truth;
+        if shift == 0 || shift == 12 {
+            let palm_edges: Vec<f64> = (0..=18).map(|k| 10.0 * f64::from(k)).collect();
+            let palm: Vec<f64> = truth
+                .iter()
+                .map(|m| m.palm_angle_rad.to_degrees())
+                .collect();
+            let g = grouped(thesis, &palm, &palm_edges);
+            self.palm_series.push((
+                format!("{name} shift {shift}"),
+                g.iter()
+                    .map(|v| {
+                        (
+                            (v["from"].as_f64().unwrap_or(0.0)) + 5.0,
+                            v["mean_deg"].as_f64().unwrap_or(f64::NAN),
+                        )
+                    })
+                    .collect::<Vec<_>>(),
+            ));
+            h.insert(format!("by_palm_angle_shift_{shift}"), Value::Array(g));
+        }
+        if shift != 0 {
+            return;
+        }
+        let distance_edges: Vec<f64> = (0..=10).map(|k| 0.8 + 0.27 * f64::from(k)).collect();
+        let dist: Vec<f64> = truth.iter().map(|m| m.distance_m).collect();
+        let g = grouped(thesis, &dist, &distance_edges);
+        self.distance_series.push((
+            name.to_string(),
+            g.iter()
+                .map(|v| {
+                    (
+                        (v["from"].as_f64().unwrap_or(0.0) + v["to"].as_f64().unwrap_or(0.0)) / 2.0,
+                        v["mean_deg"].as_f64().unwrap_or(f64::NAN),
+                    )
+                })
+                .collect::<Vec<_>>(),
+        ));
+        h.insert("by_distance".into(), Value::Array(g));
+        for (key, pick) in [("by_pose_class", 0), ("by_side", 1)] {
+            let mut groups: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+            for (e, l) in thesis.iter().zip(self.labels) {
+                groups.entry(l[pick].clone()).or_default().push(*e);
+            }
+            h.insert(
+                key.into(),
+                groups
+                    .into_iter()
+                    .map(|(k, v)| (k, json!({ "mean_deg": mean(&v), "samples": v.len() })))
+                    .collect::<serde_json::Map<_, _>>()
+                    .into(),
+            );
+        }
+        h.insert(
+            "tail_shift_0".into(),
+            tail(pred, self.truth_rotations, thesis),
+        );
+        let beyond_3: Vec<f64> = thesis
+            .iter()
+            .zip(&dist)
+            .filter(|(_, &d)| d > 3.0)
+            .map(|(e, _)| *e)
+            .collect();
+        h.insert("beyond_3m_mean_deg".into(), json!(mean(&beyond_3)));
+        self.hist5.push((name.to_string(), thesis.to_vec()));
+    }
+}
+
 /// Mean error of the samples falling in each group of `key` (edges `edges`).
 fn grouped(errors: &[f64], keys: &[f64], edges: &[f64]) -> Vec<Value> {
     edges
@@ -327,12 +418,7 @@ pub fn run(args: &Args) -> Result<()> {
     out["models"] = Value::Object(trained);
     let mut orientation = serde_json::Map::new();
     let mut by_shift_series: Vec<plot::Series> = Vec::new();
-    let mut distance_series = Vec::new();
-    let mut palm_series = Vec::new();
-    let mut hist5 = Vec::new();
     let mut shifts_hist = Vec::new();
-    let distance_edges: Vec<f64> = (0..=10).map(|k| 0.8 + 0.27 * f64::from(k)).collect();
-    let palm_edges: Vec<f64> = (0..=18).map(|k| 10.0 * f64::from(k)).collect();
     let (truth, sets) = shift_sets(&base, args.seed + 10, args.samples, &model);
     // the same scenes and shifts cut in aligned boxes, for heads trained on them
     let aligned_config = SampleConfig {
@@ -382,6 +468,14 @@ pub fn run(args: &Args) -> Result<()> {
         })
         .collect();
     let truth_rotations: Vec<Rotation3<f64>> = truth.iter().map(|m| m.camera_from_hand).collect();
+    let mut breakdowns = Breakdowns {
+        truth: &truth,
+        truth_rotations: &truth_rotations,
+        labels: &labels,
+        palm_series: Vec::new(),
+        distance_series: Vec::new(),
+        hist5: Vec::new(),
+    };
     // what the default pipeline publishes: each of its heads' predictions per shift, kept to
     // combine below
     let published = Published::default();
@@ -401,69 +495,7 @@ pub fn run(args: &Args) -> Result<()> {
             if *head == Head::Quaternion {
                 shifts_hist.push((format!("shift {shift} px"), thesis.clone()));
             }
-            if *shift == 0 || *shift == 12 {
-                let palm: Vec<f64> = truth
-                    .iter()
-                    .map(|m| m.palm_angle_rad.to_degrees())
-                    .collect();
-                let g = grouped(&thesis, &palm, &palm_edges);
-                palm_series.push((
-                    format!("{} shift {shift}", head.name()),
-                    g.iter()
-                        .map(|v| {
-                            (
-                                (v["from"].as_f64().unwrap_or(0.0)) + 5.0,
-                                v["mean_deg"].as_f64().unwrap_or(f64::NAN),
-                            )
-                        })
-                        .collect::<Vec<_>>(),
-                ));
-                h.insert(format!("by_palm_angle_shift_{shift}"), Value::Array(g));
-            }
-            if *shift == 0 {
-                let dist: Vec<f64> = truth.iter().map(|m| m.distance_m).collect();
-                let g = grouped(&thesis, &dist, &distance_edges);
-                distance_series.push((
-                    head.name().to_string(),
-                    g.iter()
-                        .map(|v| {
-                            (
-                                (v["from"].as_f64().unwrap_or(0.0)
-                                    + v["to"].as_f64().unwrap_or(0.0))
-                                    / 2.0,
-                                v["mean_deg"].as_f64().unwrap_or(f64::NAN),
-                            )
-                        })
-                        .collect::<Vec<_>>(),
-                ));
-                h.insert("by_distance".into(), Value::Array(g));
-                for (key, pick) in [("by_pose_class", 0), ("by_side", 1)] {
-                    let mut groups: BTreeMap<String, Vec<f64>> = BTreeMap::new();
-                    for (e, l) in thesis.iter().zip(&labels) {
-                        groups.entry(l[pick].clone()).or_default().push(*e);
-                    }
-                    h.insert(
-                        key.into(),
-                        groups
-                            .into_iter()
-                            .map(|(k, v)| (k, json!({ "mean_deg": mean(&v), "samples": v.len() })))
-                            .collect::<serde_json::Map<_, _>>()
-                            .into(),
-                    );
-                }
-                h.insert(
-                    "tail_shift_0".into(),
-                    tail(&pred, &truth_rotations, &thesis),
-                );
-                let beyond_3: Vec<f64> = thesis
-                    .iter()
-                    .zip(&dist)
-                    .filter(|(_, &d)| d > 3.0)
-                    .map(|(e, _)| *e)
-                    .collect();
-                h.insert("beyond_3m_mean_deg".into(), json!(mean(&beyond_3)));
-                hist5.push((head.name().to_string(), thesis));
-            }
+            breakdowns.add(&mut h, head.name(), *shift, &thesis, &pred);
             per_shift.push(pred);
         }
         if published.heads().contains(head) {
@@ -498,12 +530,7 @@ pub fn run(args: &Args) -> Result<()> {
             });
             let (thesis, geo, rotations) = scored(fused, &truth);
             h.insert(format!("shift_{shift}"), summary(&thesis, &geo));
-            if *shift == 0 {
-                h.insert(
-                    "tail_shift_0".into(),
-                    tail(&rotations, &truth_rotations, &thesis),
-                );
-            }
+            breakdowns.add(&mut h, DEFAULT_PUBLISHED, *shift, &thesis, &rotations);
         }
         orientation.insert(DEFAULT_PUBLISHED.into(), Value::Object(h));
     }
@@ -522,7 +549,7 @@ pub fn run(args: &Args) -> Result<()> {
             "Error by hand orientation (thesis fig. 5.6)",
             "angle between hand z and camera z (deg)",
             "mean error (deg)",
-            &palm_series,
+            &breakdowns.palm_series,
             false,
         )?;
         plot::lines(
@@ -530,7 +557,7 @@ pub fn run(args: &Args) -> Result<()> {
             "Error by distance, shift 0 (thesis fig. 5.9)",
             "distance (m)",
             "mean error (deg)",
-            &distance_series,
+            &breakdowns.distance_series,
             false,
         )?;
         plot::histogram(
@@ -539,7 +566,7 @@ pub fn run(args: &Args) -> Result<()> {
             "error (deg)",
             5.0,
             120.0,
-            &hist5,
+            &breakdowns.hist5,
         )?;
         plot::histogram(
             &plots_dir.join("eval_hist_10deg.png"),
@@ -547,7 +574,7 @@ pub fn run(args: &Args) -> Result<()> {
             "error (deg)",
             10.0,
             120.0,
-            &hist5,
+            &breakdowns.hist5,
         )?;
         plot::histogram(
             &plots_dir.join("eval_hist_shifts.png"),

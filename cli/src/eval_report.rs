@@ -189,7 +189,7 @@ pub fn markdown(out: &Value, args: &Args) -> String {
     ] {
         let _ = writeln!(md, "![{what}]({png})\n");
     }
-    // the breakdowns are the heads' own (the published combination has none)
+    // the breakdowns of every head and of the published combination
     let per_head: Option<serde_json::Map<String, Value>> =
         out["orientation"].as_object().map(|o| {
             o.iter()
@@ -322,7 +322,7 @@ pub fn markdown(out: &Value, args: &Args) -> String {
     {
         let _ = writeln!(
             md,
-            "\n### Test-time in-plane views (same hands)\n\nEach stage also cuts every crop turned by 360°·j/K about its centre and averages the K answers (`views`: the node's `~views`, Python's `Estimator(views=K)`, `replay --views K`); K times the network work (docs/performance.md has the cost). The shipped default is 1 view.\n"
+            "\n### Test-time in-plane views (same hands)\n\nEach stage also cuts every crop turned by 360°·j/K about its centre and averages the K answers (`views`: the node's `~views`, Python's `Estimator(views=K)`, `replay --views K`); K times the network work (docs/performance.md has the cost). A pose stage on upright-turned boxes (the shipped networks, `pose_align: principal_axis`) has two views, its box and the box turned by 180°, and cuts at most those. The shipped default is 1 view.\n"
         );
         let _ = writeln!(
             md,
