@@ -215,7 +215,9 @@ class Estimator:
     ``models``: a model folder (default: the shipped models); ``threads``: libtorch threads
     (with several hands, each thread runs a group of them); ``views``: test-time in-plane
     views, 1 to 16 — each crop is also cut turned by 360°·j/views and the answers are
-    averaged, more accurate for ``views`` times the network work (docs/evaluation.md);
+    averaged (the pose crop of networks trained on upright-turned boxes, the shipped ones, has
+    two views: its box and the box turned by 180°), more accurate for up to ``views`` times the
+    network work (docs/evaluation.md);
     ``refine``: whether the localization stage refines each hand position (default); ``False``
     centres the pose crop on the given positions, for callers whose positions are exact.
     Raises :class:`ModelError` if a model file is missing, corrupt or mismatched, and

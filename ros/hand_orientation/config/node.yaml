@@ -7,7 +7,7 @@ heads: none                 # heads run beside the published ones (comma-separat
 tolerance: 0.1              # s: newest tracker tf may be this far from the image stamp
 queue_size: 1               # depth images queued; 1 drops old frames when processing is slow
 threads: 1                  # libtorch threads
-views: 1                    # test-time in-plane views per crop (1-16): more accurate, views x the network work
+views: 1                    # test-time in-plane views per crop (1-16; the shipped pose networks' crops have 2): more accurate, views x the network work
 smoothing: 0.0              # temporal filter on SO(3): fraction of the previous estimate kept (0 = off)
 tracker_parent: openni_depth_frame
 hand_frame_pattern: "{side}_hand_{user}"
