@@ -21,8 +21,12 @@ use hand_synth::{
 };
 use nalgebra::{Point2, Rotation3};
 use rayon::prelude::*;
-use serde_json::{json, Value};
 
+use crate::evaluation::{
+    Ablation, Bin, Breakdowns, ByShift, EndToEnd, EndToEndHead, Evaluation, Group, JointFigures,
+    Localization, Paired, PoseFigures, Summary, Tail, TestSetCounts, TrainingRecord, VotedCenter,
+    FAILURE_DEG, SHIFTS,
+};
 use crate::plot;
 use crate::stats::{mean, mean_of, median, sigma, spearman};
 
@@ -52,7 +56,21 @@ pub struct Args {
     pub views: Vec<usize>,
 }
 
-pub const SHIFTS: [u32; 5] = [0, 4, 8, 12, 16];
+impl Args {
+    /// The command that regenerates this run's JSON and report, as the report prints it.
+    pub fn regenerate_command(&self) -> String {
+        format!(
+            "hand_orientation eval --models {} --json {} --report {} --samples {} --seed {}",
+            self.models.display(),
+            self.json.display(),
+            self.report
+                .as_ref()
+                .map_or(String::new(), |r| r.display().to_string()),
+            self.samples,
+            self.seed
+        )
+    }
+}
 
 /// Test samples: one per scene, no augmentation, optional fixed diagonal shift.
 fn test_set(
@@ -70,10 +88,6 @@ fn test_set(
     };
     SampleStream::new(config, stage, seed, model).next_batch(n)
 }
-
-/// The error (degrees) a hand without an answer counts: what a guess at random would score
-/// on average (the mean angle between two random directions).
-pub const FAILURE_DEG: f64 = 90.0;
 
 /// One shift's test set: the shift (px) and each scene's sample (`None`: no crop there).
 type ShiftSet = (u32, Vec<Option<Sample>>);
@@ -204,15 +218,21 @@ fn error_deg(pred: &Rotation3<f64>, truth: &Rotation3<f64>) -> (f64, f64) {
     )
 }
 
-fn summary(thesis: &[f64], geodesic: &[f64]) -> Value {
-    json!({ "mean_deg": mean(thesis), "median_deg": median(thesis), "sd_deg": sigma(thesis), "geodesic_mean_deg": mean(geodesic), "samples": thesis.len() })
+fn summary(thesis: &[f64], geodesic: &[f64]) -> Summary {
+    Summary {
+        mean_deg: mean(thesis),
+        median_deg: median(thesis),
+        sd_deg: sigma(thesis),
+        geodesic_mean_deg: mean(geodesic),
+        samples: thesis.len(),
+    }
 }
 
 /// The large errors: the share of hands beyond 45° and 90° and how much of the mean they
 /// make, and how many of those beyond 90° are a palm-for-back flip — the hand turned by more
 /// than 120° about an axis within 30° of its y (the finger direction), which reverses both its
 /// thumb side and its palm normal.
-fn tail(pred: &[Rotation3<f64>], truth: &[Rotation3<f64>], thesis: &[f64]) -> Value {
+fn tail(pred: &[Rotation3<f64>], truth: &[Rotation3<f64>], thesis: &[f64]) -> Tail {
     let n = thesis.len().max(1) as f64;
     let over = |t: f64| {
         thesis
@@ -235,19 +255,22 @@ fn tail(pred: &[Rotation3<f64>], truth: &[Rotation3<f64>], thesis: &[f64]) -> Va
                 })
         })
         .count();
-    json!({
-        "over_45_pct": 100.0 * n45 as f64 / n,
-        "over_45_share_deg": sum45 / n,
-        "over_90_pct": 100.0 * n90 as f64 / n,
-        "over_90_share_deg": sum90 / n,
-        "over_90_finger_axis_flip_pct": if n90 == 0 { f64::NAN } else { 100.0 * flips as f64 / n90 as f64 },
-    })
+    Tail {
+        over_45_pct: 100.0 * n45 as f64 / n,
+        over_45_share_deg: sum45 / n,
+        over_90_pct: 100.0 * n90 as f64 / n,
+        over_90_share_deg: sum90 / n,
+        over_90_finger_axis_flip_pct: if n90 == 0 {
+            f64::NAN
+        } else {
+            100.0 * flips as f64 / n90 as f64
+        },
+    }
 }
 
-/// The breakdowns of one head's (or the published combination's) errors on the shift sets:
-/// by palm angle (shifts 0 and 12), and at shift 0 by distance, hand pose, side, the tail and
-/// beyond 3 m; with the series of the plots.
-struct Breakdowns<'a> {
+/// The breakdowns of the heads' (and the published combination's) errors on the shift sets,
+/// with the series of the plots.
+struct BreakdownBuilder<'a> {
     truth: &'a [SampleMeta],
     truth_rotations: &'a [Rotation3<f64>],
     /// Each test hand's pose class and side.
@@ -257,86 +280,82 @@ struct Breakdowns<'a> {
     hist5: Vec<(String, Vec<f64>)>,
 }
 
-impl Breakdowns<'_> {
-    /// Adds to `h` the breakdowns of `name`'s errors `thesis` (predictions `pred`) at `shift`.
-    fn add(
+impl BreakdownBuilder<'_> {
+    /// The breakdowns of `name`'s errors: `at_0` (errors and predictions) at 0 px, `at_12` the
+    /// errors at 12 px.
+    fn figures(
         &mut self,
-        h: &mut serde_json::Map<String, Value>,
         name: &str,
-        shift: u32,
-        thesis: &[f64],
-        pred: &[Rotation3<f64>],
-    ) {
+        at_0: (&[f64], &[Rotation3<f64>]),
+        at_12: &[f64],
+    ) -> Breakdowns {
         let truth = self.truth;
-        if shift == 0 || shift == 12 {
-            let palm_edges: Vec<f64> = (0..=18).map(|k| 10.0 * f64::from(k)).collect();
-            let palm: Vec<f64> = truth
-                .iter()
-                .map(|m| m.palm_angle_rad.to_degrees())
-                .collect();
-            let g = grouped(thesis, &palm, &palm_edges);
+        let (thesis, pred) = at_0;
+        let palm_edges: Vec<f64> = (0..=18).map(|k| 10.0 * f64::from(k)).collect();
+        let palm: Vec<f64> = truth
+            .iter()
+            .map(|m| m.palm_angle_rad.to_degrees())
+            .collect();
+        let mut by_palm = |shift: u32, errors: &[f64]| {
+            let g = grouped(errors, &palm, &palm_edges);
             self.palm_series.push((
                 format!("{name} shift {shift}"),
-                g.iter()
-                    .map(|v| {
-                        (
-                            (v["from"].as_f64().unwrap_or(0.0)) + 5.0,
-                            v["mean_deg"].as_f64().unwrap_or(f64::NAN),
-                        )
-                    })
-                    .collect::<Vec<_>>(),
+                g.iter().map(|b| (b.from + 5.0, b.mean_deg)).collect(),
             ));
-            h.insert(format!("by_palm_angle_shift_{shift}"), Value::Array(g));
-        }
-        if shift != 0 {
-            return;
-        }
+            g
+        };
+        let by_palm_angle_shift_0 = by_palm(0, thesis);
+        let by_palm_angle_shift_12 = by_palm(12, at_12);
         let distance_edges: Vec<f64> = (0..=10).map(|k| 0.8 + 0.27 * f64::from(k)).collect();
         let dist: Vec<f64> = truth.iter().map(|m| m.distance_m).collect();
-        let g = grouped(thesis, &dist, &distance_edges);
+        let by_distance = grouped(thesis, &dist, &distance_edges);
         self.distance_series.push((
             name.to_string(),
-            g.iter()
-                .map(|v| {
-                    (
-                        (v["from"].as_f64().unwrap_or(0.0) + v["to"].as_f64().unwrap_or(0.0)) / 2.0,
-                        v["mean_deg"].as_f64().unwrap_or(f64::NAN),
-                    )
-                })
-                .collect::<Vec<_>>(),
+            by_distance
+                .iter()
+                .map(|b| ((b.from + b.to) / 2.0, b.mean_deg))
+                .collect(),
         ));
-        h.insert("by_distance".into(), Value::Array(g));
-        for (key, pick) in [("by_pose_class", 0), ("by_side", 1)] {
+        let group_by = |pick: usize| {
             let mut groups: BTreeMap<String, Vec<f64>> = BTreeMap::new();
             for (e, l) in thesis.iter().zip(self.labels) {
                 groups.entry(l[pick].clone()).or_default().push(*e);
             }
-            h.insert(
-                key.into(),
-                groups
-                    .into_iter()
-                    .map(|(k, v)| (k, json!({ "mean_deg": mean(&v), "samples": v.len() })))
-                    .collect::<serde_json::Map<_, _>>()
-                    .into(),
-            );
-        }
-        h.insert(
-            "tail_shift_0".into(),
-            tail(pred, self.truth_rotations, thesis),
-        );
+            groups
+                .into_iter()
+                .map(|(k, v)| {
+                    (
+                        k,
+                        Group {
+                            mean_deg: mean(&v),
+                            samples: v.len(),
+                        },
+                    )
+                })
+                .collect()
+        };
+        let (by_pose_class, by_side) = (group_by(0), group_by(1));
         let beyond_3: Vec<f64> = thesis
             .iter()
             .zip(&dist)
             .filter(|(_, &d)| d > 3.0)
             .map(|(e, _)| *e)
             .collect();
-        h.insert("beyond_3m_mean_deg".into(), json!(mean(&beyond_3)));
         self.hist5.push((name.to_string(), thesis.to_vec()));
+        Breakdowns {
+            by_palm_angle_shift_0,
+            by_palm_angle_shift_12,
+            by_distance,
+            by_pose_class,
+            by_side,
+            tail_shift_0: tail(pred, self.truth_rotations, thesis),
+            beyond_3m_mean_deg: mean(&beyond_3),
+        }
     }
 }
 
 /// Mean error of the samples falling in each group of `key` (edges `edges`).
-fn grouped(errors: &[f64], keys: &[f64], edges: &[f64]) -> Vec<Value> {
+fn grouped(errors: &[f64], keys: &[f64], edges: &[f64]) -> Vec<Bin> {
     edges
         .windows(2)
         .map(|w| {
@@ -346,12 +365,46 @@ fn grouped(errors: &[f64], keys: &[f64], edges: &[f64]) -> Vec<Value> {
                 .filter(|(_, &k)| k >= w[0] && k < w[1])
                 .map(|(e, _)| *e)
                 .collect();
-            json!({ "from": w[0], "to": w[1], "mean_deg": mean(&e), "samples": e.len() })
+            Bin {
+                from: w[0],
+                to: w[1],
+                mean_deg: mean(&e),
+                samples: e.len(),
+            }
         })
         .collect()
 }
 
-pub fn run(args: &Args) -> Result<()> {
+/// The figures of one set of predictions on the shift sets (`per_shift`: each shift's thesis
+/// and geodesic errors and predictions, in [`SHIFTS`] order).
+fn pose_figures(
+    breakdowns: &mut BreakdownBuilder,
+    name: &str,
+    per_shift: &[(u32, SetErrors)],
+) -> PoseFigures {
+    let at = |shift: u32| {
+        per_shift
+            .iter()
+            .find(|(s, _)| *s == shift)
+            .map(|(_, e)| e)
+            .unwrap_or_else(|| unreachable!("SHIFTS has 0 and 12"))
+    };
+    let (zero, twelve) = (at(0), at(12));
+    PoseFigures {
+        by_shift: ByShift(
+            per_shift
+                .iter()
+                .map(|(s, (thesis, geo, _))| (*s, summary(thesis, geo)))
+                .collect(),
+        ),
+        breakdowns: breakdowns.figures(name, (&zero.0, &zero.2), &twelve.0),
+        training_scenes_shift_0: None,
+    }
+}
+
+/// Runs every experiment, writes the JSON (and the plots where a report is asked for) and
+/// returns the figures.
+pub fn run(args: &Args) -> Result<Evaluation> {
     if let Some(bad) = args.views.iter().find(|v| !(1..=MAX_VIEWS).contains(v)) {
         anyhow::bail!("--views: each count must be 1 to {MAX_VIEWS}, not {bad}");
     }
@@ -367,7 +420,6 @@ pub fn run(args: &Args) -> Result<()> {
         std::fs::create_dir_all(&plots_dir)
             .with_context(|| format!("creating {}", plots_dir.display()))?;
     }
-    let mut out = json!({ "synthetic": true, "command": std::env::args().collect::<Vec<_>>().join(" "), "seed": args.seed, "samples": args.samples });
 
     // --- localization ---
     let loc = StageNet::load(
@@ -375,12 +427,7 @@ pub fn run(args: &Args) -> Result<()> {
         Stage::Localization,
         None,
     )?;
-    let loc_json = eval_localization(&loc, &base, args.seed + 1, args.samples, &model)?;
-    let loc_errors: Vec<f64> = loc_json["errors_px"]
-        .as_array()
-        .map(|a| a.iter().filter_map(Value::as_f64).collect())
-        .unwrap_or_default();
-    out["localization"] = loc_json;
+    let localization = eval_localization(&loc, &base, args.seed + 1, args.samples, &model)?;
     if args.report.is_some() {
         plot::histogram(
             &plots_dir.join("eval_localization_hist.png"),
@@ -388,11 +435,8 @@ pub fn run(args: &Args) -> Result<()> {
             "error (image px, eq. 5.1)",
             1.0,
             30.0,
-            &[("metric box".into(), loc_errors)],
+            &[("metric box".into(), localization.errors_px.clone())],
         )?;
-    }
-    if let Some(l) = out["localization"].as_object_mut() {
-        l.remove("errors_px");
     }
 
     // --- pose stage, every head, every shift ---
@@ -410,17 +454,18 @@ pub fn run(args: &Args) -> Result<()> {
         args.models.display()
     );
     // how each evaluated model was trained (the report states the budget from this)
-    let mut trained = serde_json::Map::new();
-    trained.insert("localization".into(), loc.meta.training.clone());
+    let record = |net: &StageNet| -> TrainingRecord {
+        serde_json::from_value(net.meta.training.clone()).unwrap_or_default()
+    };
+    let mut models = BTreeMap::new();
+    models.insert("localization".to_string(), record(&loc));
     for (h, n) in &heads {
-        trained.insert(h.name().into(), n.meta.training.clone());
+        models.insert(h.name().to_string(), record(n));
     }
-    out["models"] = Value::Object(trained);
-    let mut orientation = serde_json::Map::new();
+    let mut orientation = BTreeMap::new();
     let mut by_shift_series: Vec<plot::Series> = Vec::new();
     let mut shifts_hist = Vec::new();
-    let (truth, sets) = shift_sets(&base, args.seed + 10, args.samples, &model);
-    // the same scenes and shifts cut in aligned boxes, for heads trained on them
+    // the same scenes and shifts, upright and, for heads trained on them, in aligned boxes
     let aligned_config = SampleConfig {
         preprocess: Preprocess {
             pose_align: PoseAlign::PrincipalAxis,
@@ -428,33 +473,40 @@ pub fn run(args: &Args) -> Result<()> {
         },
         ..base.clone()
     };
-    let aligned_sets = heads
-        .iter()
-        .any(|(_, n)| n.meta.preprocess.pose_align == PoseAlign::PrincipalAxis)
-        .then(|| shift_sets(&aligned_config, args.seed + 10, args.samples, &model).1);
     let config_of = |net: &StageNet| match net.meta.preprocess.pose_align {
         PoseAlign::None => &base,
         PoseAlign::PrincipalAxis => &aligned_config,
     };
+    let (truth, upright_sets) = shift_sets(&base, args.seed + 10, args.samples, &model);
+    let aligned_sets = heads
+        .iter()
+        .any(|(_, n)| n.meta.preprocess.pose_align == PoseAlign::PrincipalAxis)
+        .then(|| shift_sets(&aligned_config, args.seed + 10, args.samples, &model).1);
+    let sets_of = |net: &StageNet| match (net.meta.preprocess.pose_align, &aligned_sets) {
+        (PoseAlign::PrincipalAxis, Some(a)) => a,
+        _ => &upright_sets,
+    };
     // how many of each set's hands were kept although the depth read at their shifted centre
     // is not the hand's, and how many got no crop at all
-    out["pose_test_sets"] = sets
-        .iter()
-        .map(|(shift, set)| {
-            let off = set
-                .iter()
-                .flatten()
-                .filter(|s| s.meta.depth_off_hand)
-                .count();
-            let failed = set.iter().filter(|s| s.is_none()).count();
-            (
-                format!("shift_{shift}"),
-                json!({ "scenes": set.len(), "depth_off_hand": off, "no_crop": failed,
-                        "depth_off_hand_pct": 100.0 * off as f64 / set.len().max(1) as f64 }),
-            )
-        })
-        .collect::<serde_json::Map<_, _>>()
-        .into();
+    let pose_test_sets = ByShift(
+        upright_sets
+            .iter()
+            .map(|(shift, set)| {
+                let off = set
+                    .iter()
+                    .flatten()
+                    .filter(|s| s.meta.depth_off_hand)
+                    .count();
+                let counts = TestSetCounts {
+                    scenes: set.len(),
+                    depth_off_hand: off,
+                    depth_off_hand_pct: 100.0 * off as f64 / set.len().max(1) as f64,
+                    no_crop: set.iter().filter(|s| s.is_none()).count(),
+                };
+                (*shift, counts)
+            })
+            .collect(),
+    );
     // hand pose and side of the test scenes' hands (their labels, sampled again from the
     // seeds), for the breakdowns of every head
     let labels: Vec<[String; 2]> = truth
@@ -463,12 +515,12 @@ pub fn run(args: &Args) -> Result<()> {
             let hand = Scene::sample(m.scene_seed, &base.scene, &model).hand;
             [
                 format!("{:?}", hand.pose_class).to_lowercase(),
-                format!("{:?}", hand.side).to_lowercase(),
+                hand.side.as_str().to_string(),
             ]
         })
         .collect();
     let truth_rotations: Vec<Rotation3<f64>> = truth.iter().map(|m| m.camera_from_hand).collect();
-    let mut breakdowns = Breakdowns {
+    let mut breakdowns = BreakdownBuilder {
         truth: &truth,
         truth_rotations: &truth_rotations,
         labels: &labels,
@@ -479,27 +531,39 @@ pub fn run(args: &Args) -> Result<()> {
     // what the default pipeline publishes: each of its heads' predictions per shift, kept to
     // combine below
     let published = Published::default();
-    let mut published_preds: Vec<(Head, Vec<Vec<Rotation3<f64>>>)> = Vec::new();
+    // (per head, per shift, per scene; `None` where the head's set has no crop)
+    let mut published_preds: Vec<Vec<Vec<Option<Rotation3<f64>>>>> = Vec::new();
     for (head, net) in &heads {
-        let mut h = serde_json::Map::new();
-        let mut series = Vec::new();
         let mut per_shift = Vec::new();
-        let own_sets = match (net.meta.preprocess.pose_align, &aligned_sets) {
-            (PoseAlign::PrincipalAxis, Some(a)) => a,
-            _ => &sets,
-        };
-        for (shift, set) in own_sets {
-            let (thesis, geo, pred) = set_errors(net, set, &truth, &base.scene.camera)?;
-            series.push((f64::from(*shift), mean(&thesis)));
-            h.insert(format!("shift_{shift}"), summary(&thesis, &geo));
+        for (shift, set) in sets_of(net) {
+            let errors = set_errors(net, set, &truth, &base.scene.camera)?;
             if *head == Head::Quaternion {
-                shifts_hist.push((format!("shift {shift} px"), thesis.clone()));
+                shifts_hist.push((format!("shift {shift} px"), errors.0.clone()));
             }
-            breakdowns.add(&mut h, head.name(), *shift, &thesis, &pred);
-            per_shift.push(pred);
+            per_shift.push((*shift, errors));
         }
+        let mut figures = pose_figures(&mut breakdowns, head.name(), &per_shift);
+        by_shift_series.push((
+            head.name().to_string(),
+            per_shift
+                .iter()
+                .map(|(s, e)| (f64::from(*s), mean(&e.0)))
+                .collect(),
+        ));
         if published.heads().contains(head) {
-            published_preds.push((*head, per_shift));
+            let made = |set: &[Option<Sample>], pred: &[Rotation3<f64>]| {
+                set.iter()
+                    .zip(pred)
+                    .map(|(s, r)| s.as_ref().map(|_| *r))
+                    .collect()
+            };
+            published_preds.push(
+                sets_of(net)
+                    .iter()
+                    .zip(&per_shift)
+                    .map(|((_, set), (_, e))| made(set, &e.2))
+                    .collect(),
+            );
         }
         // the fit check: scenes of the head's own training stream (rendered without the
         // training augmentation) against the held-out ones above
@@ -514,27 +578,29 @@ pub fn run(args: &Args) -> Result<()> {
             );
             let (thesis, geo) =
                 errors_deg(&predict_rotations(net, &seen, &base.scene.camera)?, &seen);
-            h.insert("training_scenes_shift_0".into(), summary(&thesis, &geo));
+            figures.training_scenes_shift_0 = Some(summary(&thesis, &geo));
         }
-        by_shift_series.push((head.name().to_string(), series));
-        orientation.insert(head.name().into(), Value::Object(h));
+        orientation.insert(head.name().to_string(), figures);
     }
     // where it combines heads, the chordal mean of their rotations on the same hands
     if published.heads().len() > 1 && published_preds.len() == published.heads().len() {
-        let mut h = serde_json::Map::new();
-        for (k, (shift, set)) in sets.iter().enumerate() {
-            let fused = set.iter().enumerate().map(|(i, s)| {
-                s.as_ref().and_then(|_| {
-                    chordal_mean(published_preds.iter().map(|(_, p)| (&p[k][i], 1.0)))
-                })
-            });
-            let (thesis, geo, rotations) = scored(fused, &truth);
-            h.insert(format!("shift_{shift}"), summary(&thesis, &geo));
-            breakdowns.add(&mut h, DEFAULT_PUBLISHED, *shift, &thesis, &rotations);
-        }
-        orientation.insert(DEFAULT_PUBLISHED.into(), Value::Object(h));
+        let per_shift: Vec<(u32, SetErrors)> = SHIFTS
+            .iter()
+            .enumerate()
+            .map(|(k, &shift)| {
+                let fused = (0..truth.len()).map(|i| {
+                    let each: Option<Vec<&Rotation3<f64>>> =
+                        published_preds.iter().map(|p| p[k][i].as_ref()).collect();
+                    chordal_mean(each?.into_iter().map(|r| (r, 1.0)))
+                });
+                (shift, scored(fused, &truth))
+            })
+            .collect();
+        orientation.insert(
+            DEFAULT_PUBLISHED.to_string(),
+            pose_figures(&mut breakdowns, DEFAULT_PUBLISHED, &per_shift),
+        );
     }
-    out["orientation"] = Value::Object(orientation);
     if args.report.is_some() {
         plot::lines(
             &plots_dir.join("eval_shift.png"),
@@ -588,45 +654,50 @@ pub fn run(args: &Args) -> Result<()> {
 
     // --- end to end ---
     let mut estimator = Estimator::new(loc, heads.into_iter().map(|(_, n)| n).collect())?;
-    out["end_to_end"] = eval_end_to_end(&estimator, &base, args.seed + 100, args.samples, &model)?;
+    let end_to_end = eval_end_to_end(&estimator, &base, args.seed + 100, args.samples, &model)?;
     // the same hands with test-time in-plane views
-    let mut by_views = serde_json::Map::new();
+    let mut end_to_end_views = BTreeMap::new();
     for &views in args.views.iter().filter(|&&v| v != 1) {
         estimator
             .set_views(views)
             .map_err(anyhow::Error::msg)
             .context("--views")?;
-        by_views.insert(
-            views.to_string(),
+        end_to_end_views.insert(
+            views,
             eval_end_to_end(&estimator, &base, args.seed + 100, args.samples, &model)?,
         );
-    }
-    if !by_views.is_empty() {
-        out["end_to_end_views"] = Value::Object(by_views);
     }
 
     // --- ablations ---
     let ablation_dir = args.models.join("ablation");
-    if ablation_dir.is_dir() && !args.skip_ablations {
-        out["ablation"] =
-            eval_ablations(&ablation_dir, &base, args.seed + 200, args.samples, &model)?;
-    }
+    let ablation = if ablation_dir.is_dir() && !args.skip_ablations {
+        eval_ablations(&ablation_dir, &base, args.seed + 200, args.samples, &model)?
+    } else {
+        BTreeMap::new()
+    };
 
     if args.report.is_some() {
         plot_losses(&args.models, &plots_dir)?;
     }
+    let out = Evaluation {
+        synthetic: true,
+        command: std::env::args().collect::<Vec<_>>().join(" "),
+        seed: args.seed,
+        samples: args.samples,
+        localization,
+        models,
+        pose_test_sets,
+        orientation,
+        end_to_end,
+        end_to_end_views,
+        ablation,
+    };
     if let Some(dir) = args.json.parent() {
         std::fs::create_dir_all(dir).ok();
     }
     std::fs::write(&args.json, serde_json::to_string_pretty(&out)? + "\n")
         .with_context(|| format!("writing {}", args.json.display()))?;
-    if let Some(report) = &args.report {
-        std::fs::write(report, crate::eval_report::markdown(&out, args))
-            .with_context(|| format!("writing {}", report.display()))?;
-        println!("report: {}", report.display());
-    }
-    println!("{}", crate::eval_report::headline(&out));
-    Ok(())
+    Ok(out)
 }
 
 fn eval_localization(
@@ -635,7 +706,7 @@ fn eval_localization(
     seed: u64,
     n: usize,
     model: &HandModel,
-) -> Result<Value> {
+) -> Result<Localization> {
     let config = SampleConfig {
         preprocess: net.meta.preprocess,
         ..base.clone()
@@ -655,11 +726,16 @@ fn eval_localization(
     }
     let within = 100.0 * image_px.iter().filter(|&&e| e <= 8.0).count() as f64
         / image_px.len().max(1) as f64;
-    Ok(json!({
-        "mean_px": mean(&image_px), "sigma_px": sigma(&image_px), "median_px": median(&image_px),
-        "within_8px_pct": within, "mean_crop_px": mean(&crop_px), "samples": image_px.len(),
-        "box": format!("{:?}", net.meta.preprocess.localization_box), "errors_px": image_px,
-    }))
+    Ok(Localization {
+        mean_px: mean(&image_px),
+        sigma_px: sigma(&image_px),
+        median_px: median(&image_px),
+        within_8px_pct: within,
+        mean_crop_px: mean(&crop_px),
+        samples: image_px.len(),
+        crop_box: format!("{:?}", net.meta.preprocess.localization_box),
+        errors_px: image_px,
+    })
 }
 
 fn eval_end_to_end(
@@ -668,7 +744,7 @@ fn eval_end_to_end(
     seed: u64,
     n: usize,
     model: &HandModel,
-) -> Result<Value> {
+) -> Result<EndToEnd> {
     let config = &base.scene;
     let published = Published::default();
     let published_name = DEFAULT_PUBLISHED;
@@ -778,36 +854,57 @@ fn eval_end_to_end(
         thesis.extend(std::iter::repeat(FAILURE_DEG).take(failed));
         geo.extend(std::iter::repeat(FAILURE_DEG).take(failed));
     }
-    let mut v = json!({ "center_mean_px": mean(&center_px), "center_sd_px": sigma(&center_px), "center_within_8px_pct": 100.0 * center_px.iter().filter(|&&e| e <= 8.0).count() as f64 / center_px.len().max(1) as f64, "failed_pct": 100.0 * failed as f64 / attempted.max(1) as f64, "samples": attempted });
-    v["confidence_error_spearman"] = json!(spearman(&confidence_and_error));
-    if !voted_center_px.is_empty() {
-        v["dense_voted_center_mean_px"] = json!(mean(&voted_center_px));
-        v["dense_voted_center_sd_px"] = json!(sigma(&voted_center_px));
-        v["dense_voted_center_within_8px_pct"] = json!(
-            100.0 * voted_center_px.iter().filter(|&&e| e <= 8.0).count() as f64
-                / voted_center_px.len() as f64
-        );
-    }
+    let within_8 =
+        |e: &[f64]| 100.0 * e.iter().filter(|&&e| e <= 8.0).count() as f64 / e.len().max(1) as f64;
     let default = per_head.get(published_name).map(|(t, _)| t.clone());
-    for (name, (thesis, geo)) in per_head {
-        v[name] = summary(&thesis, &geo);
-        if let Some(default) = default.as_ref().filter(|d| d.len() == thesis.len()) {
+    let heads = per_head
+        .into_iter()
+        .map(|(name, (thesis, geo))| {
             // paired with what is published by default, hand by hand: its standard error is
             // what tells a difference from the sample's noise
-            let diff: Vec<f64> = thesis.iter().zip(default).map(|(a, b)| a - b).collect();
-            v[name]["minus_default_mean_deg"] = json!(mean(&diff));
-            v[name]["minus_default_se_deg"] =
-                json!(sigma(&diff) / (diff.len().max(1) as f64).sqrt());
-        }
-        if let Some(j) = joints.get(name) {
-            let error_mm: Vec<f64> = j.iter().map(|t| t.0).collect();
-            v[name]["joint_error_mean_mm"] = json!(mean(&error_mm));
-            v[name]["joint_error_median_mm"] = json!(median(&error_mm));
-            let pairs: Vec<(f64, f64)> = j.iter().map(|t| (t.1, t.2)).collect();
-            v[name]["spread_error_spearman"] = json!(spearman(&pairs));
-        }
-    }
-    Ok(v)
+            let minus_default =
+                default
+                    .as_ref()
+                    .filter(|d| d.len() == thesis.len())
+                    .map(|default| {
+                        let diff: Vec<f64> =
+                            thesis.iter().zip(default).map(|(a, b)| a - b).collect();
+                        Paired {
+                            mean_deg: mean(&diff),
+                            se_deg: sigma(&diff) / (diff.len().max(1) as f64).sqrt(),
+                        }
+                    });
+            let joints = joints.get(name).map(|j| {
+                let error_mm: Vec<f64> = j.iter().map(|t| t.0).collect();
+                let pairs: Vec<(f64, f64)> = j.iter().map(|t| (t.1, t.2)).collect();
+                JointFigures {
+                    joint_error_mean_mm: mean(&error_mm),
+                    joint_error_median_mm: median(&error_mm),
+                    spread_error_spearman: spearman(&pairs),
+                }
+            });
+            let figures = EndToEndHead {
+                summary: summary(&thesis, &geo),
+                minus_default,
+                joints,
+            };
+            (name.to_string(), figures)
+        })
+        .collect();
+    Ok(EndToEnd {
+        samples: attempted,
+        failed_pct: 100.0 * failed as f64 / attempted.max(1) as f64,
+        center_mean_px: mean(&center_px),
+        center_sd_px: sigma(&center_px),
+        center_within_8px_pct: within_8(&center_px),
+        confidence_error_spearman: spearman(&confidence_and_error),
+        dense_voted_center: (!voted_center_px.is_empty()).then(|| VotedCenter {
+            mean_px: mean(&voted_center_px),
+            sd_px: sigma(&voted_center_px),
+            within_8px_pct: within_8(&voted_center_px),
+        }),
+        heads,
+    })
 }
 
 fn eval_ablations(
@@ -816,8 +913,8 @@ fn eval_ablations(
     seed: u64,
     n: usize,
     model: &HandModel,
-) -> Result<Value> {
-    let mut out = serde_json::Map::new();
+) -> Result<BTreeMap<String, Ablation>> {
+    let mut out = BTreeMap::new();
     let pose_set = test_set(base, Stage::Pose, seed, n, Some(0.0), model);
     for name in [
         "pose_quaternion_ray",
@@ -830,7 +927,7 @@ fn eval_ablations(
                 &predict_rotations(&net, &pose_set, &base.scene.camera)?,
                 &pose_set,
             );
-            out.insert(name.into(), summary(&thesis, &geo));
+            out.insert(name.into(), Ablation::Pose(summary(&thesis, &geo)));
         }
     }
     // the width comparison at the full budget (10 000 steps each, the same data stream): the
@@ -844,14 +941,11 @@ fn eval_ablations(
     ] {
         let path = dir.join(format!("{name}.ot"));
         if let Ok(net) = StageNet::load(&path, Stage::Localization, None) {
-            let mut v = eval_localization(&net, base, seed + 1, n, model)?;
-            if let Some(o) = v.as_object_mut() {
-                o.remove("errors_px");
-            }
-            out.insert(name.into(), v);
+            let v = eval_localization(&net, base, seed + 1, n, model)?;
+            out.insert(name.into(), Ablation::Localization(v));
         }
     }
-    Ok(Value::Object(out))
+    Ok(out)
 }
 
 /// Training loss curves of every model in `models` (running mean over 50 steps).
@@ -926,13 +1020,12 @@ mod tests {
             .map(|(p, t)| orientation_error_rad(p, t).to_degrees())
             .collect();
         let t = tail(&pred, &truth, &thesis);
-        assert_eq!(t["over_45_pct"], 75.0, "{thesis:?}");
-        assert_eq!(t["over_90_pct"], 50.0, "{thesis:?}");
+        let close = |a: f64, b: f64| (a - b).abs() < 1e-9;
+        assert!(close(t.over_45_pct, 75.0), "{thesis:?}");
+        assert!(close(t.over_90_pct, 50.0), "{thesis:?}");
+        assert!(close(t.over_90_share_deg, (thesis[1] + thesis[2]) / 4.0));
         assert!(
-            (t["over_90_share_deg"].as_f64().unwrap() - (thesis[1] + thesis[2]) / 4.0).abs() < 1e-9
-        );
-        assert_eq!(
-            t["over_90_finger_axis_flip_pct"], 50.0,
+            close(t.over_90_finger_axis_flip_pct, 50.0),
             "the flip about x is no palm-for-back flip"
         );
     }

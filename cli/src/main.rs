@@ -7,6 +7,7 @@ mod bench;
 mod doctor;
 mod eval;
 mod eval_report;
+mod evaluation;
 mod fuzz;
 mod plot;
 mod replay;
@@ -84,7 +85,17 @@ fn main() -> Result<()> {
             passive_openmp()?;
             train::run(&args)
         }
-        Command::Eval(args) => eval::run(&args),
+        Command::Eval(args) => {
+            let figures = eval::run(&args)?;
+            if let Some(report) = &args.report {
+                let md = eval_report::markdown(&figures, &args.regenerate_command());
+                std::fs::write(report, md)
+                    .map_err(|e| anyhow::anyhow!("writing {}: {e}", report.display()))?;
+                println!("report: {}", report.display());
+            }
+            println!("{}", eval_report::headline(&figures));
+            Ok(())
+        }
         Command::SimBag(args) => sim_bag::run(&args),
         Command::Replay(args) => replay::run(&args),
         Command::Bench(args) => bench::run(&args),
