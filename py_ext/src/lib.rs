@@ -101,13 +101,7 @@ fn camera(k: Intrinsics) -> Result<PinholeCamera, Failure> {
 }
 
 fn side(name: &str) -> Result<Side, Failure> {
-    match name {
-        "left" => Ok(Side::Left),
-        "right" => Ok(Side::Right),
-        other => Err(Failure::Input(format!(
-            "hand side must be \"left\" or \"right\", not {other:?}"
-        ))),
-    }
+    name.parse().map_err(Failure::Input)
 }
 
 fn xyzw(r: &Rotation3<f64>) -> [f64; 4] {

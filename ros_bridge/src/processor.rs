@@ -558,7 +558,8 @@ impl FrameProcessor {
         for h in hands {
             let q = unit_quaternion(&h.orientation);
             let c = point(&h.center);
-            let id_base = i32::from(h.user_id) * 20 + if h.side == "left" { 0 } else { 10 };
+            let id_base =
+                i32::from(h.user_id) * 20 + if h.side == Side::Left.as_str() { 0 } else { 10 };
             for (k, (r, g, b)) in colours.iter().enumerate() {
                 let axis = q * nalgebra::Vector3::ith(k, 1.0);
                 markers.push(Marker {
