@@ -230,6 +230,40 @@ fn bad_input_is_logged_and_dropped_and_good_frames_are_still_answered() {
 }
 
 #[test]
+fn a_connection_announcing_a_huge_message_is_closed_and_good_frames_are_still_answered() {
+    let core = RosCore::start("oversized");
+    let mut args = vec!["hand_orientation", "hand_orientation_node"];
+    args.extend(node_args());
+    let mut node = core.spawn("node", "rosrun", &args);
+    node.wait_for("depth from", Duration::from_secs(30));
+    let mut feeder = core.spawn(
+        "feeder",
+        "/usr/bin/python3",
+        &["tests/ros/oversized.py", "bags/demo.bag"],
+    );
+    assert!(
+        feeder.wait(Duration::from_secs(90)).success(),
+        "{}",
+        feeder.output()
+    );
+    let result = json_line(&feeder.output());
+    let log = node.output();
+    // a node that trusted the announced 2 GiB would keep both connections open, reading
+    for key in ["header_open_s", "message_open_s"] {
+        let open = result[key].as_f64();
+        assert!(
+            open.is_some_and(|s| s < 1.0),
+            "{key}: the node kept the connection open\n{result}\n{log}"
+        );
+    }
+    assert!(
+        result["good_frames_with_hands"].as_u64().unwrap_or(0) >= 2,
+        "{result}\n{log}"
+    );
+    assert!(node.is_running(), "{log}");
+}
+
+#[test]
 fn rosrust_and_genpy_agree_on_our_message_md5sums() {
     use rosrust::Message;
     let root = repo_root();

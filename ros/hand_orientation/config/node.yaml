@@ -17,3 +17,4 @@ swap_sides: false           # exchange left and right (trackers that mirror the 
 frame_suffix: _orientation
 joint_frames: false         # a tf frame per joint of the dense head (<hand frame>_<joint>)
 cameras: [""]               # namespaces of depth cameras served by this one process
+max_message_mb: 128         # a connection announcing a larger message is closed (whole process)

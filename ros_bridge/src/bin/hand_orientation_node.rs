@@ -25,7 +25,9 @@
 //!
 //! Messages arrive as bytes and are checked against their type's definition before they are
 //! decoded ([`ros_bridge::wire`]): a length or count that does not fit in its message drops
-//! the message, where rosrust's own decoder would size a buffer by it.
+//! the message, where rosrust's own decoder would size a buffer by it. A connection that
+//! announces a message beyond `~max_message_mb` (128 MiB), or a connection header beyond
+//! 1 MiB, is closed before anything is allocated for it (the patched rosrust in `vendor/`).
 //!
 //! A bad frame (wrong encoding, size not matching camera_info, no valid depth) or a hand that
 //! cannot be estimated (missing or stale tf, out of view, behind the camera) is logged at most
@@ -274,8 +276,14 @@ fn handle_image(
     ros_info_throttle!(60.0, "{}", camera.counts());
 }
 
+/// `~max_message_mb`: the largest message (MiB) a connection may announce before it is cut.
+const DEFAULT_MAX_MESSAGE_MB: usize = 128;
+
 fn run() -> Result<()> {
     rosrust::init("hand_orientation_node");
+    // a sender may announce up to 4 GiB per message; refuse beyond twice a 4096² float image
+    let max_mb: usize = param("~max_message_mb", DEFAULT_MAX_MESSAGE_MB);
+    rosrust::set_max_message_len(max_mb.clamp(1, 4096) << 20);
     let head_name: String = param("~head", DEFAULT_PUBLISHED.to_string());
     let (head, heads) = select_heads(
         Some(&head_name),
