@@ -46,22 +46,27 @@ fn u32_at(b: &[u8], at: usize) -> Option<u32> {
     Some(u32::from_le_bytes(b.get(at..at + 4)?.try_into().ok()?))
 }
 
+/// Why a weights file is not a sound zip archive.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct ArchiveError(pub String);
+
 /// `Ok` when `bytes` is a zip archive whose every entry lies inside it with a plausible size
 /// and whose stored entries match their CRC-32.
-pub fn check(bytes: &[u8]) -> Result<(), String> {
+pub fn check(bytes: &[u8]) -> Result<(), ArchiveError> {
     if bytes.len() as u64 > MAX_WEIGHTS_BYTES {
-        return Err(format!(
+        return Err(ArchiveError(format!(
             "{} bytes, more than a weights file may have",
             bytes.len()
-        ));
+        )));
     }
     // the end of central directory record: the last "PK\x05\x06" within its 22 + 65535 bytes
     let tail = bytes.len().saturating_sub(22 + 0xffff);
     let eocd = (tail..bytes.len().saturating_sub(21))
         .rev()
         .find(|&i| bytes[i..i + 4] == *b"PK\x05\x06")
-        .ok_or("not a zip archive (no end of central directory)")?;
-    let bad = |what: &str| format!("damaged archive: {what}");
+        .ok_or_else(|| ArchiveError("not a zip archive (no end of central directory)".into()))?;
+    let bad = |what: &str| ArchiveError(format!("damaged archive: {what}"));
     let entries = u16_at(bytes, eocd + 10).ok_or_else(|| bad("directory"))?;
     let dir_len = u32_at(bytes, eocd + 12).ok_or_else(|| bad("directory"))? as usize;
     let dir_at = u32_at(bytes, eocd + 16).ok_or_else(|| bad("directory"))? as usize;

@@ -17,7 +17,9 @@ mod net;
 
 pub use dense::DenseNet;
 pub use heads::{Head, HeadOutput, Loss};
-pub use net::{flush_denormals, Holistic, InferenceNet, ModelError, ModelMeta, Network, StageNet};
+pub use net::{
+    flush_denormals, Holistic, InferenceNet, MetaError, ModelError, ModelMeta, Network, StageNet,
+};
 
 /// The two stages: localization (the hand centre) and pose (the orientation).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]

@@ -34,6 +34,11 @@ pub enum ModelError {
     BadInput { len: usize },
 }
 
+/// Why a model's metadata describes no network or preprocessing that can be run.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct MetaError(pub String);
+
 /// Everything needed to rebuild and use a network, stored beside its weights.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -137,13 +142,13 @@ impl ModelMeta {
     /// Refuses metadata whose numbers make no network or no preprocessing (checked before the
     /// network is built; [`StageNet::load`] also refuses a network larger than its weights
     /// file, so that damaged metadata cannot ask for more memory than the weights hold).
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), MetaError> {
         let n = self.conv_channels.len();
         if n == 0 || n > 6 || self.conv_kernels.len() != n {
-            return Err(format!(
+            return Err(MetaError(format!(
                 "{n} convolutions with {} kernel sizes (1 to 6 of each, as many of both)",
                 self.conv_kernels.len()
-            ));
+            )));
         }
         let positive = |v: i64, max: i64| (1..=max).contains(&v);
         if !self.conv_channels.iter().all(|&c| positive(c, 4096))
@@ -154,11 +159,11 @@ impl ModelMeta {
             || !self.conv_dilations.iter().all(|&d| positive(d, 16))
             || (!self.is_dense() && !positive(self.fc_width, 1 << 16))
         {
-            return Err(
+            return Err(MetaError(
                 "channels (1 to 4096), odd kernels (1 to 15), dilations (1 to 16) or the \
                  fully connected width (1 to 65536) out of range"
                     .into(),
-            );
+            ));
         }
         let p = &self.preprocess;
         let length = |v: f64| v.is_finite() && v > 0.0 && v < 100.0;
@@ -179,7 +184,7 @@ impl ModelMeta {
             || !window(&p.localization_window)
             || !window(&p.pose_window)
         {
-            return Err(format!("preprocessing out of range: {p:?}"));
+            return Err(MetaError(format!("preprocessing out of range: {p:?}")));
         }
         if self
             .canonical_joints
@@ -187,7 +192,7 @@ impl ModelMeta {
             .flatten()
             .any(|v| !v.is_finite())
         {
-            return Err("canonical joints are not all finite".into());
+            return Err(MetaError("canonical joints are not all finite".into()));
         }
         Ok(())
     }
