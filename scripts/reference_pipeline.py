@@ -276,6 +276,11 @@ def dense_rotation(raw, cam, centre, size, hand_m, right, turn, pre):
     return align_rotation(canonical[PALM], points[PALM]), points
 
 
+def geodesic_deg(a, b):
+    """The angle (degrees) of the rotation between a and b."""
+    return float(np.degrees(np.arccos(np.clip((np.trace(a.T @ b) - 1.0) / 2.0, -1.0, 1.0))))
+
+
 def nearest_rotation(m):
     """The rotation nearest (Frobenius) to m: the chordal mean of the matrices summed in m."""
     u, _, vt = np.linalg.svd(m)
@@ -348,22 +353,56 @@ def process(raw: bytes, cam, buffer, loc, poses, pre, times):
     times["pose_forward_ms"] += time.perf_counter() - t
 
     t = time.perf_counter()
-    results = []
-    for i, ((frame, p, centre, hand_m, right, turn), pixels) in enumerate(zip(hands, pose_inputs)):
-        centre_m = np.array([(centre[0] - cam["cx"]) * hand_m / cam["fx"], (centre[1] - cam["cy"]) * hand_m / cam["fy"], hand_m])
-        rotations, voted = [], None
+
+    def heads_of(raws, i, centre, hand_m, right, turn):
+        """Each head's camera-frame rotation for crop i (in a box turned by `turn`), and the
+        dense head's joints."""
+        rotations, joints = [], None
         for name, raw in raws:
             if name == "dense":
                 size = metric_size(cam, pre["pose_side_m"], hand_m)
                 r, joints = dense_rotation(raw[i], cam, centre, size, hand_m, right, turn, pre)
-                # the published centre: the voted midpoint of the middle and ring fingers' roots
-                voted = (joints[11] + joints[16]) / 2.0
             else:
                 r = rotation_from_6d(raw[i])
                 if right:
                     r = MIRROR @ r @ MIRROR
                 r = camera_from_ray(cam, centre) @ about_z(turn) @ r
             rotations.append(r)
+        return rotations, joints
+
+    first = [heads_of(raws, i, centre, hand_m, right, turn) for i, (_, _, centre, hand_m, right, turn) in enumerate(hands)]
+    times["decode_heads_ms"] += time.perf_counter() - t
+    # the second view (the crop turned by 180 degrees) for the hands whose heads disagree
+    second = {}
+    limit = pre.get("second_view_above_deg")
+    if limit is not None and len(poses) > 1:
+        t = time.perf_counter()
+        wanted = [i for i, (rotations, _) in enumerate(first) if max(geodesic_deg(a, b) for a in rotations for b in rotations) > limit]
+        crops = [window(crop_turned(depth, hands[i][2], metric_size(cam, pre["pose_side_m"], hands[i][3]), hands[i][5] + np.pi), hands[i][3], pre["pose_window"], hands[i][4])
+                 for i in wanted]
+        times["pose_crop_ms"] += time.perf_counter() - t
+        if wanted:
+            t = time.perf_counter()
+            batch = np.stack(crops)
+            raws2 = [(name, net(batch)) for name, net in poses]
+            times["pose_forward_ms"] += time.perf_counter() - t
+            t = time.perf_counter()
+            for k, i in enumerate(wanted):
+                _, _, centre, hand_m, right, turn = hands[i]
+                second[i] = heads_of(raws2, k, centre, hand_m, right, turn + np.pi)
+            times["decode_heads_ms"] += time.perf_counter() - t
+
+    t = time.perf_counter()
+    results = []
+    for i, ((frame, p, centre, hand_m, right, turn), pixels) in enumerate(zip(hands, pose_inputs)):
+        centre_m = np.array([(centre[0] - cam["cx"]) * hand_m / cam["fx"], (centre[1] - cam["cy"]) * hand_m / cam["fy"], hand_m])
+        rotations, joints = first[i]
+        if i in second:
+            # each head's two views: the rotation nearest their mean, the joints averaged
+            rotations = [nearest_rotation(a + b) for a, b in zip(rotations, second[i][0])]
+            joints = None if joints is None else (joints + second[i][1]) / 2.0
+        # the published centre: the voted midpoint of the middle and ring fingers' roots
+        voted = None if joints is None else (joints[11] + joints[16]) / 2.0
         r = rotations[0] if len(rotations) == 1 else nearest_rotation(sum(rotations) / len(rotations))
         if voted is not None:
             px = np.array([cam["fx"] * voted[0] / voted[2] + cam["cx"], cam["fy"] * voted[1] / voted[2] + cam["cy"]])
@@ -405,6 +444,8 @@ def main():
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--optimize", action="store_true", help="torch.jit.optimize_for_inference (oneDNN, folded batch norm)")
+    ap.add_argument("--second-view-above", type=float, default=None,
+                    help="degrees: a hand whose heads disagree by more also gets its pose crop turned by 180 degrees (default: never)")
     ap.add_argument("--json", required=True, type=Path)
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
@@ -419,7 +460,7 @@ def main():
                hand_depth_radius_m=pose_pre["hand_depth_radius_m"], hand_depth_quantile=pose_pre["hand_depth_quantile"],
                # as the Rust estimator: where one head was trained on aligned boxes, all see them
                pose_align="principal_axis" if any(p.get("pose_align") == "principal_axis" for _, (_, p) in loaded) else "none",
-               head=args.head, canonical_joints=dict(loaded)["dense"][1].get("canonical_joints") if "dense" in names else None)
+               head=args.head, second_view_above_deg=args.second_view_above, canonical_joints=dict(loaded)["dense"][1].get("canonical_joints") if "dense" in names else None)
 
     buffer, info, _, images = read_bag(args.bag)
     cam = dict(fx=info.K[0], fy=info.K[4], cx=info.K[2], cy=info.K[5], width=info.width, height=info.height)

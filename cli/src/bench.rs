@@ -260,6 +260,7 @@ fn python_reference(
     models: &Path,
     head: &Published,
     threads: i32,
+    second_view_above: Option<f64>,
     optimize: bool,
 ) -> Result<Value> {
     if !head
@@ -289,6 +290,12 @@ fn python_reference(
         ])
         .arg(&out)
         .args(optimize.then_some("--optimize"))
+        .args(
+            second_view_above
+                .map(|d| ["--second-view-above".to_string(), d.to_string()])
+                .into_iter()
+                .flatten(),
+        )
         .status()
         .with_context(|| format!("running {} {}", python.display(), script.display()))?;
     if !status.success() {
@@ -437,7 +444,15 @@ pub fn run(args: &Args) -> Result<()> {
 
     let p50 = quantile(&headline.latency_ms, 0.5);
     let hands = mean(headline.hands.iter().map(|&h| h as f64));
-    let floor_ms = hands * flops_per_hand / (gflops * 1e9) * 1e3;
+    // the second views the pipeline cut count in its floor too
+    let second_views = mean(
+        headline
+            .times
+            .iter()
+            .map(|t| t.estimate.second_views as f64),
+    );
+    let frame_flops = hands * flops_per_hand + second_views * estimator.pose_flops_per_crop();
+    let floor_ms = frame_flops / (gflops * 1e9) * 1e3;
     let forward_ms = mean(headline.times.iter().map(|t| {
         t.estimate.localization_forward_ms
             + t.estimate.pose_forward_ms.iter().map(|p| p.1).sum::<f64>()
@@ -447,8 +462,15 @@ pub fn run(args: &Args) -> Result<()> {
     let mut ratio = [Value::Null, Value::Null];
     if !args.no_python {
         for (k, optimize) in [false, true].into_iter().enumerate() {
-            let reference =
-                python_reference(args, &bag, &models, &head, headline_threads, optimize)?;
+            let reference = python_reference(
+                args,
+                &bag,
+                &models,
+                &head,
+                headline_threads,
+                estimator.second_view_above(),
+                optimize,
+            )?;
             let py_p50 = reference["latency_ms"]["p50"].as_f64().unwrap_or(f64::NAN);
             let (deg, px, n) = agreement(&headline, &reference);
             let name = if optimize {
@@ -483,6 +505,8 @@ pub fn run(args: &Args) -> Result<()> {
         "peak_rss_mb": peak_rss_mb(),
         "sgemm_gflops": gflops,
         "network_mflop_per_hand": flops_per_hand / 1e6,
+        "second_view_above_deg": estimator.second_view_above(),
+        "second_views_per_frame": second_views,
         "compute_floor_ms": floor_ms,
         "compute_floor_ratio": p50 / floor_ms,
         "forward_floor_ratio": forward_ms / floor_ms,

@@ -10,8 +10,8 @@ use estimator_core::geometry::joints::PALM_JOINTS;
 use estimator_core::metrics::{geodesic_angle_rad, localization_error_px, orientation_error_rad};
 use estimator_core::model::{Head, StageNet};
 use estimator_core::pipeline::{
-    decode_head, model_file, voted_center, Estimator, HandGuess, Published, DEFAULT_PUBLISHED,
-    MAX_VIEWS,
+    decode_head, model_file, voted_center, Estimator, HandGuess, Published, StageTimes,
+    DEFAULT_PUBLISHED, MAX_VIEWS,
 };
 use estimator_core::preprocess::{PoseAlign, Preprocess};
 use estimator_core::{PinholeCamera, CROP_SIZE};
@@ -655,6 +655,17 @@ pub fn run(args: &Args) -> Result<Evaluation> {
     // --- end to end ---
     let mut estimator = Estimator::new(loc, heads.into_iter().map(|(_, n)| n).collect())?;
     let end_to_end = eval_end_to_end(&estimator, &base, args.seed + 100, args.samples, &model)?;
+    // the same hands without the second view the default gives hands whose heads disagree
+    let second_view_above = estimator.second_view_above();
+    let end_to_end_without_second_view = match second_view_above {
+        Some(_) => {
+            estimator.set_second_view_above(None)?;
+            let e = eval_end_to_end(&estimator, &base, args.seed + 100, args.samples, &model)?;
+            estimator.set_second_view_above(second_view_above)?;
+            Some(e)
+        }
+        None => None,
+    };
     // the same hands with test-time in-plane views
     let mut end_to_end_views = BTreeMap::new();
     for &views in args.views.iter().filter(|&&v| v != 1) {
@@ -689,6 +700,8 @@ pub fn run(args: &Args) -> Result<Evaluation> {
         pose_test_sets,
         orientation,
         end_to_end,
+        second_view_above_deg: second_view_above,
+        end_to_end_without_second_view,
         end_to_end_views,
         ablation,
     };
@@ -757,6 +770,8 @@ fn eval_end_to_end(
     // the hand centre as the dense head votes it (midpoint of the middle and ring roots)
     let mut voted_center_px = Vec::new();
     let (mut attempted, mut failed) = (0usize, 0usize);
+    // counts the hands that got the second view
+    let mut times = StageTimes::default();
     let mut index = 0u64;
     while attempted < n {
         // render a chunk of scenes in parallel, estimate them one frame at a time
@@ -792,7 +807,7 @@ fn eval_end_to_end(
                 position_in_camera: scene.hand.tracker_guess,
             };
             match estimator
-                .estimate(&image.view(), &scene.camera, &[guess])
+                .estimate_timed(&image.view(), &scene.camera, &[guess], &mut times)
                 .into_iter()
                 .next()
             {
@@ -894,6 +909,7 @@ fn eval_end_to_end(
     Ok(EndToEnd {
         samples: attempted,
         failed_pct: 100.0 * failed as f64 / attempted.max(1) as f64,
+        second_view_pct: 100.0 * times.second_views as f64 / attempted.max(1) as f64,
         center_mean_px: mean(&center_px),
         center_sd_px: sigma(&center_px),
         center_within_8px_pct: within_8(&center_px),

@@ -244,6 +244,21 @@ pub fn markdown(out: &Evaluation, command: &str) -> String {
         f(e.failed_pct),
         FAILURE_DEG
     );
+    if let (Some(limit), Some(without)) = (
+        out.second_view_above_deg,
+        &out.end_to_end_without_second_view,
+    ) {
+        let _ = writeln!(
+            md,
+            "With one view the default gives a hand whose heads disagree by more than {limit:.0}° a second view, its pose crop turned by 180° (`second_view_above`; {} % of these hands). Without it, on the same hands: {} {}° (median {}°), against {}° (median {}°) with it.\n",
+            f(e.second_view_pct),
+            DEFAULT_PUBLISHED,
+            f(e2e_mean(without, DEFAULT_PUBLISHED)),
+            f(without.heads.get(DEFAULT_PUBLISHED).map_or(f64::NAN, |h| h.summary.median_deg)),
+            f(e2e_mean(e, DEFAULT_PUBLISHED)),
+            f(e.heads.get(DEFAULT_PUBLISHED).map_or(f64::NAN, |h| h.summary.median_deg)),
+        );
+    }
     let dense_joints = e.heads.get(Head::Dense.name()).and_then(|h| h.joints);
     if let (Some(voted), Some(joints)) = (e.dense_voted_center, dense_joints) {
         let _ = writeln!(
@@ -302,7 +317,7 @@ pub fn markdown(out: &Evaluation, command: &str) -> String {
     if !views.is_empty() {
         let _ = writeln!(
             md,
-            "\n### Test-time in-plane views (same hands)\n\nEach stage also cuts every crop turned by 360°·j/K about its centre and averages the K answers (`views`: the node's `~views`, Python's `Estimator(views=K)`, `replay --views K`); K times the network work (docs/performance.md has the cost). A pose stage on upright-turned boxes (the shipped networks, `pose_align: principal_axis`) has two views, its box and the box turned by 180°, and cuts at most those. The shipped default is 1 view.\n"
+            "\n### Test-time in-plane views (same hands)\n\nEach stage also cuts every crop turned by 360°·j/K about its centre and averages the K answers (`views`: the node's `~views`, Python's `Estimator(views=K)`, `replay --views K`); K times the network work (docs/performance.md has the cost). A pose stage on upright-turned boxes (the shipped networks, `pose_align: principal_axis`) has two views, its box and the box turned by 180°, and cuts at most those. The shipped default is 1 view, and the second only for hands whose heads disagree (above).\n"
         );
         let _ = writeln!(
             md,
@@ -310,7 +325,20 @@ pub fn markdown(out: &Evaluation, command: &str) -> String {
             HEADS_AND_PUBLISHED.join(" | "),
             "---|".repeat(HEADS_AND_PUBLISHED.len())
         );
-        for (k, v) in std::iter::once((&1, e)).chain(views) {
+        let without = out
+            .end_to_end_without_second_view
+            .as_ref()
+            .map(|w| ("1, no second view".to_string(), w));
+        let first = if without.is_some() {
+            "1, the default (a second view where the heads disagree)"
+        } else {
+            "1"
+        };
+        let rows = without
+            .into_iter()
+            .chain(std::iter::once((first.to_string(), e)))
+            .chain(views.iter().map(|(k, v)| (k.to_string(), v)));
+        for (k, v) in rows {
             let heads: Vec<String> = HEADS_AND_PUBLISHED
                 .iter()
                 .map(|h| f(e2e_mean(v, h)))

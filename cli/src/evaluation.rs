@@ -35,8 +35,14 @@ pub struct Evaluation {
     pub pose_test_sets: ByShift<TestSetCounts>,
     /// The pose stage alone on the shift sets, by head name and for the published combination.
     pub orientation: BTreeMap<String, PoseFigures>,
-    /// Simulated tracker guess → localization → pose, one view.
+    /// Simulated tracker guess → localization → pose, one view (and the second view for
+    /// hands whose heads disagree by more than `second_view_above_deg`: the default pipeline).
     pub end_to_end: EndToEnd,
+    /// The default's disagreement beyond which a hand gets the second view (degrees).
+    pub second_view_above_deg: Option<f64>,
+    /// The same hands with one view only, where the default gives some a second.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub end_to_end_without_second_view: Option<EndToEnd>,
     /// The same hands with more test-time views, by the number of views.
     #[serde(skip_serializing_if = "BTreeMap::is_empty")]
     pub end_to_end_views: BTreeMap<usize, EndToEnd>,
@@ -169,6 +175,8 @@ pub struct EndToEnd {
     pub samples: usize,
     /// Hands without an answer (each counts [`FAILURE_DEG`] in every head's figures).
     pub failed_pct: f64,
+    /// Hands that got the second view (their heads disagreed beyond the estimator's limit).
+    pub second_view_pct: f64,
     /// The localization stage's refined centre.
     pub center_mean_px: f64,
     pub center_sd_px: f64,
@@ -290,6 +298,7 @@ mod tests {
         let e2e = EndToEnd {
             samples: 3,
             failed_pct: 0.0,
+            second_view_pct: 0.0,
             center_mean_px: 3.0,
             center_sd_px: 1.0,
             center_within_8px_pct: f64::NAN,

@@ -14,6 +14,7 @@ use estimator_core::metrics::{geodesic_angle_rad, localization_error_px, orienta
 use estimator_core::model::set_threads;
 use estimator_core::pipeline::{
     select_heads, shipped_models_dir, Estimator, DEFAULT_HEADS, DEFAULT_PUBLISHED,
+    DEFAULT_SECOND_VIEW_ABOVE_DEG,
 };
 use nalgebra::{Point2, Rotation3};
 use ros_bridge::bag::{BagMessage, BagReader, BagWriter};
@@ -71,6 +72,10 @@ pub struct Args {
     /// Test-time in-plane views per crop, 1 to 16 (`Estimator::set_views`; 1: the plain pipeline).
     #[arg(long, default_value_t = 1)]
     pub views: usize,
+    /// With one view: a hand whose heads disagree by more (degrees) also gets its pose crop
+    /// turned by 180° (`Estimator::set_second_view_above`); negative: never.
+    #[arg(long, default_value_t = DEFAULT_SECOND_VIEW_ABOVE_DEG.unwrap_or(-1.0), allow_negative_numbers = true)]
+    pub second_view_above: f64,
 }
 
 fn rotation(q: &Quaternion) -> Rotation3<f64> {
@@ -122,6 +127,11 @@ pub fn run(args: &Args) -> Result<()> {
         .set_views(args.views)
         .map_err(anyhow::Error::msg)
         .context("--views")?;
+    let second = args.second_view_above;
+    estimator
+        .set_second_view_above((second >= 0.0).then_some(second))
+        .map_err(anyhow::Error::msg)
+        .context("--second-view-above")?;
     // Two passes over the bag, each holding one chunk at a time: the first gathers the topics,
     // the truth and the tracker's tf (small beside the images), the second runs the frames. A
     // damaged bag fails in the first, before anything is estimated.
@@ -342,6 +352,7 @@ pub fn run(args: &Args) -> Result<()> {
         "heads": heads.iter().map(|h| h.name()).collect::<Vec<_>>(),
         "smoothing": args.smoothing,
         "views": args.views,
+        "second_view_above_deg": estimator.second_view_above(),
         "frames": frames,
         "dropped_frames": dropped_frames,
         "hands": hands_total,

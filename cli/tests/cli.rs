@@ -809,6 +809,14 @@ fn bench_agrees_with_the_python_reference(head: &str) {
         let per_frame = c["result"]["hands_per_frame"].as_f64().unwrap();
         assert!(per_frame <= hands && per_frame > hands - 0.5, "{c}");
     }
+    // the default gives hands whose heads disagree a second view: the reference must too
+    if head.contains('+') {
+        assert!(
+            positive(&r["second_views_per_frame"]),
+            "{}",
+            r["second_views_per_frame"]
+        );
+    }
     // an independent implementation (numpy + PyTorch, its own tf2 lookups) gives our answers
     for reference in ["python_reference", "python_optimized"] {
         let a = &r[reference]["agreement"];

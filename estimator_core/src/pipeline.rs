@@ -6,7 +6,9 @@
 //!          ──► camera_from_hand per head (un-mirrored, ray-relative undone), keypoints
 //! ```
 //! With K test-time views ([`Estimator::set_views`]) every crop is cut K times, turned in the
-//! image plane, within the same forwards, and each hand's K answers are averaged.
+//! image plane, within the same forwards, and each hand's K answers are averaged. With one
+//! view, a hand whose heads disagree by more than [`Estimator::set_second_view_above`] gets a
+//! second pose crop, turned by 180°, in one more batched forward per head.
 //! A hand whose input cannot be built (behind the camera, off the image, no valid depth at the
 //! centre) gets an error of its own; the other hands of the frame are still estimated.
 
@@ -273,6 +275,29 @@ fn fuse_views(mut views: Vec<HeadEstimate>, side: Side) -> HeadEstimate {
     }
 }
 
+/// The largest angle (rad) between two of `heads`' rotations; 0 for fewer than two.
+fn disagreement_rad(heads: &[HeadEstimate]) -> f64 {
+    let mut most: f64 = 0.0;
+    for (i, a) in heads.iter().enumerate() {
+        for b in &heads[i + 1..] {
+            most = most.max(geodesic_angle_rad(&a.camera_from_hand, &b.camera_from_hand));
+        }
+    }
+    most
+}
+
+/// Rows of columns → columns of rows (`rows` all of one length).
+fn transpose<T>(rows: Vec<Vec<T>>) -> Vec<Vec<T>> {
+    let width = rows.first().map_or(0, Vec::len);
+    let mut columns: Vec<Vec<T>> = (0..width).map(|_| Vec::with_capacity(rows.len())).collect();
+    for row in rows {
+        for (column, v) in columns.iter_mut().zip(row) {
+            column.push(v);
+        }
+    }
+    columns
+}
+
 /// Wall time of each stage of one [`Estimator::estimate_timed`] call, in milliseconds.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
 pub struct StageTimes {
@@ -285,6 +310,9 @@ pub struct StageTimes {
     pub pose_forward_ms: Vec<(Head, f64)>,
     /// Network outputs → rotations in the camera frame, keypoints, disagreement.
     pub decode_ms: f64,
+    /// Hands that got the second view ([`Estimator::set_second_view_above`]): a count, summed
+    /// over the hands' groups.
+    pub second_views: usize,
 }
 
 impl StageTimes {
@@ -307,6 +335,7 @@ impl StageTimes {
             self.combine_pose_forward(head, ms, &f);
         }
         self.decode_ms = f(self.decode_ms, other.decode_ms);
+        self.second_views += other.second_views;
     }
 
     /// `head`'s forward time combined with `ms` by `f` (`ms` alone if `head` has none yet).
@@ -331,8 +360,17 @@ pub struct Estimator {
     /// The pose heads' shared preprocessing (aligned where one head is); none without heads.
     pose_preprocess: Option<Preprocess>,
     views: usize,
+    /// With one view: the heads' disagreement (degrees) beyond which a hand gets the second
+    /// view.
+    second_view_above_deg: Option<f64>,
     refine: bool,
 }
+
+/// The heads' disagreement (degrees) beyond which a hand's pose stage also cuts its crop
+/// turned by 180° and averages the two answers, by default: about three in ten hands, for
+/// 0.8° less end-to-end error on the validation seeds (docs/evaluation.md has the figures,
+/// docs/performance.md the cost).
+pub const DEFAULT_SECOND_VIEW_ABOVE_DEG: Option<f64> = Some(30.0);
 
 /// The most in-plane views [`Estimator::set_views`] takes.
 pub const MAX_VIEWS: usize = 16;
@@ -453,6 +491,8 @@ pub enum ConfigError {
     UnknownHead(String),
     #[error("views must be 1 to {MAX_VIEWS}, not {0}")]
     Views(usize),
+    #[error("the second view's disagreement must be 0 to 180 degrees, not {0}")]
+    SecondView(String),
 }
 
 /// Parses a comma-separated list of heads, "all" (the three holistic heads; the dense head
@@ -539,13 +579,20 @@ impl Estimator {
             pose,
             pose_preprocess,
             views: 1,
+            second_view_above_deg: DEFAULT_SECOND_VIEW_ABOVE_DEG,
             refine: true,
         })
     }
 
     /// Floating-point operations of one hand through every loaded network.
     pub fn flops_per_hand(&self) -> f64 {
-        self.localization.meta.flops() + self.pose.iter().map(|p| p.meta.flops()).sum::<f64>()
+        self.localization.meta.flops() + self.pose_flops_per_crop()
+    }
+
+    /// Floating-point operations of one pose crop through every pose network (what a second
+    /// view costs).
+    pub fn pose_flops_per_crop(&self) -> f64 {
+        self.pose.iter().map(|p| p.meta.flops()).sum()
     }
 
     /// Whether every network runs on oneDNN (see [`crate::model::InferenceNet`]).
@@ -579,6 +626,24 @@ impl Estimator {
         self.views
     }
 
+    /// With one view: a hand whose pose heads disagree by more than `degrees` (the largest
+    /// angle between two heads' rotations) also gets the second view, its pose crop turned by
+    /// 180° about its centre, and each head's two answers are averaged as [`Self::set_views`]
+    /// does; `None` never (one forward per head). Only the hands that need it pay for it: one
+    /// more batched forward per head for all of them. Needs two heads or more.
+    pub fn set_second_view_above(&mut self, degrees: Option<f64>) -> Result<(), ConfigError> {
+        if let Some(d) = degrees.filter(|d| !(d.is_finite() && (0.0..=180.0).contains(d))) {
+            return Err(ConfigError::SecondView(d.to_string()));
+        }
+        self.second_view_above_deg = degrees;
+        Ok(())
+    }
+
+    /// See [`Self::set_second_view_above`].
+    pub fn second_view_above(&self) -> Option<f64> {
+        self.second_view_above_deg
+    }
+
     /// Whether the localization stage refines each hand position (the default). Off, the pose
     /// stage is centred on the given positions themselves: for callers whose hand positions are
     /// already exact (motion capture, a marker, labels).
@@ -602,16 +667,27 @@ impl Estimator {
         let turns: Vec<StageInput> = (1..views)
             .map(|j| {
                 let angle = std::f64::consts::TAU * j as f64 / views as f64;
-                pre.cut(
-                    depth,
-                    first.crop_box.rotated(angle),
-                    first.reference_depth_m,
-                    window,
-                    first.side,
-                )
+                Self::turned(&first, angle, depth, pre, window)
             })
             .collect();
         std::iter::once(first).chain(turns).collect()
+    }
+
+    /// `input`'s crop turned by `angle` about its centre, cut with `window`.
+    fn turned(
+        input: &StageInput,
+        angle: f64,
+        depth: &DepthView<'_>,
+        pre: &Preprocess,
+        window: &DepthWindow,
+    ) -> StageInput {
+        pre.cut(
+            depth,
+            input.crop_box.rotated(angle),
+            input.reference_depth_m,
+            window,
+            input.side,
+        )
     }
 
     /// Stage 1 for all guesses: the refined centre pixel of each (or why not).
@@ -715,62 +791,79 @@ impl Estimator {
                 ))
             })
             .collect();
-        let ok: Vec<&StageInput> = inputs
+        let crops: Vec<&StageInput> = inputs
             .iter()
             .filter_map(|r| r.as_ref().ok().map(|(v, _)| v))
             .flatten()
             .collect();
-        let pixels: Vec<f32> = ok.iter().flat_map(|i| i.pixels.iter().copied()).collect();
         times.pose_input_ms += ms_since(started);
-        let mut per_head = Vec::with_capacity(self.pose.len());
-        for net in &self.pose {
+        let failed = |(i, e): (usize, ModelError)| {
+            let net = &self.pose[i];
+            hands
+                .iter()
+                .map(|_| Err(inference_failed(net, &e)))
+                .collect()
+        };
+        let mut answers = match self.pose_heads(&crops, camera, times) {
+            Ok(a) => a.into_iter(),
+            Err(e) => return failed(e),
+        };
+        // per hand: its views and, per view, each head's answer
+        type Views = (Vec<StageInput>, f64, Vec<Vec<HeadEstimate>>);
+        let mut per_hand: Vec<Result<Views, EstimateError>> = inputs
+            .into_iter()
+            .map(|r| {
+                let (views, depth_m) = r?;
+                let each = answers.by_ref().take(views.len()).collect();
+                Ok((views, depth_m, each))
+            })
+            .collect();
+        // the second view, for the hands whose heads disagree
+        if let Some(limit) = self.second_view_above_deg.filter(|_| views == 1) {
             let started = Instant::now();
-            let raw = if ok.is_empty() {
-                Ok(Vec::new())
-            } else {
-                net.infer(&pixels)
+            let wanted: Vec<usize> = per_hand
+                .iter()
+                .enumerate()
+                .filter_map(|(i, r)| {
+                    let (_, _, each) = r.as_ref().ok()?;
+                    (disagreement_rad(&each[0]).to_degrees() > limit).then_some(i)
+                })
+                .collect();
+            let turned: Vec<StageInput> = wanted
+                .iter()
+                .filter_map(|&i| per_hand[i].as_ref().ok())
+                .map(|(v, _, _)| {
+                    Self::turned(&v[0], std::f64::consts::PI, depth, &pre, &pre.pose_window)
+                })
+                .collect();
+            times.pose_input_ms += ms_since(started);
+            times.second_views += turned.len();
+            let crops: Vec<&StageInput> = turned.iter().collect();
+            let second = match self.pose_heads(&crops, camera, times) {
+                Ok(a) => a,
+                Err(e) => return failed(e),
             };
-            if let Some(head) = net.meta.head {
-                times.combine_pose_forward(head, ms_since(started), |a, b| a + b);
-            }
-            match raw {
-                Ok(raw) => per_head.push(raw),
-                Err(e) => {
-                    return hands
-                        .iter()
-                        .map(|_| Err(inference_failed(net, &e)))
-                        .collect()
+            for ((i, input), answer) in wanted.into_iter().zip(turned).zip(second) {
+                if let Ok((views, _, each)) = &mut per_hand[i] {
+                    views.push(input);
+                    each.push(answer);
                 }
             }
         }
         let started = Instant::now();
-        let mut k = 0;
-        let estimates = inputs
+        let estimates = per_hand
             .into_iter()
             .map(|r| {
-                let (views, depth_m) = r?;
-                let mut heads = Vec::with_capacity(self.pose.len());
-                for (net, raw) in self.pose.iter().zip(&per_head) {
-                    let Some(head) = net.meta.head else { continue };
-                    let n = head.outputs() as usize;
-                    let each = views.iter().enumerate().map(|(j, input)| {
-                        let raw = &raw[(k + j) * n..(k + j + 1) * n];
-                        decode_head(head, &net.meta, raw, input, camera)
-                    });
-                    heads.push(fuse_views(each.collect(), views[0].side));
-                }
-                k += views.len();
+                let (views, depth_m, each) = r?;
+                let side = views[0].side;
+                let heads: Vec<HeadEstimate> = transpose(each)
+                    .into_iter()
+                    .map(|per_view| fuse_views(per_view, side))
+                    .collect();
                 let input = views
                     .into_iter()
                     .next()
                     .unwrap_or_else(|| unreachable!("views_of gives at least one view"));
-                let mut disagreement_rad: f64 = 0.0;
-                for a in &heads {
-                    for b in &heads {
-                        disagreement_rad = disagreement_rad
-                            .max(geodesic_angle_rad(&a.camera_from_hand, &b.camera_from_hand));
-                    }
-                }
                 let crop_center = input.crop_box.center_px;
                 let (center_px, center_in_camera) = self
                     .voted_center(&heads, camera)
@@ -779,14 +872,56 @@ impl Estimator {
                     side: input.side,
                     center_px,
                     center_in_camera,
+                    disagreement_rad: disagreement_rad(&heads),
                     heads,
-                    disagreement_rad,
                     pose_input: input,
                 })
             })
             .collect();
         times.decode_ms += ms_since(started);
         estimates
+    }
+
+    /// Every pose head's answer for each of `crops` (per crop, the heads in loading order), in
+    /// one batched forward per head; or the index of the network that failed and why.
+    fn pose_heads(
+        &self,
+        crops: &[&StageInput],
+        camera: &PinholeCamera,
+        times: &mut StageTimes,
+    ) -> Result<Vec<Vec<HeadEstimate>>, (usize, ModelError)> {
+        let mut out: Vec<Vec<HeadEstimate>> = crops
+            .iter()
+            .map(|_| Vec::with_capacity(self.pose.len()))
+            .collect();
+        if crops.is_empty() {
+            return Ok(out);
+        }
+        let started = Instant::now();
+        let pixels: Vec<f32> = crops
+            .iter()
+            .flat_map(|i| i.pixels.iter().copied())
+            .collect();
+        times.pose_input_ms += ms_since(started);
+        for (i, net) in self.pose.iter().enumerate() {
+            let started = Instant::now();
+            let raw = net.infer(&pixels).map_err(|e| (i, e))?;
+            let Some(head) = net.meta.head else { continue };
+            times.combine_pose_forward(head, ms_since(started), |a, b| a + b);
+            let started = Instant::now();
+            let n = head.outputs() as usize;
+            for (k, (input, answers)) in crops.iter().zip(&mut out).enumerate() {
+                answers.push(decode_head(
+                    head,
+                    &net.meta,
+                    &raw[k * n..(k + 1) * n],
+                    input,
+                    camera,
+                ));
+            }
+            times.decode_ms += ms_since(started);
+        }
+        Ok(out)
     }
 
     /// The hand centre as the dense head voted it (the midpoint of the middle and ring
@@ -1401,6 +1536,101 @@ mod tests {
             assert!(geodesic_angle_rad(&r(&one), &r(&two)) > 1e-4, "{head:?}");
             let d = geodesic_angle_rad(&r(&two), &r(&four));
             assert!(d < 1e-6, "{head:?} {d}");
+        }
+    }
+
+    #[test]
+    fn the_second_view_goes_to_the_hands_whose_heads_disagree_and_only_to_them() {
+        // two blobs: two hands in one frame
+        let camera = PinholeCamera::xtion_vga();
+        let (w, h) = (camera.width as usize, camera.height as usize);
+        let centres = [Point3::new(-0.25, 0.0, 1.2), Point3::new(0.25, 0.05, 1.4)];
+        let px: Vec<Point2<f64>> = centres.iter().map(|c| camera.project(c).unwrap()).collect();
+        let depth: Vec<f32> = (0..w * h)
+            .map(|k| {
+                let (x, y) = ((k % w) as f64, (k / w) as f64);
+                let near =
+                    |c: &Point2<f64>| ((x - c.x) / 30.0).powi(2) + ((y - c.y) / 14.0).powi(2) < 1.0;
+                if near(&px[0]) {
+                    1.2
+                } else if near(&px[1]) {
+                    1.4
+                } else {
+                    2.5
+                }
+            })
+            .collect();
+        let image = DepthImage::new(camera.width, camera.height, DepthData::Metres(depth)).unwrap();
+        let guesses: Vec<HandGuess> = centres
+            .iter()
+            .zip([Side::Left, Side::Right])
+            .map(|(c, side)| HandGuess {
+                side,
+                position_in_camera: *c,
+            })
+            .collect();
+        tch::manual_seed(5);
+        let pre = Preprocess {
+            pose_align: PoseAlign::PrincipalAxis,
+            ..Preprocess::default()
+        };
+        let loc = StageNet::new(ModelMeta::new(Stage::Localization, None, pre, true));
+        let pose = [Head::Rot6d, Head::Quaternion]
+            .into_iter()
+            .map(|head| StageNet::new(ModelMeta::new(Stage::Pose, Some(head), pre, true)))
+            .collect();
+        let mut est = Estimator::new(loc, pose).unwrap();
+        est.set_refine(false);
+        let run = |est: &Estimator| -> Vec<HandEstimate> {
+            est.estimate(&image.view(), &camera, &guesses)
+                .into_iter()
+                .map(Result::unwrap)
+                .collect()
+        };
+        let rotations = |e: &HandEstimate| {
+            e.heads
+                .iter()
+                .map(|h| h.camera_from_hand)
+                .collect::<Vec<_>>()
+        };
+        let same = |a: &[HandEstimate], b: &[HandEstimate]| {
+            a.iter().zip(b).all(|(a, b)| {
+                rotations(a)
+                    .iter()
+                    .zip(rotations(b))
+                    .all(|(x, y)| geodesic_angle_rad(x, &y) < 1e-6)
+            })
+        };
+        let one = run(&est);
+        est.set_views(2).unwrap();
+        let two = run(&est);
+        est.set_views(1).unwrap();
+        assert!(!same(&one, &two), "the turned crop changes the answers");
+        // beyond every disagreement: the plain pipeline; below every one: two views for all
+        est.set_second_view_above(Some(180.0)).unwrap();
+        assert!(same(&run(&est), &one));
+        est.set_second_view_above(Some(0.0)).unwrap();
+        assert!(same(&run(&est), &two));
+        // between the two hands' disagreements: the second view for the one above only
+        let d: Vec<f64> = one
+            .iter()
+            .map(|e| e.disagreement_rad.to_degrees())
+            .collect();
+        assert!((d[0] - d[1]).abs() > 1e-3, "{d:?}");
+        est.set_second_view_above(Some((d[0] + d[1]) / 2.0))
+            .unwrap();
+        let mixed = run(&est);
+        let above = usize::from(d[1] > d[0]);
+        assert!(same(&mixed[above..=above], &two[above..=above]), "{d:?}");
+        assert!(
+            same(&mixed[1 - above..2 - above], &one[1 - above..2 - above]),
+            "{d:?}"
+        );
+        // with more views set, the second view adds nothing
+        est.set_views(2).unwrap();
+        assert!(same(&run(&est), &two));
+        for bad in [f64::NAN, -1.0, 181.0] {
+            assert!(est.set_second_view_above(Some(bad)).is_err());
         }
     }
 

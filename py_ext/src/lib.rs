@@ -13,7 +13,7 @@ use estimator_core::metrics::{geodesic_angle_rad, localization_error_px, orienta
 use estimator_core::model::{set_threads, Head};
 use estimator_core::pipeline::{
     select_heads, shipped_models_dir, Estimator as CoreEstimator, HandEstimate, HandGuess,
-    Published, DEFAULT_HEADS, DEFAULT_PUBLISHED,
+    Published, DEFAULT_HEADS, DEFAULT_PUBLISHED, DEFAULT_SECOND_VIEW_ABOVE_DEG,
 };
 use estimator_core::{DepthView, PinholeCamera, Side};
 use hand_synth::{HandModel, KinectNoise, Scene, SceneConfig};
@@ -331,7 +331,7 @@ enum Depth<'a> {
 #[pymethods]
 impl NativeEstimator {
     #[new]
-    #[pyo3(signature = (head = None, models = None, heads = None, threads = 1, views = 1, refine = true))]
+    #[pyo3(signature = (head = None, models = None, heads = None, threads = 1, views = 1, refine = true, second_view_above = DEFAULT_SECOND_VIEW_ABOVE_DEG))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -341,6 +341,7 @@ impl NativeEstimator {
         threads: i32,
         views: usize,
         refine: bool,
+        second_view_above: Option<f64>,
     ) -> PyResult<Self> {
         let (head, heads) =
             select_heads(head, heads.unwrap_or(DEFAULT_HEADS)).map_err(Failure::from)?;
@@ -351,6 +352,9 @@ impl NativeEstimator {
             .map_err(Failure::from)?;
         inner.set_views(views).map_err(Failure::from)?;
         inner.set_refine(refine);
+        inner
+            .set_second_view_above(second_view_above)
+            .map_err(Failure::from)?;
         Ok(Self {
             inner: Mutex::new(inner),
             head,
@@ -373,6 +377,11 @@ impl NativeEstimator {
     #[getter]
     fn views(&self) -> usize {
         self.views
+    }
+
+    #[getter]
+    fn second_view_above(&self) -> Option<f64> {
+        self.inner.lock().ok().and_then(|e| e.second_view_above())
     }
 
     #[getter]
@@ -484,6 +493,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("DEFAULT_HEAD", DEFAULT_PUBLISHED)?;
+    m.add("DEFAULT_SECOND_VIEW_ABOVE", DEFAULT_SECOND_VIEW_ABOVE_DEG)?;
     m.add("JOINT_NAMES", estimator_core::JOINT_NAMES.to_vec())?;
     m.add("MAX_HANDS", estimator_core::pipeline::MAX_HANDS)?;
     m.add(

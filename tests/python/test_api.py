@@ -97,6 +97,27 @@ def test_in_plane_views_give_a_nearby_answer_and_bad_counts_are_refused(estimato
             ho.Estimator(heads="rot6d", views=bad)
 
 
+def test_the_second_view_goes_to_hands_whose_heads_disagree(scene):
+    depth, labels = scene
+    default = ho.Estimator()
+    assert default.second_view_above == ho.DEFAULT_SECOND_VIEW_ABOVE == 30.0
+    # (without the localization stage, which views=2 turns too)
+    never, always, two = (ho.Estimator(second_view_above=s, views=v, refine=False) for s, v in ((None, 1), (0, 1), (30, 2)))
+    default = ho.Estimator(refine=False)
+    assert never.second_view_above is None
+    run = lambda e: e.estimate(depth, labels["camera"], [guess(labels)])[0]
+    a, b, c, d = run(never), run(always), run(two), run(default)
+    # at 0 degrees every hand gets the second view: the pose stage's answer of two views
+    assert ho.geodesic_deg(b.rotation.tolist(), c.rotation.tolist()) < 1e-6
+    assert ho.geodesic_deg(a.rotation.tolist(), b.rotation.tolist()) > 1e-4
+    # the default: the one or the other, by the heads' disagreement with one view
+    expected = b if a.disagreement_deg > 30.0 else a
+    assert ho.geodesic_deg(d.rotation.tolist(), expected.rotation.tolist()) < 1e-6
+    for bad in (-1.0, 181.0, float("nan")):
+        with pytest.raises(ho.InputError, match="second view"):
+            ho.Estimator(second_view_above=bad)
+
+
 def test_without_refinement_the_given_positions_are_the_centres(scene):
     depth, labels = scene
     exact = ho.Estimator(refine=False)

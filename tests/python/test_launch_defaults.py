@@ -48,3 +48,9 @@ def test_node_launch_defaults_are_node_yaml():
 
 def test_node_yaml_head_is_the_estimator_default():
     assert _yaml_defaults()["head"] == ho.DEFAULT_HEAD
+
+
+def test_node_yaml_second_view_is_the_estimator_default():
+    value = _yaml_defaults()["second_view_above_deg"]
+    expected = ho.DEFAULT_SECOND_VIEW_ABOVE
+    assert (value < 0 and expected is None) or value == expected

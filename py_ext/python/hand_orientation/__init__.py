@@ -33,6 +33,7 @@ import numpy as np
 from . import _native
 from ._native import (
     DEFAULT_HEAD,
+    DEFAULT_SECOND_VIEW_ABOVE,
     JOINT_NAMES,
     JOINT_PARENTS,
     MAX_HANDS,
@@ -54,6 +55,7 @@ _MAX_GUESSES = 4096
 __all__ = [
     "__version__",
     "DEFAULT_HEAD",
+    "DEFAULT_SECOND_VIEW_ABOVE",
     "JOINT_NAMES",
     "JOINT_PARENTS",
     "MAX_HANDS",
@@ -219,13 +221,20 @@ class Estimator:
     two views: its box and the box turned by 180°), more accurate for up to ``views`` times the
     network work (docs/evaluation.md);
     ``refine``: whether the localization stage refines each hand position (default); ``False``
-    centres the pose crop on the given positions, for callers whose positions are exact.
+    centres the pose crop on the given positions, for callers whose positions are exact;
+    ``second_view_above``: with one view, a hand whose heads disagree by more than this many
+    degrees also gets the second view, its pose crop turned by 180° (default
+    :data:`DEFAULT_SECOND_VIEW_ABOVE`; ``None``: never).
     Raises :class:`ModelError` if a model file is missing, corrupt or mismatched, and
-    :class:`InputError` for a bad ``head``, ``heads`` or ``views``.
+    :class:`InputError` for a bad ``head``, ``heads``, ``views`` or ``second_view_above``.
     """
 
-    def __init__(self, head: Optional[str] = None, models: Optional[str] = None, heads: Optional[str] = None, threads: int = 1, views: int = 1, refine: bool = True):
-        self._native = _native._Estimator(head=head, models=None if models is None else str(models), heads=heads, threads=threads, views=views, refine=bool(refine))
+    def __init__(self, head: Optional[str] = None, models: Optional[str] = None, heads: Optional[str] = None, threads: int = 1, views: int = 1, refine: bool = True, second_view_above: Optional[float] = DEFAULT_SECOND_VIEW_ABOVE):
+        self._native = _native._Estimator(head=head, models=None if models is None else str(models), heads=heads, threads=threads, views=views, refine=bool(refine), second_view_above=None if second_view_above is None else float(second_view_above))
+
+    @property
+    def second_view_above(self) -> Optional[float]:
+        return self._native.second_view_above
 
     @property
     def views(self) -> int:

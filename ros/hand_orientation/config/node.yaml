@@ -8,6 +8,7 @@ tolerance: 0.1              # s: newest tracker tf may be this far from the imag
 queue_size: 1               # depth images queued; 1 drops old frames when processing is slow
 threads: 1                  # libtorch threads
 views: 1                    # test-time in-plane views per crop (1-16; the shipped pose networks' crops have 2): more accurate, views x the network work
+second_view_above_deg: 30.0  # with 1 view: a hand whose heads disagree by more also gets its crop turned by 180 deg (<0: never)
 smoothing: 0.0              # temporal filter on SO(3): fraction of the previous estimate kept (0 = off)
 tracker_parent: openni_depth_frame
 hand_frame_pattern: "{side}_hand_{user}"

@@ -6,6 +6,7 @@
   <arg name="heads" default="none"/>
   <arg name="smoothing" default="0.0"/>
   <arg name="views" default="1" doc="test-time in-plane views per crop (1-16)"/>
+  <arg name="second_view_above_deg" default="30.0" doc="with 1 view: heads' disagreement beyond which a hand also gets its crop turned by 180 deg (negative: never)"/>
   <arg name="tolerance" default="0.1"/>
   <node pkg="hand_orientation" type="hand_orientation_node" name="hand_orientation" output="screen" required="true">
     <rosparam command="load" file="$(find hand_orientation)/config/node.yaml"/>
@@ -13,6 +14,7 @@
     <param name="heads" value="$(arg heads)"/>
     <param name="smoothing" value="$(arg smoothing)"/>
     <param name="views" value="$(arg views)"/>
+    <param name="second_view_above_deg" value="$(arg second_view_above_deg)"/>
     <param name="tolerance" value="$(arg tolerance)"/>
     <remap from="depth/image_raw" to="$(arg camera)/depth/image_raw"/>
     <remap from="depth/camera_info" to="$(arg camera)/depth/camera_info"/>

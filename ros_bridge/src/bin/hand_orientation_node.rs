@@ -10,7 +10,8 @@
 //! `~models` (the shipped models), `~head` (dense+rot6d: the mean of the two heads' rotations; or one head),
 //! `~heads` ("none" beside the published ones; "all": the holistic heads), `~threads` (1), `~views`
 //! (1; up to 16 test-time in-plane views per crop, averaged: more accurate for as many network
-//! passes), `~refine` (true; false centres the pose crop on the tracker's positions themselves,
+//! passes), `~second_view_above_deg` (30; with one view, a hand whose heads disagree by more
+//! also gets its pose crop turned by 180°; negative: never), `~refine` (true; false centres the pose crop on the tracker's positions themselves,
 //! for trackers that are exact), `~cameras` ([""]: the node's own namespace; several namespaces
 //! share one model, each with its own topics under `~<ns>/`).
 //!
@@ -41,6 +42,7 @@ use anyhow::{Context, Result};
 use estimator_core::model::set_threads;
 use estimator_core::pipeline::{
     select_heads, shipped_models_dir, Estimator, DEFAULT_HEADS, DEFAULT_PUBLISHED,
+    DEFAULT_SECOND_VIEW_ABOVE_DEG,
 };
 use ros_bridge::draw::{estimates_sheet, SheetHand};
 use ros_bridge::msg::hand_orientation_msgs::HandOrientationArray;
@@ -297,6 +299,14 @@ fn run() -> Result<()> {
     estimator
         .set_views(param("~views", 1usize))
         .map_err(|e| anyhow::anyhow!("~views: {e}"))?;
+    // a negative value turns the second view off
+    let second: f64 = param(
+        "~second_view_above_deg",
+        DEFAULT_SECOND_VIEW_ABOVE_DEG.unwrap_or(-1.0),
+    );
+    estimator
+        .set_second_view_above((second >= 0.0).then_some(second))
+        .map_err(|e| anyhow::anyhow!("~second_view_above_deg: {e}"))?;
     estimator.set_refine(param("~refine", true));
     let estimator = Arc::new(Mutex::new(estimator));
     // every default is the processor's own (ProcessorConfig::default), so the node and the
