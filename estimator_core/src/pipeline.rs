@@ -1507,6 +1507,7 @@ mod tests {
         ];
         let mut est = Estimator::new(loc, pose).unwrap();
         est.set_refine(false);
+        est.set_second_view_above(None).unwrap();
         let run = |est: &Estimator| {
             est.estimate(&image.view(), &camera, &[guess])
                 .remove(0)
@@ -1581,6 +1582,8 @@ mod tests {
             .collect();
         let mut est = Estimator::new(loc, pose).unwrap();
         est.set_refine(false);
+        assert_eq!(est.second_view_above(), DEFAULT_SECOND_VIEW_ABOVE_DEG);
+        est.set_second_view_above(None).unwrap();
         let run = |est: &Estimator| -> Vec<HandEstimate> {
             est.estimate(&image.view(), &camera, &guesses)
                 .into_iter()
