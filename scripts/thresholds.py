@@ -30,8 +30,9 @@ def derive(report):
     for head, v in report["orientation"].items():
         for shift in ("shift_0", "shift_12"):
             maxima[f"/orientation/{head}/{shift}/mean_deg"] = limit(v[shift]["mean_deg"], v[shift]["sd_deg"], v[shift]["samples"])
-        e = report["end_to_end"][head]
-        maxima[f"/end_to_end/{head}/mean_deg"] = limit(e["mean_deg"], e["sd_deg"], e["samples"])
+        e = report["end_to_end"].get(head)  # the one-view combination is a pose-stage row only
+        if e is not None:
+            maxima[f"/end_to_end/{head}/mean_deg"] = limit(e["mean_deg"], e["sd_deg"], e["samples"])
     e2e = report["end_to_end"]
     maxima["/end_to_end/center_mean_px"] = limit(e2e["center_mean_px"], e2e["center_sd_px"], e2e["samples"])
     if "dense_voted_center_sd_px" in e2e:  # the published centre where the dense head runs

@@ -374,7 +374,8 @@ pub fn run(args: &Args) -> Result<()> {
     let frames = load_frames(&bag)?;
     // before libtorch's OpenMP threads exist: they would spin beside OpenBLAS's
     let gflops = sgemm_gflops()?;
-    let estimator = Estimator::load(&models, &heads)?;
+    let mut estimator = Estimator::load(&models, &heads)?;
+    estimator.set_second_view_among(head.heads());
     let flops_per_hand = estimator.flops_per_hand();
 
     let mut configs = Vec::new();
@@ -410,7 +411,8 @@ pub fn run(args: &Args) -> Result<()> {
     if !args.also_heads.is_empty() {
         let (_, more) = select_heads(Some(&head.name()), &args.also_heads)
             .map_err(|e| anyhow::anyhow!("--also-heads: {e}"))?;
-        let more_estimator = Estimator::load(&models, &more)?;
+        let mut more_estimator = Estimator::load(&models, &more)?;
+        more_estimator.set_second_view_among(head.heads());
         let run = run_config(&more_estimator, &head, &frames, 4, args.repeat)?;
         let s = summary(&run);
         eprintln!(
@@ -424,6 +426,7 @@ pub fn run(args: &Args) -> Result<()> {
     let mut views = Value::Null;
     if args.also_views > 1 {
         let mut viewed = Estimator::load(&models, &heads)?;
+        viewed.set_second_view_among(head.heads());
         viewed
             .set_views(args.also_views)
             .map_err(anyhow::Error::msg)

@@ -11,7 +11,7 @@ use estimator_core::metrics::{geodesic_angle_rad, localization_error_px, orienta
 use estimator_core::model::{Head, StageNet};
 use estimator_core::pipeline::{
     decode_head, model_file, voted_center, Estimator, HandGuess, Published, StageTimes,
-    DEFAULT_PUBLISHED, MAX_VIEWS,
+    DEFAULT_PUBLISHED, DEFAULT_SECOND_VIEW_ABOVE_DEG, MAX_VIEWS,
 };
 use estimator_core::preprocess::{PoseAlign, Preprocess};
 use estimator_core::{PinholeCamera, CROP_SIZE};
@@ -182,6 +182,55 @@ fn inputs(samples: &[Sample]) -> Vec<f32> {
         .iter()
         .flat_map(|s| s.input.pixels.iter().copied())
         .collect()
+}
+
+/// The published heads' predictions on the shift sets with the default pipeline's second view:
+/// where the heads' first answers disagree by more than `limit_deg`, each head also answers
+/// the crop turned by 180° (the sample's crop reversed: the runtime's turned box samples the
+/// same points, `crop.rs` tests it) and its two answers are averaged. `preds`: per head, per
+/// shift, per scene; `sets`: each head's own shift sets.
+fn with_second_view(
+    nets: &[&StageNet],
+    sets: &[&Vec<ShiftSet>],
+    preds: &[Vec<Vec<Option<Rotation3<f64>>>>],
+    limit_deg: f64,
+    base: &SampleConfig,
+) -> Result<Vec<Vec<Vec<Option<Rotation3<f64>>>>>> {
+    let mut out = preds.to_vec();
+    for k in 0..SHIFTS.len() {
+        let scenes = preds.first().map_or(0, |p| p[k].len());
+        let wanted: Vec<usize> = (0..scenes)
+            .filter(|&i| {
+                let each: Option<Vec<&Rotation3<f64>>> =
+                    preds.iter().map(|p| p[k][i].as_ref()).collect();
+                each.is_some_and(|r| {
+                    r.iter().enumerate().any(|(a, x)| {
+                        r[a + 1..]
+                            .iter()
+                            .any(|y| geodesic_angle_rad(x, y).to_degrees() > limit_deg)
+                    })
+                })
+            })
+            .collect();
+        for (h, net) in nets.iter().enumerate() {
+            let turned: Vec<Sample> = wanted
+                .iter()
+                .filter_map(|&i| sets[h][k].1[i].clone())
+                .map(|mut s| {
+                    s.input.pixels.reverse();
+                    s.input.crop_box = s.input.crop_box.rotated(std::f64::consts::PI);
+                    s
+                })
+                .collect();
+            let second = predict_rotations(net, &turned, &base.scene.camera)?;
+            for (&i, r) in wanted.iter().zip(second) {
+                if let Some(first) = out[h][k][i] {
+                    out[h][k][i] = chordal_mean([(&first, 1.0), (&r, 1.0)]);
+                }
+            }
+        }
+    }
+    Ok(out)
 }
 
 /// Camera-frame rotations a pose network predicts for `samples` (rendered by `cam`).
@@ -533,6 +582,7 @@ pub fn run(args: &Args) -> Result<Evaluation> {
     let published = Published::default();
     // (per head, per shift, per scene; `None` where the head's set has no crop)
     let mut published_preds: Vec<Vec<Vec<Option<Rotation3<f64>>>>> = Vec::new();
+    let mut published_nets: Vec<&StageNet> = Vec::new();
     for (head, net) in &heads {
         let mut per_shift = Vec::new();
         for (shift, set) in sets_of(net) {
@@ -564,6 +614,7 @@ pub fn run(args: &Args) -> Result<Evaluation> {
                     .map(|((_, set), (_, e))| made(set, &e.2))
                     .collect(),
             );
+            published_nets.push(net);
         }
         // the fit check: scenes of the head's own training stream (rendered without the
         // training augmentation) against the held-out ones above
@@ -582,24 +633,43 @@ pub fn run(args: &Args) -> Result<Evaluation> {
         }
         orientation.insert(head.name().to_string(), figures);
     }
-    // where it combines heads, the chordal mean of their rotations on the same hands
+    // where it combines heads, the chordal mean of their rotations on the same hands; as the
+    // default pipeline does, with the second view where the heads disagree (and, beside it,
+    // with one view only)
     if published.heads().len() > 1 && published_preds.len() == published.heads().len() {
-        let per_shift: Vec<(u32, SetErrors)> = SHIFTS
-            .iter()
-            .enumerate()
-            .map(|(k, &shift)| {
-                let fused = (0..truth.len()).map(|i| {
-                    let each: Option<Vec<&Rotation3<f64>>> =
-                        published_preds.iter().map(|p| p[k][i].as_ref()).collect();
-                    chordal_mean(each?.into_iter().map(|r| (r, 1.0)))
-                });
-                (shift, scored(fused, &truth))
-            })
-            .collect();
-        orientation.insert(
-            DEFAULT_PUBLISHED.to_string(),
-            pose_figures(&mut breakdowns, DEFAULT_PUBLISHED, &per_shift),
-        );
+        let combined = |preds: &[Vec<Vec<Option<Rotation3<f64>>>>]| -> Vec<(u32, SetErrors)> {
+            SHIFTS
+                .iter()
+                .enumerate()
+                .map(|(k, &shift)| {
+                    let fused = (0..truth.len()).map(|i| {
+                        let each: Option<Vec<&Rotation3<f64>>> =
+                            preds.iter().map(|p| p[k][i].as_ref()).collect();
+                        chordal_mean(each?.into_iter().map(|r| (r, 1.0)))
+                    });
+                    (shift, scored(fused, &truth))
+                })
+                .collect()
+        };
+        let one_view = combined(&published_preds);
+        if let Some(limit) = DEFAULT_SECOND_VIEW_ABOVE_DEG {
+            let sets: Vec<&Vec<ShiftSet>> = published_nets.iter().map(|n| sets_of(n)).collect();
+            let two = with_second_view(&published_nets, &sets, &published_preds, limit, &base)?;
+            orientation.insert(
+                DEFAULT_PUBLISHED.to_string(),
+                pose_figures(&mut breakdowns, DEFAULT_PUBLISHED, &combined(&two)),
+            );
+            let name = format!("{DEFAULT_PUBLISHED}, one view");
+            orientation.insert(
+                name.clone(),
+                pose_figures(&mut breakdowns, &name, &one_view),
+            );
+        } else {
+            orientation.insert(
+                DEFAULT_PUBLISHED.to_string(),
+                pose_figures(&mut breakdowns, DEFAULT_PUBLISHED, &one_view),
+            );
+        }
     }
     if args.report.is_some() {
         plot::lines(

@@ -132,6 +132,7 @@ pub fn run(args: &Args) -> Result<()> {
         .set_second_view_above((second >= 0.0).then_some(second))
         .map_err(anyhow::Error::msg)
         .context("--second-view-above")?;
+    estimator.set_second_view_among(head.heads());
     // Two passes over the bag, each holding one chunk at a time: the first gathers the topics,
     // the truth and the tracker's tf (small beside the images), the second runs the frames. A
     // damaged bag fails in the first, before anything is estimated.

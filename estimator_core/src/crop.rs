@@ -457,6 +457,30 @@ mod tests {
     }
 
     #[test]
+    fn a_box_turned_by_half_a_turn_is_its_crop_turned_by_half_a_turn() {
+        // sampling is symmetric about the box centre: only a sample falling exactly between two
+        // pixels may round the other way
+        let image = ramp_image(640, 480);
+        let (mut cells, mut differ) = (0, 0);
+        for (k, angle) in [0.0, 0.3, -1.1, 2.5].into_iter().enumerate() {
+            let center = Point2::new(300.3 + 7.1 * k as f64, 222.6 - 3.3 * k as f64);
+            let b = CropBox::fixed(center, 90.0 + 13.0 * k as f64)
+                .unwrap()
+                .rotated(angle);
+            let mut turned = crop(&image.view(), &b.rotated(std::f64::consts::PI));
+            turned.reverse();
+            let plain = crop(&image.view(), &b);
+            cells += CROP_LEN;
+            differ += plain
+                .iter()
+                .zip(&turned)
+                .filter(|(a, b)| a.to_bits() != b.to_bits())
+                .count();
+        }
+        assert!(differ * 200 < cells, "{differ} of {cells} cells differ");
+    }
+
+    #[test]
     fn the_sorting_network_sorts_every_input() {
         // the 0-1 principle: a comparator network that sorts all 2⁹ binary inputs sorts everything
         for bits in 0u32..512 {

@@ -275,12 +275,13 @@ fn fuse_views(mut views: Vec<HeadEstimate>, side: Side) -> HeadEstimate {
     }
 }
 
-/// The largest angle (rad) between two of `heads`' rotations; 0 for fewer than two.
-fn disagreement_rad(heads: &[HeadEstimate]) -> f64 {
+/// The largest angle (rad) between two of the heads' rotations; 0 for fewer than two.
+fn disagreement_rad<'a>(heads: impl IntoIterator<Item = &'a HeadEstimate>) -> f64 {
+    let rotations: Vec<&Rotation3<f64>> = heads.into_iter().map(|h| &h.camera_from_hand).collect();
     let mut most: f64 = 0.0;
-    for (i, a) in heads.iter().enumerate() {
-        for b in &heads[i + 1..] {
-            most = most.max(geodesic_angle_rad(&a.camera_from_hand, &b.camera_from_hand));
+    for (i, a) in rotations.iter().enumerate() {
+        for b in &rotations[i + 1..] {
+            most = most.max(geodesic_angle_rad(a, b));
         }
     }
     most
@@ -363,6 +364,8 @@ pub struct Estimator {
     /// With one view: the heads' disagreement (degrees) beyond which a hand gets the second
     /// view.
     second_view_above_deg: Option<f64>,
+    /// The heads whose disagreement decides the second view (those published).
+    second_view_among: Vec<Head>,
     refine: bool,
 }
 
@@ -580,6 +583,7 @@ impl Estimator {
             pose_preprocess,
             views: 1,
             second_view_above_deg: DEFAULT_SECOND_VIEW_ABOVE_DEG,
+            second_view_among: Published::default().heads().to_vec(),
             refine: true,
         })
     }
@@ -626,11 +630,11 @@ impl Estimator {
         self.views
     }
 
-    /// With one view: a hand whose pose heads disagree by more than `degrees` (the largest
-    /// angle between two heads' rotations) also gets the second view, its pose crop turned by
-    /// 180° about its centre, and each head's two answers are averaged as [`Self::set_views`]
-    /// does; `None` never (one forward per head). Only the hands that need it pay for it: one
-    /// more batched forward per head for all of them. Needs two heads or more.
+    /// With one view: a hand whose published heads ([`Self::set_second_view_among`]) disagree
+    /// by more than `degrees` (the largest angle between two of their rotations) also gets the
+    /// second view, its pose crop turned by 180° about its centre, and each head's two answers
+    /// are averaged as [`Self::set_views`] does; `None` never (one forward per head). Only the
+    /// hands that need it pay for it: one more batched forward per head for all of them.
     pub fn set_second_view_above(&mut self, degrees: Option<f64>) -> Result<(), ConfigError> {
         if let Some(d) = degrees.filter(|d| !(d.is_finite() && (0.0..=180.0).contains(d))) {
             return Err(ConfigError::SecondView(d.to_string()));
@@ -642,6 +646,13 @@ impl Estimator {
     /// See [`Self::set_second_view_above`].
     pub fn second_view_above(&self) -> Option<f64> {
         self.second_view_above_deg
+    }
+
+    /// The heads whose disagreement decides the second view: those whose rotations are
+    /// published (by default the default's, [`DEFAULT_PUBLISHED`]); heads run beside them for
+    /// diagnosis do not count. Fewer than two of them loaded: no second view.
+    pub fn set_second_view_among(&mut self, heads: &[Head]) {
+        self.second_view_among = heads.to_vec();
     }
 
     /// Whether the localization stage refines each hand position (the default). Off, the pose
@@ -826,7 +837,10 @@ impl Estimator {
                 .enumerate()
                 .filter_map(|(i, r)| {
                     let (_, _, each) = r.as_ref().ok()?;
-                    (disagreement_rad(&each[0]).to_degrees() > limit).then_some(i)
+                    let among = each[0]
+                        .iter()
+                        .filter(|h| self.second_view_among.contains(&h.head));
+                    (disagreement_rad(among).to_degrees() > limit).then_some(i)
                 })
                 .collect();
             let turned: Vec<StageInput> = wanted
@@ -1540,6 +1554,16 @@ mod tests {
         }
     }
 
+    /// Whether two runs give every hand the same rotation from every head.
+    fn same_answers(a: &[HandEstimate], b: &[HandEstimate]) -> bool {
+        a.iter().zip(b).all(|(a, b)| {
+            a.heads
+                .iter()
+                .zip(&b.heads)
+                .all(|(x, y)| geodesic_angle_rad(&x.camera_from_hand, &y.camera_from_hand) < 1e-6)
+        })
+    }
+
     #[test]
     fn the_second_view_goes_to_the_hands_whose_heads_disagree_and_only_to_them() {
         // two blobs: two hands in one frame
@@ -1590,21 +1614,14 @@ mod tests {
                 .map(Result::unwrap)
                 .collect()
         };
-        let rotations = |e: &HandEstimate| {
-            e.heads
-                .iter()
-                .map(|h| h.camera_from_hand)
-                .collect::<Vec<_>>()
-        };
-        let same = |a: &[HandEstimate], b: &[HandEstimate]| {
-            a.iter().zip(b).all(|(a, b)| {
-                rotations(a)
-                    .iter()
-                    .zip(rotations(b))
-                    .all(|(x, y)| geodesic_angle_rad(x, &y) < 1e-6)
-            })
-        };
+        let same = |a: &[HandEstimate], b: &[HandEstimate]| same_answers(a, b);
         let one = run(&est);
+        // the default's published heads are not these two: of them only rot6d counts, alone it
+        // cannot disagree, and the second view never comes
+        est.set_second_view_above(Some(0.0)).unwrap();
+        assert!(same(&run(&est), &one));
+        est.set_second_view_among(&[Head::Rot6d, Head::Quaternion]);
+        est.set_second_view_above(None).unwrap();
         est.set_views(2).unwrap();
         let two = run(&est);
         est.set_views(1).unwrap();

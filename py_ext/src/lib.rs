@@ -355,6 +355,7 @@ impl NativeEstimator {
         inner
             .set_second_view_above(second_view_above)
             .map_err(Failure::from)?;
+        inner.set_second_view_among(head.heads());
         Ok(Self {
             inner: Mutex::new(inner),
             head,

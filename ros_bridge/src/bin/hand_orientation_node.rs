@@ -307,6 +307,7 @@ fn run() -> Result<()> {
     estimator
         .set_second_view_above((second >= 0.0).then_some(second))
         .map_err(|e| anyhow::anyhow!("~second_view_above_deg: {e}"))?;
+    estimator.set_second_view_among(head.heads());
     estimator.set_refine(param("~refine", true));
     let estimator = Arc::new(Mutex::new(estimator));
     // every default is the processor's own (ProcessorConfig::default), so the node and the
