@@ -92,6 +92,9 @@ fn test_set(
 /// One shift's test set: the shift (px) and each scene's sample (`None`: no crop there).
 type ShiftSet = (u32, Vec<Option<Sample>>);
 
+/// Per published head, per shift, per scene: its rotation (`None` where its set has no crop).
+type HeadPreds = Vec<Vec<Vec<Option<Rotation3<f64>>>>>;
+
 /// Thesis-metric and geodesic errors (degrees) and the rotations they were measured on.
 type SetErrors = (Vec<f64>, Vec<f64>, Vec<Rotation3<f64>>);
 
@@ -192,10 +195,10 @@ fn inputs(samples: &[Sample]) -> Vec<f32> {
 fn with_second_view(
     nets: &[&StageNet],
     sets: &[&Vec<ShiftSet>],
-    preds: &[Vec<Vec<Option<Rotation3<f64>>>>],
+    preds: &HeadPreds,
     limit_deg: f64,
     base: &SampleConfig,
-) -> Result<Vec<Vec<Vec<Option<Rotation3<f64>>>>>> {
+) -> Result<HeadPreds> {
     let mut out = preds.to_vec();
     for k in 0..SHIFTS.len() {
         let scenes = preds.first().map_or(0, |p| p[k].len());
@@ -580,8 +583,7 @@ pub fn run(args: &Args) -> Result<Evaluation> {
     // what the default pipeline publishes: each of its heads' predictions per shift, kept to
     // combine below
     let published = Published::default();
-    // (per head, per shift, per scene; `None` where the head's set has no crop)
-    let mut published_preds: Vec<Vec<Vec<Option<Rotation3<f64>>>>> = Vec::new();
+    let mut published_preds: HeadPreds = Vec::new();
     let mut published_nets: Vec<&StageNet> = Vec::new();
     for (head, net) in &heads {
         let mut per_shift = Vec::new();
@@ -637,7 +639,7 @@ pub fn run(args: &Args) -> Result<Evaluation> {
     // default pipeline does, with the second view where the heads disagree (and, beside it,
     // with one view only)
     if published.heads().len() > 1 && published_preds.len() == published.heads().len() {
-        let combined = |preds: &[Vec<Vec<Option<Rotation3<f64>>>>]| -> Vec<(u32, SetErrors)> {
+        let combined = |preds: &HeadPreds| -> Vec<(u32, SetErrors)> {
             SHIFTS
                 .iter()
                 .enumerate()
