@@ -21,7 +21,8 @@ use clap::Args as ClapArgs;
 use estimator_core::metrics::geodesic_angle_rad;
 use estimator_core::model::{set_threads, Head};
 use estimator_core::pipeline::{
-    ms_since, select_heads, shipped_models_dir, Estimator, Published, StageTimes, DEFAULT_PUBLISHED,
+    ms_since, select_heads, shipped_models_dir, Estimator, Published, StageTimes,
+    DEFAULT_PUBLISHED, DEFAULT_SECOND_VIEW_ABOVE_DEG,
 };
 use ros_bridge::bag::read_messages;
 use ros_bridge::msg::sensor_msgs::{CameraInfo, Image};
@@ -53,6 +54,10 @@ pub struct Args {
     /// (`Estimator::set_views`), 2 and 4 hands; 1: skip.
     #[arg(long, default_value_t = 4)]
     pub also_views: usize,
+    /// With one view: a hand whose published heads disagree by more (degrees) also gets its
+    /// pose crop turned by 180° (`Estimator::set_second_view_above`); negative: never.
+    #[arg(long, default_value_t = DEFAULT_SECOND_VIEW_ABOVE_DEG.unwrap_or(-1.0), allow_negative_numbers = true)]
+    pub second_view_above: f64,
     /// libtorch thread counts to measure (comma-separated); the last is the headline.
     #[arg(long, default_value = "1,2")]
     pub threads: String,
@@ -376,6 +381,11 @@ pub fn run(args: &Args) -> Result<()> {
     let gflops = sgemm_gflops()?;
     let mut estimator = Estimator::load(&models, &heads)?;
     estimator.set_second_view_among(head.heads());
+    let second = args.second_view_above;
+    estimator
+        .set_second_view_above((second >= 0.0).then_some(second))
+        .map_err(anyhow::Error::msg)
+        .context("--second-view-above")?;
     let flops_per_hand = estimator.flops_per_hand();
 
     let mut configs = Vec::new();
@@ -413,6 +423,7 @@ pub fn run(args: &Args) -> Result<()> {
             .map_err(|e| anyhow::anyhow!("--also-heads: {e}"))?;
         let mut more_estimator = Estimator::load(&models, &more)?;
         more_estimator.set_second_view_among(head.heads());
+        more_estimator.set_second_view_above(estimator.second_view_above())?;
         let run = run_config(&more_estimator, &head, &frames, 4, args.repeat)?;
         let s = summary(&run);
         eprintln!(
