@@ -7,7 +7,9 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 use estimator_core::geometry::chordal_mean;
 use estimator_core::geometry::joints::PALM_JOINTS;
-use estimator_core::metrics::{geodesic_angle_rad, localization_error_px, orientation_error_rad};
+use estimator_core::metrics::{
+    geodesic_angle_rad, largest_angle_rad, localization_error_px, orientation_error_rad,
+};
 use estimator_core::model::{Head, StageNet};
 use estimator_core::pipeline::{
     decode_head, model_file, voted_center, Estimator, HandGuess, Published, StageTimes,
@@ -206,13 +208,8 @@ fn with_second_view(
             .filter(|&i| {
                 let each: Option<Vec<&Rotation3<f64>>> =
                     preds.iter().map(|p| p[k][i].as_ref()).collect();
-                each.is_some_and(|r| {
-                    r.iter().enumerate().any(|(a, x)| {
-                        r[a + 1..]
-                            .iter()
-                            .any(|y| geodesic_angle_rad(x, y).to_degrees() > limit_deg)
-                    })
-                })
+                // the runtime's criterion (`Estimator::set_second_view_above`)
+                each.is_some_and(|r| largest_angle_rad(r).to_degrees() > limit_deg)
             })
             .collect();
         for (h, net) in nets.iter().enumerate() {

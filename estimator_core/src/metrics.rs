@@ -26,6 +26,19 @@ pub fn geodesic_angle_rad(predicted: &Rotation3<f64>, truth: &Rotation3<f64>) ->
     ((r.matrix().trace() - 1.0) / 2.0).clamp(-1.0, 1.0).acos()
 }
 
+/// The largest geodesic angle between two of `rotations` (how much several estimates of one
+/// hand disagree); 0 for fewer than two.
+pub fn largest_angle_rad<'a>(rotations: impl IntoIterator<Item = &'a Rotation3<f64>>) -> f64 {
+    let rotations: Vec<&Rotation3<f64>> = rotations.into_iter().collect();
+    let mut most: f64 = 0.0;
+    for (i, a) in rotations.iter().enumerate() {
+        for b in &rotations[i + 1..] {
+            most = most.max(geodesic_angle_rad(a, b));
+        }
+    }
+    most
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -35,6 +48,14 @@ mod tests {
         let r = Rotation3::from_euler_angles(0.3, -1.2, 2.9);
         let again = Rotation3::from_matrix_unchecked(*r.matrix() * (1.0 + 1e-15));
         assert!(geodesic_angle_rad(&r, &again) < 1e-6);
+    }
+
+    #[test]
+    fn the_largest_angle_is_that_of_the_farthest_pair() {
+        let about_z = |a: f64| Rotation3::from_axis_angle(&Vector3::z_axis(), a);
+        let r = [about_z(0.3), about_z(-0.5), about_z(0.1)];
+        assert!((largest_angle_rad(&r) - 0.8).abs() < 1e-12);
+        assert!(largest_angle_rad(&r[..1]).abs() < 1e-12);
     }
     use crate::geometry::tests::arb_rotation;
     use approx::assert_relative_eq;

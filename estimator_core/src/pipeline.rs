@@ -21,7 +21,7 @@ use crate::geometry::joints::{
     align_rotation, canonical_for_side, INDEX_ROOT, MIDDLE_ROOT, PALM_JOINTS, PINKIE_ROOT,
     RING_ROOT, WRIST,
 };
-use crate::metrics::geodesic_angle_rad;
+use crate::metrics::largest_angle_rad;
 use crate::model::Stage;
 use crate::model::{Head, HeadOutput, ModelError, ModelMeta, StageNet};
 use crate::preprocess::{PoseAlign, Preprocess, StageInput};
@@ -277,14 +277,7 @@ fn fuse_views(mut views: Vec<HeadEstimate>, side: Side) -> HeadEstimate {
 
 /// The largest angle (rad) between two of the heads' rotations; 0 for fewer than two.
 fn disagreement_rad<'a>(heads: impl IntoIterator<Item = &'a HeadEstimate>) -> f64 {
-    let rotations: Vec<&Rotation3<f64>> = heads.into_iter().map(|h| &h.camera_from_hand).collect();
-    let mut most: f64 = 0.0;
-    for (i, a) in rotations.iter().enumerate() {
-        for b in &rotations[i + 1..] {
-            most = most.max(geodesic_angle_rad(a, b));
-        }
-    }
-    most
+    largest_angle_rad(heads.into_iter().map(|h| &h.camera_from_hand))
 }
 
 /// Rows of columns → columns of rows (`rows` all of one length).
@@ -1103,6 +1096,7 @@ impl Estimator {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::metrics::geodesic_angle_rad;
     use crate::model::ModelMeta;
     use crate::preprocess::Preprocess;
     use crate::{DepthData, DepthImage};
