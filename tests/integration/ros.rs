@@ -5,7 +5,7 @@
 
 use std::time::Duration;
 
-use integration_tests::ros_procs::{release_bin, repo_root, RosCore};
+use integration_tests::ros_procs::{release_bin, repo_root, Proc, RosCore};
 
 fn json_line(output: &str) -> serde_json::Value {
     let line = output
@@ -182,25 +182,23 @@ fn the_simulator_and_the_node_by_roslaunch_answer_rostopic_and_tf2() {
     assert!(launch.is_running());
 }
 
-#[test]
-fn bad_input_is_logged_and_dropped_and_good_frames_are_still_answered() {
-    let core = RosCore::start("bad");
-    // started the way a ROS user starts it
+/// The node started the way a ROS user starts it (`rosrun`), then `script` (a Python feeder
+/// in tests/ros/) run against it with the demo bag: the node, for its log, and the feeder's
+/// JSON line.
+fn node_fed_by(core: &RosCore, script: &str, timeout: Duration) -> (Proc, serde_json::Value) {
     let mut args = vec!["hand_orientation", "hand_orientation_node"];
     args.extend(node_args());
     let mut node = core.spawn("node", "rosrun", &args);
     node.wait_for("depth from", Duration::from_secs(30));
-    let mut feeder = core.spawn(
-        "feeder",
-        "/usr/bin/python3",
-        &["tests/ros/bad_input.py", "bags/demo.bag"],
-    );
-    assert!(
-        feeder.wait(Duration::from_secs(60)).success(),
-        "{}",
-        feeder.output()
-    );
-    let result = json_line(&feeder.output());
+    let mut feeder = core.spawn("feeder", "/usr/bin/python3", &[script, "bags/demo.bag"]);
+    assert!(feeder.wait(timeout).success(), "{}", feeder.output());
+    (node, json_line(&feeder.output()))
+}
+
+#[test]
+fn bad_input_is_logged_and_dropped_and_good_frames_are_still_answered() {
+    let core = RosCore::start("bad");
+    let (mut node, result) = node_fed_by(&core, "tests/ros/bad_input.py", Duration::from_secs(60));
     let log = node.output();
     assert_eq!(result["first_good"], 1, "{result}\n{log}");
     assert!(
@@ -232,21 +230,7 @@ fn bad_input_is_logged_and_dropped_and_good_frames_are_still_answered() {
 #[test]
 fn a_connection_announcing_a_huge_message_is_closed_and_good_frames_are_still_answered() {
     let core = RosCore::start("oversized");
-    let mut args = vec!["hand_orientation", "hand_orientation_node"];
-    args.extend(node_args());
-    let mut node = core.spawn("node", "rosrun", &args);
-    node.wait_for("depth from", Duration::from_secs(30));
-    let mut feeder = core.spawn(
-        "feeder",
-        "/usr/bin/python3",
-        &["tests/ros/oversized.py", "bags/demo.bag"],
-    );
-    assert!(
-        feeder.wait(Duration::from_secs(90)).success(),
-        "{}",
-        feeder.output()
-    );
-    let result = json_line(&feeder.output());
+    let (mut node, result) = node_fed_by(&core, "tests/ros/oversized.py", Duration::from_secs(90));
     let log = node.output();
     // a node that trusted the announced 2 GiB would keep both connections open, reading
     for key in ["header_open_s", "message_open_s"] {
