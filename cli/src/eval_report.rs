@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 use estimator_core::model::Head;
 use estimator_core::pipeline::DEFAULT_PUBLISHED;
 
-use crate::evaluation::{Ablation, EndToEnd, Evaluation, PoseFigures, FAILURE_DEG, SHIFTS};
+use crate::evaluation::{Ablation, EndToEnd, Evaluation, Group, PoseFigures, FAILURE_DEG, SHIFTS};
 
 /// The report's rows: each head, then what the default pipeline publishes from them.
 const HEADS_AND_PUBLISHED: [&str; 5] = [
@@ -205,21 +205,15 @@ pub fn markdown(out: &Evaluation, command: &str) -> String {
                 }
                 let _ = writeln!(md);
             };
-        for group in first.breakdowns.by_pose_class.keys() {
-            row(&mut md, group, &|v| {
-                v.breakdowns
-                    .by_pose_class
-                    .get(group)
-                    .map(|g| (g.mean_deg, g.samples))
-            });
-        }
-        for group in first.breakdowns.by_side.keys() {
-            row(&mut md, group, &|v| {
-                v.breakdowns
-                    .by_side
-                    .get(group)
-                    .map(|g| (g.mean_deg, g.samples))
-            });
+        // the groups by hand pose, then by side
+        type Groups = fn(&PoseFigures) -> &std::collections::BTreeMap<String, Group>;
+        let kinds: [Groups; 2] = [|v| &v.breakdowns.by_pose_class, |v| &v.breakdowns.by_side];
+        for groups in kinds {
+            for group in groups(first).keys() {
+                row(&mut md, group, &|v| {
+                    groups(v).get(group).map(|g| (g.mean_deg, g.samples))
+                });
+            }
         }
         row(&mut md, "held-out scenes, all", &|v| {
             v.by_shift.at(0).map(|s| (s.mean_deg, s.samples))
@@ -489,7 +483,7 @@ pub fn markdown(out: &Evaluation, command: &str) -> String {
         }
     };
     let b = &shown.breakdowns;
-    let groups = |m: &std::collections::BTreeMap<String, crate::evaluation::Group>| {
+    let groups = |m: &std::collections::BTreeMap<String, Group>| {
         m.values().map(|g| (g.mean_deg, g.samples)).collect()
     };
     let bins = |v: &[crate::evaluation::Bin]| v.iter().map(|g| (g.mean_deg, g.samples)).collect();
