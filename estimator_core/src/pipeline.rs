@@ -1550,12 +1550,21 @@ mod tests {
 
     /// Whether two runs give every hand the same rotation from every head.
     fn same_answers(a: &[HandEstimate], b: &[HandEstimate]) -> bool {
-        a.iter().zip(b).all(|(a, b)| {
-            a.heads
-                .iter()
-                .zip(&b.heads)
-                .all(|(x, y)| geodesic_angle_rad(&x.camera_from_hand, &y.camera_from_hand) < 1e-6)
-        })
+        same_answers_within(a, b, 1e-6)
+    }
+
+    /// How far one crop's answer moves when its batch holds one crop instead of two: oneDNN
+    /// picks its f32 kernels by batch size. Over 300 random initialisations of the test below the
+    /// largest move was 1.3e-5 rad; a turned crop moves a random net's answer by about 1.5 rad.
+    const BATCH_SIZE_NOISE_RAD: f64 = 1e-4;
+
+    fn same_answers_within(a: &[HandEstimate], b: &[HandEstimate], tolerance_rad: f64) -> bool {
+        a.len() == b.len()
+            && a.iter().zip(b).all(|(a, b)| {
+                a.heads.iter().zip(&b.heads).all(|(x, y)| {
+                    geodesic_angle_rad(&x.camera_from_hand, &y.camera_from_hand) < tolerance_rad
+                })
+            })
     }
 
     #[test]
@@ -1635,7 +1644,15 @@ mod tests {
             .unwrap();
         let mixed = run(&est);
         let above = usize::from(d[1] > d[0]);
-        assert!(same(&mixed[above..=above], &two[above..=above]), "{d:?}");
+        // its turned crop went through a batch of one here, of two in `two`
+        assert!(
+            same_answers_within(
+                &mixed[above..=above],
+                &two[above..=above],
+                BATCH_SIZE_NOISE_RAD
+            ),
+            "{d:?}"
+        );
         assert!(
             same(&mixed[1 - above..2 - above], &one[1 - above..2 - above]),
             "{d:?}"
