@@ -381,9 +381,8 @@ pub fn run(args: &Args) -> Result<()> {
     let gflops = sgemm_gflops()?;
     let mut estimator = Estimator::load(&models, &heads)?;
     estimator.set_second_view_among(head.heads());
-    let second = args.second_view_above;
     estimator
-        .set_second_view_above((second >= 0.0).then_some(second))
+        .set_second_view_above_or_never(args.second_view_above)
         .map_err(anyhow::Error::msg)
         .context("--second-view-above")?;
     let flops_per_hand = estimator.flops_per_hand();

@@ -127,9 +127,8 @@ pub fn run(args: &Args) -> Result<()> {
         .set_views(args.views)
         .map_err(anyhow::Error::msg)
         .context("--views")?;
-    let second = args.second_view_above;
     estimator
-        .set_second_view_above((second >= 0.0).then_some(second))
+        .set_second_view_above_or_never(args.second_view_above)
         .map_err(anyhow::Error::msg)
         .context("--second-view-above")?;
     estimator.set_second_view_among(head.heads());

@@ -636,6 +636,12 @@ impl Estimator {
         Ok(())
     }
 
+    /// [`Self::set_second_view_above`] as the node's parameter and the command line take it:
+    /// a negative value means never (NaN stays a value, and is refused).
+    pub fn set_second_view_above_or_never(&mut self, degrees: f64) -> Result<(), ConfigError> {
+        self.set_second_view_above((!(degrees < 0.0)).then_some(degrees))
+    }
+
     /// See [`Self::set_second_view_above`].
     pub fn second_view_above(&self) -> Option<f64> {
         self.second_view_above_deg

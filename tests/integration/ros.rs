@@ -347,11 +347,36 @@ fn the_node_takes_in_plane_views_and_refuses_a_count_it_cannot_run() {
         "{}",
         bad.output()
     );
-    // four views: frames of the demo bag are answered on /hands
+    let mut bad = core.spawn(
+        "bad_second",
+        release_bin("hand_orientation_node"),
+        // another name: `_views:=0` above stays on the parameter server
+        &["__name:=second_view", "_second_view_above_deg:=200.0"],
+    );
+    assert!(
+        !bad.wait(Duration::from_secs(60)).success(),
+        "{}",
+        bad.output()
+    );
+    assert!(
+        bad.output().contains(
+            "~second_view_above_deg: the second view's disagreement must be 0 to 180 degrees, not 200"
+        ),
+        "{}",
+        bad.output()
+    );
+    // four views: frames of the demo bag are answered on /hands; an integer in YAML is a number
+    // of degrees like any other
     let mut args = node_args();
-    args.push("_views:=4");
+    args.extend(["_views:=4", "_second_view_above_deg:=45"]);
     let mut node = core.spawn("node", release_bin("hand_orientation_node"), &args);
     node.wait_for("depth from", Duration::from_secs(30));
+    assert!(
+        node.output()
+            .contains("4 view(s), second view above 45°, refine true"),
+        "{}",
+        node.output()
+    );
     let env = core.env.clone();
     let echo = std::thread::spawn(move || {
         let out = std::process::Command::new("timeout")

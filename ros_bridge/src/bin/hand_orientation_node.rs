@@ -299,16 +299,23 @@ fn run() -> Result<()> {
     estimator
         .set_views(param("~views", 1usize))
         .map_err(|e| anyhow::anyhow!("~views: {e}"))?;
-    // a negative value turns the second view off
-    let second: f64 = param(
-        "~second_view_above_deg",
-        DEFAULT_SECOND_VIEW_ABOVE_DEG.unwrap_or(-1.0),
-    );
     estimator
-        .set_second_view_above((second >= 0.0).then_some(second))
+        .set_second_view_above_or_never(param(
+            "~second_view_above_deg",
+            DEFAULT_SECOND_VIEW_ABOVE_DEG.unwrap_or(-1.0),
+        ))
         .map_err(|e| anyhow::anyhow!("~second_view_above_deg: {e}"))?;
     estimator.set_second_view_among(head.heads());
     estimator.set_refine(param("~refine", true));
+    let settings = format!(
+        "{} view(s), second view {}, refine {}",
+        estimator.views(),
+        match estimator.second_view_above() {
+            Some(deg) => format!("above {deg}°"),
+            None => "never".to_string(),
+        },
+        estimator.refine()
+    );
     let estimator = Arc::new(Mutex::new(estimator));
     // every default is the processor's own (ProcessorConfig::default), so the node and the
     // replay agree by construction
@@ -408,7 +415,7 @@ fn run() -> Result<()> {
             .map_err(ros_error)?,
         );
         ros_info!(
-            "{}: depth from {} (queue {queue}), head {} (of {:?}), models {models}",
+            "{}: depth from {} (queue {queue}), head {} (of {:?}), {settings}, models {models}",
             camera.name,
             join(ns, "depth/image_raw"),
             head,
