@@ -228,7 +228,7 @@ fn bad_input_is_logged_and_dropped_and_good_frames_are_still_answered() {
 }
 
 #[test]
-fn a_connection_announcing_a_huge_message_is_closed_and_good_frames_are_still_answered() {
+fn peers_that_announce_too_much_nest_too_deep_or_never_answer_are_cut_off() {
     let core = RosCore::start("oversized");
     let (mut node, result) = node_fed_by(&core, "tests/ros/oversized.py", Duration::from_secs(90));
     let log = node.output();
@@ -240,6 +240,18 @@ fn a_connection_announcing_a_huge_message_is_closed_and_good_frames_are_still_an
             "{key}: the node kept the connection open\n{result}\n{log}"
         );
     }
+    // a call announcing 2 GiB is answered with an error once past the limit (upstream waited
+    // for the 2 GiB); one nested a thousand deep is answered with an error (upstream's parser
+    // overflowed its stack and aborted the node)
+    for key in ["xmlrpc_long", "xmlrpc_deep"] {
+        assert_eq!(
+            result[key], "HTTP/1.1 400 Bad Request",
+            "{key}\n{result}\n{log}"
+        );
+    }
+    assert_eq!(result["xmlrpc_alive"], true, "{result}\n{log}");
+    // the good frames come after a publisher that never answers the node's requestTopic: a node
+    // that waits for it for ever (upstream) answers none
     assert!(
         result["good_frames_with_hands"].as_u64().unwrap_or(0) >= 2,
         "{result}\n{log}"

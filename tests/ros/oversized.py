@@ -6,12 +6,21 @@
 1. As a subscriber of the node's ``~hands``: a TCPROS connection header announcing 2 GiB.
 2. As a publisher of the depth image topic (registered with the master, served by this script's
    own XML-RPC and TCP servers): a valid header, then a message announcing 2 GiB, trickled.
+3. To the node's XML-RPC server (its slave API): a call announcing 2 GiB, of which 64 MiB are
+   sent; and a call of 43 kB whose values nest a thousand arrays deep.
+
+4. As a publisher of the depth image topic whose XML-RPC server takes the node's connection
+   and never answers (a stopped or hung process), registered before the good publisher.
 
 A node that trusts the announced length waits for the 2 GiB (and a sender that sends them makes
-it hold them); one that bounds it closes the connection at once. Then one good frame of the bag
-goes to the node by an ordinary publisher. Prints one JSON line: how long the node kept each
-oversized connection open (seconds, ``null``: still open after the wait) and whether the good
-frame was answered with hands.
+it hold them); one that bounds it closes the connection at once, or answers the XML-RPC call
+with an error. A parser that recurses per nesting level overflows its thread's stack and aborts
+the process. A node that waits for an answer for ever never connects to the publishers after
+the hung one. Then one good frame of the bag goes to the node by an ordinary publisher, again
+every half second until three are answered or GOOD_WAIT_S pass. Prints one JSON line: how long
+the node kept each oversized connection open (seconds, ``null``: still open after the wait), the
+status lines of the XML-RPC answers (``null``: none), whether the node still answers XML-RPC,
+and how many good frames it answered with hands, the first after how many seconds.
 """
 
 import json
@@ -21,6 +30,7 @@ import struct
 import sys
 import threading
 import time
+import urllib.parse
 import xmlrpc.client
 from xmlrpc.server import SimpleXMLRPCServer
 
@@ -31,6 +41,7 @@ from sensor_msgs.msg import CameraInfo, Image
 from tf2_msgs.msg import TFMessage
 
 WAIT_S = 5.0
+GOOD_WAIT_S = 45.0
 HUGE = 2**31
 
 
@@ -111,6 +122,60 @@ def huge_message_from_a_publisher(master, caller):
         rpc.shutdown()
 
 
+def xmlrpc_post(uri, body, announced):
+    """POSTs `body` to `uri` announcing `announced` bytes; the answer's status line, or None when
+    none comes within WAIT_S of the last byte (or the node closed the connection unanswered)."""
+    u = urllib.parse.urlparse(uri)
+    conn = socket.create_connection((u.hostname, u.port))
+    try:
+        conn.sendall(f"POST / HTTP/1.1\r\nHost: {u.hostname}\r\nContent-Type: text/xml\r\nContent-Length: {announced}\r\n\r\n".encode())
+        for start in range(0, len(body), 1 << 20):
+            conn.sendall(body[start:start + (1 << 20)])
+        conn.settimeout(WAIT_S)
+        answer = conn.recv(200)
+        return answer.split(b"\r\n")[0].decode() if answer else None
+    except (OSError, socket.timeout):
+        return None
+    finally:
+        conn.close()
+
+
+def abusive_xmlrpc_calls(master, caller):
+    code, _, node_uri = master.lookupNode(caller, "/hand_orientation")
+    assert code == 1, node_uri
+    levels = 1000
+    deep = (b"<?xml version='1.0'?><methodCall><methodName>getPid</methodName><params><param>"
+            + b"<value><array><data>" * levels + b"</data></array></value>" * levels + b"</param></params></methodCall>")
+    result = {"xmlrpc_long": xmlrpc_post(node_uri, b" " * (64 << 20), HUGE), "xmlrpc_deep": xmlrpc_post(node_uri, deep, len(deep))}
+    try:
+        code, _, pid = xmlrpc.client.ServerProxy(node_uri).getPid(caller)
+        result["xmlrpc_alive"] = code == 1 and pid > 0
+    except OSError:
+        result["xmlrpc_alive"] = False
+    return result
+
+
+def register_hung_publisher(master, caller, topic):
+    """A publisher of `topic` whose XML-RPC server accepts connections and never answers; the
+    listening socket (keep it open)."""
+    hung = socket.socket()
+    hung.bind(("127.0.0.1", 0))
+    hung.listen(16)
+    held = []
+
+    def accept_and_hold():
+        try:
+            while True:
+                held.append(hung.accept())
+        except OSError:  # closed at the end
+            pass
+
+    threading.Thread(target=accept_and_hold, daemon=True).start()
+    uri = f"http://127.0.0.1:{hung.getsockname()[1]}/"
+    master.registerPublisher(caller + "_hung", topic, "sensor_msgs/Image", uri)
+    return hung
+
+
 def main():
     rospy.init_node("oversized", anonymous=True)
     master = xmlrpc.client.ServerProxy(os.environ["ROS_MASTER_URI"])
@@ -124,6 +189,9 @@ def main():
                 frame["/tf"] = msg
                 break
     result = {"header_open_s": huge_header_to_node_publisher(master, caller), "message_open_s": huge_message_from_a_publisher(master, caller)}
+    result.update(abusive_xmlrpc_calls(master, caller))
+    hung = register_hung_publisher(master, caller, "/camera/depth/image_raw")
+    time.sleep(0.5)
     # a good frame afterwards, by an ordinary publisher
     image_pub = rospy.Publisher("/camera/depth/image_raw", Image, queue_size=1)
     info_pub = rospy.Publisher("/camera/depth/camera_info", CameraInfo, queue_size=1, latch=True)
@@ -133,7 +201,11 @@ def main():
     rospy.Subscriber("/hand_orientation/hands", HandOrientationArray, lambda m: answers.append(len(m.hands)))
     time.sleep(1.5)
     static_pub.publish(frame["/tf_static"])
-    for _ in range(3):
+    start = time.time()
+    first = None
+    while len([a for a in answers if a > 0]) < 3 and time.time() - start < GOOD_WAIT_S:
+        if first is None and any(a > 0 for a in answers):
+            first = round(time.time() - start, 1)
         now = rospy.Time.now()
         image, info, tf = frame["/camera/depth/image_raw"], frame["/camera/depth/camera_info"], frame["/tf"]
         image.header.stamp = info.header.stamp = now
@@ -145,6 +217,8 @@ def main():
         image_pub.publish(image)
         time.sleep(0.5)
     result["good_frames_with_hands"] = len([a for a in answers if a > 0])
+    result["first_good_answer_s"] = first
+    hung.close()
     print(json.dumps(result), flush=True)
 
 
