@@ -639,7 +639,8 @@ impl Estimator {
     /// [`Self::set_second_view_above`] as the node's parameter and the command line take it:
     /// a negative value means never (NaN stays a value, and is refused).
     pub fn set_second_view_above_or_never(&mut self, degrees: f64) -> Result<(), ConfigError> {
-        self.set_second_view_above((!(degrees < 0.0)).then_some(degrees))
+        let never = degrees.partial_cmp(&0.0) == Some(std::cmp::Ordering::Less);
+        self.set_second_view_above((!never).then_some(degrees))
     }
 
     /// See [`Self::set_second_view_above`].
@@ -1669,6 +1670,13 @@ mod tests {
         for bad in [f64::NAN, -1.0, 181.0] {
             assert!(est.set_second_view_above(Some(bad)).is_err());
         }
+        // the parameter's form: negative is never, NaN is no number of degrees
+        est.set_second_view_above_or_never(-1.0).unwrap();
+        assert_eq!(est.second_view_above(), None);
+        est.set_second_view_above_or_never(45.0).unwrap();
+        assert_eq!(est.second_view_above(), Some(45.0));
+        assert!(est.set_second_view_above_or_never(f64::NAN).is_err());
+        assert!(est.set_second_view_above_or_never(181.0).is_err());
     }
 
     #[test]
