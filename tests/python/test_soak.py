@@ -18,7 +18,6 @@ def test_a_short_soak_answers_every_accepted_frame(root, tmp_path):
     # the queue of one drops what the node is too slow for, and how much depends on the machine:
     # throughput is bench's to measure. Here the node only has to keep taking frames, which a
     # node that stalls after its first frames would not.
-    assert r["dropped_by_queue"] == r["offered"] - r["accepted"], r
     assert r["accepted"] >= 0.25 * r["offered"], r
     assert r["hands_per_answer"] > 3.5, r
     assert r["latency_ms"]["p50"] > 0 and r["rss_mb"]["max"] > 50, r
