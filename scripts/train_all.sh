@@ -33,14 +33,16 @@ run() { # out steps seed args...
 # shipped models: batches of 64 samples
 run models/localization.ot 29000 2 --stage localization
 # the published pair: upright boxes, then fine-tuned on boxes turned to the hand's principal
-# axis (--align) in two warm restarts of the schedule
+# axis (--align) in three warm restarts of the schedule
 run models/pose_rot6d.ot 90000 3 --stage rot6d --shift-sigma-px 8
 run models/pose_rot6d.ot 99244 3 --stage rot6d --shift-sigma-px 8 --align principal-axis --restart-schedule --lr 5e-4
 run models/pose_rot6d.ot 104550 3 --stage rot6d --shift-sigma-px 8 --align principal-axis --restart-schedule --lr 3e-4
+run models/pose_rot6d.ot 110334 3 --stage rot6d --shift-sigma-px 8 --align principal-axis --restart-schedule --lr 3e-4
 run models/pose_quaternion.ot 9000 1 --stage quaternion --shift-sigma-px 8
 run models/pose_dense.ot 91716 3 --stage dense --shift-sigma-px 8 --loss distance
 run models/pose_dense.ot 100333 3 --stage dense --shift-sigma-px 8 --loss distance --align principal-axis --restart-schedule --lr 1e-3
 run models/pose_dense.ot 105343 3 --stage dense --shift-sigma-px 8 --loss distance --align principal-axis --restart-schedule --lr 6e-4
+run models/pose_dense.ot 110745 3 --stage dense --shift-sigma-px 8 --loss distance --align principal-axis --restart-schedule --lr 6e-4
 run models/pose_keypoint.ot 9000 4 --stage keypoint --shift-sigma-px 8
 
 # ablations: both arms of each comparison at the same short budget (500 steps)
