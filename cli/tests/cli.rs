@@ -587,9 +587,9 @@ fn replay_reports_accuracy_on_the_demo_bag_and_writes_a_bag_that_rosbag_reads() 
         r["center_mean_px"].as_f64().unwrap() < r["tracker_center_mean_px"].as_f64().unwrap(),
         "{r}"
     );
-    // the shipped default gives 20.1° on this bag (deterministic with one thread); random
+    // the shipped default gives 15.3° on this bag (deterministic with one thread); random
     // rotations would be ≈ 90° off
-    assert!(r["orientation_mean_deg"].as_f64().unwrap() < 26.0, "{r}");
+    assert!(r["orientation_mean_deg"].as_f64().unwrap() < 20.0, "{r}");
     assert_eq!(r["per_frame"].as_array().unwrap().len(), 60);
     assert_eq!(
         r["joint_error_hands"], r["matched_hands"],

@@ -82,8 +82,8 @@ fn a_played_bag_gives_orientation_frames_that_a_tf2_listener_finds_and_checks() 
         (live_error - offline_error).abs() < 8.0,
         "live {live_error:.1}° vs replay {offline_error:.1}°"
     );
-    // the replay's 20.1° for the shipped default on this bag, with room for late frames
-    assert!(live_error < 26.0, "{live}");
+    // the replay's 15.3° for the shipped default on this bag, with room for late frames
+    assert!(live_error < 22.0, "{live}");
     assert!(live["center_mean_m"].as_f64().unwrap() < 0.05, "{live}");
     assert!(node.is_running());
 }
