@@ -102,14 +102,18 @@ fn the_dense_head_publishes_every_joint_in_the_message_the_markers_and_tf() {
     // every estimate carries the 25 joints, and the skeleton has 24 bones
     assert_eq!(live["joint_counts"], serde_json::json!([25]), "{live}");
     assert_eq!(live["skeleton_points"], serde_json::json!([48]), "{live}");
-    assert!(live["joint_hands"].as_u64().unwrap() >= 120, "{live}");
+    // the hands of the node's own messages (tf interpolates between the frames it answered;
+    // its queue of one drops the frames a loaded machine is too slow for, 3 of 4 beside the
+    // other ROS tests on 2 cores): enough of them for a mean
+    let joint_hands = live["joint_hands"].as_u64().unwrap();
+    assert!(joint_hands >= 20, "{live}");
     // the replay's joint error on this bag is about 3 cm; a net that voted at random would be
     // off by the hand's size (≈ 10 cm)
     let joint_error = live["joint_error_mean_m"].as_f64().unwrap();
     assert!(joint_error < 0.045, "{live}");
-    // the joint frames sit on the message's joints
+    // the joint frames sit on the message's joints: two looked up per hand, at its stamp
     assert!(
-        live["joint_frames_found"].as_u64().unwrap() >= 2 * 120,
+        live["joint_frames_found"].as_u64().unwrap() * 10 >= 2 * joint_hands * 9,
         "{live}"
     );
     assert!(
