@@ -1,5 +1,6 @@
 """The Python API: estimates, dtypes, errors, the rospy helpers, and agreement with the CLI."""
 
+import math
 import json
 import shutil
 import subprocess
@@ -107,12 +108,15 @@ def test_the_second_view_goes_to_hands_whose_heads_disagree(scene):
     assert never.second_view_above is None
     run = lambda e: e.estimate(depth, labels["camera"], [guess(labels)])[0]
     a, b, c, d = run(never), run(always), run(two), run(default)
-    # at 0 degrees every hand gets the second view: the pose stage's answer of two views
-    assert ho.geodesic_deg(b.rotation.tolist(), c.rotation.tolist()) < 1e-6
+    # at 0 degrees every hand gets the second view: the pose stage's answer of two views (its
+    # turned crop in a batch of its own, not beside the first: oneDNN's kernels by batch size
+    # move an answer by up to about 1e-5 rad, so within 1e-4 rad)
+    assert ho.geodesic_deg(b.rotation.tolist(), c.rotation.tolist()) < math.degrees(1e-4)
     assert ho.geodesic_deg(a.rotation.tolist(), b.rotation.tolist()) > 1e-4
     # the default: the one or the other, by the heads' disagreement with one view
     expected = b if a.disagreement_deg > 30.0 else a
-    assert ho.geodesic_deg(d.rotation.tolist(), expected.rotation.tolist()) < 1e-6
+    # the same computation (geodesic_deg's arccos reads about 2e-6° for equal matrices)
+    assert ho.geodesic_deg(d.rotation.tolist(), expected.rotation.tolist()) < 1e-4
     for bad in (-1.0, 181.0, float("nan")):
         with pytest.raises(ho.InputError, match="second view"):
             ho.Estimator(second_view_above=bad)
