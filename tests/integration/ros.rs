@@ -347,42 +347,36 @@ fn the_message_package_builds_in_a_catkin_workspace_with_debians_catkin() {
     std::fs::remove_dir_all(&ws).unwrap();
 }
 
+/// Starts the node as `name` with `params` and checks that it exits with an error whose text
+/// contains `message`.
+fn node_refuses(core: &RosCore, name: &str, params: &[&str], message: &str) {
+    let mut args = vec!["__name:=".to_string() + name];
+    args.extend(params.iter().map(|p| p.to_string()));
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let mut bad = core.spawn(name, release_bin("hand_orientation_node"), &args);
+    assert!(
+        !bad.wait(Duration::from_secs(60)).success(),
+        "{}",
+        bad.output()
+    );
+    assert!(bad.output().contains(message), "{}", bad.output());
+}
+
 #[test]
 fn the_node_takes_in_plane_views_and_refuses_a_count_it_cannot_run() {
     let core = RosCore::start("views");
-    let mut bad = core.spawn(
-        "bad",
-        release_bin("hand_orientation_node"),
-        &["__name:=hand_orientation", "_views:=0"],
+    node_refuses(
+        &core,
+        "hand_orientation",
+        &["_views:=0"],
+        "~views: views must be 1 to 16, not 0",
     );
-    assert!(
-        !bad.wait(Duration::from_secs(60)).success(),
-        "{}",
-        bad.output()
-    );
-    assert!(
-        bad.output()
-            .contains("~views: views must be 1 to 16, not 0"),
-        "{}",
-        bad.output()
-    );
-    let mut bad = core.spawn(
-        "bad_second",
-        release_bin("hand_orientation_node"),
-        // another name: `_views:=0` above stays on the parameter server
-        &["__name:=second_view", "_second_view_above_deg:=200.0"],
-    );
-    assert!(
-        !bad.wait(Duration::from_secs(60)).success(),
-        "{}",
-        bad.output()
-    );
-    assert!(
-        bad.output().contains(
-            "~second_view_above_deg: the second view's disagreement must be 0 to 180 degrees, not 200"
-        ),
-        "{}",
-        bad.output()
+    // another name: `_views:=0` above stays on the parameter server
+    node_refuses(
+        &core,
+        "second_view",
+        &["_second_view_above_deg:=200.0"],
+        "~second_view_above_deg: the second view's disagreement must be 0 to 180 degrees, not 200",
     );
     // four views: frames of the demo bag are answered on /hands; an integer in YAML is a number
     // of degrees like any other

@@ -1,7 +1,7 @@
 """The Python API: estimates, dtypes, errors, the rospy helpers, and agreement with the CLI."""
 
-import math
 import json
+import math
 import shutil
 import subprocess
 import time

@@ -8,7 +8,6 @@
    own XML-RPC and TCP servers): a valid header, then a message announcing 2 GiB, trickled.
 3. To the node's XML-RPC server (its slave API): a call announcing 2 GiB, of which 64 MiB are
    sent; and a call of 43 kB whose values nest a thousand arrays deep.
-
 4. As a publisher of the depth image topic whose XML-RPC server takes the node's connection
    and never answers (a stopped or hung process), registered before the good publisher.
 
@@ -198,14 +197,13 @@ def main():
     tf_pub = rospy.Publisher("/tf", TFMessage, queue_size=10)
     static_pub = rospy.Publisher("/tf_static", TFMessage, queue_size=1, latch=True)
     answers = []
-    rospy.Subscriber("/hand_orientation/hands", HandOrientationArray, lambda m: answers.append(len(m.hands)))
+    # (hands in the answer, when it came)
+    rospy.Subscriber("/hand_orientation/hands", HandOrientationArray, lambda m: answers.append((len(m.hands), time.time())))
     time.sleep(1.5)
     static_pub.publish(frame["/tf_static"])
     start = time.time()
-    first = None
-    while len([a for a in answers if a > 0]) < 3 and time.time() - start < GOOD_WAIT_S:
-        if first is None and any(a > 0 for a in answers):
-            first = round(time.time() - start, 1)
+    with_hands = lambda: [t for n, t in answers if n > 0]
+    while len(with_hands()) < 3 and time.time() - start < GOOD_WAIT_S:
         now = rospy.Time.now()
         image, info, tf = frame["/camera/depth/image_raw"], frame["/camera/depth/camera_info"], frame["/tf"]
         image.header.stamp = info.header.stamp = now
@@ -216,8 +214,8 @@ def main():
         time.sleep(0.05)
         image_pub.publish(image)
         time.sleep(0.5)
-    result["good_frames_with_hands"] = len([a for a in answers if a > 0])
-    result["first_good_answer_s"] = first
+    result["good_frames_with_hands"] = len(with_hands())
+    result["first_good_answer_s"] = round(with_hands()[0] - start, 1) if with_hands() else None
     hung.close()
     print(json.dumps(result), flush=True)
 
