@@ -104,6 +104,21 @@ impl Proc {
         }
     }
 
+    /// Polls the log until it contains `needle`; false after `timeout` (or when the process
+    /// has exited without printing it).
+    pub fn saw(&mut self, needle: &str, timeout: Duration) -> bool {
+        let start = Instant::now();
+        loop {
+            if self.output().contains(needle) {
+                return true;
+            }
+            if start.elapsed() >= timeout || !self.is_running() {
+                return self.output().contains(needle);
+            }
+            std::thread::sleep(Duration::from_millis(100));
+        }
+    }
+
     pub fn is_running(&mut self) -> bool {
         matches!(self.child.try_wait(), Ok(None))
     }
@@ -201,6 +216,14 @@ impl RosCore {
         let mut cmd = Command::new(program);
         cmd.args(args).current_dir(repo_root());
         Proc::spawn(name, cmd, &self.env, &self.dir)
+    }
+
+    /// `rostopic echo topic` until dropped: the first messages of a stream may come before the
+    /// tracker's first transform, so a test waits for the message it needs with [`Proc::saw`]
+    /// instead of counting messages.
+    pub fn echo(&self, topic: &str) -> Proc {
+        let name = format!("echo{}", topic.replace('/', "_"));
+        self.spawn(&name, "rostopic", &["echo", topic])
     }
 
     /// Runs a command to completion and returns (success, output).

@@ -140,21 +140,13 @@ fn the_simulator_and_the_node_by_roslaunch_answer_rostopic_and_tf2() {
         ],
     );
     launch.wait_for("depth from", Duration::from_secs(60));
-    let (ok, echo) = core.run(
-        "timeout",
-        &[
-            "20",
-            "rostopic",
-            "echo",
-            "-n",
-            "3",
-            "/hand_orientation/hands",
-        ],
-    );
+    let mut echo = core.echo("/hand_orientation/hands");
+    let seen = echo.saw("tracker_frame: \"", Duration::from_secs(30));
+    let out = echo.output();
     assert!(
-        ok && (echo.contains("tracker_frame: \"left_hand_1\"")
-            || echo.contains("tracker_frame: \"right_hand_")),
-        "rostopic echo:\n{echo}\n{}",
+        seen && (out.contains("tracker_frame: \"left_hand_1\"")
+            || out.contains("tracker_frame: \"right_hand_")),
+        "rostopic echo:\n{out}\n{}",
         launch.output()
     );
     let (ok, show) = core.run(
@@ -390,28 +382,13 @@ fn the_node_takes_in_plane_views_and_refuses_a_count_it_cannot_run() {
         "{}",
         node.output()
     );
-    let env = core.env.clone();
-    let echo = std::thread::spawn(move || {
-        let out = std::process::Command::new("timeout")
-            .args([
-                "40",
-                "rostopic",
-                "echo",
-                "-n",
-                "3",
-                "/hand_orientation/hands",
-            ])
-            .envs(env.iter().map(|(k, v)| (k.as_str(), v.as_str())))
-            .output()
-            .unwrap();
-        String::from_utf8_lossy(&out.stdout).to_string()
-    });
+    let mut echo = core.echo("/hand_orientation/hands");
     std::thread::sleep(Duration::from_secs(2));
     let mut play = core.spawn("play", "rosbag", &["play", "bags/demo.bag"]);
-    let out = echo.join().unwrap();
     assert!(
-        out.contains("tracker_frame: \"left_hand_1\""),
-        "{out}\n{}",
+        echo.saw("tracker_frame: \"left_hand_1\"", Duration::from_secs(40)),
+        "{}\n{}",
+        echo.output(),
         node.output()
     );
     play.wait(Duration::from_secs(60));
@@ -438,32 +415,9 @@ fn one_process_serves_two_cameras_with_one_model() {
     let log = node.output();
     assert!(log.contains("cam_a/depth/image_raw (queue 1)"), "{log}");
     assert!(log.contains("cam_b/depth/image_raw (queue 3)"), "{log}");
-    let tf = {
-        let env = core.env.clone();
-        std::thread::spawn(move || {
-            let out = std::process::Command::new("timeout")
-                .args(["40", "rostopic", "echo", "-n", "40", "/tf"])
-                .envs(env.iter().map(|(k, v)| (k.as_str(), v.as_str())))
-                .output()
-                .unwrap();
-            String::from_utf8_lossy(&out.stdout).to_string()
-        })
-    };
-    let echo = |topic: &'static str| {
-        let env = core.env.clone();
-        std::thread::spawn(move || {
-            let out = std::process::Command::new("timeout")
-                .args(["40", "rostopic", "echo", "-n", "5", topic])
-                .envs(env.iter().map(|(k, v)| (k.as_str(), v.as_str())))
-                .output()
-                .unwrap();
-            String::from_utf8_lossy(&out.stdout).to_string()
-        })
-    };
-    let (a, b) = (
-        echo("/hand_orientation/cam_a/hands"),
-        echo("/hand_orientation/cam_b/hands"),
-    );
+    let mut tf = core.echo("/tf");
+    let mut a = core.echo("/hand_orientation/cam_a/hands");
+    let mut b = core.echo("/hand_orientation/cam_b/hands");
     std::thread::sleep(Duration::from_secs(2));
     let mut plays = Vec::new();
     for ns in ["cam_a", "cam_b"] {
@@ -475,26 +429,27 @@ fn one_process_serves_two_cameras_with_one_model() {
             &["play", "bags/demo.bag", &image, &info],
         ));
     }
-    for (name, out) in [("cam_a", a.join().unwrap()), ("cam_b", b.join().unwrap())] {
-        assert!(
-            out.contains("tracker_frame: \"left_hand_1\""),
-            "{name}: {out}\n{}",
-            node.output()
-        );
+    for (name, echo) in [("cam_a", &mut a), ("cam_b", &mut b)] {
         // cam_b has a frame suffix of its own (`~cam_b/frame_suffix`), cam_a the shared default
         let frame = if name == "cam_b" {
             "frame: \"left_hand_1_seen_by_b\""
         } else {
             "frame: \"left_hand_1_orientation\""
         };
-        assert!(out.contains(frame), "{name}: {out}");
+        let seen = echo.saw(frame, Duration::from_secs(40));
+        assert!(seen, "{name}: {}\n{}", echo.output(), node.output());
+        assert!(echo.output().contains("tracker_frame: \"left_hand_1\""));
     }
     // cam_b publishes joint frames (`~cam_b/joint_frames`), cam_a does not
-    let tf = tf.join().unwrap();
     assert!(
-        tf.contains("left_hand_1_seen_by_b_index_finger_tip"),
-        "{tf}"
+        tf.saw(
+            "left_hand_1_seen_by_b_index_finger_tip",
+            Duration::from_secs(20)
+        ),
+        "{}",
+        tf.output()
     );
+    let tf = tf.output();
     assert!(
         !tf.contains("left_hand_1_orientation_index_finger_tip"),
         "{tf}"
@@ -515,21 +470,12 @@ fn the_bag_demo_launch_file_plays_the_demo_bag_into_the_node() {
         &["hand_orientation", "bag_demo.launch", "rviz:=false"],
     );
     launch.wait_for("depth from", Duration::from_secs(60));
-    // the first frames of the bag come before the tracker's first answer: look at a few
-    let (ok, echo) = core.run(
-        "timeout",
-        &[
-            "30",
-            "rostopic",
-            "echo",
-            "-n",
-            "5",
-            "/hand_orientation/hands",
-        ],
-    );
+    // the first frames of the bag come before the tracker's first answer
+    let mut echo = core.echo("/hand_orientation/hands");
     assert!(
-        ok && echo.contains("tracker_frame: \""),
-        "rostopic echo:\n{echo}\n{}",
+        echo.saw("tracker_frame: \"", Duration::from_secs(40)),
+        "rostopic echo:\n{}\n{}",
+        echo.output(),
         launch.output()
     );
     assert!(launch.is_running());
