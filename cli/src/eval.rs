@@ -27,7 +27,7 @@ use rayon::prelude::*;
 use crate::evaluation::{
     Ablation, Bin, Breakdowns, ByShift, EndToEnd, EndToEndHead, Evaluation, Group, JointFigures,
     Localization, Paired, PoseFigures, Summary, Tail, TestSetCounts, TrainingRecord, VotedCenter,
-    FAILURE_DEG, SHIFTS,
+    FAILURE_DEG, ONE_VIEW, SHIFTS,
 };
 use crate::plot;
 use crate::stats::{mean, mean_of, median, sigma, spearman};
@@ -658,7 +658,7 @@ pub fn run(args: &Args) -> Result<Evaluation> {
                 DEFAULT_PUBLISHED.to_string(),
                 pose_figures(&mut breakdowns, DEFAULT_PUBLISHED, &combined(&two)),
             );
-            let name = format!("{DEFAULT_PUBLISHED}, one view");
+            let name = format!("{DEFAULT_PUBLISHED}{}", ONE_VIEW);
             orientation.insert(
                 name.clone(),
                 pose_figures(&mut breakdowns, &name, &one_view),

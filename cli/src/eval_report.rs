@@ -5,7 +5,9 @@ use std::fmt::Write as _;
 use estimator_core::model::Head;
 use estimator_core::pipeline::DEFAULT_PUBLISHED;
 
-use crate::evaluation::{Ablation, EndToEnd, Evaluation, Group, PoseFigures, FAILURE_DEG, SHIFTS};
+use crate::evaluation::{
+    Ablation, EndToEnd, Evaluation, Group, PoseFigures, FAILURE_DEG, ONE_VIEW, SHIFTS,
+};
 
 /// The report's rows: each head, then what the default pipeline publishes from them.
 const HEADS_AND_PUBLISHED: [&str; 5] = [
@@ -53,12 +55,20 @@ pub fn headline(out: &Evaluation) -> String {
         f(l.within_8px_pct)
     );
     for (head, v) in &out.orientation {
+        // the pose stage's "<default>, one view" is end to end the run without the second view
+        let e2e = match head.strip_suffix(ONE_VIEW) {
+            Some(published) => out
+                .end_to_end_without_second_view
+                .as_ref()
+                .map_or(f64::NAN, |e| e2e_mean(e, published)),
+            None => e2e_mean(&out.end_to_end, head),
+        };
         let _ = write!(
             s,
             " | {head} {}° @0 px, {}° @12 px, e2e {}°",
             f(at_shift(v, 0)),
             f(at_shift(v, 12)),
-            f(e2e_mean(&out.end_to_end, head))
+            f(e2e)
         );
     }
     s

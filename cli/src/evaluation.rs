@@ -17,6 +17,10 @@ pub const SHIFTS: [u32; 5] = [0, 4, 8, 12, 16];
 /// on average (the mean angle between two random directions).
 pub const FAILURE_DEG: f64 = 90.0;
 
+/// The suffix of the pose-stage figures of the default combination with one view only
+/// (`"dense+rot6d, one view"`), beside the default's own, which has the second view.
+pub const ONE_VIEW: &str = ", one view";
+
 /// Everything one `eval` run measured.
 #[derive(Debug, Clone, Serialize)]
 pub struct Evaluation {

@@ -388,6 +388,12 @@ fn eval_writes_its_report_into_a_new_folder_with_every_breakdown() {
         "{}",
         String::from_utf8_lossy(&run.stderr)
     );
+    // the terminal's line has an end-to-end figure for every row, the one-view default too
+    let headline = String::from_utf8_lossy(&run.stdout);
+    assert!(
+        headline.contains("one view") && !headline.contains("e2e —"),
+        "{headline}"
+    );
     let md = std::fs::read_to_string(dir.join("new/sub/evaluation.md")).unwrap();
     assert!(
         dir.join("new/sub/eval_shift.png").exists() && dir.join("new/sub/train_loss.png").exists()
