@@ -219,7 +219,6 @@ fn crop_with<T: Sample, const N: usize>(
     // One row of cells at a time: sample k of every cell in lane row k, so that the sorting
     // network runs on whole rows (vectorised min / max).
     let mut lanes = [[invalid; CROP_SIZE]; 9];
-    let mut valid = [0u8; CROP_SIZE];
     let sample_at = |col: usize, row: usize, i: usize, j: usize| {
         let cx = CropBox::cell_center(col, 0).x * crop_box.size_px.x * 0.5;
         let cy = CropBox::cell_center(0, row).y * crop_box.size_px.y * 0.5;
@@ -236,6 +235,15 @@ fn crop_with<T: Sample, const N: usize>(
     let upright = crop_box.angle_rad == 0.0;
     let (mut xs, mut ys) = ([[0usize; CROP_SIZE]; N], [[-1i64; N]; CROP_SIZE]);
     let mut x_inside = [[false; CROP_SIZE]; N];
+    // a turned box: each column's share of the sample positions, and room for a row's
+    let (mut ax, mut ay) = ([0f64; CROP_SIZE], [0f64; CROP_SIZE]);
+    let (mut sx, mut sy) = ([0f64; CROP_SIZE], [0f64; CROP_SIZE]);
+    if !upright {
+        for col in 0..CROP_SIZE {
+            let cx = CropBox::cell_center(col, 0).x * crop_box.size_px.x * 0.5;
+            (ax[col], ay[col]) = (c00 * cx, c10 * cx);
+        }
+    }
     if upright {
         for k in 0..CROP_SIZE {
             for i in 0..N {
@@ -248,8 +256,8 @@ fn crop_with<T: Sample, const N: usize>(
         }
     }
     for row in 0..CROP_SIZE {
+        let mut valid = [0u8; CROP_SIZE];
         if upright {
-            valid = [0; CROP_SIZE];
             for j in 0..N {
                 let y = ys[row][j];
                 for i in 0..N {
@@ -268,23 +276,31 @@ fn crop_with<T: Sample, const N: usize>(
                 }
             }
         } else {
+            // A turned box: `sample_at`'s arithmetic term by term, in its order (so the same
+            // bits), with the column's and the row's terms computed once and the samples of one
+            // lane taken along the row of cells.
+            let cy = CropBox::cell_center(0, row).y * crop_box.size_px.y * 0.5;
+            let (bx, by) = (c01 * cy, c11 * cy);
             for col in 0..CROP_SIZE {
-                let mut count = 0u8;
-                for j in 0..N {
-                    for i in 0..N {
-                        let (x, y) = sample_at(col, row, i, j);
-                        let inside = x >= 0 && y >= 0 && x < w && y < h;
-                        let z = if inside {
-                            pixel(y as usize * w as usize + x as usize)
-                        } else {
-                            invalid
-                        };
-                        let ok = inside && is_valid(z);
-                        lanes[j * N + i][col] = if ok { z } else { invalid };
-                        count += u8::from(ok);
+                sx[col] = crop_box.center_px.x + (ax[col] + bx) + first.x;
+                sy[col] = crop_box.center_px.y + (ay[col] + by) + first.y;
+            }
+            for j in 0..N {
+                for i in 0..N {
+                    let (di, dj) = (i as f64, j as f64);
+                    let lane = &mut lanes[j * N + i];
+                    for col in 0..CROP_SIZE {
+                        let px = sx[col] + step_x.x * di + step_y.x * dj;
+                        let py = sy[col] + step_x.y * di + step_y.y * dj;
+                        let (x, y) = (floor_i64(px + 0.5), floor_i64(py + 0.5));
+                        let inside = (x >= 0) & (y >= 0) & (x < w) & (y < h);
+                        // outside samples read pixel 0 (an image has one) and are masked
+                        let z = pixel(if inside { (y * w + x) as usize } else { 0 });
+                        let ok = inside & is_valid(z);
+                        lane[col] = if ok { z } else { invalid };
+                        valid[col] += u8::from(ok);
                     }
                 }
-                valid[col] = count;
             }
         }
         if N > 1 {
