@@ -64,21 +64,18 @@ impl Proc {
         std::fs::read_to_string(&self.log).unwrap_or_default()
     }
 
-    /// Waits until the log contains `needle` (panics with the log after `timeout`).
+    /// Waits until the log contains `needle` (panics with the log after `timeout`, or when the
+    /// process exits without printing it).
     pub fn wait_for(&mut self, needle: &str, timeout: Duration) {
-        let start = Instant::now();
-        while start.elapsed() < timeout {
-            if self.output().contains(needle) {
-                return;
-            }
-            if let Ok(Some(status)) = self.child.try_wait() {
-                panic!(
-                    "{} exited ({status}) before printing {needle:?}:\n{}",
-                    self.name,
-                    self.output()
-                );
-            }
-            std::thread::sleep(Duration::from_millis(100));
+        if self.saw(needle, timeout) {
+            return;
+        }
+        if let Ok(Some(status)) = self.child.try_wait() {
+            panic!(
+                "{} exited ({status}) before printing {needle:?}:\n{}",
+                self.name,
+                self.output()
+            );
         }
         panic!(
             "{} did not print {needle:?} within {timeout:?}:\n{}",

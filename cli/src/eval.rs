@@ -658,7 +658,7 @@ pub fn run(args: &Args) -> Result<Evaluation> {
                 DEFAULT_PUBLISHED.to_string(),
                 pose_figures(&mut breakdowns, DEFAULT_PUBLISHED, &combined(&two)),
             );
-            let name = format!("{DEFAULT_PUBLISHED}{}", ONE_VIEW);
+            let name = format!("{DEFAULT_PUBLISHED}{ONE_VIEW}");
             orientation.insert(
                 name.clone(),
                 pose_figures(&mut breakdowns, &name, &one_view),

@@ -238,12 +238,6 @@ fn crop_with<T: Sample, const N: usize>(
     // a turned box: each column's share of the sample positions, and room for a row's
     let (mut ax, mut ay) = ([0f64; CROP_SIZE], [0f64; CROP_SIZE]);
     let (mut sx, mut sy) = ([0f64; CROP_SIZE], [0f64; CROP_SIZE]);
-    if !upright {
-        for col in 0..CROP_SIZE {
-            let cx = CropBox::cell_center(col, 0).x * crop_box.size_px.x * 0.5;
-            (ax[col], ay[col]) = (c00 * cx, c10 * cx);
-        }
-    }
     if upright {
         for k in 0..CROP_SIZE {
             for i in 0..N {
@@ -253,6 +247,11 @@ fn crop_with<T: Sample, const N: usize>(
                 let y = sample_at(0, k, 0, i).1;
                 ys[k][i] = if (0..h).contains(&y) { y } else { -1 };
             }
+        }
+    } else {
+        for col in 0..CROP_SIZE {
+            let cx = CropBox::cell_center(col, 0).x * crop_box.size_px.x * 0.5;
+            (ax[col], ay[col]) = (c00 * cx, c10 * cx);
         }
     }
     for row in 0..CROP_SIZE {

@@ -214,8 +214,9 @@ def main():
         time.sleep(0.05)
         image_pub.publish(image)
         time.sleep(0.5)
-    result["good_frames_with_hands"] = len(with_hands())
-    result["first_good_answer_s"] = round(with_hands()[0] - start, 1) if with_hands() else None
+    good = with_hands()
+    result["good_frames_with_hands"] = len(good)
+    result["first_good_answer_s"] = round(good[0] - start, 1) if good else None
     hung.close()
     print(json.dumps(result), flush=True)
 
