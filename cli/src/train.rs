@@ -94,7 +94,7 @@ pub struct Args {
     pub time_schedule: bool,
     /// With `--resume`: the cosine schedule restarts at the resumed step and runs to `--steps`
     /// (a warm restart counted in steps; `--time-schedule` is the same counted in minutes).
-    #[arg(long, requires = "resume", conflicts_with = "time_schedule")]
+    #[arg(long, conflicts_with = "time_schedule")]
     #[serde(default)]
     pub restart_schedule: bool,
     #[arg(long, default_value_t = 250)]
@@ -102,6 +102,13 @@ pub struct Args {
     /// Continue from the checkpoint at `--out`.
     #[arg(long)]
     pub resume: bool,
+    /// Continue the dense network at this path, widened to `--conv-channels` (each at least its
+    /// own), into `--out`: the wider network starts computing what this one does (its new
+    /// channels' weights into the kept ones are zero) and goes on from its step, data-stream
+    /// position and loss log, like `--resume`.
+    #[arg(long, conflicts_with = "resume", requires = "conv_channels")]
+    #[serde(default)]
+    pub widen_from: Option<PathBuf>,
     /// Pose labels relative to the camera instead of the ray through the crop (ablation).
     #[arg(long)]
     pub camera_relative: bool,
@@ -313,7 +320,50 @@ pub fn run(args: &Args) -> Result<()> {
         ModelMeta::new(stage, head, config.preprocess, config.ray_relative),
         args,
     )?;
-    let (mut net, mut step, mut position, mut elapsed_before) = if args.resume {
+    if args.restart_schedule && !args.resume && args.widen_from.is_none() {
+        bail!("--restart-schedule restarts the schedule of a resumed run: add --resume or --widen-from");
+    }
+    let (mut net, mut step, mut position, mut elapsed_before) = if let Some(from) = &args.widen_from
+    {
+        if from == &args.out {
+            bail!(
+                "--widen-from {} is --out: write the wider network to another file",
+                from.display()
+            );
+        }
+        if args.conv_kernels.is_some() || args.fc_width.is_some() {
+            bail!(
+                "--widen-from keeps the kernels of {}: give only --conv-channels",
+                from.display()
+            );
+        }
+        let source = StageNet::load(from, stage, head)?;
+        let from_progress = sidecar(from, "train.json");
+        let text = std::fs::read_to_string(&from_progress)
+            .with_context(|| format!("--widen-from: reading {}", from_progress.display()))?;
+        let p: Progress = serde_json::from_str(&text)
+            .with_context(|| format!("parsing {}", from_progress.display()))?;
+        let mut net = source
+            .widened(&meta.conv_channels)
+            .with_context(|| format!("--widen-from {}", from.display()))?;
+        net.meta.preprocess.pose_align = config.preprocess.pose_align;
+        if let Some(dir) = args.out.parent() {
+            std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        }
+        let from_log = sidecar(from, "loss.csv");
+        std::fs::copy(&from_log, &loss_path)
+            .with_context(|| format!("copying {}", from_log.display()))?;
+        truncate_loss_log(&loss_path, p.step)?;
+        println!(
+            "widening {} from {:?} to {:?} channels at step {} ({:.0} s trained)",
+            from.display(),
+            source.meta.conv_channels,
+            net.meta.conv_channels,
+            p.step,
+            p.elapsed_s
+        );
+        (net, p.step, p.stream_position, p.elapsed_s)
+    } else if args.resume {
         let text = std::fs::read_to_string(&progress_path)
             .with_context(|| format!("--resume: reading {}", progress_path.display()))?;
         let p: Progress = serde_json::from_str(&text)

@@ -350,6 +350,90 @@ fn a_resumed_run_may_align_its_boxes_and_restart_its_schedule() {
 }
 
 #[test]
+fn a_dense_network_is_widened_and_trained_on_from_its_step() {
+    let dir = std::env::temp_dir().join(format!("train_widen_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let (narrow, wide) = (dir.join("narrow.ot"), dir.join("wide/pose_dense.ot"));
+    let train = |out: &std::path::Path, extra: &[&str]| {
+        cli()
+            .args([
+                "train", "--stage", "dense", "--batch", "8", "--seed", "903", "--loss", "distance",
+                "--out",
+            ])
+            .arg(out)
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let run = train(&narrow, &["--steps", "4"]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let widen = |channels: &str| {
+        train(
+            &wide,
+            &[
+                "--steps",
+                "7",
+                "--widen-from",
+                narrow.to_str().unwrap(),
+                "--conv-channels",
+                channels,
+            ],
+        )
+    };
+    let run = widen("16,32,48,40,64");
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    assert!(String::from_utf8_lossy(&run.stdout).contains("at step 4"));
+    let meta: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("wide/pose_dense.json")).unwrap())
+            .unwrap();
+    assert_eq!(
+        meta["conv_channels"],
+        serde_json::json!([16, 32, 48, 40, 64])
+    );
+    assert_eq!(meta["conv_dilations"], serde_json::json!([1, 1, 1, 2, 4]));
+    assert_eq!(meta["training"]["steps"], 7);
+    // the loss log goes on from the narrow network's: its 4 steps, then the wide one's 3
+    let log = |p: &str| std::fs::read_to_string(dir.join(p)).unwrap();
+    let (old, new) = (log("narrow.loss.csv"), log("wide/pose_dense.loss.csv"));
+    assert_eq!(new.lines().count(), 1 + 7);
+    assert!(new.starts_with(&old), "{new}");
+    // narrower, or in place of the source: refused, naming the flag
+    for (run, flag) in [
+        (widen("8,24,40,40,48"), "--widen-from"),
+        (
+            train(
+                &narrow,
+                &[
+                    "--steps",
+                    "7",
+                    "--widen-from",
+                    narrow.to_str().unwrap(),
+                    "--conv-channels",
+                    "16,32,48,40,64",
+                ],
+            ),
+            "--widen-from",
+        ),
+    ] {
+        assert!(!run.status.success());
+        assert!(
+            String::from_utf8_lossy(&run.stderr).contains(flag),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn eval_writes_its_report_into_a_new_folder_with_every_breakdown() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let dir = std::env::temp_dir().join(format!("eval_report_{}", std::process::id()));

@@ -628,6 +628,55 @@ impl StageNet {
         Ok(this)
     }
 
+    /// The dense network widened to `channels` output channels per convolution (each at least
+    /// this network's), computing the same function: every weight is kept, every new channel is
+    /// freshly initialised, and each weight from a new channel into a kept one (the kept
+    /// convolutions' and the vote head's) is zero, so training can grow the new channels from
+    /// where this network stands (Net2Net-style, Chen et al. 2016).
+    pub fn widened(&self, channels: &[i64]) -> Result<StageNet, MetaError> {
+        let old = &self.meta.conv_channels;
+        if !self.meta.is_dense()
+            || channels.len() != old.len()
+            || channels.iter().zip(old).any(|(n, o)| n < o)
+        {
+            return Err(MetaError(format!(
+                "widening makes a dense network's {} convolutions {old:?} wider, not {channels:?}",
+                old.len()
+            )));
+        }
+        let meta = ModelMeta {
+            conv_channels: channels.to_vec(),
+            ..self.meta.clone()
+        };
+        meta.validate()?;
+        let wide = StageNet::new(meta);
+        let kept = self.vs.variables();
+        tch::no_grad(|| {
+            for (name, w) in wide.vs.variables() {
+                let Some(k) = kept.get(&name) else {
+                    return Err(MetaError(format!("{name} has no counterpart to widen")));
+                };
+                let block = |t: &Tensor| {
+                    k.size()
+                        .iter()
+                        .enumerate()
+                        .fold(t.shallow_clone(), |t, (d, &n)| t.narrow(d as i64, 0, n))
+                };
+                if k.dim() >= 2 {
+                    // what the kept outputs read from the new inputs
+                    let (outputs, inputs) = (k.size()[0], k.size()[1]);
+                    let _ = w
+                        .narrow(0, 0, outputs)
+                        .narrow(1, inputs, w.size()[1] - inputs)
+                        .fill_(0.0);
+                }
+                block(&w).copy_(k);
+            }
+            Ok(())
+        })?;
+        Ok(wide)
+    }
+
     /// Saves weights to `path` and metadata beside it.
     pub fn save(&self, path: &Path) -> Result<(), ModelError> {
         if let Some(dir) = path.parent() {
@@ -734,6 +783,44 @@ mod tests {
             "{a:?} vs {b:?}"
         );
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_widened_dense_network_computes_what_it_was_widened_from_and_can_learn() {
+        tch::manual_seed(3);
+        let net = StageNet::new(ModelMeta::new(
+            Stage::Pose,
+            Some(Head::Dense),
+            Preprocess::default(),
+            true,
+        ));
+        let wide = net.widened(&[16, 32, 48, 40, 64]).unwrap();
+        assert_eq!(wide.meta.conv_channels, [16, 32, 48, 40, 64]);
+        assert!(wide.meta.weights() > net.meta.weights());
+        let input: Vec<f32> = (0..2 * CROP_LEN)
+            .map(|i| 0.05 + 0.95 * ((i * 7919) % 101) as f32 / 100.0)
+            .collect();
+        let (a, b) = (net.infer(&input).unwrap(), wide.infer(&input).unwrap());
+        assert_eq!(a.len(), b.len());
+        let worst = a
+            .iter()
+            .zip(&b)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0f32, f32::max);
+        assert!(worst <= 1e-4, "outputs differ by {worst}");
+        // in training mode too (batch statistics of the kept channels are the kept ones')
+        let x = Tensor::of_slice(&input).view([2, 1, CROP_SIZE as i64, CROP_SIZE as i64]);
+        let (ta, tb) = (net.net.forward_t(&x, true), wide.net.forward_t(&x, true));
+        assert!(ta.allclose(&tb, 1e-4, 1e-4, false));
+        // the new channels are not dead: the head's weights from them get a gradient
+        tb.square().sum(Kind::Float).backward();
+        let head = &wide.vs.variables()["votes.weight"];
+        let from_new = head.grad().narrow(1, 48, 16).abs().sum(Kind::Float);
+        assert!(from_new.double_value(&[]) > 0.0);
+        // narrower, another depth or a holistic network: refused
+        assert!(net.widened(&[8, 24, 40, 40, 48]).is_err());
+        assert!(net.widened(&[16, 24, 40, 40]).is_err());
+        assert!(StageNet::new(meta()).widened(&[24, 32, 48]).is_err());
     }
 
     #[test]
