@@ -330,13 +330,26 @@ def process(raw: bytes, cam, buffer, loc, poses, pre, times):
     for (frame, p, px, size, right), xy in zip(located, centres.astype(np.float64)):
         cx = -xy[0] if right else xy[0]
         centre = px + np.array([cx * size[0], xy[1] * size[1]]) * 0.5
-        r = int(max(1.0, rust_round((cam["fx"] + cam["fy"]) * 0.5 * pre["hand_depth_radius_m"] / max(p[2], 0.1))))
         u, v = int(rust_round(centre[0])), int(rust_round(centre[1]))
-        patch = depth[max(v - r, 0):max(v + r + 1, 0), max(u - r, 0):max(u + r + 1, 0)]
-        values = np.sort(patch[np.isfinite(patch)])
-        if len(values) < 3:
+
+        def depths_within(radius_m, band=None):
+            r = int(max(1.0, rust_round((cam["fx"] + cam["fy"]) * 0.5 * radius_m / max(p[2], 0.1))))
+            patch = depth[max(v - r, 0):max(v + r + 1, 0), max(u - r, 0):max(u + r + 1, 0)]
+            values = patch[np.isfinite(patch)]
+            if band is not None:
+                values = values[(values >= np.float32(band[0])) & (values <= np.float32(band[1]))]
+            if len(values) < 3:
+                return None
+            return float(np.sort(values)[int(rust_round((len(values) - 1) * pre["hand_depth_quantile"]))])
+
+        hand_m = depths_within(pre["hand_depth_radius_m"])
+        gate = pre["hand_depth_gate_m"]
+        if gate > 0 and (hand_m is None or abs(hand_m - p[2]) > gate):
+            # an occluder or the background at the centre: the hand's depth near the tracker's
+            gated = depths_within(pre["pose_side_m"] / 4, (p[2] - gate, p[2] + gate))
+            hand_m = gated if gated is not None else hand_m
+        if hand_m is None:
             continue
-        hand_m = float(values[int(rust_round((len(values) - 1) * pre["hand_depth_quantile"]))])
         size = metric_size(cam, pre["pose_side_m"], hand_m)
         turn = 0.0
         if pre.get("pose_align") == "principal_axis":
@@ -458,6 +471,8 @@ def main():
     pose_pre = loaded[0][1][1]
     pre = dict(pre, pose_side_m=pose_pre["pose_side_m"], pose_window=pose_pre["pose_window"],
                hand_depth_radius_m=pose_pre["hand_depth_radius_m"], hand_depth_quantile=pose_pre["hand_depth_quantile"],
+               # absent from models saved before it existed: the Rust Preprocess's default
+               hand_depth_gate_m=pose_pre.get("hand_depth_gate_m", 0.1),
                # as the Rust estimator: where one head was trained on aligned boxes, all see them
                pose_align="principal_axis" if any(p.get("pose_align") == "principal_axis" for _, (_, p) in loaded) else "none",
                head=args.head, second_view_above_deg=args.second_view_above, canonical_joints=dict(loaded)["dense"][1].get("canonical_joints") if "dense" in names else None)

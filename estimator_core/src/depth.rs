@@ -173,6 +173,26 @@ impl<'a> DepthView<'a> {
         min_valid: usize,
         q: f64,
     ) -> Option<f32> {
+        self.quantile_depth_within_m(
+            x,
+            y,
+            radius_px,
+            min_valid,
+            q,
+            f32::NEG_INFINITY..=f32::INFINITY,
+        )
+    }
+
+    /// Like [`Self::quantile_depth_m`], of the valid depths within `band` only.
+    pub fn quantile_depth_within_m(
+        &self,
+        x: i64,
+        y: i64,
+        radius_px: i64,
+        min_valid: usize,
+        q: f64,
+        band: std::ops::RangeInclusive<f32>,
+    ) -> Option<f32> {
         // the window clipped to the image: its size, and so the work and the allocation, are
         // bounded by the image's whatever the radius (a huge focal length asks for a huge one)
         let r = radius_px.max(0);
@@ -185,7 +205,7 @@ impl<'a> DepthView<'a> {
         let mut values = Vec::with_capacity(((x1 - x0 + 1) * (y1 - y0 + 1)) as usize);
         for yy in y0..=y1 {
             for xx in x0..=x1 {
-                values.extend(self.depth_m(xx, yy));
+                values.extend(self.depth_m(xx, yy).filter(|d| band.contains(d)));
             }
         }
         if values.len() < min_valid.max(1) {

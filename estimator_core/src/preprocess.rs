@@ -57,6 +57,11 @@ pub struct Preprocess {
     /// Radius of the window the hand depth is read from (m), and its quantile.
     pub hand_depth_radius_m: f64,
     pub hand_depth_quantile: f64,
+    /// A hand depth read at the centre farther than this from the approximate depth (the
+    /// tracker's) is not the hand's — an occluder in front of it, the background behind it —,
+    /// and the hand's is looked for among the depths within this of the approximate one, in a
+    /// disc of a quarter of the pose box (m; 0: the reading at the centre is always kept).
+    pub hand_depth_gate_m: f64,
     /// The pose box's in-plane turn (networks saved before it existed: upright boxes).
     pub pose_align: PoseAlign,
 }
@@ -77,6 +82,8 @@ impl Default for Preprocess {
             // wide and low: a centre estimate a few px off the hand still reads the hand's depth
             hand_depth_radius_m: 0.02,
             hand_depth_quantile: 0.25,
+            // the generator's own test of a depth "off the hand", ~3σ of the tracker's depth
+            hand_depth_gate_m: 0.1,
             pose_align: PoseAlign::None,
         }
     }
@@ -235,18 +242,23 @@ impl Preprocess {
         pixel: &Point2<f64>,
         approx_depth_m: f64,
     ) -> Result<f64> {
-        let radius_px = (camera.focal_px() * self.hand_depth_radius_m / approx_depth_m.max(0.1))
-            .round()
-            .max(1.0) as i64;
-        depth
-            .quantile_depth_m(
-                pixel.x.round() as i64,
-                pixel.y.round() as i64,
-                radius_px,
-                3,
-                self.hand_depth_quantile,
-            )
-            .map(f64::from)
+        let radius_px = |m: f64| {
+            (camera.focal_px() * m / approx_depth_m.max(0.1))
+                .round()
+                .max(1.0) as i64
+        };
+        let (x, y) = (pixel.x.round() as i64, pixel.y.round() as i64);
+        let q = self.hand_depth_quantile;
+        let read = depth.quantile_depth_m(x, y, radius_px(self.hand_depth_radius_m), 3, q);
+        let gate = self.hand_depth_gate_m;
+        if gate > 0.0 && read.map_or(true, |d| (f64::from(d) - approx_depth_m).abs() > gate) {
+            let band = (approx_depth_m - gate) as f32..=(approx_depth_m + gate) as f32;
+            let near = radius_px(self.pose_side_m / 4.0);
+            if let Some(d) = depth.quantile_depth_within_m(x, y, near, 3, q, band) {
+                return Ok(f64::from(d));
+            }
+        }
+        read.map(f64::from)
             .ok_or(Error::BadDepth { depth_m: f64::NAN })
     }
 
@@ -482,6 +494,44 @@ mod tests {
         assert!(pre
             .hand_depth_m(&holes.view(), &cam, &Point2::new(303.0, 240.0), 1.0)
             .is_err());
+    }
+
+    #[test]
+    fn hand_depth_looks_past_an_occluder_or_the_background_to_the_trackers_depth() {
+        let cam = PinholeCamera::xtion_vga();
+        // a hand at 1.5 m (a 40 px square) before a wall at 3 m, and at the centre a 14 px
+        // occluder at 1.1 m
+        let mut m = vec![3.0f32; 640 * 480];
+        for y in 220..260 {
+            for x in 300..340 {
+                m[y * 640 + x] = 1.5;
+            }
+        }
+        for y in 233..247 {
+            for x in 313..327 {
+                m[y * 640 + x] = 1.1;
+            }
+        }
+        let img = DepthImage::new(640, 480, DepthData::Metres(m)).unwrap();
+        let gated = Preprocess::default();
+        let plain = Preprocess {
+            hand_depth_gate_m: 0.0,
+            ..gated
+        };
+        let at = |pre: &Preprocess, x: f64, approx: f64| {
+            pre.hand_depth_m(&img.view(), &cam, &Point2::new(x, 240.0), approx)
+                .unwrap()
+        };
+        // the occluder at the centre; the tracker's depth 4 cm off the hand's
+        assert_relative_eq!(at(&plain, 320.0, 1.54), 1.1, epsilon = 1e-6);
+        assert_relative_eq!(at(&gated, 320.0, 1.54), 1.5, epsilon = 1e-6);
+        // a centre 10 px beside the hand, on the wall
+        assert_relative_eq!(at(&plain, 290.0, 1.46), 3.0, epsilon = 1e-6);
+        assert_relative_eq!(at(&gated, 290.0, 1.46), 1.5, epsilon = 1e-6);
+        // a reading within the gate is kept
+        assert_relative_eq!(at(&gated, 336.0, 1.58), 1.5, epsilon = 1e-6);
+        // nothing near the tracker's depth in the disc: the reading at the centre stays
+        assert_relative_eq!(at(&gated, 320.0, 2.2), 1.1, epsilon = 1e-6);
     }
 
     /// A bar at 2 m in front of a wall at 3 m, its long axis at `phi` in the image (y down).
