@@ -166,7 +166,7 @@ pub fn markdown(out: &Evaluation, command: &str) -> String {
             .collect();
         let _ = writeln!(
             md,
-            "Every shift shifts the same {} scenes, each in the same diagonal direction. Every hand counts: where the depth read at the shifted centre is not the hand's (an occluder or the background there, so the crop's depth window misses the hand) the pipeline's answer is scored like any other, and a hand whose shifted crop cannot be made at all counts {:.0}°. Hands of each kind (depth off the hand / no crop): {}.\n",
+            "Every shift shifts the same {} scenes, each in the same diagonal direction. Every hand counts: where the hand depth the pipeline reads at the shifted centre (docs/method.md) is not the hand's (an occluder's or the background's, so the crop's depth window misses the hand) the pipeline's answer is scored like any other, and a hand whose shifted crop cannot be made at all counts {:.0}°. Hands of each kind (depth off the hand / no crop): {}.\n",
             sets.at(0).map_or(0, |c| c.scenes),
             FAILURE_DEG,
             counts.join(", ")

@@ -181,6 +181,7 @@ impl ModelMeta {
             || !length(p.pose_side_m)
             || !length(p.hand_depth_radius_m)
             || !(0.0..=1.0).contains(&p.hand_depth_quantile)
+            || !(0.0..100.0).contains(&p.hand_depth_gate_m)
             || !window(&p.localization_window)
             || !window(&p.pose_window)
         {
@@ -821,6 +822,21 @@ mod tests {
         assert!(net.widened(&[8, 24, 40, 40, 48]).is_err());
         assert!(net.widened(&[16, 24, 40, 40]).is_err());
         assert!(StageNet::new(meta()).widened(&[24, 32, 48]).is_err());
+    }
+
+    #[test]
+    fn a_hand_depth_gate_that_is_not_a_length_is_refused() {
+        for (gate, ok) in [
+            (0.0, true),
+            (0.1, true),
+            (-0.1, false),
+            (f64::NAN, false),
+            (1e9, false),
+        ] {
+            let mut m = meta();
+            m.preprocess.hand_depth_gate_m = gate;
+            assert_eq!(m.validate().is_ok(), ok, "gate {gate}");
+        }
     }
 
     #[test]
