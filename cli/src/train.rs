@@ -217,6 +217,15 @@ struct Progress {
     args: Args,
 }
 
+impl Progress {
+    /// The progress file at `path`, for the run that `flag` continues.
+    fn read(path: &Path, flag: &str) -> Result<Self> {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("{flag}: reading {}", path.display()))?;
+        serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))
+    }
+}
+
 fn sidecar(out: &Path, suffix: &str) -> PathBuf {
     let stem = out.file_stem().and_then(|s| s.to_str()).unwrap_or("model");
     out.with_file_name(format!("{stem}.{suffix}"))
@@ -338,11 +347,7 @@ pub fn run(args: &Args) -> Result<()> {
             );
         }
         let source = StageNet::load(from, stage, head)?;
-        let from_progress = sidecar(from, "train.json");
-        let text = std::fs::read_to_string(&from_progress)
-            .with_context(|| format!("--widen-from: reading {}", from_progress.display()))?;
-        let p: Progress = serde_json::from_str(&text)
-            .with_context(|| format!("parsing {}", from_progress.display()))?;
+        let p = Progress::read(&sidecar(from, "train.json"), "--widen-from")?;
         let mut net = source
             .widened(&meta.conv_channels)
             .with_context(|| format!("--widen-from {}", from.display()))?;
@@ -364,10 +369,7 @@ pub fn run(args: &Args) -> Result<()> {
         );
         (net, p.step, p.stream_position, p.elapsed_s)
     } else if args.resume {
-        let text = std::fs::read_to_string(&progress_path)
-            .with_context(|| format!("--resume: reading {}", progress_path.display()))?;
-        let p: Progress = serde_json::from_str(&text)
-            .with_context(|| format!("parsing {}", progress_path.display()))?;
+        let p = Progress::read(&progress_path, "--resume")?;
         let mut net = StageNet::load(&args.out, stage, head)?;
         let asked =
             args.conv_channels.is_some() || args.conv_kernels.is_some() || args.fc_width.is_some();
