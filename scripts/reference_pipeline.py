@@ -10,13 +10,14 @@ mirrored), one batched forward, refined centre, hand depth (quantile), pose crop
 forward of each pose head, then its rotation: rot6d by Gram–Schmidt with mirror and ray rotation
 undone; dense by the weighted votes of every cell for every joint, the joints back in the
 camera frame and the canonical palm aligned to the voted one (Umeyama), the voted centre
-published; with two heads (dense+rot6d) the rotation nearest the mean of their matrices. Then
+published; with two heads (dense:2+rot6d) the rotation nearest the weighted mean of their
+matrices (no weight is 1). Then
 build and
 serialise HandOrientationArray + TFMessage. Timed per stage; results of the last pass are
 written for the agreement check.
 
     python3 scripts/reference_pipeline.py --bag bags/demo.bag --models models --json out.json
-    [--head dense+rot6d|dense|rot6d] [--threads 2] [--repeat 5] [--optimize]
+    [--head dense:2+rot6d|dense+rot6d|dense|rot6d] [--threads 2] [--repeat 5] [--optimize]
     (--optimize: torch.jit.optimize_for_inference)
 
 OpenBLAS gets one thread (OPENBLAS_NUM_THREADS=1 unless already set), as a careful user would
@@ -416,7 +417,7 @@ def process(raw: bytes, cam, buffer, loc, poses, pre, times):
             joints = None if joints is None else (joints + second[i][1]) / 2.0
         # the published centre: the voted midpoint of the middle and ring fingers' roots
         voted = None if joints is None else (joints[11] + joints[16]) / 2.0
-        r = rotations[0] if len(rotations) == 1 else nearest_rotation(sum(rotations) / len(rotations))
+        r = rotations[0] if len(rotations) == 1 else nearest_rotation(sum(w * a for w, a in zip(pre["head_weights"], rotations)))
         if voted is not None:
             px = np.array([cam["fx"] * voted[0] / voted[2] + cam["cx"], cam["fy"] * voted[1] / voted[2] + cam["cy"]])
             if voted[2] > 0 and -0.5 <= px[0] < cam["width"] - 0.5 and -0.5 <= px[1] < cam["height"] - 0.5:
@@ -453,7 +454,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--bag", required=True, type=Path)
     ap.add_argument("--models", required=True, type=Path)
-    ap.add_argument("--head", default="dense+rot6d", help="rot6d, dense, or both joined by + (the mean of their rotations)")
+    ap.add_argument("--head", default="dense:2+rot6d",
+                    help="rot6d, dense, or both joined by + (the mean of their rotations), each with an optional :weight")
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--repeat", type=int, default=5)
     ap.add_argument("--optimize", action="store_true", help="torch.jit.optimize_for_inference (oneDNN, folded batch norm)")
@@ -463,9 +465,15 @@ def main():
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
     loc, pre = load_net(args.models / "localization.ot", args.optimize)
-    names = args.head.split("+")
-    if not names or len(set(names)) != len(names) or not set(names) <= {"rot6d", "dense"}:
-        ap.error(f"--head: rot6d, dense or dense+rot6d, not {args.head}")
+    terms = [t.partition(":") for t in args.head.split("+")]
+    names = [name for name, _, _ in terms]
+    try:
+        weights = [float(w) if sep else 1.0 for _, sep, w in terms]
+    except ValueError:
+        weights = []
+    if (len(set(names)) != len(names) or not set(names) <= {"rot6d", "dense"}
+            or len(weights) != len(names) or not all(0.0 < w <= 100.0 for w in weights)):
+        ap.error(f"--head: rot6d, dense or both joined by +, each with an optional :weight, not {args.head}")
     loaded = [(name, load_net(args.models / f"pose_{name}.ot", args.optimize)) for name in names]
     poses = [(name, net) for name, (net, _) in loaded]
     pose_pre = loaded[0][1][1]
@@ -475,7 +483,7 @@ def main():
                hand_depth_gate_m=pose_pre.get("hand_depth_gate_m", 0.1),
                # as the Rust estimator: where one head was trained on aligned boxes, all see them
                pose_align="principal_axis" if any(p.get("pose_align") == "principal_axis" for _, (_, p) in loaded) else "none",
-               head=args.head, second_view_above_deg=args.second_view_above, canonical_joints=dict(loaded)["dense"][1].get("canonical_joints") if "dense" in names else None)
+               head=args.head, head_weights=weights, second_view_above_deg=args.second_view_above, canonical_joints=dict(loaded)["dense"][1].get("canonical_joints") if "dense" in names else None)
 
     buffer, info, _, images = read_bag(args.bag)
     cam = dict(fx=info.K[0], fy=info.K[4], cx=info.K[2], cy=info.K[5], width=info.width, height=info.height)

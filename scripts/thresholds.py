@@ -40,7 +40,7 @@ def derive(report):
     # test-time views: CI's eval runs its default view counts on the same hands
     for views, v in report.get("end_to_end_views", {}).items():
         maxima[f"/end_to_end_views/{views}/center_mean_px"] = limit(v["center_mean_px"], v["center_sd_px"], v["samples"])
-        for head in ("rot6d", "dense", "dense+rot6d"):
+        for head in ("rot6d", "dense", "dense:2+rot6d"):
             if head in v:
                 maxima[f"/end_to_end_views/{views}/{head}/mean_deg"] = limit(v[head]["mean_deg"], v[head]["sd_deg"], v[head]["samples"])
     return {"max": maxima, "min": minima}

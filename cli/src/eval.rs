@@ -582,6 +582,7 @@ pub fn run(args: &Args) -> Result<Evaluation> {
     let published = Published::default();
     let mut published_preds: HeadPreds = Vec::new();
     let mut published_nets: Vec<&StageNet> = Vec::new();
+    let mut published_weights: Vec<f64> = Vec::new();
     for (head, net) in &heads {
         let mut per_shift = Vec::new();
         for (shift, set) in sets_of(net) {
@@ -614,6 +615,7 @@ pub fn run(args: &Args) -> Result<Evaluation> {
                     .collect(),
             );
             published_nets.push(net);
+            published_weights.push(published.weight(*head));
         }
         // the fit check: scenes of the head's own training stream (rendered without the
         // training augmentation) against the held-out ones above
@@ -632,7 +634,7 @@ pub fn run(args: &Args) -> Result<Evaluation> {
         }
         orientation.insert(head.name().to_string(), figures);
     }
-    // where it combines heads, the chordal mean of their rotations on the same hands; as the
+    // where it combines heads, the weighted chordal mean of their rotations on the same hands; as the
     // default pipeline does, with the second view where the heads disagree (and, beside it,
     // with one view only)
     if published.heads().len() > 1 && published_preds.len() == published.heads().len() {
@@ -644,7 +646,7 @@ pub fn run(args: &Args) -> Result<Evaluation> {
                     let fused = (0..truth.len()).map(|i| {
                         let each: Option<Vec<&Rotation3<f64>>> =
                             preds.iter().map(|p| p[k][i].as_ref()).collect();
-                        chordal_mean(each?.into_iter().map(|r| (r, 1.0)))
+                        chordal_mean(each?.into_iter().zip(published_weights.iter().copied()))
                     });
                     (shift, scored(fused, &truth))
                 })

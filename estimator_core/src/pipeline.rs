@@ -391,9 +391,9 @@ unsafe impl Send for ForwardsOnly<'_> {}
 pub const DEFAULT_HEAD: Head = Head::Dense;
 
 /// What is published when nothing is chosen: the chordal mean of the dense and rot6d heads'
-/// rotations, lower end to end on the validation seed than either head alone
-/// (models/README.md).
-pub const DEFAULT_PUBLISHED: &str = "dense+rot6d";
+/// rotations, the dense one weighted twice: lower end to end on the validation seeds than the
+/// equal-weight mean and either head alone (models/README.md).
+pub const DEFAULT_PUBLISHED: &str = "dense:2+rot6d";
 
 /// The heads run beside the published ones when nothing is chosen: none. (The holistic
 /// quaternion and keypoint heads add nothing to the published rotation and cost two more pose
@@ -401,42 +401,74 @@ pub const DEFAULT_PUBLISHED: &str = "dense+rot6d";
 /// correlation −0.54 on the validation seed with two heads or four.)
 pub const DEFAULT_HEADS: &str = "none";
 
-/// The rotation published for a hand: one head's, or the chordal mean
+/// The largest weight a published head may have.
+pub const MAX_HEAD_WEIGHT: f64 = 100.0;
+
+/// The rotation published for a hand: one head's, or the weighted chordal mean
 /// ([`crate::geometry::chordal_mean`]) of several heads' rotations, written as their names
-/// joined by `+` (`"dense+rot6d"`). Every head it names is run.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Published(Vec<Head>);
+/// joined by `+`, each with an optional `:weight` (`"dense:2+rot6d"`: the dense head's
+/// rotation weighted twice; no weight is 1). Every head it names is run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Published {
+    heads: Vec<Head>,
+    weights: Vec<f64>,
+}
 
 impl Published {
-    /// `"dense"`, `"dense+rot6d"`, …: distinct head names joined by `+`.
+    /// `"dense"`, `"dense+rot6d"`, `"dense:2+rot6d"`, …: distinct head names joined by `+`,
+    /// each with an optional weight after a `:` (above 0, at most [`MAX_HEAD_WEIGHT`]).
     pub fn parse(text: &str) -> Result<Self, ConfigError> {
-        let mut heads = Vec::new();
-        for name in text.split('+') {
-            let head = Head::from_name(name.trim())
-                .ok_or_else(|| ConfigError::UnknownHead(text.to_string()))?;
-            if heads.contains(&head) {
-                return Err(ConfigError::UnknownHead(text.to_string()));
+        let bad = || ConfigError::UnknownHead(text.to_string());
+        let (mut heads, mut weights) = (Vec::new(), Vec::new());
+        for term in text.split('+') {
+            let (name, weight) = match term.split_once(':') {
+                Some((name, w)) => (name, w.trim().parse::<f64>().map_err(|_| bad())?),
+                None => (term, 1.0),
+            };
+            let head = Head::from_name(name.trim()).ok_or_else(bad)?;
+            if heads.contains(&head) || !(weight > 0.0 && weight <= MAX_HEAD_WEIGHT) {
+                return Err(bad());
             }
             heads.push(head);
+            weights.push(weight);
         }
-        Ok(Self(heads))
+        Ok(Self { heads, weights })
     }
 
     /// One head's rotation.
     pub fn head(head: Head) -> Self {
-        Self(vec![head])
+        Self {
+            heads: vec![head],
+            weights: vec![1.0],
+        }
     }
 
     /// The heads it combines, at least one.
     pub fn heads(&self) -> &[Head] {
-        &self.0
+        &self.heads
     }
 
-    /// The names joined by `+`, as [`Published::parse`] reads them.
-    pub fn name(&self) -> String {
-        self.0
+    /// The weight of `head` in the mean (0 for a head it does not combine).
+    pub fn weight(&self, head: Head) -> f64 {
+        self.heads
             .iter()
-            .map(|h| h.name())
+            .position(|&h| h == head)
+            .map_or(0.0, |i| self.weights[i])
+    }
+
+    /// The names joined by `+`, each with its weight where that is not 1, as
+    /// [`Published::parse`] reads them.
+    pub fn name(&self) -> String {
+        self.heads
+            .iter()
+            .zip(&self.weights)
+            .map(|(h, &w)| {
+                if (w - 1.0).abs() < f64::EPSILON {
+                    h.name().to_string()
+                } else {
+                    format!("{}:{w}", h.name())
+                }
+            })
             .collect::<Vec<_>>()
             .join("+")
     }
@@ -444,13 +476,15 @@ impl Published {
     /// The published rotation of an estimate (`None` where one of its heads did not run).
     pub fn rotation(&self, estimate: &HandEstimate) -> Option<Rotation3<f64>> {
         let rotations = self
-            .0
+            .heads
             .iter()
             .map(|&h| estimate.head(h).map(|e| &e.camera_from_hand))
             .collect::<Option<Vec<_>>>()?;
         match rotations.as_slice() {
             [one] => Some(**one),
-            many => crate::geometry::chordal_mean(many.iter().map(|r| (*r, 1.0))),
+            many => crate::geometry::chordal_mean(
+                many.iter().copied().zip(self.weights.iter().copied()),
+            ),
         }
     }
 }
@@ -482,7 +516,7 @@ pub fn shipped_models_dir() -> std::path::PathBuf {
 pub enum ConfigError {
     #[error(
         "unknown head {0:?} (keypoint, quaternion, rot6d, dense; heads joined by + for their \
-         mean; all for a list)"
+         mean, each with an optional :weight above 0 and at most 100; all for a list)"
     )]
     UnknownHead(String),
     #[error("views must be 1 to {MAX_VIEWS}, not {0}")]
@@ -1319,7 +1353,34 @@ mod tests {
             Published::parse("dense+rot6d").unwrap().heads(),
             &[Head::Dense, Head::Rot6d]
         );
-        for bad in ["", "dense+", "dense+dense", "rot7d", "dense,rot6d"] {
+        let weighted = Published::parse("dense:2+rot6d").unwrap();
+        assert_eq!(weighted.heads(), &[Head::Dense, Head::Rot6d]);
+        for (head, w) in [
+            (Head::Dense, 2.0),
+            (Head::Rot6d, 1.0),
+            (Head::Keypoint, 0.0),
+        ] {
+            assert!((weighted.weight(head) - w).abs() < 1e-12, "{head:?}");
+        }
+        assert_eq!(Published::parse(&weighted.name()).unwrap(), weighted);
+        assert_eq!(
+            Published::parse("dense:1+rot6d:1").unwrap().name(),
+            "dense+rot6d"
+        );
+        for bad in [
+            "",
+            "dense+",
+            "dense+dense",
+            "rot7d",
+            "dense,rot6d",
+            "dense:",
+            "dense:0+rot6d",
+            "dense:-1+rot6d",
+            "dense:nan+rot6d",
+            "dense:inf+rot6d",
+            "dense:101+rot6d",
+            "dense:2:3",
+        ] {
             assert!(Published::parse(bad).is_err(), "{bad:?} was taken");
         }
         // the published heads always run, beside the listed ones
@@ -1347,6 +1408,17 @@ mod tests {
         for r in [&dense, &rot6d] {
             assert!((geodesic_angle_rad(&mean, r) - apart / 2.0).abs() < 1e-6);
         }
+        // weighted 2 : 1, the mean lies nearer the heavier head, on the geodesic between them
+        let pulled = Published::parse("dense:2+rot6d")
+            .unwrap()
+            .rotation(&e)
+            .unwrap();
+        let (to_dense, to_rot6d) = (
+            geodesic_angle_rad(&pulled, &dense),
+            geodesic_angle_rad(&pulled, &rot6d),
+        );
+        assert!(to_dense < to_rot6d, "{to_dense} {to_rot6d}");
+        assert!((to_dense + to_rot6d - apart).abs() < 1e-6);
         assert_eq!(Published::head(Head::Rot6d).rotation(&e), Some(rot6d));
         // a head that did not run publishes nothing
         let mut without = e.clone();

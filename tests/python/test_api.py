@@ -36,8 +36,9 @@ def quaternion_matrix(q):
 def test_estimates_a_rendered_hand_with_no_arguments(estimator, scene):
     depth, labels = scene
     assert depth.shape == (480, 640) and depth.dtype == np.float32
-    # the default: the two heads whose rotations are averaged, nothing beside them
-    assert estimator.head == ho.DEFAULT_HEAD == "dense+rot6d"
+    # the default: the two heads whose rotations are averaged, the dense one weighted twice,
+    # nothing beside them
+    assert estimator.head == ho.DEFAULT_HEAD == "dense:2+rot6d"
     assert set(estimator.heads) == {"dense", "rot6d"}
     [h] = estimator.estimate(depth, labels["camera"], [guess(labels)])
     assert h.ok and h.side == labels["side"]
@@ -48,11 +49,19 @@ def test_estimates_a_rendered_hand_with_no_arguments(estimator, scene):
     # the quaternion (x, y, z, w) and the matrix are the same rotation
     assert np.allclose(quaternion_matrix(q), r, atol=1e-9)
     assert set(h.heads) == {"rot6d", "dense"}
-    # what is published: the rotation nearest the mean of the two heads' matrices, which for
-    # two rotations lies halfway along the geodesic between them
-    apart = ho.geodesic_deg(quaternion_matrix(h.heads["dense"]), quaternion_matrix(h.heads["rot6d"]))
-    for name in ("dense", "rot6d"):
-        assert abs(ho.geodesic_deg(r, quaternion_matrix(h.heads[name])) - apart / 2) < 1e-6
+    # what is published: the rotation nearest 2 × the dense head's matrix + the rot6d head's,
+    # on the geodesic between the two and nearer the dense one
+    dense, rot6d = (quaternion_matrix(h.heads[name]) for name in ("dense", "rot6d"))
+    u, _, vt = np.linalg.svd(2.0 * dense + rot6d)
+    assert np.allclose(u @ np.diag([1.0, 1.0, np.linalg.det(u @ vt)]) @ vt, r, atol=1e-9)
+    apart = ho.geodesic_deg(dense, rot6d)
+    assert apart > 0.1, "the heads agree: the weighting goes untested"
+    assert abs(ho.geodesic_deg(r, dense) + ho.geodesic_deg(r, rot6d) - apart) < 1e-6
+    assert ho.geodesic_deg(r, dense) < ho.geodesic_deg(r, rot6d)
+    # heads joined by + without weights: their plain mean, halfway between them
+    [even] = ho.Estimator(head="dense+rot6d").estimate(depth, labels["camera"], [guess(labels)])
+    for m in (dense, rot6d):
+        assert abs(ho.geodesic_deg(even.rotation, m) - apart / 2) < 1e-6
     assert h.keypoints.shape == (3, 3)
     assert h.joints.shape == (25, 3) and h.joint_spread.shape == (25,)
     [holistic] = ho.Estimator(head="rot6d", heads="rot6d").estimate(depth, labels["camera"], [guess(labels)])
