@@ -891,7 +891,9 @@ fn bench_agrees_with_the_python_reference(head: &str) {
     ] {
         assert!(positive(&r["stages_ms"][stage]), "{stage}");
     }
-    for one in head.split('+') {
+    for term in head.split('+') {
+        // a head's name, without its weight in the mean
+        let one = term.split(':').next().unwrap();
         assert!(positive(&r["stages_ms"]["pose_forward_ms"][one]), "{one}");
     }
     // the configurations track the hands they say (the demo bag has two people in view)
