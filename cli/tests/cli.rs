@@ -891,10 +891,12 @@ fn bench_agrees_with_the_python_reference(head: &str) {
     ] {
         assert!(positive(&r["stages_ms"][stage]), "{stage}");
     }
-    for term in head.split('+') {
-        // a head's name, without its weight in the mean
-        let one = term.split(':').next().unwrap();
-        assert!(positive(&r["stages_ms"]["pose_forward_ms"][one]), "{one}");
+    for one in estimator_core::pipeline::Published::parse(head)
+        .unwrap()
+        .heads()
+    {
+        let name = one.name();
+        assert!(positive(&r["stages_ms"]["pose_forward_ms"][name]), "{name}");
     }
     // the configurations track the hands they say (the demo bag has two people in view)
     for c in r["configurations"].as_array().unwrap() {

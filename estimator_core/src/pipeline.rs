@@ -516,7 +516,8 @@ pub fn shipped_models_dir() -> std::path::PathBuf {
 pub enum ConfigError {
     #[error(
         "unknown head {0:?} (keypoint, quaternion, rot6d, dense; heads joined by + for their \
-         mean, each with an optional :weight above 0 and at most 100; all for a list)"
+         mean, each with an optional :weight above 0 and at most {MAX_HEAD_WEIGHT}; all for a \
+         list)"
     )]
     UnknownHead(String),
     #[error("views must be 1 to {MAX_VIEWS}, not {0}")]
