@@ -3,10 +3,12 @@
 rot6d heads' rotations, the dense head alone, and the means weighting the dense head w times,
 on the same hands, end to end (one `render_scene` hand per seed, the simulated tracker's guess;
 a hand without an answer counts 90°). Prints each candidate's mean, median and paired difference
-to the equal-weight mean ± its standard error. models/README.md ("The weights of the mean") has
+to a baseline (the equal-weight mean unless `--baseline-weight` names another) ± its standard
+error. models/README.md ("The weights of the mean") has
 the runs that chose the default:
 
     python3 scripts/published_heads.py --models models --start 3900000 --count 500
+    python3 scripts/published_heads.py --start 3910000 --count 1000 --dense-weights 2,3,4 --baseline-weight 2
 """
 
 import argparse
@@ -38,8 +40,12 @@ def main():
     ap.add_argument("--start", type=int, required=True, help="the first render_scene seed")
     ap.add_argument("--count", type=int, required=True)
     ap.add_argument("--dense-weights", default="2", help="comma-separated weights of the dense head against rot6d's 1")
+    ap.add_argument("--baseline-weight", type=float, default=1.0,
+                    help="the dense head's weight in the mean the differences are taken to (1: the equal mean)")
     args = ap.parse_args()
     weights = [float(w) for w in args.dense_weights.split(",")]
+    if args.baseline_weight != 1.0 and args.baseline_weight not in weights:
+        weights.append(args.baseline_weight)
     both = ho.Estimator(models=args.models, head="dense+rot6d")
     dense = ho.Estimator(models=args.models, head="dense")
     names = ["dense+rot6d", "dense"] + [f"dense:{w:g}+rot6d" for w in weights]
@@ -64,12 +70,13 @@ def main():
         errors["dense+rot6d"].append(error(h.rotation))
         for w, n in zip(weights, names[2:]):
             errors[n].append(error(chordal(heads, [w, 1.0])))
-    base = np.array(errors["dense+rot6d"])
+    baseline = "dense+rot6d" if args.baseline_weight == 1.0 else f"dense:{args.baseline_weight:g}+rot6d"
+    base = np.array(errors[baseline])
     for n in names:
         e = np.array(errors[n])
         diff = e - base
         print(f"seeds {args.start}-{args.start + args.count - 1}  {n:16s} mean {e.mean():6.2f}  median {np.median(e):6.2f}"
-              f"  minus dense+rot6d {diff.mean():+.2f} ± {diff.std(ddof=1) / np.sqrt(args.count):.2f}")
+              f"  minus {baseline} {diff.mean():+.2f} ± {diff.std(ddof=1) / np.sqrt(args.count):.2f}")
 
 
 if __name__ == "__main__":

@@ -40,9 +40,9 @@ def derive(report):
     # test-time views: CI's eval runs its default view counts on the same hands
     for views, v in report.get("end_to_end_views", {}).items():
         maxima[f"/end_to_end_views/{views}/center_mean_px"] = limit(v["center_mean_px"], v["center_sd_px"], v["samples"])
-        for head in ("rot6d", "dense", "dense:2+rot6d"):
-            if head in v:
-                maxima[f"/end_to_end_views/{views}/{head}/mean_deg"] = limit(v[head]["mean_deg"], v[head]["sd_deg"], v[head]["samples"])
+        for head, h in v.items():
+            if head in ("rot6d", "dense") or "+" in head:  # the published heads and their mean
+                maxima[f"/end_to_end_views/{views}/{head}/mean_deg"] = limit(h["mean_deg"], h["sd_deg"], h["samples"])
     return {"max": maxima, "min": minima}
 
 
