@@ -51,6 +51,7 @@ widen=()
 [[ -f models/pose_dense.train.json ]] || widen=(--widen-from "${narrow}" --conv-channels 16,32,64,64,80)
 run models/pose_dense.ot 127250 3 --stage dense --shift-sigma-px 8 --loss distance --align principal-axis --restart-schedule --lr 6e-4 "${widen[@]}"
 run models/pose_dense.ot 148003 3 --stage dense --shift-sigma-px 8 --loss distance --align principal-axis --restart-schedule --lr 5e-4
+run models/pose_dense.ot 173844 3 --stage dense --shift-sigma-px 8 --loss distance --align principal-axis --restart-schedule --lr 4e-4
 run models/pose_keypoint.ot 9000 4 --stage keypoint --shift-sigma-px 8
 
 # ablations: both arms of each comparison at the same short budget (500 steps)
