@@ -324,6 +324,7 @@ struct BreakdownBuilder<'a> {
     truth_rotations: &'a [Rotation3<f64>],
     /// Each test hand's pose class and side.
     labels: &'a [[String; 2]],
+    shift_series: Vec<plot::Series>,
     palm_series: Vec<plot::Series>,
     distance_series: Vec<plot::Series>,
     hist5: Vec<(String, Vec<f64>)>,
@@ -425,7 +426,8 @@ fn grouped(errors: &[f64], keys: &[f64], edges: &[f64]) -> Vec<Bin> {
 }
 
 /// The figures of one set of predictions on the shift sets (`per_shift`: each shift's thesis
-/// and geodesic errors and predictions, in [`SHIFTS`] order).
+/// and geodesic errors and predictions, in [`SHIFTS`] order); its curves go into `breakdowns`
+/// for the plots, so every set the report names has its line in each of them.
 fn pose_figures(
     breakdowns: &mut BreakdownBuilder,
     name: &str,
@@ -439,6 +441,13 @@ fn pose_figures(
             .unwrap_or_else(|| unreachable!("SHIFTS has 0 and 12"))
     };
     let (zero, twelve) = (at(0), at(12));
+    breakdowns.shift_series.push((
+        name.to_string(),
+        per_shift
+            .iter()
+            .map(|(s, e)| (f64::from(*s), mean(&e.0)))
+            .collect(),
+    ));
     PoseFigures {
         by_shift: ByShift(
             per_shift
@@ -512,7 +521,6 @@ pub fn run(args: &Args) -> Result<Evaluation> {
         models.insert(h.name().to_string(), record(n));
     }
     let mut orientation = BTreeMap::new();
-    let mut by_shift_series: Vec<plot::Series> = Vec::new();
     let mut shifts_hist = Vec::new();
     // the same scenes and shifts, upright and, for heads trained on them, in aligned boxes
     let aligned_config = SampleConfig {
@@ -573,6 +581,7 @@ pub fn run(args: &Args) -> Result<Evaluation> {
         truth: &truth,
         truth_rotations: &truth_rotations,
         labels: &labels,
+        shift_series: Vec::new(),
         palm_series: Vec::new(),
         distance_series: Vec::new(),
         hist5: Vec::new(),
@@ -593,13 +602,6 @@ pub fn run(args: &Args) -> Result<Evaluation> {
             per_shift.push((*shift, errors));
         }
         let mut figures = pose_figures(&mut breakdowns, head.name(), &per_shift);
-        by_shift_series.push((
-            head.name().to_string(),
-            per_shift
-                .iter()
-                .map(|(s, e)| (f64::from(*s), mean(&e.0)))
-                .collect(),
-        ));
         if published.heads().contains(head) {
             let made = |set: &[Option<Sample>], pred: &[Rotation3<f64>]| {
                 set.iter()
@@ -678,7 +680,7 @@ pub fn run(args: &Args) -> Result<Evaluation> {
             "Orientation error vs centre shift (thesis fig. 5.5)",
             "shift (image px, diagonal)",
             "mean error (deg, eq. 5.5)",
-            &by_shift_series,
+            &breakdowns.shift_series,
             false,
         )?;
         plot::lines(
