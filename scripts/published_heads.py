@@ -76,7 +76,7 @@ def main():
         e = np.array(errors[n])
         diff = e - base
         print(f"seeds {args.start}-{args.start + args.count - 1}  {n:16s} mean {e.mean():6.2f}  median {np.median(e):6.2f}"
-              f"  minus {baseline} {diff.mean():+.2f} ± {diff.std(ddof=1) / np.sqrt(args.count):.2f}")
+              f"  minus {baseline} {diff.mean():+.3f} ± {diff.std(ddof=1) / np.sqrt(args.count):.3f}")
 
 
 if __name__ == "__main__":
