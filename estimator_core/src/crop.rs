@@ -133,7 +133,34 @@ impl CropBox {
 
 /// Cuts `crop_box` out of `depth` into `out` (64×64 row-major metres, `NaN` invalid).
 /// See the module docs for the filter. `out` must hold [`CROP_LEN`] values.
+///
+/// On a CPU with AVX2 the same code runs compiled for it (vectors twice as wide, and the
+/// unsigned 16-bit min / max of the sorting network, which the x86-64 baseline emulates), with
+/// the same results bit for bit: no arithmetic is fused or reordered.
 pub fn crop_into(depth: &DepthView<'_>, crop_box: &CropBox, out: &mut [f32]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        #[allow(unsafe_code)]
+        unsafe {
+            crop_into_avx2(depth, crop_box, out);
+        }
+        return;
+    }
+    crop_into_portable(depth, crop_box, out, samples_fit_i32(crop_box));
+}
+
+/// [`crop_into`] compiled for AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn crop_into_avx2(depth: &DepthView<'_>, crop_box: &CropBox, out: &mut [f32]) {
+    crop_into_portable(depth, crop_box, out, samples_fit_i32(crop_box));
+}
+
+/// [`crop_into`] for any x86-64 (or other) CPU; inlined into [`crop_into_avx2`]. `narrow`: the
+/// sample positions are rounded through 32-bit integers ([`samples_fit_i32`] must hold).
+#[inline(always)]
+fn crop_into_portable(depth: &DepthView<'_>, crop_box: &CropBox, out: &mut [f32], narrow: bool) {
     assert_eq!(out.len(), CROP_LEN, "crop buffer must hold 64×64 values");
     let (w, h) = (i64::from(depth.width()), i64::from(depth.height()));
     // Millimetres are sorted as integers and only the median is converted (the conversion is
@@ -148,6 +175,7 @@ pub fn crop_into(depth: &DepthView<'_>, crop_box: &CropBox, out: &mut [f32]) {
             crop_box,
             w,
             h,
+            narrow,
             out,
             u16::MAX,
             |i| p[i],
@@ -158,6 +186,7 @@ pub fn crop_into(depth: &DepthView<'_>, crop_box: &CropBox, out: &mut [f32]) {
             crop_box,
             w,
             h,
+            narrow,
             out,
             u16::MAX,
             |i| p[i],
@@ -168,6 +197,7 @@ pub fn crop_into(depth: &DepthView<'_>, crop_box: &CropBox, out: &mut [f32]) {
             crop_box,
             w,
             h,
+            narrow,
             out,
             f32::INFINITY,
             |i| p[i],
@@ -178,6 +208,7 @@ pub fn crop_into(depth: &DepthView<'_>, crop_box: &CropBox, out: &mut [f32]) {
             crop_box,
             w,
             h,
+            narrow,
             out,
             f32::INFINITY,
             |i| p[i],
@@ -194,15 +225,37 @@ fn floor_i64(v: f64) -> i64 {
     t - i64::from((t as f64) > v)
 }
 
+/// [`floor_i64`] through 32-bit integers, which vector units convert four or eight at a time
+/// (there is no packed conversion to 64 bits before AVX-512): the same value for |v| < 2³¹ and
+/// for NaN (0).
+#[inline(always)]
+fn floor_i32(v: f64) -> i32 {
+    let t = v as i32;
+    t - i32::from(f64::from(t) > v)
+}
+
+/// Whether every sample position of `crop_box` lies well within ±2³¹ pixels, so that
+/// [`floor_i32`] gives [`floor_i64`]'s pixels: any box a real image and hand give; a box
+/// that does not (or a non-finite one) takes the 64-bit path.
+fn samples_fit_i32(crop_box: &CropBox) -> bool {
+    let reach = crop_box.center_px.x.abs().max(crop_box.center_px.y.abs())
+        + crop_box.size_px.x.abs()
+        + crop_box.size_px.y.abs();
+    reach < 1e9 && crop_box.angle_rad.is_finite()
+}
+
 /// [`crop_into`] for one pixel type. The arithmetic is [`CropBox::to_image`]'s, with the
 /// rotation's sine and cosine taken once per crop instead of once per cell; the median comes
 /// from a sorting network over the nine samples with invalid ones as `invalid` (sorted last).
-/// Bit-identical to cutting each cell through `to_image` and a selection (tested).
+/// Bit-identical to cutting each cell through `to_image` and a selection (tested). `narrow`: see
+/// [`crop_into_portable`].
 #[allow(clippy::too_many_arguments)]
+#[inline(always)]
 fn crop_with<T: Sample, const N: usize>(
     crop_box: &CropBox,
     w: i64,
     h: i64,
+    narrow: bool,
     out: &mut [f32],
     invalid: T,
     pixel: impl Fn(usize) -> T,
@@ -287,15 +340,38 @@ fn crop_with<T: Sample, const N: usize>(
             for j in 0..N {
                 for i in 0..N {
                     let (di, dj) = (i as f64, j as f64);
+                    // the pixel of each sample (outside ones read pixel 0, which an image
+                    // has, and are masked), in a loop of arithmetic only, which vectorises
+                    // where the sample positions fit 32-bit integers; then the reads
+                    let (mut at, mut inside) = ([0usize; CROP_SIZE], [false; CROP_SIZE]);
+                    if narrow {
+                        // the same tests in 32 bits (an image side beyond i32::MAX holds every
+                        // sample of such a box), the index in 64
+                        let (w32, h32) = (
+                            w.min(i64::from(i32::MAX)) as i32,
+                            h.min(i64::from(i32::MAX)) as i32,
+                        );
+                        for col in 0..CROP_SIZE {
+                            let px = sx[col] + step_x.x * di + step_y.x * dj;
+                            let py = sy[col] + step_x.y * di + step_y.y * dj;
+                            let (x, y) = (floor_i32(px + 0.5), floor_i32(py + 0.5));
+                            inside[col] = (x >= 0) & (y >= 0) & (x < w32) & (y < h32);
+                            let (x, y) = (x as u32 as usize, y as u32 as usize);
+                            at[col] = if inside[col] { y * w as usize + x } else { 0 };
+                        }
+                    } else {
+                        for col in 0..CROP_SIZE {
+                            let px = sx[col] + step_x.x * di + step_y.x * dj;
+                            let py = sy[col] + step_x.y * di + step_y.y * dj;
+                            let (x, y) = (floor_i64(px + 0.5), floor_i64(py + 0.5));
+                            inside[col] = (x >= 0) & (y >= 0) & (x < w) & (y < h);
+                            at[col] = if inside[col] { (y * w + x) as usize } else { 0 };
+                        }
+                    }
                     let lane = &mut lanes[j * N + i];
                     for col in 0..CROP_SIZE {
-                        let px = sx[col] + step_x.x * di + step_y.x * dj;
-                        let py = sy[col] + step_x.y * di + step_y.y * dj;
-                        let (x, y) = (floor_i64(px + 0.5), floor_i64(py + 0.5));
-                        let inside = (x >= 0) & (y >= 0) & (x < w) & (y < h);
-                        // outside samples read pixel 0 (an image has one) and are masked
-                        let z = pixel(if inside { (y * w + x) as usize } else { 0 });
-                        let ok = inside & is_valid(z);
+                        let z = pixel(at[col]);
+                        let ok = inside[col] & is_valid(z);
                         lane[col] = if ok { z } else { invalid };
                         valid[col] += u8::from(ok);
                     }
@@ -325,18 +401,22 @@ trait Sample: Copy {
 }
 
 impl Sample for u16 {
+    #[inline(always)]
     fn lo(self, other: Self) -> Self {
         self.min(other)
     }
+    #[inline(always)]
     fn hi(self, other: Self) -> Self {
         self.max(other)
     }
 }
 
 impl Sample for f32 {
+    #[inline(always)]
     fn lo(self, other: Self) -> Self {
         self.min(other)
     }
+    #[inline(always)]
     fn hi(self, other: Self) -> Self {
         self.max(other)
     }
@@ -372,6 +452,7 @@ const SORT9: [(usize, usize); 25] = [
 ];
 
 /// Sorts each column of nine lane rows.
+#[inline(always)]
 fn sort9_lanes<T: Sample>(v: &mut [[T; CROP_SIZE]; 9]) {
     for (a, b) in SORT9 {
         let (head, tail) = v.split_at_mut(b);
@@ -524,9 +605,16 @@ mod tests {
             let upright = CropBox { angle_rad: 0.0, ..rotated };
             for b in [rotated, upright] {
                 for img in [&mm, &metres] {
-                    let got = crop(&img.view(), &b);
                     let want = crop_reference(&img.view(), &b);
-                    prop_assert!(got.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())));
+                    let same = |got: &[f32]| got.iter().zip(&want).all(|(a, b)| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()));
+                    // what runs here (AVX2 where the CPU has it), and both portable paths
+                    prop_assert!(same(&crop(&img.view(), &b)));
+                    prop_assert!(samples_fit_i32(&b));
+                    for narrow in [true, false] {
+                        let mut got = vec![0.0; CROP_LEN];
+                        crop_into_portable(&img.view(), &b, &mut got, narrow);
+                        prop_assert!(same(&got));
+                    }
                 }
             }
         }
@@ -586,6 +674,17 @@ mod tests {
             &CropBox::fixed(Point2::new(-500.0, 900.0), 50.0).unwrap(),
         );
         assert!(c.iter().all(|d| d.is_nan()));
+        // So is a turned box far beyond 32-bit pixel coordinates, which takes the 64-bit path.
+        for center in [Point2::new(3e9, 100.0), Point2::new(-1e12, -1e12)] {
+            let far = CropBox::fixed(center, 50.0).unwrap().rotated(0.3);
+            assert!(!samples_fit_i32(&far));
+            assert!(crop(&img.view(), &far).iter().all(|d| d.is_nan()));
+        }
+        let nan_turn = CropBox::fixed(Point2::new(10.0, 10.0), 50.0)
+            .unwrap()
+            .rotated(f64::NAN);
+        assert!(!samples_fit_i32(&nan_turn));
+        assert_eq!(crop(&img.view(), &nan_turn).len(), CROP_LEN);
     }
 
     #[test]
