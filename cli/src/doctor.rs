@@ -75,8 +75,15 @@ fn check_libtorch(args: &Args) -> Result<String> {
             args.min_gflops
         );
     }
+    // what libgomp read at load time: `hand_orientation` restarts itself with PASSIVE unless set
+    let policy = std::env::var("OMP_WAIT_POLICY").unwrap_or_default();
+    let policy = if policy.is_empty() {
+        "libgomp's default"
+    } else {
+        &policy
+    };
     Ok(format!(
-        "sgemm {gflops:.0} GFLOP/s (1024², OpenBLAS threads; libtorch intra-op threads: {threads})"
+        "sgemm {gflops:.0} GFLOP/s (1024², OpenBLAS threads; libtorch intra-op threads: {threads}; OpenMP wait policy: {policy})"
     ))
 }
 

@@ -55,36 +55,15 @@ enum Command {
     Fuzz(fuzz::Args),
 }
 
-/// Training shares the two cores with its data-generator thread, and libgomp's spinning idle
-/// workers take that thread's core (steps 16 % slower, docs/performance.md). libgomp reads
-/// `OMP_WAIT_POLICY` once, when it is loaded before `main`, so `train` restarts itself once with
-/// the variable set, unless the caller chose a policy.
-fn passive_openmp() -> Result<()> {
-    use anyhow::Context;
-    use std::os::unix::process::CommandExt;
-    if std::env::var_os("OMP_WAIT_POLICY").is_some() {
-        return Ok(());
-    }
-    let mut args = std::env::args_os();
-    let arg0 = args.next().unwrap_or_default();
-    let exe = std::env::current_exe().context("finding this executable to restart it")?;
-    let err = std::process::Command::new(exe)
-        .arg0(arg0)
-        .args(args)
-        .env("OMP_WAIT_POLICY", "PASSIVE")
-        .exec();
-    Err(err).context("restarting with OMP_WAIT_POLICY=PASSIVE")
-}
-
 fn main() -> Result<()> {
+    // idle OpenMP workers sleep instead of spinning on the core another thread needs
+    ros_bridge::openmp::restart_with_passive_openmp()
+        .map_err(|e| anyhow::anyhow!("restarting with OMP_WAIT_POLICY=PASSIVE: {e}"))?;
     match Cli::parse().command {
         Command::Doctor(args) => doctor::run(&args),
         Command::Synth(args) => synth::run(&args),
         Command::SynthReport(args) => synth_report::run(&args),
-        Command::Train(args) => {
-            passive_openmp()?;
-            train::run(&args)
-        }
+        Command::Train(args) => train::run(&args),
         Command::Eval(args) => {
             let figures = eval::run(&args)?;
             if let Some(report) = &args.report {

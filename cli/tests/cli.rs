@@ -8,6 +8,31 @@ fn cli() -> Command {
 }
 
 #[test]
+fn every_command_runs_with_idle_openmp_workers_asleep_unless_the_caller_chose() {
+    let policy = |value: Option<&str>| {
+        let mut cmd = cli();
+        cmd.arg("doctor").env_remove("OMP_WAIT_POLICY");
+        if let Some(v) = value {
+            cmd.env("OMP_WAIT_POLICY", v);
+        }
+        let out = String::from_utf8(cmd.output().unwrap().stdout).unwrap();
+        let line = out
+            .lines()
+            .find(|l| l.contains("libtorch + BLAS"))
+            .unwrap()
+            .to_string();
+        line.split("OpenMP wait policy: ")
+            .nth(1)
+            .unwrap()
+            .trim_end_matches(')')
+            .to_string()
+    };
+    assert_eq!(policy(None), "PASSIVE");
+    assert_eq!(policy(Some("ACTIVE")), "ACTIVE");
+    assert_eq!(policy(Some("")), "libgomp's default");
+}
+
+#[test]
 fn synth_writes_depth_pngs_labels_and_a_preview() {
     let out = std::env::temp_dir().join(format!("synth_cli_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);

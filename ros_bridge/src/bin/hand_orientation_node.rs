@@ -434,6 +434,10 @@ fn run() -> Result<()> {
 }
 
 fn main() {
+    if let Err(e) = ros_bridge::openmp::restart_with_passive_openmp() {
+        eprintln!("hand_orientation_node: restarting with OMP_WAIT_POLICY=PASSIVE: {e}");
+        std::process::exit(1);
+    }
     if let Err(e) = run() {
         eprintln!("hand_orientation_node: {e:#}");
         std::process::exit(1);
