@@ -21,56 +21,49 @@ pub(super) fn crop_into_portable(
     let (w, h) = (i64::from(depth.width()), i64::from(depth.height()));
     // Millimetres are sorted as integers and only the median is converted (the conversion is
     // monotonic, so the median is the same value).
-    let grid = if (crop_box.size_px / CROP_SIZE as f64).max() > 1.0 {
-        SAMPLES_PER_AXIS
+    // a cell wider than a pixel takes the 3×3 grid, a smaller one a single sample
+    let three = (crop_box.size_px / CROP_SIZE as f64).max() > 1.0;
+    match depth.pixels() {
+        DepthPixels::Millimetres(p) => crop_grid(
+            three,
+            (crop_box, w, h, narrow),
+            out,
+            u16::MAX,
+            |i| p[i],
+            |mm| mm != 0,
+            |mm| mm_to_m(mm).unwrap_or(f32::NAN),
+        ),
+        DepthPixels::Metres(p) => crop_grid(
+            three,
+            (crop_box, w, h, narrow),
+            out,
+            f32::INFINITY,
+            |i| p[i],
+            |m| valid_m(m).is_some(),
+            |m| m,
+        ),
+    }
+}
+
+/// [`crop_with`] with the grid of [`SAMPLES_PER_AXIS`]² samples per cell, or with one.
+#[inline(always)]
+fn crop_grid<T: Sample>(
+    three: bool,
+    (crop_box, w, h, narrow): (&CropBox, i64, i64, bool),
+    out: &mut [f32],
+    invalid: T,
+    pixel: impl Fn(usize) -> T,
+    is_valid: impl Fn(T) -> bool,
+    metres: impl Fn(T) -> f32,
+) {
+    if three {
+        crop_with::<_, SAMPLES_PER_AXIS>(
+            crop_box, w, h, narrow, out, invalid, pixel, is_valid, metres,
+        );
     } else {
-        1
-    };
-    match (depth.pixels(), grid) {
-        (DepthPixels::Millimetres(p), 1) => crop_with::<_, 1>(
-            crop_box,
-            w,
-            h,
-            narrow,
-            out,
-            u16::MAX,
-            |i| p[i],
-            |mm| mm != 0,
-            |mm| mm_to_m(mm).unwrap_or(f32::NAN),
-        ),
-        (DepthPixels::Millimetres(p), _) => crop_with::<_, 3>(
-            crop_box,
-            w,
-            h,
-            narrow,
-            out,
-            u16::MAX,
-            |i| p[i],
-            |mm| mm != 0,
-            |mm| mm_to_m(mm).unwrap_or(f32::NAN),
-        ),
-        (DepthPixels::Metres(p), 1) => crop_with::<_, 1>(
-            crop_box,
-            w,
-            h,
-            narrow,
-            out,
-            f32::INFINITY,
-            |i| p[i],
-            |m| valid_m(m).is_some(),
-            |m| m,
-        ),
-        (DepthPixels::Metres(p), _) => crop_with::<_, 3>(
-            crop_box,
-            w,
-            h,
-            narrow,
-            out,
-            f32::INFINITY,
-            |i| p[i],
-            |m| valid_m(m).is_some(),
-            |m| m,
-        ),
+        crop_with::<_, 1>(
+            crop_box, w, h, narrow, out, invalid, pixel, is_valid, metres,
+        );
     }
 }
 
