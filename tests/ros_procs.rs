@@ -119,6 +119,17 @@ impl Proc {
     pub fn is_running(&mut self) -> bool {
         matches!(self.child.try_wait(), Ok(None))
     }
+
+    /// The value of `name` in the running process's environment (`/proc/PID/environ`: what it
+    /// runs with now, after any restart of itself).
+    pub fn env_var(&self, name: &str) -> Option<String> {
+        let environ = std::fs::read(format!("/proc/{}/environ", self.child.id())).ok()?;
+        let prefix = format!("{name}=");
+        environ
+            .split(|b| *b == 0)
+            .map(String::from_utf8_lossy)
+            .find_map(|kv| kv.strip_prefix(&prefix).map(str::to_string))
+    }
 }
 
 impl Drop for Proc {

@@ -59,6 +59,9 @@ fn a_played_bag_gives_orientation_frames_that_a_tf2_listener_finds_and_checks() 
     let core = RosCore::start("bag");
     let mut node = core.spawn("node", release_bin("hand_orientation_node"), &node_args());
     node.wait_for("depth from", Duration::from_secs(30));
+    // the node restarted itself with idle OpenMP workers asleep, unless the caller chose a policy
+    let policy = std::env::var("OMP_WAIT_POLICY").unwrap_or_else(|_| "PASSIVE".into());
+    assert_eq!(node.env_var("OMP_WAIT_POLICY"), Some(policy));
     let live = play_demo_bag_checked(&core, &[]);
     let offline = replay_demo();
     let truth_hands = live["truth_hands"].as_u64().unwrap();
