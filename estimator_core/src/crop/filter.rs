@@ -19,10 +19,10 @@ pub(super) fn crop_into_portable(
 ) {
     assert_eq!(out.len(), CROP_LEN, "crop buffer must hold 64×64 values");
     let (w, h) = (i64::from(depth.width()), i64::from(depth.height()));
-    // Millimetres are sorted as integers and only the median is converted (the conversion is
-    // monotonic, so the median is the same value).
     // a cell wider than a pixel takes the 3×3 grid, a smaller one a single sample
     let three = (crop_box.size_px / CROP_SIZE as f64).max() > 1.0;
+    // Millimetres are sorted as integers and only the median is converted (the conversion is
+    // monotonic, so the median is the same value).
     match depth.pixels() {
         DepthPixels::Millimetres(p) => crop_grid(
             three,
@@ -135,6 +135,12 @@ fn crop_with<T: Sample, const N: usize>(
     // a row of cells reads lane by lane from one image row (a gather the compiler keeps free of
     // branches: outside columns read column 0 and are masked).
     let upright = crop_box.angle_rad == 0.0;
+    // a turned box's inside tests in 32 bits where its samples fit them (an image side beyond
+    // i32::MAX holds every sample of such a box); its pixel indices in 64
+    let (w32, h32) = (
+        w.min(i64::from(i32::MAX)) as i32,
+        h.min(i64::from(i32::MAX)) as i32,
+    );
     let (mut xs, mut ys) = ([[0usize; CROP_SIZE]; N], [[-1i64; N]; CROP_SIZE]);
     let mut x_inside = [[false; CROP_SIZE]; N];
     // a turned box: each column's share of the sample positions, and room for a row's
@@ -193,16 +199,15 @@ fn crop_with<T: Sample, const N: usize>(
                     // has, and are masked), in a loop of arithmetic only, which vectorises
                     // where the sample positions fit 32-bit integers; then the reads
                     let (mut at, mut inside) = ([0usize; CROP_SIZE], [false; CROP_SIZE]);
+                    let position = |col: usize| {
+                        (
+                            sx[col] + step_x.x * di + step_y.x * dj,
+                            sy[col] + step_x.y * di + step_y.y * dj,
+                        )
+                    };
                     if narrow {
-                        // the same tests in 32 bits (an image side beyond i32::MAX holds every
-                        // sample of such a box), the index in 64
-                        let (w32, h32) = (
-                            w.min(i64::from(i32::MAX)) as i32,
-                            h.min(i64::from(i32::MAX)) as i32,
-                        );
                         for col in 0..CROP_SIZE {
-                            let px = sx[col] + step_x.x * di + step_y.x * dj;
-                            let py = sy[col] + step_x.y * di + step_y.y * dj;
+                            let (px, py) = position(col);
                             let (x, y) = (floor_i32(px + 0.5), floor_i32(py + 0.5));
                             inside[col] = (x >= 0) & (y >= 0) & (x < w32) & (y < h32);
                             let (x, y) = (x as u32 as usize, y as u32 as usize);
@@ -210,8 +215,7 @@ fn crop_with<T: Sample, const N: usize>(
                         }
                     } else {
                         for col in 0..CROP_SIZE {
-                            let px = sx[col] + step_x.x * di + step_y.x * dj;
-                            let py = sy[col] + step_x.y * di + step_y.y * dj;
+                            let (px, py) = position(col);
                             let (x, y) = (floor_i64(px + 0.5), floor_i64(py + 0.5));
                             inside[col] = (x >= 0) & (y >= 0) & (x < w) & (y < h);
                             at[col] = if inside[col] { (y * w + x) as usize } else { 0 };

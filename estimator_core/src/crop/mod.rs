@@ -141,23 +141,24 @@ impl CropBox {
 /// unsigned 16-bit min / max of the sorting network, which the x86-64 baseline emulates), with
 /// the same results bit for bit: no arithmetic is fused or reordered.
 pub fn crop_into(depth: &DepthView<'_>, crop_box: &CropBox, out: &mut [f32]) {
+    let narrow = samples_fit_i32(crop_box);
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU has AVX2, checked just above.
         #[allow(unsafe_code)]
         unsafe {
-            crop_into_avx2(depth, crop_box, out);
+            crop_into_avx2(depth, crop_box, out, narrow);
         }
         return;
     }
-    crop_into_portable(depth, crop_box, out, samples_fit_i32(crop_box));
+    crop_into_portable(depth, crop_box, out, narrow);
 }
 
 /// [`crop_into`] compiled for AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn crop_into_avx2(depth: &DepthView<'_>, crop_box: &CropBox, out: &mut [f32]) {
-    crop_into_portable(depth, crop_box, out, samples_fit_i32(crop_box));
+fn crop_into_avx2(depth: &DepthView<'_>, crop_box: &CropBox, out: &mut [f32], narrow: bool) {
+    crop_into_portable(depth, crop_box, out, narrow);
 }
 
 /// [`crop_into`] into a new buffer.
