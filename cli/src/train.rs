@@ -12,11 +12,15 @@ use std::sync::mpsc;
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
+use estimator_core::geometry::joints::PALM_JOINTS;
+use estimator_core::geometry::{mirror_matrix, PinholeCamera, Side};
 use estimator_core::model::{dense, flush_denormals, Head, Loss, ModelMeta, StageNet};
+use estimator_core::normalize::DepthWindow;
 use estimator_core::preprocess::{LocalizationBox, PoseAlign, Preprocess};
-use estimator_core::{CROP_LEN, CROP_SIZE};
+use estimator_core::{CROP_LEN, CROP_SIZE, JOINTS};
 use hand_synth::{HandModel, KinectNoise, Sample, SampleConfig, SampleStream, Stage};
 use indicatif::{ProgressBar, ProgressStyle};
+use nalgebra::{Matrix3, Rotation3};
 use serde::{Deserialize, Serialize};
 use tch::nn::{ModuleT, OptimizerConfig};
 use tch::Tensor;
@@ -148,6 +152,13 @@ pub struct Args {
     #[arg(long, value_enum, default_value_t = Align::None)]
     #[serde(default)]
     pub align: Align,
+    /// The dense network's rotation loss, in centimetres per degree: the chordal distance (in
+    /// degrees) of the rotation that aligns the canonical palm with the voted palm joints, as
+    /// the runtime makes it, to the true rotation, added to the joint and vote distances
+    /// (`--loss distance`). 0 leaves it out. A resumed run may change it.
+    #[arg(long, default_value_t = 0.0)]
+    #[serde(default)]
+    pub rotation_weight: f64,
     /// libtorch intra-op threads (the data generator uses one more).
     #[arg(long, default_value_t = 1)]
     pub threads: i32,
@@ -237,9 +248,97 @@ struct Batch {
     x: Tensor,
     y: Tensor,
     mask: Option<Tensor>,
+    /// The dense network's true rotations, `[n, 3, 3]`.
+    rotations: Option<Tensor>,
+    /// Each sample's [`label_frame`], `[n, 3, 3]`.
+    label_frames: Option<Tensor>,
 }
 
-fn batch_tensors(samples: &[Sample], head: Option<Head>, center_m: f32) -> Result<Batch> {
+/// Matrices as a tensor `[n, 3, 3]`.
+fn matrix_tensor(matrices: impl Iterator<Item = Matrix3<f64>>) -> Result<Tensor> {
+    let flat: Vec<f32> = matrices
+        .flat_map(|m| (0..9).map(move |k| m[(k / 3, k % 3)] as f32))
+        .collect();
+    Ok(Tensor::f_of_slice(&flat)?.f_view([-1, 3, 3])?)
+}
+
+/// Rotations as a tensor `[n, 3, 3]`.
+fn rotation_tensor(rotations: &[Rotation3<f64>]) -> Result<Tensor> {
+    matrix_tensor(rotations.iter().map(|r| *r.matrix()))
+}
+
+/// The linear map from a change of a joint's label (crop x, y and window depth, as the dense
+/// network votes them) to the change of the joint, in metres, in the frame the sample's
+/// rotation label is in (the ray through the crop, the crop's in-plane turn, mirrored for right
+/// hands), at the crop's centre: the camera's projection, nearly linear over a hand.
+fn label_frame(
+    sample: &Sample,
+    camera: &PinholeCamera,
+    window: &DepthWindow,
+    ray_relative: bool,
+) -> Matrix3<f64> {
+    let input = &sample.input;
+    let to_network = input
+        .rotation_from_network(camera, &Rotation3::identity(), ray_relative)
+        .inverse();
+    let mirror = match input.side {
+        Side::Left => Matrix3::identity(),
+        Side::Right => mirror_matrix(),
+    };
+    let point = |k: [f64; 3]| {
+        mirror * (to_network * input.keypoint_from_network(camera, window, &k)).coords
+    };
+    let centre = [0.0, 0.0, f64::from(window.center_m)];
+    let step = 1e-3;
+    let mut frame = Matrix3::zeros();
+    for axis in 0..3 {
+        let (mut ahead, mut behind) = (centre, centre);
+        ahead[axis] += step;
+        behind[axis] -= step;
+        frame.set_column(axis, &((point(ahead) - point(behind)) / (2.0 * step)));
+    }
+    frame
+}
+
+/// Whether every trainable variable's gradient is finite.
+fn gradients_finite(vs: &tch::nn::VarStore) -> bool {
+    vs.trainable_variables()
+        .iter()
+        .all(|v| v.grad().isfinite().all().int64_value(&[]) != 0)
+}
+
+/// The rotation loss of the dense network: what it adds to a batch's loss, and how much.
+struct RotationLoss {
+    /// The canonical palm, `[P, 3]` (metres, a left hand).
+    canonical_palm: Tensor,
+    /// [`PALM_JOINTS`] as an index tensor.
+    palm: Tensor,
+    weight: f64,
+}
+
+impl RotationLoss {
+    fn new(meta: &ModelMeta, weight: f64) -> Result<Option<Self>> {
+        if weight == 0.0 {
+            return Ok(None);
+        }
+        if meta.canonical_joints.len() != JOINTS {
+            bail!("--rotation-weight: the dense network has no canonical hand in its metadata");
+        }
+        let flat: Vec<f32> = PALM_JOINTS
+            .iter()
+            .flat_map(|&j| meta.canonical_joints[j].map(|v| v as f32))
+            .collect();
+        let palm: Vec<i64> = PALM_JOINTS.iter().map(|&j| j as i64).collect();
+        Ok(Some(Self {
+            canonical_palm: Tensor::f_of_slice(&flat)?.f_view([-1, 3])?,
+            palm: Tensor::f_of_slice(&palm)?,
+            weight,
+        }))
+    }
+}
+
+fn batch_tensors(samples: &[Sample], head: Option<Head>, config: &SampleConfig) -> Result<Batch> {
+    let center_m = config.preprocess.pose_window.center_m;
     if head == Some(Head::Dense) {
         return Ok(Batch {
             x: inputs(samples)?,
@@ -247,10 +346,30 @@ fn batch_tensors(samples: &[Sample], head: Option<Head>, center_m: f32) -> Resul
             mask: Some(dense::mask_targets(
                 samples.iter().map(|s| s.hand_mask.as_slice()),
             )?),
+            rotations: Some(rotation_tensor(
+                &samples
+                    .iter()
+                    .map(|s| s.rotation_target)
+                    .collect::<Vec<_>>(),
+            )?),
+            label_frames: Some(matrix_tensor(samples.iter().map(|s| {
+                label_frame(
+                    s,
+                    &config.scene.camera,
+                    &config.preprocess.pose_window,
+                    config.ray_relative,
+                )
+            }))?),
         });
     }
     let (x, y) = tensors(samples, head, center_m)?;
-    Ok(Batch { x, y, mask: None })
+    Ok(Batch {
+        x,
+        y,
+        mask: None,
+        rotations: None,
+        label_frames: None,
+    })
 }
 
 /// The crops of a batch, `[n, 1, 64, 64]`.
@@ -285,9 +404,30 @@ fn tensors(samples: &[Sample], head: Option<Head>, center_m: f32) -> Result<(Ten
 }
 
 /// The loss of a network on a batch.
-fn batch_loss(net: &StageNet, batch: &Batch, train: bool, kind: Loss) -> Tensor {
+fn batch_loss(
+    net: &StageNet,
+    batch: &Batch,
+    train: bool,
+    kind: Loss,
+    rotation: Option<&RotationLoss>,
+) -> Tensor {
     match (net.net.dense(), &batch.mask) {
-        (Some(d), Some(mask)) => d.loss(&d.dense(&batch.x, train), &batch.y, mask, kind),
+        (Some(d), Some(mask)) => {
+            let out = d.dense(&batch.x, train);
+            let l = d.loss(&out, &batch.y, mask, kind);
+            match (rotation, &batch.rotations) {
+                (Some(r), Some(targets)) => {
+                    let frames = batch.label_frames.as_ref().unwrap_or(targets);
+                    let palm = out
+                        .joints
+                        .index_select(1, &r.palm)
+                        .matmul(&frames.transpose(1, 2));
+                    let rotations = dense::aligning_rotations(&r.canonical_palm, &palm);
+                    l + dense::rotation_loss(&rotations, targets) * r.weight
+                }
+                _ => l,
+            }
+        }
         _ => loss(net, &batch.x, &batch.y, train, kind),
     }
 }
@@ -310,6 +450,15 @@ pub fn run(args: &Args) -> Result<()> {
             "--shift-sigma-px {} must be a finite σ ≥ 0",
             args.shift_sigma_px
         );
+    }
+    if !(args.rotation_weight >= 0.0 && args.rotation_weight.is_finite()) {
+        bail!(
+            "--rotation-weight {} must be a finite weight ≥ 0",
+            args.rotation_weight
+        );
+    }
+    if args.rotation_weight > 0.0 && head != Some(Head::Dense) {
+        bail!("--rotation-weight is the dense network's rotation loss: train --stage dense");
     }
     if stage == Stage::Localization && args.align != Align::None {
         bail!("--align turns the pose stage's boxes; the localization stage has none to turn");
@@ -456,7 +605,7 @@ pub fn run(args: &Args) -> Result<()> {
         ..Default::default()
     }
     .build(&net.vs, args.lr)?;
-    let window = config.preprocess.pose_window.center_m;
+    let rotation = RotationLoss::new(&net.meta, args.rotation_weight)?;
     let bar = ProgressBar::new(args.steps);
     bar.set_style(ProgressStyle::with_template(
         "{bar:30} {pos}/{len} steps  {msg}  {per_sec}  eta {eta}",
@@ -470,6 +619,7 @@ pub fn run(args: &Args) -> Result<()> {
         .create(true)
         .open(&loss_path)?;
     let mut smoothed = f64::NAN;
+    let mut skipped = 0u64;
     let mut pace = Throughput::default();
     while step < args.steps {
         let waiting = Instant::now();
@@ -478,7 +628,7 @@ pub fn run(args: &Args) -> Result<()> {
         let computing = Instant::now();
         pace.samples += samples.len() as u64;
         position = pos;
-        let batch = batch_tensors(&samples, head, window)?;
+        let batch = batch_tensors(&samples, head, &config)?;
         let warmup = 100.0;
         let t = match (args.time_schedule, args.minutes) {
             (true, Some(m)) => (start.elapsed().as_secs_f64() / (m * 60.0)).min(1.0),
@@ -491,8 +641,16 @@ pub fn run(args: &Args) -> Result<()> {
             * ((step - warmup_from) as f64 / warmup).min(1.0)
             * (0.05 + 0.95 * 0.5 * (1.0 + (std::f64::consts::PI * t).cos()));
         opt.set_lr(lr);
-        let l = batch_loss(&net, &batch, true, args.loss);
-        opt.backward_step(&l);
+        let l = batch_loss(&net, &batch, true, args.loss, rotation.as_ref());
+        opt.zero_grad();
+        l.backward();
+        // the rotation loss's SVD has no finite gradient where the voted palm's shape is
+        // degenerate (two equal singular values): such a step is skipped, not taken
+        if rotation.is_none() || gradients_finite(&net.vs) {
+            opt.step();
+        } else {
+            skipped += 1;
+        }
         let value = l.f_double_value(&[])?;
         pace.computed_s += computing.elapsed().as_secs_f64();
         if !value.is_finite() {
@@ -539,6 +697,9 @@ pub fn run(args: &Args) -> Result<()> {
         args.out.display()
     );
     println!("{}", pace.line());
+    if skipped > 0 {
+        println!("{skipped} steps skipped: their rotation loss had no finite gradient");
+    }
     Ok(())
 }
 
@@ -622,6 +783,9 @@ fn checkpoint(
     if net.meta.head.is_some() {
         net.meta.training["shift_sigma_px"] = args.shift_sigma_px.into();
     }
+    if net.meta.is_dense() {
+        net.meta.training["rotation_weight"] = args.rotation_weight.into();
+    }
     net.save(&args.out)?;
     let p = Progress {
         step,
@@ -632,4 +796,77 @@ fn checkpoint(
     std::fs::write(progress_path, serde_json::to_string_pretty(&p)? + "\n")
         .with_context(|| format!("writing {}", progress_path.display()))?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use tch::Kind;
+
+    /// The training stream's dense samples, the principal-axis boxes of the shipped networks.
+    fn dense_samples(n: usize, seed: u64) -> Vec<Sample> {
+        let mut config = SampleConfig {
+            dense_labels: true,
+            ..SampleConfig::default()
+        };
+        config.preprocess.pose_align = PoseAlign::PrincipalAxis;
+        let model = HandModel::embedded().unwrap();
+        SampleStream::new(config, Stage::Pose, seed, &model).next_batch(n)
+    }
+
+    fn canonical_palm() -> Tensor {
+        let model = HandModel::embedded().unwrap();
+        let joints = model.canonical_joints();
+        let flat: Vec<f32> = PALM_JOINTS
+            .iter()
+            .flat_map(|&j| [joints[j].x as f32, joints[j].y as f32, joints[j].z as f32])
+            .collect();
+        Tensor::of_slice(&flat).view([-1, 3])
+    }
+
+    #[test]
+    fn the_palm_of_the_true_joints_gives_the_true_rotation() {
+        // the rotation loss compares the palm fit of the voted joints, in the frame the labels
+        // are in, with the rotation label: on the labels themselves the two must agree (the palm
+        // is nearly rigid; hand size and articulation move it a little)
+        let samples = dense_samples(64, 5);
+        let joints =
+            dense::joint_targets(samples.iter().map(|s| s.joints_target.as_slice())).unwrap();
+        let config = SampleConfig::default();
+        let frames = matrix_tensor(samples.iter().map(|s| {
+            label_frame(
+                s,
+                &config.scene.camera,
+                &config.preprocess.pose_window,
+                true,
+            )
+        }))
+        .unwrap();
+        let palm_idx = Tensor::of_slice(&PALM_JOINTS.map(|j| j as i64));
+        let palm = joints
+            .index_select(1, &palm_idx)
+            .matmul(&frames.transpose(1, 2));
+        let fitted = dense::aligning_rotations(&canonical_palm(), &palm);
+        let truth = rotation_tensor(
+            &samples
+                .iter()
+                .map(|s| s.rotation_target)
+                .collect::<Vec<_>>(),
+        )
+        .unwrap();
+        // angle of Rᵀ·T from its trace
+        let trace = fitted
+            .transpose(1, 2)
+            .matmul(&truth)
+            .diagonal(0, 1, 2)
+            .sum_dim_intlist(Some([1i64].as_slice()), false, Kind::Float);
+        let angles: Vec<f64> = Vec::<f32>::from(((trace - 1.0) / 2.0).clamp(-1.0, 1.0).acos())
+            .iter()
+            .map(|a| f64::from(*a).to_degrees())
+            .collect();
+        let mean = angles.iter().sum::<f64>() / angles.len() as f64;
+        let max = angles.iter().cloned().fold(0.0, f64::max);
+        println!("mean {mean:.2}° max {max:.2}°");
+        assert!(mean < 2.0 && max < 6.0, "mean {mean:.2}°, max {max:.2}°");
+    }
 }

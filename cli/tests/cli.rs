@@ -218,6 +218,24 @@ fn training_refuses_a_meaningless_shift_sigma_or_loss() {
         err.contains("unknown loss 'l1' (squared or distance)"),
         "{err}"
     );
+    // the rotation loss is the dense network's
+    let run = cli()
+        .args([
+            "train",
+            "--stage",
+            "rot6d",
+            "--steps",
+            "2",
+            "--rotation-weight",
+            "0.1",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(!run.status.success());
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(err.contains("--rotation-weight"), "{err}");
     assert!(!out.exists());
 }
 
@@ -430,6 +448,21 @@ fn a_dense_network_is_widened_and_trained_on_from_its_step() {
     let (old, new) = (log("narrow.loss.csv"), log("wide/pose_dense.loss.csv"));
     assert_eq!(new.lines().count(), 1 + 7);
     assert!(new.starts_with(&old), "{new}");
+    // resumed with the rotation loss: trained on, and the weight recorded
+    let run = train(
+        &wide,
+        &["--steps", "9", "--resume", "--rotation-weight", "0.1"],
+    );
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let meta: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("wide/pose_dense.json")).unwrap())
+            .unwrap();
+    assert_eq!(meta["training"]["rotation_weight"], 0.1);
+    assert_eq!(log("wide/pose_dense.loss.csv").lines().count(), 1 + 9);
     // narrower, or in place of the source: refused, naming the flag
     for (run, flag) in [
         (widen("8,24,40,40,48"), "--widen-from"),

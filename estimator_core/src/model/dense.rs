@@ -13,7 +13,9 @@
 //! the orientation is the rotation that aligns the canonical palm with the voted palm
 //! ([`crate::geometry::joints::align_rotation`]). Trained with two losses in centimetres: the
 //! voted joints' distance to the truth, and every hand cell's votes' distance to it (the dense
-//! signal: each hand cell is supervised for every joint).
+//! signal: each hand cell is supervised for every joint); and optionally a third, the rotation
+//! that aligns the canonical palm with the voted one ([`aligning_rotations`]) against the true
+//! rotation ([`rotation_loss`], weighted in centimetres per degree).
 
 use tch::nn::{self, ModuleT};
 use tch::{Kind, Tensor};
@@ -213,6 +215,37 @@ impl DenseNet {
     }
 }
 
+/// The rotations `[n, 3, 3]` of the similarity transforms that best map the points `from`
+/// (`[P, 3]`) onto each point set of `to` (`[n, P, 3]`): Umeyama's rotation, as
+/// [`crate::geometry::joints::align_rotation`] gives it for one set, differentiable for
+/// training. The points must not be collinear.
+pub fn aligning_rotations(from: &Tensor, to: &Tensor) -> Tensor {
+    let n = to.size()[0];
+    let from = from - from.mean_dim(Some([0i64].as_slice()), true, Kind::Float);
+    let to = to - to.mean_dim(Some([1i64].as_slice()), true, Kind::Float);
+    // Σ q·pᵀ over the points
+    let cov = to.transpose(1, 2).matmul(&from);
+    let (u, _, v) = cov.svd(true, true);
+    // singular values come in descending order: a reflection flips the smallest's axis
+    let d = u.matmul(&v.transpose(1, 2)).det();
+    let ones = Tensor::ones(&[n, 2], (Kind::Float, to.device()));
+    let signs = Tensor::cat(&[ones, d.view([n, 1])], 1).view([n, 1, 3]);
+    (u * signs).matmul(&v.transpose(1, 2))
+}
+
+/// The loss of the rotations `rotations` against `targets` (both `[n, 3, 3]`): their chordal
+/// distance ‖R − T‖ in degrees of the rotation it equals for small angles (‖R − T‖ = √2·θ),
+/// the batch mean.
+pub fn rotation_loss(rotations: &Tensor, targets: &Tensor) -> Tensor {
+    let chordal = ((rotations - targets).square().sum_dim_intlist(
+        Some([1i64, 2].as_slice()),
+        false,
+        Kind::Float,
+    ) + 1e-10)
+        .sqrt();
+    chordal.mean(Kind::Float) * (180.0 / std::f64::consts::PI / std::f64::consts::SQRT_2)
+}
+
 impl DenseOut {
     /// `[n, 4·J]`: the joints (x, y, depth each), then their spreads (m): the network's output.
     pub fn flat(&self) -> Tensor {
@@ -304,6 +337,51 @@ mod tests {
                     < 1e-2
             );
         }
+    }
+
+    #[test]
+    fn aligning_rotations_are_umeyamas_and_have_gradients() {
+        use crate::geometry::joints::align_rotation;
+        use nalgebra::{Point3, Rotation3, Vector3};
+        tch::manual_seed(5);
+        let from = Tensor::randn(&[9, 3], (Kind::Float, Device::Cpu)) * 0.05;
+        let to =
+            (Tensor::randn(&[4, 9, 3], (Kind::Float, Device::Cpu)) * 0.05).set_requires_grad(true);
+        let got = aligning_rotations(&from, &to);
+        let point = |t: &Tensor, i: i64| {
+            let v = Vec::<f32>::from(t.get(i));
+            Point3::new(f64::from(v[0]), f64::from(v[1]), f64::from(v[2]))
+        };
+        for n in 0..4 {
+            let f: Vec<_> = (0..9).map(|i| point(&from, i)).collect();
+            let t: Vec<_> = (0..9).map(|i| point(&to.get(n).detach(), i)).collect();
+            let want = align_rotation(&f, &t, &[1.0; 9]).unwrap();
+            let m = Vec::<f32>::from(got.get(n).detach().view([9]));
+            let m = nalgebra::Matrix3::from_row_iterator(m.iter().map(|v| f64::from(*v)));
+            assert!((m - want.matrix()).norm() < 1e-4, "{m} against {want}");
+        }
+        // a rotated, scaled and moved copy gives back the rotation: the loss is zero there
+        let r = Rotation3::from_axis_angle(&Vector3::y_axis(), 2.5);
+        let rm: Vec<f32> = r.matrix().transpose().iter().map(|v| *v as f32).collect();
+        let copy = (from.matmul(&Tensor::of_slice(&rm).view([3, 3]).transpose(0, 1)) * 1.3 + 0.2)
+            .unsqueeze(0);
+        let target = Tensor::of_slice(&rm).view([1, 3, 3]);
+        let at_truth = rotation_loss(&aligning_rotations(&from, &copy), &target).double_value(&[]);
+        assert!(at_truth < 0.05, "{at_truth}");
+        // an error of θ is 2·sin(θ/2) radians in these units, θ for small angles
+        let loss = rotation_loss(
+            &got,
+            &got.detach().matmul(&target.expand(&[4, 3, 3], false)),
+        );
+        let want = (2.0 * (2.5f64 / 2.0).sin()).to_degrees();
+        assert!(
+            (loss.double_value(&[]) - want).abs() < 0.01,
+            "{loss} against {want}"
+        );
+        loss.backward();
+        let grad = to.grad();
+        assert!(grad.isfinite().all().int64_value(&[]) != 0);
+        assert!(grad.abs().sum(Kind::Float).double_value(&[]) > 0.0);
     }
 
     #[test]
