@@ -189,53 +189,30 @@ fn training_refuses_a_meaningless_shift_sigma_or_loss() {
     let out = std::env::temp_dir()
         .join(format!("train_sigma_{}", std::process::id()))
         .join("pose.ot");
-    let run = cli()
-        .args([
-            "train",
-            "--stage",
-            "rot6d",
-            "--steps",
-            "2",
-            "--shift-sigma-px=-1",
-            "--out",
-        ])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(!run.status.success());
-    let err = String::from_utf8_lossy(&run.stderr);
-    assert!(err.contains("--shift-sigma-px -1"), "{err}");
-    let run = cli()
-        .args([
-            "train", "--stage", "rot6d", "--steps", "2", "--loss", "l1", "--out",
-        ])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(!run.status.success());
-    let err = String::from_utf8_lossy(&run.stderr);
-    assert!(
-        err.contains("unknown loss 'l1' (squared or distance)"),
-        "{err}"
-    );
-    // the rotation loss is the dense network's
-    let run = cli()
-        .args([
-            "train",
-            "--stage",
-            "rot6d",
-            "--steps",
-            "2",
-            "--rotation-weight",
-            "0.1",
-            "--out",
-        ])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(!run.status.success());
-    let err = String::from_utf8_lossy(&run.stderr);
-    assert!(err.contains("--rotation-weight"), "{err}");
+    for (flags, message) in [
+        (&["--shift-sigma-px=-1"][..], "--shift-sigma-px -1"),
+        (
+            &["--loss", "l1"][..],
+            "unknown loss 'l1' (squared or distance)",
+        ),
+        (&["--rotation-weight=-1"][..], "--rotation-weight -1"),
+        // the rotation loss is the dense network's
+        (
+            &["--rotation-weight", "0.1"][..],
+            "--rotation-weight is the dense network's",
+        ),
+    ] {
+        let run = cli()
+            .args(["train", "--stage", "rot6d", "--steps", "2"])
+            .args(flags)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(!run.status.success(), "{flags:?}");
+        let err = String::from_utf8_lossy(&run.stderr);
+        assert!(err.contains(message), "{flags:?}: {err}");
+    }
     assert!(!out.exists());
 }
 
