@@ -2,7 +2,7 @@
 """Would running rot6d (and the second view) only for the hands the dense head is unsure of
 keep the default's accuracy? Through the Python API, per hand (one `render_scene` hand per
 seed), end to end (the simulated tracker's guess) and at 0 px (the true centre,
-`refine=False`): the errors of the dense head alone, of the default `dense:4+rot6d` (its second
+`refine=False`): the errors of the dense head alone, of the default (`DEFAULT_HEAD`: its second
 view where the heads disagree), of the default with two views and of the dense head with two
 views; and the spread of the dense head's palm votes (the mean over the palm joints, what the
 confidence is made of). A gate that sends the share q of hands with the widest spread (the

@@ -248,10 +248,16 @@ struct Batch {
     x: Tensor,
     y: Tensor,
     mask: Option<Tensor>,
-    /// The dense network's true rotations, `[n, 3, 3]`.
-    rotations: Option<Tensor>,
+    /// The dense network's: what its rotation loss compares with.
+    rotations: Option<RotationLabels>,
+}
+
+/// A batch's true rotations and the frames they are in, for the dense network's rotation loss.
+struct RotationLabels {
+    /// The rotation labels, `[n, 3, 3]`.
+    rotations: Tensor,
     /// Each sample's [`label_frame`], `[n, 3, 3]`.
-    label_frames: Option<Tensor>,
+    frames: Tensor,
 }
 
 /// Matrices as a tensor `[n, 3, 3]`.
@@ -346,20 +352,22 @@ fn batch_tensors(samples: &[Sample], head: Option<Head>, config: &SampleConfig) 
             mask: Some(dense::mask_targets(
                 samples.iter().map(|s| s.hand_mask.as_slice()),
             )?),
-            rotations: Some(rotation_tensor(
-                &samples
-                    .iter()
-                    .map(|s| s.rotation_target)
-                    .collect::<Vec<_>>(),
-            )?),
-            label_frames: Some(matrix_tensor(samples.iter().map(|s| {
-                label_frame(
-                    s,
-                    &config.scene.camera,
-                    &config.preprocess.pose_window,
-                    config.ray_relative,
-                )
-            }))?),
+            rotations: Some(RotationLabels {
+                rotations: rotation_tensor(
+                    &samples
+                        .iter()
+                        .map(|s| s.rotation_target)
+                        .collect::<Vec<_>>(),
+                )?,
+                frames: matrix_tensor(samples.iter().map(|s| {
+                    label_frame(
+                        s,
+                        &config.scene.camera,
+                        &config.preprocess.pose_window,
+                        config.ray_relative,
+                    )
+                }))?,
+            }),
         });
     }
     let (x, y) = tensors(samples, head, center_m)?;
@@ -368,7 +376,6 @@ fn batch_tensors(samples: &[Sample], head: Option<Head>, config: &SampleConfig) 
         y,
         mask: None,
         rotations: None,
-        label_frames: None,
     })
 }
 
@@ -416,14 +423,13 @@ fn batch_loss(
             let out = d.dense(&batch.x, train);
             let l = d.loss(&out, &batch.y, mask, kind);
             match (rotation, &batch.rotations) {
-                (Some(r), Some(targets)) => {
-                    let frames = batch.label_frames.as_ref().unwrap_or(targets);
+                (Some(r), Some(labels)) => {
                     let palm = out
                         .joints
                         .index_select(1, &r.palm)
-                        .matmul(&frames.transpose(1, 2));
+                        .matmul(&labels.frames.transpose(1, 2));
                     let rotations = dense::aligning_rotations(&r.canonical_palm, &palm);
-                    l + dense::rotation_loss(&rotations, targets) * r.weight
+                    l + dense::rotation_loss(&rotations, &labels.rotations) * r.weight
                 }
                 _ => l,
             }
