@@ -9,7 +9,7 @@ confidence is made of). A gate that sends the share q of hands with the widest s
 threshold taken from the end-to-end spreads) to one of the richer pipelines and publishes the
 dense head alone for the rest costs the dense forward for every hand and the richer one's for
 the share q; the script prints each gate's mean and its paired difference to the default ± its
-standard error (q = 0: the dense head alone). A missing answer counts 90°. models/README.md
+standard error (q = 0: the dense head alone; q = 1: the richer pipeline for every hand). A missing answer counts 90°. models/README.md
 ("Running rot6d only where the dense head is unsure") has the run:
 
     python3 scripts/gated_rot6d.py --start 3930000 --count 1000
@@ -34,7 +34,7 @@ PIPELINES = {
     "default, 2 views": dict(views=2),
     "dense, 2 views": dict(head="dense", views=2),
 }
-SHARES = (0.0, 0.1, 0.2, 0.3, 0.5)
+SHARES = (0.0, 0.1, 0.2, 0.3, 0.5, 1.0)
 
 
 def main():
@@ -65,7 +65,8 @@ def main():
         base = e["default"]
         print(f"seeds {args.start}-{args.start + args.count - 1}, {c}: " + ", ".join(f"{k} {v.mean():.2f}" for k, v in e.items()))
         for q in SHARES:
-            unsure = np.array(spread[c]) > np.quantile(e2e_spread, 1 - q)
+            # q = 1: every hand (the richer pipeline itself)
+            unsure = np.array(spread[c]) > np.quantile(e2e_spread, 1 - q) if q < 1 else np.ones(len(base), bool)
             for richer in ("default", "default, 2 views", "dense, 2 views")[: 1 if q == 0 else 3]:
                 gated = np.where(unsure, e[richer], e["dense"])
                 diff = gated - base
