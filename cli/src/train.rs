@@ -306,6 +306,16 @@ fn label_frame(
     frame
 }
 
+/// The joints of the unarticulated hand model in its hand frame: the dense network's canonical
+/// hand, stored in its metadata.
+fn canonical_joints(model: &HandModel) -> Vec<[f64; 3]> {
+    model
+        .canonical_joints()
+        .iter()
+        .map(|p| [p.x, p.y, p.z])
+        .collect()
+}
+
 /// Whether every trainable variable's gradient is finite.
 fn gradients_finite(vs: &tch::nn::VarStore) -> bool {
     vs.trainable_variables()
@@ -340,6 +350,15 @@ impl RotationLoss {
             palm: Tensor::f_of_slice(&palm)?,
             weight,
         }))
+    }
+
+    /// The rotations `[n, 3, 3]` the palm fit makes of the joints `joints` (`[n, J, 3]`, the
+    /// network's units), in the frames of `labels`: what the loss compares with their rotations.
+    fn fitted(&self, joints: &Tensor, labels: &RotationLabels) -> Tensor {
+        let palm = joints
+            .index_select(1, &self.palm)
+            .matmul(&labels.frames.transpose(1, 2));
+        dense::aligning_rotations(&self.canonical_palm, &palm)
     }
 }
 
@@ -424,12 +443,8 @@ fn batch_loss(
             let l = d.loss(&out, &batch.y, mask, kind);
             match (rotation, &batch.rotations) {
                 (Some(r), Some(labels)) => {
-                    let palm = out
-                        .joints
-                        .index_select(1, &r.palm)
-                        .matmul(&labels.frames.transpose(1, 2));
-                    let rotations = dense::aligning_rotations(&r.canonical_palm, &palm);
-                    l + dense::rotation_loss(&rotations, &labels.rotations) * r.weight
+                    l + dense::rotation_loss(&r.fitted(&out.joints, labels), &labels.rotations)
+                        * r.weight
                 }
                 _ => l,
             }
@@ -560,11 +575,7 @@ pub fn run(args: &Args) -> Result<()> {
     } else {
         meta.training = serde_json::json!({});
         if meta.is_dense() {
-            meta.canonical_joints = HandModel::embedded()?
-                .canonical_joints()
-                .iter()
-                .map(|p| [p.x, p.y, p.z])
-                .collect();
+            meta.canonical_joints = canonical_joints(&HandModel::embedded()?);
         }
         if let Some(dir) = args.out.parent() {
             std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
@@ -809,61 +820,37 @@ mod tests {
     use super::*;
     use tch::Kind;
 
-    /// The training stream's dense samples, the principal-axis boxes of the shipped networks.
-    fn dense_samples(n: usize, seed: u64) -> Vec<Sample> {
+    #[test]
+    fn the_palm_of_the_true_joints_gives_the_true_rotation() {
+        // the rotation loss compares the palm fit of the voted joints, in the frame the labels
+        // are in, with the rotation label: on the labels themselves the two must agree (the palm
+        // is nearly rigid; hand size and articulation move it a little). The training stream's
+        // dense samples, on the principal-axis boxes of the shipped networks.
         let mut config = SampleConfig {
             dense_labels: true,
             ..SampleConfig::default()
         };
         config.preprocess.pose_align = PoseAlign::PrincipalAxis;
         let model = HandModel::embedded().unwrap();
-        SampleStream::new(config, Stage::Pose, seed, &model).next_batch(n)
-    }
-
-    fn canonical_palm() -> Tensor {
-        let model = HandModel::embedded().unwrap();
-        let joints = model.canonical_joints();
-        let flat: Vec<f32> = PALM_JOINTS
-            .iter()
-            .flat_map(|&j| [joints[j].x as f32, joints[j].y as f32, joints[j].z as f32])
-            .collect();
-        Tensor::of_slice(&flat).view([-1, 3])
-    }
-
-    #[test]
-    fn the_palm_of_the_true_joints_gives_the_true_rotation() {
-        // the rotation loss compares the palm fit of the voted joints, in the frame the labels
-        // are in, with the rotation label: on the labels themselves the two must agree (the palm
-        // is nearly rigid; hand size and articulation move it a little)
-        let samples = dense_samples(64, 5);
-        let joints =
-            dense::joint_targets(samples.iter().map(|s| s.joints_target.as_slice())).unwrap();
-        let config = SampleConfig::default();
-        let frames = matrix_tensor(samples.iter().map(|s| {
-            label_frame(
-                s,
-                &config.scene.camera,
-                &config.preprocess.pose_window,
-                true,
-            )
-        }))
-        .unwrap();
-        let palm_idx = Tensor::of_slice(&PALM_JOINTS.map(|j| j as i64));
-        let palm = joints
-            .index_select(1, &palm_idx)
-            .matmul(&frames.transpose(1, 2));
-        let fitted = dense::aligning_rotations(&canonical_palm(), &palm);
-        let truth = rotation_tensor(
-            &samples
-                .iter()
-                .map(|s| s.rotation_target)
-                .collect::<Vec<_>>(),
-        )
-        .unwrap();
+        let samples = SampleStream::new(config.clone(), Stage::Pose, 5, &model).next_batch(64);
+        let batch = batch_tensors(&samples, Some(Head::Dense), &config).unwrap();
+        let labels = batch.rotations.as_ref().unwrap();
+        let mut meta = ModelMeta::new(
+            Stage::Pose,
+            Some(Head::Dense),
+            config.preprocess,
+            config.ray_relative,
+        );
+        meta.canonical_joints = canonical_joints(&model);
+        let fitted = RotationLoss::new(&meta, 1.0)
+            .unwrap()
+            .unwrap()
+            .fitted(&batch.y, labels);
+        let truth = &labels.rotations;
         // angle of Rᵀ·T from its trace
         let trace = fitted
             .transpose(1, 2)
-            .matmul(&truth)
+            .matmul(truth)
             .diagonal(0, 1, 2)
             .sum_dim_intlist(Some([1i64].as_slice()), false, Kind::Float);
         let angles: Vec<f64> = Vec::<f32>::from(((trace - 1.0) / 2.0).clamp(-1.0, 1.0).acos())
