@@ -159,6 +159,13 @@ pub struct Args {
     #[arg(long, default_value_t = 0.0)]
     #[serde(default)]
     pub rotation_weight: f64,
+    /// The dense network's palm fit: the weight of each palm joint (the wrist, then the
+    /// metacarpal and proximal joints of the index, middle, ring and little fingers),
+    /// comma-separated, stored in its metadata, where the runtime's fit and the rotation loss
+    /// read them. Left out, a new network weights them all 1 and a resumed one keeps its own.
+    #[arg(long, value_delimiter = ',')]
+    #[serde(default)]
+    pub palm_fit_weights: Option<Vec<f64>>,
     /// libtorch intra-op threads (the data generator uses one more).
     #[arg(long, default_value_t = 1)]
     pub threads: i32,
@@ -329,6 +336,8 @@ struct RotationLoss {
     canonical_palm: Tensor,
     /// [`PALM_JOINTS`] as an index tensor.
     palm: Tensor,
+    /// The palm fit's weight of each of them (`[P]`, the network's metadata).
+    palm_weights: Tensor,
     weight: f64,
 }
 
@@ -348,6 +357,7 @@ impl RotationLoss {
         Ok(Some(Self {
             canonical_palm: Tensor::f_of_slice(&flat)?.f_view([-1, 3])?,
             palm: Tensor::f_of_slice(&palm)?,
+            palm_weights: Tensor::f_of_slice(&meta.palm_weights().map(|w| w as f32))?,
             weight,
         }))
     }
@@ -358,7 +368,7 @@ impl RotationLoss {
         let palm = joints
             .index_select(1, &self.palm)
             .matmul(&labels.frames.transpose(1, 2));
-        dense::aligning_rotations(&self.canonical_palm, &palm)
+        dense::aligning_rotations(&self.canonical_palm, &self.palm_weights, &palm)
     }
 }
 
@@ -480,6 +490,9 @@ pub fn run(args: &Args) -> Result<()> {
     }
     if args.rotation_weight > 0.0 && head != Some(Head::Dense) {
         bail!("--rotation-weight is the dense network's rotation loss: train --stage dense");
+    }
+    if args.palm_fit_weights.is_some() && head != Some(Head::Dense) {
+        bail!("--palm-fit-weights weight the dense network's palm fit: train --stage dense");
     }
     if stage == Stage::Localization && args.align != Align::None {
         bail!("--align turns the pose stage's boxes; the localization stage has none to turn");
@@ -622,6 +635,12 @@ pub fn run(args: &Args) -> Result<()> {
         ..Default::default()
     }
     .build(&net.vs, args.lr)?;
+    if let Some(weights) = &args.palm_fit_weights {
+        net.meta.palm_fit_weights = weights.clone();
+        net.meta
+            .validate()
+            .map_err(|e| anyhow::anyhow!("--palm-fit-weights: {e}"))?;
+    }
     let rotation = RotationLoss::new(&net.meta, args.rotation_weight)?;
     let bar = ProgressBar::new(args.steps);
     bar.set_style(ProgressStyle::with_template(
@@ -842,24 +861,32 @@ mod tests {
             config.ray_relative,
         );
         meta.canonical_joints = canonical_joints(&model);
-        let fitted = RotationLoss::new(&meta, 1.0)
-            .unwrap()
-            .unwrap()
-            .fitted(&batch.y, labels);
-        let truth = &labels.rotations;
-        // angle of Rᵀ·T from its trace
-        let trace = fitted
-            .transpose(1, 2)
-            .matmul(truth)
-            .diagonal(0, 1, 2)
-            .sum_dim_intlist(Some([1i64].as_slice()), false, Kind::Float);
-        let angles: Vec<f64> = Vec::<f32>::from(((trace - 1.0) / 2.0).clamp(-1.0, 1.0).acos())
-            .iter()
-            .map(|a| f64::from(*a).to_degrees())
-            .collect();
-        let mean = angles.iter().sum::<f64>() / angles.len() as f64;
-        let max = angles.iter().cloned().fold(0.0, f64::max);
-        println!("mean {mean:.2}° max {max:.2}°");
-        assert!(mean < 2.0 && max < 6.0, "mean {mean:.2}°, max {max:.2}°");
+        let mut wrist = vec![1.0; PALM_JOINTS.len()];
+        wrist[0] = 8.0;
+        for weights in [vec![], wrist] {
+            meta.palm_fit_weights = weights;
+            let fitted = RotationLoss::new(&meta, 1.0)
+                .unwrap()
+                .unwrap()
+                .fitted(&batch.y, labels);
+            let truth = &labels.rotations;
+            // angle of Rᵀ·T from its trace
+            let trace = fitted
+                .transpose(1, 2)
+                .matmul(truth)
+                .diagonal(0, 1, 2)
+                .sum_dim_intlist(Some([1i64].as_slice()), false, Kind::Float);
+            let angles: Vec<f64> = Vec::<f32>::from(((trace - 1.0) / 2.0).clamp(-1.0, 1.0).acos())
+                .iter()
+                .map(|a| f64::from(*a).to_degrees())
+                .collect();
+            let mean = angles.iter().sum::<f64>() / angles.len() as f64;
+            let max = angles.iter().cloned().fold(0.0, f64::max);
+            println!(
+                "weights {:?}: mean {mean:.2}° max {max:.2}°",
+                meta.palm_fit_weights
+            );
+            assert!(mean < 2.0 && max < 6.0, "mean {mean:.2}°, max {max:.2}°");
+        }
     }
 }

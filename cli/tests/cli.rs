@@ -201,6 +201,10 @@ fn training_refuses_a_meaningless_shift_sigma_or_loss() {
             &["--rotation-weight", "0.1"][..],
             "--rotation-weight is the dense network's",
         ),
+        (
+            &["--palm-fit-weights", "8,1,1,1,1,1,1,1,1"][..],
+            "--palm-fit-weights weight the dense network's",
+        ),
     ] {
         let run = cli()
             .args(["train", "--stage", "rot6d", "--steps", "2"])
@@ -439,7 +443,44 @@ fn a_dense_network_is_widened_and_trained_on_from_its_step() {
         serde_json::from_str(&std::fs::read_to_string(dir.join("wide/pose_dense.json")).unwrap())
             .unwrap();
     assert_eq!(meta["training"]["rotation_weight"], 0.1);
+    assert!(meta.get("palm_fit_weights").is_none());
     assert_eq!(log("wide/pose_dense.loss.csv").lines().count(), 1 + 9);
+    // the palm fit's weights: refused where they make no fit, else stored and kept on resume
+    let run = train(
+        &wide,
+        &["--steps", "10", "--resume", "--palm-fit-weights", "1,1"],
+    );
+    assert!(!run.status.success());
+    assert!(String::from_utf8_lossy(&run.stderr)
+        .contains("--palm-fit-weights: palm fit weights [1.0, 1.0]"));
+    for extra in [
+        &[
+            "--steps",
+            "10",
+            "--resume",
+            "--rotation-weight",
+            "0.1",
+            "--palm-fit-weights",
+            "8,1,1,1,1,1,1,1,1",
+        ][..],
+        &["--steps", "11", "--resume", "--rotation-weight", "0.1"][..],
+    ] {
+        let run = train(&wide, extra);
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        let meta: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.join("wide/pose_dense.json")).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(
+            meta["palm_fit_weights"],
+            serde_json::json!([8.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0])
+        );
+    }
+    assert_eq!(log("wide/pose_dense.loss.csv").lines().count(), 1 + 11);
     // narrower, or in place of the source: refused, naming the flag
     for (run, flag) in [
         (widen("8,24,40,40,48"), "--widen-from"),

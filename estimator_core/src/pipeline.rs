@@ -176,8 +176,13 @@ pub fn decode_head(
                 .iter()
                 .map(|k| input.keypoint_from_network(camera, window, k))
                 .collect();
-            let r = palm_rotation(&meta.canonical_joints, &points, input.side)
-                .unwrap_or_else(Rotation3::identity);
+            let r = palm_rotation(
+                &meta.canonical_joints,
+                &meta.palm_weights(),
+                &points,
+                input.side,
+            )
+            .unwrap_or_else(Rotation3::identity);
             let kp = HandKeypoints {
                 wrist: points[WRIST],
                 index_root: points[INDEX_ROOT],
@@ -194,9 +199,11 @@ pub fn decode_head(
 }
 
 /// The rotation (hand → camera) that aligns the canonical palm (`canonical`, a left hand in its
-/// hand frame) with the observed palm joints `joints` (camera frame) of a `side` hand.
+/// hand frame) with the observed palm joints `joints` (camera frame) of a `side` hand, each palm
+/// joint weighted by `weights` ([`PALM_JOINTS`] order).
 pub fn palm_rotation(
     canonical: &[[f64; 3]],
+    weights: &[f64; PALM_JOINTS.len()],
     joints: &[Point3<f64>],
     side: Side,
 ) -> Option<Rotation3<f64>> {
@@ -208,7 +215,7 @@ pub fn palm_rotation(
         .map(|&j| canonical_for_side(&Point3::from(canonical[j]), side))
         .collect();
     let to: Vec<Point3<f64>> = PALM_JOINTS.iter().map(|&j| joints[j]).collect();
-    align_rotation(&from, &to, &[1.0; PALM_JOINTS.len()])
+    align_rotation(&from, &to, weights)
 }
 
 /// One head's answers for the in-plane views of one hand (all in the camera frame) as one:
@@ -1190,6 +1197,42 @@ mod tests {
             .map(|&h| StageNet::new(ModelMeta::new(Stage::Pose, Some(h), pre, true)))
             .collect();
         Estimator::new(loc, pose).unwrap()
+    }
+
+    #[test]
+    fn the_dense_heads_rotation_is_the_palm_fit_its_metadata_weights() {
+        let (b, guess) = one_hand();
+        let pre = Preprocess::default();
+        // a canonical hand whose palm is not flat, so that the weights matter
+        let canonical: Vec<[f64; 3]> = (0..crate::JOINTS)
+            .map(|j| {
+                let t = j as f64;
+                [0.02 * t.sin(), 0.01 * t - 0.1, 0.015 * (1.7 * t).cos()]
+            })
+            .collect();
+        let mut wrist = vec![1.0; PALM_JOINTS.len()];
+        wrist[0] = 8.0;
+        let answers: Vec<Rotation3<f64>> = [vec![], wrist]
+            .into_iter()
+            .map(|weights| {
+                tch::manual_seed(3);
+                let loc = StageNet::new(ModelMeta::new(Stage::Localization, None, pre, true));
+                let mut meta = ModelMeta::new(Stage::Pose, Some(Head::Dense), pre, true);
+                meta.canonical_joints = canonical.clone();
+                meta.palm_fit_weights = weights;
+                let est = Estimator::new(loc, vec![StageNet::new(meta.clone())]).unwrap();
+                let hand = est.estimate(&b.image.view(), &b.camera, &[guess]).remove(0);
+                let hand = hand.unwrap();
+                let points: Vec<Point3<f64>> = hand.joints().unwrap().iter().map(|j| j.0).collect();
+                let want =
+                    palm_rotation(&canonical, &meta.palm_weights(), &points, Side::Left).unwrap();
+                let got = hand.heads[0].camera_from_hand;
+                assert!(geodesic_angle_rad(&got, &want) < 1e-9);
+                got
+            })
+            .collect();
+        // the same network's votes, fitted with other weights, give another rotation
+        assert!(geodesic_angle_rad(&answers[0], &answers[1]) > 1e-4);
     }
 
     #[test]

@@ -594,8 +594,13 @@ mod tests {
                     )
                 })
                 .collect();
-            let r =
-                estimator_core::pipeline::palm_rotation(&canonical, &joints, s.meta.side).unwrap();
+            let r = estimator_core::pipeline::palm_rotation(
+                &canonical,
+                &[1.0; 9],
+                &joints,
+                s.meta.side,
+            )
+            .unwrap();
             errors.push(orientation_error_rad(&r, &s.meta.camera_from_hand).to_degrees());
             // the mask covers hand pixels only: they are in the hand's depth window
             let (hand, in_window) =

@@ -215,16 +215,19 @@ impl DenseNet {
     }
 }
 
-/// The rotations `[n, 3, 3]` of the similarity transforms that best map the points `from`
-/// (`[P, 3]`) onto each point set of `to` (`[n, P, 3]`): Umeyama's rotation, as
-/// [`crate::geometry::joints::align_rotation`] gives it for one set, differentiable for
-/// training. The points must not be collinear.
-pub fn aligning_rotations(from: &Tensor, to: &Tensor) -> Tensor {
+/// The rotations `[n, 3, 3]` of the weighted similarity transforms that best map the points
+/// `from` (`[P, 3]`) onto each point set of `to` (`[n, P, 3]`), point p weighted by `weights[p]`
+/// (`[P]`): Umeyama's rotation, as [`crate::geometry::joints::align_rotation`] gives it for one
+/// set, differentiable for training. The points of positive weight must not be collinear.
+pub fn aligning_rotations(from: &Tensor, weights: &Tensor, to: &Tensor) -> Tensor {
     let n = to.size()[0];
-    let from = from - from.mean_dim(Some([0i64].as_slice()), true, Kind::Float);
-    let to = to - to.mean_dim(Some([1i64].as_slice()), true, Kind::Float);
-    // Σ q·pᵀ over the points
-    let cov = to.transpose(1, 2).matmul(&from);
+    let w = weights / weights.sum(Kind::Float);
+    let from =
+        from - (from * w.unsqueeze(1)).sum_dim_intlist(Some([0i64].as_slice()), true, Kind::Float);
+    let to =
+        to - (to * w.view([1, -1, 1])).sum_dim_intlist(Some([1i64].as_slice()), true, Kind::Float);
+    // Σ w·q·pᵀ over the points
+    let cov = (&to * w.view([1, -1, 1])).transpose(1, 2).matmul(&from);
     let (u, _, v) = cov.svd(true, true);
     // singular values come in descending order: a reflection flips the smallest's axis
     let d = u.matmul(&v.transpose(1, 2)).det();
@@ -347,7 +350,11 @@ mod tests {
         let from = Tensor::randn(&[9, 3], (Kind::Float, Device::Cpu)) * 0.05;
         let to =
             (Tensor::randn(&[4, 9, 3], (Kind::Float, Device::Cpu)) * 0.05).set_requires_grad(true);
-        let got = aligning_rotations(&from, &to);
+        let ones = Tensor::ones(&[9], (Kind::Float, Device::Cpu));
+        let wrist: [f64; 9] = [8.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0];
+        let weighted = Tensor::of_slice(&wrist.map(|v| v as f32));
+        let got = aligning_rotations(&from, &ones, &to);
+        let got_weighted = aligning_rotations(&from, &weighted, &to);
         let point = |t: &Tensor, i: i64| {
             let v = Vec::<f32>::from(t.get(i));
             Point3::new(f64::from(v[0]), f64::from(v[1]), f64::from(v[2]))
@@ -355,10 +362,16 @@ mod tests {
         for n in 0..4 {
             let f: Vec<_> = (0..9).map(|i| point(&from, i)).collect();
             let t: Vec<_> = (0..9).map(|i| point(&to.get(n).detach(), i)).collect();
-            let want = align_rotation(&f, &t, &[1.0; 9]).unwrap();
-            let m = Vec::<f32>::from(got.get(n).detach().view([9]));
-            let m = nalgebra::Matrix3::from_row_iterator(m.iter().map(|v| f64::from(*v)));
-            assert!((m - want.matrix()).norm() < 1e-4, "{m} against {want}");
+            for (got, weights) in [(&got, [1.0; 9]), (&got_weighted, wrist)] {
+                let want = align_rotation(&f, &t, &weights).unwrap();
+                let m = Vec::<f32>::from(got.get(n).detach().view([9]));
+                let m = nalgebra::Matrix3::from_row_iterator(m.iter().map(|v| f64::from(*v)));
+                assert!((m - want.matrix()).norm() < 1e-4, "{m} against {want}");
+            }
+            // the weights change the fit of these random points
+            let unweighted = align_rotation(&f, &t, &[1.0; 9]).unwrap();
+            let heavy_wrist = align_rotation(&f, &t, &wrist).unwrap();
+            assert!(unweighted.angle_to(&heavy_wrist) > 1e-3);
         }
         // a rotated, scaled and moved copy gives back the rotation: the loss is zero there
         let r = Rotation3::from_axis_angle(&Vector3::y_axis(), 2.5);
@@ -366,7 +379,8 @@ mod tests {
         let copy = (from.matmul(&Tensor::of_slice(&rm).view([3, 3]).transpose(0, 1)) * 1.3 + 0.2)
             .unsqueeze(0);
         let target = Tensor::of_slice(&rm).view([1, 3, 3]);
-        let at_truth = rotation_loss(&aligning_rotations(&from, &copy), &target).double_value(&[]);
+        let at_truth =
+            rotation_loss(&aligning_rotations(&from, &weighted, &copy), &target).double_value(&[]);
         assert!(at_truth < 0.05, "{at_truth}");
         // an error of θ is 2·sin(θ/2) radians in these units, θ for small angles
         let loss = rotation_loss(

@@ -8,6 +8,7 @@ use tch::{Device, Kind, Tensor};
 
 use super::dense::DenseNet;
 use super::Head;
+use crate::geometry::joints::PALM_JOINTS;
 use crate::model::Stage;
 use crate::preprocess::{LocalizationBox, Preprocess};
 use crate::DepthWindow;
@@ -60,6 +61,11 @@ pub struct ModelMeta {
     /// frame, in [`crate::JOINT_NAMES`] order — the canonical palm the voted one is aligned with.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub canonical_joints: Vec<[f64; 3]>,
+    /// The dense network: the weight of each palm joint ([`PALM_JOINTS`] order) in the fit of
+    /// the canonical palm to the voted one, at run time and in the training's rotation loss;
+    /// empty: all 1.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub palm_fit_weights: Vec<f64>,
     /// The preprocessing the network was trained with (the runtime must use the same).
     pub preprocess: Preprocess,
     /// Pose labels relative to the ray through the crop centre.
@@ -97,6 +103,7 @@ impl ModelMeta {
             fc_width: 256,
             conv_dilations,
             canonical_joints: Vec::new(),
+            palm_fit_weights: Vec::new(),
             preprocess,
             ray_relative,
             training: serde_json::Value::Null,
@@ -111,6 +118,16 @@ impl ModelMeta {
 
     pub fn outputs(&self) -> i64 {
         self.head.map_or(2, Head::outputs)
+    }
+
+    /// The palm fit's weights, [`PALM_JOINTS`] order ([`Self::palm_fit_weights`], all 1 where
+    /// it is empty).
+    pub fn palm_weights(&self) -> [f64; PALM_JOINTS.len()] {
+        let mut weights = [1.0; PALM_JOINTS.len()];
+        if self.palm_fit_weights.len() == weights.len() {
+            weights.copy_from_slice(&self.palm_fit_weights);
+        }
+        weights
     }
 
     /// "localization" or "pose/quaternion", for messages.
@@ -194,6 +211,17 @@ impl ModelMeta {
             .any(|v| !v.is_finite())
         {
             return Err(MetaError("canonical joints are not all finite".into()));
+        }
+        let w = &self.palm_fit_weights;
+        if !w.is_empty()
+            && (w.len() != PALM_JOINTS.len()
+                || !w.iter().all(|v| v.is_finite() && *v >= 0.0)
+                || w.iter().filter(|v| **v > 0.0).count() < 3)
+        {
+            return Err(MetaError(format!(
+                "palm fit weights {w:?}: {} finite weights ≥ 0, three of them or more above 0",
+                PALM_JOINTS.len()
+            )));
         }
         Ok(())
     }
@@ -837,6 +865,40 @@ mod tests {
             m.preprocess.hand_depth_gate_m = gate;
             assert_eq!(m.validate().is_ok(), ok, "gate {gate}");
         }
+    }
+
+    #[test]
+    fn palm_fit_weights_are_nine_finite_weights_three_of_them_positive() {
+        let mut wrist = [1.0; 9];
+        wrist[0] = 8.0;
+        let mut two = [0.0; 9];
+        two[..2].copy_from_slice(&[1.0, 1.0]);
+        let mut three = two;
+        three[2] = 1.0;
+        for (weights, ok) in [
+            (vec![], true),
+            (wrist.to_vec(), true),
+            (three.to_vec(), true),
+            (two.to_vec(), false),
+            (vec![1.0; 8], false),
+            (vec![-1.0; 9], false),
+            ([[1.0; 8].as_slice(), &[f64::NAN]].concat(), false),
+            ([[1.0; 8].as_slice(), &[f64::INFINITY]].concat(), false),
+        ] {
+            let mut m = meta();
+            m.palm_fit_weights = weights.clone();
+            assert_eq!(m.validate().is_ok(), ok, "{weights:?}");
+            if ok && !weights.is_empty() {
+                assert_eq!(m.palm_weights().to_vec(), weights);
+            }
+        }
+        assert_eq!(meta().palm_weights().to_vec(), vec![1.0; 9]);
+        // the field round-trips and is left out where it is empty
+        let mut m = meta();
+        m.palm_fit_weights = wrist.to_vec();
+        let text = serde_json::to_string(&m).unwrap();
+        assert_eq!(serde_json::from_str::<ModelMeta>(&text).unwrap(), m);
+        assert!(!serde_json::to_string(&meta()).unwrap().contains("palm_fit"));
     }
 
     #[test]
