@@ -215,11 +215,11 @@ impl ModelMeta {
         let w = &self.palm_fit_weights;
         if !w.is_empty()
             && (w.len() != PALM_JOINTS.len()
-                || !w.iter().all(|v| v.is_finite() && *v >= 0.0)
+                || !w.iter().all(|v| (0.0..=1e6).contains(v))
                 || w.iter().filter(|v| **v > 0.0).count() < 3)
         {
             return Err(MetaError(format!(
-                "palm fit weights {w:?}: {} finite weights ≥ 0, three of them or more above 0",
+                "palm fit weights {w:?}: {} weights from 0 to 10⁶, three of them or more above 0",
                 PALM_JOINTS.len()
             )));
         }
@@ -868,7 +868,7 @@ mod tests {
     }
 
     #[test]
-    fn palm_fit_weights_are_nine_finite_weights_three_of_them_positive() {
+    fn palm_fit_weights_are_nine_bounded_weights_three_of_them_positive() {
         let mut wrist = [1.0; 9];
         wrist[0] = 8.0;
         let mut two = [0.0; 9];
@@ -884,6 +884,7 @@ mod tests {
             (vec![-1.0; 9], false),
             ([[1.0; 8].as_slice(), &[f64::NAN]].concat(), false),
             ([[1.0; 8].as_slice(), &[f64::INFINITY]].concat(), false),
+            ([[1.0; 8].as_slice(), &[1e300]].concat(), false),
         ] {
             let mut m = meta();
             m.palm_fit_weights = weights.clone();
