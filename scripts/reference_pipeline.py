@@ -111,7 +111,8 @@ def load_net(path: Path, optimize: bool):
             with torch.no_grad():
                 return net(torch.from_numpy(crops).reshape(-1, 1, CROP, CROP)).numpy()
 
-        return forward_dense, dict(meta["preprocess"], canonical_joints=meta["canonical_joints"])
+        return forward_dense, dict(meta["preprocess"], canonical_joints=meta["canonical_joints"],
+                                   palm_fit_weights=meta.get("palm_fit_weights", [1.0] * len(PALM)))
     fc1 = nn.Linear(state["fc1|weight"].shape[1], meta["fc_width"])
     fc2 = nn.Linear(meta["fc_width"], state["fc2|weight"].shape[0])
     for fc, name in ((fc1, "fc1"), (fc2, "fc2")):
@@ -246,10 +247,11 @@ MIRROR = np.diag([-1.0, 1.0, 1.0])
 PALM = [0, 5, 6, 10, 11, 15, 16, 20, 21]
 
 
-def align_rotation(source: np.ndarray, target: np.ndarray) -> np.ndarray:
-    """Rotation of the best similarity transform from `source` onto `target` (Umeyama)."""
-    a, b = source - source.mean(0), target - target.mean(0)
-    u, _, vt = np.linalg.svd(b.T @ a)
+def align_rotation(source: np.ndarray, target: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """Rotation of the best weighted similarity transform from `source` onto `target` (Umeyama)."""
+    w = weights / weights.sum()
+    a, b = source - w @ source, target - w @ target
+    u, _, vt = np.linalg.svd((b * w[:, None]).T @ a)
     d = np.diag([1.0, 1.0, np.sign(np.linalg.det(u @ vt))])
     return u @ d @ vt
 
@@ -262,7 +264,7 @@ def about_z(angle: float) -> np.ndarray:
 def dense_rotation(raw, cam, centre, size, hand_m, right, turn, pre):
     """Camera-frame joints from the dense output (crop units, mirrored for right hands, in a box
     turned by `turn`), then the rotation that aligns the canonical palm (a left hand; x mirrored
-    for a right one)."""
+    for a right one), each palm joint weighted as the network's metadata says."""
     j = raw[: 3 * len(pre["canonical_joints"])].reshape(-1, 3).astype(np.float64)
     x = (-j[:, 0] if right else j[:, 0]) * size[0] * 0.5
     y = j[:, 1] * size[1] * 0.5
@@ -274,7 +276,8 @@ def dense_rotation(raw, cam, centre, size, hand_m, right, turn, pre):
     canonical = np.asarray(pre["canonical_joints"], dtype=np.float64)
     if right:
         canonical = canonical @ MIRROR
-    return align_rotation(canonical[PALM], points[PALM]), points
+    weights = np.asarray(pre["palm_fit_weights"], dtype=np.float64)
+    return align_rotation(canonical[PALM], points[PALM], weights), points
 
 
 def geodesic_deg(a, b):
@@ -483,7 +486,8 @@ def main():
                hand_depth_gate_m=pose_pre.get("hand_depth_gate_m", 0.1),
                # as the Rust estimator: where one head was trained on aligned boxes, all see them
                pose_align="principal_axis" if any(p.get("pose_align") == "principal_axis" for _, (_, p) in loaded) else "none",
-               head=args.head, head_weights=weights, second_view_above_deg=args.second_view_above, canonical_joints=dict(loaded)["dense"][1].get("canonical_joints") if "dense" in names else None)
+               head=args.head, head_weights=weights, second_view_above_deg=args.second_view_above, canonical_joints=dict(loaded)["dense"][1].get("canonical_joints") if "dense" in names else None,
+               palm_fit_weights=dict(loaded)["dense"][1].get("palm_fit_weights") if "dense" in names else None)
 
     buffer, info, _, images = read_bag(args.bag)
     cam = dict(fx=info.K[0], fy=info.K[4], cx=info.K[2], cy=info.K[5], width=info.width, height=info.height)
