@@ -1212,22 +1212,25 @@ mod tests {
             .collect();
         let mut wrist = vec![1.0; PALM_JOINTS.len()];
         wrist[0] = 8.0;
+        let loc = StageNet::new(ModelMeta::new(Stage::Localization, None, pre, true));
+        let mut meta = ModelMeta::new(Stage::Pose, Some(Head::Dense), pre, true);
+        meta.canonical_joints = canonical.clone();
+        let mut est = Estimator::new(loc, vec![StageNet::new(meta)]).unwrap();
+        // one network, its metadata's weights changed between the two estimates
         let answers: Vec<Rotation3<f64>> = [vec![], wrist]
             .into_iter()
             .map(|weights| {
-                tch::manual_seed(3);
-                let loc = StageNet::new(ModelMeta::new(Stage::Localization, None, pre, true));
-                let mut meta = ModelMeta::new(Stage::Pose, Some(Head::Dense), pre, true);
-                meta.canonical_joints = canonical.clone();
-                meta.palm_fit_weights = weights;
-                let est = Estimator::new(loc, vec![StageNet::new(meta.clone())]).unwrap();
+                est.pose[0].meta.palm_fit_weights = weights;
                 let hand = est.estimate(&b.image.view(), &b.camera, &[guess]).remove(0);
                 let hand = hand.unwrap();
                 let points: Vec<Point3<f64>> = hand.joints().unwrap().iter().map(|j| j.0).collect();
-                let want =
-                    palm_rotation(&canonical, &meta.palm_weights(), &points, Side::Left).unwrap();
+                let weights = est.pose[0].meta.palm_weights();
+                let want = palm_rotation(&canonical, &weights, &points, Side::Left).unwrap();
                 let got = hand.heads[0].camera_from_hand;
-                assert!(geodesic_angle_rad(&got, &want) < 1e-9);
+                assert!(
+                    (got.matrix() - want.matrix()).norm() < 1e-12,
+                    "{got} against {want}"
+                );
                 got
             })
             .collect();
