@@ -596,7 +596,7 @@ mod tests {
                 .collect();
             let r = estimator_core::pipeline::palm_rotation(
                 &canonical,
-                &[1.0; 9],
+                &[1.0; estimator_core::geometry::joints::PALM_JOINTS.len()],
                 &joints,
                 s.meta.side,
             )
