@@ -727,14 +727,16 @@ pub fn run(args: &Args) -> Result<Evaluation> {
 
     // --- end to end ---
     let mut estimator = Estimator::new(loc, heads.into_iter().map(|(_, n)| n).collect())?;
-    let end_to_end = eval_end_to_end(&estimator, &base, args.seed + 100, args.samples, &model)?;
-    // the same hands without the second view the default gives hands whose heads disagree
+    let mut end_to_end = eval_end_to_end(&estimator, &base, args.seed + 100, args.samples, &model)?;
+    // the same hands without the second view the default gives hands whose heads disagree; each
+    // single head's end-to-end row is its own pipeline's, from this run
     let second_view_above = estimator.second_view_above();
     let end_to_end_without_second_view = match second_view_above {
         Some(_) => {
             estimator.set_second_view_above(None)?;
             let e = eval_end_to_end(&estimator, &base, args.seed + 100, args.samples, &model)?;
             estimator.set_second_view_above(second_view_above)?;
+            own_pipelines(&mut end_to_end, &e);
             Some(e)
         }
         None => None,
@@ -950,18 +952,7 @@ fn eval_end_to_end(
         .map(|(name, (thesis, geo))| {
             // paired with what is published by default, hand by hand: its standard error is
             // what tells a difference from the sample's noise
-            let minus_default =
-                default
-                    .as_ref()
-                    .filter(|d| d.len() == thesis.len())
-                    .map(|default| {
-                        let diff: Vec<f64> =
-                            thesis.iter().zip(default).map(|(a, b)| a - b).collect();
-                        Paired {
-                            mean_deg: mean(&diff),
-                            se_deg: sigma(&diff) / (diff.len().max(1) as f64).sqrt(),
-                        }
-                    });
+            let minus_default = default.as_ref().and_then(|d| paired(&thesis, d));
             let joints = joints.get(name).map(|j| {
                 let error_mm: Vec<f64> = j.iter().map(|t| t.0).collect();
                 let pairs: Vec<(f64, f64)> = j.iter().map(|t| (t.1, t.2)).collect();
@@ -975,6 +966,7 @@ fn eval_end_to_end(
                 summary: summary(&thesis, &geo),
                 minus_default,
                 joints,
+                errors_deg: thesis,
             };
             (name.to_string(), figures)
         })
@@ -994,6 +986,41 @@ fn eval_end_to_end(
         }),
         heads,
     })
+}
+
+/// `a − b` hand by hand (the same hands in the same order): the mean difference and its standard
+/// error, which is what tells a difference from the sample's noise. None for runs of different
+/// hands.
+fn paired(a: &[f64], b: &[f64]) -> Option<Paired> {
+    (a.len() == b.len()).then(|| {
+        let diff: Vec<f64> = a.iter().zip(b).map(|(a, b)| a - b).collect();
+        Paired {
+            mean_deg: mean(&diff),
+            se_deg: sigma(&diff) / (diff.len().max(1) as f64).sqrt(),
+        }
+    })
+}
+
+/// Makes each single head's row of `with` (the default pipeline's run, where a hand whose two
+/// published heads disagree gets a second view) that head's own pipeline: its row of `without`
+/// (the same hands without the second view, which is what `head="dense"` alone gives: one head
+/// cannot disagree with itself), paired against `with`'s default. Inside the default's run a
+/// single head's rotation is averaged over the second view that the other head's disagreement
+/// bought it, which no pipeline publishing that head alone does.
+fn own_pipelines(with: &mut EndToEnd, without: &EndToEnd) {
+    let default = with
+        .heads
+        .get(DEFAULT_PUBLISHED)
+        .map(|h| h.errors_deg.clone());
+    for (name, row) in with.heads.iter_mut() {
+        if name.as_str() == DEFAULT_PUBLISHED {
+            continue;
+        }
+        if let Some(own) = without.heads.get(name) {
+            *row = own.clone();
+            row.minus_default = default.as_ref().and_then(|d| paired(&row.errors_deg, d));
+        }
+    }
 }
 
 fn eval_ablations(
@@ -1117,5 +1144,56 @@ mod tests {
             close(t.over_90_finger_axis_flip_pct, 50.0),
             "the flip about x is no palm-for-back flip"
         );
+    }
+
+    fn run(rows: &[(&str, &[f64])]) -> EndToEnd {
+        let heads = rows
+            .iter()
+            .map(|&(name, errors)| {
+                let row = EndToEndHead {
+                    summary: summary(errors, errors),
+                    minus_default: None,
+                    joints: None,
+                    errors_deg: errors.to_vec(),
+                };
+                (name.to_string(), row)
+            })
+            .collect();
+        EndToEnd {
+            samples: 3,
+            failed_pct: 0.0,
+            second_view_pct: 0.0,
+            center_mean_px: 3.0,
+            center_sd_px: 1.0,
+            center_within_8px_pct: 90.0,
+            confidence_error_spearman: None,
+            dense_voted_center: None,
+            heads,
+        }
+    }
+
+    #[test]
+    fn a_single_heads_end_to_end_row_is_its_own_pipelines_paired_with_the_default() {
+        // inside the default's run the dense head got the second view the disagreement bought
+        let mut with = run(&[
+            ("dense", &[10.0, 20.0, 30.0]),
+            (DEFAULT_PUBLISHED, &[10.0, 18.0, 26.0]),
+        ]);
+        let without = run(&[
+            ("dense", &[10.0, 24.0, 32.0]),
+            (DEFAULT_PUBLISHED, &[10.0, 22.0, 30.0]),
+        ]);
+        own_pipelines(&mut with, &without);
+        let dense = &with.heads["dense"];
+        assert_eq!(dense.errors_deg, [10.0, 24.0, 32.0]);
+        assert!((dense.summary.mean_deg - 22.0).abs() < 1e-12);
+        let diff = dense.minus_default.expect("paired with the default");
+        assert!(
+            (diff.mean_deg - 4.0).abs() < 1e-12,
+            "against the second view's default"
+        );
+        assert_eq!(with.heads[DEFAULT_PUBLISHED].errors_deg, [10.0, 18.0, 26.0]);
+        // runs of other hands are not paired
+        assert!(paired(&[1.0, 2.0], &[1.0]).is_none());
     }
 }

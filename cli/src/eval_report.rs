@@ -278,6 +278,10 @@ pub fn markdown(out: &Evaluation, command: &str) -> String {
     }
     let _ = writeln!(
         md,
+        "Each head's row is what publishing that head alone gives (`head=\"dense\"`, `~head: dense`, `--head dense`: one view, and no second view, which needs two heads to disagree); the {DEFAULT_PUBLISHED} row is the default pipeline's, second view included.\n"
+    );
+    let _ = writeln!(
+        md,
         "| head | mean (eq. 5.5) | median | geodesic |\n|---|---|---|---|"
     );
     for head in HEADS_AND_PUBLISHED {
@@ -338,14 +342,23 @@ pub fn markdown(out: &Evaluation, command: &str) -> String {
         } else {
             "1"
         };
+        // with the second view, a single head's row is its own pipeline's, the row above
+        let second_view = without.is_some();
         let rows = without
             .into_iter()
-            .chain(std::iter::once((first.to_string(), e)))
-            .chain(views.iter().map(|(k, v)| (k.to_string(), v)));
-        for (k, v) in rows {
+            .map(|(k, v)| (k, v, false))
+            .chain(std::iter::once((first.to_string(), e, second_view)))
+            .chain(views.iter().map(|(k, v)| (k.to_string(), v, false)));
+        for (k, v, only_default) in rows {
             let heads: Vec<String> = HEADS_AND_PUBLISHED
                 .iter()
-                .map(|h| f(e2e_mean(v, h)))
+                .map(|&h| {
+                    if only_default && h != DEFAULT_PUBLISHED {
+                        "—".to_string()
+                    } else {
+                        f(e2e_mean(v, h))
+                    }
+                })
                 .collect();
             let _ = writeln!(
                 md,

@@ -207,7 +207,7 @@ pub struct VotedCenter {
 }
 
 /// One head's (or the published combination's) end-to-end errors.
-#[derive(Debug, Clone, Copy, Serialize)]
+#[derive(Debug, Clone, Serialize)]
 pub struct EndToEndHead {
     #[serde(flatten)]
     pub summary: Summary,
@@ -217,6 +217,10 @@ pub struct EndToEndHead {
     pub minus_default: Option<Paired>,
     #[serde(flatten, skip_serializing_if = "Option::is_none")]
     pub joints: Option<JointFigures>,
+    /// Every hand's error (eq. 5.5, a failure counting [`FAILURE_DEG`]), in the run's order: what
+    /// pairs this row with another run's on the same hands.
+    #[serde(skip)]
+    pub errors_deg: Vec<f64>,
 }
 
 /// A paired difference of errors: its mean and standard error.
@@ -297,6 +301,7 @@ mod tests {
                     se_deg: 0.5,
                 }),
                 joints: None,
+                errors_deg: vec![20.0; 3],
             },
         );
         let e2e = EndToEnd {

@@ -576,6 +576,13 @@ fn eval_writes_its_report_into_a_new_folder_with_every_breakdown() {
             > 1e-9,
         "views changed nothing"
     );
+    // a single head's end-to-end row is what publishing it alone gives: no second view
+    let (with, without) = (&got["end_to_end"], &got["end_to_end_without_second_view"]);
+    assert!(with["second_view_pct"].as_f64().unwrap() > 0.0);
+    for head in ["dense", "rot6d"] {
+        assert_eq!(with[head]["mean_deg"], without[head]["mean_deg"], "{head}");
+    }
+    assert!(md.contains("what publishing that head alone gives"), "{md}");
     let rot6d = &got["orientation"]["rot6d"];
     let (tail, mean_0) = (
         &rot6d["tail_shift_0"],
