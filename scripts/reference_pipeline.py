@@ -10,14 +10,14 @@ mirrored), one batched forward, refined centre, hand depth (quantile), pose crop
 forward of each pose head, then its rotation: rot6d by Gram–Schmidt with mirror and ray rotation
 undone; dense by the weighted votes of every cell for every joint, the joints back in the
 camera frame and the canonical palm aligned to the voted one (Umeyama), the voted centre
-published; with two heads (dense:8+rot6d) the rotation nearest the weighted mean of their
+published; with two heads (dense:16+rot6d) the rotation nearest the weighted mean of their
 matrices (no weight is 1). Then
 build and
 serialise HandOrientationArray + TFMessage. Timed per stage; results of the last pass are
 written for the agreement check.
 
     python3 scripts/reference_pipeline.py --bag bags/demo.bag --models models --json out.json
-    [--head dense:8+rot6d|dense+rot6d|dense|rot6d] [--threads 2] [--repeat 5] [--optimize]
+    [--head dense:16+rot6d|dense+rot6d|dense|rot6d] [--threads 2] [--repeat 5] [--optimize]
     (--optimize: torch.jit.optimize_for_inference)
 
 OpenBLAS gets one thread (OPENBLAS_NUM_THREADS=1 unless already set), as a careful user would
@@ -457,7 +457,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--bag", required=True, type=Path)
     ap.add_argument("--models", required=True, type=Path)
-    ap.add_argument("--head", default="dense:8+rot6d",
+    ap.add_argument("--head", default="dense:16+rot6d",
                     help="rot6d, dense, or both joined by + (the mean of their rotations), each with an optional :weight")
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--repeat", type=int, default=5)

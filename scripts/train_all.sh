@@ -57,6 +57,7 @@ run models/pose_dense.ot 216374 3 --stage dense --shift-sigma-px 8 --loss distan
 # the shipped net trained this last restart on the unweighted palm fit and got its wrist weight
 # after it (models/README.md); a fresh run trains it on the weighted fit it publishes with
 run models/pose_dense.ot 236674 3 --stage dense --shift-sigma-px 8 --loss distance --align principal-axis --restart-schedule --lr 3e-4 --rotation-weight 0.2 --palm-fit-weights 8,1,1,1,1,1,1,1,1
+run models/pose_dense.ot 259274 3 --stage dense --shift-sigma-px 8 --loss distance --align principal-axis --restart-schedule --lr 3e-4 --rotation-weight 0.2
 run models/pose_keypoint.ot 9000 4 --stage keypoint --shift-sigma-px 8
 
 # ablations: both arms of each comparison at the same short budget (500 steps)

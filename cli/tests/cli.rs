@@ -916,9 +916,9 @@ fn replay_reads_a_bag_written_by_pythons_rosbag_with_lz4_chunks() {
 
 #[test]
 fn bench_reports_every_stage_and_the_python_reference_computes_the_same_answers() {
-    // one holistic head alone, and the default: the dense head and the weighted mean of both
-    // rotations
-    for head in ["rot6d", "dense:8+rot6d"] {
+    // the dense head alone, and the default: the weighted mean of its rotation and the holistic
+    // rot6d head's
+    for head in ["dense", estimator_core::pipeline::DEFAULT_PUBLISHED] {
         bench_agrees_with_the_python_reference(head);
     }
 }

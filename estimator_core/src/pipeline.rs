@@ -398,9 +398,9 @@ unsafe impl Send for ForwardsOnly<'_> {}
 pub const DEFAULT_HEAD: Head = Head::Dense;
 
 /// What is published when nothing is chosen: the chordal mean of the dense and rot6d heads'
-/// rotations, the dense one weighted eight times: lower end to end on the validation seeds than
-/// four times, the equal-weight mean and either head alone (models/README.md).
-pub const DEFAULT_PUBLISHED: &str = "dense:8+rot6d";
+/// rotations, the dense one weighted sixteen times: lower end to end on the validation seeds
+/// than eight times, the equal-weight mean and either head alone (models/README.md).
+pub const DEFAULT_PUBLISHED: &str = "dense:16+rot6d";
 
 /// The heads run beside the published ones when nothing is chosen: none. (The holistic
 /// quaternion and keypoint heads add nothing to the published rotation and cost two more pose

@@ -36,9 +36,9 @@ def quaternion_matrix(q):
 def test_estimates_a_rendered_hand_with_no_arguments(estimator, scene):
     depth, labels = scene
     assert depth.shape == (480, 640) and depth.dtype == np.float32
-    # the default: the two heads whose rotations are averaged, the dense one weighted eight times,
+    # the default: the two heads whose rotations are averaged, the dense one weighted 16 times,
     # nothing beside them
-    assert estimator.head == ho.DEFAULT_HEAD == "dense:8+rot6d"
+    assert estimator.head == ho.DEFAULT_HEAD == "dense:16+rot6d"
     assert set(estimator.heads) == {"dense", "rot6d"}
     [h] = estimator.estimate(depth, labels["camera"], [guess(labels)])
     assert h.ok and h.side == labels["side"]
@@ -49,10 +49,10 @@ def test_estimates_a_rendered_hand_with_no_arguments(estimator, scene):
     # the quaternion (x, y, z, w) and the matrix are the same rotation
     assert np.allclose(quaternion_matrix(q), r, atol=1e-9)
     assert set(h.heads) == {"rot6d", "dense"}
-    # what is published: the rotation nearest 8 × the dense head's matrix + the rot6d head's,
+    # what is published: the rotation nearest 16 × the dense head's matrix + the rot6d head's,
     # on the geodesic between the two and nearer the dense one
     dense, rot6d = (quaternion_matrix(h.heads[name]) for name in ("dense", "rot6d"))
-    u, _, vt = np.linalg.svd(8.0 * dense + rot6d)
+    u, _, vt = np.linalg.svd(16.0 * dense + rot6d)
     assert np.allclose(u @ np.diag([1.0, 1.0, np.linalg.det(u @ vt)]) @ vt, r, atol=1e-9)
     apart = ho.geodesic_deg(dense, rot6d)
     assert apart > 0.1, "the heads agree: the weighting goes untested"

@@ -212,7 +212,7 @@ class Estimator:
     ``head``: whose rotation is reported as ``quaternion`` / ``rotation``: one head
     (``"dense"``, ``"rot6d"``, ...) or heads joined by ``+`` for the rotation nearest the mean
     of theirs, each with an optional ``:weight`` (default :data:`DEFAULT_HEAD`,
-    ``"dense:8+rot6d"``: the dense head's rotation counted eight times, the lowest error on held-out
+    ``"dense:16+rot6d"``: the dense head's rotation counted sixteen times, the lowest error on held-out
     data); ``heads``: which heads run beside those (default ``"none"``; ``"all"`` for the three
     holistic ones or e.g. ``"keypoint"``; ``head="dense"`` alone is the fastest);
     ``models``: a model folder (default: the shipped models); ``threads``: libtorch threads

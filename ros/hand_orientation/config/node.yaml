@@ -1,7 +1,7 @@
 # hand_orientation_node's private parameters with their defaults (load with rosparam).
-head: dense:8+rot6d         # whose rotation is published: a head (dense, rot6d, quaternion, keypoint)
+head: dense:16+rot6d        # whose rotation is published: a head (dense, rot6d, quaternion, keypoint)
                             # or heads joined by + for the mean of their rotations, each with an
-                            # optional :weight (dense:8 counts the dense head eight times)
+                            # optional :weight (dense:16 counts the dense head sixteen times)
 heads: none                 # heads run beside the published ones (comma-separated; "all": the three
                             # holistic ones); head: dense alone is the fastest
 # models: <checkout>/models   (default: the shipped models)
