@@ -370,7 +370,7 @@ pub struct Estimator {
 }
 
 /// The heads' disagreement (degrees) beyond which a hand's pose stage also cuts its crop
-/// turned by 180° and averages the two answers, by default: about three in ten hands, for
+/// turned by 180° and averages the two answers, by default: about a fifth of the hands, for
 /// 0.8° less end-to-end error on the validation seeds (docs/evaluation.md has the figures,
 /// docs/performance.md the cost).
 pub const DEFAULT_SECOND_VIEW_ABOVE_DEG: Option<f64> = Some(30.0);
