@@ -17,13 +17,7 @@ import numpy as np
 
 import hand_orientation as ho
 
-PALM = [ho.JOINT_NAMES.index(n) for n in (
-    "wrist",
-    "index-finger-metacarpal", "index-finger-phalanx-proximal",
-    "middle-finger-metacarpal", "middle-finger-phalanx-proximal",
-    "ring-finger-metacarpal", "ring-finger-phalanx-proximal",
-    "pinky-finger-metacarpal", "pinky-finger-phalanx-proximal",
-)]
+PALM = list(ho.PALM_JOINTS)  # the palm joints of the dense head's fit
 THUMB_FIRST = ho.JOINT_NAMES.index("thumb-metacarpal")
 
 

@@ -41,7 +41,8 @@ run models/pose_rot6d.ot 110334 3 --stage rot6d --shift-sigma-px 8 --align princ
 run models/pose_quaternion.ot 9000 1 --stage quaternion --shift-sigma-px 8
 # the dense net: 16,24,40,40,48 channels to step 110 745 (build/train), then widened to
 # 16,32,64,64,80 (the same function at first, train --widen-from) and trained on in four warm
-# restarts, then a fifth with the rotation loss and a sixth with its weight doubled
+# restarts, then a fifth with the rotation loss, a sixth with its weight doubled and a seventh
+# on the wrist-weighted palm fit
 narrow=build/train/pose_dense_narrow.ot
 run "${narrow}" 91716 3 --stage dense --shift-sigma-px 8 --loss distance
 run "${narrow}" 100333 3 --stage dense --shift-sigma-px 8 --loss distance --align principal-axis --restart-schedule --lr 1e-3
@@ -54,7 +55,7 @@ run models/pose_dense.ot 148003 3 --stage dense --shift-sigma-px 8 --loss distan
 run models/pose_dense.ot 173844 3 --stage dense --shift-sigma-px 8 --loss distance --align principal-axis --restart-schedule --lr 4e-4
 run models/pose_dense.ot 196298 3 --stage dense --shift-sigma-px 8 --loss distance --align principal-axis --restart-schedule --lr 3e-4
 run models/pose_dense.ot 216374 3 --stage dense --shift-sigma-px 8 --loss distance --align principal-axis --restart-schedule --lr 3e-4 --rotation-weight 0.1
-# the shipped net trained this last restart on the unweighted palm fit and got its wrist weight
+# the shipped net trained the sixth restart on the unweighted palm fit and got its wrist weight
 # after it (models/README.md); a fresh run trains it on the weighted fit it publishes with
 run models/pose_dense.ot 236674 3 --stage dense --shift-sigma-px 8 --loss distance --align principal-axis --restart-schedule --lr 3e-4 --rotation-weight 0.2 --palm-fit-weights 8,1,1,1,1,1,1,1,1
 run models/pose_dense.ot 259274 3 --stage dense --shift-sigma-px 8 --loss distance --align principal-axis --restart-schedule --lr 3e-4 --rotation-weight 0.2

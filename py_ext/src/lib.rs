@@ -497,6 +497,11 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("DEFAULT_SECOND_VIEW_ABOVE", DEFAULT_SECOND_VIEW_ABOVE_DEG)?;
     m.add("JOINT_NAMES", estimator_core::JOINT_NAMES.to_vec())?;
     m.add("MAX_HANDS", estimator_core::pipeline::MAX_HANDS)?;
+    // the joints the dense head's palm fit aligns, in the order of `palm_fit_weights`
+    m.add(
+        "PALM_JOINTS",
+        estimator_core::geometry::joints::PALM_JOINTS.to_vec(),
+    )?;
     m.add(
         "JOINT_PARENTS",
         estimator_core::JOINT_PARENTS

@@ -71,9 +71,16 @@ def test_estimates_a_rendered_hand_with_no_arguments(estimator, scene):
     assert np.linalg.norm(h.center - np.array(labels["center"])) < 0.15
 
 
-def test_the_dense_head_gives_every_joint_near_the_rendered_ones():
+def test_the_dense_head_gives_every_joint_near_the_rendered_ones(root):
     assert len(ho.JOINT_NAMES) == 25 and ho.JOINT_NAMES[0] == "wrist"
     assert ho.JOINT_PARENTS[0] == -1 and all(0 <= p < j for j, p in enumerate(ho.JOINT_PARENTS) if j)
+    # the palm the dense head's fit aligns: the wrist, then each long finger's first two joints,
+    # as many as the shipped net's palm fit weights
+    palm = [ho.JOINT_NAMES[k] for k in ho.PALM_JOINTS]
+    fingers = ("index-finger", "middle-finger", "ring-finger", "pinky-finger")
+    assert palm == ["wrist"] + [f"{f}-{j}" for f in fingers for j in ("metacarpal", "phalanx-proximal")]
+    meta = json.loads((root / "models" / "pose_dense.json").read_text())
+    assert len(meta["palm_fit_weights"]) == len(ho.PALM_JOINTS)
     dense = ho.Estimator(heads="rot6d,dense")
     errors = []
     for seed in range(5, 15):

@@ -10,6 +10,7 @@ DEFAULT_HEAD: str
 DEFAULT_SECOND_VIEW_ABOVE: Optional[float]
 JOINT_NAMES: list[str]
 JOINT_PARENTS: list[int]
+PALM_JOINTS: list[int]
 MAX_HANDS: int
 
 class Error(Exception): ...
