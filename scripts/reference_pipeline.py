@@ -457,7 +457,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--bag", required=True, type=Path)
     ap.add_argument("--models", required=True, type=Path)
-    ap.add_argument("--head", default="dense:16+rot6d",
+    ap.add_argument("--head", default="dense",
                     help="rot6d, dense, or both joined by + (the mean of their rotations), each with an optional :weight")
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--repeat", type=int, default=5)

@@ -44,7 +44,8 @@ pub struct Args {
     #[arg(long)]
     pub models: Option<PathBuf>,
     /// What is published, and exactly the heads that run: the default pipeline is the
-    /// localization net and the dense and rot6d heads, their rotations averaged.
+    /// localization net and the dense head; `dense:16+rot6d` adds the rot6d head, the two
+    /// rotations averaged, and the second view where they disagree.
     #[arg(long, default_value = DEFAULT_PUBLISHED)]
     pub head: String,
     /// Also measure this list of heads with 4 hands (e.g. "all"); empty: skip.

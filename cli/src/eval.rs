@@ -13,7 +13,7 @@ use estimator_core::metrics::{
 use estimator_core::model::{Head, StageNet};
 use estimator_core::pipeline::{
     decode_head, model_file, voted_center, Estimator, HandGuess, Published, StageTimes,
-    DEFAULT_PUBLISHED, DEFAULT_SECOND_VIEW_ABOVE_DEG, MAX_VIEWS,
+    BLEND_PUBLISHED, DEFAULT_PUBLISHED, DEFAULT_SECOND_VIEW_ABOVE_DEG, MAX_VIEWS,
 };
 use estimator_core::preprocess::{PoseAlign, Preprocess};
 use estimator_core::{PinholeCamera, CROP_SIZE};
@@ -586,9 +586,9 @@ pub fn run(args: &Args) -> Result<Evaluation> {
         distance_series: Vec::new(),
         hist5: Vec::new(),
     };
-    // what the default pipeline publishes: each of its heads' predictions per shift, kept to
+    // the blend of heads users can choose: each of its heads' predictions per shift, kept to
     // combine below
-    let published = Published::default();
+    let published = Published::parse(BLEND_PUBLISHED)?;
     let mut published_preds: HeadPreds = Vec::new();
     let mut published_nets: Vec<&StageNet> = Vec::new();
     let mut published_weights: Vec<f64> = Vec::new();
@@ -636,9 +636,9 @@ pub fn run(args: &Args) -> Result<Evaluation> {
         }
         orientation.insert(head.name().to_string(), figures);
     }
-    // where it combines heads, the weighted chordal mean of their rotations on the same hands; as the
-    // default pipeline does, with the second view where the heads disagree (and, beside it,
-    // with one view only)
+    // the weighted chordal mean of the blend's heads' rotations on the same hands; as its
+    // pipeline does, with the second view where the heads disagree (and, beside it, with one
+    // view only)
     if published.heads().len() > 1 && published_preds.len() == published.heads().len() {
         let combined = |preds: &HeadPreds| -> Vec<(u32, SetErrors)> {
             SHIFTS
@@ -659,18 +659,18 @@ pub fn run(args: &Args) -> Result<Evaluation> {
             let sets: Vec<&Vec<ShiftSet>> = published_nets.iter().map(|n| sets_of(n)).collect();
             let two = with_second_view(&published_nets, &sets, &published_preds, limit, &base)?;
             orientation.insert(
-                DEFAULT_PUBLISHED.to_string(),
-                pose_figures(&mut breakdowns, DEFAULT_PUBLISHED, &combined(&two)),
+                BLEND_PUBLISHED.to_string(),
+                pose_figures(&mut breakdowns, BLEND_PUBLISHED, &combined(&two)),
             );
-            let name = format!("{DEFAULT_PUBLISHED}{ONE_VIEW}");
+            let name = format!("{BLEND_PUBLISHED}{ONE_VIEW}");
             orientation.insert(
                 name.clone(),
                 pose_figures(&mut breakdowns, &name, &one_view),
             );
         } else {
             orientation.insert(
-                DEFAULT_PUBLISHED.to_string(),
-                pose_figures(&mut breakdowns, DEFAULT_PUBLISHED, &one_view),
+                BLEND_PUBLISHED.to_string(),
+                pose_figures(&mut breakdowns, BLEND_PUBLISHED, &one_view),
             );
         }
     }
@@ -726,21 +726,29 @@ pub fn run(args: &Args) -> Result<Evaluation> {
     }
 
     // --- end to end ---
+    // the blend's pipeline: the second view where its heads disagree
     let mut estimator = Estimator::new(loc, heads.into_iter().map(|(_, n)| n).collect())?;
-    let mut end_to_end = eval_end_to_end(&estimator, &base, args.seed + 100, args.samples, &model)?;
-    // the same hands without the second view the default gives hands whose heads disagree; each
-    // single head's end-to-end row is its own pipeline's, from this run
+    estimator.set_second_view_among(published.heads());
+    let blend_run = eval_end_to_end(
+        &estimator,
+        &published,
+        &base,
+        args.seed + 100,
+        args.samples,
+        &model,
+    )?;
+    // the same hands without it: every single head's own pipeline, the default's among them
     let second_view_above = estimator.second_view_above();
-    let end_to_end_without_second_view = match second_view_above {
-        Some(_) => {
-            estimator.set_second_view_above(None)?;
-            let e = eval_end_to_end(&estimator, &base, args.seed + 100, args.samples, &model)?;
-            estimator.set_second_view_above(second_view_above)?;
-            own_pipelines(&mut end_to_end, &e);
-            Some(e)
-        }
-        None => None,
-    };
+    estimator.set_second_view_above(None)?;
+    let mut end_to_end = eval_end_to_end(
+        &estimator,
+        &published,
+        &base,
+        args.seed + 100,
+        args.samples,
+        &model,
+    )?;
+    with_blend(&mut end_to_end, &blend_run, BLEND_PUBLISHED);
     // the same hands with test-time in-plane views
     let mut end_to_end_views = BTreeMap::new();
     for &views in args.views.iter().filter(|&&v| v != 1) {
@@ -750,7 +758,14 @@ pub fn run(args: &Args) -> Result<Evaluation> {
             .context("--views")?;
         end_to_end_views.insert(
             views,
-            eval_end_to_end(&estimator, &base, args.seed + 100, args.samples, &model)?,
+            eval_end_to_end(
+                &estimator,
+                &published,
+                &base,
+                args.seed + 100,
+                args.samples,
+                &model,
+            )?,
         );
     }
 
@@ -776,7 +791,6 @@ pub fn run(args: &Args) -> Result<Evaluation> {
         orientation,
         end_to_end,
         second_view_above_deg: second_view_above,
-        end_to_end_without_second_view,
         end_to_end_views,
         ablation,
     };
@@ -826,17 +840,20 @@ fn eval_localization(
     })
 }
 
+/// `estimator` on `n` scenes from `seed`: a row per head it runs and one for `blend`, the
+/// weighted mean of some of them; the centre and the confidence are the default pipeline's.
 fn eval_end_to_end(
     estimator: &Estimator,
+    blend: &Published,
     base: &SampleConfig,
     seed: u64,
     n: usize,
     model: &HandModel,
 ) -> Result<EndToEnd> {
     let config = &base.scene;
-    let published = Published::default();
-    let published_name = DEFAULT_PUBLISHED;
-    let mut per_head: BTreeMap<&'static str, (Vec<f64>, Vec<f64>)> = BTreeMap::new();
+    let default = Published::default();
+    let blend_name = blend.name();
+    let mut per_head: BTreeMap<String, (Vec<f64>, Vec<f64>)> = BTreeMap::new();
     // heads with joints: per hand the mean joint error (mm), the mean spread of the palm's votes
     // and the orientation error, to rank the spread against the error
     let mut joints: BTreeMap<&'static str, Vec<(f64, f64, f64)>> = BTreeMap::new();
@@ -894,7 +911,7 @@ fn eval_end_to_end(
                         center_px.push(localization_error_px(&refined, &true_px));
                     }
                     for h in &est.heads {
-                        let e = per_head.entry(h.head.name()).or_default();
+                        let e = per_head.entry(h.head.name().to_string()).or_default();
                         let error = orientation_error_rad(
                             &h.camera_from_hand,
                             &scene.hand.camera_from_hand,
@@ -923,16 +940,19 @@ fn eval_end_to_end(
                                 .to_degrees(),
                         );
                     }
-                    // what the default pipeline publishes (a row of its own where it combines
-                    // heads), and the confidence ranked against its error
-                    if let Some(rotation) = published.rotation(&est) {
+                    // the blend's row
+                    if let Some(rotation) = blend.rotation(&est).filter(|_| blend.heads().len() > 1)
+                    {
                         let (thesis, geodesic) = error_deg(&rotation, &scene.hand.camera_from_hand);
-                        if published.heads().len() > 1 {
-                            let e = per_head.entry(published_name).or_default();
-                            e.0.push(thesis);
-                            e.1.push(geodesic);
-                        }
-                        confidence_and_error.push((est.confidence(), thesis));
+                        let e = per_head.entry(blend_name.clone()).or_default();
+                        e.0.push(thesis);
+                        e.1.push(geodesic);
+                    }
+                    // the default's confidence (as a pipeline running only its heads gives it)
+                    // ranked against its error
+                    if let Some(rotation) = default.rotation(&est) {
+                        let (thesis, _) = error_deg(&rotation, &scene.hand.camera_from_hand);
+                        confidence_and_error.push((est.confidence_among(default.heads()), thesis));
                     }
                 }
                 _ => failed += 1,
@@ -946,14 +966,14 @@ fn eval_end_to_end(
     }
     let within_8 =
         |e: &[f64]| 100.0 * e.iter().filter(|&&e| e <= 8.0).count() as f64 / e.len().max(1) as f64;
-    let default = per_head.get(published_name).map(|(t, _)| t.clone());
+    let default = per_head.get(DEFAULT_PUBLISHED).map(|(t, _)| t.clone());
     let heads = per_head
         .into_iter()
         .map(|(name, (thesis, geo))| {
             // paired with what is published by default, hand by hand: its standard error is
             // what tells a difference from the sample's noise
             let minus_default = default.as_ref().and_then(|d| paired(&thesis, d));
-            let joints = joints.get(name).map(|j| {
+            let joints = joints.get(name.as_str()).map(|j| {
                 let error_mm: Vec<f64> = j.iter().map(|t| t.0).collect();
                 let pairs: Vec<(f64, f64)> = j.iter().map(|t| (t.1, t.2)).collect();
                 JointFigures {
@@ -968,7 +988,7 @@ fn eval_end_to_end(
                 joints,
                 errors_deg: thesis,
             };
-            (name.to_string(), figures)
+            (name, figures)
         })
         .collect();
     Ok(EndToEnd {
@@ -1001,25 +1021,28 @@ fn paired(a: &[f64], b: &[f64]) -> Option<Paired> {
     })
 }
 
-/// Makes each single head's row of `with` (the default pipeline's run, where a hand whose two
-/// published heads disagree gets a second view) that head's own pipeline: its row of `without`
-/// (the same hands without the second view, which is what `head="dense"` alone gives: one head
-/// cannot disagree with itself), paired against `with`'s default. Inside the default's run a
-/// single head's rotation is averaged over the second view that the other head's disagreement
-/// bought it, which no pipeline publishing that head alone does.
-fn own_pipelines(with: &mut EndToEnd, without: &EndToEnd) {
-    let default = with
+/// Adds the blend's rows to `own`, the run of every head's own pipeline (one view and no
+/// second view, which is what publishing a single head gives: one head cannot disagree with
+/// itself; the default's among them): the blend's row there becomes `"<blend>, one view"`,
+/// and its row of `blend_run` (the same hands with the second view where the blend's heads
+/// disagree) becomes `"<blend>"`. Every row is then paired with the default's. Only the blend's
+/// row is taken from `blend_run`: there a single head's rotation is averaged over the second
+/// view that the other head's disagreement bought it, which no pipeline publishing that head
+/// alone does.
+fn with_blend(own: &mut EndToEnd, blend_run: &EndToEnd, blend: &str) {
+    if let Some(one_view) = own.heads.remove(blend) {
+        own.heads.insert(format!("{blend}{ONE_VIEW}"), one_view);
+    }
+    if let Some(row) = blend_run.heads.get(blend) {
+        own.heads.insert(blend.to_string(), row.clone());
+    }
+    own.second_view_pct = blend_run.second_view_pct;
+    let default = own
         .heads
         .get(DEFAULT_PUBLISHED)
         .map(|h| h.errors_deg.clone());
-    for (name, row) in with.heads.iter_mut() {
-        if name.as_str() == DEFAULT_PUBLISHED {
-            continue;
-        }
-        if let Some(own) = without.heads.get(name) {
-            *row = own.clone();
-            row.minus_default = default.as_ref().and_then(|d| paired(&row.errors_deg, d));
-        }
+    for row in own.heads.values_mut() {
+        row.minus_default = default.as_ref().and_then(|d| paired(&row.errors_deg, d));
     }
 }
 
@@ -1173,26 +1196,33 @@ mod tests {
     }
 
     #[test]
-    fn a_single_heads_end_to_end_row_is_its_own_pipelines_paired_with_the_default() {
-        // inside the default's run the dense head got the second view the disagreement bought
-        let mut with = run(&[
+    fn the_blends_rows_come_from_its_own_run_and_every_row_is_paired_with_the_default() {
+        // in the blend's run the dense head got the second view the disagreement bought
+        let blend_run = run(&[
             ("dense", &[10.0, 20.0, 30.0]),
-            (DEFAULT_PUBLISHED, &[10.0, 18.0, 26.0]),
+            ("rot6d", &[12.0, 30.0, 40.0]),
+            (BLEND_PUBLISHED, &[10.0, 18.0, 26.0]),
         ]);
-        let without = run(&[
+        let mut own = run(&[
             ("dense", &[10.0, 24.0, 32.0]),
-            (DEFAULT_PUBLISHED, &[10.0, 22.0, 30.0]),
+            ("rot6d", &[12.0, 34.0, 44.0]),
+            (BLEND_PUBLISHED, &[10.0, 22.0, 30.0]),
         ]);
-        own_pipelines(&mut with, &without);
-        let dense = &with.heads["dense"];
-        assert_eq!(dense.errors_deg, [10.0, 24.0, 32.0]);
-        assert!((dense.summary.mean_deg - 22.0).abs() < 1e-12);
-        let diff = dense.minus_default.expect("paired with the default");
-        assert!(
-            (diff.mean_deg - 4.0).abs() < 1e-12,
-            "against the second view's default"
+        with_blend(&mut own, &blend_run, BLEND_PUBLISHED);
+        assert_eq!(
+            DEFAULT_PUBLISHED, "dense",
+            "the default is a single head's own pipeline"
         );
-        assert_eq!(with.heads[DEFAULT_PUBLISHED].errors_deg, [10.0, 18.0, 26.0]);
+        let dense = &own.heads["dense"];
+        assert_eq!(dense.errors_deg, [10.0, 24.0, 32.0], "its own pipeline");
+        assert!((dense.summary.mean_deg - 22.0).abs() < 1e-12);
+        assert_eq!(own.heads[BLEND_PUBLISHED].errors_deg, [10.0, 18.0, 26.0]);
+        let one_view = &own.heads[&format!("{BLEND_PUBLISHED}{ONE_VIEW}")];
+        assert_eq!(one_view.errors_deg, [10.0, 22.0, 30.0]);
+        let diff = |name: &str| own.heads[name].minus_default.expect("paired");
+        assert!((diff(BLEND_PUBLISHED).mean_deg + 4.0).abs() < 1e-12);
+        assert!((diff("rot6d").mean_deg - 8.0).abs() < 1e-12);
+        assert!(diff("dense").mean_deg.abs() < 1e-12);
         // runs of other hands are not paired
         assert!(paired(&[1.0, 2.0], &[1.0]).is_none());
     }

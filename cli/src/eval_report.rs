@@ -3,20 +3,24 @@
 use std::fmt::Write as _;
 
 use estimator_core::model::Head;
-use estimator_core::pipeline::DEFAULT_PUBLISHED;
+use estimator_core::pipeline::{BLEND_PUBLISHED, DEFAULT_PUBLISHED};
 
 use crate::evaluation::{
     Ablation, EndToEnd, Evaluation, Group, PoseFigures, FAILURE_DEG, ONE_VIEW, SHIFTS,
 };
 
-/// The report's rows: each head, then what the default pipeline publishes from them.
-const HEADS_AND_PUBLISHED: [&str; 5] = [
-    "quaternion",
-    "keypoint",
-    "rot6d",
-    "dense",
-    DEFAULT_PUBLISHED,
-];
+/// The report's rows: each head, then the blend of two of them users can choose.
+const HEADS_AND_PUBLISHED: [&str; 5] =
+    ["quaternion", "keypoint", "rot6d", "dense", BLEND_PUBLISHED];
+
+/// A row's name, the default's marked.
+fn label(head: &str) -> String {
+    if head == DEFAULT_PUBLISHED {
+        format!("{head} (the default)")
+    } else {
+        head.to_string()
+    }
+}
 
 /// One decimal; "—" for a figure that could not be computed.
 fn f(x: f64) -> String {
@@ -55,14 +59,7 @@ pub fn headline(out: &Evaluation) -> String {
         f(l.within_8px_pct)
     );
     for (head, v) in &out.orientation {
-        // the pose stage's "<default>, one view" is end to end the run without the second view
-        let e2e = match head.strip_suffix(ONE_VIEW) {
-            Some(published) => out
-                .end_to_end_without_second_view
-                .as_ref()
-                .map_or(f64::NAN, |e| e2e_mean(e, published)),
-            None => e2e_mean(&out.end_to_end, head),
-        };
+        let e2e = e2e_mean(&out.end_to_end, head);
         let _ = write!(
             s,
             " | {head} {}° @0 px, {}° @12 px, e2e {}°",
@@ -136,7 +133,7 @@ pub fn markdown(out: &Evaluation, command: &str) -> String {
     ];
     {
         for (head, v) in &out.orientation {
-            let _ = write!(md, "| {head} |");
+            let _ = write!(md, "| {} |", label(head));
             let t = thesis.iter().find(|(h, _)| h == head).map(|(_, t)| t);
             for (k, s) in SHIFTS.iter().enumerate() {
                 let bracket = t.map_or(String::new(), |t| {
@@ -248,19 +245,16 @@ pub fn markdown(out: &Evaluation, command: &str) -> String {
         f(e.failed_pct),
         FAILURE_DEG
     );
-    if let (Some(limit), Some(without)) = (
-        out.second_view_above_deg,
-        &out.end_to_end_without_second_view,
-    ) {
+    let one_view = format!("{BLEND_PUBLISHED}{ONE_VIEW}");
+    if let (Some(limit), Some(without)) = (out.second_view_above_deg, e.heads.get(&one_view)) {
         let _ = writeln!(
             md,
-            "With one view the default gives a hand whose heads disagree by more than {limit:.0}° a second view, its pose crop turned by 180° (`second_view_above`; {} % of these hands). Without it, on the same hands: {} {}° (median {}°), against {}° (median {}°) with it.\n",
+            "The blend {BLEND_PUBLISHED} gives a hand whose two heads disagree by more than {limit:.0}° a second view, its pose crop turned by 180° (`second_view_above`; {} % of these hands). Without it, on the same hands: {}° (median {}°), against {}° (median {}°) with it.\n",
             f(e.second_view_pct),
-            DEFAULT_PUBLISHED,
-            f(e2e_mean(without, DEFAULT_PUBLISHED)),
-            f(without.heads.get(DEFAULT_PUBLISHED).map_or(f64::NAN, |h| h.summary.median_deg)),
-            f(e2e_mean(e, DEFAULT_PUBLISHED)),
-            f(e.heads.get(DEFAULT_PUBLISHED).map_or(f64::NAN, |h| h.summary.median_deg)),
+            f(without.summary.mean_deg),
+            f(without.summary.median_deg),
+            f(e2e_mean(e, BLEND_PUBLISHED)),
+            f(e.heads.get(BLEND_PUBLISHED).map_or(f64::NAN, |h| h.summary.median_deg)),
         );
     }
     let dense_joints = e.heads.get(Head::Dense.name()).and_then(|h| h.joints);
@@ -278,7 +272,7 @@ pub fn markdown(out: &Evaluation, command: &str) -> String {
     }
     let _ = writeln!(
         md,
-        "Each head's row is what publishing that head alone gives (`head=\"dense\"`, `~head: dense`, `--head dense`: one view, and no second view, which needs two heads to disagree); the {DEFAULT_PUBLISHED} row is the default pipeline's, second view included.\n"
+        "Each head's row is what publishing that head alone gives (`head=\"dense\"`, `~head: dense`, `--head dense`: one view, and no second view, which needs two heads to disagree); the default publishes {DEFAULT_PUBLISHED}. The {BLEND_PUBLISHED} row is that blend's pipeline (`head=\"{BLEND_PUBLISHED}\"`), second view included. The centre and the confidence are the default's.\n"
     );
     let _ = writeln!(
         md,
@@ -288,7 +282,8 @@ pub fn markdown(out: &Evaluation, command: &str) -> String {
         if let Some(h) = e.heads.get(head) {
             let _ = writeln!(
                 md,
-                "| {head} | {} | {} | {} |",
+                "| {} | {} | {} | {} |",
+                label(head),
                 f(h.summary.mean_deg),
                 f(h.summary.median_deg),
                 f(h.summary.geodesic_mean_deg)
@@ -297,7 +292,7 @@ pub fn markdown(out: &Evaluation, command: &str) -> String {
     }
 
     // the large errors of what is published, beside those of its heads alone
-    let tails: Vec<String> = ["dense", "rot6d", DEFAULT_PUBLISHED]
+    let tails: Vec<String> = ["dense", "rot6d", BLEND_PUBLISHED]
         .iter()
         .filter_map(|h| {
             let v = out.orientation.get(*h)?;
@@ -325,40 +320,20 @@ pub fn markdown(out: &Evaluation, command: &str) -> String {
     if !views.is_empty() {
         let _ = writeln!(
             md,
-            "\n### Test-time in-plane views (same hands)\n\nEach stage also cuts every crop turned by 360°·j/K about its centre and averages the K answers (`views`: the node's `~views`, Python's `Estimator(views=K)`, `replay --views K`); K times the network work (docs/performance.md has the cost). A pose stage on upright-turned boxes (the shipped networks, `pose_align: principal_axis`) has two views, its box and the box turned by 180°, and cuts at most those. The shipped default is 1 view, and the second only for hands whose heads disagree (above).\n"
+            "\n### Test-time in-plane views (same hands)\n\nEach stage also cuts every crop turned by 360°·j/K about its centre and averages the K answers (`views`: the node's `~views`, Python's `Estimator(views=K)`, `replay --views K`); K times the network work (docs/performance.md has the cost). A pose stage on upright-turned boxes (the shipped networks, `pose_align: principal_axis`) has two views, its box and the box turned by 180°, and cuts at most those. The shipped default is 1 view; the blend adds the second only for hands whose heads disagree (above), and its column at 1 view has it.\n"
         );
         let _ = writeln!(
             md,
             "| views | refined centre (px) | ≤ 8 px | {} |\n|---|---|---|{}",
-            HEADS_AND_PUBLISHED.join(" | "),
+            HEADS_AND_PUBLISHED.map(label).join(" | "),
             "---|".repeat(HEADS_AND_PUBLISHED.len())
         );
-        let without = out
-            .end_to_end_without_second_view
-            .as_ref()
-            .map(|w| ("1, no second view".to_string(), w));
-        let first = if without.is_some() {
-            "1, the default (a second view where the heads disagree)"
-        } else {
-            "1"
-        };
-        // with the second view, a single head's row is its own pipeline's, the row above
-        let second_view = without.is_some();
-        let rows = without
-            .into_iter()
-            .map(|(k, v)| (k, v, false))
-            .chain(std::iter::once((first.to_string(), e, second_view)))
-            .chain(views.iter().map(|(k, v)| (k.to_string(), v, false)));
-        for (k, v, only_default) in rows {
+        let rows = std::iter::once(("1".to_string(), e))
+            .chain(views.iter().map(|(k, v)| (k.to_string(), v)));
+        for (k, v) in rows {
             let heads: Vec<String> = HEADS_AND_PUBLISHED
                 .iter()
-                .map(|&h| {
-                    if only_default && h != DEFAULT_PUBLISHED {
-                        "—".to_string()
-                    } else {
-                        f(e2e_mean(v, h))
-                    }
-                })
+                .map(|&h| f(e2e_mean(v, h)))
                 .collect();
             let _ = writeln!(
                 md,
@@ -372,7 +347,7 @@ pub fn markdown(out: &Evaluation, command: &str) -> String {
 
     let _ = writeln!(
         md,
-        "\n## Where the targets stand\n\n| target | best head | met |\n|---|---|---|"
+        "\n## Where the targets stand\n\n| target | the default ({DEFAULT_PUBLISHED}) | met by the default | best row |\n|---|---|---|---|"
     );
     let best = |field: &dyn Fn(&str) -> f64| -> (String, f64) {
         HEADS_AND_PUBLISHED
@@ -388,22 +363,23 @@ pub fn markdown(out: &Evaluation, command: &str) -> String {
     };
     let o = &out.orientation;
     let pose = |h: &str, at: &dyn Fn(&PoseFigures) -> f64| o.get(h).map_or(f64::NAN, at);
-    let targets: [(&str, f64, (String, f64)); 4] = [
+    type Field<'a> = Box<dyn Fn(&str) -> f64 + 'a>;
+    let targets: [(&str, f64, Field); 4] = [
         (
             "orientation ≤ 12° at 0 px",
             12.0,
-            best(&|h| pose(h, &|v| at_shift(v, 0))),
+            Box::new(|h| pose(h, &|v| at_shift(v, 0))),
         ),
         (
             "orientation ≤ 18° at 12 px",
             18.0,
-            best(&|h| pose(h, &|v| at_shift(v, 12))),
+            Box::new(|h| pose(h, &|v| at_shift(v, 12))),
         ),
-        ("end to end ≤ 15°", 15.0, best(&|h| e2e_mean(e, h))),
+        ("end to end ≤ 15°", 15.0, Box::new(|h| e2e_mean(e, h))),
         (
             "beyond 3 m ≤ 18°",
             18.0,
-            best(&|h| pose(h, &|v| v.breakdowns.beyond_3m_mean_deg)),
+            Box::new(|h| pose(h, &|v| v.breakdowns.beyond_3m_mean_deg)),
         ),
     ];
     // the published centre: the dense head's voted one where the default runs it
@@ -415,17 +391,20 @@ pub fn markdown(out: &Evaluation, command: &str) -> String {
     };
     let _ = writeln!(
         md,
-        "| localization ≤ 3.0 px and ≥ 95 % ≤ 8 px | {which}: {loc_mean:.1} px, {loc_within:.1} % | {} |",
+        "| localization ≤ 3.0 px and ≥ 95 % ≤ 8 px | {which}: {loc_mean:.1} px, {loc_within:.1} % | {} | |",
         if loc_mean <= 3.0 && loc_within >= 95.0 {
             "yes"
         } else {
             "no"
         }
     );
-    for (what, limit, (head, value)) in targets {
+    for (what, limit, field) in targets {
+        let value = field(DEFAULT_PUBLISHED);
+        let (head, best) = best(&*field);
         let _ = writeln!(
             md,
-            "| {what} | {head} {value:.1}° | {} |",
+            "| {what} | {}° | {} | {head} {best:.1}° |",
+            f(value),
             if value <= limit { "yes" } else { "no" }
         );
     }

@@ -17,8 +17,8 @@ pub const SHIFTS: [u32; 5] = [0, 4, 8, 12, 16];
 /// on average (the mean angle between two random directions).
 pub const FAILURE_DEG: f64 = 90.0;
 
-/// The suffix of the pose-stage figures of the default combination with one view only
-/// (`"dense+rot6d, one view"`), beside the default's own, which has the second view.
+/// The suffix of the figures of the blend with one view only (`"dense:16+rot6d, one view"`),
+/// beside the blend's own, which has the second view.
 pub const ONE_VIEW: &str = ", one view";
 
 /// Everything one `eval` run measured.
@@ -37,16 +37,15 @@ pub struct Evaluation {
     pub models: BTreeMap<String, TrainingRecord>,
     /// The pose stage's test sets, one per shift.
     pub pose_test_sets: ByShift<TestSetCounts>,
-    /// The pose stage alone on the shift sets, by head name and for the published combination.
+    /// The pose stage alone on the shift sets, by head name and for the blend (`BLEND_PUBLISHED`).
     pub orientation: BTreeMap<String, PoseFigures>,
-    /// Simulated tracker guess → localization → pose, one view (and the second view for
-    /// hands whose heads disagree by more than `second_view_above_deg`: the default pipeline).
+    /// Simulated tracker guess → localization → pose: each head's own pipeline (one view, the
+    /// default's among them, whose centre and confidence these are), and the blend with the
+    /// second view for hands whose heads disagree by more than `second_view_above_deg` (and,
+    /// as `"<blend>, one view"`, without it).
     pub end_to_end: EndToEnd,
-    /// The default's disagreement beyond which a hand gets the second view (degrees).
+    /// The blend's disagreement beyond which a hand gets the second view (degrees).
     pub second_view_above_deg: Option<f64>,
-    /// The same hands with one view only, where the default gives some a second.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub end_to_end_without_second_view: Option<EndToEnd>,
     /// The same hands with more test-time views, by the number of views.
     #[serde(skip_serializing_if = "BTreeMap::is_empty")]
     pub end_to_end_views: BTreeMap<usize, EndToEnd>,
@@ -179,7 +178,8 @@ pub struct EndToEnd {
     pub samples: usize,
     /// Hands without an answer (each counts [`FAILURE_DEG`] in every head's figures).
     pub failed_pct: f64,
-    /// Hands that got the second view (their heads disagreed beyond the estimator's limit).
+    /// Hands that got the second view in the blend's pipeline (its heads disagreed beyond the
+    /// estimator's limit; a single head never gets one).
     pub second_view_pct: f64,
     /// The localization stage's refined centre.
     pub center_mean_px: f64,

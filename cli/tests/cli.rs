@@ -576,12 +576,15 @@ fn eval_writes_its_report_into_a_new_folder_with_every_breakdown() {
             > 1e-9,
         "views changed nothing"
     );
-    // a single head's end-to-end row is what publishing it alone gives: no second view
-    let (with, without) = (&got["end_to_end"], &got["end_to_end_without_second_view"]);
-    assert!(with["second_view_pct"].as_f64().unwrap() > 0.0);
-    for head in ["dense", "rot6d"] {
-        assert_eq!(with[head]["mean_deg"], without[head]["mean_deg"], "{head}");
-    }
+    // the default publishes the dense head: its row is paired with itself; the blend's row
+    // has the second view where its heads disagree, its one-view row not
+    use estimator_core::pipeline::{BLEND_PUBLISHED, DEFAULT_PUBLISHED};
+    let e = &got["end_to_end"];
+    assert_eq!(e[DEFAULT_PUBLISHED]["minus_default_mean_deg"], 0.0);
+    assert!(e["second_view_pct"].as_f64().unwrap() > 0.0);
+    let one_view = &e[format!("{BLEND_PUBLISHED}, one view")];
+    assert_ne!(e[BLEND_PUBLISHED]["mean_deg"], one_view["mean_deg"]);
+    assert_eq!(e[BLEND_PUBLISHED]["samples"], one_view["samples"]);
     assert!(md.contains("what publishing that head alone gives"), "{md}");
     let rot6d = &got["orientation"]["rot6d"];
     let (tail, mean_0) = (
@@ -916,9 +919,12 @@ fn replay_reads_a_bag_written_by_pythons_rosbag_with_lz4_chunks() {
 
 #[test]
 fn bench_reports_every_stage_and_the_python_reference_computes_the_same_answers() {
-    // the dense head alone, and the default: the weighted mean of its rotation and the holistic
-    // rot6d head's
-    for head in ["dense", estimator_core::pipeline::DEFAULT_PUBLISHED] {
+    // the default, the dense head alone, and the blend: the weighted mean of its rotation and
+    // the holistic rot6d head's
+    for head in [
+        estimator_core::pipeline::DEFAULT_PUBLISHED,
+        estimator_core::pipeline::BLEND_PUBLISHED,
+    ] {
         bench_agrees_with_the_python_reference(head);
     }
 }
@@ -987,7 +993,7 @@ fn bench_agrees_with_the_python_reference(head: &str) {
         let per_frame = c["result"]["hands_per_frame"].as_f64().unwrap();
         assert!(per_frame <= hands && per_frame > hands - 0.5, "{c}");
     }
-    // the default gives hands whose heads disagree a second view: the reference must too
+    // the blend gives hands whose heads disagree a second view: the reference must too
     if head.contains('+') {
         assert!(
             positive(&r["second_views_per_frame"]),

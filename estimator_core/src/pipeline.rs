@@ -69,9 +69,21 @@ impl HandEstimate {
     /// (`exp(-spread / 2 cm)`, the spread averaged over the palm joints). A heuristic; the
     /// replay and the evaluation report its rank correlation with the error.
     pub fn confidence(&self) -> f64 {
+        self.confidence_with(self.disagreement_rad)
+    }
+
+    /// [`Self::confidence`] as a pipeline that runs only `heads` would give it: their
+    /// disagreement, not that of every head that ran (the evaluation runs every head at once).
+    pub fn confidence_among(&self, heads: &[Head]) -> f64 {
+        self.confidence_with(disagreement_rad(
+            self.heads.iter().filter(|h| heads.contains(&h.head)),
+        ))
+    }
+
+    fn confidence_with(&self, disagreement_rad: f64) -> f64 {
         let px = &self.pose_input.pixels;
         let foreground = px.iter().filter(|v| **v < 1.0).count() as f64 / px.len().max(1) as f64;
-        let agreement = (-self.disagreement_rad / 45f64.to_radians()).exp();
+        let agreement = (-disagreement_rad / 45f64.to_radians()).exp();
         let votes = self.joints().map_or(1.0, |j| {
             let spread =
                 PALM_JOINTS.iter().map(|&k| j[k].1).sum::<f64>() / PALM_JOINTS.len() as f64;
@@ -398,10 +410,15 @@ unsafe impl Send for ForwardsOnly<'_> {}
 /// (models/README.md): the one whose joints, centre and confidence the pipeline uses.
 pub const DEFAULT_HEAD: Head = Head::Dense;
 
-/// What is published when nothing is chosen: the chordal mean of the dense and rot6d heads'
-/// rotations, the dense one weighted sixteen times: lower end to end on the validation seeds
-/// than eight times, the equal-weight mean and either head alone (models/README.md).
-pub const DEFAULT_PUBLISHED: &str = "dense:16+rot6d";
+/// What is published when nothing is chosen: the dense head's rotation. It meets the real-time
+/// targets, which [`BLEND_PUBLISHED`] misses at twice the network work for a fraction of a
+/// degree (models/README.md, "Real time and the default").
+pub const DEFAULT_PUBLISHED: &str = "dense";
+
+/// The most accurate choice on the validation seeds: the chordal mean of the dense and rot6d
+/// heads' rotations, the dense one weighted sixteen times, with the second view where they
+/// disagree ([`DEFAULT_SECOND_VIEW_ABOVE_DEG`]); the dense and rot6d networks both run.
+pub const BLEND_PUBLISHED: &str = "dense:16+rot6d";
 
 /// The heads run beside the published ones when nothing is chosen: none. (The holistic
 /// quaternion and keypoint heads add nothing to the published rotation and cost two more pose
@@ -1435,8 +1452,9 @@ mod tests {
         let (published, heads) = select_heads(Some("dense+rot6d"), "keypoint").unwrap();
         assert_eq!(heads, [Head::Keypoint, Head::Dense, Head::Rot6d]);
         for none in ["none", ""] {
+            assert_eq!(select_heads(None, none).unwrap().1, [Head::Dense]);
             assert_eq!(
-                select_heads(None, none).unwrap().1,
+                select_heads(Some(BLEND_PUBLISHED), none).unwrap().1,
                 [Head::Dense, Head::Rot6d]
             );
         }

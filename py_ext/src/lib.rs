@@ -13,7 +13,7 @@ use estimator_core::metrics::{geodesic_angle_rad, localization_error_px, orienta
 use estimator_core::model::{set_threads, Head};
 use estimator_core::pipeline::{
     select_heads, shipped_models_dir, Estimator as CoreEstimator, HandEstimate, HandGuess,
-    Published, DEFAULT_HEADS, DEFAULT_PUBLISHED, DEFAULT_SECOND_VIEW_ABOVE_DEG,
+    Published, BLEND_PUBLISHED, DEFAULT_HEADS, DEFAULT_PUBLISHED, DEFAULT_SECOND_VIEW_ABOVE_DEG,
 };
 use estimator_core::{DepthView, PinholeCamera, Side};
 use hand_synth::{HandModel, KinectNoise, Scene, SceneConfig};
@@ -494,6 +494,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("DEFAULT_HEAD", DEFAULT_PUBLISHED)?;
+    m.add("BLEND_HEAD", BLEND_PUBLISHED)?;
     m.add("DEFAULT_SECOND_VIEW_ABOVE", DEFAULT_SECOND_VIEW_ABOVE_DEG)?;
     m.add("JOINT_NAMES", estimator_core::JOINT_NAMES.to_vec())?;
     m.add("MAX_HANDS", estimator_core::pipeline::MAX_HANDS)?;

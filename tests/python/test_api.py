@@ -36,11 +36,16 @@ def quaternion_matrix(q):
 def test_estimates_a_rendered_hand_with_no_arguments(estimator, scene):
     depth, labels = scene
     assert depth.shape == (480, 640) and depth.dtype == np.float32
-    # the default: the two heads whose rotations are averaged, the dense one weighted 16 times,
-    # nothing beside them
-    assert estimator.head == ho.DEFAULT_HEAD == "dense:16+rot6d"
-    assert set(estimator.heads) == {"dense", "rot6d"}
-    [h] = estimator.estimate(depth, labels["camera"], [guess(labels)])
+    # the default: the dense head alone, nothing beside it
+    assert estimator.head == ho.DEFAULT_HEAD == "dense"
+    assert estimator.heads == ["dense"]
+    [alone] = estimator.estimate(depth, labels["camera"], [guess(labels)])
+    assert alone.ok and alone.side == labels["side"] and set(alone.heads) == {"dense"}
+    assert np.allclose(alone.rotation, quaternion_matrix(alone.heads["dense"]), atol=1e-9)
+    # the blend: the two heads whose rotations are averaged, the dense one weighted 16 times
+    blend = ho.Estimator(head=ho.BLEND_HEAD)
+    assert ho.BLEND_HEAD == "dense:16+rot6d" and set(blend.heads) == {"dense", "rot6d"}
+    [h] = blend.estimate(depth, labels["camera"], [guess(labels)])
     assert h.ok and h.side == labels["side"]
     q = np.array(h.quaternion)
     assert abs(np.linalg.norm(q) - 1) < 1e-9
@@ -52,6 +57,9 @@ def test_estimates_a_rendered_hand_with_no_arguments(estimator, scene):
     # what is published: the rotation nearest 16 × the dense head's matrix + the rot6d head's,
     # on the geodesic between the two and nearer the dense one
     dense, rot6d = (quaternion_matrix(h.heads[name]) for name in ("dense", "rot6d"))
+    # the same dense head with or without rot6d, where rot6d buys it no second view
+    [one_view] = ho.Estimator(head=ho.BLEND_HEAD, second_view_above=None).estimate(depth, labels["camera"], [guess(labels)])
+    assert np.allclose(quaternion_matrix(one_view.heads["dense"]), alone.rotation, atol=1e-6)
     u, _, vt = np.linalg.svd(16.0 * dense + rot6d)
     assert np.allclose(u @ np.diag([1.0, 1.0, np.linalg.det(u @ vt)]) @ vt, r, atol=1e-9)
     apart = ho.geodesic_deg(dense, rot6d)
@@ -118,12 +126,15 @@ def test_the_second_view_goes_to_hands_whose_heads_disagree(scene):
     depth, labels = scene
     default = ho.Estimator()
     assert default.second_view_above == ho.DEFAULT_SECOND_VIEW_ABOVE == 30.0
-    # (without the localization stage, which views=2 turns too)
-    never, always, two = (ho.Estimator(second_view_above=s, views=v, refine=False) for s, v in ((None, 1), (0, 1), (30, 2)))
-    default = ho.Estimator(refine=False)
+    # the blend's two heads decide it (without the localization stage, which views=2 turns too)
+    never, always, two = (ho.Estimator(head=ho.BLEND_HEAD, second_view_above=s, views=v, refine=False) for s, v in ((None, 1), (0, 1), (30, 2)))
+    default = ho.Estimator(head=ho.BLEND_HEAD, refine=False)
     assert never.second_view_above is None
     run = lambda e: e.estimate(depth, labels["camera"], [guess(labels)])[0]
     a, b, c, d = run(never), run(always), run(two), run(default)
+    # one head cannot disagree with itself: the default never cuts a second view
+    alone, alone_always = (run(ho.Estimator(second_view_above=s, refine=False)) for s in (None, 0))
+    assert np.array_equal(alone.rotation, alone_always.rotation)
     # at 0 degrees every hand gets the second view: the pose stage's answer of two views (its
     # turned crop in a batch of its own, not beside the first: oneDNN's kernels by batch size
     # move an answer by up to about 1e-5 rad, so within 1e-4 rad)
@@ -257,8 +268,8 @@ def test_missing_and_corrupt_models_raise_model_error_naming_the_file(root, tmp_
     for f in (root / "models").glob("*.ot"):
         shutil.copy(f, tmp_path / f.name)
         shutil.copy(f.with_suffix(".json"), tmp_path / f.with_suffix(".json").name)
-    (tmp_path / "pose_rot6d.ot").write_bytes(b"not a model")
-    with pytest.raises(ho.ModelError, match="pose_rot6d.ot"):
+    (tmp_path / "pose_dense.ot").write_bytes(b"not a model")
+    with pytest.raises(ho.ModelError, match="pose_dense.ot"):
         ho.Estimator(models=tmp_path)
     with pytest.raises(ho.InputError, match="unknown head"):
         ho.Estimator(head="euler")

@@ -33,6 +33,7 @@ import numpy as np
 from . import _native
 from ._native import (
     DEFAULT_HEAD,
+    BLEND_HEAD,
     DEFAULT_SECOND_VIEW_ABOVE,
     JOINT_NAMES,
     JOINT_PARENTS,
@@ -56,6 +57,7 @@ _MAX_GUESSES = 4096
 __all__ = [
     "__version__",
     "DEFAULT_HEAD",
+    "BLEND_HEAD",
     "DEFAULT_SECOND_VIEW_ABOVE",
     "JOINT_NAMES",
     "JOINT_PARENTS",
@@ -213,10 +215,11 @@ class Estimator:
 
     ``head``: whose rotation is reported as ``quaternion`` / ``rotation``: one head
     (``"dense"``, ``"rot6d"``, ...) or heads joined by ``+`` for the rotation nearest the mean
-    of theirs, each with an optional ``:weight`` (default :data:`DEFAULT_HEAD`,
-    ``"dense:16+rot6d"``: the dense head's rotation counted sixteen times, the lowest error on held-out
-    data); ``heads``: which heads run beside those (default ``"none"``; ``"all"`` for the three
-    holistic ones or e.g. ``"keypoint"``; ``head="dense"`` alone is the fastest);
+    of theirs, each with an optional ``:weight`` (default :data:`DEFAULT_HEAD`, ``"dense"``;
+    :data:`BLEND_HEAD`, ``"dense:16+rot6d"``, counts the dense head's rotation sixteen times
+    beside the rot6d head's: a fraction of a degree more accurate on held-out data for twice
+    the network work); ``heads``: which heads run beside those (default ``"none"``; ``"all"``
+    for the three holistic ones or e.g. ``"keypoint"``);
     ``models``: a model folder (default: the shipped models); ``threads``: libtorch threads
     (with several hands, each thread runs a group of them); ``views``: test-time in-plane
     views, 1 to 16 — each crop is also cut turned by 360°·j/views and the answers are
@@ -225,7 +228,7 @@ class Estimator:
     network work (docs/evaluation.md);
     ``refine``: whether the localization stage refines each hand position (default); ``False``
     centres the pose crop on the given positions, for callers whose positions are exact;
-    ``second_view_above``: with one view, a hand whose heads disagree by more than this many
+    ``second_view_above``: with one view and two published heads, a hand whose heads disagree by more than this many
     degrees also gets the second view, its pose crop turned by 180° (default
     :data:`DEFAULT_SECOND_VIEW_ABOVE`; ``None``: never).
     Raises :class:`ModelError` if a model file is missing, corrupt or mismatched, and

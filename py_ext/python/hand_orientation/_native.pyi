@@ -7,6 +7,7 @@ import numpy as np
 
 __version__: str
 DEFAULT_HEAD: str
+BLEND_HEAD: str
 DEFAULT_SECOND_VIEW_ABOVE: Optional[float]
 JOINT_NAMES: list[str]
 JOINT_PARENTS: list[int]

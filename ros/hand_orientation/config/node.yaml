@@ -1,15 +1,15 @@
 # hand_orientation_node's private parameters with their defaults (load with rosparam).
-head: dense:16+rot6d        # whose rotation is published: a head (dense, rot6d, quaternion, keypoint)
+head: dense                 # whose rotation is published: a head (dense, rot6d, quaternion, keypoint)
                             # or heads joined by + for the mean of their rotations, each with an
-                            # optional :weight (dense:16 counts the dense head sixteen times)
+                            # optional :weight (dense:16+rot6d: a little more accurate, twice the work)
 heads: none                 # heads run beside the published ones (comma-separated; "all": the three
-                            # holistic ones); head: dense alone is the fastest
+                            # holistic ones)
 # models: <checkout>/models   (default: the shipped models)
 tolerance: 0.1              # s: newest tracker tf may be this far from the image stamp
 queue_size: 1               # depth images queued; 1 drops old frames when processing is slow
 threads: 1                  # libtorch threads
 views: 1                    # test-time in-plane views per crop (1-16; the shipped pose networks' crops have 2): more accurate, views x the network work
-second_view_above_deg: 30.0  # with 1 view: a hand whose heads disagree by more also gets its crop turned by 180 deg (<0: never)
+second_view_above_deg: 30.0  # with 1 view and two published heads: a hand whose heads disagree by more also gets its crop turned by 180 deg (<0: never)
 smoothing: 0.0              # temporal filter on SO(3): fraction of the previous estimate kept (0 = off)
 tracker_parent: openni_depth_frame
 hand_frame_pattern: "{side}_hand_{user}"

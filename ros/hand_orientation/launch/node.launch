@@ -2,7 +2,7 @@
      roslaunch hand_orientation node.launch camera:=camera -->
 <launch>
   <arg name="camera" default="camera" doc="namespace of the depth camera (its depth/image_raw and depth/camera_info)"/>
-  <arg name="head" default="dense:16+rot6d"/>
+  <arg name="head" default="dense"/>
   <arg name="heads" default="none"/>
   <arg name="smoothing" default="0.0"/>
   <arg name="views" default="1" doc="test-time in-plane views per crop (1-16)"/>

@@ -7,8 +7,9 @@
 //!                                                    └─► ~debug_image (only while subscribed)
 //! ```
 //! Private parameters (defaults). For the whole process, since its cameras share one model:
-//! `~models` (the shipped models), `~head` (dense:16+rot6d: the mean of the two heads' rotations, the dense
-//! one weighted sixteen times; or one head),
+//! `~models` (the shipped models), `~head` (dense: the dense head's rotation; dense:16+rot6d, the mean of the
+//! two heads' rotations with the dense one weighted sixteen times, is a little more accurate
+//! for twice the network work),
 //! `~heads` ("none" beside the published ones; "all": the holistic heads), `~threads` (1), `~views`
 //! (1; up to 16 test-time in-plane views per crop, averaged: more accurate for as many network
 //! passes), `~second_view_above_deg` (30; with one view, a hand whose heads disagree by more
