@@ -727,27 +727,17 @@ pub fn run(args: &Args) -> Result<Evaluation> {
 
     // --- end to end ---
     // the blend's pipeline: the second view where its heads disagree
+    // every run scores the same hands
+    let run_e2e = |e: &Estimator| {
+        eval_end_to_end(e, &published, &base, args.seed + 100, args.samples, &model)
+    };
     let mut estimator = Estimator::new(loc, heads.into_iter().map(|(_, n)| n).collect())?;
     estimator.set_second_view_among(published.heads());
-    let blend_run = eval_end_to_end(
-        &estimator,
-        &published,
-        &base,
-        args.seed + 100,
-        args.samples,
-        &model,
-    )?;
+    let blend_run = run_e2e(&estimator)?;
     // the same hands without it: every single head's own pipeline, the default's among them
     let second_view_above = estimator.second_view_above();
     estimator.set_second_view_above(None)?;
-    let mut end_to_end = eval_end_to_end(
-        &estimator,
-        &published,
-        &base,
-        args.seed + 100,
-        args.samples,
-        &model,
-    )?;
+    let mut end_to_end = run_e2e(&estimator)?;
     with_blend(&mut end_to_end, &blend_run, BLEND_PUBLISHED);
     // the same hands with test-time in-plane views
     let mut end_to_end_views = BTreeMap::new();
@@ -756,17 +746,7 @@ pub fn run(args: &Args) -> Result<Evaluation> {
             .set_views(views)
             .map_err(anyhow::Error::msg)
             .context("--views")?;
-        end_to_end_views.insert(
-            views,
-            eval_end_to_end(
-                &estimator,
-                &published,
-                &base,
-                args.seed + 100,
-                args.samples,
-                &model,
-            )?,
-        );
+        end_to_end_views.insert(views, run_e2e(&estimator)?);
     }
 
     // --- ablations ---

@@ -459,6 +459,11 @@ pub fn markdown(out: &Evaluation, command: &str) -> String {
         )
     };
     let default = estimator_core::pipeline::DEFAULT_HEAD.name();
+    let role = if default == DEFAULT_PUBLISHED {
+        "what the default publishes"
+    } else {
+        "the default's main head"
+    };
     let Some(shown) = out.orientation.get(default) else {
         return md;
     };
@@ -499,7 +504,7 @@ pub fn markdown(out: &Evaluation, command: &str) -> String {
         f(t.over_90_share_deg),
         f(t.over_90_finger_axis_flip_pct)
     );
-    let _ = writeln!(md, "\nWhat limits the figures: how well the nets fit, not memorisation. On its own training stream's scenes the {default} head (the default's dense part) errs by {} at 0 px, on held-out scenes by {}: it has not memorised what it saw, and no kind of hand stands out — its mean error is {} over the six hand poses, {} over the two sides (the table above), {} over the distance bins and {} over the 10° palm-angle bins with at least 20 hands. {tail}That is the training budget on 2 CPU cores — each network saw {seen} ({}), {share:.2} % of the thesis's 300 000 iterations of 256, and the pose losses are still falling when their schedules end — and the capacity of a net small enough for the real-time budget. The steep rise with the centre shift has a second cause: the pose heads learnt with a random centre shift of σ per axis ({}; models/README.md has each run's phases), while the test shifts are diagonal, s px on both axes, and in image pixels: for the far half of the 0.8–3.5 m range a 12 px shift moves the 0.24 m box by a third of its width (the thesis's hands were mostly nearer). What would close the gap: many times longer training (`train --resume` with a longer `--steps`, or on a GPU machine), a larger pose net trained as long,{wider_shift} and where the frame rate allows, test-time views (above).", fit(shown.training_scenes_shift_0.as_ref()), fit(shown.by_shift.at(0)), range(groups(&b.by_pose_class)), range(groups(&b.by_side)), range(bins(&b.by_distance)), range(bins(&b.by_palm_angle_shift_0)), steps.join(", "), sigmas.join(", "));
+    let _ = writeln!(md, "\nWhat limits the figures: how well the nets fit, not memorisation. On its own training stream's scenes the {default} head ({role}) errs by {} at 0 px, on held-out scenes by {}: it has not memorised what it saw, and no kind of hand stands out — its mean error is {} over the six hand poses, {} over the two sides (the table above), {} over the distance bins and {} over the 10° palm-angle bins with at least 20 hands. {tail}That is the training budget on 2 CPU cores — each network saw {seen} ({}), {share:.2} % of the thesis's 300 000 iterations of 256, and the pose losses are still falling when their schedules end — and the capacity of a net small enough for the real-time budget. The steep rise with the centre shift has a second cause: the pose heads learnt with a random centre shift of σ per axis ({}; models/README.md has each run's phases), while the test shifts are diagonal, s px on both axes, and in image pixels: for the far half of the 0.8–3.5 m range a 12 px shift moves the 0.24 m box by a third of its width (the thesis's hands were mostly nearer). What would close the gap: many times longer training (`train --resume` with a longer `--steps`, or on a GPU machine), a larger pose net trained as long,{wider_shift} and where the frame rate allows, test-time views (above).", fit(shown.training_scenes_shift_0.as_ref()), fit(shown.by_shift.at(0)), range(groups(&b.by_pose_class)), range(groups(&b.by_side)), range(bins(&b.by_distance)), range(bins(&b.by_palm_angle_shift_0)), steps.join(", "), sigmas.join(", "));
 
     let a = &out.ablation;
     if !a.is_empty() {
