@@ -41,8 +41,8 @@ run models/pose_rot6d.ot 110334 3 --stage rot6d --shift-sigma-px 8 --align princ
 run models/pose_quaternion.ot 9000 1 --stage quaternion --shift-sigma-px 8
 # the dense net: 16,24,40,40,48 channels to step 110 745 (build/train), then widened to
 # 16,32,64,64,80 (the same function at first, train --widen-from) and trained on in four warm
-# restarts, then a fifth with the rotation loss, a sixth with its weight doubled and a seventh
-# on the wrist-weighted palm fit
+# restarts, then a fifth with the rotation loss, a sixth with its weight doubled, a seventh
+# and an eighth on the wrist-weighted palm fit
 narrow=build/train/pose_dense_narrow.ot
 run "${narrow}" 91716 3 --stage dense --shift-sigma-px 8 --loss distance
 run "${narrow}" 100333 3 --stage dense --shift-sigma-px 8 --loss distance --align principal-axis --restart-schedule --lr 1e-3
@@ -59,6 +59,7 @@ run models/pose_dense.ot 216374 3 --stage dense --shift-sigma-px 8 --loss distan
 # after it (models/README.md); a fresh run trains it on the weighted fit it publishes with
 run models/pose_dense.ot 236674 3 --stage dense --shift-sigma-px 8 --loss distance --align principal-axis --restart-schedule --lr 3e-4 --rotation-weight 0.2 --palm-fit-weights 8,1,1,1,1,1,1,1,1
 run models/pose_dense.ot 259274 3 --stage dense --shift-sigma-px 8 --loss distance --align principal-axis --restart-schedule --lr 3e-4 --rotation-weight 0.2
+run models/pose_dense.ot 272985 3 --stage dense --shift-sigma-px 8 --loss distance --align principal-axis --restart-schedule --lr 3e-4 --rotation-weight 0.2
 run models/pose_keypoint.ot 9000 4 --stage keypoint --shift-sigma-px 8
 
 # ablations: both arms of each comparison at the same short budget (500 steps)
