@@ -420,10 +420,8 @@ pub const DEFAULT_PUBLISHED: &str = "dense";
 /// disagree ([`DEFAULT_SECOND_VIEW_ABOVE_DEG`]); the dense and rot6d networks both run.
 pub const BLEND_PUBLISHED: &str = "dense:16+rot6d";
 
-/// The heads run beside the published ones when nothing is chosen: none. (The holistic
-/// quaternion and keypoint heads add nothing to the published rotation and cost two more pose
-/// networks; with only the two published heads the confidence ranks the error as well: rank
-/// correlation −0.54 on the validation seed with two heads or four.)
+/// The heads run beside the published ones when nothing is chosen: none. (The holistic heads
+/// add nothing to the published rotation and cost a pose network each.)
 pub const DEFAULT_HEADS: &str = "none";
 
 /// The largest weight a published head may have.
