@@ -94,7 +94,7 @@ fn test_set(
 /// One shift's test set: the shift (px) and each scene's sample (`None`: no crop there).
 type ShiftSet = (u32, Vec<Option<Sample>>);
 
-/// Per published head, per shift, per scene: its rotation (`None` where its set has no crop).
+/// Per head of the blend, per shift, per scene: its rotation (`None` where its set has no crop).
 type HeadPreds = Vec<Vec<Vec<Option<Rotation3<f64>>>>>;
 
 /// Thesis-metric and geodesic errors (degrees) and the rotations they were measured on.
@@ -189,7 +189,7 @@ fn inputs(samples: &[Sample]) -> Vec<f32> {
         .collect()
 }
 
-/// The published heads' predictions on the shift sets with the default pipeline's second view:
+/// The blend's heads' predictions on the shift sets with its second view:
 /// where the heads' first answers disagree by more than `limit_deg`, each head also answers
 /// the crop turned by 180° (the sample's crop reversed: the runtime's turned box samples the
 /// same points, `crop.rs` tests it) and its two answers are averaged. `preds`: per head, per
@@ -317,7 +317,7 @@ fn tail(pred: &[Rotation3<f64>], truth: &[Rotation3<f64>], thesis: &[f64]) -> Ta
     }
 }
 
-/// The breakdowns of the heads' (and the published combination's) errors on the shift sets,
+/// The breakdowns of the heads' (and the blend's) errors on the shift sets,
 /// with the series of the plots.
 struct BreakdownBuilder<'a> {
     truth: &'a [SampleMeta],
@@ -588,10 +588,10 @@ pub fn run(args: &Args) -> Result<Evaluation> {
     };
     // the blend of heads users can choose: each of its heads' predictions per shift, kept to
     // combine below
-    let published = Published::parse(BLEND_PUBLISHED)?;
-    let mut published_preds: HeadPreds = Vec::new();
-    let mut published_nets: Vec<&StageNet> = Vec::new();
-    let mut published_weights: Vec<f64> = Vec::new();
+    let blend = Published::parse(BLEND_PUBLISHED)?;
+    let mut blend_preds: HeadPreds = Vec::new();
+    let mut blend_nets: Vec<&StageNet> = Vec::new();
+    let mut blend_weights: Vec<f64> = Vec::new();
     for (head, net) in &heads {
         let mut per_shift = Vec::new();
         for (shift, set) in sets_of(net) {
@@ -602,22 +602,22 @@ pub fn run(args: &Args) -> Result<Evaluation> {
             per_shift.push((*shift, errors));
         }
         let mut figures = pose_figures(&mut breakdowns, head.name(), &per_shift);
-        if published.heads().contains(head) {
+        if blend.heads().contains(head) {
             let made = |set: &[Option<Sample>], pred: &[Rotation3<f64>]| {
                 set.iter()
                     .zip(pred)
                     .map(|(s, r)| s.as_ref().map(|_| *r))
                     .collect()
             };
-            published_preds.push(
+            blend_preds.push(
                 sets_of(net)
                     .iter()
                     .zip(&per_shift)
                     .map(|((_, set), (_, e))| made(set, &e.2))
                     .collect(),
             );
-            published_nets.push(net);
-            published_weights.push(published.weight(*head));
+            blend_nets.push(net);
+            blend_weights.push(blend.weight(*head));
         }
         // the fit check: scenes of the head's own training stream (rendered without the
         // training augmentation) against the held-out ones above
@@ -639,7 +639,7 @@ pub fn run(args: &Args) -> Result<Evaluation> {
     // the weighted chordal mean of the blend's heads' rotations on the same hands; as its
     // pipeline does, with the second view where the heads disagree (and, beside it, with one
     // view only)
-    if published.heads().len() > 1 && published_preds.len() == published.heads().len() {
+    if blend.heads().len() > 1 && blend_preds.len() == blend.heads().len() {
         let combined = |preds: &HeadPreds| -> Vec<(u32, SetErrors)> {
             SHIFTS
                 .iter()
@@ -648,16 +648,16 @@ pub fn run(args: &Args) -> Result<Evaluation> {
                     let fused = (0..truth.len()).map(|i| {
                         let each: Option<Vec<&Rotation3<f64>>> =
                             preds.iter().map(|p| p[k][i].as_ref()).collect();
-                        chordal_mean(each?.into_iter().zip(published_weights.iter().copied()))
+                        chordal_mean(each?.into_iter().zip(blend_weights.iter().copied()))
                     });
                     (shift, scored(fused, &truth))
                 })
                 .collect()
         };
-        let one_view = combined(&published_preds);
+        let one_view = combined(&blend_preds);
         if let Some(limit) = DEFAULT_SECOND_VIEW_ABOVE_DEG {
-            let sets: Vec<&Vec<ShiftSet>> = published_nets.iter().map(|n| sets_of(n)).collect();
-            let two = with_second_view(&published_nets, &sets, &published_preds, limit, &base)?;
+            let sets: Vec<&Vec<ShiftSet>> = blend_nets.iter().map(|n| sets_of(n)).collect();
+            let two = with_second_view(&blend_nets, &sets, &blend_preds, limit, &base)?;
             orientation.insert(
                 BLEND_PUBLISHED.to_string(),
                 pose_figures(&mut breakdowns, BLEND_PUBLISHED, &combined(&two)),
@@ -726,13 +726,12 @@ pub fn run(args: &Args) -> Result<Evaluation> {
     }
 
     // --- end to end ---
-    // the blend's pipeline: the second view where its heads disagree
     // every run scores the same hands
-    let run_e2e = |e: &Estimator| {
-        eval_end_to_end(e, &published, &base, args.seed + 100, args.samples, &model)
-    };
+    let run_e2e =
+        |e: &Estimator| eval_end_to_end(e, &blend, &base, args.seed + 100, args.samples, &model);
     let mut estimator = Estimator::new(loc, heads.into_iter().map(|(_, n)| n).collect())?;
-    estimator.set_second_view_among(published.heads());
+    // the blend's pipeline: the second view where its heads disagree
+    estimator.set_second_view_among(blend.heads());
     let blend_run = run_e2e(&estimator)?;
     // the same hands without it: every single head's own pipeline, the default's among them
     let second_view_above = estimator.second_view_above();
@@ -946,13 +945,13 @@ fn eval_end_to_end(
     }
     let within_8 =
         |e: &[f64]| 100.0 * e.iter().filter(|&&e| e <= 8.0).count() as f64 / e.len().max(1) as f64;
-    let default = per_head.get(DEFAULT_PUBLISHED).map(|(t, _)| t.clone());
+    let default_errors = per_head.get(DEFAULT_PUBLISHED).map(|(t, _)| t.clone());
     let heads = per_head
         .into_iter()
         .map(|(name, (thesis, geo))| {
             // paired with what is published by default, hand by hand: its standard error is
             // what tells a difference from the sample's noise
-            let minus_default = default.as_ref().and_then(|d| paired(&thesis, d));
+            let minus_default = default_errors.as_ref().and_then(|d| paired(&thesis, d));
             let joints = joints.get(name.as_str()).map(|j| {
                 let error_mm: Vec<f64> = j.iter().map(|t| t.0).collect();
                 let pairs: Vec<(f64, f64)> = j.iter().map(|t| (t.1, t.2)).collect();

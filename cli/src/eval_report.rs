@@ -363,23 +363,24 @@ pub fn markdown(out: &Evaluation, command: &str) -> String {
     };
     let o = &out.orientation;
     let pose = |h: &str, at: &dyn Fn(&PoseFigures) -> f64| o.get(h).map_or(f64::NAN, at);
-    type Field<'a> = Box<dyn Fn(&str) -> f64 + 'a>;
-    let targets: [(&str, f64, Field); 4] = [
+    // a target's figure for the default, and the best row's
+    let of = |field: &dyn Fn(&str) -> f64| (field(DEFAULT_PUBLISHED), best(field));
+    let targets = [
         (
             "orientation ≤ 12° at 0 px",
             12.0,
-            Box::new(|h| pose(h, &|v| at_shift(v, 0))),
+            of(&|h| pose(h, &|v| at_shift(v, 0))),
         ),
         (
             "orientation ≤ 18° at 12 px",
             18.0,
-            Box::new(|h| pose(h, &|v| at_shift(v, 12))),
+            of(&|h| pose(h, &|v| at_shift(v, 12))),
         ),
-        ("end to end ≤ 15°", 15.0, Box::new(|h| e2e_mean(e, h))),
+        ("end to end ≤ 15°", 15.0, of(&|h| e2e_mean(e, h))),
         (
             "beyond 3 m ≤ 18°",
             18.0,
-            Box::new(|h| pose(h, &|v| v.breakdowns.beyond_3m_mean_deg)),
+            of(&|h| pose(h, &|v| v.breakdowns.beyond_3m_mean_deg)),
         ),
     ];
     // the published centre: the dense head's voted one where the default runs it
@@ -398,9 +399,7 @@ pub fn markdown(out: &Evaluation, command: &str) -> String {
             "no"
         }
     );
-    for (what, limit, field) in targets {
-        let value = field(DEFAULT_PUBLISHED);
-        let (head, best) = best(&*field);
+    for (what, limit, (value, (head, best))) in targets {
         let _ = writeln!(
             md,
             "| {what} | {}° | {} | {head} {best:.1}° |",
