@@ -17,6 +17,7 @@ mod stats;
 mod synth;
 mod synth_report;
 mod train;
+mod train_detector;
 
 /// This checkout (the bags, scripts and models the binary was built with).
 /// This run's command line as a record keeps it: the program as `hand_orientation` (not the
@@ -53,6 +54,8 @@ enum Command {
     SynthReport(synth_report::Args),
     /// Train one stage network on on-the-fly synthetic samples (checkpoints, --resume).
     Train(train::Args),
+    /// Train the whole-frame hand detector on synthetic frames of every sensor profile.
+    TrainDetector(train_detector::Args),
     /// Evaluate the models on held-out synthetic data: JSON, Markdown report, plots.
     Eval(eval::Args),
     /// The default pipeline end to end on held-out scenes of every depth-camera profile, per
@@ -77,6 +80,7 @@ fn main() -> Result<()> {
         Command::Synth(args) => synth::run(&args),
         Command::SynthReport(args) => synth_report::run(&args),
         Command::Train(args) => train::run(&args),
+        Command::TrainDetector(args) => train_detector::run(&args),
         Command::Eval(args) => {
             let figures = eval::run(&args)?;
             if let Some(report) = &args.report {

@@ -29,6 +29,14 @@ pub enum Error {
     #[error("depth image has zero size ({width}×{height})")]
     ZeroSize { width: u32, height: u32 },
 
+    #[error("a frame of {width}×{height} would give the detector a grid of {pixels} pixels, more than {limit}")]
+    FrameTooLarge {
+        width: u32,
+        height: u32,
+        pixels: usize,
+        limit: usize,
+    },
+
     #[error("unsupported depth encoding {0:?} (expected 16UC1 / mono16 in mm, or 32FC1 in m)")]
     UnknownEncoding(String),
 
@@ -69,6 +77,7 @@ impl Error {
             Self::BadIntrinsics { .. } => "bad_intrinsics",
             Self::WrongLength { .. } => "wrong_length",
             Self::ZeroSize { .. } => "zero_size",
+            Self::FrameTooLarge { .. } => "frame_too_large",
             Self::UnknownEncoding(_) => "unknown_encoding",
             Self::BadStep { .. } => "bad_step",
             Self::BadCropSize { .. } => "bad_crop_size",

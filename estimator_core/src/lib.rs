@@ -23,6 +23,7 @@
 
 pub mod crop;
 pub mod depth;
+pub mod detect;
 mod error;
 pub mod files;
 pub mod geometry;
@@ -32,6 +33,7 @@ pub mod normalize;
 pub mod openmp;
 pub mod pipeline;
 pub mod preprocess;
+pub mod tracking;
 
 pub use crop::{crop, crop_into, mirror_crop, CropBox, CROP_LEN, CROP_SIZE};
 pub use depth::{DepthData, DepthImage, DepthPixels, DepthView, Encoding};

@@ -16,6 +16,7 @@ pub mod hand_model;
 
 pub use articulation::{sample_angles, PoseClass};
 pub use hand_model::{HandModel, JointAngles, PosedHand};
+pub mod detection;
 pub mod noise;
 pub mod people;
 pub mod raster;
@@ -23,8 +24,9 @@ pub mod scene;
 pub mod sensors;
 pub mod shapes;
 
+pub use detection::{DetectionFrame, FrameKind, HandTruth};
 pub use noise::KinectNoise;
-pub use people::{SimConfig, SimHand, SimWorld};
+pub use people::{SimConfig, SimHand, SimWorld, HAND_IDS};
 pub use raster::{DepthBuffer, Viewport};
 pub use scene::{HandLabel, OrientationSampler, PlacedHand, Scene, SceneConfig};
 pub use sensors::{SensorNoise, SensorProfile, StereoNoise, TofNoise};

@@ -29,6 +29,9 @@ use super::shapes::{self, Mesh};
 use estimator_core::geometry::Side;
 use estimator_core::{DepthImage, PinholeCamera};
 
+/// The object id of the first hand in [`SimWorld::frame_with_buffer`]'s z-buffer.
+pub const HAND_IDS: u8 = 16;
+
 /// What the simulated world looks like.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimConfig {
@@ -42,6 +45,11 @@ pub struct SimConfig {
     pub tracker_jitter_m: f64,
     /// The tracker's hand joint sits this much nearer the wrist than the hand centre (m).
     pub tracker_wrist_bias_m: f64,
+    /// The people's distance from the camera (m).
+    pub distance_m: (f64, f64),
+    /// Hands anywhere a person puts them (at the hips, raised, crossed, near the face, out to
+    /// the side, in front), not only reaching towards the camera; and furniture in the room.
+    pub varied: bool,
 }
 
 impl SimConfig {
@@ -64,6 +72,8 @@ impl Default for SimConfig {
             tracker_sigma_m: 0.02,
             tracker_jitter_m: 0.004,
             tracker_wrist_bias_m: 0.02,
+            distance_m: (1.8, 2.7),
+            varied: false,
         }
     }
 }
@@ -176,7 +186,9 @@ impl SimWorld {
         let mut farthest: f64 = 0.0;
         for k in 0..n {
             let x = (k as f64 - (n as f64 - 1.0) / 2.0) * 0.7 + rng.gen_range(-0.05..0.05);
-            let z = rng.gen_range(1.8..2.7);
+            let z = rng.gen_range(
+                config.distance_m.0..config.distance_m.1.max(config.distance_m.0 + 1e-6),
+            );
             farthest = farthest.max(z);
             let torso = Point3::new(x, rng.gen_range(0.05..0.2), z);
             let yaw = Rotation3::from_axis_angle(&Vector3::y_axis(), rng.gen_range(-0.3..0.3));
@@ -251,11 +263,69 @@ impl SimWorld {
             ),
             object::ROOM,
         ));
-        Self {
+        let mut world = Self {
             config,
             seed,
             people,
             still,
+        };
+        if world.config.varied {
+            world.vary(&mut ChaCha8Rng::seed_from_u64(super::item_seed(
+                seed, 0x7A_21ED,
+            )));
+        }
+        world
+    }
+
+    /// Puts every hand somewhere a person puts hands, and furniture in the room (its own
+    /// random stream, so that worlds without it are unchanged).
+    fn vary(&mut self, rng: &mut ChaCha8Rng) {
+        for person in &mut self.people {
+            for m in &mut person.hands {
+                let out = if m.side == Side::Left { 1.0 } else { -1.0 };
+                let mut r = |lo: f64, hi: f64| rng.gen_range(lo..hi);
+                let reach = match (r(0.0, 6.0)) as u32 {
+                    0 => Vector3::new(out * r(-0.05, 0.1), r(-0.05, 0.15), -r(0.3, 0.42)),
+                    1 => Vector3::new(out * r(0.0, 0.12), r(0.35, 0.5), -r(0.0, 0.15)),
+                    2 => Vector3::new(out * r(0.0, 0.2), r(-0.42, -0.2), -r(0.05, 0.25)),
+                    3 => Vector3::new(-out * r(0.1, 0.3), r(0.05, 0.3), -r(0.2, 0.35)),
+                    4 => Vector3::new(-out * r(0.1, 0.2), r(-0.28, -0.15), -r(0.15, 0.25)),
+                    _ => Vector3::new(out * r(0.3, 0.45), r(-0.1, 0.2), -r(0.0, 0.2)),
+                };
+                // within the arm's reach
+                m.reach = reach * (0.5 / reach.norm()).min(1.0);
+                for (w, a) in m.path.iter_mut().zip([0.06, 0.06, 0.04]) {
+                    w.amplitude = a;
+                }
+            }
+        }
+        let farthest = self.people.iter().map(|p| p.torso.z).fold(1.0, f64::max);
+        for _ in 0..rng.gen_range(0..4) {
+            let at = Point3::new(
+                rng.gen_range(-2.0..2.0),
+                rng.gen_range(0.3..1.0),
+                rng.gen_range(0.5..farthest + 1.0),
+            );
+            let mesh = match rng.gen_range(0..3) {
+                0 => shapes::cuboid(
+                    at,
+                    Vector3::new(
+                        rng.gen_range(0.1..0.5),
+                        rng.gen_range(0.1..0.5),
+                        rng.gen_range(0.1..0.4),
+                    ),
+                    &Rotation3::from_axis_angle(&Vector3::y_axis(), rng.gen_range(-1.5..1.5)),
+                ),
+                1 => shapes::sphere(at, rng.gen_range(0.06..0.2)),
+                _ => shapes::limb(
+                    at,
+                    at + Vector3::new(rng.gen_range(-0.3..0.3), -rng.gen_range(0.3..1.2), 0.0),
+                    -Vector3::z(),
+                    (0.03, 0.03),
+                    (0.03, 0.03),
+                ),
+            };
+            self.still.push((mesh, object::OCCLUDER));
         }
     }
 
@@ -348,16 +418,35 @@ impl SimWorld {
     /// Frame `frame` at time `t` (s): the noisy 32FC1 depth image and every hand's truth
     /// (hands are listed even when out of view or hidden: the tracker would still report them).
     pub fn frame(&self, t: f64, frame: u64, model: &HandModel) -> (DepthImage, Vec<SimHand>) {
-        let (hands, meshes) = self.pose_at(t, frame, model);
+        let (image, _, hands) = self.frame_with_buffer(t, frame, model);
+        (image, hands)
+    }
+
+    /// [`Self::frame`] with the exact z-buffer beside it, in which hand `k` of the list is
+    /// object [`HAND_IDS`]` + k`.
+    pub fn frame_with_buffer(
+        &self,
+        t: f64,
+        frame: u64,
+        model: &HandModel,
+    ) -> (DepthImage, super::DepthBuffer, Vec<SimHand>) {
+        let (hands, mut meshes) = self.pose_at(t, frame, model);
+        let mut k = 0u8;
+        for (_, id) in &mut meshes {
+            if *id == object::HAND {
+                *id = HAND_IDS.saturating_add(k);
+                k = k.saturating_add(1);
+            }
+        }
         let cam = self.config.camera;
-        let (image, _) = render_meshes(
+        let (image, buffer) = render_meshes(
             &cam,
             &self.config.noise,
             &meshes,
             super::item_seed(self.seed, frame),
             Viewport::full(&cam),
         );
-        (image, hands)
+        (image, buffer, hands)
     }
 }
 

@@ -34,6 +34,43 @@ pub(super) struct Layer {
     relu: bool,
 }
 
+impl Layer {
+    /// A convolution that keeps its map's size (padding = dilation × half its kernel), or with
+    /// `dilation` `None` a fully connected layer: no padding, its kernel covers its input. With
+    /// `onednn`, its weights in oneDNN's layout.
+    fn new(
+        weight: Tensor,
+        bias: Tensor,
+        dilation: Option<i64>,
+        pool: bool,
+        relu: bool,
+        onednn: bool,
+    ) -> Result<Self, ModelError> {
+        let padding = dilation.map_or(0, |d| d * (weight.size()[2] / 2));
+        let dilation = dilation.unwrap_or(1);
+        let (weight, bias) = (flush_negligible(&weight)?, flush_negligible(&bias)?);
+        let (weight, bias) = if onednn {
+            let (p, d) = ([padding, padding], [dilation, dilation]);
+            (
+                weight
+                    .f_to_mkldnn(Kind::Float)?
+                    .f_mkldnn_reorder_conv2d_weight(&p, &[1, 1], &d, 1)?,
+                bias.f_to_mkldnn(Kind::Float)?,
+            )
+        } else {
+            (weight, bias)
+        };
+        Ok(Self {
+            weight,
+            bias,
+            padding,
+            dilation,
+            pool,
+            relu,
+        })
+    }
+}
+
 /// Weights below this size are set to zero in the inference form. Weight decay drives the
 /// weights training leaves unused towards zero: the shipped localization net has two thirds of
 /// its weights below 1e-30, a fifth of them denormal, and denormal operands (and the denormal
@@ -70,43 +107,10 @@ impl InferenceNet {
     /// form ends at the vote maps ([`crate::model::DenseNet::vote`] turns them into joints).
     pub fn new(net: &Network, onednn: bool) -> Result<Self, ModelError> {
         tch::no_grad(|| {
-            // a convolution keeps its map's size (padding = dilation × half its kernel); a fully
-            // connected layer is a convolution without padding whose kernel covers its input
-            let layer = |weight: Tensor,
-                         bias: Tensor,
-                         dilation: Option<i64>,
-                         pool: bool,
-                         relu: bool|
-             -> Result<Layer, ModelError> {
-                let padding = dilation.map_or(0, |d| d * (weight.size()[2] / 2));
-                let dilation = dilation.unwrap_or(1);
-                let (weight, bias) = (flush_negligible(&weight)?, flush_negligible(&bias)?);
-                let (weight, bias) = if onednn {
-                    let (p, d) = ([padding, padding], [dilation, dilation]);
-                    (
-                        weight
-                            .f_to_mkldnn(Kind::Float)?
-                            .f_mkldnn_reorder_conv2d_weight(&p, &[1, 1], &d, 1)?,
-                        bias.f_to_mkldnn(Kind::Float)?,
-                    )
-                } else {
-                    (weight, bias)
+            let layer =
+                |weight: Tensor, bias: Tensor, dilation: Option<i64>, pool: bool, relu: bool| {
+                    Layer::new(weight, bias, dilation, pool, relu, onednn)
                 };
-                Ok(Layer {
-                    weight,
-                    bias,
-                    padding,
-                    dilation,
-                    pool,
-                    relu,
-                })
-            };
-            let bias_of = |conv: &nn::Conv2D| {
-                conv.bs.as_ref().map_or_else(
-                    || Tensor::zeros(&[conv.ws.size()[0]], (Kind::Float, Device::Cpu)),
-                    Tensor::copy,
-                )
-            };
             let mut layers = Vec::new();
             match net {
                 Network::Holistic(net) => {
@@ -133,19 +137,56 @@ impl InferenceNet {
                     }
                 }
                 Network::Dense(net) => {
-                    for (i, (conv, bn)) in net.convs.iter().enumerate() {
-                        let (weight, bias) = fold_batch_norm(conv, bn)?;
-                        let pool = i < super::dense::POOLS;
-                        layers.push(layer(weight, bias, Some(net.dilations[i]), pool, true)?);
-                    }
-                    let head = net.head.ws.f_contiguous()?;
-                    layers.push(layer(head, bias_of(&net.head), Some(1), false, false)?);
+                    return Self::conv_stack(
+                        &net.convs,
+                        &net.dilations,
+                        super::dense::POOLS,
+                        &net.head,
+                        onednn,
+                    );
                 }
             }
             Ok(Self {
                 layers,
                 onednn,
-                flatten: matches!(net, Network::Holistic(_)),
+                flatten: true,
+            })
+        })
+    }
+
+    /// The inference form of a fully convolutional stack: `convs` (each with its batch norm and
+    /// `dilations[i]`, the first `pools` followed by a 2×2 max-pool, all by ReLU), then the 1×1
+    /// `head` with no activation. Its outputs are the head's maps.
+    pub fn conv_stack(
+        convs: &[(nn::Conv2D, nn::BatchNorm)],
+        dilations: &[i64],
+        pools: usize,
+        head: &nn::Conv2D,
+        onednn: bool,
+    ) -> Result<Self, ModelError> {
+        tch::no_grad(|| {
+            let mut layers = Vec::new();
+            for (i, (conv, bn)) in convs.iter().enumerate() {
+                let (weight, bias) = fold_batch_norm(conv, bn)?;
+                let d = dilations.get(i).copied().unwrap_or(1);
+                layers.push(Layer::new(weight, bias, Some(d), i < pools, true, onednn)?);
+            }
+            let bias = head.bs.as_ref().map_or_else(
+                || Tensor::zeros(&[head.ws.size()[0]], (Kind::Float, Device::Cpu)),
+                Tensor::copy,
+            );
+            layers.push(Layer::new(
+                head.ws.f_contiguous()?,
+                bias,
+                Some(1),
+                false,
+                false,
+                onednn,
+            )?);
+            Ok(Self {
+                layers,
+                onednn,
+                flatten: false,
             })
         })
     }

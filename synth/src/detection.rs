@@ -1,0 +1,260 @@
+//! Whole frames for the hand detector: people anywhere from 0.3 to 4.5 m (each sensor within its
+//! range), single hands in the scenes the pose networks learn from (close views with the forearm
+//! entering from the border, held objects, tables, occluders), and rooms with no hand at all;
+//! each seen by a camera drawn from the sensor profiles.
+//!
+//! ```text
+//!  seed ─► 55 % people: 1–4, hands anywhere a person puts them, furniture (SimWorld, varied)
+//!          37 % one hand: Scene::sample of the sensor mixture (its whole frame)
+//!           8 % an empty room: wall, floor, furniture and head-sized balls
+//!  every hand: side, centre, the pixels it shows (measured by the sensor, not hidden)
+//! ```
+
+use nalgebra::{Point2, Point3, Rotation3, Vector3};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::hand_model::HandModel;
+use super::people::{SimConfig, SimWorld, HAND_IDS};
+use super::raster::{DepthBuffer, Viewport};
+use super::scene::{object, render_meshes, Scene, SceneConfig};
+use super::sensors::SensorProfile;
+use super::shapes;
+use estimator_core::geometry::Side;
+use estimator_core::{DepthImage, PinholeCamera};
+
+/// One hand of a detection frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HandTruth {
+    pub side: Side,
+    /// Midpoint of the middle- and ring-finger roots, camera frame (m).
+    pub center: Point3<f64>,
+    /// Where the centre projects (may be off the image).
+    pub pixel: Option<Point2<f64>>,
+    /// Pixels of the hand that the sensor measured (not hidden, not dropped).
+    pub visible_px: usize,
+    /// The person it belongs to (0 for a lone hand).
+    pub person: u8,
+}
+
+/// What made the frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FrameKind {
+    People(usize),
+    OneHand,
+    Empty,
+}
+
+/// A whole frame with every hand's truth.
+#[derive(Debug, Clone)]
+pub struct DetectionFrame {
+    pub sensor: SensorProfile,
+    pub camera: PinholeCamera,
+    pub image: DepthImage,
+    pub hands: Vec<HandTruth>,
+    pub kind: FrameKind,
+}
+
+/// Pixels of object `id` that the sensor measured.
+fn measured(buffer: &DepthBuffer, image: &DepthImage, id: u8) -> usize {
+    let view = image.view();
+    let w = buffer.viewport.width();
+    buffer
+        .object
+        .iter()
+        .enumerate()
+        .filter(|(i, &o)| {
+            o == id && {
+                let x = (i % w) as i64 + i64::from(buffer.viewport.x0);
+                let y = (i / w) as i64 + i64::from(buffer.viewport.y0);
+                view.depth_m(x, y).is_some()
+            }
+        })
+        .count()
+}
+
+impl DetectionFrame {
+    /// Frame `seed`, seen by a camera of one of `sensors` (all profiles where empty).
+    /// Pure function of its arguments.
+    pub fn sample(seed: u64, sensors: &[SensorProfile], model: &HandModel) -> Self {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let all = SensorProfile::ALL;
+        let sensors = if sensors.is_empty() {
+            &all[..]
+        } else {
+            sensors
+        };
+        let profile = sensors[rng.gen_range(0..sensors.len())];
+        let draw: f64 = rng.gen();
+        if draw < 0.37 {
+            return Self::one_hand(rng.gen(), profile, model);
+        }
+        let drawn = profile.draw(&mut rng);
+        let camera = drawn.camera;
+        if draw < 0.45 {
+            return Self::empty(&mut rng, profile, camera, drawn.noise);
+        }
+        let people = [1, 1, 1, 2, 2, 2, 3, 3, 4][rng.gen_range(0..9)];
+        let (near, far) = profile.hand_range_m();
+        // the body stands about 0.35 m behind the hands it holds out
+        let c = rng.gen_range(near + 0.3..far + 0.2);
+        let config = SimConfig {
+            camera,
+            noise: drawn.noise,
+            people,
+            distance_m: ((c - 0.3).max(0.5), c + 0.3),
+            varied: true,
+            ..SimConfig::default()
+        };
+        let world = SimWorld::new(rng.gen(), config);
+        let t = rng.gen_range(0.0..120.0);
+        let (image, buffer, hands) = world.frame_with_buffer(t, rng.gen_range(0..1 << 20), model);
+        let hands = hands
+            .iter()
+            .enumerate()
+            .map(|(k, h)| HandTruth {
+                side: h.label.side,
+                center: h.label.center,
+                pixel: camera.project(&h.label.center).ok(),
+                visible_px: measured(&buffer, &image, HAND_IDS.saturating_add(k as u8)),
+                person: h.user,
+            })
+            .collect();
+        Self {
+            sensor: profile,
+            camera,
+            image,
+            hands,
+            kind: FrameKind::People(people),
+        }
+    }
+
+    /// The whole frame of a pose-training scene of `profile`.
+    fn one_hand(seed: u64, profile: SensorProfile, model: &HandModel) -> Self {
+        let scene = Scene::sample(seed, &SceneConfig::sensor_mix(&[profile]), model);
+        let (image, buffer) = scene.render_frame();
+        let hand = HandTruth {
+            side: scene.hand.side,
+            center: scene.hand.center,
+            pixel: scene.camera.project(&scene.hand.center).ok(),
+            visible_px: measured(&buffer, &image, object::HAND),
+            person: 0,
+        };
+        Self {
+            sensor: profile,
+            camera: scene.camera,
+            image,
+            hands: vec![hand],
+            kind: FrameKind::OneHand,
+        }
+    }
+
+    /// A room with furniture and head-sized balls, and no hand.
+    fn empty(
+        rng: &mut ChaCha8Rng,
+        profile: SensorProfile,
+        camera: PinholeCamera,
+        noise: super::SensorNoise,
+    ) -> Self {
+        let far = profile.hand_range_m().1;
+        let mut meshes = vec![
+            (
+                shapes::plane(
+                    Point3::new(0.0, 0.0, rng.gen_range(1.0..far + 1.5)),
+                    -Vector3::z(),
+                    12.0,
+                ),
+                object::ROOM,
+            ),
+            (
+                shapes::plane(
+                    Point3::new(0.0, rng.gen_range(0.6..1.4), 2.0),
+                    -Vector3::y(),
+                    12.0,
+                ),
+                object::ROOM,
+            ),
+        ];
+        for _ in 0..rng.gen_range(1..7) {
+            let z = rng.gen_range(0.4..far);
+            let at = Point3::new(
+                rng.gen_range(-0.6..0.6) * z,
+                rng.gen_range(-0.4..0.5) * z,
+                z,
+            );
+            let mesh = match rng.gen_range(0..3) {
+                0 => shapes::cuboid(
+                    at,
+                    Vector3::new(
+                        rng.gen_range(0.03..0.5),
+                        rng.gen_range(0.03..0.5),
+                        rng.gen_range(0.03..0.4),
+                    ),
+                    &super::scene::uniform_rotation(rng),
+                ),
+                1 => shapes::sphere(at, rng.gen_range(0.04..0.15)),
+                _ => {
+                    let r = rng.gen_range(0.02..0.06);
+                    shapes::limb(
+                        at,
+                        at + Rotation3::from_axis_angle(
+                            &Vector3::z_axis(),
+                            rng.gen_range(-3.0..3.0),
+                        ) * Vector3::new(0.0, rng.gen_range(0.2..0.8), 0.0),
+                        -Vector3::z(),
+                        (r, r),
+                        (r, r),
+                    )
+                }
+            };
+            meshes.push((mesh, object::OCCLUDER));
+        }
+        let (image, _) =
+            render_meshes(&camera, &noise, &meshes, rng.gen(), Viewport::full(&camera));
+        Self {
+            sensor: profile,
+            camera,
+            image,
+            hands: Vec::new(),
+            kind: FrameKind::Empty,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn frames_are_pure_functions_of_their_seed_and_hands_show_where_they_project() {
+        let model = HandModel::embedded().unwrap();
+        let mut kinds = std::collections::HashSet::new();
+        let mut shown = 0;
+        for seed in 0..24u64 {
+            let a = DetectionFrame::sample(crate::item_seed(9, seed), &[], &model);
+            if seed < 3 {
+                let b = DetectionFrame::sample(crate::item_seed(9, seed), &[], &model);
+                assert_eq!(a.image.to_millimetres(), b.image.to_millimetres());
+                assert_eq!(a.hands, b.hands);
+            }
+            kinds.insert(std::mem::discriminant(&a.kind));
+            assert_eq!(
+                (a.image.view().width(), a.image.view().height()),
+                (a.camera.width, a.camera.height)
+            );
+            for h in &a.hands {
+                if h.visible_px >= 30 {
+                    shown += 1;
+                    let p = h.pixel.expect("a hand in view projects");
+                    // the measured hand lies around its centre's pixel
+                    assert!(a.camera.contains(&p) || h.visible_px < 2000, "{h:?}");
+                }
+            }
+            if a.kind == FrameKind::Empty {
+                assert!(a.hands.is_empty());
+            }
+        }
+        assert!(kinds.len() >= 2, "{kinds:?}");
+        assert!(shown >= 10, "{shown} hands shown in 24 frames");
+    }
+}
