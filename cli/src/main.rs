@@ -6,6 +6,7 @@ use clap::{Parser, Subcommand};
 mod bench;
 mod doctor;
 mod eval;
+mod eval_detector;
 mod eval_report;
 mod eval_sensors;
 mod evaluation;
@@ -61,6 +62,9 @@ enum Command {
     /// The default pipeline end to end on held-out scenes of every depth-camera profile, per
     /// distance bin (JSON, Markdown table).
     EvalSensors(eval_sensors::Args),
+    /// The hand detector on held-out frames of every profile: recall, precision, side, the
+    /// orientation from detected hands, time per frame.
+    EvalDetector(eval_detector::Args),
     /// Record the simulated Kinect + openni_tracker world into a bag (with ground truth).
     SimBag(sim_bag::Args),
     /// Replay a bag through the estimator without roscore; accuracy where it has ground truth.
@@ -93,6 +97,7 @@ fn main() -> Result<()> {
             Ok(())
         }
         Command::EvalSensors(args) => eval_sensors::run(&args).map(|_| ()),
+        Command::EvalDetector(args) => eval_detector::run(&args).map(|_| ()),
         Command::SimBag(args) => sim_bag::run(&args),
         Command::Replay(args) => replay::run(&args),
         Command::Bench(args) => bench::run(&args),

@@ -18,10 +18,10 @@ use estimator_core::pipeline::{
 use nalgebra::{Point2, Rotation3};
 use ros_bridge::bag::{BagMessage, BagReader, BagWriter};
 use ros_bridge::msg::geometry_msgs::Quaternion;
-use ros_bridge::msg::hand_orientation_msgs::HandOrientationArray;
+use ros_bridge::msg::hand_orientation_msgs::{HandOrientation, HandOrientationArray};
 use ros_bridge::msg::sensor_msgs::{CameraInfo, Image};
 use ros_bridge::msg::tf2_msgs::TFMessage;
-use ros_bridge::processor::{FrameProcessor, ProcessorConfig, TrackerConfig};
+use ros_bridge::processor::{FrameProcessor, HandsFrom, ProcessorConfig, TrackerConfig};
 use ros_bridge::tf::{nanos, TfBuffer};
 use ros_bridge::{point, unit_quaternion};
 
@@ -79,6 +79,11 @@ pub struct Args {
     /// the pose crop on them, for exact positions).
     #[arg(long, default_value_t = true, action = clap::ArgAction::Set)]
     pub refine: bool,
+    /// Where the hands come from: the bag's tracker frames, the hand detector on the depth
+    /// alone, or both (the detector's hands where the tracker has none). Detected hands are
+    /// compared with the nearest ground-truth hand within 10 cm.
+    #[arg(long, default_value = "tracker", value_parser = ["tracker", "detector", "both"])]
+    pub hands_from: String,
 }
 
 impl Args {
@@ -89,6 +94,7 @@ impl Args {
             threads: self.threads,
             views: self.views,
             refine: self.refine,
+            detector: self.hands_from != "tracker",
             ..EstimatorSettings::with_heads(Some(&self.head), &self.heads)
                 .map_err(|e| anyhow::anyhow!("--head / --heads: {e}"))?
         }
@@ -128,6 +134,20 @@ struct Accuracy {
     joint_error_m: Vec<f64>,
     matched: usize,
     truth_hands_in_view: usize,
+}
+
+/// The truth hand within 10 cm of `h`'s centre, the nearest.
+fn nearest_hand<'a>(
+    truth: &'a HandOrientationArray,
+    h: &HandOrientation,
+) -> Option<&'a HandOrientation> {
+    truth
+        .hands
+        .iter()
+        .map(|t| ((point(&t.center) - point(&h.center)).norm(), t))
+        .filter(|(d, _)| *d < 0.1)
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .map(|(_, t)| t)
 }
 
 /// The tracker's tf topic (with or without the leading slash).
@@ -179,8 +199,10 @@ pub fn run(args: &Args) -> Result<()> {
             tolerance_s: args.tolerance,
             ..Default::default()
         },
+        hands_from: HandsFrom::parse(&args.hands_from).map_err(anyhow::Error::msg)?,
         ..Default::default()
     };
+    let detected = config.hands_from != HandsFrom::Tracker;
     let mut processor = FrameProcessor::new(config);
     let mut tf = TfBuffer::default();
     let mut info: Option<CameraInfo> = None;
@@ -270,9 +292,14 @@ pub fn run(args: &Args) -> Result<()> {
                             json!(h.joints.iter().map(|p| [p.x, p.y, p.z]).collect::<Vec<_>>());
                         entry["joint_spread_m"] = json!(h.joint_spread);
                     }
-                    if let Some(t) = truth_frame
-                        .and_then(|t| t.hands.iter().find(|t| t.tracker_frame == h.tracker_frame))
-                    {
+                    // a tracker hand is its own frame's truth; a detected one the nearest truth
+                    let matched = truth_frame.and_then(|t| {
+                        t.hands
+                            .iter()
+                            .find(|t| t.tracker_frame == h.tracker_frame)
+                            .or_else(|| detected.then(|| nearest_hand(t, h)).flatten())
+                    });
+                    if let Some(t) = matched {
                         let e = orientation_error_rad(&r, &rotation(&t.orientation)).to_degrees();
                         let px = localization_error_px(
                             &Point2::new(h.center_u, h.center_v),

@@ -9,12 +9,14 @@
 use std::path::PathBuf;
 use std::sync::Mutex;
 
+use estimator_core::detect::{DetectError, DETECTOR_FILE};
 use estimator_core::metrics::{geodesic_angle_rad, localization_error_px, orientation_error_rad};
 use estimator_core::model::{max_threads as core_max_threads, Head};
 use estimator_core::pipeline::{
     shipped_models_dir, Estimator as CoreEstimator, EstimatorSettings, HandEstimate, HandGuess,
     Published, BLEND_PUBLISHED, DEFAULT_HEADS, DEFAULT_PUBLISHED, DEFAULT_SECOND_VIEW_ABOVE_DEG,
 };
+use estimator_core::tracking::{HandTracker, TrackerSettings};
 use estimator_core::{DepthView, PinholeCamera, Side};
 use hand_synth::{HandModel, KinectNoise, Scene, SceneConfig, SensorProfile};
 use nalgebra::{Matrix3, Point2, Point3, Rotation3, UnitQuaternion};
@@ -330,6 +332,8 @@ fn render_scene<'py>(
 #[pyclass(name = "_Estimator", module = "hand_orientation._native")]
 struct NativeEstimator {
     inner: Mutex<CoreEstimator>,
+    /// Ids for the detector's hands across calls.
+    tracks: Mutex<HandTracker>,
     views: usize,
     head: Published,
     heads: Vec<Head>,
@@ -389,10 +393,91 @@ enum Depth<'a> {
     M(PyReadonlyArray2<'a, f32>),
 }
 
+impl<'py> Depth<'py> {
+    /// `depth` as a 2-D uint16 (mm) or float32 (m) array of the camera's size.
+    fn of(depth: &Bound<'py, PyAny>, cam: &PinholeCamera) -> Result<Self, Failure> {
+        let array = if let Ok(a) = depth.extract::<PyReadonlyArray2<'py, u16>>() {
+            Depth::Mm(a)
+        } else if let Ok(a) = depth.extract::<PyReadonlyArray2<'py, f32>>() {
+            Depth::M(a)
+        } else {
+            let dtype = depth
+                .getattr("dtype")
+                .map(|d| d.to_string())
+                .unwrap_or_else(|_| depth.get_type().to_string());
+            let ndim = depth
+                .getattr("ndim")
+                .map(|d| d.to_string())
+                .unwrap_or_else(|_| "?".into());
+            return Err(Failure::Input(format!(
+                "depth must be a 2-D numpy array of uint16 (millimetres) or float32 (metres); got dtype {dtype} with ndim {ndim}"
+            )));
+        };
+        let shape = match &array {
+            Depth::Mm(a) => a.shape().to_vec(),
+            Depth::M(a) => a.shape().to_vec(),
+        };
+        if shape != [cam.height as usize, cam.width as usize] {
+            return Err(Failure::Input(format!(
+                "depth has shape {shape:?} but the camera is {}×{} (expected ({}, {}))",
+                cam.width, cam.height, cam.height, cam.width
+            )));
+        }
+        Ok(array)
+    }
+
+    /// Runs `f` on the array as a depth view: C-contiguous arrays are read in place, others
+    /// are copied once.
+    fn with_view<R>(
+        &self,
+        cam: &PinholeCamera,
+        f: impl FnOnce(&DepthView<'_>) -> R,
+    ) -> Result<R, Failure> {
+        let (w, h) = (cam.width, cam.height);
+        Ok(match self {
+            Depth::Mm(a) => match a.as_slice() {
+                Ok(s) => f(&DepthView::millimetres(w, h, s)?),
+                Err(_) => {
+                    let owned: Vec<u16> = a.as_array().iter().copied().collect();
+                    f(&DepthView::millimetres(w, h, &owned)?)
+                }
+            },
+            Depth::M(a) => match a.as_slice() {
+                Ok(s) => f(&DepthView::metres(w, h, s)?),
+                Err(_) => {
+                    let owned: Vec<f32> = a.as_array().iter().copied().collect();
+                    f(&DepthView::metres(w, h, &owned)?)
+                }
+            },
+        })
+    }
+}
+
+/// Seconds since this module's first call: the stamp of a detection call that gives none.
+fn seconds_since_start() -> f64 {
+    static START: std::sync::OnceLock<std::time::Instant> = std::sync::OnceLock::new();
+    START
+        .get_or_init(std::time::Instant::now)
+        .elapsed()
+        .as_secs_f64()
+}
+
+/// A detector failure as its Python class.
+fn detect_failure(e: DetectError) -> Failure {
+    match e {
+        DetectError::Input(e) => Failure::from(e),
+        DetectError::Model(m) => Failure::Model(m),
+        DetectError::NotLoaded => Failure::Other(
+            "no hand detector is loaded: give hands, or models with a detector.ot".into(),
+        ),
+        other => Failure::Other(other.to_string()),
+    }
+}
+
 #[pymethods]
 impl NativeEstimator {
     #[new]
-    #[pyo3(signature = (head = None, models = None, heads = None, threads = None, views = 1, refine = true, second_view_above = DEFAULT_SECOND_VIEW_ABOVE_DEG))]
+    #[pyo3(signature = (head = None, models = None, heads = None, threads = None, views = 1, refine = true, second_view_above = DEFAULT_SECOND_VIEW_ABOVE_DEG, detector = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -403,9 +488,14 @@ impl NativeEstimator {
         views: usize,
         refine: bool,
         second_view_above: Option<f64>,
+        detector: Option<bool>,
     ) -> PyResult<Self> {
+        let models = models.unwrap_or_else(shipped_models_dir);
+        // by default the detector is loaded where the folder has one
+        let detector = detector.unwrap_or_else(|| models.join(DETECTOR_FILE).is_file());
         let setup = EstimatorSettings {
-            models: models.unwrap_or_else(shipped_models_dir),
+            models,
+            detector,
             threads: threads.unwrap_or_else(default_threads),
             views,
             refine,
@@ -416,6 +506,11 @@ impl NativeEstimator {
         let inner = py.detach(|| setup.build()).map_err(Failure::from)?;
         Ok(Self {
             inner: Mutex::new(inner),
+            // every detection is reported at once: a call is not necessarily one of a stream
+            tracks: Mutex::new(HandTracker::new(TrackerSettings {
+                confirm_hits: 1,
+                ..TrackerSettings::default()
+            })),
             heads: setup.heads(),
             head: setup.published,
             models: setup.models,
@@ -453,6 +548,58 @@ impl NativeEstimator {
         self.models.clone()
     }
 
+    #[getter]
+    fn has_detector(&self) -> bool {
+        self.inner.lock().is_ok_and(|e| e.detector().is_some())
+    }
+
+    #[allow(clippy::needless_pass_by_value)]
+    /// Every hand the detector finds in `depth`: (side, score, (u, v) pixel, (x, y, z) m,
+    /// track id), strongest first; `stamp` (s) lets the ids follow the hands from call to call.
+    fn detect<'py>(
+        &self,
+        py: Python<'py>,
+        depth: &Bound<'py, PyAny>,
+        camera: Intrinsics,
+        stamp: Option<f64>,
+    ) -> PyResult<Vec<(String, f64, (f64, f64), [f64; 3], u32)>> {
+        let cam = self::camera(camera)?;
+        let array = Depth::of(depth, &cam)?;
+        let inner = &self.inner;
+        let found = array.with_view(&cam, |view| {
+            py.detach(|| {
+                inner
+                    .lock()
+                    .map(|est| est.detect(view, &cam))
+                    .map_err(|_| ())
+            })
+            .map_err(|_| Failure::Other("the estimator is unusable after a panic".into()))
+        })??;
+        let found = found.map_err(detect_failure)?;
+        let mut tracks = self
+            .tracks
+            .lock()
+            .map_err(|_| Failure::Other("the tracker is unusable after a panic".into()))?;
+        let tracked = tracks.update(stamp.unwrap_or_else(seconds_since_start), &found);
+        Ok(tracked
+            .iter()
+            .map(|t| {
+                let d = &t.detection;
+                (
+                    t.side.as_str().to_string(),
+                    d.score,
+                    (d.pixel.x, d.pixel.y),
+                    [
+                        d.position_in_camera.x,
+                        d.position_in_camera.y,
+                        d.position_in_camera.z,
+                    ],
+                    t.id,
+                )
+            })
+            .collect())
+    }
+
     #[allow(clippy::needless_pass_by_value)] // pyo3 extracts arguments as owned values
     /// `depth`: 2-D uint16 (mm, 0 = invalid) or float32 (m, NaN = invalid), C-contiguous arrays
     /// are read in place; `camera`: intrinsics tuple; `hands`: (side, (x, y, z)) guesses.
@@ -464,35 +611,7 @@ impl NativeEstimator {
         hands: Vec<(String, [f64; 3])>,
     ) -> PyResult<Vec<Bound<'py, PyDict>>> {
         let cam = self::camera(camera)?;
-        let array = if let Ok(a) = depth.extract::<PyReadonlyArray2<'py, u16>>() {
-            Depth::Mm(a)
-        } else if let Ok(a) = depth.extract::<PyReadonlyArray2<'py, f32>>() {
-            Depth::M(a)
-        } else {
-            let dtype = depth
-                .getattr("dtype")
-                .map(|d| d.to_string())
-                .unwrap_or_else(|_| depth.get_type().to_string());
-            let ndim = depth
-                .getattr("ndim")
-                .map(|d| d.to_string())
-                .unwrap_or_else(|_| "?".into());
-            return Err(Failure::Input(format!(
-                "depth must be a 2-D numpy array of uint16 (millimetres) or float32 (metres); got dtype {dtype} with ndim {ndim}"
-            ))
-            .into());
-        };
-        let shape = match &array {
-            Depth::Mm(a) => a.shape().to_vec(),
-            Depth::M(a) => a.shape().to_vec(),
-        };
-        if shape != [cam.height as usize, cam.width as usize] {
-            return Err(Failure::Input(format!(
-                "depth has shape {shape:?} but the camera is {}×{} (expected ({}, {}))",
-                cam.width, cam.height, cam.height, cam.width
-            ))
-            .into());
-        }
+        let array = Depth::of(depth, &cam)?;
         let guesses = hands
             .iter()
             .map(|(s, p)| {
@@ -502,32 +621,15 @@ impl NativeEstimator {
                 })
             })
             .collect::<PyResult<Vec<_>>>()?;
-        // C-contiguous arrays are read in place; others are copied once
-        let (owned_mm, owned_m);
-        let view = match &array {
-            Depth::Mm(a) => match a.as_slice() {
-                Ok(s) => DepthView::millimetres(cam.width, cam.height, s),
-                Err(_) => {
-                    owned_mm = a.as_array().iter().copied().collect::<Vec<u16>>();
-                    DepthView::millimetres(cam.width, cam.height, &owned_mm)
-                }
-            },
-            Depth::M(a) => match a.as_slice() {
-                Ok(s) => DepthView::metres(cam.width, cam.height, s),
-                Err(_) => {
-                    owned_m = a.as_array().iter().copied().collect::<Vec<f32>>();
-                    DepthView::metres(cam.width, cam.height, &owned_m)
-                }
-            },
-        }
-        .map_err(Failure::from)?;
         let inner = &self.inner;
-        let results = py.detach(|| {
-            inner
-                .lock()
-                .map(|est| est.estimate(&view, &cam, &guesses))
-                .map_err(|_| ())
-        });
+        let results = array.with_view(&cam, |view| {
+            py.detach(|| {
+                inner
+                    .lock()
+                    .map(|est| est.estimate(view, &cam, &guesses))
+                    .map_err(|_| ())
+            })
+        })?;
         let results = results.map_err(|_| {
             Failure::Other("the estimator is unusable after a panic in another thread".into())
         })?;

@@ -4,6 +4,7 @@
 //! ```text
 //!  Image + CameraInfo ──check──► DepthImage, PinholeCamera
 //!  TfBuffer ──tracker frames at the image stamp──► HandGuess per hand (in the image frame)
+//!  and/or Detector ──detections──► HandTracker (ids) ──► HandGuess per hand
 //!  Estimator::estimate (all hands batched) ──► [temporal filter] ──► HandOrientationArray,
 //!                                                                    tf frames, markers
 //! ```
@@ -28,6 +29,7 @@ use crate::{
     unit_quaternion,
 };
 use estimator_core::geometry::{Distortion, Undistorter};
+use estimator_core::tracking::HandTracker;
 
 /// The openni_tracker conventions, and what to do with them.
 #[derive(Debug, Clone, PartialEq)]
@@ -113,6 +115,87 @@ impl TrackerConfig {
     }
 }
 
+/// Where the hands to estimate come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum HandsFrom {
+    /// A skeleton tracker's hand frames on /tf (openni_tracker and the like).
+    #[default]
+    Tracker,
+    /// The whole-frame hand detector alone: a depth camera is enough.
+    Detector,
+    /// The tracker's hands, and the detector's where the tracker has none.
+    Both,
+}
+
+impl HandsFrom {
+    pub fn parse(text: &str) -> Result<Self, String> {
+        match text {
+            "tracker" => Ok(Self::Tracker),
+            "detector" => Ok(Self::Detector),
+            "both" => Ok(Self::Both),
+            _ => Err(format!(
+                "hands_from must be tracker, detector or both, not {text:?}"
+            )),
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Tracker => "tracker",
+            Self::Detector => "detector",
+            Self::Both => "both",
+        }
+    }
+}
+
+/// The detector's frame names: `{side}` and `{id}` (the track's id, 1–255).
+pub const DETECTOR_PATTERN: &str = "{side}_hand_{id}";
+/// Beside a tracker, the detector's own hands get names a tracker does not use.
+pub const DETECTOR_PATTERN_BESIDE_TRACKER: &str = "{side}_hand_detected_{id}";
+/// A tracker hand and a detection nearer than this are the same hand (m).
+pub const SAME_HAND_M: f64 = 0.12;
+/// Pairs of a tracker hand and a detection the side check counts before it decides.
+pub const SIDE_CHECK_PAIRS: u32 = 30;
+
+/// The comparison of the tracker's sides with the detector's (`~swap_sides: auto`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct SideCheck {
+    pub agree: u32,
+    pub disagree: u32,
+    /// `Some(true)`: the tracker names the sides mirrored.
+    pub decided: Option<bool>,
+}
+
+impl SideCheck {
+    /// Counts one pair; decides once [`SIDE_CHECK_PAIRS`] pairs agree or disagree by four to one
+    /// (or by the majority after ten times as many).
+    fn count(&mut self, same_side: bool) -> Option<bool> {
+        if self.decided.is_some() {
+            return None;
+        }
+        if same_side {
+            self.agree += 1;
+        } else {
+            self.disagree += 1;
+        }
+        let n = self.agree + self.disagree;
+        if n < SIDE_CHECK_PAIRS {
+            return None;
+        }
+        let swapped = if self.disagree * 5 >= n * 4 {
+            true
+        } else if self.agree * 5 >= n * 4 {
+            false
+        } else if n >= 10 * SIDE_CHECK_PAIRS {
+            self.disagree > self.agree
+        } else {
+            return None;
+        };
+        self.decided = Some(swapped);
+        self.decided
+    }
+}
+
 /// Everything that shapes the output besides the networks.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ProcessorConfig {
@@ -129,6 +212,13 @@ pub struct ProcessorConfig {
     /// Also publish a tf frame per joint of the dense head (`<hand's frame>_<joint name>` with
     /// `_` for `-`, e.g. `left_hand_1_orientation_index_finger_tip`), oriented like the hand.
     pub joint_frames: bool,
+    pub hands_from: HandsFrom,
+    /// Names of the detector's hands, with `{side}` and `{id}`.
+    pub detector_pattern: String,
+    /// Compare the tracker's sides with the detector's and exchange them where the tracker names
+    /// them mirrored (`~swap_sides: auto`; needs the detector).
+    pub check_sides: bool,
+    pub tracking: estimator_core::tracking::TrackerSettings,
 }
 
 impl Default for ProcessorConfig {
@@ -140,6 +230,10 @@ impl Default for ProcessorConfig {
             smoothing: 0.0,
             marker_lifetime_s: 0.25,
             joint_frames: false,
+            hands_from: HandsFrom::Tracker,
+            detector_pattern: DETECTOR_PATTERN.into(),
+            check_sides: false,
+            tracking: estimator_core::tracking::TrackerSettings::default(),
         }
     }
 }
@@ -162,6 +256,8 @@ pub enum FrameError {
     NoValidDepth,
     #[error("camera_info frame {info:?} differs from the image's {image:?}")]
     FrameMismatch { info: String, image: String },
+    #[error("the hand detector failed: {0}")]
+    Detector(#[from] estimator_core::detect::DetectError),
 }
 
 impl FrameError {
@@ -174,6 +270,7 @@ impl FrameError {
             Self::SizeMismatch { .. } => "size",
             Self::NoValidDepth => "no_depth",
             Self::FrameMismatch { .. } => "frame_id",
+            Self::Detector(_) => "detector",
         }
     }
 }
@@ -228,6 +325,8 @@ pub struct FrameTimes {
     pub decode_ms: f64,
     /// The tracker's hands from the tf buffer.
     pub tf_ms: f64,
+    /// The hand detector and tracking (0 without).
+    pub detect_ms: f64,
     /// The estimator's stages.
     pub estimate: StageTimes,
     /// Filter, messages, tf frames and markers.
@@ -244,6 +343,8 @@ pub struct FrameOutput {
     pub estimates: Vec<HandEstimate>,
     pub skipped: Vec<Skipped>,
     pub times: FrameTimes,
+    /// What this frame decided that is worth one log line (the side check's verdict).
+    pub notes: Vec<String>,
 }
 
 /// The most hands the temporal filter remembers.
@@ -263,14 +364,19 @@ pub struct FrameProcessor {
     filtered: HashMap<String, Filtered>,
     /// The resampling of the last distorted camera's images onto its pinhole image.
     undistorter: Option<Undistorter>,
+    /// Ids of the detector's hands.
+    tracks: HandTracker,
+    pub side_check: SideCheck,
 }
 
 impl FrameProcessor {
     pub fn new(config: ProcessorConfig) -> Self {
         Self {
+            tracks: HandTracker::new(config.tracking),
             config,
             filtered: HashMap::new(),
             undistorter: None,
+            side_check: SideCheck::default(),
         }
     }
 
@@ -408,9 +514,33 @@ impl FrameProcessor {
         let started = Instant::now();
         let image_frame = frame_id(&image.header.frame_id).to_string();
         let stamp = nanos(&image.header.stamp);
-        let (found, mut skipped) = self.guesses(tf, &image_frame, stamp);
-        let guesses: Vec<HandGuess> = found.iter().map(|(_, g)| *g).collect();
+        let (mut found, mut skipped) = if self.config.hands_from == HandsFrom::Detector {
+            (Vec::new(), Vec::new())
+        } else {
+            self.guesses(tf, &image_frame, stamp)
+        };
         times.tf_ms = ms_since(started);
+        let started = Instant::now();
+        let mut notes = Vec::new();
+        let checking = self.config.check_sides && self.side_check.decided.is_none();
+        if self.config.hands_from != HandsFrom::Tracker || checking {
+            let detections = estimator.detect(&view, &camera)?;
+            if checking {
+                notes.extend(self.check_sides(&found, &detections));
+            }
+            if self.config.hands_from != HandsFrom::Tracker {
+                let detected = self.tracked(stamp, &detections);
+                let beside_tracker: Vec<Point3<f64>> =
+                    found.iter().map(|(_, g)| g.position_in_camera).collect();
+                found.extend(detected.into_iter().filter(|(_, g)| {
+                    beside_tracker
+                        .iter()
+                        .all(|p| (p - g.position_in_camera).norm() >= SAME_HAND_M)
+                }));
+            }
+        }
+        times.detect_ms = ms_since(started);
+        let guesses: Vec<HandGuess> = found.iter().map(|(_, g)| *g).collect();
         let results = if guesses.is_empty() {
             Vec::new()
         } else {
@@ -540,7 +670,73 @@ impl FrameProcessor {
             estimates,
             skipped,
             times,
+            notes,
         })
+    }
+
+    /// The detections as tracked hands with frame names of their ids.
+    fn tracked(
+        &mut self,
+        stamp: Nanos,
+        detections: &[estimator_core::detect::Detection],
+    ) -> Vec<(TrackerFrame, HandGuess)> {
+        let tracked = self.tracks.update(stamp as f64 * 1e-9, detections);
+        tracked
+            .iter()
+            .map(|t| {
+                let name = self
+                    .config
+                    .detector_pattern
+                    .replace("{side}", t.side.as_str())
+                    .replace("{id}", &t.id.to_string());
+                let guess = HandGuess {
+                    side: t.side,
+                    ..t.detection.guess()
+                };
+                let user = u8::try_from(t.id).unwrap_or(u8::MAX);
+                (
+                    TrackerFrame {
+                        name,
+                        side: t.side,
+                        user,
+                    },
+                    guess,
+                )
+            })
+            .collect()
+    }
+
+    /// Counts the tracker hands that a detection lies near, by whether the two name the same
+    /// side; once decided, exchanges the tracker's sides where they are mirrored and says so.
+    fn check_sides(
+        &mut self,
+        tracker: &[(TrackerFrame, HandGuess)],
+        detections: &[estimator_core::detect::Detection],
+    ) -> Option<String> {
+        for (frame, guess) in tracker {
+            let near = detections
+                .iter()
+                .find(|d| (d.position_in_camera - guess.position_in_camera).norm() < SAME_HAND_M);
+            if let Some(d) = near {
+                if let Some(swapped) = self.side_check.count(d.side == frame.side) {
+                    let c = self.side_check;
+                    if swapped {
+                        self.config.tracker.swap_sides = !self.config.tracker.swap_sides;
+                    }
+                    return Some(format!(
+                        "side check: the detector named {} of {} tracker hands the other side: {}",
+                        c.disagree,
+                        c.agree + c.disagree,
+                        if swapped {
+                            "the tracker's left and right are exchanged from now on"
+                        } else {
+                            "the tracker's sides stand"
+                        }
+                    ));
+                }
+            }
+        }
+        None
     }
 
     /// Exponential smoothing on SO(3) (slerp) and of the centre, per tracker frame; restarts
@@ -695,6 +891,25 @@ fn identity_pose() -> crate::msg::geometry_msgs::Pose {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_side_check_decides_once_on_a_clear_majority_and_waits_otherwise() {
+        let mut c = SideCheck::default();
+        for _ in 0..SIDE_CHECK_PAIRS - 1 {
+            assert_eq!(c.count(false), None);
+        }
+        assert_eq!(c.count(false), Some(true));
+        assert_eq!(c.count(true), None, "decided once");
+        // an even split waits, then the majority decides after ten times as many pairs
+        let mut c = SideCheck::default();
+        let mut verdict = None;
+        for k in 0..10 * SIDE_CHECK_PAIRS {
+            verdict = verdict.or(c.count(k % 5 < 3));
+        }
+        assert_eq!(verdict, Some(false));
+        assert_eq!(c.agree + c.disagree, 10 * SIDE_CHECK_PAIRS);
+        assert!(HandsFrom::parse("detector").is_ok() && HandsFrom::parse("camera").is_err());
+    }
 
     #[test]
     fn the_temporal_filter_remembers_a_bounded_number_of_hands() {

@@ -232,6 +232,18 @@ pub fn tracker_frame_name(hand: &SimHand) -> String {
     format!("{}_hand_{}", hand.label.side.as_str(), hand.user)
 }
 
+/// A tracker frame's name with left and right exchanged (`left_hand_1` → `right_hand_1`), as
+/// a tracker that names sides from the camera's view would publish it.
+pub fn other_side_name(name: &str) -> String {
+    if let Some(rest) = name.strip_prefix("left") {
+        format!("right{rest}")
+    } else if let Some(rest) = name.strip_prefix("right") {
+        format!("left{rest}")
+    } else {
+        name.to_string()
+    }
+}
+
 /// Renders `world` at `t` and wraps it as the driver and the tracker would.
 pub fn sim_frame(
     world: &SimWorld,

@@ -35,6 +35,10 @@ pub struct HandTruth {
     pub visible_px: usize,
     /// The person it belongs to (0 for a lone hand).
     pub person: u8,
+    /// Hand frame (hand → camera).
+    pub camera_from_hand: Rotation3<f64>,
+    /// Where a skeleton tracker would put it.
+    pub tracker_guess: Point3<f64>,
 }
 
 /// What made the frame.
@@ -118,6 +122,8 @@ impl DetectionFrame {
                 pixel: camera.project(&h.label.center).ok(),
                 visible_px: measured(&buffer, &image, HAND_IDS.saturating_add(k as u8)),
                 person: h.user,
+                camera_from_hand: h.label.camera_from_hand,
+                tracker_guess: h.label.tracker_guess,
             })
             .collect();
         Self {
@@ -139,6 +145,8 @@ impl DetectionFrame {
             pixel: scene.camera.project(&scene.hand.center).ok(),
             visible_px: measured(&buffer, &image, object::HAND),
             person: 0,
+            camera_from_hand: scene.hand.camera_from_hand,
+            tracker_guess: scene.hand.tracker_guess,
         };
         Self {
             sensor: profile,

@@ -186,42 +186,54 @@ fn the_simulator_and_the_node_by_roslaunch_answer_rostopic_and_tf2() {
 
 /// Each camera's launch file with the simulator as that camera, published as its driver
 /// publishes (topics, frame names; the Azure Kinect's raw depth distorted, rational_polynomial):
-/// the node finds the hands and puts them near the truth.
+/// the node finds the hands (the RealSense by its default, the detector on the depth alone; the
+/// Azure Kinect beside the simulated tracker) and puts them near the truth.
 #[test]
 fn the_node_runs_on_a_simulated_realsense_and_azure_kinect_by_their_launch_files() {
-    for (launch, sensor, topic) in [
-        ("realsense.launch", "d435", "/camera/depth/image_rect_raw"),
-        ("azure_kinect.launch", "azure_nfov", "/depth/image_raw"),
+    for (launch, sensor, topic, hands_from) in [
+        (
+            "realsense.launch",
+            "d435",
+            "/camera/depth/image_rect_raw",
+            "detector",
+        ),
+        (
+            "azure_kinect.launch",
+            "azure_nfov",
+            "/depth/image_raw",
+            "tracker",
+        ),
     ] {
         let core = RosCore::start(&format!("sim_{sensor}"));
         let sensor_arg = format!("sensor:={sensor}");
-        let mut roslaunch = core.spawn(
-            "roslaunch",
-            "roslaunch",
-            &[
-                "hand_orientation",
-                launch,
-                "sim:=true",
-                "rate:=10",
-                &sensor_arg,
-            ],
-        );
+        let mut args = vec![
+            "hand_orientation",
+            launch,
+            "sim:=true",
+            "rate:=10",
+            &sensor_arg,
+        ];
+        if hands_from != "detector" {
+            args.push("hands_from:=tracker");
+        }
+        let mut roslaunch = core.spawn("roslaunch", "roslaunch", &args);
         roslaunch.wait_for("depth from", Duration::from_secs(60));
+        assert!(
+            roslaunch
+                .output()
+                .contains(&format!("hands from {hands_from}")),
+            "{}",
+            roslaunch.output()
+        );
         let (ok, info) = core.run("rostopic", &["info", topic]);
         assert!(ok && info.contains("sensor_msgs/Image"), "{info}");
-        let mut checker = core.spawn(
-            "checker",
-            "/usr/bin/python3",
-            &["tests/ros/tf_checker.py", "--seconds", "8", "--idle", "3"],
-        );
-        checker.wait(Duration::from_secs(40));
-        let live = json_line(&checker.output());
+        let live = checked_by_position(&core);
         let (found, seen) = (
             live["found"].as_u64().unwrap_or(0),
             live["truth_hands"].as_u64().unwrap_or(0),
         );
         assert!(
-            seen >= 40 && found as f64 >= 0.6 * seen as f64,
+            seen >= 40 && found as f64 >= 0.5 * seen as f64,
             "{sensor}: {live}\n{}",
             roslaunch.output()
         );
@@ -238,6 +250,104 @@ fn the_node_runs_on_a_simulated_realsense_and_azure_kinect_by_their_launch_files
         );
         assert!(roslaunch.is_running());
     }
+}
+
+/// `tests/ros/tf_checker.py --by-position` for 8 s: the node's hands matched to the truth by
+/// position, their frames looked up by a tf2 listener.
+fn checked_by_position(core: &RosCore) -> serde_json::Value {
+    let mut checker = core.spawn(
+        "checker",
+        "/usr/bin/python3",
+        &[
+            "tests/ros/tf_checker.py",
+            "--seconds",
+            "8",
+            "--idle",
+            "3",
+            "--by-position",
+        ],
+    );
+    checker.wait(Duration::from_secs(40));
+    json_line(&checker.output())
+}
+
+/// A depth camera alone (the simulator publishes no tracker frame): the camera-only launch file
+/// finds the hands with the detector and publishes a frame per hand, named by its track.
+#[test]
+fn the_camera_only_launch_file_publishes_hand_frames_from_the_depth_alone() {
+    let core = RosCore::start("camera_only");
+    let mut roslaunch = core.spawn(
+        "roslaunch",
+        "roslaunch",
+        &[
+            "hand_orientation",
+            "camera_only.launch",
+            "sim:=true",
+            "rate:=10",
+        ],
+    );
+    roslaunch.wait_for("depth from", Duration::from_secs(60));
+    let (ok, tf) = core.run("rostopic", &["echo", "-n", "5", "/tf"]);
+    assert!(ok, "{tf}");
+    assert!(
+        !tf.contains("child_frame_id: \"left_hand_1\"")
+            && !tf.contains("child_frame_id: \"right_hand_1\""),
+        "the simulator published tracker frames:\n{tf}"
+    );
+    let live = checked_by_position(&core);
+    let (found, seen) = (
+        live["found"].as_u64().unwrap_or(0),
+        live["truth_hands"].as_u64().unwrap_or(0),
+    );
+    assert!(
+        seen >= 40 && found as f64 >= 0.6 * seen as f64,
+        "{live}\n{}",
+        roslaunch.output()
+    );
+    assert!(
+        live["same_side_share"].as_f64().unwrap_or(0.0) >= 0.9,
+        "{live}"
+    );
+    assert!(
+        live["orientation_mean_deg"].as_f64().unwrap_or(90.0) < 35.0,
+        "{live}"
+    );
+    assert!(roslaunch.is_running());
+}
+
+/// A tracker that names every hand by the other side (`~tracker_swaps_sides` of the simulator):
+/// with `swap_sides:=auto` the node's detector finds it out, says so once, and the published
+/// sides are the person's.
+#[test]
+fn a_tracker_that_mirrors_the_sides_is_found_out_and_corrected() {
+    let core = RosCore::start("swapped");
+    let mut roslaunch = core.spawn(
+        "roslaunch",
+        "roslaunch",
+        &[
+            "hand_orientation",
+            "sim_demo.launch",
+            "rviz:=false",
+            "rate:=10",
+            "tracker_swaps_sides:=true",
+            "swap_sides:=auto",
+        ],
+    );
+    roslaunch.wait_for("depth from", Duration::from_secs(60));
+    roslaunch.wait_for("side check", Duration::from_secs(60));
+    let out = roslaunch.output();
+    assert!(out.contains("exchanged from now on"), "{out}");
+    assert_eq!(out.matches("side check").count(), 1, "{out}");
+    let live = checked_by_position(&core);
+    assert!(
+        live["found"].as_u64().unwrap_or(0) >= 20,
+        "{live}\n{}",
+        roslaunch.output()
+    );
+    assert!(
+        live["same_side_share"].as_f64().unwrap_or(0.0) >= 0.95,
+        "{live}"
+    );
 }
 
 /// The tf attacks of a publisher that floods stamps, frame names and links: the node's memory

@@ -3,11 +3,15 @@
 listener looks up every `<tracker frame>_orientation` frame at each ground-truth stamp.
 
     tf_checker.py --seconds 20 [--truth /hand_orientation_sim/ground_truth] [--idle 3] [--joints]
+                  [--by-position]
 
 Prints one JSON line: truth hands seen, frames found, mean orientation error (thesis metric:
 mean of the three axis angles, degrees) and mean centre error (m). With --joints, also the
 joints of the node's messages against the truth's (mean distance, m), the skeleton markers
-seen, and the per-joint tf frames (`<hand frame>_<joint>`) against the message's joints.
+seen, and the per-joint tf frames (`<hand frame>_<joint>`) against the message's joints. With
+--by-position, each truth hand is the node's hand nearest to it at that stamp (within 10 cm),
+looked up by the frame the node names (the detector's hands carry ids, not the tracker's names),
+and the share of those hands whose side is the truth's is reported.
 """
 
 import argparse
@@ -55,6 +59,7 @@ def main():
     p.add_argument("--joints", action="store_true", help="check the joints, skeleton markers and joint frames")
     p.add_argument("--hands", default="/hand_orientation/hands")
     p.add_argument("--markers", default="/hand_orientation/markers")
+    p.add_argument("--by-position", action="store_true", help="match the node's hands to the truth by position")
     args = p.parse_args()
     rospy.init_node("tf_checker", anonymous=True)
     buffer = tf2_ros.Buffer(cache_time=rospy.Duration(60))
@@ -80,7 +85,7 @@ def main():
         with lock:
             skeletons.extend(len(m.points) for m in msg.markers if m.ns == "hand_skeleton")
 
-    if args.joints:
+    if args.joints or args.by_position:
         rospy.Subscriber(args.hands, HandOrientationArray, on_hands, queue_size=100)
         rospy.Subscriber(args.markers, MarkerArray, on_markers, queue_size=100)
     start = time.time()
@@ -90,7 +95,7 @@ def main():
                 break
         time.sleep(0.1)
     time.sleep(0.5)  # the node's answer to the last frame
-    seen = found = 0
+    seen = found = same_side = 0
     errors, centres = [], []
     joint_errors, joint_frames, joint_frame_errors, joint_counts = [], 0, [], set()
     with lock:
@@ -101,6 +106,14 @@ def main():
         for hand in msg.hands:
             seen += 1
             child = hand.tracker_frame + "_orientation"
+            if args.by_position:
+                estimate = by_stamp.get(msg.header.stamp.to_nsec())
+                near = sorted(estimate.hands if estimate else [], key=lambda h: distance(h.center, hand.center))
+                near = [h for h in near if distance(h.center, hand.center) < 0.1]
+                if not near:
+                    continue
+                child = near[0].frame
+                same_side += near[0].side == hand.side
             try:
                 t = buffer.lookup_transform(msg.header.frame_id, child, msg.header.stamp, rospy.Duration(0.0))
             except (tf2_ros.LookupException, tf2_ros.ExtrapolationException, tf2_ros.ConnectivityException):
@@ -135,6 +148,8 @@ def main():
         "orientation_mean_deg": sum(errors) / len(errors) if errors else None,
         "center_mean_m": sum(centres) / len(centres) if centres else None,
     }
+    if args.by_position:
+        result["same_side_share"] = same_side / found if found else None
     if args.joints:
         result.update({
             "joint_counts": sorted(joint_counts),

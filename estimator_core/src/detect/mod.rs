@@ -63,6 +63,8 @@ pub enum DetectError {
     Model(#[from] ModelError),
     #[error(transparent)]
     Torch(#[from] tch::TchError),
+    #[error("no hand detector is loaded (the models folder has no {DETECTOR_FILE})")]
+    NotLoaded,
 }
 
 /// A loaded detector.
@@ -166,6 +168,16 @@ impl Detector {
         grid: &Grid,
         camera: &PinholeCamera,
     ) -> Result<Vec<Detection>, DetectError> {
+        self.detect_grid_at(grid, camera, self.threshold)
+    }
+
+    /// Every hand of a frame's grid scoring at least `threshold`.
+    pub fn detect_grid_at(
+        &self,
+        grid: &Grid,
+        camera: &PinholeCamera,
+        threshold: f64,
+    ) -> Result<Vec<Detection>, DetectError> {
         let input = Tensor::f_of_slice(&grid.input())?.f_view([
             1,
             1,
@@ -175,7 +187,7 @@ impl Detector {
         let maps = self.model.maps(&input)?;
         let cells = (grid.width / CELL, grid.height / CELL);
         let flat = Vec::<f32>::from(&maps.f_flatten(0, -1)?.f_contiguous()?);
-        Ok(decode(&flat, cells, grid, camera, self.threshold))
+        Ok(decode(&flat, cells, grid, camera, threshold))
     }
 
     /// Multiply–adds ×2 of one frame of `camera`.

@@ -17,6 +17,7 @@ use std::time::Instant;
 
 use nalgebra::{Point2, Point3, Rotation3};
 
+use crate::detect::{DetectError, Detection, Detector};
 use crate::geometry::joints::{
     align_rotation, canonical_for_side, INDEX_ROOT, MIDDLE_ROOT, PALM_JOINTS, PINKIE_ROOT,
     RING_ROOT, WRIST,
@@ -98,6 +99,8 @@ pub struct Estimator {
     /// and a degenerate fit of one of them fails the hand.
     published_heads: Vec<Head>,
     refine: bool,
+    /// The whole-frame hand detector, where loaded ([`Estimator::set_detector`]).
+    detector: Option<Detector>,
 }
 
 /// The heads' disagreement (degrees) beyond which a hand's pose stage also cuts its crop
@@ -180,7 +183,30 @@ impl Estimator {
             second_view_above_deg: DEFAULT_SECOND_VIEW_ABOVE_DEG,
             published_heads: Published::default().heads().to_vec(),
             refine: true,
+            detector: None,
         })
+    }
+
+    /// Gives the estimator a whole-frame hand detector (`None` takes it away).
+    pub fn set_detector(&mut self, detector: Option<Detector>) {
+        self.detector = detector;
+    }
+
+    /// The hand detector, where one was given.
+    pub fn detector(&self) -> Option<&Detector> {
+        self.detector.as_ref()
+    }
+
+    /// Every hand the detector finds in the frame, strongest first.
+    pub fn detect(
+        &self,
+        view: &DepthView<'_>,
+        camera: &PinholeCamera,
+    ) -> Result<Vec<Detection>, DetectError> {
+        match &self.detector {
+            Some(d) => d.detect(view, camera),
+            None => Err(DetectError::NotLoaded),
+        }
     }
 
     /// Floating-point operations of one hand through every loaded network.

@@ -38,6 +38,8 @@ pub struct EstimatorSettings {
     pub second_view_above: Option<f64>,
     /// Whether the localization stage refines the given positions (default true).
     pub refine: bool,
+    /// Load the whole-frame hand detector (`detector.ot` in the model folder; default false).
+    pub detector: bool,
 }
 
 impl Default for EstimatorSettings {
@@ -50,6 +52,7 @@ impl Default for EstimatorSettings {
             views: 1,
             second_view_above: DEFAULT_SECOND_VIEW_ABOVE_DEG,
             refine: true,
+            detector: false,
         }
     }
 }
@@ -96,6 +99,10 @@ impl EstimatorSettings {
         estimator.set_second_view_above(self.second_view_above)?;
         estimator.set_published_heads(self.published.heads());
         estimator.set_refine(self.refine);
+        if self.detector {
+            let path = self.models.join(crate::detect::DETECTOR_FILE);
+            estimator.set_detector(Some(Detector::load(&path)?));
+        }
         set_threads(threads);
         Ok(estimator)
     }
@@ -109,8 +116,12 @@ impl EstimatorSettings {
             (None, Some(_)) => "never (several views)".to_string(),
             (None, None) => "never".to_string(),
         };
+        let detector = match estimator.detector() {
+            Some(d) => format!(", detector at {:.2}", d.threshold),
+            None => String::new(),
+        };
         format!(
-            "{} view(s), second view {second}, refine {}, {} thread(s)",
+            "{} view(s), second view {second}, refine {}, {} thread(s){detector}",
             self.views, self.refine, self.threads
         )
     }

@@ -25,6 +25,7 @@ of :meth:`Estimator.estimate`; :meth:`Estimator.estimate_ros` does all three.
 from __future__ import annotations
 
 import itertools
+import math
 from dataclasses import dataclass, field
 from typing import Any, Iterable, Mapping, Optional, Sequence
 
@@ -69,6 +70,7 @@ __all__ = [
     "SENSORS",
     "read_depth_png",
     "Camera",
+    "Detection",
     "Hand",
     "HandResult",
     "Estimator",
@@ -247,6 +249,7 @@ class HandResult:
     disagreement_deg: Optional[float] = None
     confidence: Optional[float] = None
     error: Optional[str] = None
+    detection_score: Optional[float] = None  # the detector's score, for hands it found
 
     @property
     def ok(self) -> bool:
@@ -274,6 +277,33 @@ def _result(raw: dict, hand: Hand) -> HandResult:
     )
 
 
+@dataclass(frozen=True)
+class Detection:
+    """A hand the detector found: its side, score in (0, 1), centre pixel ``(u, v)``, centre
+    ``position`` in the camera frame (metres) and ``track_id``, which stays the hand's while it
+    stays in view from call to call (1–255)."""
+
+    side: str
+    score: float
+    pixel: tuple
+    position: tuple
+    track_id: int
+
+
+def _stamp(stamp: Any) -> Optional[float]:
+    if stamp is None:
+        return None
+    if hasattr(stamp, "to_sec"):
+        stamp = stamp.to_sec()
+    try:
+        value = float(stamp)
+    except (TypeError, ValueError, OverflowError) as e:
+        raise InputError(f"stamp must be seconds (a number or a rospy Time), not {stamp!r}: {e}") from None
+    if not math.isfinite(value):
+        raise InputError(f"stamp must be finite, not {value}")
+    return value
+
+
 class Estimator:
     """The two-stage estimator (localization CNN, then pose CNNs), loaded once.
 
@@ -294,12 +324,14 @@ class Estimator:
     centres the pose crop on the given positions, for callers whose positions are exact;
     ``second_view_above``: with one view and two published heads, a hand whose heads disagree by more than this many
     degrees also gets the second view, its pose crop turned by 180° (default
-    :data:`DEFAULT_SECOND_VIEW_ABOVE`; ``None``: never).
+    :data:`DEFAULT_SECOND_VIEW_ABOVE`; ``None``: never);
+    ``detector``: load the whole-frame hand detector, so that :meth:`estimate` without hands and
+    :meth:`detect` find the hands themselves (default: where the model folder has one).
     Raises :class:`ModelError` if a model file is missing, corrupt or mismatched, and
     :class:`InputError` for a bad ``head``, ``heads``, ``views`` or ``second_view_above``.
     """
 
-    def __init__(self, head: Optional[str] = None, models: Optional[str] = None, heads: Optional[str] = None, threads: Optional[int] = None, views: int = 1, refine: bool = True, second_view_above: Optional[float] = DEFAULT_SECOND_VIEW_ABOVE):
+    def __init__(self, head: Optional[str] = None, models: Optional[str] = None, heads: Optional[str] = None, threads: Optional[int] = None, views: int = 1, refine: bool = True, second_view_above: Optional[float] = DEFAULT_SECOND_VIEW_ABOVE, detector: Optional[bool] = None):
         threads = _native.default_threads() if threads is None else _checked_int("threads", threads, 1, _native.max_threads())
         views = _checked_int("views", views, 1, 1 << 16)
         for name, text in (("head", head), ("heads", heads)):
@@ -311,7 +343,7 @@ class Estimator:
             second = None if second_view_above is None else float(second_view_above)
         except (TypeError, ValueError, OverflowError) as e:
             raise InputError(f"second_view_above must be a number or None: {e}") from None
-        self._native = _native._Estimator(head=head, models=shipped_models() if models is None else str(models), heads=heads, threads=threads, views=views, refine=bool(refine), second_view_above=second)
+        self._native = _native._Estimator(head=head, models=shipped_models() if models is None else str(models), heads=heads, threads=threads, views=views, refine=bool(refine), second_view_above=second, detector=None if detector is None else bool(detector))
 
     @property
     def second_view_above(self) -> Optional[float]:
@@ -333,8 +365,28 @@ class Estimator:
     def heads(self) -> list:
         return self._native.heads
 
-    def estimate(self, depth: np.ndarray, camera: Any, hands: Iterable[Any]) -> list:
+    @property
+    def has_detector(self) -> bool:
+        return self._native.has_detector
+
+    def detect(self, depth: np.ndarray, camera: Any, *, stamp: Any = None) -> list:
+        """Every hand the detector finds in one depth image, strongest first, as
+        :class:`Detection`; the GIL is released meanwhile. ``stamp`` (seconds or a rospy Time;
+        default: the time of the call) lets track ids follow the hands across calls. Raises
+        :class:`Error` where no detector is loaded."""
+        cam = Camera.of(camera)
+        if not isinstance(depth, np.ndarray):
+            raise InputError(f"depth must be a numpy array, not {type(depth).__name__}")
+        if depth.ndim == 2:
+            cam = cam.sized(depth.shape)
+        found = self._native.detect(depth, cam._tuple(), _stamp(stamp))
+        return [Detection(side, score, tuple(pixel), tuple(position), track) for side, score, pixel, position, track in found]
+
+    def estimate(self, depth: np.ndarray, camera: Any, hands: Optional[Iterable[Any]] = None, *, stamp: Any = None) -> list:
         """Estimates every hand of one depth image; the GIL is released meanwhile.
+
+        Without ``hands``, the detector finds them (see :meth:`detect`; ``stamp`` is its): each
+        result's ``user_id`` is then its track id and ``detection_score`` the detector's score.
 
         ``depth``: 2-D ``uint16`` (millimetres, 0 = no reading) or ``float32`` (metres, NaN = no
         reading) of the camera's size; C-contiguous arrays are read in place, without a copy.
@@ -342,6 +394,13 @@ class Estimator:
         :data:`MAX_HANDS` are estimated, each one beyond gets its own error, and more than
         4096 raise :class:`InputError`. Returns one :class:`HandResult` per guess, in order.
         """
+        if hands is None:
+            found = self.detect(depth, camera, stamp=stamp)
+            guesses = [Hand(d.side, d.position, d.track_id) for d in found]
+            results = self.estimate(depth, camera, guesses)
+            for r, d in zip(results, found):
+                r.detection_score = d.score
+            return results
         cam = Camera.of(camera)
         # beyond MAX_HANDS a hand gets its own error; an endless iterable is refused
         try:
@@ -358,11 +417,14 @@ class Estimator:
         raw = self._native.estimate(depth, cam._tuple(), [(h.side, tuple(float(v) for v in h.position)) for h in guesses])
         return [_result(r, h) for r, h in zip(raw, guesses)]
 
-    def estimate_ros(self, image: Any, info: Any, tf_buffer: Any, **tracker) -> list:
+    def estimate_ros(self, image: Any, info: Any, tf_buffer: Any = None, **tracker) -> list:
         """:meth:`estimate` from a ``sensor_msgs/Image``, its ``sensor_msgs/CameraInfo`` and a
         ``tf2_ros.Buffer`` holding the tracker's frames (keyword arguments go to
-        :func:`hands_from_tf`)."""
+        :func:`hands_from_tf`); without a buffer, the detector finds the hands (the image's
+        stamp keeps their track ids)."""
         depth = depth_from_image(image)
+        if tf_buffer is None:
+            return self.estimate(depth, camera_from_info(info), stamp=image.header.stamp)
         hands = hands_from_tf(tf_buffer, image.header.frame_id, image.header.stamp, **tracker)
         return self.estimate(depth, camera_from_info(info), hands)
 

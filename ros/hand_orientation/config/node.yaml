@@ -11,11 +11,17 @@ queue_size: 1               # depth images queued; 1 drops old frames when proce
 views: 1                    # test-time in-plane views per crop (1-16; the shipped pose networks' crops have 2): more accurate, views x the network work
 second_view_above_deg: 30.0  # with 1 view and two published heads: a hand whose heads disagree by more also gets its crop turned by 180 deg (<0: never)
 smoothing: 0.0              # temporal filter on SO(3): fraction of the previous estimate kept (0 = off)
+hands_from: tracker          # tracker: a skeleton tracker's hand frames on /tf; detector: the hand
+                            # detector on the depth alone (no tracker needed); both: the tracker's
+                            # hands and the detector's where it has none
+detector_frame_pattern: "{side}_hand_{id}"  # the detector's hands ({id}: the track, 1-255);
+                            # with hands_from both the default is "{side}_hand_detected_{id}"
 tracker_parent: openni_depth_frame
 hand_frame_pattern: "{side}_hand_{user}"
 max_users: 15
 hand_frames: []             # explicit tracker frames instead of the pattern
-swap_sides: false           # exchange left and right (trackers that mirror the user)
+swap_sides: false           # exchange left and right (trackers that mirror the user); auto: the
+                            # detector compares the sides over the first 30 hands and decides once
 frame_suffix: _orientation
 joint_frames: false         # a tf frame per joint of the dense head (<hand frame>_<joint>)
 cameras: [""]               # namespaces of depth cameras served by this one process

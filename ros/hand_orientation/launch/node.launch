@@ -1,4 +1,5 @@
-<!-- hand_orientation_node beside a depth camera driver and openni_tracker.
+<!-- hand_orientation_node beside a depth camera driver and openni_tracker (hands_from:=detector:
+     the camera alone; both: the tracker's hands and the detector's where it has none).
      roslaunch hand_orientation node.launch camera:=camera -->
 <launch>
   <arg name="camera" default="camera" doc="namespace of the depth camera (its depth/image_raw and depth/camera_info)"/>
@@ -10,6 +11,8 @@
   <arg name="views" default="1" doc="test-time in-plane views per crop (1-16)"/>
   <arg name="second_view_above_deg" default="30.0" doc="with 1 view: heads' disagreement beyond which a hand also gets its crop turned by 180 deg (negative: never)"/>
   <arg name="tolerance" default="0.1"/>
+  <arg name="hands_from" default="tracker" doc="tracker, detector (no tracker needed) or both"/>
+  <arg name="swap_sides" default="false" doc="true, false, or auto: the detector checks the tracker's sides"/>
   <node pkg="hand_orientation" type="hand_orientation_node" name="hand_orientation" output="screen" required="true">
     <rosparam command="load" file="$(find hand_orientation)/config/node.yaml"/>
     <param name="head" value="$(arg head)"/>
@@ -18,6 +21,8 @@
     <param name="views" value="$(arg views)"/>
     <param name="second_view_above_deg" value="$(arg second_view_above_deg)"/>
     <param name="tolerance" value="$(arg tolerance)"/>
+    <param name="hands_from" value="$(arg hands_from)"/>
+    <param name="swap_sides" value="$(arg swap_sides)"/>
     <remap from="depth/image_raw" to="$(arg image)"/>
     <remap from="depth/camera_info" to="$(arg camera_info)"/>
   </node>

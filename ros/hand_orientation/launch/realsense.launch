@@ -8,7 +8,10 @@
   <arg name="people" default="2"/>
   <arg name="rate" default="15"/>
   <arg name="rviz" default="false"/>
+  <arg name="hands_from" default="detector" doc="detector: the camera alone; tracker or both beside a skeleton tracker"/>
   <include if="$(arg sim)" file="$(find hand_orientation)/launch/sim_demo.launch">
+    <arg name="hands_from" value="$(arg hands_from)"/>
+    <arg name="tracker" value="$(eval arg('hands_from') != 'detector')"/>
     <arg name="sensor" value="$(arg sensor)"/>
     <arg name="people" value="$(arg people)"/>
     <arg name="rate" value="$(arg rate)"/>
@@ -17,6 +20,7 @@
     <arg name="camera_info" value="$(arg camera)/depth/camera_info"/>
   </include>
   <include unless="$(arg sim)" file="$(find hand_orientation)/launch/node.launch">
+    <arg name="hands_from" value="$(arg hands_from)"/>
     <arg name="image" value="$(arg camera)/depth/image_rect_raw"/>
     <arg name="camera_info" value="$(arg camera)/depth/camera_info"/>
   </include>

@@ -12,17 +12,25 @@
   <arg name="rviz" default="true"/>
   <arg name="smoothing" default="0.0"/>
   <arg name="views" default="1"/>
+  <arg name="tracker" default="true" doc="false: the simulated camera alone, no tracker frames"/>
+  <arg name="tracker_swaps_sides" default="false" doc="the simulated tracker names left and right mirrored"/>
+  <arg name="hands_from" default="tracker" doc="tracker, detector or both"/>
+  <arg name="swap_sides" default="false" doc="true, false or auto"/>
   <node pkg="hand_orientation" type="hand_orientation_sim" name="hand_orientation_sim" output="screen">
     <param name="people" value="$(arg people)"/>
     <param name="rate" value="$(arg rate)"/>
     <param name="seed" value="$(arg seed)"/>
     <param name="sensor" value="$(arg sensor)"/>
+    <param name="tracker" value="$(arg tracker)"/>
+    <param name="tracker_swaps_sides" value="$(arg tracker_swaps_sides)"/>
   </node>
   <include file="$(find hand_orientation)/launch/node.launch">
     <arg name="image" value="$(arg image)"/>
     <arg name="camera_info" value="$(arg camera_info)"/>
     <arg name="smoothing" value="$(arg smoothing)"/>
     <arg name="views" value="$(arg views)"/>
+    <arg name="hands_from" value="$(arg hands_from)"/>
+    <arg name="swap_sides" value="$(arg swap_sides)"/>
   </include>
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(find hand_orientation)/config/hand_orientation.rviz"/>
 </launch>

@@ -1,4 +1,5 @@
-//! `hand_orientation_node`: hand orientations from depth images, next to openni_tracker.
+//! `hand_orientation_node`: hand orientations from depth images, next to openni_tracker or
+//! from the depth alone (the hand detector).
 //!
 //! ```text
 //!  <cam>/depth/image_raw ─┐                          ┌─► /tf  <tracker frame>_orientation
@@ -17,9 +18,14 @@
 //! for trackers that are exact), `~cameras` ([""]: the node's own namespace; several namespaces
 //! share one model, each with its own topics under `~<ns>/`).
 //!
-//! Per camera: `~tolerance` (0.1 s), `~queue_size` (1, at most 8: a slow frame drops the older ones),
+//! Per camera: `~hands_from` (tracker: the tracker's hand frames; detector: the hand detector on
+//! the depth alone, frames `~detector_frame_pattern` ("{side}_hand_{id}"), an id per hand while it
+//! stays in view; both: the tracker's hands, and the detector's, "{side}_hand_detected_{id}",
+//! where the tracker has none), `~tolerance` (0.1 s), `~queue_size` (1, at most 8: a slow frame drops the older ones),
 //! `~smoothing` (0 = off), `~tracker_parent` (openni_depth_frame), `~hand_frame_pattern`
-//! ("{side}_hand_{user}"), `~hand_frames` ([]), `~max_users` (15), `~swap_sides` (false),
+//! ("{side}_hand_{user}"), `~hand_frames` ([]), `~max_users` (15), `~swap_sides` (false; auto:
+//! the detector compares its sides with the tracker's over the first 30 hands and exchanges the
+//! tracker's where it names them mirrored, logged once),
 //! `~frame_suffix` ("_orientation"), `~joint_frames` (false; true adds a tf frame per joint of
 //! the dense head, `<hand's frame>_<joint name>`, e.g.
 //! `left_hand_1_orientation_index_finger_tip`). Each is
@@ -51,7 +57,10 @@ use ros_bridge::msg::hand_orientation_msgs::HandOrientationArray;
 use ros_bridge::msg::sensor_msgs::{CameraInfo, Image};
 use ros_bridge::msg::tf2_msgs::TFMessage;
 use ros_bridge::msg::visualization_msgs::MarkerArray;
-use ros_bridge::processor::{FrameProcessor, ProcessorConfig, SkipKind, TrackerConfig};
+use ros_bridge::processor::{
+    FrameProcessor, HandsFrom, ProcessorConfig, SkipKind, TrackerConfig, DETECTOR_PATTERN,
+    DETECTOR_PATTERN_BESIDE_TRACKER,
+};
 use ros_bridge::tf::{TfBuffer, MAX_FRAME_ID_BYTES};
 use ros_bridge::wire::decode_checked;
 use ros_bridge::{param, point, ros_error, unit_quaternion};
@@ -148,6 +157,31 @@ fn private(ns: &str, topic: &str) -> String {
     }
 }
 
+/// `~swap_sides` of the camera in `ns`: `true` / `false`, or `"auto"` (`None`): the detector
+/// decides.
+fn swap_sides_param(ns: &str) -> Result<Option<bool>> {
+    let read = |name: &str| -> Option<Result<Option<bool>>> {
+        let p = rosrust::param(name)?;
+        if !p.exists().unwrap_or(false) {
+            return None;
+        }
+        if let Ok(b) = p.get::<bool>() {
+            return Some(Ok(Some(b)));
+        }
+        Some(match p.get::<String>().as_deref() {
+            Ok("auto") => Ok(None),
+            Ok("true") => Ok(Some(true)),
+            Ok("false") => Ok(Some(false)),
+            _ => Err(anyhow::anyhow!("{name} must be true, false or auto")),
+        })
+    };
+    let own = (!ns.is_empty())
+        .then(|| read(&private(ns, "swap_sides")))
+        .flatten();
+    own.or_else(|| read("~swap_sides"))
+        .unwrap_or(Ok(Some(false)))
+}
+
 /// The setting `name` of the camera in namespace `ns`: `~<ns>/<name>` where set, else `~<name>`,
 /// else `default` (a second camera may see another tracker, or the same tracker's frames through
 /// its own extrinsics, and then needs a `frame_suffix` of its own).
@@ -175,7 +209,10 @@ fn handle_image(
     let wait = camera
         .processor
         .lock()
-        .map(|p| p.config.tracker.tolerance_s)
+        .map(|p| match p.config.hands_from {
+            HandsFrom::Detector => 0.0,
+            _ => p.config.tracker.tolerance_s,
+        })
         .unwrap_or(0.0);
     while received.elapsed().as_secs_f64() < wait {
         let ready = match (tf.lock(), camera.processor.lock()) {
@@ -209,6 +246,9 @@ fn handle_image(
             return;
         }
     };
+    for note in &output.notes {
+        ros_info!("{}: {note}", camera.name);
+    }
     for s in &output.skipped {
         let key = LogKey::Skipped(s.kind, s.expected);
         if s.expected {
@@ -229,10 +269,18 @@ fn handle_image(
         && output.skipped.is_empty()
         && camera.throttle.due(LogKey::NoHands, 10.0)
     {
-        ros_info!(
-            "{}: no tracker hand frames on /tf (is openni_tracker running?)",
-            camera.name
-        );
+        let from = camera
+            .processor
+            .lock()
+            .map_or(HandsFrom::Tracker, |p| p.config.hands_from);
+        if from == HandsFrom::Tracker {
+            ros_info!(
+                "{}: no tracker hand frames on /tf (is openni_tracker running? ~hands_from: detector needs none)",
+                camera.name
+            );
+        } else {
+            ros_info!("{}: no hand in view", camera.name);
+        }
     }
     if !output.transforms.is_empty() {
         if let Err(e) = tf_pub.send(TFMessage {
@@ -319,21 +367,25 @@ fn run() -> Result<()> {
         "~second_view_above_deg",
         DEFAULT_SECOND_VIEW_ABOVE_DEG.unwrap_or(-1.0),
     ));
-    let estimator = setup.build().map_err(|e| setup_error(e, &setup))?;
-    let settings = setup.describe(&estimator);
-    let (head, heads, models) = (&setup.published, setup.heads(), setup.models.display());
-    let estimator = Arc::new(Mutex::new(estimator));
+    let head = setup.published.clone();
     // every default is the processor's own (ProcessorConfig::default), so the node and the
     // replay agree by construction
-    let camera_config = |ns: &str| {
+    let camera_config = |ns: &str| -> Result<ProcessorConfig> {
         let d = ProcessorConfig::default();
-        ProcessorConfig {
+        let hands_from = HandsFrom::parse(&camera_param(ns, "hands_from", "tracker".to_string()))
+            .map_err(|e| anyhow::anyhow!("~hands_from: {e}"))?;
+        let swap = swap_sides_param(ns)?;
+        let pattern = match hands_from {
+            HandsFrom::Both => DETECTOR_PATTERN_BESIDE_TRACKER,
+            _ => DETECTOR_PATTERN,
+        };
+        Ok(ProcessorConfig {
             tracker: TrackerConfig {
                 parent: camera_param(ns, "tracker_parent", d.tracker.parent),
                 pattern: camera_param(ns, "hand_frame_pattern", d.tracker.pattern),
                 max_users: camera_param(ns, "max_users", d.tracker.max_users),
                 frames: camera_param(ns, "hand_frames", d.tracker.frames),
-                swap_sides: camera_param(ns, "swap_sides", d.tracker.swap_sides),
+                swap_sides: swap.unwrap_or(false),
                 tolerance_s: camera_param(ns, "tolerance", d.tracker.tolerance_s),
             },
             head: head.clone(),
@@ -341,8 +393,39 @@ fn run() -> Result<()> {
             smoothing: camera_param(ns, "smoothing", d.smoothing).clamp(0.0, 0.99),
             joint_frames: camera_param(ns, "joint_frames", d.joint_frames),
             marker_lifetime_s: d.marker_lifetime_s,
-        }
+            hands_from,
+            detector_pattern: camera_param(ns, "detector_frame_pattern", pattern.to_string()),
+            check_sides: swap.is_none() && hands_from != HandsFrom::Detector,
+            tracking: d.tracking,
+        })
     };
+    let cameras: Vec<String> = param("~cameras", vec![String::new()]);
+    if cameras.len() > MAX_CAMERAS || cameras.iter().any(|c| c.len() > 256) {
+        anyhow::bail!(
+            "~cameras: at most {MAX_CAMERAS} namespaces of at most 256 bytes, not {}",
+            cameras.len()
+        );
+    }
+    let configs = cameras
+        .iter()
+        .map(|ns| camera_config(ns))
+        .collect::<Result<Vec<_>>>()?;
+    for c in &configs {
+        if c.detector_pattern.len() > 200 || !c.detector_pattern.contains("{id}") {
+            anyhow::bail!("~detector_frame_pattern must hold {{id}} and be at most 200 bytes");
+        }
+    }
+    // one detector for every camera that needs it
+    let setup = EstimatorSettings {
+        detector: configs
+            .iter()
+            .any(|c| c.hands_from != HandsFrom::Tracker || c.check_sides),
+        ..setup
+    };
+    let estimator = setup.build().map_err(|e| setup_error(e, &setup))?;
+    let settings = setup.describe(&estimator);
+    let (heads, models) = (setup.heads(), setup.models.display());
+    let estimator = Arc::new(Mutex::new(estimator));
 
     let tf = Arc::new(Mutex::new(TfBuffer::default()));
     let tf_subscribers = [("/tf", false), ("/tf_static", true)]
@@ -370,17 +453,10 @@ fn run() -> Result<()> {
         .collect::<Result<Vec<_>>>()?;
     let tf_pub = Arc::new(rosrust::publish::<TFMessage>("/tf", 100).map_err(ros_error)?);
 
-    let cameras: Vec<String> = param("~cameras", vec![String::new()]);
-    if cameras.len() > MAX_CAMERAS || cameras.iter().any(|c| c.len() > 256) {
-        anyhow::bail!(
-            "~cameras: at most {MAX_CAMERAS} namespaces of at most 256 bytes, not {}",
-            cameras.len()
-        );
-    }
     let mut keep = Vec::new();
     let mut counted = Vec::new();
-    for ns in &cameras {
-        let config = camera_config(ns);
+    for (ns, config) in cameras.iter().zip(configs) {
+        let hands_from = config.hands_from;
         let queue: usize = camera_param(ns, "queue_size", 1usize);
         if !(1..=MAX_QUEUE).contains(&queue) {
             anyhow::bail!("~queue_size of camera {ns:?}: 1 to {MAX_QUEUE} frames, not {queue}");
@@ -390,7 +466,7 @@ fn run() -> Result<()> {
             name: if ns.is_empty() {
                 "camera".into()
             } else {
-                ns.clone()
+                ns.to_string()
             },
             info: Arc::clone(&info),
             processor: Mutex::new(FrameProcessor::new(config)),
@@ -434,9 +510,10 @@ fn run() -> Result<()> {
             .map_err(ros_error)?,
         );
         ros_info!(
-            "{}: depth from {} (queue {queue}), head {} (of {:?}), {settings}, models {models}",
+            "{}: depth from {} (queue {queue}), hands from {}, head {} (of {:?}), {settings}, models {models}",
             camera.name,
             join(ns, "depth/image_raw"),
+            hands_from.name(),
             head,
             heads.iter().map(|h| h.name()).collect::<Vec<_>>()
         );

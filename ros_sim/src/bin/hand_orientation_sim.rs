@@ -9,7 +9,9 @@
 //!
 //! Private parameters (defaults): `~rate` (30 Hz; if rendering is slower, as fast as it can),
 //! `~people` (2), `~seed` (7), `~tracker_latency` (0.033 s), `~truth_frames` (true), `~clean`
-//! (false: the Kinect noise model on).
+//! (false: the Kinect noise model on), `~tracker` (true; false: a depth camera alone, no hand
+//! frames on /tf), `~tracker_swaps_sides` (false; true names every hand frame by the other side,
+//! as a tracker that mirrors the user does).
 
 use std::time::{Duration, Instant};
 
@@ -31,6 +33,8 @@ fn run() -> Result<()> {
     let latency_s: f64 = param("~tracker_latency", 0.033);
     let truth_frames: bool = param("~truth_frames", true);
     let clean: bool = param("~clean", false);
+    let tracker: bool = param("~tracker", true);
+    let swaps_sides: bool = param("~tracker_swaps_sides", false);
 
     let model = HandModel::embedded()?;
     let sensor_name: String = param("~sensor", "kinect".to_string());
@@ -76,7 +80,15 @@ fn run() -> Result<()> {
         let f = sim::sim_frame(&world, &model, t, frame, timing, truth_frames, &driver);
         info_pub.send(f.info).map_err(ros_error)?;
         image_pub.send(f.image).map_err(ros_error)?;
-        tf_pub.send(f.tracker).map_err(ros_error)?;
+        if tracker {
+            let mut hands = f.tracker;
+            if swaps_sides {
+                for t in &mut hands.transforms {
+                    t.child_frame_id = sim::other_side_name(&t.child_frame_id);
+                }
+            }
+            tf_pub.send(hands).map_err(ros_error)?;
+        }
         truth_pub.send(f.truth).map_err(ros_error)?;
         frame += 1;
         next += period;

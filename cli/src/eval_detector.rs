@@ -1,0 +1,491 @@
+//! `hand_orientation eval-detector`: the whole-frame hand detector on held-out frames of every
+//! sensor profile: recall, precision and side by distance bin and by people in view, the
+//! orientation end to end from detected hands against a tracker's guesses of the same hands,
+//! the detector's time per frame, a threshold sweep and a gallery.
+//!
+//! A hand counts when the sensor measured at least 30 of its pixels and its centre is on the
+//! image; a detection is right when it lies within 4 cm (3-D) of such a hand's centre. A
+//! detection near a hand that does not count (hidden, off the image) is neither right nor wrong.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use clap::Args as ClapArgs;
+use serde::Serialize;
+
+use estimator_core::detect::{Detection, Detector, Grid, DETECTOR_FILE};
+use estimator_core::metrics::orientation_error_rad;
+use estimator_core::pipeline::HandGuess;
+use estimator_core::pipeline::{EstimatorSettings, Published};
+use hand_synth::{DetectionFrame, FrameKind, HandModel, HandTruth};
+use hand_training::detector::MIN_VISIBLE_PX;
+
+use crate::stats::{mean, median};
+
+#[derive(Debug, Clone, ClapArgs)]
+pub struct Args {
+    #[arg(long, default_value = "models")]
+    pub models: PathBuf,
+    /// The detector (default: `detector.ot` in `--models`).
+    #[arg(long)]
+    pub detector: Option<PathBuf>,
+    #[arg(long, default_value_t = 400)]
+    pub frames: u64,
+    /// Held-out seed (the report's is 1 000 000, validation 3 000 000).
+    #[arg(long, default_value_t = 1_000_000)]
+    pub seed: u64,
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Write a Markdown table here.
+    #[arg(long)]
+    pub report: Option<PathBuf>,
+    /// Skip the pose stages (detection figures only).
+    #[arg(long)]
+    pub skip_orientation: bool,
+    /// Draw the first 12 frames with their hands and detections into this PNG.
+    #[arg(long)]
+    pub gallery: Option<PathBuf>,
+}
+
+/// Hands within this of a detection are found by it (m).
+pub const MATCH_M: f64 = 0.04;
+/// Distance bins (m).
+pub const BINS: [(&str, f64, f64); 5] = [
+    ("0.3-0.8", 0.3, 0.8),
+    ("0.8-1.5", 0.8, 1.5),
+    ("1.5-2.5", 1.5, 2.5),
+    ("2.5-3.5", 2.5, 3.5),
+    ("3.5-4.5", 3.5, 4.5),
+];
+/// The range the targets are stated for (m).
+pub const TARGET_RANGE_M: (f64, f64) = (0.3, 3.5);
+/// Thresholds of the sweep.
+pub const SWEEP: [f64; 11] = [0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5, 0.55, 0.6, 0.65, 0.7];
+
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct Counts {
+    pub hands: usize,
+    pub found: usize,
+    pub side_right: usize,
+    pub detections: usize,
+    pub false_detections: usize,
+}
+
+impl Counts {
+    pub fn recall(&self) -> f64 {
+        self.found as f64 / self.hands.max(1) as f64
+    }
+    pub fn precision(&self) -> f64 {
+        1.0 - self.false_detections as f64 / self.detections.max(1) as f64
+    }
+    pub fn side_accuracy(&self) -> f64 {
+        self.side_right as f64 / self.found.max(1) as f64
+    }
+    fn add(&mut self, o: &Counts) {
+        self.hands += o.hands;
+        self.found += o.found;
+        self.side_right += o.side_right;
+        self.detections += o.detections;
+        self.false_detections += o.false_detections;
+    }
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Row {
+    pub group: String,
+    pub hands: usize,
+    pub recall: f64,
+    pub precision: f64,
+    pub side_accuracy: f64,
+}
+
+fn row(group: String, c: &Counts) -> Row {
+    Row {
+        group,
+        hands: c.hands,
+        recall: c.recall(),
+        precision: c.precision(),
+        side_accuracy: c.side_accuracy(),
+    }
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Orientation {
+    /// Hands both ways estimated (found by the detector, estimated from both positions).
+    pub hands: usize,
+    pub from_detections_mean_deg: f64,
+    pub from_detections_median_deg: f64,
+    pub from_tracker_mean_deg: f64,
+    pub from_tracker_median_deg: f64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct DetectorEvaluation {
+    pub command: String,
+    pub detector: String,
+    pub seed: u64,
+    pub frames: u64,
+    pub threshold: f64,
+    /// 0.3–3.5 m, every frame.
+    pub target_range: Row,
+    pub by_distance: Vec<Row>,
+    pub by_people: Vec<Row>,
+    pub by_sensor: Vec<Row>,
+    /// (threshold, recall, precision) at 0.3–3.5 m.
+    pub sweep: Vec<(f64, f64, f64)>,
+    /// The threshold of the sweep with the largest smaller of recall and precision.
+    pub best_threshold: f64,
+    /// Detections in frames with nobody in view, per frame.
+    pub empty_room_detections_per_frame: f64,
+    pub orientation: Option<Orientation>,
+    /// Detector time per frame (grid, network, decoding), one thread, by sensor (ms).
+    pub ms_per_frame: Vec<(String, f64)>,
+}
+
+/// The counts of one frame's detections against its hands (within `range` m for the hands;
+/// detections judged wherever they are, except near hands outside the range).
+fn judge(
+    hands: &[HandTruth],
+    found: &[Detection],
+    threshold: f64,
+    range: (f64, f64),
+) -> (Counts, Vec<(usize, usize)>) {
+    let counted = |h: &HandTruth| {
+        h.visible_px >= MIN_VISIBLE_PX && h.pixel.is_some() && {
+            let p = h.pixel.unwrap_or_default();
+            p.x.is_finite() && p.y.is_finite()
+        }
+    };
+    let dets: Vec<&Detection> = found.iter().filter(|d| d.score >= threshold).collect();
+    let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
+    for (hi, h) in hands.iter().enumerate() {
+        for (di, d) in dets.iter().enumerate() {
+            let dist = (d.position_in_camera - h.center).norm();
+            if dist <= MATCH_M {
+                pairs.push((dist, hi, di));
+            }
+        }
+    }
+    pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut hand_of = vec![None; dets.len()];
+    let mut taken = vec![false; hands.len()];
+    for (_, hi, di) in pairs {
+        if !taken[hi] && hand_of[di].is_none() {
+            taken[hi] = true;
+            hand_of[di] = Some(hi);
+        }
+    }
+    let in_range = |h: &HandTruth| h.center.z >= range.0 && h.center.z < range.1;
+    let mut c = Counts::default();
+    let mut matched = Vec::new();
+    for h in hands.iter() {
+        if counted(h) && in_range(h) {
+            c.hands += 1;
+        }
+    }
+    for (di, d) in dets.iter().enumerate() {
+        match hand_of[di] {
+            Some(hi) => {
+                let h = &hands[hi];
+                if !in_range(h) {
+                    continue;
+                }
+                if counted(h) {
+                    c.detections += 1;
+                    c.found += 1;
+                    if d.side == h.side {
+                        c.side_right += 1;
+                    }
+                    let index = found
+                        .iter()
+                        .position(|f| std::ptr::eq(f, *d))
+                        .unwrap_or_default();
+                    matched.push((hi, index));
+                }
+            }
+            None => {
+                // a detection near a hand that does not count (hidden, barely visible) is not
+                // false; one near nothing is
+                let near_uncounted = hands
+                    .iter()
+                    .any(|h| (d.position_in_camera - h.center).norm() < 0.15 && !counted(h));
+                let z = d.position_in_camera.z;
+                if !near_uncounted && z >= range.0 && z < range.1 {
+                    c.detections += 1;
+                    c.false_detections += 1;
+                }
+            }
+        }
+    }
+    (c, matched)
+}
+
+pub fn run(args: &Args) -> Result<DetectorEvaluation> {
+    let path = args
+        .detector
+        .clone()
+        .unwrap_or_else(|| args.models.join(DETECTOR_FILE));
+    let detector = Detector::load(&path).with_context(|| format!("loading {}", path.display()))?;
+    estimator_core::model::set_threads(1);
+    let estimator = if args.skip_orientation {
+        None
+    } else {
+        let settings = EstimatorSettings {
+            models: args.models.clone(),
+            threads: 1,
+            ..EstimatorSettings::default()
+        };
+        Some(settings.build()?)
+    };
+    let published = Published::default();
+    let model = HandModel::embedded()?;
+    let low = SWEEP[0].min(detector.threshold);
+    let mut all = Counts::default();
+    let mut by_bin = vec![Counts::default(); BINS.len()];
+    let mut by_people: std::collections::BTreeMap<String, Counts> = Default::default();
+    let mut by_sensor: std::collections::BTreeMap<String, Counts> = Default::default();
+    let mut sweep = vec![Counts::default(); SWEEP.len()];
+    let mut times: std::collections::BTreeMap<String, Vec<f64>> = Default::default();
+    let (mut empty_frames, mut empty_detections) = (0usize, 0usize);
+    let (mut from_det, mut from_tracker) = (Vec::new(), Vec::new());
+    let mut tiles = Vec::new();
+    for k in 0..args.frames {
+        let frame = DetectionFrame::sample(hand_synth::item_seed(args.seed, k), &[], &model);
+        let view = frame.image.view();
+        let started = Instant::now();
+        let grid = Grid::new(&view, &frame.camera)?;
+        let found = detector.detect_grid_at(&grid, &frame.camera, low)?;
+        times
+            .entry(frame.sensor.name().into())
+            .or_default()
+            .push(started.elapsed().as_secs_f64() * 1e3);
+        if args.gallery.is_some() && tiles.len() < 12 {
+            tiles.push(tile(&frame, &found, detector.threshold));
+        }
+        for (i, &t) in SWEEP.iter().enumerate() {
+            sweep[i].add(&judge(&frame.hands, &found, t, TARGET_RANGE_M).0);
+        }
+        let (c, matched) = judge(&frame.hands, &found, detector.threshold, TARGET_RANGE_M);
+        all.add(&c);
+        by_sensor
+            .entry(frame.sensor.name().into())
+            .or_default()
+            .add(&c);
+        let people = match frame.kind {
+            FrameKind::People(n) => format!("{n} people"),
+            FrameKind::OneHand => "one hand".into(),
+            FrameKind::Empty => "empty room".into(),
+        };
+        by_people.entry(people).or_default().add(&c);
+        for (b, (_, lo, hi)) in BINS.iter().enumerate() {
+            by_bin[b].add(&judge(&frame.hands, &found, detector.threshold, (*lo, *hi)).0);
+        }
+        if frame.kind == FrameKind::Empty {
+            empty_frames += 1;
+            empty_detections += found
+                .iter()
+                .filter(|d| d.score >= detector.threshold)
+                .count();
+        }
+        if let Some(estimator) = &estimator {
+            let hands: Vec<&HandTruth> = matched.iter().map(|(h, _)| &frame.hands[*h]).collect();
+            let detected: Vec<HandGuess> = matched.iter().map(|(_, d)| found[*d].guess()).collect();
+            let tracked: Vec<HandGuess> = hands
+                .iter()
+                .map(|h| HandGuess {
+                    side: h.side,
+                    position_in_camera: h.tracker_guess,
+                })
+                .collect();
+            let a = estimator.estimate(&view, &frame.camera, &detected);
+            let b = estimator.estimate(&view, &frame.camera, &tracked);
+            for ((h, a), b) in hands.iter().zip(a).zip(b) {
+                let rot = |e: Result<_, _>| e.ok().and_then(|e| published.rotation(&e));
+                if let (Some(ra), Some(rb)) = (rot(a), rot(b)) {
+                    from_det.push(orientation_error_rad(&ra, &h.camera_from_hand).to_degrees());
+                    from_tracker.push(orientation_error_rad(&rb, &h.camera_from_hand).to_degrees());
+                }
+            }
+        }
+    }
+    let sweep: Vec<(f64, f64, f64)> = SWEEP
+        .iter()
+        .zip(&sweep)
+        .map(|(&t, c)| (t, c.recall(), c.precision()))
+        .collect();
+    let best_threshold = sweep
+        .iter()
+        .max_by(|a, b| a.1.min(a.2).total_cmp(&b.1.min(b.2)))
+        .map_or(detector.threshold, |s| s.0);
+    let out = DetectorEvaluation {
+        command: crate::command_line(),
+        detector: path.display().to_string(),
+        seed: args.seed,
+        frames: args.frames,
+        threshold: detector.threshold,
+        target_range: row("0.3-3.5 m".into(), &all),
+        by_distance: BINS
+            .iter()
+            .zip(&by_bin)
+            .map(|((name, _, _), c)| row(format!("{name} m"), c))
+            .collect(),
+        by_people: by_people.iter().map(|(k, c)| row(k.clone(), c)).collect(),
+        by_sensor: by_sensor.iter().map(|(k, c)| row(k.clone(), c)).collect(),
+        sweep,
+        best_threshold,
+        empty_room_detections_per_frame: empty_detections as f64 / empty_frames.max(1) as f64,
+        orientation: (!from_det.is_empty()).then(|| Orientation {
+            hands: from_det.len(),
+            from_detections_mean_deg: mean(&from_det),
+            from_detections_median_deg: median(&from_det),
+            from_tracker_mean_deg: mean(&from_tracker),
+            from_tracker_median_deg: median(&from_tracker),
+        }),
+        ms_per_frame: times.iter().map(|(k, v)| (k.clone(), median(v))).collect(),
+    };
+    if let Some(path) = &args.gallery {
+        ros_bridge::draw::sheet(&tiles, 4)
+            .save(path)
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    let text = serde_json::to_string_pretty(&out)? + "\n";
+    if let Some(json) = &args.json {
+        std::fs::write(json, &text).with_context(|| format!("writing {}", json.display()))?;
+    }
+    if let Some(report) = &args.report {
+        std::fs::write(report, markdown(&out))
+            .with_context(|| format!("writing {}", report.display()))?;
+    }
+    println!("{}", headline(&out));
+    Ok(out)
+}
+
+/// One line: the target range's figures.
+pub fn headline(e: &DetectorEvaluation) -> String {
+    let r = &e.target_range;
+    let mut s = format!(
+        "detector at {:.2}: recall {:.1} %, precision {:.1} %, side {:.1} % ({} hands at 0.3-3.5 m); best threshold {:.2}",
+        e.threshold,
+        100.0 * r.recall,
+        100.0 * r.precision,
+        100.0 * r.side_accuracy,
+        r.hands,
+        e.best_threshold
+    );
+    if let Some(o) = &e.orientation {
+        let _ = write!(
+            s,
+            "; end to end {:.1} deg from detections, {:.1} deg from the tracker ({} hands)",
+            o.from_detections_mean_deg, o.from_tracker_mean_deg, o.hands
+        );
+    }
+    s
+}
+
+/// The report's tables.
+pub fn markdown(e: &DetectorEvaluation) -> String {
+    let mut s = format!(
+        "# The hand detector on held-out frames\n\nGenerated by `{}`: {} frames of seed {}, every sensor profile; threshold {:.2}.\n\n",
+        e.command, e.frames, e.seed, e.threshold
+    );
+    let table = |s: &mut String, title: &str, rows: &[Row]| {
+        let _ = writeln!(
+            s,
+            "| {title} | hands | recall | precision | side |\n|---|---|---|---|---|"
+        );
+        for r in rows {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {:.1} % | {:.1} % | {:.1} % |",
+                r.group,
+                r.hands,
+                100.0 * r.recall,
+                100.0 * r.precision,
+                100.0 * r.side_accuracy
+            );
+        }
+        s.push('\n');
+    };
+    table(&mut s, "distance", &e.by_distance);
+    table(&mut s, "frame", &e.by_people);
+    table(&mut s, "sensor", &e.by_sensor);
+    if let Some(o) = &e.orientation {
+        let _ = writeln!(
+            s,
+            "End to end on the {} hands found: {:.1}° mean ({:.1}° median) from the detector's positions, {:.1}° ({:.1}°) from a tracker's guesses of the same hands.\n",
+            o.hands,
+            o.from_detections_mean_deg,
+            o.from_detections_median_deg,
+            o.from_tracker_mean_deg,
+            o.from_tracker_median_deg
+        );
+    }
+    let _ = writeln!(
+        s,
+        "Detections per empty room: {:.2}. Detector time per frame, one thread (median ms): {}.",
+        e.empty_room_detections_per_frame,
+        e.ms_per_frame
+            .iter()
+            .map(|(k, v)| format!("{k} {v:.2}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    s
+}
+
+/// Tile size of the gallery (px).
+const TILE: (u32, u32) = (320, 256);
+
+/// A frame in colour (near red, far blue) scaled into a tile: each counted hand a white
+/// square, a hand that does not count a grey one; each detection a dot, orange for a left
+/// hand and cyan for a right one, its size its score.
+fn tile(frame: &DetectionFrame, found: &[Detection], threshold: f64) -> image::RgbImage {
+    use image::{Rgb, RgbImage};
+    use ros_bridge::draw::{colour_depth, dot};
+    let (w, h) = (frame.camera.width, frame.camera.height);
+    let view = frame.image.view();
+    let scale = (f64::from(TILE.0) / f64::from(w)).min(f64::from(TILE.1) / f64::from(h));
+    let mut img = RgbImage::from_pixel(TILE.0, TILE.1, Rgb([255, 255, 255]));
+    let (tw, th) = ((f64::from(w) * scale) as u32, (f64::from(h) * scale) as u32);
+    for y in 0..th {
+        for x in 0..tw {
+            let d = view
+                .depth_m((f64::from(x) / scale) as i64, (f64::from(y) / scale) as i64)
+                .unwrap_or(f32::NAN);
+            img.put_pixel(x, y, colour_depth(d, 0.3, 4.5));
+        }
+    }
+    let at = |p: &nalgebra::Point2<f64>| nalgebra::Point2::new(p.x * scale, p.y * scale);
+    for hand in &frame.hands {
+        let Some(p) = hand.pixel else { continue };
+        let c = if hand.visible_px >= MIN_VISIBLE_PX {
+            Rgb([255, 255, 255])
+        } else {
+            Rgb([140, 140, 140])
+        };
+        let q = at(&p);
+        let corner = |sx: f64, sy: f64| nalgebra::Point2::new(q.x + 5.0 * sx, q.y + 5.0 * sy);
+        let square = [
+            (-1.0, -1.0),
+            (1.0, -1.0),
+            (1.0, 1.0),
+            (-1.0, 1.0),
+            (-1.0, -1.0),
+        ];
+        for pair in square.windows(2) {
+            let (a, b) = (pair[0], pair[1]);
+            ros_bridge::draw::line(&mut img, corner(a.0, a.1), corner(b.0, b.1), c, 1);
+        }
+    }
+    for d in found.iter().filter(|d| d.score >= threshold) {
+        let c = if d.side == estimator_core::Side::Left {
+            Rgb([255, 150, 0])
+        } else {
+            Rgb([0, 230, 255])
+        };
+        dot(&mut img, at(&d.pixel), c, 1 + (2.0 * d.score) as i64);
+    }
+    img
+}
