@@ -18,6 +18,7 @@ use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use clap::Args as ClapArgs;
+use estimator_core::detect::DETECTOR_FILE;
 use estimator_core::metrics::geodesic_angle_rad;
 use estimator_core::model::{set_threads, Head};
 use estimator_core::pipeline::{
@@ -77,6 +78,9 @@ pub struct Args {
     /// Skip the Python + PyTorch reference.
     #[arg(long)]
     pub no_python: bool,
+    /// Skip the hand detector's timings (measured where the model folder has a detector).
+    #[arg(long)]
+    pub no_detector: bool,
     /// Write the report as JSON.
     #[arg(long)]
     pub json: Option<PathBuf>,
@@ -534,6 +538,11 @@ pub fn run(args: &Args) -> Result<()> {
     }
     let [python, python_optimized] = python;
     let [ratio, ratio_optimized] = ratio;
+    let detector = if args.no_detector || !models.join(DETECTOR_FILE).is_file() {
+        Value::Null
+    } else {
+        detector_timings(&models, args.repeat, headline_threads)?
+    };
     let report = json!({
         "command": crate::command_line(),
         "bag": bag.display().to_string(),
@@ -561,7 +570,13 @@ pub fn run(args: &Args) -> Result<()> {
         "python_reference": python,
         "python_optimized_ratio": ratio_optimized,
         "python_optimized": python_optimized,
+        "detector": detector,
     });
+    if let Some(d) = detector.as_object() {
+        for (k, v) in d {
+            println!("detector, {k}: {v}");
+        }
+    }
     println!(
         "p50 {:.2} ms, p99 {:.2} ms for 4 hands ({headline_threads} thread(s)); {:.0} fps with 2 hands; compute floor {floor_ms:.2} ms (×{:.2}); python reference ×{}",
         p50,
@@ -579,6 +594,76 @@ pub fn run(args: &Args) -> Result<()> {
         println!("wrote {}", path.display());
     }
     Ok(())
+}
+
+/// The hand detector on the simulated Kinect's frames of one person and of three (30 frames
+/// each): its own time per frame on one thread (grid, network, decoding), and a whole frame
+/// with the hands from it (detection, then every hand found through both stages) at the
+/// headline threads; p50 ms.
+fn detector_timings(models: &Path, repeat: usize, threads: i32) -> Result<Value> {
+    use hand_synth::{HandModel, SimConfig, SimWorld};
+    let setup = EstimatorSettings {
+        models: models.to_path_buf(),
+        detector: true,
+        threads: threads.into(),
+        ..EstimatorSettings::default()
+    };
+    let estimator = setup.build()?;
+    let model = HandModel::embedded()?;
+    let mut out = serde_json::Map::new();
+    for people in [1usize, 3] {
+        let world = SimWorld::new(
+            11,
+            SimConfig {
+                people,
+                ..SimConfig::default()
+            },
+        );
+        let camera = world.config.camera;
+        let frames: Vec<_> = (0..30u64)
+            .map(|k| world.frame(k as f64 / 15.0, k, &model).0)
+            .collect();
+        let (mut detect_ms, mut frame_ms, mut hands) = (Vec::new(), Vec::new(), 0usize);
+        for pass in 0..=repeat {
+            for image in &frames {
+                let view = image.view();
+                set_threads(1);
+                let t = Instant::now();
+                estimator.detect(&view, &camera)?;
+                let d = ms_since(t);
+                set_threads(threads);
+                let t = Instant::now();
+                let found: Vec<_> = estimator
+                    .detect(&view, &camera)?
+                    .iter()
+                    .map(|d| d.guess())
+                    .collect();
+                let results = estimator.estimate(&view, &camera, &found);
+                let f = ms_since(t);
+                if pass > 0 {
+                    detect_ms.push(d);
+                    frame_ms.push(f);
+                    hands += results.iter().filter(|r| r.is_ok()).count();
+                }
+            }
+        }
+        let label = if people == 1 {
+            "1 person".to_string()
+        } else {
+            format!("{people} people")
+        };
+        out.insert(
+            label,
+            json!({
+                "width": camera.width, "height": camera.height,
+                "detector_one_thread_ms_p50": quantile(&detect_ms, 0.5),
+                "frame_with_detected_hands_ms_p50": quantile(&frame_ms, 0.5),
+                "threads": threads,
+                "hands_per_frame": hands as f64 / frame_ms.len().max(1) as f64,
+            }),
+        );
+    }
+    Ok(Value::Object(out))
 }
 
 /// CPU model, cores and the libraries that set the speed.

@@ -1112,3 +1112,86 @@ fn a_short_fuzz_pass_over_every_input_class_finds_no_crash_hang_or_unbounded_sta
     assert!(r["classes"]["tf"]["tf_links_at_end"].as_u64().unwrap() <= 4096);
     std::fs::remove_file(&json).unwrap();
 }
+
+#[test]
+fn replay_finds_the_hands_of_the_demo_bag_without_its_tracker() {
+    let tracked = replay_json(&repo().join("bags/demo.bag"), &[]);
+    let r = replay_json(&repo().join("bags/demo.bag"), &["--hands-from", "detector"]);
+    assert_eq!(r["frames"], 60);
+    let (matched, in_view) = (
+        r["matched_hands"].as_u64().unwrap(),
+        r["truth_hands_in_view"].as_u64().unwrap(),
+    );
+    // two people at 1.8-2.7 m, four hands; some hidden behind the other hand or the body
+    assert!(matched as f64 >= 0.7 * in_view as f64, "{r}");
+    assert!(
+        r["hands"].as_u64().unwrap() <= matched + matched / 10,
+        "detections that are no hand: {r}"
+    );
+    // from the detector's positions about as accurate as from the tracker's
+    assert!(
+        r["orientation_mean_deg"].as_f64().unwrap()
+            < tracked["orientation_mean_deg"].as_f64().unwrap() + 3.0,
+        "{r}"
+    );
+    assert!(
+        r["center_mean_px"].as_f64().unwrap() < 4.0,
+        "the localization stage refines the detector's centres: {r}"
+    );
+}
+
+#[test]
+fn a_short_detector_training_lowers_its_loss_and_eval_detector_reports_every_table() {
+    let dir = std::env::temp_dir().join(format!("detector_{}", std::process::id()));
+    let out = dir.join("detector.ot");
+    let run = cli()
+        .args(["train-detector", "--minutes", "0.4", "--batch", "8"])
+        .args(["--checkpoint-every", "10", "--sensors", "kinect", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let loss = losses(&dir.join("detector.loss.csv"));
+    assert!(loss.len() >= 12, "{loss:?}");
+    let (first, last) = (
+        loss[..5].iter().sum::<f64>() / 5.0,
+        loss[loss.len() - 5..].iter().sum::<f64>() / 5.0,
+    );
+    assert!(last < first, "{first} → {last}");
+    let json = dir.join("eval.json");
+    let report = dir.join("eval.md");
+    let eval = cli()
+        .args([
+            "eval-detector",
+            "--frames",
+            "6",
+            "--skip-orientation",
+            "--detector",
+        ])
+        .arg(&out)
+        .arg("--json")
+        .arg(&json)
+        .arg("--report")
+        .arg(&report)
+        .output()
+        .unwrap();
+    assert!(
+        eval.status.success(),
+        "{}",
+        String::from_utf8_lossy(&eval.stderr)
+    );
+    let e: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(e["by_distance"].as_array().unwrap().len(), 5);
+    assert_eq!(e["sweep"].as_array().unwrap().len(), 11);
+    let md = std::fs::read_to_string(&report).unwrap();
+    assert!(
+        md.contains("| distance |") && md.contains("| sensor |"),
+        "{md}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -453,6 +453,9 @@ impl<'py> Depth<'py> {
     }
 }
 
+/// A detection as Python receives it: side, score, pixel, position (m), track id.
+type DetectionTuple = (String, f64, (f64, f64), [f64; 3], u32);
+
 /// Seconds since this module's first call: the stamp of a detection call that gives none.
 fn seconds_since_start() -> f64 {
     static START: std::sync::OnceLock<std::time::Instant> = std::sync::OnceLock::new();
@@ -562,7 +565,7 @@ impl NativeEstimator {
         depth: &Bound<'py, PyAny>,
         camera: Intrinsics,
         stamp: Option<f64>,
-    ) -> PyResult<Vec<(String, f64, (f64, f64), [f64; 3], u32)>> {
+    ) -> PyResult<Vec<DetectionTuple>> {
         let cam = self::camera(camera)?;
         let array = Depth::of(depth, &cam)?;
         let inner = &self.inner;

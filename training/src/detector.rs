@@ -281,7 +281,7 @@ mod tests {
             let mut maps = vec![-20.0f32; 5 * cw * ch];
             for c in 0..2 {
                 for i in 0..cw * ch {
-                    if s.heat[c * cw * ch + i] == 1.0 {
+                    if s.heat[c * cw * ch + i] >= 1.0 {
                         maps[c * cw * ch + i] = 20.0;
                     }
                 }
@@ -313,7 +313,7 @@ mod tests {
                 assert!((found[0].position_in_camera - hands[0].center).norm() < 1e-3);
             }
             // the barely visible hand is neither scored nor a target
-            assert!(s.weight.iter().any(|&w| w == 0.0));
+            assert!(s.weight.contains(&0.0));
         }
     }
 

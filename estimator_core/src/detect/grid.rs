@@ -190,7 +190,7 @@ mod tests {
         let m = vec![f32::NAN; 848 * 480];
         let g = Grid::new(&DepthView::metres(848, 480, &m).unwrap(), &camera).unwrap();
         assert_eq!((g.factor, g.width, g.height), (4, 212, 120));
-        assert!(g.input().iter().all(|&v| v == 1.0));
+        assert!(g.input().iter().all(|&v| (v - 1.0).abs() < 1e-9));
         assert_eq!(g.reference_depth(&Point2::new(3.0, 3.0)), None);
     }
 

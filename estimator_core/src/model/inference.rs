@@ -39,8 +39,8 @@ impl Layer {
     /// `dilation` `None` a fully connected layer: no padding, its kernel covers its input. With
     /// `onednn`, its weights in oneDNN's layout.
     fn new(
-        weight: Tensor,
-        bias: Tensor,
+        weight: &Tensor,
+        bias: &Tensor,
         dilation: Option<i64>,
         pool: bool,
         relu: bool,
@@ -48,7 +48,7 @@ impl Layer {
     ) -> Result<Self, ModelError> {
         let padding = dilation.map_or(0, |d| d * (weight.size()[2] / 2));
         let dilation = dilation.unwrap_or(1);
-        let (weight, bias) = (flush_negligible(&weight)?, flush_negligible(&bias)?);
+        let (weight, bias) = (flush_negligible(weight)?, flush_negligible(bias)?);
         let (weight, bias) = if onednn {
             let (p, d) = ([padding, padding], [dilation, dilation]);
             (
@@ -109,7 +109,7 @@ impl InferenceNet {
         tch::no_grad(|| {
             let layer =
                 |weight: Tensor, bias: Tensor, dilation: Option<i64>, pool: bool, relu: bool| {
-                    Layer::new(weight, bias, dilation, pool, relu, onednn)
+                    Layer::new(&weight, &bias, dilation, pool, relu, onednn)
                 };
             let mut layers = Vec::new();
             match net {
@@ -169,15 +169,22 @@ impl InferenceNet {
             for (i, (conv, bn)) in convs.iter().enumerate() {
                 let (weight, bias) = fold_batch_norm(conv, bn)?;
                 let d = dilations.get(i).copied().unwrap_or(1);
-                layers.push(Layer::new(weight, bias, Some(d), i < pools, true, onednn)?);
+                layers.push(Layer::new(
+                    &weight,
+                    &bias,
+                    Some(d),
+                    i < pools,
+                    true,
+                    onednn,
+                )?);
             }
             let bias = head.bs.as_ref().map_or_else(
                 || Tensor::zeros(&[head.ws.size()[0]], (Kind::Float, Device::Cpu)),
                 Tensor::copy,
             );
             layers.push(Layer::new(
-                head.ws.f_contiguous()?,
-                bias,
+                &head.ws.f_contiguous()?,
+                &bias,
                 Some(1),
                 false,
                 false,
