@@ -51,6 +51,9 @@ pub struct Args {
 
 /// Hands within this of a detection are found by it (m).
 pub const MATCH_M: f64 = 0.04;
+/// The orientation and the published centre are measured on the hands a detection lies within
+/// this of (m): every hand a user gets a frame for, the localization stage refining the rest.
+pub const NEAR_M: f64 = 0.10;
 /// Distance bins (m).
 pub const BINS: [(&str, f64, f64); 5] = [
     ("0.3-0.8", 0.3, 0.8),
@@ -113,8 +116,14 @@ fn row(group: String, c: &Counts) -> Row {
 
 #[derive(Debug, Clone, Serialize)]
 pub struct Orientation {
-    /// Hands both ways estimated (found by the detector, estimated from both positions).
+    /// Hands both ways estimated (a detection within 10 cm, estimated from both positions).
     pub hands: usize,
+    /// Counted hands at 0.3–3.5 m with a detection within 10 cm, and the share of them.
+    pub near_recall: f64,
+    /// The published centre from the detector's positions: median error (m) and the share
+    /// within 4 cm.
+    pub centre_median_m: f64,
+    pub centre_within_4cm: f64,
     pub from_detections_mean_deg: f64,
     pub from_detections_median_deg: f64,
     pub from_tracker_mean_deg: f64,
@@ -151,6 +160,7 @@ fn judge(
     found: &[Detection],
     threshold: f64,
     range: (f64, f64),
+    match_m: f64,
 ) -> (Counts, Vec<(usize, usize)>) {
     let counted = |h: &HandTruth| {
         h.visible_px >= MIN_VISIBLE_PX && h.pixel.is_some() && {
@@ -163,7 +173,7 @@ fn judge(
     for (hi, h) in hands.iter().enumerate() {
         for (di, d) in dets.iter().enumerate() {
             let dist = (d.position_in_camera - h.center).norm();
-            if dist <= MATCH_M {
+            if dist <= match_m {
                 pairs.push((dist, hi, di));
             }
         }
@@ -250,6 +260,8 @@ pub fn run(args: &Args) -> Result<DetectorEvaluation> {
     let mut times: std::collections::BTreeMap<String, Vec<f64>> = Default::default();
     let (mut empty_frames, mut empty_detections) = (0usize, 0usize);
     let (mut from_det, mut from_tracker) = (Vec::new(), Vec::new());
+    let mut centre_m = Vec::new();
+    let mut near_counts = Counts::default();
     let mut tiles = Vec::new();
     for k in 0..args.frames {
         let frame = DetectionFrame::sample(hand_synth::item_seed(args.seed, k), &[], &model);
@@ -265,9 +277,11 @@ pub fn run(args: &Args) -> Result<DetectorEvaluation> {
             tiles.push(tile(&frame, &found, detector.threshold));
         }
         for (i, &t) in SWEEP.iter().enumerate() {
-            sweep[i].add(&judge(&frame.hands, &found, t, TARGET_RANGE_M).0);
+            sweep[i].add(&judge(&frame.hands, &found, t, TARGET_RANGE_M, MATCH_M).0);
         }
-        let (c, matched) = judge(&frame.hands, &found, detector.threshold, TARGET_RANGE_M);
+        let (c, _) = judge(&frame.hands, &found, detector.threshold, TARGET_RANGE_M, MATCH_M);
+        let (near, matched) = judge(&frame.hands, &found, detector.threshold, TARGET_RANGE_M, NEAR_M);
+        near_counts.add(&near);
         all.add(&c);
         by_sensor
             .entry(frame.sensor.name().into())
@@ -280,7 +294,7 @@ pub fn run(args: &Args) -> Result<DetectorEvaluation> {
         };
         by_people.entry(people).or_default().add(&c);
         for (b, (_, lo, hi)) in BINS.iter().enumerate() {
-            by_bin[b].add(&judge(&frame.hands, &found, detector.threshold, (*lo, *hi)).0);
+            by_bin[b].add(&judge(&frame.hands, &found, detector.threshold, (*lo, *hi), MATCH_M).0);
         }
         if frame.kind == FrameKind::Empty {
             empty_frames += 1;
@@ -302,8 +316,11 @@ pub fn run(args: &Args) -> Result<DetectorEvaluation> {
             let a = estimator.estimate(&view, &frame.camera, &detected);
             let b = estimator.estimate(&view, &frame.camera, &tracked);
             for ((h, a), b) in hands.iter().zip(a).zip(b) {
-                let rot = |e: Result<_, _>| e.ok().and_then(|e| published.rotation(&e));
-                if let (Some(ra), Some(rb)) = (rot(a), rot(b)) {
+                let rot = |e: &Result<_, _>| e.as_ref().ok().and_then(|e| published.rotation(e));
+                if let Ok(e) = &a {
+                    centre_m.push((e.center_in_camera - h.center).norm());
+                }
+                if let (Some(ra), Some(rb)) = (rot(&a), rot(&b)) {
                     from_det.push(orientation_error_rad(&ra, &h.camera_from_hand).to_degrees());
                     from_tracker.push(orientation_error_rad(&rb, &h.camera_from_hand).to_degrees());
                 }
@@ -338,6 +355,10 @@ pub fn run(args: &Args) -> Result<DetectorEvaluation> {
         empty_room_detections_per_frame: empty_detections as f64 / empty_frames.max(1) as f64,
         orientation: (!from_det.is_empty()).then(|| Orientation {
             hands: from_det.len(),
+            near_recall: near_counts.recall(),
+            centre_median_m: median(&centre_m),
+            centre_within_4cm: centre_m.iter().filter(|&&d| d <= MATCH_M).count() as f64
+                / centre_m.len().max(1) as f64,
             from_detections_mean_deg: mean(&from_det),
             from_detections_median_deg: median(&from_det),
             from_tracker_mean_deg: mean(&from_tracker),
@@ -377,8 +398,12 @@ pub fn headline(e: &DetectorEvaluation) -> String {
     if let Some(o) = &e.orientation {
         let _ = write!(
             s,
-            "; end to end {:.1} deg from detections, {:.1} deg from the tracker ({} hands)",
-            o.from_detections_mean_deg, o.from_tracker_mean_deg, o.hands
+            "; within 10 cm {:.1} %, published centre within 4 cm {:.1} %, end to end {:.1} deg from detections, {:.1} deg from the tracker ({} hands)",
+            100.0 * o.near_recall,
+            100.0 * o.centre_within_4cm,
+            o.from_detections_mean_deg,
+            o.from_tracker_mean_deg,
+            o.hands
         );
     }
     s
@@ -414,8 +439,11 @@ pub fn markdown(e: &DetectorEvaluation) -> String {
     if let Some(o) = &e.orientation {
         let _ = writeln!(
             s,
-            "End to end on the {} hands found: {:.1}° mean ({:.1}° median) from the detector's positions, {:.1}° ({:.1}°) from a tracker's guesses of the same hands.\n",
+            "A detection lies within 10 cm of {:.1} % of the hands at 0.3–3.5 m. On those {} hands, through the localization stage: the published centre {:.1} cm from the truth (median), {:.1} % within 4 cm; end to end {:.1}° mean ({:.1}° median) from the detector's positions, {:.1}° ({:.1}°) from a tracker's guesses of the same hands.\n",
+            100.0 * o.near_recall,
             o.hands,
+            100.0 * o.centre_median_m,
+            100.0 * o.centre_within_4cm,
             o.from_detections_mean_deg,
             o.from_detections_median_deg,
             o.from_tracker_mean_deg,
