@@ -81,6 +81,9 @@ pub struct Args {
     /// Skip the hand detector's timings (measured where the model folder has a detector).
     #[arg(long)]
     pub no_detector: bool,
+    /// The detector's weights (default: `detector.ot` in the model folder).
+    #[arg(long)]
+    pub detector: Option<PathBuf>,
     /// Write the report as JSON.
     #[arg(long)]
     pub json: Option<PathBuf>,
@@ -538,10 +541,14 @@ pub fn run(args: &Args) -> Result<()> {
     }
     let [python, python_optimized] = python;
     let [ratio, ratio_optimized] = ratio;
-    let detector = if args.no_detector || !models.join(DETECTOR_FILE).is_file() {
+    let detector_file = args
+        .detector
+        .clone()
+        .unwrap_or_else(|| models.join(DETECTOR_FILE));
+    let detector = if args.no_detector || !detector_file.is_file() {
         Value::Null
     } else {
-        detector_timings(&models, args.repeat, headline_threads)?
+        detector_timings(&models, &detector_file, args.repeat, headline_threads)?
     };
     let report = json!({
         "command": crate::command_line(),
@@ -600,11 +607,17 @@ pub fn run(args: &Args) -> Result<()> {
 /// each): its own time per frame on one thread (grid, network, decoding), and a whole frame
 /// with the hands from it (detection, then every hand found through both stages) at the
 /// headline threads; p50 ms.
-fn detector_timings(models: &Path, repeat: usize, threads: i32) -> Result<Value> {
+fn detector_timings(
+    models: &Path,
+    detector_file: &Path,
+    repeat: usize,
+    threads: i32,
+) -> Result<Value> {
     use hand_synth::{HandModel, SimConfig, SimWorld};
     let setup = EstimatorSettings {
         models: models.to_path_buf(),
         detector: true,
+        detector_file: Some(detector_file.to_path_buf()),
         threads: threads.into(),
         ..EstimatorSettings::default()
     };

@@ -279,8 +279,20 @@ pub fn run(args: &Args) -> Result<DetectorEvaluation> {
         for (i, &t) in SWEEP.iter().enumerate() {
             sweep[i].add(&judge(&frame.hands, &found, t, TARGET_RANGE_M, MATCH_M).0);
         }
-        let (c, _) = judge(&frame.hands, &found, detector.threshold, TARGET_RANGE_M, MATCH_M);
-        let (near, matched) = judge(&frame.hands, &found, detector.threshold, TARGET_RANGE_M, NEAR_M);
+        let (c, _) = judge(
+            &frame.hands,
+            &found,
+            detector.threshold,
+            TARGET_RANGE_M,
+            MATCH_M,
+        );
+        let (near, matched) = judge(
+            &frame.hands,
+            &found,
+            detector.threshold,
+            TARGET_RANGE_M,
+            NEAR_M,
+        );
         near_counts.add(&near);
         all.add(&c);
         by_sensor
@@ -294,7 +306,16 @@ pub fn run(args: &Args) -> Result<DetectorEvaluation> {
         };
         by_people.entry(people).or_default().add(&c);
         for (b, (_, lo, hi)) in BINS.iter().enumerate() {
-            by_bin[b].add(&judge(&frame.hands, &found, detector.threshold, (*lo, *hi), MATCH_M).0);
+            by_bin[b].add(
+                &judge(
+                    &frame.hands,
+                    &found,
+                    detector.threshold,
+                    (*lo, *hi),
+                    MATCH_M,
+                )
+                .0,
+            );
         }
         if frame.kind == FrameKind::Empty {
             empty_frames += 1;

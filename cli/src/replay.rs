@@ -84,6 +84,9 @@ pub struct Args {
     /// compared with the nearest ground-truth hand within 10 cm.
     #[arg(long, default_value = "tracker", value_parser = ["tracker", "detector", "both"])]
     pub hands_from: String,
+    /// The detector's weights (default: `detector.ot` in the model folder).
+    #[arg(long)]
+    pub detector: Option<PathBuf>,
 }
 
 impl Args {
@@ -95,6 +98,7 @@ impl Args {
             views: self.views,
             refine: self.refine,
             detector: self.hands_from != "tracker",
+            detector_file: self.detector.clone(),
             ..EstimatorSettings::with_heads(Some(&self.head), &self.heads)
                 .map_err(|e| anyhow::anyhow!("--head / --heads: {e}"))?
         }

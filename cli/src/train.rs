@@ -830,6 +830,25 @@ fn truncate_loss_log(path: &Path, step: u64) -> Result<()> {
     Ok(())
 }
 
+/// This run's command line as a model's metadata records it: the model's own file name after
+/// `--out`, not the folder it was trained in.
+pub fn recorded_command() -> String {
+    crate::command_line()
+        .split(' ')
+        .scan(false, |after_out, a| {
+            let a = if std::mem::replace(after_out, a == "--out") {
+                Path::new(a)
+                    .file_name()
+                    .map_or(a.into(), |n| n.to_string_lossy())
+            } else {
+                a.into()
+            };
+            Some(a.into_owned())
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
 /// Saves weights, metadata (with how they were trained) and the run's progress.
 fn checkpoint(
     net: &mut StageNet,
@@ -841,19 +860,7 @@ fn checkpoint(
     pace: &Throughput,
 ) -> Result<()> {
     net.meta.training = serde_json::json!({
-        // the model's own file name, not the folder it was trained in
-        "command": crate::command_line()
-            .split(' ')
-            .scan(false, |after_out, a| {
-                let a = if std::mem::replace(after_out, a == "--out") {
-                    Path::new(a).file_name().map_or(a.into(), |n| n.to_string_lossy())
-                } else {
-                    a.into()
-                };
-                Some(a.into_owned())
-            })
-            .collect::<Vec<_>>()
-            .join(" "),
+        "command": recorded_command(),
         "seed": args.seed,
         "steps": step,
         "batch": args.batch,

@@ -141,6 +141,11 @@ pub fn run(args: &Args) -> Result<()> {
         (m, 0, 0, 0.0)
     };
 
+    let earlier: Vec<serde_json::Value> = model.meta.training["commands"]
+        .as_array()
+        .cloned()
+        .or_else(|| model.meta.training.get("command").map(|c| vec![c.clone()]))
+        .unwrap_or_default();
     let (tx, rx) = mpsc::sync_channel::<Vec<DetectorSample>>(3);
     let (seed, per_batch, gen_sensors) = (args.seed, args.batch.div_ceil(2), sensors.clone());
     let mut next = frames;
@@ -199,8 +204,11 @@ pub fn run(args: &Args) -> Result<()> {
         writeln!(log, "{step},{value:.6},{lr:.3e},{elapsed:.1}")?;
         let done = t >= 1.0;
         if step % args.checkpoint_every == 0 || done {
+            // every run that trained these weights, first to last
+            let mut commands: Vec<serde_json::Value> = earlier.clone();
+            commands.push(crate::train::recorded_command().into());
             model.meta.training = serde_json::json!({
-                "command": crate::command_line(),
+                "commands": commands,
                 "seed": args.seed,
                 "steps": step,
                 "frames": frames,

@@ -1113,10 +1113,22 @@ fn a_short_fuzz_pass_over_every_input_class_finds_no_crash_hang_or_unbounded_sta
     std::fs::remove_file(&json).unwrap();
 }
 
+/// The hand detector the tests run (relative to the checkout).
+const DETECTOR: &str = "models/detector.ot";
+
 #[test]
 fn replay_finds_the_hands_of_the_demo_bag_without_its_tracker() {
     let tracked = replay_json(&repo().join("bags/demo.bag"), &[]);
-    let r = replay_json(&repo().join("bags/demo.bag"), &["--hands-from", "detector"]);
+    let detector = repo().join(DETECTOR);
+    let r = replay_json(
+        &repo().join("bags/demo.bag"),
+        &[
+            "--hands-from",
+            "detector",
+            "--detector",
+            detector.to_str().unwrap(),
+        ],
+    );
     assert_eq!(r["frames"], 60);
     let (matched, in_view) = (
         r["matched_hands"].as_u64().unwrap(),

@@ -18,7 +18,7 @@ use estimator_core::pipeline::{
 };
 use estimator_core::tracking::{HandTracker, TrackerSettings};
 use estimator_core::{DepthView, PinholeCamera, Side};
-use hand_synth::{HandModel, KinectNoise, Scene, SceneConfig, SensorProfile};
+use hand_synth::{HandModel, KinectNoise, Scene, SceneConfig, SensorProfile, SimConfig, SimWorld};
 use nalgebra::{Matrix3, Point2, Point3, Rotation3, UnitQuaternion};
 use numpy::{PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::create_exception;
@@ -253,6 +253,76 @@ fn max_threads() -> i64 {
     i64::from(core_max_threads())
 }
 
+/// A frame of the simulator's people (seed, time → depth + every hand's truth), as the
+/// simulator node and the demo bags make it.
+#[pyfunction]
+#[pyo3(signature = (seed, *, people = 2, sensor = None, t = 0.0))]
+fn render_people<'py>(
+    py: Python<'py>,
+    seed: u64,
+    people: usize,
+    sensor: Option<&str>,
+    t: f64,
+) -> PyResult<(Bound<'py, PyArray2<f32>>, Bound<'py, PyDict>)> {
+    if !(1..=4).contains(&people) || !t.is_finite() {
+        return Err(Failure::Input(format!(
+            "people must be 1 to 4 and t finite, not {people} and {t}"
+        ))
+        .into());
+    }
+    let model = HandModel::embedded().map_err(|e| Failure::Other(e.to_string()))?;
+    let profile: SensorProfile = sensor.unwrap_or("kinect").parse().map_err(Failure::Input)?;
+    let world = SimWorld::new(
+        seed,
+        SimConfig {
+            people,
+            ..SimConfig::for_sensor(profile)
+        },
+    );
+    let frame = (t * 30.0).round().max(0.0) as u64;
+    let (image, hands) = py.detach(|| world.frame(t, frame, &model));
+    let cam = world.config.camera;
+    let metres: Vec<f32> = match image.into_data() {
+        estimator_core::DepthData::Metres(m) => m,
+        estimator_core::DepthData::Millimetres(mm) => mm
+            .iter()
+            .map(|v| {
+                if *v == 0 {
+                    f32::NAN
+                } else {
+                    f32::from(*v) / 1000.0
+                }
+            })
+            .collect(),
+    };
+    let depth =
+        numpy::PyArray1::from_vec(py, metres).reshape([cam.height as usize, cam.width as usize])?;
+    let labels = PyDict::new(py);
+    labels.set_item(
+        "camera",
+        (cam.fx, cam.fy, cam.cx, cam.cy, cam.width, cam.height),
+    )?;
+    let list = pyo3::types::PyList::empty(py);
+    for h in &hands {
+        let d = PyDict::new(py);
+        d.set_item("user", h.user)?;
+        d.set_item("side", h.label.side.as_str())?;
+        d.set_item("center", h.label.center.coords.as_slice().to_vec())?;
+        d.set_item(
+            "center_px",
+            cam.project(&h.label.center).map(|p| (p.x, p.y)).ok(),
+        )?;
+        d.set_item("quaternion", xyzw(&h.label.camera_from_hand))?;
+        d.set_item(
+            "tracker_guess",
+            h.label.tracker_guess.coords.as_slice().to_vec(),
+        )?;
+        list.append(d)?;
+    }
+    labels.set_item("hands", list)?;
+    Ok((depth, labels))
+}
+
 /// One synthetic scene (seed → depth + labels), as the training data is made.
 #[pyfunction]
 #[pyo3(signature = (seed, *, noise = true, sensor = None))]
@@ -480,7 +550,7 @@ fn detect_failure(e: DetectError) -> Failure {
 #[pymethods]
 impl NativeEstimator {
     #[new]
-    #[pyo3(signature = (head = None, models = None, heads = None, threads = None, views = 1, refine = true, second_view_above = DEFAULT_SECOND_VIEW_ABOVE_DEG, detector = None))]
+    #[pyo3(signature = (head = None, models = None, heads = None, threads = None, views = 1, refine = true, second_view_above = DEFAULT_SECOND_VIEW_ABOVE_DEG, detector = None, detector_file = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -492,13 +562,18 @@ impl NativeEstimator {
         refine: bool,
         second_view_above: Option<f64>,
         detector: Option<bool>,
+        detector_file: Option<PathBuf>,
     ) -> PyResult<Self> {
         let models = models.unwrap_or_else(shipped_models_dir);
-        // by default the detector is loaded where the folder has one
-        let detector = detector.unwrap_or_else(|| models.join(DETECTOR_FILE).is_file());
+        // by default the detector is loaded where there is one
+        let file = detector_file
+            .clone()
+            .unwrap_or_else(|| models.join(DETECTOR_FILE));
+        let detector = detector.unwrap_or_else(|| detector_file.is_some() || file.is_file());
         let setup = EstimatorSettings {
             models,
             detector,
+            detector_file: Some(file),
             threads: threads.unwrap_or_else(default_threads),
             views,
             refine,
@@ -687,6 +762,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
         wrap_pyfunction!(geodesic_deg, m)?,
         wrap_pyfunction!(localization_error, m)?,
         wrap_pyfunction!(render_scene, m)?,
+        wrap_pyfunction!(render_people, m)?,
         wrap_pyfunction!(read_depth_png, m)?,
         wrap_pyfunction!(max_threads, m)?,
         wrap_pyfunction!(default_threads, m)?,

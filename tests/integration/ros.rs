@@ -7,6 +7,14 @@ use std::time::Duration;
 
 use integration_tests::ros_procs::{release_bin, repo_root, Proc, RosCore};
 
+/// The hand detector the tests run (relative to the checkout).
+const DETECTOR: &str = "models/detector.ot";
+
+/// The `detector:=` argument of a launch file for [`DETECTOR`].
+fn detector_arg() -> String {
+    format!("detector:={}", repo_root().join(DETECTOR).display())
+}
+
 fn json_line(output: &str) -> serde_json::Value {
     let line = output
         .lines()
@@ -206,16 +214,16 @@ fn the_node_runs_on_a_simulated_realsense_and_azure_kinect_by_their_launch_files
     ] {
         let core = RosCore::start(&format!("sim_{sensor}"));
         let sensor_arg = format!("sensor:={sensor}");
-        let mut args = vec![
+        let (detector, hands) = (detector_arg(), format!("hands_from:={hands_from}"));
+        let args = [
             "hand_orientation",
             launch,
             "sim:=true",
             "rate:=10",
             &sensor_arg,
+            &detector,
+            &hands,
         ];
-        if hands_from != "detector" {
-            args.push("hands_from:=tracker");
-        }
         let mut roslaunch = core.spawn("roslaunch", "roslaunch", &args);
         roslaunch.wait_for("depth from", Duration::from_secs(60));
         assert!(
@@ -284,6 +292,7 @@ fn the_camera_only_launch_file_publishes_hand_frames_from_the_depth_alone() {
             "camera_only.launch",
             "sim:=true",
             "rate:=10",
+            &detector_arg(),
         ],
     );
     roslaunch.wait_for("depth from", Duration::from_secs(60));
@@ -331,6 +340,7 @@ fn a_tracker_that_mirrors_the_sides_is_found_out_and_corrected() {
             "rate:=10",
             "tracker_swaps_sides:=true",
             "swap_sides:=auto",
+            &detector_arg(),
         ],
     );
     roslaunch.wait_for("depth from", Duration::from_secs(60));

@@ -10,33 +10,36 @@ import pytest
 import hand_orientation as ho
 
 
+# the hand detector the tests run
+DETECTOR = "models/detector.ot"
+
+
 @pytest.fixture(scope="module")
-def estimator():
-    return ho.Estimator()
+def estimator(root):
+    return ho.Estimator(detector=str(root / DETECTOR))
 
 
-def test_the_shipped_models_have_a_detector_and_estimate_finds_the_hands(estimator):
+def test_estimate_without_hands_finds_the_simulated_peoples_hands(estimator):
     assert estimator.has_detector
     found = total = 0
-    for seed in range(1_000_000, 1_000_012):
-        depth, labels = ho.render_scene(seed, sensor="kinect")
-        truth = np.asarray(labels["center"])
-        if labels["center_px"] is None:
-            continue
-        total += 1
-        results = estimator.estimate(depth, labels["camera"])
-        near = [r for r in results if r.ok and np.linalg.norm(r.center - truth) < 0.06]
-        if near:
-            found += 1
-            r = near[0]
+    for seed in range(1_000_000, 1_000_006):
+        depth, labels = ho.render_people(seed, people=2, t=1.0)
+        results = [r for r in estimator.estimate(depth, labels["camera"]) if r.ok]
+        for r in results:
             assert 0.0 < r.detection_score < 1.0
             assert r.user_id >= 1 and r.tracker_frame == ""
-    # one-hand scenes of the pose networks (some seen edge-on or hidden by an occluder)
+        for hand in labels["hands"]:
+            truth = np.asarray(hand["center"])
+            if hand["center_px"] is None:
+                continue
+            total += 1
+            found += any(np.linalg.norm(r.center - truth) < 0.06 for r in results)
+    # two people at 1.8-2.7 m; a few hands hidden behind the other hand or the body
     assert found >= 0.6 * total, f"{found} of {total}"
 
 
 def test_track_ids_follow_a_hand_from_call_to_call_and_stamps_are_checked(estimator):
-    depth, labels = ho.render_scene(1_000_003, sensor="d435")
+    depth, labels = ho.render_people(1_000_003, people=1, sensor="d435")
     first = estimator.detect(depth, labels["camera"], stamp=100.0)
     again = estimator.detect(depth, labels["camera"], stamp=100.033)
     assert first, "no hand found"
@@ -52,6 +55,9 @@ def test_an_estimator_without_a_detector_says_what_is_missing(tmp_path, root):
         for ext in ("ot", "json"):
             shutil.copy(root / "models" / f"{name}.{ext}", tmp_path / f"{name}.{ext}")
     plain = ho.Estimator(models=str(tmp_path))
+    with pytest.raises(ho.InputError):
+        ho.Estimator(models=str(tmp_path), detector=3)
+    assert ho.Estimator(models=str(tmp_path), detector=str(root / DETECTOR)).has_detector
     assert not plain.has_detector
     depth, labels = ho.render_scene(1_000_001)
     with pytest.raises(ho.Error, match="detector"):

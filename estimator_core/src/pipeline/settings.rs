@@ -38,8 +38,10 @@ pub struct EstimatorSettings {
     pub second_view_above: Option<f64>,
     /// Whether the localization stage refines the given positions (default true).
     pub refine: bool,
-    /// Load the whole-frame hand detector (`detector.ot` in the model folder; default false).
+    /// Load the whole-frame hand detector (default false).
     pub detector: bool,
+    /// The detector's weights (default: `detector.ot` in the model folder).
+    pub detector_file: Option<PathBuf>,
 }
 
 impl Default for EstimatorSettings {
@@ -53,6 +55,7 @@ impl Default for EstimatorSettings {
             second_view_above: DEFAULT_SECOND_VIEW_ABOVE_DEG,
             refine: true,
             detector: false,
+            detector_file: None,
         }
     }
 }
@@ -100,7 +103,10 @@ impl EstimatorSettings {
         estimator.set_published_heads(self.published.heads());
         estimator.set_refine(self.refine);
         if self.detector {
-            let path = self.models.join(crate::detect::DETECTOR_FILE);
+            let path = self
+                .detector_file
+                .clone()
+                .unwrap_or_else(|| self.models.join(crate::detect::DETECTOR_FILE));
             estimator.set_detector(Some(Detector::load(&path)?));
         }
         set_threads(threads);

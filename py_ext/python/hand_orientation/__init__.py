@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import os
 from dataclasses import dataclass, field
 from typing import Any, Iterable, Mapping, Optional, Sequence
 
@@ -71,6 +72,7 @@ __all__ = [
     "read_depth_png",
     "Camera",
     "Detection",
+    "render_people",
     "Hand",
     "HandResult",
     "Estimator",
@@ -304,6 +306,15 @@ def _stamp(stamp: Any) -> Optional[float]:
     return value
 
 
+def _detector_args(detector: Any) -> dict:
+    if detector is None or isinstance(detector, bool):
+        return {"detector": detector}
+    if isinstance(detector, (str, os.PathLike)):
+        _check_text("detector", str(detector))
+        return {"detector": True, "detector_file": str(detector)}
+    raise InputError(f"detector must be True, False, None or a path, not {type(detector).__name__}")
+
+
 class Estimator:
     """The two-stage estimator (localization CNN, then pose CNNs), loaded once.
 
@@ -326,12 +337,13 @@ class Estimator:
     degrees also gets the second view, its pose crop turned by 180° (default
     :data:`DEFAULT_SECOND_VIEW_ABOVE`; ``None``: never);
     ``detector``: load the whole-frame hand detector, so that :meth:`estimate` without hands and
-    :meth:`detect` find the hands themselves (default: where the model folder has one).
+    :meth:`detect` find the hands themselves: ``True``, ``False``, or the path of its weights
+    (default: where the model folder has a ``detector.ot``).
     Raises :class:`ModelError` if a model file is missing, corrupt or mismatched, and
     :class:`InputError` for a bad ``head``, ``heads``, ``views`` or ``second_view_above``.
     """
 
-    def __init__(self, head: Optional[str] = None, models: Optional[str] = None, heads: Optional[str] = None, threads: Optional[int] = None, views: int = 1, refine: bool = True, second_view_above: Optional[float] = DEFAULT_SECOND_VIEW_ABOVE, detector: Optional[bool] = None):
+    def __init__(self, head: Optional[str] = None, models: Optional[str] = None, heads: Optional[str] = None, threads: Optional[int] = None, views: int = 1, refine: bool = True, second_view_above: Optional[float] = DEFAULT_SECOND_VIEW_ABOVE, detector: Any = None):
         threads = _native.default_threads() if threads is None else _checked_int("threads", threads, 1, _native.max_threads())
         views = _checked_int("views", views, 1, 1 << 16)
         for name, text in (("head", head), ("heads", heads)):
@@ -343,7 +355,7 @@ class Estimator:
             second = None if second_view_above is None else float(second_view_above)
         except (TypeError, ValueError, OverflowError) as e:
             raise InputError(f"second_view_above must be a number or None: {e}") from None
-        self._native = _native._Estimator(head=head, models=shipped_models() if models is None else str(models), heads=heads, threads=threads, views=views, refine=bool(refine), second_view_above=second, detector=None if detector is None else bool(detector))
+        self._native = _native._Estimator(head=head, models=shipped_models() if models is None else str(models), heads=heads, threads=threads, views=views, refine=bool(refine), second_view_above=second, **_detector_args(detector))
 
     @property
     def second_view_above(self) -> Optional[float]:
@@ -437,6 +449,17 @@ def render_scene(seed: int = 0, *, noise: bool = True, sensor: Optional[str] = N
     drawn around the nominal ones, noise, hand range, close views and held objects); ``None``,
     the Kinect v1 at 0.8–3.5 m."""
     depth, labels = _native.render_scene(int(seed), noise=noise, sensor=sensor)
+    labels["camera"] = Camera(*labels["camera"])
+    return depth, labels
+
+
+def render_people(seed: int = 0, *, people: int = 2, sensor: Optional[str] = None, t: float = 0.0):
+    """A frame of the simulator's people moving their hands (as the simulator node and the demo
+    bags make them): ``(depth, labels)``, ``depth`` float32 metres (NaN = no reading) and
+    ``labels`` a dict (camera, hands: one dict per hand with user, side, center, center_px,
+    quaternion (x, y, z, w), tracker_guess). ``people`` 1 to 4; ``sensor`` one of
+    :data:`SENSORS` (default ``kinect``); ``t`` the time in seconds."""
+    depth, labels = _native.render_people(int(seed), people=int(people), sensor=sensor, t=float(t))
     labels["camera"] = Camera(*labels["camera"])
     return depth, labels
 

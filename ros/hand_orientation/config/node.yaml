@@ -14,6 +14,7 @@ smoothing: 0.0              # temporal filter on SO(3): fraction of the previous
 hands_from: tracker          # tracker: a skeleton tracker's hand frames on /tf; detector: the hand
                             # detector on the depth alone (no tracker needed); both: the tracker's
                             # hands and the detector's where it has none
+detector: ""                # the hand detector's weights ("": detector.ot in the model folder)
 detector_frame_pattern: "{side}_hand_{id}"  # the detector's hands ({id}: the track, 1-255);
                             # with hands_from both the default is "{side}_hand_detected_{id}"
 tracker_parent: openni_depth_frame

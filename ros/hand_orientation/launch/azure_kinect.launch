@@ -2,6 +2,7 @@
      roslaunch hand_orientation azure_kinect.launch
      sim:=true runs the simulator as this camera instead (sensor:= picks the model). -->
 <launch>
+  <arg name="detector" default="" doc="the hand detector's weights (empty: detector.ot in the model folder)"/>
   <arg name="sim" default="false"/>
   <arg name="sensor" default="azure_nfov"/>
   <arg name="people" default="2"/>
@@ -9,6 +10,7 @@
   <arg name="rviz" default="false"/>
   <arg name="hands_from" default="detector" doc="detector: the camera alone; tracker or both beside a skeleton tracker"/>
   <include if="$(arg sim)" file="$(find hand_orientation)/launch/sim_demo.launch">
+    <arg name="detector" value="$(arg detector)"/>
     <arg name="hands_from" value="$(arg hands_from)"/>
     <arg name="tracker" value="$(eval arg('hands_from') != 'detector')"/>
     <arg name="sensor" value="$(arg sensor)"/>
@@ -19,6 +21,7 @@
     <arg name="camera_info" value="depth/camera_info"/>
   </include>
   <include unless="$(arg sim)" file="$(find hand_orientation)/launch/node.launch">
+    <arg name="detector" value="$(arg detector)"/>
     <arg name="hands_from" value="$(arg hands_from)"/>
     <arg name="image" value="depth/image_raw"/>
     <arg name="camera_info" value="depth/camera_info"/>

@@ -2,6 +2,7 @@
      roslaunch hand_orientation realsense.launch [camera:=camera]
      sim:=true runs the simulator as this camera instead (sensor:= picks the model). -->
 <launch>
+  <arg name="detector" default="" doc="the hand detector's weights (empty: detector.ot in the model folder)"/>
   <arg name="camera" default="camera" doc="the driver's namespace"/>
   <arg name="sim" default="false"/>
   <arg name="sensor" default="d435"/>
@@ -10,6 +11,7 @@
   <arg name="rviz" default="false"/>
   <arg name="hands_from" default="detector" doc="detector: the camera alone; tracker or both beside a skeleton tracker"/>
   <include if="$(arg sim)" file="$(find hand_orientation)/launch/sim_demo.launch">
+    <arg name="detector" value="$(arg detector)"/>
     <arg name="hands_from" value="$(arg hands_from)"/>
     <arg name="tracker" value="$(eval arg('hands_from') != 'detector')"/>
     <arg name="sensor" value="$(arg sensor)"/>
@@ -20,6 +22,7 @@
     <arg name="camera_info" value="$(arg camera)/depth/camera_info"/>
   </include>
   <include unless="$(arg sim)" file="$(find hand_orientation)/launch/node.launch">
+    <arg name="detector" value="$(arg detector)"/>
     <arg name="hands_from" value="$(arg hands_from)"/>
     <arg name="image" value="$(arg camera)/depth/image_rect_raw"/>
     <arg name="camera_info" value="$(arg camera)/depth/camera_info"/>

@@ -3,6 +3,7 @@
      Another camera: the driver's launch file with sim:=true (realsense.launch, azure_kinect.launch,
      kinect2.launch), or sensor:=NAME image:=TOPIC camera_info:=TOPIC here. -->
 <launch>
+  <arg name="detector" default="" doc="the hand detector's weights (empty: detector.ot in the model folder)"/>
   <arg name="sensor" default="kinect" doc="the simulated camera: kinect, astra, sr305, d415, d435, d455, azure_nfov, azure_wfov, kinect_v2"/>
   <arg name="image" default="camera/depth/image_raw" doc="the topic the simulated driver publishes depth on"/>
   <arg name="camera_info" default="camera/depth/camera_info"/>
@@ -25,6 +26,7 @@
     <param name="tracker_swaps_sides" value="$(arg tracker_swaps_sides)"/>
   </node>
   <include file="$(find hand_orientation)/launch/node.launch">
+    <arg name="detector" value="$(arg detector)"/>
     <arg name="image" value="$(arg image)"/>
     <arg name="camera_info" value="$(arg camera_info)"/>
     <arg name="smoothing" value="$(arg smoothing)"/>

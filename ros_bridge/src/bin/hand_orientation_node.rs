@@ -11,7 +11,8 @@
 //! `~models` (the shipped models), `~head` (dense: the dense head's rotation; dense:16+rot6d, the mean of the
 //! two heads' rotations with the dense one weighted sixteen times, is a little more accurate
 //! for twice the network work),
-//! `~heads` ("none" beside the published ones; "all": the holistic heads), `~threads` (1), `~views`
+//! `~heads` ("none" beside the published ones; "all": the holistic heads), `~detector` (the
+//! hand detector's weights; default `detector.ot` in `~models`), `~threads` (1), `~views`
 //! (1; up to 16 test-time in-plane views per crop, averaged: more accurate for as many network
 //! passes), `~second_view_above_deg` (30; with one view, a hand whose heads disagree by more
 //! also gets its pose crop turned by 180°; negative: never), `~refine` (true; false centres the pose crop on the tracker's positions themselves,
@@ -416,7 +417,9 @@ fn run() -> Result<()> {
         }
     }
     // one detector for every camera that needs it
+    let detector_file: String = param("~detector", String::new());
     let setup = EstimatorSettings {
+        detector_file: (!detector_file.is_empty()).then(|| detector_file.into()),
         detector: configs
             .iter()
             .any(|c| c.hands_from != HandsFrom::Tracker || c.check_sides),
