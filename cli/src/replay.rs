@@ -206,7 +206,7 @@ pub fn run(args: &Args) -> Result<()> {
         hands_from: HandsFrom::parse(&args.hands_from).map_err(anyhow::Error::msg)?,
         ..Default::default()
     };
-    let detected = config.hands_from != HandsFrom::Tracker;
+    let hands_from = config.hands_from;
     let mut processor = FrameProcessor::new(config);
     let mut tf = TfBuffer::default();
     let mut info: Option<CameraInfo> = None;
@@ -297,11 +297,15 @@ pub fn run(args: &Args) -> Result<()> {
                         entry["joint_spread_m"] = json!(h.joint_spread);
                     }
                     // a tracker hand is its own frame's truth; a detected one the nearest truth
+                    // (the detector's own names may be a tracker's: `left_hand_1`)
                     let matched = truth_frame.and_then(|t| {
-                        t.hands
-                            .iter()
-                            .find(|t| t.tracker_frame == h.tracker_frame)
-                            .or_else(|| detected.then(|| nearest_hand(t, h)).flatten())
+                        let by_name =
+                            || t.hands.iter().find(|t| t.tracker_frame == h.tracker_frame);
+                        match hands_from {
+                            HandsFrom::Detector => nearest_hand(t, h),
+                            HandsFrom::Both => by_name().or_else(|| nearest_hand(t, h)),
+                            HandsFrom::Tracker => by_name(),
+                        }
                     });
                     if let Some(t) = matched {
                         let e = orientation_error_rad(&r, &rotation(&t.orientation)).to_degrees();

@@ -1114,7 +1114,7 @@ fn a_short_fuzz_pass_over_every_input_class_finds_no_crash_hang_or_unbounded_sta
 }
 
 /// The hand detector the tests run (relative to the checkout).
-const DETECTOR: &str = "models/detector.ot";
+const DETECTOR: &str = "models/candidates/detector.ot";
 
 #[test]
 fn replay_finds_the_hands_of_the_demo_bag_without_its_tracker() {

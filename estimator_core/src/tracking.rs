@@ -41,11 +41,13 @@ impl Default for TrackerSettings {
 
 /// The most tracks kept: beyond it, new detections start no track.
 pub const MAX_TRACKS: usize = 64;
+/// Track ids run from 1 to this, then start again at 1 (skipping ids in use).
+pub const MAX_ID: u32 = 255;
 
 /// One tracked hand.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Track {
-    /// Starts at 1, never reused by this tracker.
+    /// 1 to [`MAX_ID`]; no two tracks kept share one.
     pub id: u32,
     pub side: Side,
     pub position: Point3<f64>,
@@ -149,7 +151,14 @@ impl HandTracker {
                     if self.tracks.len() >= MAX_TRACKS {
                         continue;
                     }
-                    self.next_id = self.next_id.wrapping_add(1).max(1);
+                    // ids cycle through 1–255 (they fit the message's user id), never one in
+                    // use: with at most MAX_TRACKS tracks a free one is always near
+                    loop {
+                        self.next_id = self.next_id % MAX_ID + 1;
+                        if self.tracks.iter().all(|t| t.id != self.next_id) {
+                            break;
+                        }
+                    }
                     self.tracks.push(Track {
                         id: self.next_id,
                         side: d.side,
@@ -239,6 +248,15 @@ mod tests {
         let many: Vec<Detection> = (0..200).map(|i| det(Side::Left, i as f64, 1.0)).collect();
         tracker.update(0.0, &many);
         assert_eq!(tracker.tracks().len(), MAX_TRACKS);
+        // ids stay within 1-255 and unique however many tracks come and go
+        for k in 0..20 {
+            tracker.update(10.0 * f64::from(k + 1), &many);
+            let mut ids: Vec<u32> = tracker.tracks().iter().map(|t| t.id).collect();
+            assert!(ids.iter().all(|&i| (1..=MAX_ID).contains(&i)));
+            ids.sort_unstable();
+            ids.dedup();
+            assert_eq!(ids.len(), MAX_TRACKS);
+        }
         tracker.update(-5.0, &many[..1]);
         assert_eq!(tracker.tracks().len(), 1);
         tracker.update(f64::NAN, &many[..1]);

@@ -566,10 +566,9 @@ impl NativeEstimator {
     ) -> PyResult<Self> {
         let models = models.unwrap_or_else(shipped_models_dir);
         // by default the detector is loaded where there is one
-        let file = detector_file
-            .clone()
-            .unwrap_or_else(|| models.join(DETECTOR_FILE));
-        let detector = detector.unwrap_or_else(|| detector_file.is_some() || file.is_file());
+        let explicit = detector_file.is_some();
+        let file = detector_file.unwrap_or_else(|| models.join(DETECTOR_FILE));
+        let detector = detector.unwrap_or_else(|| explicit || file.is_file());
         let setup = EstimatorSettings {
             models,
             detector,

@@ -8,7 +8,7 @@ use std::time::Duration;
 use integration_tests::ros_procs::{release_bin, repo_root, Proc, RosCore};
 
 /// The hand detector the tests run (relative to the checkout).
-const DETECTOR: &str = "models/detector.ot";
+const DETECTOR: &str = "models/candidates/detector.ot";
 
 /// The `detector:=` argument of a launch file for [`DETECTOR`].
 fn detector_arg() -> String {
@@ -194,8 +194,8 @@ fn the_simulator_and_the_node_by_roslaunch_answer_rostopic_and_tf2() {
 
 /// Each camera's launch file with the simulator as that camera, published as its driver
 /// publishes (topics, frame names; the Azure Kinect's raw depth distorted, rational_polynomial):
-/// the node finds the hands (the RealSense by its default, the detector on the depth alone; the
-/// Azure Kinect beside the simulated tracker) and puts them near the truth.
+/// the node finds the simulated tracker's hands and puts them near the truth (matched by
+/// position, as the detector's hands are in the camera-only test).
 #[test]
 fn the_node_runs_on_a_simulated_realsense_and_azure_kinect_by_their_launch_files() {
     for (launch, sensor, topic, hands_from) in [
@@ -203,7 +203,7 @@ fn the_node_runs_on_a_simulated_realsense_and_azure_kinect_by_their_launch_files
             "realsense.launch",
             "d435",
             "/camera/depth/image_rect_raw",
-            "detector",
+            "tracker",
         ),
         (
             "azure_kinect.launch",

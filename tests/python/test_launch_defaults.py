@@ -30,8 +30,8 @@ def _launch_args(name):
 
 
 def _same(launch_value, yaml_value):
-    # roslaunch types a param's string value like this
-    parsed = yaml.safe_load(launch_value)
+    # roslaunch types a param's string value like this (an empty value stays the empty string)
+    parsed = yaml.safe_load(launch_value) if launch_value != "" else ""
     return parsed == yaml_value
 
 

@@ -9,7 +9,7 @@
   <arg name="people" default="2"/>
   <arg name="rate" default="15"/>
   <arg name="rviz" default="false"/>
-  <arg name="hands_from" default="detector" doc="detector: the camera alone; tracker or both beside a skeleton tracker"/>
+  <arg name="hands_from" default="tracker" doc="tracker: beside a skeleton tracker; detector: the camera alone (needs a detector: detector:=PATH); both"/>
   <include if="$(arg sim)" file="$(find hand_orientation)/launch/sim_demo.launch">
     <arg name="detector" value="$(arg detector)"/>
     <arg name="hands_from" value="$(arg hands_from)"/>
