@@ -711,9 +711,7 @@ pub fn run(args: &Args) -> Result<()> {
             }
             _ => step as f64 / args.steps as f64,
         };
-        let lr = args.lr
-            * ((step - warmup_from) as f64 / warmup).min(1.0)
-            * (0.05 + 0.95 * 0.5 * (1.0 + (std::f64::consts::PI * t).cos()));
+        let lr = scheduled_lr(args.lr, step - warmup_from, warmup, t);
         opt.set_lr(lr);
         let l = batch_loss(&net, &batch, true, args.loss, rotation.as_ref());
         opt.zero_grad();
@@ -828,6 +826,13 @@ fn truncate_loss_log(path: &Path, step: u64) -> Result<()> {
             .with_context(|| format!("writing {}", path.display()))?;
     }
     Ok(())
+}
+
+/// The learning rate `steps` after a (re)start with `warmup` steps of linear warm-up, at the
+/// fraction `t` of the cosine schedule: from `peak` down to 5 % of it.
+pub fn scheduled_lr(peak: f64, steps: u64, warmup: f64, t: f64) -> f64 {
+    peak * (steps as f64 / warmup).min(1.0)
+        * (0.05 + 0.95 * 0.5 * (1.0 + (std::f64::consts::PI * t).cos()))
 }
 
 /// This run's command line as a model's metadata records it: the model's own file name after

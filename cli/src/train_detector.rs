@@ -184,9 +184,7 @@ pub fn run(args: &Args) -> Result<()> {
         waited += t0.elapsed().as_secs_f64();
         frames += batch.len().div_ceil(2) as u64;
         let t = (start.elapsed().as_secs_f64() / (args.minutes * 60.0)).min(1.0);
-        let lr = args.lr
-            * ((step - warmup_from) as f64 / 100.0).min(1.0)
-            * (0.05 + 0.95 * 0.5 * (1.0 + (std::f64::consts::PI * t).cos()));
+        let lr = crate::train::scheduled_lr(args.lr, step - warmup_from, 100.0, t);
         opt.set_lr(lr);
         let l = detector::loss(&model, &batch, true);
         opt.backward_step(&l);

@@ -253,6 +253,31 @@ fn max_threads() -> i64 {
     i64::from(core_max_threads())
 }
 
+/// A rendered frame as a float32 array of metres (NaN where nothing was measured).
+fn metres_array(
+    py: Python<'_>,
+    image: estimator_core::DepthImage,
+) -> PyResult<Bound<'_, PyArray2<f32>>> {
+    let (w, h) = (
+        image.view().width() as usize,
+        image.view().height() as usize,
+    );
+    let metres: Vec<f32> = match image.into_data() {
+        estimator_core::DepthData::Metres(m) => m,
+        estimator_core::DepthData::Millimetres(mm) => mm
+            .iter()
+            .map(|v| {
+                if *v == 0 {
+                    f32::NAN
+                } else {
+                    f32::from(*v) / 1000.0
+                }
+            })
+            .collect(),
+    };
+    numpy::PyArray1::from_vec(py, metres).reshape([h, w])
+}
+
 /// A frame of the simulator's people (seed, time → depth + every hand's truth), as the
 /// simulator node and the demo bags make it.
 #[pyfunction]
@@ -282,21 +307,7 @@ fn render_people<'py>(
     let frame = (t * 30.0).round().max(0.0) as u64;
     let (image, hands) = py.detach(|| world.frame(t, frame, &model));
     let cam = world.config.camera;
-    let metres: Vec<f32> = match image.into_data() {
-        estimator_core::DepthData::Metres(m) => m,
-        estimator_core::DepthData::Millimetres(mm) => mm
-            .iter()
-            .map(|v| {
-                if *v == 0 {
-                    f32::NAN
-                } else {
-                    f32::from(*v) / 1000.0
-                }
-            })
-            .collect(),
-    };
-    let depth =
-        numpy::PyArray1::from_vec(py, metres).reshape([cam.height as usize, cam.width as usize])?;
+    let depth = metres_array(py, image)?;
     let labels = PyDict::new(py);
     labels.set_item(
         "camera",
@@ -346,21 +357,7 @@ fn render_scene<'py>(
     let scene = py.detach(|| Scene::sample(seed, &config, &model));
     let (image, _) = py.detach(|| scene.render_frame());
     let cam = scene.camera;
-    let metres = match image.into_data() {
-        estimator_core::DepthData::Metres(m) => m,
-        estimator_core::DepthData::Millimetres(mm) => mm
-            .iter()
-            .map(|v| {
-                if *v == 0 {
-                    f32::NAN
-                } else {
-                    f32::from(*v) / 1000.0
-                }
-            })
-            .collect(),
-    };
-    let depth =
-        numpy::PyArray1::from_vec(py, metres).reshape([cam.height as usize, cam.width as usize])?;
+    let depth = metres_array(py, image)?;
     let hand = &scene.hand;
     let labels = PyDict::new(py);
     labels.set_item(

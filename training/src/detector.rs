@@ -207,17 +207,7 @@ pub fn loss(model: &DetectorModel, samples: &[DetectorSample], train: bool) -> T
 
 /// Writes the detector's weights and its metadata beside them.
 pub fn save(model: &DetectorModel, path: &Path) -> Result<(), ModelError> {
-    let err = |p: &Path, e: String| ModelError::File {
-        path: p.to_owned(),
-        source: e.into(),
-    };
-    if let Some(dir) = path.parent() {
-        std::fs::create_dir_all(dir).map_err(|e| err(dir, e.to_string()))?;
-    }
-    model.vs.save(path).map_err(|e| err(path, e.to_string()))?;
-    let mp = path.with_extension("json");
-    let text = serde_json::to_string_pretty(&model.meta).map_err(|e| err(&mp, e.to_string()))?;
-    std::fs::write(&mp, text + "\n").map_err(|e| err(&mp, e.to_string()))
+    crate::files::save_with_metadata(&model.vs, &model.meta, path)
 }
 
 /// The window origins that keep a frame's grid in view: a random one where the grid is larger

@@ -10,10 +10,23 @@ fn file_err(
     path: &Path,
     source: impl Into<Box<dyn std::error::Error + Send + Sync>>,
 ) -> ModelError {
-    ModelError::File {
-        path: path.to_owned(),
-        source: source.into(),
+    ModelError::file(path, source)
+}
+
+/// Saves the weights of `vs` to `path` and `meta` beside it (`path` with `.json`), creating
+/// the folder.
+pub fn save_with_metadata(
+    vs: &tch::nn::VarStore,
+    meta: &impl serde::Serialize,
+    path: &Path,
+) -> Result<(), ModelError> {
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir).map_err(|e| file_err(dir, e))?;
     }
+    vs.save(path).map_err(|e| file_err(path, e))?;
+    let mp = path.with_extension("json");
+    let text = serde_json::to_string_pretty(meta).map_err(|e| file_err(&mp, e))?;
+    std::fs::write(&mp, text + "\n").map_err(|e| file_err(&mp, e))
 }
 
 /// What training does with a [`StageNet`]: save it, widen it.
@@ -74,13 +87,7 @@ impl StageNetTraining for StageNet {
     }
 
     fn save(&self, path: &Path) -> Result<(), ModelError> {
-        if let Some(dir) = path.parent() {
-            std::fs::create_dir_all(dir).map_err(|e| file_err(dir, e))?;
-        }
-        self.vs.save(path).map_err(|e| file_err(path, e))?;
-        let mp = path.with_extension("json");
-        let text = serde_json::to_string_pretty(&self.meta).map_err(|e| file_err(&mp, e))?;
-        std::fs::write(&mp, text + "\n").map_err(|e| file_err(&mp, e))
+        save_with_metadata(&self.vs, &self.meta, path)
     }
 }
 

@@ -16,6 +16,8 @@ use tch::nn::{self, ModuleT};
 use tch::{Device, Kind, Tensor};
 
 use super::grid::CELL;
+use crate::model::dense::{conv_stack, forward_stack};
+use crate::model::net::{load_weights, read_metadata, weights_file_bytes};
 use crate::model::{InferenceNet, MetaError, ModelError};
 
 /// Output maps per cell: two hand logits, two centre offsets, one depth offset.
@@ -142,27 +144,13 @@ pub struct DetectorNet {
 
 impl DetectorNet {
     pub fn new(root: &nn::Path<'_>, meta: &DetectorMeta) -> Self {
-        let mut convs = Vec::new();
-        let mut input = 1;
-        for (i, (&c, &k)) in meta
-            .conv_channels
-            .iter()
-            .zip(&meta.conv_kernels)
-            .enumerate()
-        {
-            let d = meta.conv_dilations[i];
-            let config = nn::ConvConfig {
-                padding: d * (k / 2),
-                dilation: d,
-                bias: false,
-                ..Default::default()
-            };
-            convs.push((
-                nn::conv2d(root / format!("conv{i}"), input, c, k, config),
-                nn::batch_norm2d(root / format!("bn{i}"), c, Default::default()),
-            ));
-            input = c;
-        }
+        let convs = conv_stack(
+            root,
+            &meta.conv_channels,
+            &meta.conv_kernels,
+            &meta.conv_dilations,
+        );
+        let input = meta.conv_channels.last().copied().unwrap_or(1);
         let head = nn::conv2d(root / "head", input, OUTPUTS, 1, Default::default());
         Self {
             convs,
@@ -176,14 +164,7 @@ impl ModuleT for DetectorNet {
     /// Grids `xs` (`[n, 1, H, W]`, values in [0.05, 1], sides multiples of 4) → maps
     /// `[n, 5, H/4, W/4]`.
     fn forward_t(&self, xs: &Tensor, train: bool) -> Tensor {
-        let mut x = (xs - 0.5) * 2.0;
-        for (i, (conv, bn)) in self.convs.iter().enumerate() {
-            x = x.apply(conv).apply_t(bn, train).relu();
-            if i < POOLS {
-                x = x.max_pool2d_default(2);
-            }
-        }
-        x.apply(&self.head)
+        forward_stack(&self.convs, POOLS, xs, train).apply(&self.head)
     }
 }
 
@@ -196,21 +177,11 @@ pub struct DetectorModel {
     inference: Option<InferenceNet>,
 }
 
-pub(crate) fn file_err(
+fn file_err(
     path: &Path,
     source: impl Into<Box<dyn std::error::Error + Send + Sync>>,
 ) -> ModelError {
-    ModelError::File {
-        path: path.to_owned(),
-        source: source.into(),
-    }
-}
-
-fn checked(path: &Path, e: crate::files::FileError) -> ModelError {
-    match e {
-        crate::files::FileError::Io(io) => file_err(path, io),
-        other => file_err(path, other),
-    }
+    ModelError::file(path, source)
 }
 
 impl DetectorModel {
@@ -231,35 +202,14 @@ impl DetectorModel {
     /// file large enough for it, a valid archive, finite weights.
     pub fn load(path: &Path) -> Result<Self, ModelError> {
         let mp = path.with_extension("json");
-        let text = crate::files::read_bounded(&mp, crate::files::MAX_METADATA_BYTES)
-            .map_err(|e| checked(&mp, e))?;
+        let text = read_metadata(&mp)?;
         let meta: DetectorMeta = serde_json::from_slice(&text)
             .map_err(|e| file_err(&mp, format!("not valid detector metadata: {e}")))?;
         meta.validate().map_err(|e| file_err(&mp, e))?;
-        let limit = crate::model::archive::MAX_WEIGHTS_BYTES;
-        let bytes = crate::files::check_regular(path, limit).map_err(|e| checked(path, e))?;
-        if meta.weights() * 4.0 > bytes as f64 {
-            return Err(file_err(
-                path,
-                format!(
-                    "{bytes} bytes cannot hold the {:.0} weights its metadata describes",
-                    meta.weights()
-                ),
-            ));
-        }
-        let archive = crate::files::read_bounded(path, limit).map_err(|e| checked(path, e))?;
-        crate::model::archive::check(&archive).map_err(|e| file_err(path, e))?;
+        let bytes = weights_file_bytes(path)?;
         let mut this = Self::new(meta);
-        this.vs.load(path).map_err(|e| file_err(path, e))?;
-        this.vs.freeze();
-        let finite = this
-            .vs
-            .variables()
-            .values()
-            .all(|t| t.isfinite().all().int64_value(&[]).eq(&1));
-        if !finite {
-            return Err(file_err(path, "weights are not all finite"));
-        }
+        let weights = this.meta.weights();
+        load_weights(&mut this.vs, path, bytes, weights)?;
         this.prepare_inference()?;
         Ok(this)
     }

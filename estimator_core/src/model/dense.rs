@@ -32,6 +32,52 @@ pub const DEPTH_OFFSET_SCALE_M: f64 = 0.12;
 /// Cells whose nearest depth is at least this are background (the window maps them to 1.0).
 const BACKGROUND: f64 = 0.99;
 
+/// Convolutions from one input channel, `channels[i]` output channels, `kernels[i]` kernel size
+/// and `dilations[i]` dilation each, zero-padded to keep their map's size, each with its batch
+/// norm (named `conv{i}`, `bn{i}`): the trunk of the dense net and of the hand detector.
+pub(crate) fn conv_stack(
+    root: &nn::Path<'_>,
+    channels: &[i64],
+    kernels: &[i64],
+    dilations: &[i64],
+) -> Vec<(nn::Conv2D, nn::BatchNorm)> {
+    let mut convs = Vec::new();
+    let mut input = 1;
+    for (i, (&c, &k)) in channels.iter().zip(kernels).enumerate() {
+        let d = dilations[i];
+        let config = nn::ConvConfig {
+            padding: d * (k / 2),
+            dilation: d,
+            bias: false,
+            ..Default::default()
+        };
+        convs.push((
+            nn::conv2d(root / format!("conv{i}"), input, c, k, config),
+            nn::batch_norm2d(root / format!("bn{i}"), c, Default::default()),
+        ));
+        input = c;
+    }
+    convs
+}
+
+/// The training graph of a [`conv_stack`] on inputs `xs` in [0.05, 1] (centred first): each
+/// convolution, batch norm and ReLU, the first `pools` followed by a 2×2 max-pool.
+pub(crate) fn forward_stack(
+    convs: &[(nn::Conv2D, nn::BatchNorm)],
+    pools: usize,
+    xs: &Tensor,
+    train: bool,
+) -> Tensor {
+    let mut x = (xs - 0.5) * 2.0;
+    for (i, (conv, bn)) in convs.iter().enumerate() {
+        x = x.apply(conv).apply_t(bn, train).relu();
+        if i < pools {
+            x = x.max_pool2d_default(2);
+        }
+    }
+    x
+}
+
 /// The layers of the dense network.
 #[derive(Debug)]
 pub struct DenseNet {
@@ -72,25 +118,11 @@ impl DenseNet {
         dilations: &[i64],
         half_side_m: f64,
     ) -> Self {
-        let mut convs = Vec::new();
-        let mut input = 1;
         let dilations: Vec<i64> = (0..channels.len())
             .map(|i| dilations.get(i).copied().unwrap_or(1))
             .collect();
-        for (i, (&c, &k)) in channels.iter().zip(kernels).enumerate() {
-            let d = dilations[i];
-            let config = nn::ConvConfig {
-                padding: d * (k / 2),
-                dilation: d,
-                bias: false,
-                ..Default::default()
-            };
-            convs.push((
-                nn::conv2d(root / format!("conv{i}"), input, c, k, config),
-                nn::batch_norm2d(root / format!("bn{i}"), c, Default::default()),
-            ));
-            input = c;
-        }
+        let convs = conv_stack(root, channels, kernels, &dilations);
+        let input = channels.last().copied().unwrap_or(1);
         let head = nn::conv2d(
             root / "votes",
             input,
@@ -138,13 +170,7 @@ impl DenseNet {
 
     /// The votes, weights and joints of crops `xs` (`[n, 1, 64, 64]`, values in [0.05, 1]).
     pub fn dense(&self, xs: &Tensor, train: bool) -> DenseOut {
-        let mut x = (xs - 0.5) * 2.0;
-        for (i, (conv, bn)) in self.convs.iter().enumerate() {
-            x = x.apply(conv).apply_t(bn, train).relu();
-            if i < POOLS {
-                x = x.max_pool2d_default(2);
-            }
-        }
+        let x = forward_stack(&self.convs, POOLS, xs, train);
         self.vote(&x.apply(&self.head), xs)
     }
 

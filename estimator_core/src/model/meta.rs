@@ -1,7 +1,7 @@
 //! What a model file says about its network (architecture, preprocessing, training record),
 //! and the errors of loading one.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
@@ -32,6 +32,24 @@ pub enum ModelError {
     Torch(#[from] tch::TchError),
     #[error("input of {len} values is not a whole number of 64×64 crops")]
     BadInput { len: usize },
+}
+
+impl ModelError {
+    /// A [`ModelError::File`] of `path`, keeping what went wrong as its source.
+    pub fn file(path: &Path, source: impl Into<Box<dyn std::error::Error + Send + Sync>>) -> Self {
+        Self::File {
+            path: path.to_owned(),
+            source: source.into(),
+        }
+    }
+
+    /// A file check's error as a [`ModelError::File`], an I/O error kept as itself.
+    pub fn of_file_check(path: &Path, e: crate::files::FileError) -> Self {
+        match e {
+            crate::files::FileError::Io(io) => Self::file(path, io),
+            other => Self::file(path, other),
+        }
+    }
 }
 
 /// Why a model's metadata describes no network or preprocessing that can be run.

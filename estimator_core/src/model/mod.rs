@@ -16,7 +16,7 @@ pub mod dense;
 mod heads;
 mod inference;
 mod meta;
-mod net;
+pub(crate) mod net;
 mod shipped;
 
 pub use dense::DenseNet;

@@ -127,23 +127,53 @@ pub struct StageNet {
     inference: Option<InferenceNet>,
 }
 
-/// A [`ModelError::File`] of `path`, keeping what went wrong as its source.
-/// A file check's error as a [`ModelError::File`], an I/O error kept as itself.
-fn checked_file_err(path: &Path, e: crate::files::FileError) -> ModelError {
-    match e {
-        crate::files::FileError::Io(io) => file_err(path, io),
-        other => file_err(path, other),
-    }
-}
-
 fn file_err(
     path: &Path,
     source: impl Into<Box<dyn std::error::Error + Send + Sync>>,
 ) -> ModelError {
-    ModelError::File {
-        path: path.to_owned(),
-        source: source.into(),
+    ModelError::file(path, source)
+}
+
+/// The bytes of the metadata file `mp`, within the metadata limit.
+pub(crate) fn read_metadata(mp: &Path) -> Result<Vec<u8>, ModelError> {
+    crate::files::read_bounded(mp, crate::files::MAX_METADATA_BYTES)
+        .map_err(|e| ModelError::of_file_check(mp, e))
+}
+
+/// The size of the weights file `path`, if it is a regular file within the weights limit.
+pub(crate) fn weights_file_bytes(path: &Path) -> Result<u64, ModelError> {
+    crate::files::check_regular(path, super::archive::MAX_WEIGHTS_BYTES)
+        .map_err(|e| ModelError::of_file_check(path, e))
+}
+
+/// Loads the weights file `path` of `bytes` bytes into `vs`, for a network of `weights`
+/// weights: the file must be able to hold them (4 bytes each at least), be a valid archive
+/// within the limit, load, and give finite weights; `vs` is frozen.
+pub(crate) fn load_weights(
+    vs: &mut nn::VarStore,
+    path: &Path,
+    bytes: u64,
+    weights: f64,
+) -> Result<(), ModelError> {
+    if weights * 4.0 > bytes as f64 {
+        return Err(file_err(
+            path,
+            format!("{bytes} bytes cannot hold the {weights:.0} weights its metadata describes"),
+        ));
     }
+    let archive = crate::files::read_bounded(path, super::archive::MAX_WEIGHTS_BYTES)
+        .map_err(|e| ModelError::of_file_check(path, e))?;
+    super::archive::check(&archive).map_err(|e| file_err(path, e))?;
+    vs.load(path).map_err(|e| file_err(path, e))?;
+    vs.freeze();
+    let finite = vs
+        .variables()
+        .values()
+        .all(|t| t.isfinite().all().int64_value(&[]).eq(&1));
+    if !finite {
+        return Err(file_err(path, "weights are not all finite"));
+    }
+    Ok(())
 }
 
 fn meta_path(weights: &Path) -> PathBuf {
@@ -166,8 +196,7 @@ impl StageNet {
     /// Loads `<path>` (weights) and `<path with .json>` (meta); checks the stage and head.
     pub fn load(path: &Path, stage: Stage, head: Option<Head>) -> Result<Self, ModelError> {
         let mp = meta_path(path);
-        let text = crate::files::read_bounded(&mp, crate::files::MAX_METADATA_BYTES)
-            .map_err(|e| checked_file_err(&mp, e))?;
+        let text = read_metadata(&mp)?;
         let meta: ModelMeta = serde_json::from_slice(&text)
             .map_err(|e| file_err(&mp, format!("not valid model metadata: {e}")))?;
         if meta.format != FORMAT {
@@ -188,33 +217,11 @@ impl StageNet {
                 expected: expected.kind(),
             });
         }
-        let weights_bytes = crate::files::check_regular(path, super::archive::MAX_WEIGHTS_BYTES)
-            .map_err(|e| checked_file_err(path, e))?;
+        let weights_bytes = weights_file_bytes(path)?;
         meta.validate().map_err(|e| file_err(&mp, e))?;
-        // a weights file holds every weight as 4 bytes at least
-        if meta.weights() * 4.0 > weights_bytes as f64 {
-            return Err(file_err(
-                path,
-                format!(
-                    "{weights_bytes} bytes cannot hold the {:.0} weights its metadata describes",
-                    meta.weights()
-                ),
-            ));
-        }
-        let archive = crate::files::read_bounded(path, super::archive::MAX_WEIGHTS_BYTES)
-            .map_err(|e| checked_file_err(path, e))?;
-        super::archive::check(&archive).map_err(|e| file_err(path, e))?;
         let mut this = Self::new(meta);
-        this.vs.load(path).map_err(|e| file_err(path, e))?;
-        this.vs.freeze();
-        let finite = this
-            .vs
-            .variables()
-            .values()
-            .all(|t| t.isfinite().all().int64_value(&[]).eq(&1));
-        if !finite {
-            return Err(file_err(path, "weights are not all finite"));
-        }
+        let weights = this.meta.weights();
+        load_weights(&mut this.vs, path, weights_bytes, weights)?;
         this.prepare_inference()?;
         Ok(this)
     }
