@@ -130,6 +130,49 @@ pub struct Orientation {
     pub from_tracker_median_deg: f64,
 }
 
+/// Where the detected positions go wrong: on the hands a detection lies within 10 cm of, its
+/// error across the ray (at the hand's depth) and along it.
+#[derive(Debug, Clone, Serialize)]
+pub struct PositionError {
+    pub hands: usize,
+    pub across_median_m: f64,
+    pub along_median_m: f64,
+    /// Signed: the detection's depth less the hand centre's (m).
+    pub along_signed_median_m: f64,
+    pub across_within_4cm: f64,
+    pub along_within_4cm: f64,
+}
+
+impl PositionError {
+    fn of(errors: &[(f64, f64)]) -> Option<Self> {
+        let across: Vec<f64> = errors.iter().map(|e| e.0).collect();
+        let along: Vec<f64> = errors.iter().map(|e| e.1.abs()).collect();
+        let signed: Vec<f64> = errors.iter().map(|e| e.1).collect();
+        let share = |v: &[f64]| v.iter().filter(|&&d| d <= MATCH_M).count() as f64 / v.len() as f64;
+        (!errors.is_empty()).then(|| PositionError {
+            hands: errors.len(),
+            across_median_m: median(&across),
+            along_median_m: median(&along),
+            along_signed_median_m: median(&signed),
+            across_within_4cm: share(&across),
+            along_within_4cm: share(&along),
+        })
+    }
+}
+
+/// A detection's error across the ray through the hand centre (at its depth) and along it (m).
+fn position_error(d: &Detection, h: &HandTruth) -> (f64, f64) {
+    if std::env::var_os("HO_DEBUG_POS").is_some() {
+        if let Some(px) = h.pixel {
+            eprintln!("POS {} {} {} {} {}", d.pixel.x - px.x, d.pixel.y - px.y, h.center.z, d.position_in_camera.z - h.center.z, d.score);
+        }
+    }
+    let p = d.position_in_camera;
+    let c = h.center;
+    let across = ((p.x / p.z - c.x / c.z).hypot(p.y / p.z - c.y / c.z)) * c.z;
+    (across, p.z - c.z)
+}
+
 #[derive(Debug, Clone, Serialize)]
 pub struct DetectorEvaluation {
     pub command: String,
@@ -148,6 +191,9 @@ pub struct DetectorEvaluation {
     pub best_threshold: f64,
     /// Detections in frames with nobody in view, per frame.
     pub empty_room_detections_per_frame: f64,
+    /// The detected positions' error on the hands a detection lies within 10 cm of, at
+    /// 0.3–3.5 m.
+    pub position: Option<PositionError>,
     pub orientation: Option<Orientation>,
     /// Detector time per frame (grid, network, decoding), one thread, by sensor (ms).
     pub ms_per_frame: Vec<(String, f64)>,
@@ -262,6 +308,7 @@ pub fn run(args: &Args) -> Result<DetectorEvaluation> {
     let (mut from_det, mut from_tracker) = (Vec::new(), Vec::new());
     let mut centre_m = Vec::new();
     let mut near_counts = Counts::default();
+    let mut position_errors = Vec::new();
     let mut tiles = Vec::new();
     for k in 0..args.frames {
         let frame = DetectionFrame::sample(hand_synth::item_seed(args.seed, k), &[], &model);
@@ -294,6 +341,11 @@ pub fn run(args: &Args) -> Result<DetectorEvaluation> {
             NEAR_M,
         );
         near_counts.add(&near);
+        position_errors.extend(
+            matched
+                .iter()
+                .map(|&(h, d)| position_error(&found[d], &frame.hands[h])),
+        );
         all.add(&c);
         by_sensor
             .entry(frame.sensor.name().into())
@@ -374,6 +426,7 @@ pub fn run(args: &Args) -> Result<DetectorEvaluation> {
         sweep,
         best_threshold,
         empty_room_detections_per_frame: empty_detections as f64 / empty_frames.max(1) as f64,
+        position: PositionError::of(&position_errors),
         orientation: (!from_det.is_empty()).then(|| Orientation {
             hands: from_det.len(),
             near_recall: near_counts.recall(),
@@ -457,6 +510,18 @@ pub fn markdown(e: &DetectorEvaluation) -> String {
     table(&mut s, "distance", &e.by_distance);
     table(&mut s, "frame", &e.by_people);
     table(&mut s, "sensor", &e.by_sensor);
+    if let Some(p) = &e.position {
+        let _ = writeln!(
+            s,
+            "On the {} hands a detection lies within 10 cm of, its position is {:.1} cm off across the ray (median; {:.1} % within 4 cm) and {:.1} cm along it ({:.1} % within 4 cm; {:+.1} cm signed, positive beyond the hand).\n",
+            p.hands,
+            100.0 * p.across_median_m,
+            100.0 * p.across_within_4cm,
+            100.0 * p.along_median_m,
+            100.0 * p.along_within_4cm,
+            100.0 * p.along_signed_median_m
+        );
+    }
     if let Some(o) = &e.orientation {
         let _ = writeln!(
             s,
