@@ -604,7 +604,8 @@ pub fn run(args: &Args) -> Result<()> {
 }
 
 /// The hand detector on the simulated Kinect's frames of one person and of three (30 frames
-/// each): its own time per frame on one thread (grid, network, decoding), and a whole frame
+/// each): its time per frame on one thread (grid, network, decoding, and the localization stage
+/// moving its detections: `Estimator::detect`), and a whole frame
 /// with the hands from it (detection, then every hand found through both stages) at the
 /// headline threads; p50 ms.
 fn detector_timings(
@@ -669,7 +670,8 @@ fn detector_timings(
             label,
             json!({
                 "width": camera.width, "height": camera.height,
-                "detector_one_thread_ms_p50": quantile(&detect_ms, 0.5),
+                // the detector and the localization stage moving its detections
+                "detect_one_thread_ms_p50": quantile(&detect_ms, 0.5),
                 "frame_with_detected_hands_ms_p50": quantile(&frame_ms, 0.5),
                 "threads": threads,
                 "hands_per_frame": hands as f64 / frame_ms.len().max(1) as f64,

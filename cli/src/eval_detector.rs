@@ -6,6 +6,9 @@
 //! A hand counts when the sensor measured at least 30 of its pixels and its centre is on the
 //! image; a detection is right when it lies within 4 cm (3-D) of such a hand's centre. A
 //! detection near a hand that does not count (hidden, off the image) is neither right nor wrong.
+//! The tables judge the hands the product reports (the detections moved by the localization
+//! stage, [`estimator_core::pipeline::Estimator::refine_detections`]); the detector's own
+//! detections are judged beside them.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -41,7 +44,8 @@ pub struct Args {
     /// Write a Markdown table here.
     #[arg(long)]
     pub report: Option<PathBuf>,
-    /// Skip the pose stages (detection figures only).
+    /// Skip the pose stages' orientation (detection figures only; the localization stage still
+    /// refines the detections).
     #[arg(long)]
     pub skip_orientation: bool,
     /// Draw the first 12 frames with their hands and detections into this PNG.
@@ -162,11 +166,6 @@ impl PositionError {
 
 /// A detection's error across the ray through the hand centre (at its depth) and along it (m).
 fn position_error(d: &Detection, h: &HandTruth) -> (f64, f64) {
-    if std::env::var_os("HO_DEBUG_POS").is_some() {
-        if let Some(px) = h.pixel {
-            eprintln!("POS {} {} {} {} {}", d.pixel.x - px.x, d.pixel.y - px.y, h.center.z, d.position_in_camera.z - h.center.z, d.score);
-        }
-    }
     let p = d.position_in_camera;
     let c = h.center;
     let across = ((p.x / p.z - c.x / c.z).hypot(p.y / p.z - c.y / c.z)) * c.z;
@@ -180,8 +179,15 @@ pub struct DetectorEvaluation {
     pub seed: u64,
     pub frames: u64,
     pub threshold: f64,
-    /// 0.3–3.5 m, every frame.
+    /// The reported hands (detections moved by the localization stage) at 0.3–3.5 m, every
+    /// frame.
     pub target_range: Row,
+    /// The detector's own detections at 0.3–3.5 m, every frame.
+    pub detections: Row,
+    /// (threshold, recall, precision) of the detector's own detections at 0.3–3.5 m.
+    pub detections_sweep: Vec<(f64, f64, f64)>,
+    /// The detector's own positions' error, as [`DetectorEvaluation::position`].
+    pub detections_position: Option<PositionError>,
     pub by_distance: Vec<Row>,
     pub by_people: Vec<Row>,
     pub by_sensor: Vec<Row>,
@@ -197,6 +203,8 @@ pub struct DetectorEvaluation {
     pub orientation: Option<Orientation>,
     /// Detector time per frame (grid, network, decoding), one thread, by sensor (ms).
     pub ms_per_frame: Vec<(String, f64)>,
+    /// The localization stage's time per frame moving the detections, one thread (median ms).
+    pub refine_ms_per_frame: f64,
 }
 
 /// The counts of one frame's detections against its hands (within `range` m for the hands;
@@ -285,16 +293,12 @@ pub fn run(args: &Args) -> Result<DetectorEvaluation> {
         .unwrap_or_else(|| args.models.join(DETECTOR_FILE));
     let detector = Detector::load(&path).with_context(|| format!("loading {}", path.display()))?;
     estimator_core::model::set_threads(1);
-    let estimator = if args.skip_orientation {
-        None
-    } else {
-        let settings = EstimatorSettings {
-            models: args.models.clone(),
-            threads: 1,
-            ..EstimatorSettings::default()
-        };
-        Some(settings.build()?)
-    };
+    let estimator = EstimatorSettings {
+        models: args.models.clone(),
+        threads: 1,
+        ..EstimatorSettings::default()
+    }
+    .build()?;
     let published = Published::default();
     let model = HandModel::embedded()?;
     let low = SWEEP[0].min(detector.threshold);
@@ -303,6 +307,10 @@ pub fn run(args: &Args) -> Result<DetectorEvaluation> {
     let mut by_people: std::collections::BTreeMap<String, Counts> = Default::default();
     let mut by_sensor: std::collections::BTreeMap<String, Counts> = Default::default();
     let mut sweep = vec![Counts::default(); SWEEP.len()];
+    let mut raw_sweep = vec![Counts::default(); SWEEP.len()];
+    let mut raw_all = Counts::default();
+    let mut raw_position_errors = Vec::new();
+    let mut refine_ms = Vec::new();
     let mut times: std::collections::BTreeMap<String, Vec<f64>> = Default::default();
     let (mut empty_frames, mut empty_detections) = (0usize, 0usize);
     let (mut from_det, mut from_tracker) = (Vec::new(), Vec::new());
@@ -315,11 +323,39 @@ pub fn run(args: &Args) -> Result<DetectorEvaluation> {
         let view = frame.image.view();
         let started = Instant::now();
         let grid = Grid::new(&view, &frame.camera)?;
-        let found = detector.detect_grid_at(&grid, &frame.camera, low)?;
+        let raw = detector.detect_grid_at(&grid, &frame.camera, low)?;
         times
             .entry(frame.sensor.name().into())
             .or_default()
             .push(started.elapsed().as_secs_f64() * 1e3);
+        let started = Instant::now();
+        let found = estimator.refine_detections(&view, &frame.camera, raw.clone());
+        refine_ms.push(started.elapsed().as_secs_f64() * 1e3);
+        for (i, &t) in SWEEP.iter().enumerate() {
+            raw_sweep[i].add(&judge(&frame.hands, &raw, t, TARGET_RANGE_M, MATCH_M).0);
+        }
+        raw_all.add(
+            &judge(
+                &frame.hands,
+                &raw,
+                detector.threshold,
+                TARGET_RANGE_M,
+                MATCH_M,
+            )
+            .0,
+        );
+        let (_, raw_near) = judge(
+            &frame.hands,
+            &raw,
+            detector.threshold,
+            TARGET_RANGE_M,
+            NEAR_M,
+        );
+        raw_position_errors.extend(
+            raw_near
+                .iter()
+                .map(|&(h, d)| position_error(&raw[d], &frame.hands[h])),
+        );
         if args.gallery.is_some() && tiles.len() < 12 {
             tiles.push(tile(&frame, &found, detector.threshold));
         }
@@ -352,6 +388,7 @@ pub fn run(args: &Args) -> Result<DetectorEvaluation> {
             .or_default()
             .add(&c);
         let people = match frame.kind {
+            FrameKind::People(1) => "1 person".into(),
             FrameKind::People(n) => format!("{n} people"),
             FrameKind::OneHand => "one hand".into(),
             FrameKind::Empty => "empty room".into(),
@@ -376,7 +413,7 @@ pub fn run(args: &Args) -> Result<DetectorEvaluation> {
                 .filter(|d| d.score >= detector.threshold)
                 .count();
         }
-        if let Some(estimator) = &estimator {
+        if !args.skip_orientation {
             let hands: Vec<&HandTruth> = matched.iter().map(|(h, _)| &frame.hands[*h]).collect();
             let detected: Vec<HandGuess> = matched.iter().map(|(_, d)| found[*d].guess()).collect();
             let tracked: Vec<HandGuess> = hands
@@ -400,11 +437,14 @@ pub fn run(args: &Args) -> Result<DetectorEvaluation> {
             }
         }
     }
-    let sweep: Vec<(f64, f64, f64)> = SWEEP
-        .iter()
-        .zip(&sweep)
-        .map(|(&t, c)| (t, c.recall(), c.precision()))
-        .collect();
+    let sweep_of = |counts: &[Counts]| -> Vec<(f64, f64, f64)> {
+        SWEEP
+            .iter()
+            .zip(counts)
+            .map(|(&t, c)| (t, c.recall(), c.precision()))
+            .collect()
+    };
+    let sweep = sweep_of(&sweep);
     let best_threshold = sweep
         .iter()
         .max_by(|a, b| a.1.min(a.2).total_cmp(&b.1.min(b.2)))
@@ -416,6 +456,9 @@ pub fn run(args: &Args) -> Result<DetectorEvaluation> {
         frames: args.frames,
         threshold: detector.threshold,
         target_range: row("0.3-3.5 m".into(), &all),
+        detections: row("0.3-3.5 m".into(), &raw_all),
+        detections_sweep: sweep_of(&raw_sweep),
+        detections_position: PositionError::of(&raw_position_errors),
         by_distance: BINS
             .iter()
             .zip(&by_bin)
@@ -439,6 +482,7 @@ pub fn run(args: &Args) -> Result<DetectorEvaluation> {
             from_tracker_median_deg: median(&from_tracker),
         }),
         ms_per_frame: times.iter().map(|(k, v)| (k.clone(), median(v))).collect(),
+        refine_ms_per_frame: median(&refine_ms),
     };
     if let Some(path) = &args.gallery {
         ros_bridge::draw::sheet(&tiles, 4)
@@ -461,12 +505,14 @@ pub fn run(args: &Args) -> Result<DetectorEvaluation> {
 pub fn headline(e: &DetectorEvaluation) -> String {
     let r = &e.target_range;
     let mut s = format!(
-        "detector at {:.2}: recall {:.1} %, precision {:.1} %, side {:.1} % ({} hands at 0.3-3.5 m); best threshold {:.2}",
+        "detector at {:.2}: recall {:.1} %, precision {:.1} %, side {:.1} % ({} hands at 0.3-3.5 m; its own detections {:.1} %, {:.1} %); best threshold {:.2}",
         e.threshold,
         100.0 * r.recall,
         100.0 * r.precision,
         100.0 * r.side_accuracy,
         r.hands,
+        100.0 * e.detections.recall,
+        100.0 * e.detections.precision,
         e.best_threshold
     );
     if let Some(o) = &e.orientation {
@@ -507,20 +553,32 @@ pub fn markdown(e: &DetectorEvaluation) -> String {
         }
         s.push('\n');
     };
+    let _ = writeln!(
+        s,
+        "The tables judge the hands the product reports: the detections moved by the localization stage. The detector's own detections, before that stage: recall {:.1} %, precision {:.1} %, side {:.1} % at 0.3–3.5 m.\n",
+        100.0 * e.detections.recall,
+        100.0 * e.detections.precision,
+        100.0 * e.detections.side_accuracy
+    );
     table(&mut s, "distance", &e.by_distance);
     table(&mut s, "frame", &e.by_people);
     table(&mut s, "sensor", &e.by_sensor);
-    if let Some(p) = &e.position {
-        let _ = writeln!(
-            s,
-            "On the {} hands a detection lies within 10 cm of, its position is {:.1} cm off across the ray (median; {:.1} % within 4 cm) and {:.1} cm along it ({:.1} % within 4 cm; {:+.1} cm signed, positive beyond the hand).\n",
-            p.hands,
-            100.0 * p.across_median_m,
-            100.0 * p.across_within_4cm,
-            100.0 * p.along_median_m,
-            100.0 * p.along_within_4cm,
-            100.0 * p.along_signed_median_m
-        );
+    for (what, p) in [
+        ("reported hand", &e.position),
+        ("detection of the detector's own", &e.detections_position),
+    ] {
+        if let Some(p) = p {
+            let _ = writeln!(
+                s,
+                "On the {} hands a {what} lies within 10 cm of, its position is {:.1} cm off across the ray (median; {:.1} % within 4 cm) and {:.1} cm along it ({:.1} % within 4 cm; {:+.1} cm signed, positive beyond the hand).\n",
+                p.hands,
+                100.0 * p.across_median_m,
+                100.0 * p.across_within_4cm,
+                100.0 * p.along_median_m,
+                100.0 * p.along_within_4cm,
+                100.0 * p.along_signed_median_m
+            );
+        }
     }
     if let Some(o) = &e.orientation {
         let _ = writeln!(
@@ -538,13 +596,14 @@ pub fn markdown(e: &DetectorEvaluation) -> String {
     }
     let _ = writeln!(
         s,
-        "Detections per empty room: {:.2}. Detector time per frame, one thread (median ms): {}.",
+        "Detections per empty room: {:.2}. Detector time per frame, one thread (median ms): {}; the localization stage moving its detections {:.2} ms more.",
         e.empty_room_detections_per_frame,
         e.ms_per_frame
             .iter()
             .map(|(k, v)| format!("{k} {v:.2}"))
             .collect::<Vec<_>>()
-            .join(", ")
+            .join(", "),
+        e.refine_ms_per_frame
     );
     s
 }

@@ -17,7 +17,7 @@ use std::time::Instant;
 
 use nalgebra::{Point2, Point3, Rotation3};
 
-use crate::detect::{DetectError, Detection, Detector};
+use crate::detect::Detector;
 use crate::geometry::joints::{
     align_rotation, canonical_for_side, INDEX_ROOT, MIDDLE_ROOT, PALM_JOINTS, PINKIE_ROOT,
     RING_ROOT, WRIST,
@@ -28,6 +28,7 @@ use crate::model::{Head, HeadOutput, ModelError, ModelMeta, StageNet};
 use crate::preprocess::{PoseAlign, Preprocess, StageInput};
 use crate::{DepthView, DepthWindow, HandKeypoints, PinholeCamera, Side};
 
+mod detected;
 mod estimate;
 mod published;
 mod settings;
@@ -195,18 +196,6 @@ impl Estimator {
     /// The hand detector, where one was given.
     pub fn detector(&self) -> Option<&Detector> {
         self.detector.as_ref()
-    }
-
-    /// Every hand the detector finds in the frame, strongest first.
-    pub fn detect(
-        &self,
-        view: &DepthView<'_>,
-        camera: &PinholeCamera,
-    ) -> Result<Vec<Detection>, DetectError> {
-        match &self.detector {
-            Some(d) => d.detect(view, camera),
-            None => Err(DetectError::NotLoaded),
-        }
     }
 
     /// Floating-point operations of one hand through every loaded network.

@@ -713,3 +713,44 @@ fn pose_heads_with_different_preprocessing_are_refused() {
     ];
     assert!(Estimator::new(loc, pose).is_err());
 }
+
+#[test]
+fn detections_move_to_the_localized_centre_at_their_depth_and_the_weaker_of_a_pair_goes() {
+    use crate::detect::Detection;
+    let b = blobs(&[Point3::new(0.1, -0.05, 1.2), Point3::new(-0.3, 0.1, 1.6)]);
+    let view = b.image.view();
+    let detection = |side, score, p: Point3<f64>| Detection {
+        side,
+        score,
+        pixel: b.camera.project(&p).unwrap(),
+        position_in_camera: p,
+    };
+    let first = detection(
+        Side::Left,
+        0.9,
+        b.centres[0] + nalgebra::Vector3::new(0.03, 0.0, 0.01),
+    );
+    let second = detection(Side::Right, 0.7, b.centres[1]);
+    // the same place as the first, weaker and named the other side: moved onto the same
+    // centre, it goes
+    let twin = detection(Side::Right, 0.5, first.position_in_camera);
+    let mut est = estimator();
+    let moved = est.refine_detections(&view, &b.camera, vec![first, second, twin]);
+    assert_eq!(moved.len(), 2);
+    let centres = est.localize(
+        &view,
+        &b.camera,
+        &[first.guess(), second.guess()],
+        &mut StageTimes::default(),
+    );
+    for ((m, d), c) in moved.iter().zip([first, second]).zip(centres) {
+        let c = c.unwrap();
+        assert_eq!((m.side, m.score), (d.side, d.score));
+        assert!((m.pixel - c).norm() < 1e-9, "{:?} against {c:?}", m.pixel);
+        assert!((m.position_in_camera.z - d.position_in_camera.z).abs() < 1e-12);
+        assert!((b.camera.project(&m.position_in_camera).unwrap() - c).norm() < 1e-6);
+    }
+    est.set_refine(false);
+    let kept = est.refine_detections(&view, &b.camera, vec![first, second, twin]);
+    assert_eq!(kept, vec![first, second, twin]);
+}

@@ -1,0 +1,66 @@
+//! The hands the detector finds, as the product reports them: each detection moved onto its
+//! hand by the localization stage.
+//!
+//! ```text
+//!  Detector ──detections (strongest first)──► localize (one batched forward)
+//!    ──► each detection's pixel := the refined centre pixel, its depth kept
+//!    ──► of two refined hands nearer than SAME_HAND_M the weaker dropped
+//! ```
+//! The detector's own centre is a cell's guess, a few centimetres beside the hand across the
+//! ray (docs/detector.md); the stage that refines a tracker's guess does the same for it.
+
+use crate::detect::{DetectError, Detection, SAME_HAND_M};
+use crate::pipeline::{Estimator, HandGuess, StageTimes};
+use crate::{DepthView, PinholeCamera};
+
+impl Estimator {
+    /// Every hand the detector finds in the frame, strongest first, each moved by the
+    /// localization stage ([`Estimator::refine_detections`]).
+    pub fn detect(
+        &self,
+        view: &DepthView<'_>,
+        camera: &PinholeCamera,
+    ) -> Result<Vec<Detection>, DetectError> {
+        let found = match self.detector() {
+            Some(d) => d.detect(view, camera)?,
+            None => return Err(DetectError::NotLoaded),
+        };
+        Ok(self.refine_detections(view, camera, found))
+    }
+
+    /// `found` (strongest first) moved by the localization stage: each detection's pixel
+    /// becomes the stage's centre pixel at the detection's depth (a detection the stage cannot
+    /// crop keeps its own), and a detection within [`SAME_HAND_M`] of a stronger one, moved,
+    /// is dropped. With the refinement off ([`Estimator::set_refine`]) `found` is returned
+    /// as it is.
+    pub fn refine_detections(
+        &self,
+        view: &DepthView<'_>,
+        camera: &PinholeCamera,
+        found: Vec<Detection>,
+    ) -> Vec<Detection> {
+        if !self.refine() || found.is_empty() {
+            return found;
+        }
+        let guesses: Vec<HandGuess> = found.iter().map(Detection::guess).collect();
+        let centres = self.localize(view, camera, &guesses, &mut StageTimes::default());
+        let mut kept: Vec<Detection> = Vec::with_capacity(found.len());
+        for (d, centre) in found.into_iter().zip(centres) {
+            let moved = match centre {
+                Ok(pixel) => Detection {
+                    pixel,
+                    position_in_camera: camera.unproject(&pixel, d.position_in_camera.z),
+                    ..d
+                },
+                Err(_) => d,
+            };
+            let apart = |k: &Detection| {
+                (k.position_in_camera - moved.position_in_camera).norm() >= SAME_HAND_M
+            };
+            if kept.iter().all(apart) {
+                kept.push(moved);
+            }
+        }
+        kept
+    }
+}
