@@ -26,8 +26,8 @@ use rayon::prelude::*;
 
 use crate::evaluation::{
     Ablation, Bin, Breakdowns, ByShift, EndToEnd, EndToEndHead, Evaluation, Group, JointFigures,
-    Localization, Paired, PoseFigures, Summary, Tail, TestSetCounts, TrainingRecord, VotedCenter,
-    FAILURE_DEG, ONE_VIEW, SHIFTS,
+    Localization, Paired, PoseFigures, Row, Summary, Tail, TestSetCounts, TrainingRecord,
+    VotedCenter, FAILURE_DEG, SHIFTS,
 };
 use crate::plot;
 use crate::stats::{mean, mean_of, median, median_se, sigma, spearman};
@@ -465,6 +465,277 @@ fn pose_figures(
 
 /// Runs every experiment, writes the JSON (and the plots where a report is asked for) and
 /// returns the figures.
+/// The pose stage alone on the shift sets: every head, and the blend users can choose (its
+/// heads' rotations averaged, with the second view where they disagree, and with one view).
+struct PoseStage {
+    orientation: BTreeMap<String, PoseFigures>,
+    pose_test_sets: ByShift<TestSetCounts>,
+    /// The breakdowns' plot series.
+    shift_series: Vec<plot::Series>,
+    palm_series: Vec<plot::Series>,
+    distance_series: Vec<plot::Series>,
+    hist5: Vec<(String, Vec<f64>)>,
+    /// The quaternion head's errors at every shift.
+    shifts_hist: Vec<(String, Vec<f64>)>,
+}
+
+fn eval_pose_stage(
+    args: &Args,
+    base: &SampleConfig,
+    heads: &[(Head, StageNet)],
+    model: &HandModel,
+) -> Result<PoseStage> {
+    let mut orientation = BTreeMap::new();
+    let mut shifts_hist = Vec::new();
+    // the same scenes and shifts, upright and, for heads trained on them, in aligned boxes
+    let aligned_config = SampleConfig {
+        preprocess: Preprocess {
+            pose_align: PoseAlign::PrincipalAxis,
+            ..base.preprocess
+        },
+        ..base.clone()
+    };
+    let config_of = |net: &StageNet| match net.meta.preprocess.pose_align {
+        PoseAlign::None => base,
+        PoseAlign::PrincipalAxis => &aligned_config,
+    };
+    let (truth, upright_sets) = shift_sets(base, args.seed + 10, args.samples, model);
+    let aligned_sets = heads
+        .iter()
+        .any(|(_, n)| n.meta.preprocess.pose_align == PoseAlign::PrincipalAxis)
+        .then(|| shift_sets(&aligned_config, args.seed + 10, args.samples, model).1);
+    let sets_of = |net: &StageNet| match (net.meta.preprocess.pose_align, &aligned_sets) {
+        (PoseAlign::PrincipalAxis, Some(a)) => a,
+        _ => &upright_sets,
+    };
+    // how many of each set's hands were kept although the depth read at their shifted centre
+    // is not the hand's, and how many got no crop at all
+    let pose_test_sets = ByShift(
+        upright_sets
+            .iter()
+            .map(|(shift, set)| {
+                let off = set
+                    .iter()
+                    .flatten()
+                    .filter(|s| s.meta.depth_off_hand)
+                    .count();
+                let counts = TestSetCounts {
+                    scenes: set.len(),
+                    depth_off_hand: off,
+                    depth_off_hand_pct: 100.0 * off as f64 / set.len().max(1) as f64,
+                    no_crop: set.iter().filter(|s| s.is_none()).count(),
+                };
+                (*shift, counts)
+            })
+            .collect(),
+    );
+    // hand pose and side of the test scenes' hands (their labels, sampled again from the
+    // seeds), for the breakdowns of every head
+    let labels: Vec<[String; 2]> = truth
+        .iter()
+        .map(|m| {
+            let hand = Scene::sample(m.scene_seed, &base.scene, model).hand;
+            [
+                format!("{:?}", hand.pose_class).to_lowercase(),
+                hand.side.as_str().to_string(),
+            ]
+        })
+        .collect();
+    let truth_rotations: Vec<Rotation3<f64>> = truth.iter().map(|m| m.camera_from_hand).collect();
+    let mut breakdowns = BreakdownBuilder {
+        truth: &truth,
+        truth_rotations: &truth_rotations,
+        labels: &labels,
+        shift_series: Vec::new(),
+        palm_series: Vec::new(),
+        distance_series: Vec::new(),
+        hist5: Vec::new(),
+    };
+    // the blend of heads users can choose: each of its heads' predictions per shift, kept to
+    // combine below
+    let blend = Published::parse(BLEND_PUBLISHED)?;
+    let mut blend_preds: HeadPreds = Vec::new();
+    let mut blend_nets: Vec<&StageNet> = Vec::new();
+    let mut blend_weights: Vec<f64> = Vec::new();
+    for (head, net) in heads {
+        let mut per_shift = Vec::new();
+        for (shift, set) in sets_of(net) {
+            let errors = set_errors(net, set, &truth, &base.scene.camera)?;
+            if *head == Head::Quaternion {
+                shifts_hist.push((format!("shift {shift} px"), errors.0.clone()));
+            }
+            per_shift.push((*shift, errors));
+        }
+        let mut figures = pose_figures(&mut breakdowns, head.name(), &per_shift);
+        if blend.heads().contains(head) {
+            let made = |set: &[Option<Sample>], pred: &[Rotation3<f64>]| {
+                set.iter()
+                    .zip(pred)
+                    .map(|(s, r)| s.as_ref().map(|_| *r))
+                    .collect()
+            };
+            blend_preds.push(
+                sets_of(net)
+                    .iter()
+                    .zip(&per_shift)
+                    .map(|((_, set), (_, e))| made(set, &e.2))
+                    .collect(),
+            );
+            blend_nets.push(net);
+            blend_weights.push(blend.weight(*head));
+        }
+        // the fit check: scenes of the head's own training stream (rendered without the
+        // training augmentation) against the held-out ones above
+        if let Some(train_seed) = net.meta.training["seed"].as_u64() {
+            let seen = test_set(
+                config_of(net),
+                Stage::Pose,
+                train_seed,
+                args.samples,
+                Some(0.0),
+                model,
+            );
+            let (thesis, geo) =
+                errors_deg(&predict_rotations(net, &seen, &base.scene.camera)?, &seen);
+            figures.training_scenes_shift_0 = Some(summary(&thesis, &geo));
+        }
+        orientation.insert(Row::Head(*head).key(), figures);
+    }
+    // the weighted chordal mean of the blend's heads' rotations on the same hands; as its
+    // pipeline does, with the second view where the heads disagree (and, beside it, with one
+    // view only)
+    if blend.heads().len() > 1 && blend_preds.len() == blend.heads().len() {
+        let combined = |preds: &HeadPreds| -> Vec<(u32, SetErrors)> {
+            SHIFTS
+                .iter()
+                .enumerate()
+                .map(|(k, &shift)| {
+                    let fused = (0..truth.len()).map(|i| {
+                        let each: Option<Vec<&Rotation3<f64>>> =
+                            preds.iter().map(|p| p[k][i].as_ref()).collect();
+                        chordal_mean(each?.into_iter().zip(blend_weights.iter().copied()))
+                    });
+                    (shift, scored(fused, &truth))
+                })
+                .collect()
+        };
+        let one_view = combined(&blend_preds);
+        if let Some(limit) = DEFAULT_SECOND_VIEW_ABOVE_DEG {
+            let sets: Vec<&Vec<ShiftSet>> = blend_nets.iter().map(|n| sets_of(n)).collect();
+            let two = with_second_view(&blend_nets, &sets, &blend_preds, limit, base)?;
+            orientation.insert(
+                Row::Blend(BLEND_PUBLISHED).key(),
+                pose_figures(&mut breakdowns, BLEND_PUBLISHED, &combined(&two)),
+            );
+            let name = Row::BlendOneView(BLEND_PUBLISHED).key();
+            orientation.insert(
+                name.clone(),
+                pose_figures(&mut breakdowns, &name, &one_view),
+            );
+        } else {
+            orientation.insert(
+                Row::Blend(BLEND_PUBLISHED).key(),
+                pose_figures(&mut breakdowns, BLEND_PUBLISHED, &one_view),
+            );
+        }
+    }
+    Ok(PoseStage {
+        orientation,
+        pose_test_sets,
+        shift_series: breakdowns.shift_series,
+        palm_series: breakdowns.palm_series,
+        distance_series: breakdowns.distance_series,
+        hist5: breakdowns.hist5,
+        shifts_hist,
+    })
+}
+
+/// The pose stage's plots (thesis figs. 5.5–5.8) into `dir`.
+fn plot_pose_stage(dir: &Path, pose: &PoseStage) -> Result<()> {
+    plot::lines(
+        &dir.join("eval_shift.png"),
+        "Orientation error vs centre shift (thesis fig. 5.5)",
+        "shift (image px, diagonal)",
+        "mean error (deg, eq. 5.5)",
+        &pose.shift_series,
+        false,
+    )?;
+    plot::lines(
+        &dir.join("eval_palm_angle.png"),
+        "Error by hand orientation (thesis fig. 5.6)",
+        "angle between hand z and camera z (deg)",
+        "mean error (deg)",
+        &pose.palm_series,
+        false,
+    )?;
+    plot::lines(
+        &dir.join("eval_distance.png"),
+        "Error by distance, shift 0 (thesis fig. 5.9)",
+        "distance (m)",
+        "mean error (deg)",
+        &pose.distance_series,
+        false,
+    )?;
+    plot::histogram(
+        &dir.join("eval_hist_5deg.png"),
+        "Error histogram, shift 0, 5° bins (thesis fig. 5.7)",
+        "error (deg)",
+        5.0,
+        120.0,
+        &pose.hist5,
+    )?;
+    plot::histogram(
+        &dir.join("eval_hist_10deg.png"),
+        "Error histogram, shift 0, 10° bins (thesis fig. 5.7)",
+        "error (deg)",
+        10.0,
+        120.0,
+        &pose.hist5,
+    )?;
+    plot::histogram(
+        &dir.join("eval_hist_shifts.png"),
+        "Quaternion head, all shifts (thesis fig. 5.8)",
+        "error (deg)",
+        10.0,
+        120.0,
+        &pose.shifts_hist,
+    )?;
+    Ok(())
+}
+
+/// Simulated tracker guesses through the whole pipeline: the blend's run (the second view
+/// where its heads disagree), every head's own (one view, no second view) with the blend's row
+/// added, and the same hands with more test-time views.
+fn eval_end_to_end_runs(
+    args: &Args,
+    base: &SampleConfig,
+    estimator: &mut Estimator,
+    model: &HandModel,
+) -> Result<(EndToEnd, Option<f64>, BTreeMap<usize, EndToEnd>)> {
+    let blend = Published::parse(BLEND_PUBLISHED)?;
+    // every run scores the same hands
+    let run_e2e =
+        |e: &Estimator| eval_end_to_end(e, &blend, base, args.seed + 100, args.samples, model);
+    // the blend's pipeline: the second view where its heads disagree
+    estimator.set_published_heads(blend.heads());
+    let blend_run = run_e2e(estimator)?;
+    // the same hands without it: every single head's own pipeline, the default's among them
+    let second_view_above = estimator.second_view_above();
+    estimator.set_second_view_above(None)?;
+    let mut end_to_end = run_e2e(estimator)?;
+    with_blend(&mut end_to_end, &blend_run, BLEND_PUBLISHED);
+    // the same hands with test-time in-plane views
+    let mut end_to_end_views = BTreeMap::new();
+    for &views in args.views.iter().filter(|&&v| v != 1) {
+        estimator
+            .set_views(views)
+            .map_err(anyhow::Error::msg)
+            .context("--views")?;
+        end_to_end_views.insert(views, run_e2e(estimator)?);
+    }
+    Ok((end_to_end, second_view_above, end_to_end_views))
+}
+
 pub fn run(args: &Args) -> Result<Evaluation> {
     if let Some(bad) = args.views.iter().find(|v| !(1..=MAX_VIEWS).contains(v)) {
         anyhow::bail!("--views: each count must be 1 to {MAX_VIEWS}, not {bad}");
@@ -521,235 +792,15 @@ pub fn run(args: &Args) -> Result<Evaluation> {
     let mut models = BTreeMap::new();
     models.insert("localization".to_string(), record(&loc));
     for (h, n) in &heads {
-        models.insert(h.name().to_string(), record(n));
+        models.insert(Row::Head(*h).key(), record(n));
     }
-    let mut orientation = BTreeMap::new();
-    let mut shifts_hist = Vec::new();
-    // the same scenes and shifts, upright and, for heads trained on them, in aligned boxes
-    let aligned_config = SampleConfig {
-        preprocess: Preprocess {
-            pose_align: PoseAlign::PrincipalAxis,
-            ..base.preprocess
-        },
-        ..base.clone()
-    };
-    let config_of = |net: &StageNet| match net.meta.preprocess.pose_align {
-        PoseAlign::None => &base,
-        PoseAlign::PrincipalAxis => &aligned_config,
-    };
-    let (truth, upright_sets) = shift_sets(&base, args.seed + 10, args.samples, &model);
-    let aligned_sets = heads
-        .iter()
-        .any(|(_, n)| n.meta.preprocess.pose_align == PoseAlign::PrincipalAxis)
-        .then(|| shift_sets(&aligned_config, args.seed + 10, args.samples, &model).1);
-    let sets_of = |net: &StageNet| match (net.meta.preprocess.pose_align, &aligned_sets) {
-        (PoseAlign::PrincipalAxis, Some(a)) => a,
-        _ => &upright_sets,
-    };
-    // how many of each set's hands were kept although the depth read at their shifted centre
-    // is not the hand's, and how many got no crop at all
-    let pose_test_sets = ByShift(
-        upright_sets
-            .iter()
-            .map(|(shift, set)| {
-                let off = set
-                    .iter()
-                    .flatten()
-                    .filter(|s| s.meta.depth_off_hand)
-                    .count();
-                let counts = TestSetCounts {
-                    scenes: set.len(),
-                    depth_off_hand: off,
-                    depth_off_hand_pct: 100.0 * off as f64 / set.len().max(1) as f64,
-                    no_crop: set.iter().filter(|s| s.is_none()).count(),
-                };
-                (*shift, counts)
-            })
-            .collect(),
-    );
-    // hand pose and side of the test scenes' hands (their labels, sampled again from the
-    // seeds), for the breakdowns of every head
-    let labels: Vec<[String; 2]> = truth
-        .iter()
-        .map(|m| {
-            let hand = Scene::sample(m.scene_seed, &base.scene, &model).hand;
-            [
-                format!("{:?}", hand.pose_class).to_lowercase(),
-                hand.side.as_str().to_string(),
-            ]
-        })
-        .collect();
-    let truth_rotations: Vec<Rotation3<f64>> = truth.iter().map(|m| m.camera_from_hand).collect();
-    let mut breakdowns = BreakdownBuilder {
-        truth: &truth,
-        truth_rotations: &truth_rotations,
-        labels: &labels,
-        shift_series: Vec::new(),
-        palm_series: Vec::new(),
-        distance_series: Vec::new(),
-        hist5: Vec::new(),
-    };
-    // the blend of heads users can choose: each of its heads' predictions per shift, kept to
-    // combine below
-    let blend = Published::parse(BLEND_PUBLISHED)?;
-    let mut blend_preds: HeadPreds = Vec::new();
-    let mut blend_nets: Vec<&StageNet> = Vec::new();
-    let mut blend_weights: Vec<f64> = Vec::new();
-    for (head, net) in &heads {
-        let mut per_shift = Vec::new();
-        for (shift, set) in sets_of(net) {
-            let errors = set_errors(net, set, &truth, &base.scene.camera)?;
-            if *head == Head::Quaternion {
-                shifts_hist.push((format!("shift {shift} px"), errors.0.clone()));
-            }
-            per_shift.push((*shift, errors));
-        }
-        let mut figures = pose_figures(&mut breakdowns, head.name(), &per_shift);
-        if blend.heads().contains(head) {
-            let made = |set: &[Option<Sample>], pred: &[Rotation3<f64>]| {
-                set.iter()
-                    .zip(pred)
-                    .map(|(s, r)| s.as_ref().map(|_| *r))
-                    .collect()
-            };
-            blend_preds.push(
-                sets_of(net)
-                    .iter()
-                    .zip(&per_shift)
-                    .map(|((_, set), (_, e))| made(set, &e.2))
-                    .collect(),
-            );
-            blend_nets.push(net);
-            blend_weights.push(blend.weight(*head));
-        }
-        // the fit check: scenes of the head's own training stream (rendered without the
-        // training augmentation) against the held-out ones above
-        if let Some(train_seed) = net.meta.training["seed"].as_u64() {
-            let seen = test_set(
-                config_of(net),
-                Stage::Pose,
-                train_seed,
-                args.samples,
-                Some(0.0),
-                &model,
-            );
-            let (thesis, geo) =
-                errors_deg(&predict_rotations(net, &seen, &base.scene.camera)?, &seen);
-            figures.training_scenes_shift_0 = Some(summary(&thesis, &geo));
-        }
-        orientation.insert(head.name().to_string(), figures);
-    }
-    // the weighted chordal mean of the blend's heads' rotations on the same hands; as its
-    // pipeline does, with the second view where the heads disagree (and, beside it, with one
-    // view only)
-    if blend.heads().len() > 1 && blend_preds.len() == blend.heads().len() {
-        let combined = |preds: &HeadPreds| -> Vec<(u32, SetErrors)> {
-            SHIFTS
-                .iter()
-                .enumerate()
-                .map(|(k, &shift)| {
-                    let fused = (0..truth.len()).map(|i| {
-                        let each: Option<Vec<&Rotation3<f64>>> =
-                            preds.iter().map(|p| p[k][i].as_ref()).collect();
-                        chordal_mean(each?.into_iter().zip(blend_weights.iter().copied()))
-                    });
-                    (shift, scored(fused, &truth))
-                })
-                .collect()
-        };
-        let one_view = combined(&blend_preds);
-        if let Some(limit) = DEFAULT_SECOND_VIEW_ABOVE_DEG {
-            let sets: Vec<&Vec<ShiftSet>> = blend_nets.iter().map(|n| sets_of(n)).collect();
-            let two = with_second_view(&blend_nets, &sets, &blend_preds, limit, &base)?;
-            orientation.insert(
-                BLEND_PUBLISHED.to_string(),
-                pose_figures(&mut breakdowns, BLEND_PUBLISHED, &combined(&two)),
-            );
-            let name = format!("{BLEND_PUBLISHED}{ONE_VIEW}");
-            orientation.insert(
-                name.clone(),
-                pose_figures(&mut breakdowns, &name, &one_view),
-            );
-        } else {
-            orientation.insert(
-                BLEND_PUBLISHED.to_string(),
-                pose_figures(&mut breakdowns, BLEND_PUBLISHED, &one_view),
-            );
-        }
-    }
+    let pose = eval_pose_stage(args, &base, &heads, &model)?;
     if args.report.is_some() {
-        plot::lines(
-            &plots_dir.join("eval_shift.png"),
-            "Orientation error vs centre shift (thesis fig. 5.5)",
-            "shift (image px, diagonal)",
-            "mean error (deg, eq. 5.5)",
-            &breakdowns.shift_series,
-            false,
-        )?;
-        plot::lines(
-            &plots_dir.join("eval_palm_angle.png"),
-            "Error by hand orientation (thesis fig. 5.6)",
-            "angle between hand z and camera z (deg)",
-            "mean error (deg)",
-            &breakdowns.palm_series,
-            false,
-        )?;
-        plot::lines(
-            &plots_dir.join("eval_distance.png"),
-            "Error by distance, shift 0 (thesis fig. 5.9)",
-            "distance (m)",
-            "mean error (deg)",
-            &breakdowns.distance_series,
-            false,
-        )?;
-        plot::histogram(
-            &plots_dir.join("eval_hist_5deg.png"),
-            "Error histogram, shift 0, 5° bins (thesis fig. 5.7)",
-            "error (deg)",
-            5.0,
-            120.0,
-            &breakdowns.hist5,
-        )?;
-        plot::histogram(
-            &plots_dir.join("eval_hist_10deg.png"),
-            "Error histogram, shift 0, 10° bins (thesis fig. 5.7)",
-            "error (deg)",
-            10.0,
-            120.0,
-            &breakdowns.hist5,
-        )?;
-        plot::histogram(
-            &plots_dir.join("eval_hist_shifts.png"),
-            "Quaternion head, all shifts (thesis fig. 5.8)",
-            "error (deg)",
-            10.0,
-            120.0,
-            &shifts_hist,
-        )?;
+        plot_pose_stage(&plots_dir, &pose)?;
     }
-
-    // --- end to end ---
-    // every run scores the same hands
-    let run_e2e =
-        |e: &Estimator| eval_end_to_end(e, &blend, &base, args.seed + 100, args.samples, &model);
     let mut estimator = Estimator::new(loc, heads.into_iter().map(|(_, n)| n).collect())?;
-    // the blend's pipeline: the second view where its heads disagree
-    estimator.set_published_heads(blend.heads());
-    let blend_run = run_e2e(&estimator)?;
-    // the same hands without it: every single head's own pipeline, the default's among them
-    let second_view_above = estimator.second_view_above();
-    estimator.set_second_view_above(None)?;
-    let mut end_to_end = run_e2e(&estimator)?;
-    with_blend(&mut end_to_end, &blend_run, BLEND_PUBLISHED);
-    // the same hands with test-time in-plane views
-    let mut end_to_end_views = BTreeMap::new();
-    for &views in args.views.iter().filter(|&&v| v != 1) {
-        estimator
-            .set_views(views)
-            .map_err(anyhow::Error::msg)
-            .context("--views")?;
-        end_to_end_views.insert(views, run_e2e(&estimator)?);
-    }
+    let (end_to_end, second_view_above, end_to_end_views) =
+        eval_end_to_end_runs(args, &base, &mut estimator, &model)?;
 
     // --- ablations ---
     let ablation_dir = args.models.join("ablation");
@@ -769,8 +820,8 @@ pub fn run(args: &Args) -> Result<Evaluation> {
         samples: args.samples,
         localization,
         models,
-        pose_test_sets,
-        orientation,
+        pose_test_sets: pose.pose_test_sets,
+        orientation: pose.orientation,
         end_to_end,
         second_view_above_deg: second_view_above,
         end_to_end_views,
@@ -893,7 +944,7 @@ pub(crate) fn eval_end_to_end(
                         center_px.push(localization_error_px(&refined, &true_px));
                     }
                     for h in &est.heads {
-                        let e = per_head.entry(h.head.name().to_string()).or_default();
+                        let e = per_head.entry(Row::Head(h.head).key()).or_default();
                         let error = orientation_error_rad(
                             &h.camera_from_hand,
                             &scene.hand.camera_from_hand,
@@ -1014,11 +1065,11 @@ fn paired(a: &[f64], b: &[f64]) -> Option<Paired> {
 /// view that the other head's disagreement bought it, which no pipeline publishing that head
 /// alone does.
 fn with_blend(own: &mut EndToEnd, blend_run: &EndToEnd, blend: &str) {
-    if let Some(one_view) = own.heads.remove(blend) {
-        own.heads.insert(format!("{blend}{ONE_VIEW}"), one_view);
+    if let Some(one_view) = own.heads.remove(&Row::Blend(blend).key()) {
+        own.heads.insert(Row::BlendOneView(blend).key(), one_view);
     }
-    if let Some(row) = blend_run.heads.get(blend) {
-        own.heads.insert(blend.to_string(), row.clone());
+    if let Some(row) = blend_run.heads.get(&Row::Blend(blend).key()) {
+        own.heads.insert(Row::Blend(blend).key(), row.clone());
     }
     own.second_view_pct = blend_run.second_view_pct;
     let default = own
@@ -1201,7 +1252,7 @@ mod tests {
         assert_eq!(dense.errors_deg, [10.0, 24.0, 32.0], "its own pipeline");
         assert!((dense.summary.mean_deg - 22.0).abs() < 1e-12);
         assert_eq!(own.heads[BLEND_PUBLISHED].errors_deg, [10.0, 18.0, 26.0]);
-        let one_view = &own.heads[&format!("{BLEND_PUBLISHED}{ONE_VIEW}")];
+        let one_view = &own.heads[&Row::BlendOneView(BLEND_PUBLISHED).key()];
         assert_eq!(one_view.errors_deg, [10.0, 22.0, 30.0]);
         let diff = |name: &str| own.heads[name].minus_default.expect("paired");
         assert!((diff(BLEND_PUBLISHED).mean_deg + 4.0).abs() < 1e-12);

@@ -6,7 +6,7 @@ use estimator_core::model::Head;
 use estimator_core::pipeline::{BLEND_PUBLISHED, DEFAULT_PUBLISHED};
 
 use crate::evaluation::{
-    Ablation, EndToEnd, Evaluation, Group, PoseFigures, FAILURE_DEG, ONE_VIEW, SHIFTS,
+    Ablation, EndToEnd, Evaluation, Group, PoseFigures, Row, FAILURE_DEG, SHIFTS,
 };
 
 /// The report's rows: each head, then the blend of two of them users can choose.
@@ -245,7 +245,7 @@ pub fn markdown(out: &Evaluation, command: &str) -> String {
         f(e.failed_pct),
         FAILURE_DEG
     );
-    let one_view = format!("{BLEND_PUBLISHED}{ONE_VIEW}");
+    let one_view = Row::BlendOneView(BLEND_PUBLISHED).key();
     if let (Some(limit), Some(without)) = (out.second_view_above_deg, e.heads.get(&one_view)) {
         let _ = writeln!(
             md,

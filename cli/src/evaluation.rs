@@ -17,9 +17,32 @@ pub const SHIFTS: [u32; 5] = [0, 4, 8, 12, 16];
 /// on average (the mean angle between two random directions).
 pub const FAILURE_DEG: f64 = 90.0;
 
-/// The suffix of the figures of the blend with one view only (`"dense:16+rot6d, one view"`),
-/// beside the blend's own, which has the second view.
-pub const ONE_VIEW: &str = ", one view";
+/// A row of the orientation and end-to-end tables (its key in the JSON): one head's own
+/// pipeline, a blend of heads with the second view where they disagree, or the same blend with
+/// one view only (`"dense:16+rot6d, one view"`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Row<'a> {
+    Head(estimator_core::model::Head),
+    Blend(&'a str),
+    BlendOneView(&'a str),
+}
+
+impl std::fmt::Display for Row<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Row::Head(h) => f.write_str(h.name()),
+            Row::Blend(b) => f.write_str(b),
+            Row::BlendOneView(b) => write!(f, "{b}, one view"),
+        }
+    }
+}
+
+impl Row<'_> {
+    /// The row's key in the JSON's maps.
+    pub fn key(&self) -> String {
+        self.to_string()
+    }
+}
 
 /// Everything one `eval` run measured.
 #[derive(Debug, Clone, Serialize)]
@@ -335,6 +358,11 @@ mod tests {
         let shifts = ByShift(vec![(0, summary(10.0)), (12, summary(30.0))]);
         let v = serde_json::to_value(&shifts).unwrap();
         assert_eq!(v["shift_12"]["mean_deg"], 30.0);
+        assert_eq!(
+            Row::BlendOneView("dense:16+rot6d").key(),
+            "dense:16+rot6d, one view"
+        );
+        assert_eq!(Row::Head(estimator_core::model::Head::Rot6d).key(), "rot6d");
         assert_eq!(shifts.at(0).map(|s| s.mean_deg), Some(10.0));
         let record: TrainingRecord =
             serde_json::from_value(serde_json::json!({"steps": 9000, "batch": 64, "lr": 1e-3}))
