@@ -105,7 +105,7 @@ def parameters_case(rng):
     heads, second_view_above): built, or refused with the module's error."""
     pick = lambda values: values[int(rng.integers(len(values)))]  # noqa: E731
     return dict(threads=pick(WILD_COUNTS), views=pick(WILD_COUNTS), head=pick(WILD_TEXT),
-                heads=pick([None, "none", "all", "\ud800", "rot6d,rot6d"]),
+                extra_heads=pick([None, "none", "all", "\ud800", "rot6d,rot6d"]),
                 second_view_above=pick([None, 30.0, -1.0, 1e300, float("nan"), "x"]))
 
 
@@ -118,7 +118,7 @@ def main():
     args = ap.parse_args()
     warnings.simplefilter("ignore", RuntimeWarning)  # the casts to wild values are the point
     rng = np.random.default_rng(args.seed)
-    est = ho.Estimator(heads="rot6d,dense")
+    est = ho.Estimator(extra_heads="rot6d,dense")
     good, labels = ho.render_scene(seed=5)
     near = np.asarray(labels["tracker_guess"])
     outcomes = collections.Counter()

@@ -385,7 +385,7 @@ pub fn markdown(out: &Evaluation, command: &str) -> String {
     ];
     // the published centre: the dense head's voted one where the default runs it
     let (loc_mean, loc_within, which) = match e.dense_voted_center {
-        Some(v) if estimator_core::pipeline::DEFAULT_HEAD == Head::Dense => {
+        Some(v) if estimator_core::pipeline::JOINTS_HEAD == Head::Dense => {
             (v.mean_px, v.within_8px_pct, "the published (voted) centre")
         }
         _ => (l.mean_px, l.within_8px_pct, "the localization net"),
@@ -457,7 +457,7 @@ pub fn markdown(out: &Evaluation, command: &str) -> String {
             narrower.join(" and ")
         )
     };
-    let default = estimator_core::pipeline::DEFAULT_HEAD.name();
+    let default = estimator_core::pipeline::JOINTS_HEAD.name();
     let role = if default == DEFAULT_PUBLISHED {
         "what the default publishes"
     } else {

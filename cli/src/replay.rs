@@ -41,7 +41,7 @@ pub struct Args {
     /// Heads run beside the published ones: comma-separated, "all" (the holistic heads) or
     /// "none".
     #[arg(long, default_value = DEFAULT_HEADS)]
-    pub heads: String,
+    pub extra_heads: String,
     /// Depth image topic (default: the bag's sensor_msgs/Image topic ending in depth/image_raw or depth/image).
     #[arg(long)]
     pub image_topic: Option<String>,
@@ -99,8 +99,8 @@ impl Args {
             refine: self.refine,
             detector: self.hands_from != "tracker",
             detector_file: self.detector.clone(),
-            ..EstimatorSettings::with_heads(Some(&self.head), &self.heads)
-                .map_err(|e| anyhow::anyhow!("--head / --heads: {e}"))?
+            ..EstimatorSettings::with_heads(Some(&self.head), &self.extra_heads)
+                .map_err(|e| anyhow::anyhow!("--head / --extra-heads: {e}"))?
         }
         .second_view_above_or_never(self.second_view_above))
     }

@@ -791,7 +791,10 @@ fn replay_reports_accuracy_on_the_demo_bag_and_writes_a_bag_that_rosbag_reads() 
 
 #[test]
 fn replay_with_the_dense_head_writes_every_joint_and_scores_it_against_the_truth() {
-    let r = replay_json(&repo().join("bags/demo.bag"), &["--heads", "rot6d,dense"]);
+    let r = replay_json(
+        &repo().join("bags/demo.bag"),
+        &["--extra-heads", "rot6d,dense"],
+    );
     assert_eq!(r["joint_error_hands"], r["matched_hands"], "{r}");
     // about 3 cm on this bag; joints voted at random would be off by the hand's size
     let error = r["joint_error_mean_m"].as_f64().unwrap();
@@ -966,8 +969,8 @@ fn replay_reads_a_bag_written_by_pythons_rosbag_with_lz4_chunks() {
         "{}",
         String::from_utf8_lossy(&run.stderr)
     );
-    let ours = replay_json(&repo().join("bags/demo.bag"), &["--heads", "rot6d"]);
-    let theirs = replay_json(&copy, &["--heads", "rot6d"]);
+    let ours = replay_json(&repo().join("bags/demo.bag"), &["--extra-heads", "rot6d"]);
+    let theirs = replay_json(&copy, &["--extra-heads", "rot6d"]);
     for key in ["frames", "hands", "orientation_mean_deg", "center_mean_px"] {
         assert_eq!(ours[key], theirs[key], "{key}");
     }

@@ -547,13 +547,13 @@ fn detect_failure(e: DetectError) -> Failure {
 #[pymethods]
 impl NativeEstimator {
     #[new]
-    #[pyo3(signature = (head = None, models = None, heads = None, threads = None, views = 1, refine = true, second_view_above = DEFAULT_SECOND_VIEW_ABOVE_DEG, detector = None, detector_file = None))]
+    #[pyo3(signature = (head = None, models = None, extra_heads = None, threads = None, views = 1, refine = true, second_view_above = DEFAULT_SECOND_VIEW_ABOVE_DEG, detector = None, detector_file = None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         head: Option<&str>,
         models: Option<PathBuf>,
-        heads: Option<&str>,
+        extra_heads: Option<&str>,
         threads: Option<i64>,
         views: usize,
         refine: bool,
@@ -574,7 +574,7 @@ impl NativeEstimator {
             views,
             refine,
             second_view_above,
-            ..EstimatorSettings::with_heads(head, heads.unwrap_or(DEFAULT_HEADS))
+            ..EstimatorSettings::with_heads(head, extra_heads.unwrap_or(DEFAULT_HEADS))
                 .map_err(Failure::from)?
         };
         let inner = py.detach(|| setup.build()).map_err(Failure::from)?;

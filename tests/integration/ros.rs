@@ -106,7 +106,7 @@ fn a_played_bag_gives_orientation_frames_that_a_tf2_listener_finds_and_checks() 
 fn the_dense_head_publishes_every_joint_in_the_message_the_markers_and_tf() {
     let core = RosCore::start("joints");
     let mut args = node_args();
-    args.extend(["_heads:=rot6d,dense", "_joint_frames:=true"]);
+    args.extend(["_extra_heads:=rot6d,dense", "_joint_frames:=true"]);
     let mut node = core.spawn("node", release_bin("hand_orientation_node"), &args);
     node.wait_for("depth from", Duration::from_secs(30));
     let live = play_demo_bag_checked(&core, &["--joints"]);
@@ -645,7 +645,7 @@ fn one_process_serves_two_cameras_with_one_model() {
             "_cam_b/frame_suffix:=_seen_by_b",
             "_cam_b/queue_size:=3",
             "_cam_b/joint_frames:=true",
-            "_heads:=rot6d,dense",
+            "_extra_heads:=rot6d,dense",
         ],
     );
     node.wait_for("cam_b: depth from", Duration::from_secs(30));

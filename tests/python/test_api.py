@@ -72,7 +72,7 @@ def test_estimates_a_rendered_hand_with_no_arguments(estimator, scene):
         assert abs(ho.geodesic_deg(even.rotation, m) - apart / 2) < 1e-6
     assert h.keypoints.shape == (3, 3)
     assert h.joints.shape == (25, 3) and h.joint_spread.shape == (25,)
-    [holistic] = ho.Estimator(head="rot6d", heads="rot6d").estimate(depth, labels["camera"], [guess(labels)])
+    [holistic] = ho.Estimator(head="rot6d", extra_heads="rot6d").estimate(depth, labels["camera"], [guess(labels)])
     assert holistic.joints is None and holistic.joint_spread is None, "joints come from the dense head only"
     assert 0.0 <= h.confidence <= 1.0
     # the refined centre is nearer the true centre than a 15 cm miss
@@ -89,7 +89,7 @@ def test_the_dense_head_gives_every_joint_near_the_rendered_ones(root):
     assert palm == ["wrist"] + [f"{f}-{j}" for f in fingers for j in ("metacarpal", "phalanx-proximal")]
     meta = json.loads((root / "models" / "pose_dense.json").read_text())
     assert len(meta["palm_fit_weights"]) == len(ho.PALM_JOINTS)
-    dense = ho.Estimator(heads="rot6d,dense")
+    dense = ho.Estimator(extra_heads="rot6d,dense")
     errors = []
     for seed in range(5, 15):
         depth, labels = ho.render_scene(seed=seed)
@@ -108,7 +108,7 @@ def test_the_dense_head_gives_every_joint_near_the_rendered_ones(root):
 
 def test_in_plane_views_give_a_nearby_answer_and_bad_counts_are_refused(estimator, scene):
     depth, labels = scene
-    four = ho.Estimator(heads="rot6d", views=4)
+    four = ho.Estimator(extra_heads="rot6d", views=4)
     assert four.views == 4 and estimator.views == 1
     [a] = estimator.estimate(depth, labels["camera"], [guess(labels)])
     [b] = four.estimate(depth, labels["camera"], [guess(labels)])
@@ -119,7 +119,7 @@ def test_in_plane_views_give_a_nearby_answer_and_bad_counts_are_refused(estimato
     assert 0 < np.linalg.norm(a.center - b.center) < 0.05
     for bad in (0, 17):
         with pytest.raises(ho.InputError, match="views"):
-            ho.Estimator(heads="rot6d", views=bad)
+            ho.Estimator(extra_heads="rot6d", views=bad)
 
 
 def test_the_second_view_goes_to_hands_whose_heads_disagree(scene):

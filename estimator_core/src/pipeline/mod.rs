@@ -122,12 +122,12 @@ pub const MAX_VIEWS: usize = 16;
 /// their own. libtorch supports forwards on several threads that read the same weights (the
 /// way PyTorch serves one model from many threads).
 #[derive(Clone, Copy)]
-struct ForwardsOnly<'a>(&'a Estimator);
+struct ReadOnlyEstimator<'a>(&'a Estimator);
 
-// SAFETY: see `ForwardsOnly`: the threads it is sent to only read the estimator's tensors, and
+// SAFETY: see `ReadOnlyEstimator`: the threads it is sent to only read the estimator's tensors, and
 // the scope they run in ends before the borrow does.
 #[allow(unsafe_code)]
-unsafe impl Send for ForwardsOnly<'_> {}
+unsafe impl Send for ReadOnlyEstimator<'_> {}
 
 /// File name of a model inside a model folder: the localization net, or a pose head's.
 pub fn model_file(head: Option<Head>) -> String {
@@ -669,7 +669,7 @@ impl Estimator {
         }
         let per_group = i32::try_from(threads / groups).unwrap_or(1);
         let size = guesses.len().div_ceil(groups);
-        let run = |this: ForwardsOnly<'_>, g: &[HandGuess]| {
+        let run = |this: ReadOnlyEstimator<'_>, g: &[HandGuess]| {
             let mut t = StageTimes::default();
             let r = crate::model::with_threads(per_group, || {
                 this.0.estimate_group(depth, camera, g, &mut t)
@@ -677,7 +677,7 @@ impl Estimator {
             (r, t)
         };
         let parts: Vec<_> = std::thread::scope(|s| {
-            let shared = ForwardsOnly(self);
+            let shared = ReadOnlyEstimator(self);
             let others: Vec<_> = guesses
                 .chunks(size)
                 .skip(1)

@@ -4,7 +4,7 @@ use super::*;
 
 /// The single shipped head with the lowest end-to-end mean on the validation seed
 /// (models/README.md): the one whose joints, centre and confidence the pipeline uses.
-pub const DEFAULT_HEAD: Head = Head::Dense;
+pub const JOINTS_HEAD: Head = Head::Dense;
 
 /// What is published when nothing is chosen: the dense head's rotation. It meets the real-time
 /// targets, which [`BLEND_PUBLISHED`] misses at twice the network work for a fraction of a

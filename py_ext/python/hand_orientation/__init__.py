@@ -323,7 +323,7 @@ class Estimator:
     of theirs, each with an optional ``:weight`` (default :data:`DEFAULT_HEAD`, ``"dense"``;
     :data:`BLEND_HEAD`, ``"dense:16+rot6d"``, counts the dense head's rotation sixteen times
     beside the rot6d head's: a fraction of a degree more accurate on held-out data for twice
-    the network work); ``heads``: which heads run beside those (default ``"none"``; ``"all"``
+    the network work); ``extra_heads``: which heads run beside those (default ``"none"``; ``"all"``
     for the three holistic ones or e.g. ``"keypoint"``);
     ``models``: a model folder (default: the shipped models); ``threads``: libtorch threads
     (default: the cores available, at most 2; with several hands, each thread runs a group of them); ``views``: test-time in-plane
@@ -340,13 +340,13 @@ class Estimator:
     :meth:`detect` find the hands themselves: ``True``, ``False``, or the path of its weights
     (default: where the model folder has a ``detector.ot``).
     Raises :class:`ModelError` if a model file is missing, corrupt or mismatched, and
-    :class:`InputError` for a bad ``head``, ``heads``, ``views`` or ``second_view_above``.
+    :class:`InputError` for a bad ``head``, ``extra_heads``, ``views`` or ``second_view_above``.
     """
 
-    def __init__(self, head: Optional[str] = None, models: Optional[str] = None, heads: Optional[str] = None, threads: Optional[int] = None, views: int = 1, refine: bool = True, second_view_above: Optional[float] = DEFAULT_SECOND_VIEW_ABOVE, detector: Any = None):
+    def __init__(self, head: Optional[str] = None, models: Optional[str] = None, extra_heads: Optional[str] = None, threads: Optional[int] = None, views: int = 1, refine: bool = True, second_view_above: Optional[float] = DEFAULT_SECOND_VIEW_ABOVE, detector: Any = None):
         threads = _native.default_threads() if threads is None else _checked_int("threads", threads, 1, _native.max_threads())
         views = _checked_int("views", views, 1, 1 << 16)
-        for name, text in (("head", head), ("heads", heads)):
+        for name, text in (("head", head), ("extra_heads", extra_heads)):
             if text is not None and not isinstance(text, str):
                 raise InputError(f"{name} must be a str or None, not {type(text).__name__}")
             _check_text(name, text)
@@ -355,7 +355,7 @@ class Estimator:
             second = None if second_view_above is None else float(second_view_above)
         except (TypeError, ValueError, OverflowError) as e:
             raise InputError(f"second_view_above must be a number or None: {e}") from None
-        self._native = _native._Estimator(head=head, models=shipped_models() if models is None else str(models), heads=heads, threads=threads, views=views, refine=bool(refine), second_view_above=second, **_detector_args(detector))
+        self._native = _native._Estimator(head=head, models=shipped_models() if models is None else str(models), extra_heads=extra_heads, threads=threads, views=views, refine=bool(refine), second_view_above=second, **_detector_args(detector))
 
     @property
     def second_view_above(self) -> Optional[float]:

@@ -2,7 +2,7 @@
 head: dense                 # whose rotation is published: a head (dense, rot6d, quaternion, keypoint)
                             # or heads joined by + for the mean of their rotations, each with an
                             # optional :weight (dense:16+rot6d: a little more accurate, twice the work)
-heads: none                 # heads run beside the published ones (comma-separated; "all": the three
+extra_heads: none           # heads run beside the published ones (comma-separated; "all": the three
                             # holistic ones)
 # models: <checkout>/models   (default: the shipped models, found beside the binary or by the ROS package path)
 tolerance: 0.1              # s: newest tracker tf may be this far from the image stamp

@@ -6,7 +6,7 @@
   <arg name="image" default="$(arg camera)/depth/image_raw" doc="the depth image topic (16UC1 mm or 32FC1 m)"/>
   <arg name="camera_info" default="$(arg camera)/depth/camera_info" doc="its camera_info topic"/>
   <arg name="head" default="dense"/>
-  <arg name="heads" default="none"/>
+  <arg name="extra_heads" default="none"/>
   <arg name="smoothing" default="0.0"/>
   <arg name="views" default="1" doc="test-time in-plane views per crop (1-16)"/>
   <arg name="second_view_above_deg" default="30.0" doc="with 1 view: heads' disagreement beyond which a hand also gets its crop turned by 180 deg (negative: never)"/>
@@ -17,7 +17,7 @@
   <node pkg="hand_orientation" type="hand_orientation_node" name="hand_orientation" output="screen" required="true">
     <rosparam command="load" file="$(find hand_orientation)/config/node.yaml"/>
     <param name="head" value="$(arg head)"/>
-    <param name="heads" value="$(arg heads)"/>
+    <param name="extra_heads" value="$(arg extra_heads)"/>
     <param name="smoothing" value="$(arg smoothing)"/>
     <param name="views" value="$(arg views)"/>
     <param name="second_view_above_deg" value="$(arg second_view_above_deg)"/>

@@ -11,7 +11,7 @@
 //! `~models` (the shipped models), `~head` (dense: the dense head's rotation; dense:16+rot6d, the mean of the
 //! two heads' rotations with the dense one weighted sixteen times, is a little more accurate
 //! for twice the network work),
-//! `~heads` ("none" beside the published ones; "all": the holistic heads), `~detector` (the
+//! `~extra_heads` ("none" beside the published ones; "all": the holistic heads), `~detector` (the
 //! hand detector's weights; default `detector.ot` in `~models`), `~threads` (1), `~views`
 //! (1; up to 16 test-time in-plane views per crop, averaged: more accurate for as many network
 //! passes), `~second_view_above_deg` (30; with one view, a hand whose heads disagree by more
@@ -353,6 +353,11 @@ fn run() -> Result<()> {
         rosrust::set_max_message_len_for(topic, MAX_TF_MESSAGE_BYTES);
     }
     let head_name: String = param("~head", DEFAULT_PUBLISHED.to_string());
+    if rosrust::param("~heads").is_some_and(|p| p.exists().unwrap_or(false)) {
+        anyhow::bail!(
+            "~heads is now called ~extra_heads (the heads run beside the published ones)"
+        );
+    }
     let setup = EstimatorSettings {
         models: param("~models", shipped_models_dir().display().to_string()).into(),
         threads: param("~threads", i64::from(default_threads())),
@@ -360,9 +365,9 @@ fn run() -> Result<()> {
         refine: param("~refine", true),
         ..EstimatorSettings::with_heads(
             Some(&head_name),
-            &param("~heads", DEFAULT_HEADS.to_string()),
+            &param("~extra_heads", DEFAULT_HEADS.to_string()),
         )
-        .map_err(|e| anyhow::anyhow!("~head / ~heads: {e}"))?
+        .map_err(|e| anyhow::anyhow!("~head / ~extra_heads: {e}"))?
     }
     .second_view_above_or_never(param(
         "~second_view_above_deg",
@@ -539,7 +544,7 @@ fn setup_error(e: SetupError, setup: &EstimatorSettings) -> anyhow::Error {
         SetupError::Config(c @ ConfigError::SecondView(_)) => {
             anyhow::anyhow!("~second_view_above_deg: {c}")
         }
-        SetupError::Config(c) => anyhow::anyhow!("~head / ~heads: {c}"),
+        SetupError::Config(c) => anyhow::anyhow!("~head / ~extra_heads: {c}"),
         SetupError::Model(m) => anyhow::Error::new(m).context(format!(
             "loading the models from {}",
             setup.models.display()
