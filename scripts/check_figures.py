@@ -42,6 +42,7 @@ def figures(root=ROOT):
         "synth_behind_mm": real["synthetic"]["surface_median_mm"]["mean"],
         "real_turn": real["real"]["turn_deg"]["mean"],
         "synth_turn": real["synthetic"]["turn_deg"]["mean"],
+        "real_centre_px": real["real"]["centre_px"]["mean"],
     }
     for name, head in (("dense", "dense"), ("blend", "dense:16+rot6d"), ("rot6d", "rot6d"), ("quaternion", "quaternion"), ("keypoint", "keypoint")):
         f[f"{name}_0"] = o[head]["shift_0"]["mean_deg"]
@@ -76,6 +77,7 @@ PHRASES = [
     ("models/README.md", "the default gives {views2:.1f}° end to end"),
     ("models/README.md", "joints {real_behind_mm:.1f} mm behind the observed surface against {synth_behind_mm:.1f} mm"),
     ("models/README.md", "turns the estimate within {real_turn:.1f}° against {synth_turn:.1f}°"),
+    ("models/README.md", "the published centre lies {real_centre_px:.1f} px from them"),
     ("docs/ros.md", "a frame of four hands takes ≈ {p50_4:.1f} ms"),
     ("docs/ros.md", "is {blend_e2e:.1f}° end to end against the default's {dense_e2e:.1f}° on the report seed"),
     ("docs/ros.md", "end to end {dense_e2e:.1f}° → {views2:.1f}° at 2 views, the published centre {center_px:.2f} → {views2_center_px:.2f} px"),

@@ -23,9 +23,15 @@ that need none are made on every hand, real and synthetic alike:
 
 An ideal estimator scores 0 deg on both equivariance checks; the synthetic figure is what the
 networks reach on the data they learnt from, and the gap between the synthetic and the real
-figure is the domain gap the report tracks. Real frames have no tracker: the hand guess is
-the nearest blob (the pixels within 8 cm of the nearest 1 % of the depth), as the synthetic
-frames' is in this script, so that both go through the same steps.
+figure is the domain gap the report tracks.
+
+The real frames' hand centres were placed by eye (data/real_sr305/labels.json: the midpoint of
+the middle- and ring-finger roots, good to about 15 px); each hand's guess is that centre, its
+depth the median measured within 5 px plus 1 cm (the centre lies inside the hand). A synthetic
+hand's guess is its true centre. With the labels, one figure that needs them: the published
+centre's distance (px) to the labelled centre. With --detector, the hand detector runs on the
+real frames too: whether a detection lies within 10 cm (and 4 cm) of the labelled centre, its
+side, and the detections elsewhere.
 """
 
 from __future__ import annotations
@@ -65,16 +71,28 @@ def real_frames() -> list[tuple[str, np.ndarray]]:
     return out
 
 
-def nearest_blob(depth: np.ndarray, camera: ho.Camera) -> np.ndarray | None:
-    """The 3-D centre of the pixels within 8 cm of the frame's nearest 1 % of depth."""
-    valid = np.isfinite(depth) & (depth > 0.1)
-    if valid.sum() < 100:
+LABELS = REAL / "labels.json"
+
+
+def labelled_pixels() -> dict[str, tuple[int, int]]:
+    """Each real frame's hand centre placed by eye, (u, v) px, by frame name."""
+    return {k: tuple(v) for k, v in json.loads(LABELS.read_text())["centres_px"].items()}
+
+
+def labelled_centre(depth: np.ndarray, camera: ho.Camera, uv) -> np.ndarray | None:
+    """The 3-D point of a labelled centre pixel: the median depth measured within 5 px, plus
+    1 cm (the centre lies inside the hand); None where nothing was measured there."""
+    u, v = int(uv[0]), int(uv[1])
+    window = depth[max(v - 5, 0):v + 6, max(u - 5, 0):u + 6]
+    window = window[np.isfinite(window) & (window > 0.1)]
+    if window.size == 0:
         return None
-    near = np.percentile(depth[valid], 1.0)
-    v, u = np.nonzero(valid & (depth < near + 0.08))
-    z = float(np.median(depth[v, u]))
-    uc, vc = float(np.median(u)), float(np.median(v))
-    return np.array([(uc - camera.cx) / camera.fx * z, (vc - camera.cy) / camera.fy * z, z])
+    z = float(np.median(window)) + 0.01
+    return np.array([(u - camera.cx) / camera.fx * z, (v - camera.cy) / camera.fy * z, z])
+
+
+def pixel_of(p, camera: ho.Camera) -> np.ndarray:
+    return np.array([camera.fx * p[0] / p[2] + camera.cx, camera.fy * p[1] / p[2] + camera.cy])
 
 
 def mirrored(depth: np.ndarray, camera: ho.Camera):
@@ -111,7 +129,8 @@ def surface_residuals_mm(depth: np.ndarray, camera: ho.Camera, joints: np.ndarra
 
 
 def checks(est: ho.Estimator, depth: np.ndarray, camera: ho.Camera, side: str, guess: np.ndarray):
-    """The three label-free figures of one hand (None where the estimator gave no answer)."""
+    """The three label-free figures of one hand and the published centre's distance to the
+    guess's pixel, the labelled centre (None where the estimator gave no answer)."""
     [r] = est.estimate(depth, camera, [ho.Hand(side, guess)])
     if not r.ok:
         return None
@@ -131,6 +150,7 @@ def checks(est: ho.Estimator, depth: np.ndarray, camera: ho.Camera, side: str, g
         "surface_within": (sum(-10.0 <= x <= 30.0 for x in res) / len(res)) if res else None,
         "mirror_deg": angle_deg(S @ m.rotation @ S, r.rotation) if m.ok else None,
         "turn_deg": float(np.mean(turns)) if turns else None,
+        "centre_px": float(np.linalg.norm(pixel_of(r.center, camera) - pixel_of(guess, camera))),
     }
 
 
@@ -149,6 +169,7 @@ def summarise(rows: list[dict]) -> dict:
             k: (100.0 * v if k != "n" else v) for k, v in stat("surface_within").items()},
         "mirror_deg": stat("mirror_deg"),
         "turn_deg": stat("turn_deg"),
+        "centre_px": stat("centre_px"),
     }
 
 
@@ -165,6 +186,66 @@ def gallery(items, path: Path, columns: int = 5, size: int = 192) -> None:
     viz.save_png(str(path), sheet)
 
 
+def frame_tile(depth: np.ndarray, found: list, hand, scale: float = 0.5) -> np.ndarray:
+    """A whole frame in colour (near red, far blue) at ``scale``: the labelled hand centre a
+    white square, each detection a dot, orange for a left hand and cyan for a right one."""
+    small = depth[::round(1 / scale), ::round(1 / scale)]
+    img = viz._colour(small, 0.3, 1.5)
+
+    def mark(p, colour, r):
+        u, v = int(round(p[0] * scale)), int(round(p[1] * scale))
+        img[max(v - r, 0):v + r + 1, max(u - r, 0):u + r + 1] = colour
+
+    if hand is not None:
+        u = REAL_CAMERA.fx * hand[0] / hand[2] + REAL_CAMERA.cx
+        v = REAL_CAMERA.fy * hand[1] / hand[2] + REAL_CAMERA.cy
+        for a, b in (((-1, -1), (1, -1)), ((1, -1), (1, 1)), ((1, 1), (-1, 1)), ((-1, 1), (-1, -1))):
+            viz._line(img, ((u + 16 * a[0]) * scale, (v + 16 * a[1]) * scale),
+                      ((u + 16 * b[0]) * scale, (v + 16 * b[1]) * scale), (255, 255, 255), 1)
+    for d in found:
+        mark(d.pixel, (255, 150, 0) if d.side == "left" else (0, 230, 255), 2 + int(3 * d.score))
+    return img
+
+
+def detector_figures(est: ho.Estimator, frames) -> tuple[dict, list]:
+    """The detector on each real frame: whether a detection lies within 10 cm (4 cm) of the
+    labelled hand centre, its side (the frames show a right hand), and the detections
+    elsewhere."""
+    rows, tiles = [], []
+    labels = labelled_pixels()
+    for k, (name, depth) in enumerate(frames):
+        hand = labelled_centre(depth, REAL_CAMERA, labels[name])
+        # stamps far apart: each frame is a view of its own, no track carries over
+        found = est.detect(depth, REAL_CAMERA, stamp=100.0 * k)
+        dist = [None if hand is None else float(np.linalg.norm(np.asarray(d.position) - hand)) for d in found]
+        near = [d for d, m in zip(found, dist) if m is not None and m <= 0.10]
+        rows.append({"frame": name, "detections": len(found), "hand_found": bool(near),
+                     "within_4cm": any(m is not None and m <= 0.04 for m in dist),
+                     "side": near[0].side if near else None,
+                     "distance_cm": 100.0 * min(m for m in dist if m is not None) if near else None,
+                     "elsewhere": len(found) - len(near)})
+        tiles.append(frame_tile(depth, found, hand))
+    summary = {
+        "frames": len(rows),
+        "hand_found": sum(r["hand_found"] for r in rows),
+        "hand_found_within_4cm": sum(r["within_4cm"] for r in rows),
+        "side_right": sum(r["side"] == "right" for r in rows),
+        "detections_elsewhere": sum(r["elsewhere"] for r in rows),
+        "per_frame": rows,
+    }
+    return summary, tiles
+
+
+def sheet(tiles: list, columns: int = 5) -> np.ndarray:
+    h, w = tiles[0].shape[:2]
+    rows = math.ceil(len(tiles) / columns)
+    out = np.full((rows * (h + 4), columns * (w + 4), 3), 255, dtype=np.uint8)
+    for k, tile in enumerate(tiles):
+        y, x = divmod(k, columns)
+        out[y * (h + 4):y * (h + 4) + h, x * (w + 4):x * (w + 4) + w] = tile
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--models", default=None, help="model folder (default: the shipped models)")
@@ -173,42 +254,48 @@ def main(argv=None) -> int:
     ap.add_argument("--json", type=Path, required=True)
     ap.add_argument("--report", type=Path)
     ap.add_argument("--gallery", type=Path)
+    ap.add_argument("--detector", type=Path,
+                    help="also run this hand detector on the real frames (detector.ot)")
+    ap.add_argument("--detector-gallery", type=Path,
+                    help="the real frames with the detector's hands, as a PNG")
     args = ap.parse_args(argv)
 
     est = ho.Estimator(models=args.models)
     real_rows, shown = [], []
+    labels = labelled_pixels()
     for name, depth in real_frames():
-        guess = nearest_blob(depth, REAL_CAMERA)
+        guess = labelled_centre(depth, REAL_CAMERA, labels[name])
         row = None if guess is None else checks(est, depth, REAL_CAMERA, "right", guess)
         real_rows.append(row)
         if row is not None:
             shown.append((depth, REAL_CAMERA, row["result"]))
     synth_rows, synth_err = [], []
     for i in range(args.synthetic):
-        depth, labels = ho.render_scene(args.seed + i, sensor="sr305")
-        cam = labels["camera"]
-        guess = nearest_blob(depth, cam)
-        if guess is None:
-            continue
-        # only scenes whose nearest blob is the hand: the real frames' guesses are
-        if np.linalg.norm(guess - np.asarray(labels["center"])) > 0.08:
-            continue
-        row = checks(est, depth, cam, labels["side"], guess)
+        depth, labels_i = ho.render_scene(args.seed + i, sensor="sr305")
+        cam = labels_i["camera"]
+        row = checks(est, depth, cam, labels_i["side"], np.asarray(labels_i["center"]))
         synth_rows.append(row)
         if row is not None:
-            synth_err.append(ho.orientation_error_deg(row["result"].rotation, labels["rotation"]))
+            synth_err.append(ho.orientation_error_deg(row["result"].rotation, labels_i["rotation"]))
     command = "scripts/real_frames.py " + " ".join(sys.argv[1:] if argv is None else argv)
     figures = {
         "command": command,
-        "real": {"frames": "data/real_sr305 (19 RealSense SR305 frames, MIT)", **summarise(real_rows)},
-        "synthetic": {"frames": f"sr305 profile, seeds {args.seed}-{args.seed + args.synthetic - 1}, "
-                                "scenes whose nearest blob is the hand", **summarise(synth_rows),
+        "real": {"frames": "data/real_sr305 (19 RealSense SR305 frames, MIT), hand centres placed by eye",
+                 **summarise(real_rows)},
+        "synthetic": {"frames": f"sr305 profile, seeds {args.seed}-{args.seed + args.synthetic - 1}",
+                      **summarise(synth_rows),
                       "orientation_error_mean_deg": float(np.mean(synth_err)) if synth_err else None},
         "per_frame": [
             None if r is None else {k: v for k, v in r.items() if k != "result"} | {
                 "quaternion": list(r["result"].quaternion)}
             for r in real_rows],
     }
+    if args.detector:
+        det = ho.Estimator(models=args.models, detector=str(args.detector))
+        figures["detector"], tiles = detector_figures(det, real_frames())
+        figures["detector"]["file"] = str(args.detector)
+        if args.detector_gallery:
+            viz.save_png(str(args.detector_gallery), sheet(tiles))
     args.json.write_text(json.dumps(figures, indent=1) + "\n")
     if args.gallery:
         gallery(shown, args.gallery)
@@ -231,9 +318,9 @@ def markdown(f: dict) -> str:
         "The shipped default (the dense head) on the 19 real RealSense SR305 frames of "
         "`data/real_sr305/` (one person holding the right hand out at 0.45–0.65 m, MIT; the "
         "folder's README says where they come from) and on synthetic frames of the `sr305` "
-        "profile. The real frames have no labels, so the figures are ones that need none; "
-        "each real hand's guess is the nearest blob of its frame (no tracker), and the "
-        "synthetic frames go through the same steps. What each figure is: the docstring of "
+        "profile. Each real hand's centre was placed by eye (`data/real_sr305/labels.json`, "
+        "good to about 15 px) and is its guess (no tracker); a synthetic hand's guess is its "
+        "true centre. The figures need no orientation labels. What each figure is: the docstring of "
         "`scripts/real_frames.py`. The synthetic scenes are harder than these real frames "
         "(any orientation, close views, held objects, against one open or spread hand facing "
         "the camera), so a real figure better than the synthetic one is no sign that real "
@@ -247,7 +334,8 @@ def markdown(f: dict) -> str:
     ]
     for key, name, unit in (("surface_median_mm", "joints behind the surface (median per hand)", " mm"),
                             ("surface_within_pct", "joints within −10…+30 mm of it", " %"),
-                            ("turn_deg", "turn: 90/180/270° frames against turned estimate", "°")):
+                            ("turn_deg", "turn: 90/180/270° frames against turned estimate", "°"),
+                            ("centre_px", "published centre to the labelled centre (real: placed by eye, ±15 px)", " px")):
         r, s = f["real"].get(key), f["synthetic"].get(key)
         gap = "–" if r is None or s is None else f"{r['mean'] - s['mean']:+.1f}{unit}"
         lines.append(f"| {name} | {cell(f['real'], key, unit)} | {cell(f['synthetic'], key, unit)} | {gap} |")
@@ -260,7 +348,17 @@ def markdown(f: dict) -> str:
     lines.append(f"Hands answered: {f['real']['answered']} of {f['real']['hands']} real, "
                  f"{f['synthetic']['answered']} of {f['synthetic']['hands']} synthetic; the synthetic "
                  f"hands' orientation error against their labels: "
-                 f"{f['synthetic']['orientation_error_mean_deg']:.1f}° mean.\n\n`{f['command']}`\n")
+                 f"{f['synthetic']['orientation_error_mean_deg']:.1f}° mean.\n")
+    d = f.get("detector")
+    if d is not None:
+        lines.append(f"**The hand detector** (`{d['file']}`) on the same real frames, without their "
+                     f"labels: a detection lies within 10 cm of the labelled centre in {d['hand_found']} of "
+                     f"{d['frames']} frames (within 4 cm in {d['hand_found_within_4cm']}), named the right "
+                     f"hand in {d['side_right']} of those; {d['detections_elsewhere']} detections lie "
+                     "elsewhere (heads, the clutter at the frame's border).\n")
+        lines.append("![the real frames with the detector's hands: the labelled centre a white square, "
+                     "each detection a dot, orange left, cyan right](real_frames_detector.png)\n")
+    lines.append(f"`{f['command']}`\n")
     return "\n".join(lines)
 
 

@@ -69,11 +69,13 @@ def test_a_camera_without_a_size_takes_the_arrays(estimator):
 def test_the_real_sr305_frames_are_read_and_their_hands_answered(estimator, real_frames_script):
     frames = real_frames_script.real_frames()
     assert len(frames) == 19
+    labels = real_frames_script.labelled_pixels()
+    assert sorted(labels) == sorted(name for name, _ in frames)
     on_surface = 0
     for name, depth in frames:
         assert depth.shape == (480, 640) and depth.dtype == np.float32
         cam = real_frames_script.REAL_CAMERA
-        guess = real_frames_script.nearest_blob(depth, cam)
+        guess = real_frames_script.labelled_centre(depth, cam, labels[name])
         assert guess is not None and 0.3 < guess[2] < 0.8, name
         [hand] = estimator.estimate(depth, cam, [ho.Hand("right", guess)])
         assert hand.ok, (name, hand.error)
@@ -81,6 +83,17 @@ def test_the_real_sr305_frames_are_read_and_their_hands_answered(estimator, real
         # the voted joints lie inside the hand: a few mm to 2 cm behind the measured skin
         on_surface += len(residuals) > 10 and -10.0 <= np.median(residuals) <= 40.0
     assert on_surface >= 17, on_surface
+
+
+def test_the_candidate_detector_finds_the_labelled_hand_in_most_real_frames(root, real_frames_script):
+    """The detector that the tests run, on the real SR305 frames it never saw: a detection
+    within 10 cm of the hand centre placed by eye in at least half of them (13 of 19 when this
+    test was written; the four frames nearer than 0.45 m are missed)."""
+    est = ho.Estimator(detector=str(root / "models/candidates/detector.ot"))
+    figures, tiles = real_frames_script.detector_figures(est, real_frames_script.real_frames())
+    assert figures["frames"] == 19 and len(tiles) == 19
+    assert figures["hand_found"] >= 10, figures
+    assert figures["side_right"] >= figures["hand_found"] // 2, figures
 
 
 def test_the_label_free_checks_are_zero_for_an_exactly_equivariant_answer(real_frames_script):
