@@ -23,6 +23,7 @@ def figures(root=ROOT):
     ev = json.loads((root / "docs/evaluation.json").read_text())
     bench = json.loads((root / "docs/bench_avx2.json").read_text())
     real = json.loads((root / "docs/real_frames.json").read_text())
+    det = json.loads((root / "docs/detector_evaluation.json").read_text())
     o, e = ev["orientation"], ev["end_to_end"]
     f = {
         "loc_px": ev["localization"]["mean_px"],
@@ -43,6 +44,18 @@ def figures(root=ROOT):
         "real_turn": real["real"]["turn_deg"]["mean"],
         "synth_turn": real["synthetic"]["turn_deg"]["mean"],
         "real_centre_px": real["real"]["centre_px"]["mean"],
+        "det_recall": 100 * det["target_range"]["recall"],
+        "det_precision": 100 * det["target_range"]["precision"],
+        "det_side": 100 * det["target_range"]["side_accuracy"],
+        "det_own_recall": 100 * det["detections"]["recall"],
+        "det_own_precision": 100 * det["detections"]["precision"],
+        "det_near": 100 * det["orientation"]["near_recall"],
+        "det_centre": 100 * det["orientation"]["centre_within_4cm"],
+        "det_e2e": det["orientation"]["from_detections_mean_deg"],
+        "det_e2e_tracker": det["orientation"]["from_tracker_mean_deg"],
+        "real_det_found": real["detector"]["hand_found_within_4cm"],
+        "real_det_right": real["detector"]["side_right"],
+        "real_det_elsewhere": real["detector"]["detections_elsewhere"],
     }
     for name, head in (("dense", "dense"), ("blend", "dense:16+rot6d"), ("rot6d", "rot6d"), ("quaternion", "quaternion"), ("keypoint", "keypoint")):
         f[f"{name}_0"] = o[head]["shift_0"]["mean_deg"]
@@ -78,6 +91,16 @@ PHRASES = [
     ("models/README.md", "joints {real_behind_mm:.1f} mm behind the observed surface against {synth_behind_mm:.1f} mm"),
     ("models/README.md", "turns the estimate within {real_turn:.1f}° against {synth_turn:.1f}°"),
     ("models/README.md", "the published centre lies {real_centre_px:.1f} px from them"),
+    ("models/README.md", "recall {det_recall:.1f} %, precision {det_precision:.1f} % within 4 cm at 0.3–3.5 m, side {det_side:.1f} %"),
+    ("docs/detector.md", "| recall (a reported hand within 4 cm) | {det_recall:.1f} % |"),
+    ("docs/detector.md", "| precision | {det_precision:.1f} % |"),
+    ("docs/detector.md", "| side right | {det_side:.1f} % |"),
+    ("docs/detector.md", "before the localization stage | {det_own_recall:.1f} %, {det_own_precision:.1f} % |"),
+    ("docs/detector.md", "| a detection within 10 cm | {det_near:.1f} % |"),
+    ("docs/detector.md", "| published centre within 4 cm, on those hands | {det_centre:.1f} % |"),
+    ("docs/detector.md", "| {det_e2e:.1f}° / {det_e2e_tracker:.1f}° |"),
+    ("docs/detector.md", "within 4 cm of the hand in {real_det_found} of them, named the right hand in {real_det_right} of those"),
+    ("docs/detector.md", "and {real_det_elsewhere} detections lie elsewhere"),
     ("docs/ros.md", "a frame of four hands takes ≈ {p50_4:.1f} ms"),
     ("docs/ros.md", "is {blend_e2e:.1f}° end to end against the default's {dense_e2e:.1f}° on the report seed"),
     ("docs/ros.md", "end to end {dense_e2e:.1f}° → {views2:.1f}° at 2 views, the published centre {center_px:.2f} → {views2_center_px:.2f} px"),

@@ -132,7 +132,9 @@ def derive(report, ci=None):
 def main(path, ci_path=None):
     ci = json.load(open(ci_path)) if ci_path else None
     t = derive(json.load(open(path)), ci)
-    json.dump({"derived_from": path, "ci_samples": CI_SAMPLES, "sigmas": SIGMAS, **t}, sys.stdout, indent=2)
+    source = path if ci is None else (
+        f"{path}, with the CI set of `hand_orientation eval --samples {CI_SAMPLES} --seed 2000000 --skip-ablations`")
+    json.dump({"derived_from": source, "ci_samples": CI_SAMPLES, "sigmas": SIGMAS, **t}, sys.stdout, indent=2)
     print()
 
 

@@ -63,6 +63,11 @@ run models/pose_dense.ot 216374 3 --stage dense --shift-sigma-px 8 --loss distan
 run models/pose_dense.ot 236674 3 --stage dense --shift-sigma-px 8 --loss distance --align principal-axis --restart-schedule --lr 3e-4 --rotation-weight 0.2 --palm-fit-weights 8,1,1,1,1,1,1,1,1
 run models/pose_dense.ot 259274 3 --stage dense --shift-sigma-px 8 --loss distance --align principal-axis --restart-schedule --lr 3e-4 --rotation-weight 0.2
 run models/pose_dense.ot 272985 3 --stage dense --shift-sigma-px 8 --loss distance --align principal-axis --restart-schedule --lr 3e-4 --rotation-weight 0.2
+# then on every sensor profile (models/SELECTION.md): 100 minutes on the mixture, then with half
+# and then seven tenths of the scenes from the default distribution
+run models/pose_dense.ot 279991 3 --stage dense --shift-sigma-px 8 --loss distance --align principal-axis --restart-schedule --lr 3e-4 --rotation-weight 0.2 --sensors all
+run models/pose_dense.ot 295693 3 --stage dense --shift-sigma-px 8 --loss distance --align principal-axis --restart-schedule --lr 2e-4 --rotation-weight 0.2 --sensors all --default-scenes 0.5
+run models/pose_dense.ot 299864 3 --stage dense --shift-sigma-px 8 --loss distance --align principal-axis --restart-schedule --lr 1e-4 --rotation-weight 0.2 --sensors all --default-scenes 0.7
 run models/pose_keypoint.ot 9000 4 --stage keypoint --shift-sigma-px 8
 
 # ablations: both arms of each comparison at the same short budget (500 steps)
