@@ -101,6 +101,8 @@ PHRASES = [
     ("docs/detector.md", "| {det_e2e:.1f}° / {det_e2e_tracker:.1f}° |"),
     ("docs/detector.md", "within 4 cm of the hand in {real_det_found} of them, named the right hand in {real_det_right} of those"),
     ("docs/detector.md", "and {real_det_elsewhere} detections lie elsewhere"),
+    ("README.md", "the trained candidate finds {det_recall:.1f} % of the hands within 4 cm"),
+    ("README.md", "and {real_det_found} of the 19 real SR305 hands"),
     ("docs/ros.md", "a frame of four hands takes ≈ {p50_4:.1f} ms"),
     ("docs/ros.md", "is {blend_e2e:.1f}° end to end against the default's {dense_e2e:.1f}° on the report seed"),
     ("docs/ros.md", "end to end {dense_e2e:.1f}° → {views2:.1f}° at 2 views, the published centre {center_px:.2f} → {views2_center_px:.2f} px"),
