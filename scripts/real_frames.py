@@ -118,8 +118,7 @@ def surface_residuals_mm(depth: np.ndarray, camera: ho.Camera, joints: np.ndarra
     out = []
     h, w = depth.shape
     for j in joints:
-        u = int(round(camera.fx * j[0] / j[2] + camera.cx))
-        v = int(round(camera.fy * j[1] / j[2] + camera.cy))
+        u, v = (int(round(c)) for c in pixel_of(j, camera))
         if 1 <= u < w - 1 and 1 <= v < h - 1:
             window = depth[v - 1:v + 2, u - 1:u + 2]
             window = window[np.isfinite(window)]
@@ -178,12 +177,7 @@ def gallery(items, path: Path, columns: int = 5, size: int = 192) -> None:
     for depth, camera, r in items:
         tiles.append(viz.hand_closeup(depth, camera, r.center, [r.rotation], size=size,
                                       side_m=0.32, joints=r.joints))
-    rows = math.ceil(len(tiles) / columns)
-    sheet = np.full((rows * (size + 4), columns * (size + 4), 3), 255, dtype=np.uint8)
-    for k, tile in enumerate(tiles):
-        y, x = divmod(k, columns)
-        sheet[y * (size + 4):y * (size + 4) + size, x * (size + 4):x * (size + 4) + size] = tile
-    viz.save_png(str(path), sheet)
+    viz.save_png(str(path), sheet(tiles, columns))
 
 
 def frame_tile(depth: np.ndarray, found: list, hand, scale: float = 0.5) -> np.ndarray:
@@ -197,8 +191,7 @@ def frame_tile(depth: np.ndarray, found: list, hand, scale: float = 0.5) -> np.n
         img[max(v - r, 0):v + r + 1, max(u - r, 0):u + r + 1] = colour
 
     if hand is not None:
-        u = REAL_CAMERA.fx * hand[0] / hand[2] + REAL_CAMERA.cx
-        v = REAL_CAMERA.fy * hand[1] / hand[2] + REAL_CAMERA.cy
+        u, v = pixel_of(hand, REAL_CAMERA)
         for a, b in (((-1, -1), (1, -1)), ((1, -1), (1, 1)), ((1, 1), (-1, 1)), ((-1, 1), (-1, -1))):
             viz._line(img, ((u + 16 * a[0]) * scale, (v + 16 * a[1]) * scale),
                       ((u + 16 * b[0]) * scale, (v + 16 * b[1]) * scale), (255, 255, 255), 1)
@@ -237,6 +230,7 @@ def detector_figures(est: ho.Estimator, frames) -> tuple[dict, list]:
 
 
 def sheet(tiles: list, columns: int = 5) -> np.ndarray:
+    """Equal tiles on a white sheet, ``columns`` to a row, 4 px apart."""
     h, w = tiles[0].shape[:2]
     rows = math.ceil(len(tiles) / columns)
     out = np.full((rows * (h + 4), columns * (w + 4), 3), 255, dtype=np.uint8)
