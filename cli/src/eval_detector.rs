@@ -286,6 +286,58 @@ fn judge(
     (c, matched)
 }
 
+/// One list of detections judged frame by frame: the sweep, the counts at the threshold (within
+/// 4 cm), the counts within 10 cm and those hands' position errors.
+struct Tally {
+    sweep: Vec<Counts>,
+    at_threshold: Counts,
+    near: Counts,
+    position_errors: Vec<(f64, f64)>,
+}
+
+impl Tally {
+    fn new() -> Self {
+        Tally {
+            sweep: vec![Counts::default(); SWEEP.len()],
+            at_threshold: Counts::default(),
+            near: Counts::default(),
+            position_errors: Vec::new(),
+        }
+    }
+
+    /// Adds one frame's `found` against its `hands`; gives the frame's counts at `threshold`
+    /// and its hands paired with a detection within 10 cm (hand, detection index).
+    fn add(
+        &mut self,
+        hands: &[HandTruth],
+        found: &[Detection],
+        threshold: f64,
+    ) -> (Counts, Vec<(usize, usize)>) {
+        for (i, &t) in SWEEP.iter().enumerate() {
+            self.sweep[i].add(&judge(hands, found, t, TARGET_RANGE_M, MATCH_M).0);
+        }
+        let (c, _) = judge(hands, found, threshold, TARGET_RANGE_M, MATCH_M);
+        let (near, matched) = judge(hands, found, threshold, TARGET_RANGE_M, NEAR_M);
+        self.at_threshold.add(&c);
+        self.near.add(&near);
+        self.position_errors.extend(
+            matched
+                .iter()
+                .map(|&(h, d)| position_error(&found[d], &hands[h])),
+        );
+        (c, matched)
+    }
+
+    /// (threshold, recall, precision) of the sweep.
+    fn sweep(&self) -> Vec<(f64, f64, f64)> {
+        SWEEP
+            .iter()
+            .zip(&self.sweep)
+            .map(|(&t, c)| (t, c.recall(), c.precision()))
+            .collect()
+    }
+}
+
 pub fn run(args: &Args) -> Result<DetectorEvaluation> {
     let path = args
         .detector
@@ -302,21 +354,15 @@ pub fn run(args: &Args) -> Result<DetectorEvaluation> {
     let published = Published::default();
     let model = HandModel::embedded()?;
     let low = SWEEP[0].min(detector.threshold);
-    let mut all = Counts::default();
+    let (mut reported, mut own) = (Tally::new(), Tally::new());
     let mut by_bin = vec![Counts::default(); BINS.len()];
     let mut by_people: std::collections::BTreeMap<String, Counts> = Default::default();
     let mut by_sensor: std::collections::BTreeMap<String, Counts> = Default::default();
-    let mut sweep = vec![Counts::default(); SWEEP.len()];
-    let mut raw_sweep = vec![Counts::default(); SWEEP.len()];
-    let mut raw_all = Counts::default();
-    let mut raw_position_errors = Vec::new();
     let mut refine_ms = Vec::new();
     let mut times: std::collections::BTreeMap<String, Vec<f64>> = Default::default();
     let (mut empty_frames, mut empty_detections) = (0usize, 0usize);
     let (mut from_det, mut from_tracker) = (Vec::new(), Vec::new());
     let mut centre_m = Vec::new();
-    let mut near_counts = Counts::default();
-    let mut position_errors = Vec::new();
     let mut tiles = Vec::new();
     for k in 0..args.frames {
         let frame = DetectionFrame::sample(hand_synth::item_seed(args.seed, k), &[], &model);
@@ -331,58 +377,11 @@ pub fn run(args: &Args) -> Result<DetectorEvaluation> {
         let started = Instant::now();
         let found = estimator.refine_detections(&view, &frame.camera, raw.clone());
         refine_ms.push(started.elapsed().as_secs_f64() * 1e3);
-        for (i, &t) in SWEEP.iter().enumerate() {
-            raw_sweep[i].add(&judge(&frame.hands, &raw, t, TARGET_RANGE_M, MATCH_M).0);
-        }
-        raw_all.add(
-            &judge(
-                &frame.hands,
-                &raw,
-                detector.threshold,
-                TARGET_RANGE_M,
-                MATCH_M,
-            )
-            .0,
-        );
-        let (_, raw_near) = judge(
-            &frame.hands,
-            &raw,
-            detector.threshold,
-            TARGET_RANGE_M,
-            NEAR_M,
-        );
-        raw_position_errors.extend(
-            raw_near
-                .iter()
-                .map(|&(h, d)| position_error(&raw[d], &frame.hands[h])),
-        );
+        own.add(&frame.hands, &raw, detector.threshold);
         if args.gallery.is_some() && tiles.len() < 12 {
             tiles.push(tile(&frame, &found, detector.threshold));
         }
-        for (i, &t) in SWEEP.iter().enumerate() {
-            sweep[i].add(&judge(&frame.hands, &found, t, TARGET_RANGE_M, MATCH_M).0);
-        }
-        let (c, _) = judge(
-            &frame.hands,
-            &found,
-            detector.threshold,
-            TARGET_RANGE_M,
-            MATCH_M,
-        );
-        let (near, matched) = judge(
-            &frame.hands,
-            &found,
-            detector.threshold,
-            TARGET_RANGE_M,
-            NEAR_M,
-        );
-        near_counts.add(&near);
-        position_errors.extend(
-            matched
-                .iter()
-                .map(|&(h, d)| position_error(&found[d], &frame.hands[h])),
-        );
-        all.add(&c);
+        let (c, matched) = reported.add(&frame.hands, &found, detector.threshold);
         by_sensor
             .entry(frame.sensor.name().into())
             .or_default()
@@ -437,14 +436,7 @@ pub fn run(args: &Args) -> Result<DetectorEvaluation> {
             }
         }
     }
-    let sweep_of = |counts: &[Counts]| -> Vec<(f64, f64, f64)> {
-        SWEEP
-            .iter()
-            .zip(counts)
-            .map(|(&t, c)| (t, c.recall(), c.precision()))
-            .collect()
-    };
-    let sweep = sweep_of(&sweep);
+    let sweep = reported.sweep();
     let best_threshold = sweep
         .iter()
         .max_by(|a, b| a.1.min(a.2).total_cmp(&b.1.min(b.2)))
@@ -455,10 +447,10 @@ pub fn run(args: &Args) -> Result<DetectorEvaluation> {
         seed: args.seed,
         frames: args.frames,
         threshold: detector.threshold,
-        target_range: row("0.3-3.5 m".into(), &all),
-        detections: row("0.3-3.5 m".into(), &raw_all),
-        detections_sweep: sweep_of(&raw_sweep),
-        detections_position: PositionError::of(&raw_position_errors),
+        target_range: row("0.3-3.5 m".into(), &reported.at_threshold),
+        detections: row("0.3-3.5 m".into(), &own.at_threshold),
+        detections_sweep: own.sweep(),
+        detections_position: PositionError::of(&own.position_errors),
         by_distance: BINS
             .iter()
             .zip(&by_bin)
@@ -469,10 +461,10 @@ pub fn run(args: &Args) -> Result<DetectorEvaluation> {
         sweep,
         best_threshold,
         empty_room_detections_per_frame: empty_detections as f64 / empty_frames.max(1) as f64,
-        position: PositionError::of(&position_errors),
+        position: PositionError::of(&reported.position_errors),
         orientation: (!from_det.is_empty()).then(|| Orientation {
             hands: from_det.len(),
-            near_recall: near_counts.recall(),
+            near_recall: reported.near.recall(),
             centre_median_m: median(&centre_m),
             centre_within_4cm: centre_m.iter().filter(|&&d| d <= MATCH_M).count() as f64
                 / centre_m.len().max(1) as f64,
