@@ -388,6 +388,10 @@ impl SensorNoise {
     }
 }
 
+/// How far a hand reaches in front of and behind its centre (m): the fingertips of a hand
+/// pointing at the camera lie about this much nearer than its centre.
+pub const HAND_REACH_M: f64 = 0.1;
+
 /// A depth camera as its ROS driver publishes it by default.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, PartialOrd, Ord)]
 #[serde(rename_all = "snake_case")]
@@ -472,20 +476,13 @@ impl SensorProfile {
         }
     }
 
-    /// The hand distances this profile's scenes are drawn from: the sensor's range within the
-    /// product's 0.3–4.5 m (m).
+    /// The hand distances this profile's scenes are drawn from (m): where all of a hand lies
+    /// within the sensor's nominal range, [`HAND_REACH_M`] inside each of its ends, within the
+    /// product's 0.3–4.5 m. A hand whose centre sat at the sensor's minimum range would have
+    /// its nearer half without depth.
     pub fn hand_range_m(self) -> (f64, f64) {
-        match self {
-            Self::Kinect => (0.6, 4.5),
-            Self::Astra => (0.6, 4.5),
-            Self::D415 => (0.45, 4.5),
-            Self::D435 => (0.3, 4.5),
-            Self::D455 => (0.5, 4.5),
-            Self::AzureNfov => (0.5, 3.86),
-            Self::AzureWfov => (0.3, 2.88),
-            Self::KinectV2 => (0.5, 4.5),
-            Self::Sr305 => (0.3, 1.5),
-        }
+        let (min, max) = self.nominal_noise().range_m();
+        ((min + HAND_REACH_M).max(0.3), (max - HAND_REACH_M).min(4.5))
     }
 
     /// The nominal noise model.
@@ -733,6 +730,11 @@ mod tests {
             assert_eq!(p.to_string().parse::<SensorProfile>(), Ok(p));
             let (lo, hi) = p.hand_range_m();
             assert!((0.3..=4.5).contains(&lo) && (0.3..=4.5).contains(&hi) && lo < hi);
+            let (min, max) = p.nominal_noise().range_m();
+            assert!(
+                lo >= min + HAND_REACH_M - 1e-9 && hi <= max - HAND_REACH_M + 1e-9,
+                "{p}"
+            );
             for _ in 0..20 {
                 let d = p.draw(&mut rng);
                 let c = d.camera;

@@ -494,7 +494,15 @@ impl Scene {
             rng.gen_range(m..f64::from(cam.width) - m),
             rng.gen_range(m..f64::from(cam.height) - m),
         );
-        let center = Point3::from(cam.ray(&pixel) * distance);
+        let mut center = Point3::from(cam.ray(&pixel) * distance);
+        // The range is the sensor's along its axis: a hand off the axis moves out along its
+        // ray until all of it is within the sensor's range.
+        if let Some(profile) = sensor {
+            let near = profile.hand_range_m().0;
+            if center.z < near {
+                center *= near / center.z;
+            }
+        }
         let mut camera_from_hand = match config.orientation {
             OrientationSampler::Uniform => uniform_rotation(&mut rng),
             OrientationSampler::Natural => natural_rotation(&mut rng),

@@ -125,3 +125,21 @@ fn the_same_seed_renders_the_same_frame() {
     assert_eq!(a.to_millimetres(), b.to_millimetres());
     assert_ne!(a.to_millimetres(), c.to_millimetres());
 }
+
+#[test]
+fn a_profiles_nearest_hands_lie_wholly_within_its_sensors_range() {
+    for p in SensorProfile::ALL {
+        let (near, _) = p.hand_range_m();
+        let (min, _) = p.nominal_noise().range_m();
+        let config = SceneConfig::for_sensor(p, (near, near + 0.05), false);
+        for s in scenes(30, &config) {
+            // off the axis too: the range is the sensor's along its axis
+            assert!(s.hand.center.z >= near - 1e-9, "{p}: {}", s.hand.center.z);
+            let nearest = s.hand.joints.iter().map(|j| j.z).fold(f64::MAX, f64::min);
+            assert!(
+                nearest >= min - 0.01,
+                "{p}: a joint at {nearest:.3} m, range from {min}"
+            );
+        }
+    }
+}
