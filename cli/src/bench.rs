@@ -638,14 +638,20 @@ fn detector_timings(
             .map(|k| world.frame(k as f64 / 15.0, k, &model).0)
             .collect();
         let (mut detect_ms, mut frame_ms, mut hands) = (Vec::new(), Vec::new(), 0usize);
+        // each thread count through all the frames before the other: libtorch switching its
+        // threads between two calls costs more than either call
         for pass in 0..=repeat {
+            set_threads(1);
+            for image in &frames {
+                let t = Instant::now();
+                estimator.detect(&image.view(), &camera)?;
+                if pass > 0 {
+                    detect_ms.push(ms_since(t));
+                }
+            }
+            set_threads(threads);
             for image in &frames {
                 let view = image.view();
-                set_threads(1);
-                let t = Instant::now();
-                estimator.detect(&view, &camera)?;
-                let d = ms_since(t);
-                set_threads(threads);
                 let t = Instant::now();
                 let found: Vec<_> = estimator
                     .detect(&view, &camera)?
@@ -653,10 +659,8 @@ fn detector_timings(
                     .map(|d| d.guess())
                     .collect();
                 let results = estimator.estimate(&view, &camera, &found);
-                let f = ms_since(t);
                 if pass > 0 {
-                    detect_ms.push(d);
-                    frame_ms.push(f);
+                    frame_ms.push(ms_since(t));
                     hands += results.iter().filter(|r| r.is_ok()).count();
                 }
             }
