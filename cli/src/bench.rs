@@ -604,8 +604,8 @@ pub fn run(args: &Args) -> Result<()> {
 }
 
 /// The hand detector on the simulated Kinect's frames of one person and of three (30 frames
-/// each): its time per frame on one thread (grid, network, decoding, and the localization stage
-/// moving its detections: `Estimator::detect`), and a whole frame
+/// each): its time per frame on one thread, alone (grid, network, decoding) and with the
+/// localization stage moving its detections (`Estimator::detect`), and a whole frame
 /// with the hands from it (detection, then every hand found through both stages) at the
 /// headline threads; p50 ms.
 fn detector_timings(
@@ -637,15 +637,23 @@ fn detector_timings(
         let frames: Vec<_> = (0..30u64)
             .map(|k| world.frame(k as f64 / 15.0, k, &model).0)
             .collect();
-        let (mut detect_ms, mut frame_ms, mut hands) = (Vec::new(), Vec::new(), 0usize);
-        // each thread count through all the frames before the other: libtorch switching its
-        // threads between two calls costs more than either call
+        let detector = estimator
+            .detector()
+            .context("the estimator was built with its detector")?;
+        let (mut alone_ms, mut detect_ms, mut frame_ms, mut hands) =
+            (Vec::new(), Vec::new(), Vec::new(), 0usize);
+        // each thread count through all the frames before the other, so that no timing holds
+        // libtorch switching its threads
         for pass in 0..=repeat {
             set_threads(1);
             for image in &frames {
                 let t = Instant::now();
+                detector.detect(&image.view(), &camera)?;
+                let a = ms_since(t);
+                let t = Instant::now();
                 estimator.detect(&image.view(), &camera)?;
                 if pass > 0 {
+                    alone_ms.push(a);
                     detect_ms.push(ms_since(t));
                 }
             }
@@ -674,6 +682,8 @@ fn detector_timings(
             label,
             json!({
                 "width": camera.width, "height": camera.height,
+                // the detector alone (grid, network, decoding)
+                "detector_one_thread_ms_p50": quantile(&alone_ms, 0.5),
                 // the detector and the localization stage moving its detections
                 "detect_one_thread_ms_p50": quantile(&detect_ms, 0.5),
                 "frame_with_detected_hands_ms_p50": quantile(&frame_ms, 0.5),
