@@ -7,8 +7,9 @@ The figures come from the committed outputs of the commands the docs name: the r
 (docs/evaluation.json, `hand_orientation eval ... --seed 1000000`), the camera table
 (docs/evaluation_sensors.json), the real frames (docs/real_frames.json) and the benchmark
 (docs/bench_avx2.json, `hand_orientation bench --repeat 5`). Each check is a phrase, formatted
-from those figures, that must appear in a file (whitespace and line breaks do not matter). A doc
-that quotes an old figure, or a regenerated report the docs were not updated for, fails.
+from those figures, that must appear in a file (whitespace, line breaks and quote markers do
+not matter). A doc that quotes an old figure, or a regenerated report the docs were not updated
+for, fails.
 """
 import json
 import re
@@ -24,6 +25,7 @@ def figures(root=ROOT):
     bench = json.loads((root / "docs/bench_avx2.json").read_text())
     real = json.loads((root / "docs/real_frames.json").read_text())
     det = json.loads((root / "docs/detector_evaluation.json").read_text())
+    cells = json.loads((root / "docs/evaluation_sensors.json").read_text())["rows"]
     o, e = ev["orientation"], ev["end_to_end"]
     f = {
         "loc_px": ev["localization"]["mean_px"],
@@ -57,6 +59,16 @@ def figures(root=ROOT):
         "real_det_right": real["detector"]["side_right"],
         "real_det_elsewhere": real["detector"]["detections_elsewhere"],
     }
+    cell = {(r["sensor"], r["bin"]): r["mean_deg"] for r in cells}
+    stereo, other = ("d415", "d435", "d455"), ("kinect", "astra", "azure_nfov", "azure_wfov", "kinect_v2", "sr305")
+    for s in stereo:
+        f[f"{s}_mid"] = cell[(s, "0.8-3.5")]
+    near = [cell[(s, "0.8-3.5")] for s in stereo]
+    far = [cell[(s, "beyond 2.5")] for s in stereo]
+    rest = [cell[(s, "0.8-3.5")] for s in other]
+    f.update(stereo_mid_lo=min(near), stereo_mid_hi=max(near), stereo_far_lo=min(far), stereo_far_hi=max(far))
+    f.update(other_mid_lo=min(rest), other_mid_hi=max(rest))
+    f["within_15"] = " and ".join(sorted(n for n, v in [("Astra", cell[("astra", "0.8-3.5")]), ("Kinect v1", cell[("kinect", "0.8-3.5")]), ("SR305", cell[("sr305", "0.8-3.5")]), ("Azure Kinect NFOV", cell[("azure_nfov", "0.8-3.5")]), ("Kinect v2", cell[("kinect_v2", "0.8-3.5")])] if v <= 15.0))
     for name, head in (("dense", "dense"), ("blend", "dense:16+rot6d"), ("rot6d", "rot6d"), ("quaternion", "quaternion"), ("keypoint", "keypoint")):
         f[f"{name}_0"] = o[head]["shift_0"]["mean_deg"]
         f[f"{name}_12"] = o[head]["shift_12"]["mean_deg"]
@@ -103,6 +115,9 @@ PHRASES = [
     ("docs/detector.md", "and {real_det_elsewhere} detections lie elsewhere"),
     ("README.md", "the trained candidate finds {det_recall:.1f} % of the hands within 4 cm"),
     ("README.md", "and {real_det_found} of the 19 real SR305 hands"),
+    ("README.md", "default meets 15° at 0.8–3.5 m for the {within_15} only, and errs {d435_mid:.0f}° (D435), {d455_mid:.0f}° (D455) and {d415_mid:.0f}° (D415) there and {stereo_far_lo:.0f}–{stereo_far_hi:.0f}° beyond 2.5 m on the stereo cameras"),
+    ("models/README.md", "the default errs {stereo_mid_lo:.0f}–{stereo_mid_hi:.0f}° at 0.8–3.5 m and {stereo_far_lo:.0f}–{stereo_far_hi:.0f}° beyond 2.5 m"),
+    ("models/README.md", "structured-light cameras are within {other_mid_lo:.1f}–{other_mid_hi:.1f}°"),
     ("docs/ros.md", "a frame of four hands takes ≈ {p50_4:.1f} ms"),
     ("docs/ros.md", "is {blend_e2e:.1f}° end to end against the default's {dense_e2e:.1f}° on the report seed"),
     ("docs/ros.md", "end to end {dense_e2e:.1f}° → {views2:.1f}° at 2 views, the published centre {center_px:.2f} → {views2_center_px:.2f} px"),
@@ -110,7 +125,8 @@ PHRASES = [
 
 
 def flat(text):
-    return re.sub(r"\s+", " ", text)
+    """Whitespace, line breaks and the markers of quoted lines collapsed to single spaces."""
+    return re.sub(r"\s+", " ", re.sub(r"\n[ \t]*>[ \t]?", "\n", text))
 
 
 def disagreements(root=ROOT, values=None):
