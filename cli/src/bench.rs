@@ -640,8 +640,8 @@ fn detector_timings(
         let detector = estimator
             .detector()
             .context("the estimator was built with its detector")?;
-        let (mut alone_ms, mut detect_ms, mut frame_ms, mut hands) =
-            (Vec::new(), Vec::new(), Vec::new(), 0usize);
+        let (mut alone_ms, mut detect_ms, mut frame_ms, mut frame_detect_ms, mut hands) =
+            (Vec::new(), Vec::new(), Vec::new(), Vec::new(), 0usize);
         // each thread count through all the frames before the other, so that no timing holds
         // libtorch switching its threads
         for pass in 0..=repeat {
@@ -666,9 +666,11 @@ fn detector_timings(
                     .iter()
                     .map(|d| d.guess())
                     .collect();
+                let d = ms_since(t);
                 let results = estimator.estimate(&view, &camera, &found);
                 if pass > 0 {
                     frame_ms.push(ms_since(t));
+                    frame_detect_ms.push(d);
                     hands += results.iter().filter(|r| r.is_ok()).count();
                 }
             }
@@ -687,6 +689,8 @@ fn detector_timings(
                 // the detector and the localization stage moving its detections
                 "detect_one_thread_ms_p50": quantile(&detect_ms, 0.5),
                 "frame_with_detected_hands_ms_p50": quantile(&frame_ms, 0.5),
+                // of it, the detection with its refinement (on one thread, as always)
+                "frame_detect_ms_p50": quantile(&frame_detect_ms, 0.5),
                 "threads": threads,
                 "hands_per_frame": hands as f64 / frame_ms.len().max(1) as f64,
             }),

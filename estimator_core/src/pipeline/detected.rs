@@ -16,16 +16,23 @@ use crate::{DepthView, PinholeCamera};
 impl Estimator {
     /// Every hand the detector finds in the frame, strongest first, each moved by the
     /// localization stage ([`Estimator::refine_detections`]).
+    ///
+    /// Both run on one intra-op thread whatever [`crate::model::set_threads`] says: on a
+    /// quiet 2-core machine a second thread made them slower, not faster (`bench --detector`:
+    /// the detector 5.0 ms on two threads against 3.6 ms on one, the localization stage moving
+    /// its detections about 2 ms either way).
     pub fn detect(
         &self,
         view: &DepthView<'_>,
         camera: &PinholeCamera,
     ) -> Result<Vec<Detection>, DetectError> {
-        let found = match self.detector() {
-            Some(d) => d.detect(view, camera)?,
-            None => return Err(DetectError::NotLoaded),
+        let Some(detector) = self.detector() else {
+            return Err(DetectError::NotLoaded);
         };
-        Ok(self.refine_detections(view, camera, found))
+        crate::model::with_threads(1, || {
+            let found = detector.detect(view, camera)?;
+            Ok(self.refine_detections(view, camera, found))
+        })
     }
 
     /// `found` (strongest first) moved by the localization stage: each detection's pixel
