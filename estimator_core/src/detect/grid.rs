@@ -69,33 +69,41 @@ impl Grid {
                 limit: MAX_GRID_PIXELS,
             });
         }
-        let mut depth_m = vec![f32::INFINITY; gw * gh];
-        let mut fold = |x: usize, y: usize, m: Option<f32>| {
-            if let Some(m) = m {
-                let cell = &mut depth_m[(y / f) * gw + x / f];
-                *cell = cell.min(m);
-            }
-        };
-        match view.pixels() {
+        // the grid column of each image column, once: no division per pixel
+        let columns: Vec<usize> = (0..w).map(|x| x / f).collect();
+        let depth_m = match view.pixels() {
             DepthPixels::Millimetres(p) => {
+                // the nearest reading in millimetres first (0: none), metres once per grid pixel
+                let mut nearest = vec![u32::MAX; gw * gh];
                 for (y, row) in p.chunks_exact(w).enumerate() {
-                    for (x, &mm) in row.iter().enumerate() {
-                        fold(x, y, mm_to_m(mm));
+                    let out = &mut nearest[(y / f) * gw..][..gw];
+                    for (&mm, &gx) in row.iter().zip(&columns) {
+                        if mm != 0 {
+                            out[gx] = out[gx].min(u32::from(mm));
+                        }
                     }
                 }
+                nearest
+                    .into_iter()
+                    .map(|mm| u16::try_from(mm).ok().and_then(mm_to_m).unwrap_or(f32::NAN))
+                    .collect()
             }
             DepthPixels::Metres(p) => {
+                let mut nearest = vec![f32::INFINITY; gw * gh];
                 for (y, row) in p.chunks_exact(w).enumerate() {
-                    for (x, &m) in row.iter().enumerate() {
-                        fold(x, y, valid_m(m));
+                    let out = &mut nearest[(y / f) * gw..][..gw];
+                    for (&m, &gx) in row.iter().zip(&columns) {
+                        if let Some(m) = valid_m(m) {
+                            out[gx] = out[gx].min(m);
+                        }
                     }
                 }
+                nearest
+                    .into_iter()
+                    .map(|d| if d.is_infinite() { f32::NAN } else { d })
+                    .collect()
             }
-        }
-        depth_m
-            .iter_mut()
-            .filter(|d| d.is_infinite())
-            .for_each(|d| *d = f32::NAN);
+        };
         Ok(Self {
             factor,
             width: gw,
@@ -192,6 +200,53 @@ mod tests {
         assert_eq!((g.factor, g.width, g.height), (4, 212, 120));
         assert!(g.input().iter().all(|&v| (v - 1.0).abs() < 1e-9));
         assert_eq!(g.reference_depth(&Point2::new(3.0, 3.0)), None);
+    }
+
+    #[test]
+    fn both_encodings_give_the_nearest_reading_of_each_block() {
+        // a size the factor does not divide, readings up to the encoding's largest, holes
+        let camera = PinholeCamera {
+            fx: 400.0,
+            fy: 400.0,
+            cx: 150.0,
+            cy: 100.0,
+            width: 301,
+            height: 203,
+        };
+        let f = factor_for(&camera) as usize;
+        let mut state = 12345u32;
+        let mm: Vec<u16> = (0..301 * 203)
+            .map(|_| {
+                state = state.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+                match state >> 28 {
+                    0..=2 => 0,
+                    3 => u16::MAX,
+                    _ => (state >> 16) as u16,
+                }
+            })
+            .collect();
+        let m: Vec<f32> = mm
+            .iter()
+            .map(|&v| {
+                if v == 0 {
+                    f32::NAN
+                } else {
+                    f32::from(v) / 1000.0
+                }
+            })
+            .collect();
+        let a = Grid::new(&DepthView::millimetres(301, 203, &mm).unwrap(), &camera).unwrap();
+        let b = Grid::new(&DepthView::metres(301, 203, &m).unwrap(), &camera).unwrap();
+        for gy in 0..a.height {
+            for gx in 0..a.width {
+                let block = (gy * f..((gy + 1) * f).min(203))
+                    .flat_map(|y| (gx * f..((gx + 1) * f).min(301)).map(move |x| y * 301 + x));
+                let nearest = block.filter_map(|i| mm_to_m(mm[i])).reduce(f32::min);
+                let (x, y) = (gx as i64, gy as i64);
+                assert_eq!(a.at(x, y), nearest, "({gx}, {gy})");
+                assert_eq!(b.at(x, y), nearest, "({gx}, {gy})");
+            }
+        }
     }
 
     #[test]
