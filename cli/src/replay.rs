@@ -137,6 +137,8 @@ struct Accuracy {
     /// Per hand with joints on both sides: the mean distance of its joints to the truth's (m).
     joint_error_m: Vec<f64>,
     matched: usize,
+    /// Matched hands named with the truth's side (a detected hand is matched by position).
+    side_right: usize,
     truth_hands_in_view: usize,
 }
 
@@ -328,7 +330,9 @@ pub fn run(args: &Args) -> Result<()> {
                             entry["joint_error_m"] = json!(d);
                         }
                         acc.matched += 1;
+                        acc.side_right += usize::from(t.side == h.side);
                         entry["orientation_error_deg"] = json!(e);
+                        entry["truth_side"] = json!(t.side);
                         entry["center_error_px"] = json!(px);
                     }
                     if !args.quiet {
@@ -404,6 +408,7 @@ pub fn run(args: &Args) -> Result<()> {
         "hands": hands_total,
         "truth_hands_in_view": acc.truth_hands_in_view,
         "matched_hands": acc.matched,
+        "matched_side_right_pct": (acc.matched > 0).then(|| 100.0 * acc.side_right as f64 / acc.matched as f64),
         "orientation_mean_deg": mean(&acc.orientation_deg),
         "orientation_median_deg": median(&acc.orientation_deg),
         "geodesic_mean_deg": mean(&acc.geodesic_deg),
@@ -420,9 +425,10 @@ pub fn run(args: &Args) -> Result<()> {
         "wall_s": wall_s,
     });
     println!(
-        "replayed {frames} frames ({dropped_frames} dropped), {hands_total} hand estimates ({} matched to ground truth of {} hands in view); orientation_mean_deg={} center_mean_px={} (tracker guess {} px); frame-to-frame rotation {} deg; {:.1} ms per frame",
+        "replayed {frames} frames ({dropped_frames} dropped), {hands_total} hand estimates ({} matched to ground truth of {} hands in view, {} of them named with its side); orientation_mean_deg={} center_mean_px={} (tracker guess {} px); frame-to-frame rotation {} deg; {:.1} ms per frame",
         acc.matched,
         acc.truth_hands_in_view,
+        acc.side_right,
         fmt(mean(&acc.orientation_deg)),
         fmt(mean(&acc.center_px)),
         fmt(mean(&acc.tracker_px)),
