@@ -70,6 +70,17 @@ run models/pose_dense.ot 295693 3 --stage dense --shift-sigma-px 8 --loss distan
 run models/pose_dense.ot 299864 3 --stage dense --shift-sigma-px 8 --loss distance --align principal-axis --restart-schedule --lr 1e-4 --rotation-weight 0.2 --sensors all --default-scenes 0.7
 run models/pose_keypoint.ot 9000 4 --stage keypoint --shift-sigma-px 8
 
+# the hand detector, trained by wall-clock on one thread beside other work (models/SELECTION.md:
+# 18 516 steps in five runs; the fourth was stopped after 16 of its 105 minutes, the fifth
+# resumed it), then its threshold set to the sweep's best on the validation seed
+# (`eval-detector --seed 3000000`: 0.30 in models/detector.json)
+if [[ ! -f models/detector.train.json ]]; then
+    "${bin}" train-detector --out models/detector.ot --minutes 75 --seed 1
+    for minutes in 35 100 105 88; do
+        "${bin}" train-detector --out models/detector.ot --resume --minutes "${minutes}" --lr 1e-3 --threads 1
+    done
+fi
+
 # ablations: both arms of each comparison at the same short budget (500 steps)
 run models/ablation/pose_quaternion_ray.ot 500 11 --stage quaternion
 run models/ablation/pose_quaternion_camera.ot 500 12 --stage quaternion --camera-relative

@@ -1117,7 +1117,7 @@ fn a_short_fuzz_pass_over_every_input_class_finds_no_crash_hang_or_unbounded_sta
 }
 
 /// The hand detector the tests run (relative to the checkout).
-const DETECTOR: &str = "models/candidates/detector.ot";
+const DETECTOR: &str = "models/detector.ot";
 
 #[test]
 fn replay_finds_the_hands_of_the_demo_bag_without_its_tracker() {
@@ -1154,7 +1154,7 @@ fn replay_finds_the_hands_of_the_demo_bag_without_its_tracker() {
         "the localization stage refines the detector's centres: {r}"
     );
     // the sides of the detected hands, against the truth's (a tracker's own are its truth);
-    // the candidate names 88 % of these hands right, a coin would name half
+    // the shipped detector names 86 % of these hands right, a coin would name half
     let side = |r: &serde_json::Value| r["matched_side_right_pct"].as_f64().unwrap();
     assert_eq!(side(&tracked), 100.0, "{tracked}");
     assert!((75.0..=100.0).contains(&side(&r)), "{r}");

@@ -8,7 +8,7 @@ use std::time::Duration;
 use integration_tests::ros_procs::{release_bin, repo_root, Proc, RosCore};
 
 /// The hand detector the tests run (relative to the checkout).
-const DETECTOR: &str = "models/candidates/detector.ot";
+const DETECTOR: &str = "models/detector.ot";
 
 /// The `detector:=` argument of a launch file for [`DETECTOR`].
 fn detector_arg() -> String {

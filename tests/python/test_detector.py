@@ -11,7 +11,7 @@ import hand_orientation as ho
 
 
 # the hand detector the tests run
-DETECTOR = "models/candidates/detector.ot"
+DETECTOR = "models/detector.ot"
 
 
 @pytest.fixture(scope="module")

@@ -1,7 +1,7 @@
 <!-- hand_orientation_node on a depth camera alone: the hand detector finds every hand, with no
      skeleton tracker. Frames: <side>_hand_<id>_orientation, an id per hand while it stays in view.
-     roslaunch hand_orientation camera_only.launch camera:=camera detector:=PATH [image:=TOPIC camera_info:=TOPIC]
-     No detector ships yet: detector:=$PWD/models/candidates/detector.ot tries the candidate (docs/detector.md).
+     roslaunch hand_orientation camera_only.launch camera:=camera [image:=TOPIC camera_info:=TOPIC detector:=PATH]
+     The shipped detector is below its targets (docs/detector.md).
      sim:=true runs the simulated camera (sensor:=kinect, d435, azure_nfov, ...) without a tracker. -->
 <launch>
   <arg name="detector" default="" doc="the hand detector's weights (empty: detector.ot in the model folder)"/>
