@@ -170,9 +170,9 @@ pub fn markdown(e: &SensorEvaluation) -> String {
          distance bin: orientation mean (median) error in degrees, and the published centre's \
          mean error in px. Each bin holds the part of it where the profile's hands lie wholly \
          within the sensor's range (`–`: none; the JSON gives each bin's distances). Each \
-         profile's scenes are the training mixture's (docs/synthetic_data.md): its cameras drawn around the nominal one, close views \
-         and held objects included; the Kinect row is therefore harder than the report's Kinect \
-         scenes (docs/evaluation.md). The targets: ≤ 15° and ≤ 3 px at 0.8–3.5 m, ≤ 15° at \
+         profile's scenes are the training mixture's (docs/synthetic_data.md): its cameras \
+         drawn around the nominal one, close views and held objects included; the Kinect row is \
+         therefore harder than the report's Kinect scenes (docs/evaluation.md). The targets: ≤ 15° and ≤ 3 px at 0.8–3.5 m, ≤ 15° at \
          0.3–0.8 m, ≤ 20° at 3.5–4.5 m, and ≤ 20° beyond 2.5 m for the stereo cameras.\n\n`{}`\n",
         e.published, e.seed, e.command
     );
