@@ -1156,7 +1156,7 @@ fn replay_finds_the_hands_of_the_demo_bag_without_its_tracker() {
     // the sides of the detected hands, against the truth's (a tracker's own are its truth);
     // the shipped detector names 86 % of these hands right, a coin would name half
     let side = |r: &serde_json::Value| r["matched_side_right_pct"].as_f64().unwrap();
-    assert_eq!(side(&tracked), 100.0, "{tracked}");
+    assert!((side(&tracked) - 100.0).abs() < 1e-9, "{tracked}");
     assert!((75.0..=100.0).contains(&side(&r)), "{r}");
 }
 
