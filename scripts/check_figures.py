@@ -19,6 +19,11 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 
 
+# the names the README gives the non-stereo profiles
+NAMES = {"kinect": "Kinect v1", "astra": "Astra", "azure_nfov": "Azure Kinect NFOV",
+         "azure_wfov": "Azure Kinect WFOV", "kinect_v2": "Kinect v2", "sr305": "SR305"}
+
+
 def figures(root=ROOT):
     """The figures the docs quote, by name, from the committed run outputs."""
     ev = json.loads((root / "docs/evaluation.json").read_text())
@@ -68,7 +73,7 @@ def figures(root=ROOT):
     rest = [cell[(s, "0.8-3.5")] for s in other]
     f.update(stereo_mid_lo=min(near), stereo_mid_hi=max(near), stereo_far_lo=min(far), stereo_far_hi=max(far))
     f.update(other_mid_lo=min(rest), other_mid_hi=max(rest))
-    f["within_15"] = " and ".join(sorted(n for n, v in [("Astra", cell[("astra", "0.8-3.5")]), ("Kinect v1", cell[("kinect", "0.8-3.5")]), ("SR305", cell[("sr305", "0.8-3.5")]), ("Azure Kinect NFOV", cell[("azure_nfov", "0.8-3.5")]), ("Kinect v2", cell[("kinect_v2", "0.8-3.5")])] if v <= 15.0))
+    f["within_15"] = " and ".join(sorted(NAMES[s] for s in other if cell[(s, "0.8-3.5")] <= 15.0))
     for name, head in (("dense", "dense"), ("blend", "dense:16+rot6d"), ("rot6d", "rot6d"), ("quaternion", "quaternion"), ("keypoint", "keypoint")):
         f[f"{name}_0"] = o[head]["shift_0"]["mean_deg"]
         f[f"{name}_12"] = o[head]["shift_12"]["mean_deg"]

@@ -85,10 +85,10 @@ def test_the_real_sr305_frames_are_read_and_their_hands_answered(estimator, real
     assert on_surface >= 17, on_surface
 
 
-def test_the_candidate_detector_finds_the_labelled_hand_in_most_real_frames(root, real_frames_script):
-    """The detector that the tests run, on the real SR305 frames it never saw: a detection
-    within 10 cm of the hand centre placed by eye in at least half of them (16 of 19 when this
-    test was written; three of the four frames nearer than 0.45 m are missed)."""
+def test_the_shipped_detector_finds_the_labelled_hand_in_most_real_frames(root, real_frames_script):
+    """The shipped detector, on the real SR305 frames it never saw: a detection within 10 cm of
+    the hand centre placed by eye in at least half of them (17 of 19 with the detector shipped
+    today; the nearest frames are missed)."""
     est = ho.Estimator(detector=str(root / "models/detector.ot"))
     figures, tiles = real_frames_script.detector_figures(est, real_frames_script.real_frames())
     assert figures["frames"] == 19 and len(tiles) == 19
