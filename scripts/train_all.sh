@@ -68,6 +68,13 @@ run models/pose_dense.ot 272985 3 --stage dense --shift-sigma-px 8 --loss distan
 run models/pose_dense.ot 279991 3 --stage dense --shift-sigma-px 8 --loss distance --align principal-axis --restart-schedule --lr 3e-4 --rotation-weight 0.2 --sensors all
 run models/pose_dense.ot 295693 3 --stage dense --shift-sigma-px 8 --loss distance --align principal-axis --restart-schedule --lr 2e-4 --rotation-weight 0.2 --sensors all --default-scenes 0.5
 run models/pose_dense.ot 299864 3 --stage dense --shift-sigma-px 8 --loss distance --align principal-axis --restart-schedule --lr 1e-4 --rotation-weight 0.2 --sensors all --default-scenes 0.7
+# the dense net's variant for the active-stereo cameras: the dense net above trained on in one
+# more warm restart on the RealSense D400 profiles alone (models/SELECTION.md)
+if [[ ! -f models/pose_dense.stereo.train.json ]]; then
+    for ext in ot json train.json; do cp "models/pose_dense.${ext}" "models/pose_dense.stereo.${ext}"; done
+    head -1 models/pose_dense.loss.csv >models/pose_dense.stereo.loss.csv
+fi
+run models/pose_dense.stereo.ot 309739 5 --stage dense --shift-sigma-px 8 --loss distance --align principal-axis --restart-schedule --lr 2e-4 --rotation-weight 0.2 --sensors d415,d435,d455
 run models/pose_keypoint.ot 9000 4 --stage keypoint --shift-sigma-px 8
 
 # the hand detector, trained by wall-clock on one thread beside other work (models/SELECTION.md:

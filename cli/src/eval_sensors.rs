@@ -32,6 +32,11 @@ pub struct Args {
     /// Only these profiles (comma-separated; default every one).
     #[arg(long, value_delimiter = ',')]
     pub sensors: Option<Vec<SensorProfile>>,
+    /// Which profiles go through the model folder's stereo variant, where it has one: auto (by
+    /// their image size, as the product does), stereo (every profile) or other (none: the one
+    /// model everywhere).
+    #[arg(long, default_value = "auto", value_parser = ["auto", "stereo", "other"])]
+    pub camera_kind: String,
 }
 
 /// The distance bins of the sensor table (m): near (wrist, head and tabletop cameras), the
@@ -55,6 +60,10 @@ pub struct Row {
     pub median_deg: f64,
     /// The published centre (the dense head's voted centre), mean error in px.
     pub center_mean_px: Option<f64>,
+    /// Whether the profile's frames went through the model folder's stereo variant
+    /// (`CameraKind::Auto` by the profile's image size).
+    #[serde(default)]
+    pub stereo_variant: bool,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -77,13 +86,16 @@ pub fn run(args: &Args) -> Result<SensorEvaluation> {
     let model = HandModel::embedded()?;
     let (published, heads) =
         select_heads(None, DEFAULT_HEADS).map_err(|e| anyhow::anyhow!("default heads: {e}"))?;
-    let estimator = Estimator::load(&args.models, &heads)?;
+    let mut estimator = Estimator::load(&args.models, &heads)?;
+    estimator.set_camera_kind(args.camera_kind.parse()?);
     let sensors = args
         .sensors
         .clone()
         .unwrap_or_else(|| SensorProfile::ALL.to_vec());
     let mut rows = Vec::new();
+    let has_variant = !estimator.stereo_heads().is_empty();
     for (k, &sensor) in sensors.iter().enumerate() {
+        let stereo_variant = has_variant && estimator.camera_kind().is_stereo(&sensor.camera());
         for (b, &(name, lo, hi)) in BINS.iter().enumerate() {
             let Some(range) = within(sensor, lo, hi) else {
                 continue;
@@ -108,6 +120,7 @@ pub fn run(args: &Args) -> Result<SensorEvaluation> {
                 mean_deg: head.summary.mean_deg,
                 median_deg: head.summary.median_deg,
                 center_mean_px: e.dense_voted_center.as_ref().map(|c| c.mean_px),
+                stereo_variant,
             });
             let r = rows.last().context("a row")?;
             println!(
@@ -154,6 +167,9 @@ fn regenerate_command(args: &Args) -> String {
         let names: Vec<&str> = s.iter().map(|p| p.name()).collect();
         let _ = write!(c, " --sensors {}", names.join(","));
     }
+    if args.camera_kind != "auto" {
+        let _ = write!(c, " --camera-kind {}", args.camera_kind);
+    }
     c
 }
 
@@ -176,13 +192,26 @@ pub fn markdown(e: &SensorEvaluation) -> String {
          0.3–0.8 m, ≤ 20° at 3.5–4.5 m, and ≤ 20° beyond 2.5 m for the stereo cameras.\n\n`{}`\n",
         e.published, e.seed, e.command
     );
+    if e.rows.iter().any(|r| r.stereo_variant) {
+        let _ = writeln!(
+            md,
+            "Rows marked *stereo variant* went through the model folder's dense net for the \
+             active-stereo cameras (`pose_dense.stereo.ot`), as the product does by default at \
+             their image sizes; the others through the one model for every camera.\n"
+        );
+    }
     let _ = write!(md, "| profile |");
     for (name, _, _) in BINS {
         let _ = write!(md, " {name} m |");
     }
     let _ = writeln!(md, "\n|---|{}", "---|".repeat(BINS.len()));
     for (sensor, bins) in &by_sensor {
-        let _ = write!(md, "| {sensor} |");
+        let variant = if bins.values().any(|r| r.stereo_variant) {
+            " (stereo variant)"
+        } else {
+            ""
+        };
+        let _ = write!(md, "| {sensor}{variant} |");
         for (name, _, _) in BINS {
             match bins.get(name) {
                 Some(r) => {

@@ -87,6 +87,10 @@ pub struct Args {
     /// The detector's weights (default: `detector.ot` in the model folder).
     #[arg(long)]
     pub detector: Option<PathBuf>,
+    /// Which frames go through the model folder's stereo variant, where it has one: auto (the
+    /// RealSense D400 image sizes), stereo (every frame) or other (none).
+    #[arg(long, default_value = "auto", value_parser = ["auto", "stereo", "other"])]
+    pub camera_kind: String,
 }
 
 impl Args {
@@ -99,6 +103,7 @@ impl Args {
             refine: self.refine,
             detector: self.hands_from != "tracker",
             detector_file: self.detector.clone(),
+            camera_kind: self.camera_kind.parse()?,
             ..EstimatorSettings::with_heads(Some(&self.head), &self.extra_heads)
                 .map_err(|e| anyhow::anyhow!("--head / --extra-heads: {e}"))?
         }

@@ -7,6 +7,17 @@ fn cli() -> Command {
     Command::new(env!("CARGO_BIN_EXE_hand_orientation"))
 }
 
+/// Runs `command`, which must succeed (else its stderr is the failure).
+fn succeeds(command: &mut Command) -> std::process::Output {
+    let run = command.output().unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    run
+}
+
 #[test]
 fn every_command_runs_with_idle_openmp_workers_asleep_unless_the_caller_chose() {
     let policy = |value: Option<&str>| {
@@ -36,15 +47,10 @@ fn every_command_runs_with_idle_openmp_workers_asleep_unless_the_caller_chose() 
 fn synth_writes_depth_pngs_labels_and_a_preview() {
     let out = std::env::temp_dir().join(format!("synth_cli_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
-    let run = cli()
-        .args(["synth", "--frames", "3", "--seed", "4", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
+    let run = succeeds(
+        &mut cli()
+            .args(["synth", "--frames", "3", "--seed", "4", "--out"])
+            .arg(&out),
     );
     let stdout = String::from_utf8_lossy(&run.stdout);
     let last = stdout.lines().last().unwrap();
@@ -734,18 +740,13 @@ fn replay_json(bag: &std::path::Path, extra: &[&str]) -> serde_json::Value {
         std::process::id(),
         bag.file_stem().unwrap().to_string_lossy()
     ));
-    let run = cli()
-        .arg("replay")
-        .arg(bag)
-        .args(["--quiet", "--json"])
-        .arg(&json)
-        .args(extra)
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
+    succeeds(
+        &mut cli()
+            .arg("replay")
+            .arg(bag)
+            .args(["--quiet", "--json"])
+            .arg(&json)
+            .args(extra),
     );
     serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap()
 }
@@ -888,15 +889,10 @@ fn replay_takes_other_cameras_bags_and_undoes_the_azure_kinects_distortion() {
         ("azure_nfov", "/depth/image_raw"),
     ] {
         let bag = dir.join(format!("{sensor}.bag"));
-        let run = cli()
-            .args(["sim-bag", "--seconds", "2", "--sensor", sensor, "--out"])
-            .arg(&bag)
-            .output()
-            .unwrap();
-        assert!(
-            run.status.success(),
-            "{}",
-            String::from_utf8_lossy(&run.stderr)
+        succeeds(
+            &mut cli()
+                .args(["sim-bag", "--seconds", "2", "--sensor", sensor, "--out"])
+                .arg(&bag),
         );
         let info = Command::new("rosbag")
             .arg("info")
@@ -1164,16 +1160,11 @@ fn replay_finds_the_hands_of_the_demo_bag_without_its_tracker() {
 fn a_short_detector_training_lowers_its_loss_and_eval_detector_reports_every_table() {
     let dir = std::env::temp_dir().join(format!("detector_{}", std::process::id()));
     let out = dir.join("detector.ot");
-    let run = cli()
-        .args(["train-detector", "--minutes", "0.4", "--batch", "8"])
-        .args(["--checkpoint-every", "10", "--sensors", "kinect", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
+    succeeds(
+        &mut cli()
+            .args(["train-detector", "--minutes", "0.4", "--batch", "8"])
+            .args(["--checkpoint-every", "10", "--sensors", "kinect", "--out"])
+            .arg(&out),
     );
     let loss = losses(&dir.join("detector.loss.csv"));
     assert!(loss.len() >= 12, "{loss:?}");
@@ -1222,4 +1213,126 @@ fn a_short_detector_training_lowers_its_loss_and_eval_detector_reports_every_tab
         "{md}"
     );
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// `eval-sensors` with `models` and `extra` arguments on two profiles: its JSON and its table.
+fn eval_sensors(
+    models: &std::path::Path,
+    tag: &str,
+    extra: &[&str],
+) -> (serde_json::Value, String) {
+    let two = ["--samples", "2", "--seed", "5", "--sensors", "d435,kinect"];
+    eval_sensors_with(models, tag, &[&two[..], extra].concat())
+}
+
+/// `eval-sensors` with `models` and `args`: its JSON and its table.
+fn eval_sensors_with(
+    models: &std::path::Path,
+    tag: &str,
+    args: &[&str],
+) -> (serde_json::Value, String) {
+    let dir = std::env::temp_dir().join(format!("eval_sensors_{}_{tag}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (json, md) = (dir.join("sensors.json"), dir.join("sensors.md"));
+    succeeds(
+        &mut cli()
+            .args(["eval-sensors", "--models"])
+            .arg(models)
+            .arg("--json")
+            .arg(&json)
+            .arg("--report")
+            .arg(&md)
+            .args(args),
+    );
+    let out = (
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap(),
+        std::fs::read_to_string(&md).unwrap(),
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+    out
+}
+
+#[test]
+fn eval_sensors_tables_each_profile_and_sends_the_stereo_ones_through_the_stereo_variant() {
+    // a folder whose stereo variant is the one model itself: the figures must not move, only
+    // the rows that went through it are marked
+    let models = std::env::temp_dir().join(format!("eval_sensors_models_{}", std::process::id()));
+    std::fs::create_dir_all(&models).unwrap();
+    for name in ["localization", "pose_dense"] {
+        for ext in ["ot", "json"] {
+            std::fs::copy(
+                repo().join(format!("models/{name}.{ext}")),
+                models.join(format!("{name}.{ext}")),
+            )
+            .unwrap();
+        }
+    }
+    for ext in ["ot", "json"] {
+        std::fs::copy(
+            models.join(format!("pose_dense.{ext}")),
+            models.join(format!("pose_dense.stereo.{ext}")),
+        )
+        .unwrap();
+    }
+    let (auto, auto_md) = eval_sensors(&models, "auto", &[]);
+    let (other, other_md) = eval_sensors(&models, "other", &["--camera-kind", "other"]);
+    std::fs::remove_dir_all(&models).unwrap();
+    let rows = |v: &serde_json::Value| v["rows"].as_array().unwrap().clone();
+    assert_eq!(rows(&auto).len(), 2 * 4, "{auto}");
+    for r in rows(&other) {
+        assert_eq!(r["stereo_variant"], false);
+    }
+    for (a, o) in rows(&auto).iter().zip(rows(&other)) {
+        assert_eq!(a["stereo_variant"], a["sensor"] == "d435", "{a}");
+        assert_eq!(a["samples"], 2);
+        let deg = a["mean_deg"].as_f64().unwrap();
+        assert!((0.0..=180.0).contains(&deg), "{a}");
+        assert!(
+            (deg - o["mean_deg"].as_f64().unwrap()).abs() < 1e-6,
+            "{a} {o}"
+        );
+    }
+    assert!(auto_md.contains("| d435 (stereo variant) |"), "{auto_md}");
+    assert!(auto_md.contains("| kinect |"), "{auto_md}");
+    assert!(!other_md.contains("stereo variant"), "{other_md}");
+    assert!(other["command"]
+        .as_str()
+        .unwrap()
+        .ends_with("--sensors d435,kinect --camera-kind other"));
+}
+
+#[test]
+fn the_shipped_stereo_variant_beats_the_one_model_on_the_stereo_cameras() {
+    // the CI set (seed 2 000 000, neither the report's nor the validation seed), both nets on
+    // the same scenes
+    let models = repo().join("models");
+    let sensors = ["--sensors", "d415,d435,d455", "--seed", "2000000"];
+    let mean = |v: &serde_json::Value| {
+        let rows = v["rows"].as_array().unwrap();
+        rows.iter()
+            .map(|r| r["mean_deg"].as_f64().unwrap())
+            .sum::<f64>()
+            / rows.len() as f64
+    };
+    let (variant, _) = eval_sensors_with(
+        &models,
+        "variant",
+        &[&sensors[..], &["--samples", "25"]].concat(),
+    );
+    let (one, _) = eval_sensors_with(
+        &models,
+        "one",
+        &[&sensors[..], &["--samples", "25", "--camera-kind", "other"]].concat(),
+    );
+    assert!(variant["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|r| r["stereo_variant"] == true));
+    assert!(
+        mean(&variant) < mean(&one),
+        "stereo variant {:.2} deg, the one model {:.2} deg",
+        mean(&variant),
+        mean(&one)
+    );
 }

@@ -13,8 +13,9 @@ use estimator_core::detect::{DetectError, DETECTOR_FILE};
 use estimator_core::metrics::{geodesic_angle_rad, localization_error_px, orientation_error_rad};
 use estimator_core::model::{max_threads as core_max_threads, Head};
 use estimator_core::pipeline::{
-    shipped_models_dir, Estimator as CoreEstimator, EstimatorSettings, HandEstimate, HandGuess,
-    Published, BLEND_PUBLISHED, DEFAULT_HEADS, DEFAULT_PUBLISHED, DEFAULT_SECOND_VIEW_ABOVE_DEG,
+    shipped_models_dir, CameraKind, Estimator as CoreEstimator, EstimatorSettings, HandEstimate,
+    HandGuess, Published, BLEND_PUBLISHED, DEFAULT_HEADS, DEFAULT_PUBLISHED,
+    DEFAULT_SECOND_VIEW_ABOVE_DEG,
 };
 use estimator_core::tracking::{HandTracker, TrackerSettings};
 use estimator_core::{DepthView, PinholeCamera, Side};
@@ -547,7 +548,7 @@ fn detect_failure(e: DetectError) -> Failure {
 #[pymethods]
 impl NativeEstimator {
     #[new]
-    #[pyo3(signature = (head = None, models = None, extra_heads = None, threads = None, views = 1, refine = true, second_view_above = DEFAULT_SECOND_VIEW_ABOVE_DEG, detector = None, detector_file = None))]
+    #[pyo3(signature = (head = None, models = None, extra_heads = None, threads = None, views = 1, refine = true, second_view_above = DEFAULT_SECOND_VIEW_ABOVE_DEG, detector = None, detector_file = None, camera_kind = "auto"))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -560,7 +561,9 @@ impl NativeEstimator {
         second_view_above: Option<f64>,
         detector: Option<bool>,
         detector_file: Option<PathBuf>,
+        camera_kind: &str,
     ) -> PyResult<Self> {
+        let camera_kind: CameraKind = camera_kind.parse().map_err(Failure::from)?;
         let models = models.unwrap_or_else(shipped_models_dir);
         // by default the detector is loaded where there is one
         let explicit = detector_file.is_some();
@@ -574,6 +577,7 @@ impl NativeEstimator {
             views,
             refine,
             second_view_above,
+            camera_kind,
             ..EstimatorSettings::with_heads(head, extra_heads.unwrap_or(DEFAULT_HEADS))
                 .map_err(Failure::from)?
         };
@@ -620,6 +624,22 @@ impl NativeEstimator {
     #[getter]
     fn models(&self) -> PathBuf {
         self.models.clone()
+    }
+
+    #[getter]
+    fn camera_kind(&self) -> &'static str {
+        self.inner
+            .lock()
+            .map_or(CameraKind::Auto, |e| e.camera_kind())
+            .name()
+    }
+
+    #[getter]
+    fn stereo_heads(&self) -> Vec<&'static str> {
+        self.inner.lock().map_or_else(
+            |_| Vec::new(),
+            |e| e.stereo_heads().iter().map(|h| h.name()).collect(),
+        )
     }
 
     #[getter]

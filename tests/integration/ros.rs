@@ -233,6 +233,15 @@ fn the_node_runs_on_a_simulated_realsense_and_azure_kinect_by_their_launch_files
             "{}",
             roslaunch.output()
         );
+        // the node says which frames its stereo variant serves: the D400 image sizes (the
+        // D435's 848×480, not the Azure Kinect's 640×576)
+        assert!(
+            roslaunch
+                .output()
+                .contains("stereo variant of dense for the RealSense D400 image sizes"),
+            "{}",
+            roslaunch.output()
+        );
         let (ok, info) = core.run("rostopic", &["info", topic]);
         assert!(ok && info.contains("sensor_msgs/Image"), "{info}");
         let live = checked_by_position(&core);
@@ -560,9 +569,8 @@ fn the_message_package_builds_in_a_catkin_workspace_with_debians_catkin() {
     std::fs::remove_dir_all(&ws).unwrap();
 }
 
-/// Starts the node as `name` with `params` and checks that it exits with an error whose text
-/// contains `message`.
-/// Resource parameters beyond their bounds stop the node with a message naming them, at once.
+/// Resource parameters beyond their bounds stop the node with a message naming them, at once;
+/// so does a camera kind it does not know.
 #[test]
 fn the_node_refuses_resource_parameters_beyond_their_bounds() {
     let core = RosCore::start("bounds");
@@ -577,11 +585,18 @@ fn the_node_refuses_resource_parameters_beyond_their_bounds() {
             "_queue_size:=1000",
             "~queue_size of camera \"\": 1 to 8 frames, not 1000",
         ),
+        (
+            "camera_kind",
+            "_camera_kind:=realsense",
+            "~camera_kind: unknown camera kind \"realsense\" (auto, stereo, other)",
+        ),
     ] {
         node_refuses(&core, name, &[param], message);
     }
 }
 
+/// Starts the node as `name` with `params` and checks that it exits with an error whose text
+/// contains `message`.
 fn node_refuses(core: &RosCore, name: &str, params: &[&str], message: &str) {
     let mut args = vec!["__name:=".to_string() + name];
     args.extend(params.iter().map(|p| p.to_string()));

@@ -169,3 +169,23 @@ def test_model_files_that_are_links_to_devices_or_fifos_are_refused_at_once(root
         with pytest.raises(ho.ModelError, match="not a regular file"):
             ho.Estimator(models=tmp_path)
         assert time.monotonic() - t < 1.0
+
+
+def test_stereo_frames_go_through_the_stereo_variant_by_their_size(root, tmp_path):
+    auto, stereo, other = (ho.Estimator(camera_kind=k) for k in ("auto", "stereo", "other"))
+    assert auto.stereo_heads == ["dense"] and auto.camera_kind == "auto"
+    for sensor, is_stereo in (("d435", True), ("d415", True), ("kinect", False), ("azure_nfov", False)):
+        depth, labels = ho.render_scene(7, sensor=sensor)
+        hands = [ho.Hand(labels["side"], labels["tracker_guess"])]
+        [a], [s], [o] = (e.estimate(depth, labels["camera"], hands) for e in (auto, stereo, other))
+        assert a.ok and s.ok and o.ok
+        same, different = (s, o) if is_stereo else (o, s)
+        assert np.allclose(a.quaternion, same.quaternion, atol=1e-6), sensor
+        assert not np.allclose(a.quaternion, different.quaternion, atol=1e-4), sensor
+    with pytest.raises(ho.InputError, match="camera kind"):
+        ho.Estimator(camera_kind="realsense")
+    # a model folder without the variant: every camera gets the one model
+    for name in ("localization", "pose_dense"):
+        for ext in (".ot", ".json"):
+            shutil.copy(root / "models" / (name + ext), tmp_path / (name + ext))
+    assert ho.Estimator(models=tmp_path, detector=False).stereo_heads == []

@@ -9,6 +9,8 @@
 //! image plane, within the same forwards, and each hand's K answers are averaged. With one
 //! view, a hand whose heads disagree by more than [`Estimator::set_second_view_above`] gets a
 //! second pose crop, turned by 180°, in one more batched forward per head.
+//! A model folder may hold a pose head's variant for the active-stereo cameras, which their
+//! frames go through instead ([`CameraKind`]).
 //! A hand whose input cannot be built (behind the camera, off the image, no valid depth at the
 //! centre) gets an error of its own; the other hands of the frame are still estimated.
 
@@ -28,6 +30,7 @@ use crate::model::{Head, HeadOutput, ModelError, ModelMeta, StageNet};
 use crate::preprocess::{PoseAlign, Preprocess, StageInput};
 use crate::{DepthView, DepthWindow, HandKeypoints, PinholeCamera, Side};
 
+mod camera_kind;
 mod detected;
 mod estimate;
 mod published;
@@ -37,6 +40,7 @@ mod tests;
 mod timing;
 
 pub use crate::model::shipped_models_dir;
+pub use camera_kind::{stereo_model_file, CameraKind, STEREO_SIZES, STEREO_SUFFIX};
 pub use estimate::{decode_head, palm_rotation, voted_center, HandEstimate, HeadEstimate};
 use estimate::{dense_joints, disagreement_rad, fuse_views, transpose};
 pub use published::*;
@@ -90,6 +94,11 @@ fn inference_failed(net: &StageNet, e: &ModelError) -> EstimateError {
 pub struct Estimator {
     localization: StageNet,
     pose: Vec<StageNet>,
+    /// Per pose head, its variant for the active-stereo cameras where one was loaded
+    /// ([`Self::set_stereo_variants`]).
+    stereo_pose: Vec<Option<StageNet>>,
+    /// Which frames the stereo variants see.
+    camera_kind: CameraKind,
     /// The pose heads' shared preprocessing (aligned where one head is); none without heads.
     pose_preprocess: Option<Preprocess>,
     views: usize,
@@ -138,14 +147,78 @@ pub fn model_file(head: Option<Head>) -> String {
 }
 
 impl Estimator {
-    /// Loads `localization.ot` and `pose_<head>.ot` for each head from `dir`.
+    /// Loads `localization.ot` and `pose_<head>.ot` for each head from `dir`, and each head's
+    /// stereo variant `pose_<head>.stereo.ot` where the folder has one ([`CameraKind`]).
     pub fn load(dir: &Path, heads: &[Head]) -> Result<Self, ModelError> {
         let localization = StageNet::load(&dir.join(model_file(None)), Stage::Localization, None)?;
         let pose = heads
             .iter()
             .map(|&h| StageNet::load(&dir.join(model_file(Some(h))), Stage::Pose, Some(h)))
             .collect::<Result<Vec<_>, _>>()?;
-        Self::new(localization, pose)
+        let mut this = Self::new(localization, pose)?;
+        this.set_stereo_variants(camera_kind::load_stereo_variants(dir, heads)?)?;
+        Ok(this)
+    }
+
+    /// Gives each pose head (in loading order) its variant for the active-stereo cameras, or
+    /// none; a variant must be its head's and share its preprocessing.
+    pub fn set_stereo_variants(
+        &mut self,
+        variants: Vec<Option<StageNet>>,
+    ) -> Result<(), ModelError> {
+        if variants.len() != self.pose.len() {
+            return Err(ModelError::Mismatch {
+                path: "pose models' stereo variants".into(),
+                found: format!("{} variants", variants.len()),
+                expected: format!("one per pose head ({})", self.pose.len()),
+            });
+        }
+        for (net, variant) in self.pose.iter().zip(&variants) {
+            if let (Some(v), Some(head)) = (variant, net.meta.head) {
+                if v.meta.head != net.meta.head || v.meta.preprocess != net.meta.preprocess {
+                    return Err(ModelError::Mismatch {
+                        path: stereo_model_file(head).into(),
+                        found: format!("{} with its own preprocessing", v.meta.kind()),
+                        expected: format!(
+                            "{} with the preprocessing of {}",
+                            net.meta.kind(),
+                            model_file(Some(head))
+                        ),
+                    });
+                }
+            }
+        }
+        self.stereo_pose = variants;
+        Ok(())
+    }
+
+    /// The heads that have a stereo variant.
+    pub fn stereo_heads(&self) -> Vec<Head> {
+        self.pose
+            .iter()
+            .zip(&self.stereo_pose)
+            .filter(|(_, v)| v.is_some())
+            .filter_map(|(n, _)| n.meta.head)
+            .collect()
+    }
+
+    /// Which frames go through the stereo variants (default [`CameraKind::Auto`]: those of
+    /// the RealSense D400 image sizes).
+    pub fn set_camera_kind(&mut self, kind: CameraKind) {
+        self.camera_kind = kind;
+    }
+
+    pub fn camera_kind(&self) -> CameraKind {
+        self.camera_kind
+    }
+
+    /// Pose head `i`'s network for frames of `camera`: its stereo variant where it has one and
+    /// the camera is active stereo, else the one model.
+    fn pose_net(&self, i: usize, camera: &PinholeCamera) -> &StageNet {
+        match &self.stereo_pose[i] {
+            Some(v) if self.camera_kind.is_stereo(camera) => v,
+            _ => &self.pose[i],
+        }
     }
 
     /// From loaded networks; the pose heads must share their preprocessing, except its
@@ -178,6 +251,8 @@ impl Estimator {
         });
         Ok(Self {
             localization,
+            stereo_pose: pose.iter().map(|_| None).collect(),
+            camera_kind: CameraKind::Auto,
             pose,
             pose_preprocess,
             views: 1,
@@ -213,6 +288,7 @@ impl Estimator {
     pub fn onednn(&self) -> bool {
         std::iter::once(&self.localization)
             .chain(&self.pose)
+            .chain(self.stereo_pose.iter().flatten())
             .all(|n| n.inference().is_some_and(|f| f.onednn()))
     }
 
@@ -442,7 +518,7 @@ impl Estimator {
             .collect();
         times.pose_input_ms += ms_since(started);
         let failed = |(i, e): (usize, ModelError)| {
-            let net = &self.pose[i];
+            let net = self.pose_net(i, camera);
             hands
                 .iter()
                 .map(|_| Err(inference_failed(net, &e)))
@@ -559,7 +635,8 @@ impl Estimator {
             .flat_map(|i| i.pixels.iter().copied())
             .collect();
         times.pose_input_ms += ms_since(started);
-        for (i, net) in self.pose.iter().enumerate() {
+        for i in 0..self.pose.len() {
+            let net = self.pose_net(i, camera);
             let started = Instant::now();
             let raw = net.infer(&pixels).map_err(|e| (i, e))?;
             let Some(head) = net.meta.head else { continue };

@@ -133,6 +133,8 @@ pub enum ConfigError {
     Views(usize),
     #[error("the second view's disagreement must be 0 to 180 degrees, not {0}")]
     SecondView(String),
+    #[error("unknown camera kind {0:?} ({names})", names = CameraKind::NAMES)]
+    UnknownCameraKind(String),
 }
 
 /// Parses a comma-separated list of heads, "all" (the three holistic heads; the dense head

@@ -42,6 +42,9 @@ pub struct EstimatorSettings {
     pub detector: bool,
     /// The detector's weights (default: `detector.ot` in the model folder).
     pub detector_file: Option<PathBuf>,
+    /// Which frames go through the folder's stereo variants, where it has them (default
+    /// [`CameraKind::Auto`]).
+    pub camera_kind: CameraKind,
 }
 
 impl Default for EstimatorSettings {
@@ -56,6 +59,7 @@ impl Default for EstimatorSettings {
             refine: true,
             detector: false,
             detector_file: None,
+            camera_kind: CameraKind::Auto,
         }
     }
 }
@@ -102,6 +106,7 @@ impl EstimatorSettings {
         estimator.set_second_view_above(self.second_view_above)?;
         estimator.set_published_heads(self.published.heads());
         estimator.set_refine(self.refine);
+        estimator.set_camera_kind(self.camera_kind);
         if self.detector {
             let path = self
                 .detector_file
@@ -126,8 +131,25 @@ impl EstimatorSettings {
             Some(d) => format!(", detector at {:.2}", d.threshold),
             None => String::new(),
         };
+        let stereo = estimator.stereo_heads();
+        let stereo = match (stereo.is_empty(), self.camera_kind) {
+            (true, _) => String::new(),
+            (false, CameraKind::Other) => ", stereo variants not used".to_string(),
+            (false, kind) => format!(
+                ", stereo variant of {} for {}",
+                stereo
+                    .iter()
+                    .map(|h| h.name())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                match kind {
+                    CameraKind::Stereo => "every frame",
+                    _ => "the RealSense D400 image sizes",
+                }
+            ),
+        };
         format!(
-            "{} view(s), second view {second}, refine {}, {} thread(s){detector}",
+            "{} view(s), second view {second}, refine {}, {} thread(s){detector}{stereo}",
             self.views, self.refine, self.threads
         )
     }
@@ -192,5 +214,48 @@ mod tests {
                 d.threads
             )
         );
+    }
+
+    #[test]
+    fn a_folders_stereo_variant_loads_beside_its_head_and_a_damaged_one_is_refused() {
+        let dir = std::env::temp_dir().join(format!("ho_stereo_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        for name in ["localization", "pose_dense"] {
+            for ext in ["ot", "json"] {
+                let file = format!("{name}.{ext}");
+                std::fs::copy(shipped_models_dir().join(&file), dir.join(&file)).unwrap();
+            }
+        }
+        let settings = EstimatorSettings {
+            models: dir.clone(),
+            threads: 1,
+            ..EstimatorSettings::default()
+        };
+        assert!(settings.build().unwrap().stereo_heads().is_empty());
+        for ext in ["ot", "json"] {
+            std::fs::copy(
+                dir.join(format!("pose_dense.{ext}")),
+                dir.join(format!("pose_dense.{STEREO_SUFFIX}.{ext}")),
+            )
+            .unwrap();
+        }
+        let e = settings.build().unwrap();
+        assert_eq!(e.stereo_heads(), [Head::Dense]);
+        assert_eq!(e.camera_kind(), CameraKind::Auto);
+        assert!(settings
+            .describe(&e)
+            .ends_with("stereo variant of dense for the RealSense D400 image sizes"));
+        let other = EstimatorSettings {
+            camera_kind: CameraKind::Other,
+            ..settings.clone()
+        };
+        let e = other.build().unwrap();
+        assert_eq!(e.camera_kind(), CameraKind::Other);
+        assert!(other.describe(&e).ends_with("stereo variants not used"));
+        std::fs::write(dir.join(stereo_model_file(Head::Dense)), b"not a model").unwrap();
+        let e = settings.build().unwrap_err();
+        assert!(matches!(e, SetupError::Model(_)));
+        assert!(e.to_string().contains("pose_dense.stereo.ot"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

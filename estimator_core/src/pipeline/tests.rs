@@ -13,7 +13,10 @@ struct Blobs {
 }
 
 fn blobs(centres: &[Point3<f64>]) -> Blobs {
-    let camera = PinholeCamera::xtion_vga();
+    blobs_seen_by(PinholeCamera::xtion_vga(), centres)
+}
+
+fn blobs_seen_by(camera: PinholeCamera, centres: &[Point3<f64>]) -> Blobs {
     let (w, h) = (camera.width as usize, camera.height as usize);
     let mut depth = vec![2.5f32; w * h];
     for c in centres {
@@ -753,4 +756,96 @@ fn detections_move_to_the_localized_centre_at_their_depth_and_the_weaker_of_a_pa
     est.set_refine(false);
     let kept = est.refine_detections(&view, &b.camera, vec![first, second, twin]);
     assert_eq!(kept, vec![first, second, twin]);
+}
+
+#[test]
+fn stereo_variants_see_the_frames_of_their_camera_kind_and_only_those() {
+    let centre = Point3::new(0.1, -0.05, 1.2);
+    let guess = HandGuess {
+        side: Side::Left,
+        position_in_camera: centre,
+    };
+    let vga = blobs(&[centre]);
+    let d435 = blobs_seen_by(
+        PinholeCamera::new(425.0, 425.0, 423.5, 239.5, 848, 480).unwrap(),
+        &[centre],
+    );
+    let mut est = estimator();
+    assert!(est.stereo_heads().is_empty());
+    let answer = |est: &Estimator, b: &Blobs| {
+        est.estimate(&b.image.view(), &b.camera, &[guess])
+            .remove(0)
+            .unwrap()
+    };
+    let plain = [answer(&est, &vga), answer(&est, &d435)];
+    // the dense head's variant: another network of the same kind
+    tch::manual_seed(11);
+    let pre = Preprocess::default();
+    let variants = Head::ALL
+        .iter()
+        .map(|&h| (h == Head::Dense).then(|| StageNet::new(pose_meta(h, pre))))
+        .collect();
+    est.set_stereo_variants(variants).unwrap();
+    assert_eq!(est.stereo_heads(), [Head::Dense]);
+    let differs = |a: &HandEstimate, b: &HandEstimate| {
+        let (a, b) = (a.head(Head::Dense).unwrap(), b.head(Head::Dense).unwrap());
+        geodesic_angle_rad(&a.camera_from_hand, &b.camera_from_hand) > 1e-4
+    };
+    for (kind, vga_stereo, d435_stereo) in [
+        (CameraKind::Auto, false, true),
+        (CameraKind::Stereo, true, true),
+        (CameraKind::Other, false, false),
+    ] {
+        est.set_camera_kind(kind);
+        let now = [answer(&est, &vga), answer(&est, &d435)];
+        assert_eq!(
+            differs(&now[0], &plain[0]),
+            vga_stereo,
+            "{kind:?} at 640×480"
+        );
+        assert_eq!(
+            differs(&now[1], &plain[1]),
+            d435_stereo,
+            "{kind:?} at 848×480"
+        );
+        // the other heads never change (but for float rounding)
+        for (a, b) in now.iter().zip(&plain) {
+            let rot6d = |e: &HandEstimate| e.head(Head::Rot6d).unwrap().camera_from_hand;
+            let d = geodesic_angle_rad(&rot6d(a), &rot6d(b));
+            assert!(d < 1e-6, "{kind:?}: {d}");
+        }
+    }
+    // a variant of another head, or with other preprocessing, is refused
+    let mut other = pre;
+    other.pose_side_m = 0.3;
+    for wrong in [
+        StageNet::new(pose_meta(Head::Rot6d, pre)),
+        StageNet::new(pose_meta(Head::Dense, other)),
+    ] {
+        let variants = Head::ALL
+            .iter()
+            .map(|&h| (h == Head::Dense).then(|| StageNet::new(wrong.meta.clone())))
+            .collect();
+        let e = est.set_stereo_variants(variants).unwrap_err();
+        assert!(e.to_string().contains("pose_dense.stereo.ot"), "{e}");
+    }
+    assert!(est.set_stereo_variants(Vec::new()).is_err());
+    assert_eq!(est.stereo_heads(), [Head::Dense]);
+}
+
+#[test]
+fn camera_kinds_parse_by_name() {
+    for kind in [CameraKind::Auto, CameraKind::Stereo, CameraKind::Other] {
+        assert_eq!(kind.name().parse::<CameraKind>().unwrap(), kind);
+        assert!(CameraKind::NAMES.contains(kind.name()));
+    }
+    let e = "d435".parse::<CameraKind>().unwrap_err();
+    assert!(e.to_string().contains("auto, stereo, other"), "{e}");
+    assert_eq!(CameraKind::default(), CameraKind::Auto);
+    let vga = PinholeCamera::xtion_vga();
+    assert!(!CameraKind::Auto.is_stereo(&vga));
+    for (w, h) in STEREO_SIZES {
+        let cam = PinholeCamera::new(500.0, 500.0, 0.5 * w as f64, 0.5 * h as f64, w, h).unwrap();
+        assert!(CameraKind::Auto.is_stereo(&cam));
+    }
 }

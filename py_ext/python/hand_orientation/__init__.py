@@ -338,12 +338,17 @@ class Estimator:
     :data:`DEFAULT_SECOND_VIEW_ABOVE`; ``None``: never);
     ``detector``: load the whole-frame hand detector, so that :meth:`estimate` without hands and
     :meth:`detect` find the hands themselves: ``True``, ``False``, or the path of its weights
-    (default: where the model folder has a ``detector.ot``).
+    (default: where the model folder has a ``detector.ot``);
+    ``camera_kind``: which frames go through the model folder's variant for the active-stereo
+    cameras (``pose_dense.stereo.ot``), where it has one: ``"auto"`` (default) those of the
+    RealSense D400 image sizes (848×480, 1280×720 and the smaller D400 modes), ``"stereo"``
+    every frame (a D400 run at 640×480), ``"other"`` none.
     Raises :class:`ModelError` if a model file is missing, corrupt or mismatched, and
-    :class:`InputError` for a bad ``head``, ``extra_heads``, ``views`` or ``second_view_above``.
+    :class:`InputError` for a bad ``head``, ``extra_heads``, ``views``, ``second_view_above`` or
+    ``camera_kind``.
     """
 
-    def __init__(self, head: Optional[str] = None, models: Optional[str] = None, extra_heads: Optional[str] = None, threads: Optional[int] = None, views: int = 1, refine: bool = True, second_view_above: Optional[float] = DEFAULT_SECOND_VIEW_ABOVE, detector: Any = None):
+    def __init__(self, head: Optional[str] = None, models: Optional[str] = None, extra_heads: Optional[str] = None, threads: Optional[int] = None, views: int = 1, refine: bool = True, second_view_above: Optional[float] = DEFAULT_SECOND_VIEW_ABOVE, detector: Any = None, camera_kind: str = "auto"):
         threads = _native.default_threads() if threads is None else _checked_int("threads", threads, 1, _native.max_threads())
         views = _checked_int("views", views, 1, 1 << 16)
         for name, text in (("head", head), ("extra_heads", extra_heads)):
@@ -351,11 +356,14 @@ class Estimator:
                 raise InputError(f"{name} must be a str or None, not {type(text).__name__}")
             _check_text(name, text)
         _check_text("models", models)
+        if not isinstance(camera_kind, str):
+            raise InputError(f"camera_kind must be a str, not {type(camera_kind).__name__}")
+        _check_text("camera_kind", camera_kind)
         try:
             second = None if second_view_above is None else float(second_view_above)
         except (TypeError, ValueError, OverflowError) as e:
             raise InputError(f"second_view_above must be a number or None: {e}") from None
-        self._native = _native._Estimator(head=head, models=shipped_models() if models is None else str(models), extra_heads=extra_heads, threads=threads, views=views, refine=bool(refine), second_view_above=second, **_detector_args(detector))
+        self._native = _native._Estimator(head=head, models=shipped_models() if models is None else str(models), extra_heads=extra_heads, threads=threads, views=views, refine=bool(refine), second_view_above=second, camera_kind=camera_kind, **_detector_args(detector))
 
     @property
     def second_view_above(self) -> Optional[float]:
@@ -364,6 +372,16 @@ class Estimator:
     @property
     def views(self) -> int:
         return self._native.views
+
+    @property
+    def camera_kind(self) -> str:
+        """Which frames go through the stereo variants: ``"auto"``, ``"stereo"`` or ``"other"``."""
+        return self._native.camera_kind
+
+    @property
+    def stereo_heads(self) -> list:
+        """The heads the model folder has a variant of for the active-stereo cameras."""
+        return self._native.stereo_heads
 
     @property
     def refine(self) -> bool:

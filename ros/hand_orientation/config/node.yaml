@@ -14,6 +14,10 @@ smoothing: 0.0              # temporal filter on SO(3): fraction of the previous
 hands_from: tracker          # tracker: a skeleton tracker's hand frames on /tf; detector: the hand
                             # detector on the depth alone (no tracker needed); both: the tracker's
                             # hands and the detector's where it has none
+camera_kind: auto           # auto: frames of the RealSense D400 image sizes (848x480, 1280x720 and
+                            # smaller D400 modes) go through the model folder's stereo variant
+                            # (pose_dense.stereo.ot) where it has one; stereo: every frame (a D400
+                            # at 640x480); other: none
 detector: ""                # the hand detector's weights ("": detector.ot in the model folder)
 detector_frame_pattern: "{side}_hand_{id}"  # the detector's hands ({id}: the track, 1-255);
                             # with hands_from both the default is "{side}_hand_detected_{id}"

@@ -14,6 +14,7 @@
   <arg name="hands_from" default="tracker" doc="tracker, detector (no tracker needed) or both"/>
   <arg name="swap_sides" default="false" doc="true, false, or auto: the detector checks the tracker's sides"/>
   <arg name="detector" default="" doc="the hand detector's weights (empty: detector.ot in the model folder)"/>
+  <arg name="camera_kind" default="auto" doc="auto: the RealSense D400 image sizes go through the stereo variant of the dense net; stereo: every frame; other: none"/>
   <node pkg="hand_orientation" type="hand_orientation_node" name="hand_orientation" output="screen" required="true">
     <rosparam command="load" file="$(find hand_orientation)/config/node.yaml"/>
     <param name="head" value="$(arg head)"/>
@@ -25,6 +26,7 @@
     <param name="hands_from" value="$(arg hands_from)"/>
     <param name="swap_sides" value="$(arg swap_sides)"/>
     <param name="detector" value="$(arg detector)"/>
+    <param name="camera_kind" value="$(arg camera_kind)"/>
     <remap from="depth/image_raw" to="$(arg image)"/>
     <remap from="depth/camera_info" to="$(arg camera_info)"/>
   </node>

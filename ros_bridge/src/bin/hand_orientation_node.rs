@@ -16,7 +16,9 @@
 //! (1; up to 16 test-time in-plane views per crop, averaged: more accurate for as many network
 //! passes), `~second_view_above_deg` (30; with one view, a hand whose heads disagree by more
 //! also gets its pose crop turned by 180°; negative: never), `~refine` (true; false centres the pose crop on the tracker's positions themselves,
-//! for trackers that are exact), `~cameras` ([""]: the node's own namespace; several namespaces
+//! for trackers that are exact), `~camera_kind` (auto: frames of the RealSense D400 image
+//! sizes, 848×480, 1280×720 and below, go through the model folder's stereo variant where it
+//! has one; stereo: every frame does; other: none does), `~cameras` ([""]: the node's own namespace; several namespaces
 //! share one model, each with its own topics under `~<ns>/`).
 //!
 //! Per camera: `~hands_from` (tracker: the tracker's hand frames; detector: the hand detector on
@@ -50,8 +52,8 @@ use std::time::Instant;
 use anyhow::Result;
 use estimator_core::model::default_threads;
 use estimator_core::pipeline::{
-    shipped_models_dir, ConfigError, Estimator, EstimatorSettings, SetupError, DEFAULT_HEADS,
-    DEFAULT_PUBLISHED, DEFAULT_SECOND_VIEW_ABOVE_DEG,
+    shipped_models_dir, CameraKind, ConfigError, Estimator, EstimatorSettings, SetupError,
+    DEFAULT_HEADS, DEFAULT_PUBLISHED, DEFAULT_SECOND_VIEW_ABOVE_DEG,
 };
 use ros_bridge::draw::{estimates_sheet, SheetHand};
 use ros_bridge::msg::hand_orientation_msgs::HandOrientationArray;
@@ -363,6 +365,9 @@ fn run() -> Result<()> {
         threads: param("~threads", i64::from(default_threads())),
         views: param("~views", 1usize),
         refine: param("~refine", true),
+        camera_kind: param("~camera_kind", CameraKind::Auto.name().to_string())
+            .parse()
+            .map_err(|e| anyhow::anyhow!("~camera_kind: {e}"))?,
         ..EstimatorSettings::with_heads(
             Some(&head_name),
             &param("~extra_heads", DEFAULT_HEADS.to_string()),
