@@ -48,7 +48,7 @@ fn synth_writes_depth_pngs_labels_and_a_preview() {
     let out = std::env::temp_dir().join(format!("synth_cli_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
     let run = succeeds(
-        &mut cli()
+        cli()
             .args(["synth", "--frames", "3", "--seed", "4", "--out"])
             .arg(&out),
     );
@@ -741,7 +741,7 @@ fn replay_json(bag: &std::path::Path, extra: &[&str]) -> serde_json::Value {
         bag.file_stem().unwrap().to_string_lossy()
     ));
     succeeds(
-        &mut cli()
+        cli()
             .arg("replay")
             .arg(bag)
             .args(["--quiet", "--json"])
@@ -890,7 +890,7 @@ fn replay_takes_other_cameras_bags_and_undoes_the_azure_kinects_distortion() {
     ] {
         let bag = dir.join(format!("{sensor}.bag"));
         succeeds(
-            &mut cli()
+            cli()
                 .args(["sim-bag", "--seconds", "2", "--sensor", sensor, "--out"])
                 .arg(&bag),
         );
@@ -1161,7 +1161,7 @@ fn a_short_detector_training_lowers_its_loss_and_eval_detector_reports_every_tab
     let dir = std::env::temp_dir().join(format!("detector_{}", std::process::id()));
     let out = dir.join("detector.ot");
     succeeds(
-        &mut cli()
+        cli()
             .args(["train-detector", "--minutes", "0.4", "--batch", "8"])
             .args(["--checkpoint-every", "10", "--sensors", "kinect", "--out"])
             .arg(&out),
@@ -1235,7 +1235,7 @@ fn eval_sensors_with(
     std::fs::create_dir_all(&dir).unwrap();
     let (json, md) = (dir.join("sensors.json"), dir.join("sensors.md"));
     succeeds(
-        &mut cli()
+        cli()
             .args(["eval-sensors", "--models"])
             .arg(models)
             .arg("--json")
