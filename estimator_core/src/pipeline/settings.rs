@@ -210,7 +210,8 @@ mod tests {
         assert_eq!(
             d.describe(&e),
             format!(
-                "1 view(s), second view never (one published head), refine true, {} thread(s)",
+                "1 view(s), second view never (one published head), refine true, {} thread(s), \
+                 stereo variant of dense for the RealSense D400 image sizes",
                 d.threads
             )
         );
