@@ -9,7 +9,9 @@ use anyhow::{Context, Result};
 use clap::Args as ClapArgs;
 use serde::Serialize;
 
-use estimator_core::pipeline::{select_heads, Estimator, DEFAULT_HEADS, DEFAULT_PUBLISHED};
+use estimator_core::pipeline::{
+    select_heads, CameraKind, Estimator, DEFAULT_HEADS, DEFAULT_PUBLISHED,
+};
 use hand_synth::{HandModel, SampleConfig, SceneConfig, SensorProfile};
 
 use crate::eval::eval_end_to_end;
@@ -35,8 +37,8 @@ pub struct Args {
     /// Which profiles go through the model folder's stereo variant, where it has one: auto (by
     /// their image size, as the product does), stereo (every profile) or other (none: the one
     /// model everywhere).
-    #[arg(long, default_value = "auto", value_parser = ["auto", "stereo", "other"])]
-    pub camera_kind: String,
+    #[arg(long, default_value = "auto")]
+    pub camera_kind: CameraKind,
 }
 
 /// The distance bins of the sensor table (m): near (wrist, head and tabletop cameras), the
@@ -87,15 +89,14 @@ pub fn run(args: &Args) -> Result<SensorEvaluation> {
     let (published, heads) =
         select_heads(None, DEFAULT_HEADS).map_err(|e| anyhow::anyhow!("default heads: {e}"))?;
     let mut estimator = Estimator::load(&args.models, &heads)?;
-    estimator.set_camera_kind(args.camera_kind.parse()?);
+    estimator.set_camera_kind(args.camera_kind);
     let sensors = args
         .sensors
         .clone()
         .unwrap_or_else(|| SensorProfile::ALL.to_vec());
     let mut rows = Vec::new();
-    let has_variant = !estimator.stereo_heads().is_empty();
     for (k, &sensor) in sensors.iter().enumerate() {
-        let stereo_variant = has_variant && estimator.camera_kind().is_stereo(&sensor.camera());
+        let stereo_variant = estimator.stereo_variants_serve(&sensor.camera());
         for (b, &(name, lo, hi)) in BINS.iter().enumerate() {
             let Some(range) = within(sensor, lo, hi) else {
                 continue;
@@ -167,8 +168,8 @@ fn regenerate_command(args: &Args) -> String {
         let names: Vec<&str> = s.iter().map(|p| p.name()).collect();
         let _ = write!(c, " --sensors {}", names.join(","));
     }
-    if args.camera_kind != "auto" {
-        let _ = write!(c, " --camera-kind {}", args.camera_kind);
+    if args.camera_kind != CameraKind::Auto {
+        let _ = write!(c, " --camera-kind {}", args.camera_kind.name());
     }
     c
 }

@@ -12,7 +12,7 @@ use anyhow::{bail, Context, Result};
 use clap::Args as ClapArgs;
 use estimator_core::metrics::{geodesic_angle_rad, localization_error_px, orientation_error_rad};
 use estimator_core::pipeline::{
-    shipped_models_dir, EstimatorSettings, DEFAULT_HEADS, DEFAULT_PUBLISHED,
+    shipped_models_dir, CameraKind, EstimatorSettings, DEFAULT_HEADS, DEFAULT_PUBLISHED,
     DEFAULT_SECOND_VIEW_ABOVE_DEG,
 };
 use nalgebra::{Point2, Rotation3};
@@ -89,8 +89,8 @@ pub struct Args {
     pub detector: Option<PathBuf>,
     /// Which frames go through the model folder's stereo variant, where it has one: auto (the
     /// RealSense D400 image sizes), stereo (every frame) or other (none).
-    #[arg(long, default_value = "auto", value_parser = ["auto", "stereo", "other"])]
-    pub camera_kind: String,
+    #[arg(long, default_value = "auto")]
+    pub camera_kind: CameraKind,
 }
 
 impl Args {
@@ -103,7 +103,7 @@ impl Args {
             refine: self.refine,
             detector: self.hands_from != "tracker",
             detector_file: self.detector.clone(),
-            camera_kind: self.camera_kind.parse()?,
+            camera_kind: self.camera_kind,
             ..EstimatorSettings::with_heads(Some(&self.head), &self.extra_heads)
                 .map_err(|e| anyhow::anyhow!("--head / --extra-heads: {e}"))?
         }

@@ -44,15 +44,6 @@ impl CameraKind {
         }
     }
 
-    pub fn from_name(name: &str) -> Option<Self> {
-        match name.trim() {
-            "auto" => Some(CameraKind::Auto),
-            "stereo" => Some(CameraKind::Stereo),
-            "other" => Some(CameraKind::Other),
-            _ => None,
-        }
-    }
-
     /// Whether frames of `camera` are an active-stereo camera's.
     pub fn is_stereo(self, camera: &PinholeCamera) -> bool {
         match self {
@@ -67,7 +58,12 @@ impl std::str::FromStr for CameraKind {
     type Err = ConfigError;
 
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Self::from_name(s).ok_or_else(|| ConfigError::UnknownCameraKind(s.to_string()))
+        match s.trim() {
+            "auto" => Ok(CameraKind::Auto),
+            "stereo" => Ok(CameraKind::Stereo),
+            "other" => Ok(CameraKind::Other),
+            _ => Err(ConfigError::UnknownCameraKind(s.to_string())),
+        }
     }
 }
 

@@ -212,11 +212,17 @@ impl Estimator {
         self.camera_kind
     }
 
+    /// Whether frames of `camera` go through the stereo variants (of [`Self::stereo_heads`]):
+    /// there are some, and the camera kind takes the camera for active stereo.
+    pub fn stereo_variants_serve(&self, camera: &PinholeCamera) -> bool {
+        self.stereo_pose.iter().any(Option::is_some) && self.camera_kind.is_stereo(camera)
+    }
+
     /// Pose head `i`'s network for frames of `camera`: its stereo variant where it has one and
-    /// the camera is active stereo, else the one model.
+    /// the variants serve the camera, else the one model.
     fn pose_net(&self, i: usize, camera: &PinholeCamera) -> &StageNet {
         match &self.stereo_pose[i] {
-            Some(v) if self.camera_kind.is_stereo(camera) => v,
+            Some(v) if self.stereo_variants_serve(camera) => v,
             _ => &self.pose[i],
         }
     }
