@@ -9,8 +9,10 @@ use anyhow::{Context, Result};
 use clap::Args as ClapArgs;
 use serde::Serialize;
 
+use estimator_core::model::Head;
 use estimator_core::pipeline::{
-    select_heads, CameraKind, Estimator, DEFAULT_HEADS, DEFAULT_PUBLISHED,
+    select_heads, variant_model_file, CameraFamily, CameraKind, Estimator, DEFAULT_HEADS,
+    DEFAULT_PUBLISHED,
 };
 use hand_synth::{HandModel, SampleConfig, SceneConfig, SensorProfile};
 
@@ -34,9 +36,9 @@ pub struct Args {
     /// Only these profiles (comma-separated; default every one).
     #[arg(long, value_delimiter = ',')]
     pub sensors: Option<Vec<SensorProfile>>,
-    /// Which profiles go through the model folder's stereo variant, where it has one: auto (by
-    /// their image size, as the product does), stereo (every profile) or other (none: the one
-    /// model everywhere).
+    /// Which profiles go through the model folder's variants for a camera family, where it has
+    /// them: auto (by their image size, as the product does), stereo or tof (every profile
+    /// through that family's) or other (none: the one model everywhere).
     #[arg(long, default_value = "auto")]
     pub camera_kind: CameraKind,
 }
@@ -62,10 +64,9 @@ pub struct Row {
     pub median_deg: f64,
     /// The published centre (the dense head's voted centre), mean error in px.
     pub center_mean_px: Option<f64>,
-    /// Whether the profile's frames went through the model folder's stereo variant
-    /// (`CameraKind::Auto` by the profile's image size).
-    #[serde(default)]
-    pub stereo_variant: bool,
+    /// The camera family whose variant the profile's frames went through (`stereo`, `tof`),
+    /// if any (`CameraKind::Auto`: by the profile's image size).
+    pub variant: Option<&'static str>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -96,7 +97,9 @@ pub fn run(args: &Args) -> Result<SensorEvaluation> {
         .unwrap_or_else(|| SensorProfile::ALL.to_vec());
     let mut rows = Vec::new();
     for (k, &sensor) in sensors.iter().enumerate() {
-        let stereo_variant = estimator.stereo_variants_serve(&sensor.camera());
+        let variant = estimator
+            .variants_serving(&sensor.camera())
+            .map(CameraFamily::suffix);
         for (b, &(name, lo, hi)) in BINS.iter().enumerate() {
             let Some(range) = within(sensor, lo, hi) else {
                 continue;
@@ -121,7 +124,7 @@ pub fn run(args: &Args) -> Result<SensorEvaluation> {
                 mean_deg: head.summary.mean_deg,
                 median_deg: head.summary.median_deg,
                 center_mean_px: e.dense_voted_center.as_ref().map(|c| c.mean_px),
-                stereo_variant,
+                variant,
             });
             let r = rows.last().context("a row")?;
             println!(
@@ -193,12 +196,27 @@ pub fn markdown(e: &SensorEvaluation) -> String {
          0.3–0.8 m, ≤ 20° at 3.5–4.5 m, and ≤ 20° beyond 2.5 m for the stereo cameras.\n\n`{}`\n",
         e.published, e.seed, e.command
     );
-    if e.rows.iter().any(|r| r.stereo_variant) {
+    let mut marked = false;
+    for family in CameraFamily::ALL {
+        if e.rows.iter().any(|r| r.variant == Some(family.suffix())) {
+            marked = true;
+            let _ = write!(
+                md,
+                "Rows marked *{} variant* went through the model folder's dense net for the {} \
+                 cameras (`{}`), as the product does by default at their image sizes. ",
+                family.suffix(),
+                match family {
+                    CameraFamily::Stereo => "active-stereo",
+                    CameraFamily::TimeOfFlight => "time-of-flight",
+                },
+                variant_model_file(Head::Dense, family)
+            );
+        }
+    }
+    if marked {
         let _ = writeln!(
             md,
-            "Rows marked *stereo variant* went through the model folder's dense net for the \
-             active-stereo cameras (`pose_dense.stereo.ot`), as the product does by default at \
-             their image sizes; the others through the one model for every camera.\n"
+            "The others went through the one model for every camera.\n"
         );
     }
     let _ = write!(md, "| profile |");
@@ -207,11 +225,10 @@ pub fn markdown(e: &SensorEvaluation) -> String {
     }
     let _ = writeln!(md, "\n|---|{}", "---|".repeat(BINS.len()));
     for (sensor, bins) in &by_sensor {
-        let variant = if bins.values().any(|r| r.stereo_variant) {
-            " (stereo variant)"
-        } else {
-            ""
-        };
+        let variant = bins
+            .values()
+            .find_map(|r| r.variant)
+            .map_or(String::new(), |v| format!(" ({v} variant)"));
         let _ = write!(md, "| {sensor}{variant} |");
         for (name, _, _) in BINS {
             match bins.get(name) {

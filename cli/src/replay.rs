@@ -87,8 +87,10 @@ pub struct Args {
     /// The detector's weights (default: `detector.ot` in the model folder).
     #[arg(long)]
     pub detector: Option<PathBuf>,
-    /// Which frames go through the model folder's stereo variant, where it has one: auto (the
-    /// RealSense D400 image sizes), stereo (every frame) or other (none).
+    /// Which frames go through the model folder's variants for a camera family, where it has
+    /// them: auto (by the image size: the RealSense D400 modes are stereo; the Azure Kinect,
+    /// Femto and Kinect v2 modes are tof), stereo or tof (every frame through that family's),
+    /// other (none).
     #[arg(long, default_value = "auto")]
     pub camera_kind: CameraKind,
 }

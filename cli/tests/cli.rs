@@ -1215,14 +1215,22 @@ fn a_short_detector_training_lowers_its_loss_and_eval_detector_reports_every_tab
     std::fs::remove_dir_all(&dir).ok();
 }
 
-/// `eval-sensors` with `models` and `extra` arguments on two profiles: its JSON and its table.
+/// `eval-sensors` with `models` and `extra` arguments on three profiles (active stereo,
+/// structured light, time of flight): its JSON and its table.
 fn eval_sensors(
     models: &std::path::Path,
     tag: &str,
     extra: &[&str],
 ) -> (serde_json::Value, String) {
-    let two = ["--samples", "2", "--seed", "5", "--sensors", "d435,kinect"];
-    eval_sensors_with(models, tag, &[&two[..], extra].concat())
+    let three = [
+        "--samples",
+        "2",
+        "--seed",
+        "5",
+        "--sensors",
+        "d435,kinect,azure_nfov",
+    ];
+    eval_sensors_with(models, tag, &[&three[..], extra].concat())
 }
 
 /// `eval-sensors` with `models` and `args`: its JSON and its table.
@@ -1253,9 +1261,9 @@ fn eval_sensors_with(
 }
 
 #[test]
-fn eval_sensors_tables_each_profile_and_sends_the_stereo_ones_through_the_stereo_variant() {
-    // a folder whose stereo variant is the one model itself: the figures must not move, only
-    // the rows that went through it are marked
+fn eval_sensors_tables_each_profile_and_sends_each_family_through_its_variant() {
+    // a folder whose variants are the one model itself: the figures must not move, only the
+    // rows that went through one are marked
     let models = std::env::temp_dir().join(format!("eval_sensors_models_{}", std::process::id()));
     std::fs::create_dir_all(&models).unwrap();
     for name in ["localization", "pose_dense"] {
@@ -1267,23 +1275,31 @@ fn eval_sensors_tables_each_profile_and_sends_the_stereo_ones_through_the_stereo
             .unwrap();
         }
     }
-    for ext in ["ot", "json"] {
-        std::fs::copy(
-            models.join(format!("pose_dense.{ext}")),
-            models.join(format!("pose_dense.stereo.{ext}")),
-        )
-        .unwrap();
+    for family in ["stereo", "tof"] {
+        for ext in ["ot", "json"] {
+            std::fs::copy(
+                models.join(format!("pose_dense.{ext}")),
+                models.join(format!("pose_dense.{family}.{ext}")),
+            )
+            .unwrap();
+        }
     }
     let (auto, auto_md) = eval_sensors(&models, "auto", &[]);
     let (other, other_md) = eval_sensors(&models, "other", &["--camera-kind", "other"]);
     std::fs::remove_dir_all(&models).unwrap();
     let rows = |v: &serde_json::Value| v["rows"].as_array().unwrap().clone();
-    assert_eq!(rows(&auto).len(), 2 * 4, "{auto}");
+    assert_eq!(rows(&auto).len(), rows(&other).len());
+    assert!(rows(&auto).len() >= 3 * 3, "{auto}");
     for r in rows(&other) {
-        assert_eq!(r["stereo_variant"], false);
+        assert!(r["variant"].is_null(), "{r}");
     }
     for (a, o) in rows(&auto).iter().zip(rows(&other)) {
-        assert_eq!(a["stereo_variant"], a["sensor"] == "d435", "{a}");
+        let family = match a["sensor"].as_str().unwrap() {
+            "d435" => serde_json::json!("stereo"),
+            "azure_nfov" => serde_json::json!("tof"),
+            _ => serde_json::Value::Null,
+        };
+        assert_eq!(a["variant"], family, "{a}");
         assert_eq!(a["samples"], 2);
         let deg = a["mean_deg"].as_f64().unwrap();
         assert!((0.0..=180.0).contains(&deg), "{a}");
@@ -1293,12 +1309,17 @@ fn eval_sensors_tables_each_profile_and_sends_the_stereo_ones_through_the_stereo
         );
     }
     assert!(auto_md.contains("| d435 (stereo variant) |"), "{auto_md}");
+    assert!(
+        auto_md.contains("| azure_nfov (tof variant) |"),
+        "{auto_md}"
+    );
     assert!(auto_md.contains("| kinect |"), "{auto_md}");
-    assert!(!other_md.contains("stereo variant"), "{other_md}");
+    assert!(auto_md.contains("(`pose_dense.tof.ot`)"), "{auto_md}");
+    assert!(!other_md.contains("variant"), "{other_md}");
     assert!(other["command"]
         .as_str()
         .unwrap()
-        .ends_with("--sensors d435,kinect --camera-kind other"));
+        .ends_with("--sensors d435,kinect,azure_nfov --camera-kind other"));
 }
 
 #[test]
@@ -1328,7 +1349,7 @@ fn the_shipped_stereo_variant_beats_the_one_model_on_the_stereo_cameras() {
         .as_array()
         .unwrap()
         .iter()
-        .all(|r| r["stereo_variant"] == true));
+        .all(|r| r["variant"] == "stereo"));
     assert!(
         mean(&variant) < mean(&one),
         "stereo variant {:.2} deg, the one model {:.2} deg",

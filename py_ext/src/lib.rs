@@ -13,8 +13,8 @@ use estimator_core::detect::{DetectError, DETECTOR_FILE};
 use estimator_core::metrics::{geodesic_angle_rad, localization_error_px, orientation_error_rad};
 use estimator_core::model::{max_threads as core_max_threads, Head};
 use estimator_core::pipeline::{
-    shipped_models_dir, CameraKind, Estimator as CoreEstimator, EstimatorSettings, HandEstimate,
-    HandGuess, Published, BLEND_PUBLISHED, DEFAULT_HEADS, DEFAULT_PUBLISHED,
+    shipped_models_dir, CameraFamily, CameraKind, Estimator as CoreEstimator, EstimatorSettings,
+    HandEstimate, HandGuess, Published, BLEND_PUBLISHED, DEFAULT_HEADS, DEFAULT_PUBLISHED,
     DEFAULT_SECOND_VIEW_ABOVE_DEG,
 };
 use estimator_core::tracking::{HandTracker, TrackerSettings};
@@ -635,11 +635,17 @@ impl NativeEstimator {
     }
 
     #[getter]
-    fn stereo_heads(&self) -> Vec<&'static str> {
-        self.inner.lock().map_or_else(
-            |_| Vec::new(),
-            |e| e.stereo_heads().iter().map(|h| h.name()).collect(),
-        )
+    fn variant_heads(&self) -> Vec<(&'static str, Vec<&'static str>)> {
+        CameraFamily::ALL
+            .into_iter()
+            .map(|f| {
+                let heads = self.inner.lock().map_or_else(
+                    |_| Vec::new(),
+                    |e| e.variant_heads(f).iter().map(|h| h.name()).collect(),
+                );
+                (f.suffix(), heads)
+            })
+            .collect()
     }
 
     #[getter]

@@ -588,7 +588,7 @@ fn the_node_refuses_resource_parameters_beyond_their_bounds() {
         (
             "camera_kind",
             "_camera_kind:=realsense",
-            "~camera_kind: unknown camera kind \"realsense\" (auto, stereo, other)",
+            "~camera_kind: unknown camera kind \"realsense\" (auto, stereo, tof, other)",
         ),
     ] {
         node_refuses(&core, name, &[param], message);

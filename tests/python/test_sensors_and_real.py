@@ -171,21 +171,32 @@ def test_model_files_that_are_links_to_devices_or_fifos_are_refused_at_once(root
         assert time.monotonic() - t < 1.0
 
 
-def test_stereo_frames_go_through_the_stereo_variant_by_their_size(root, tmp_path):
-    auto, stereo, other = (ho.Estimator(camera_kind=k) for k in ("auto", "stereo", "other"))
-    assert auto.stereo_heads == ["dense"] and auto.camera_kind == "auto"
-    for sensor, is_stereo in (("d435", True), ("d415", True), ("kinect", False), ("azure_nfov", False)):
-        depth, labels = ho.render_scene(7, sensor=sensor)
-        hands = [ho.Hand(labels["side"], labels["tracker_guess"])]
-        [a], [s], [o] = (e.estimate(depth, labels["camera"], hands) for e in (auto, stereo, other))
-        assert a.ok and s.ok and o.ok
-        same, different = (s, o) if is_stereo else (o, s)
-        assert np.allclose(a.quaternion, same.quaternion, atol=1e-6), sensor
-        assert not np.allclose(a.quaternion, different.quaternion, atol=1e-4), sensor
-    with pytest.raises(ho.InputError, match="camera kind"):
-        ho.Estimator(camera_kind="realsense")
-    # a model folder without the variant: every camera gets the one model
-    for name in ("localization", "pose_dense"):
+def test_each_cameras_frames_go_through_its_familys_variant_by_their_size(root, tmp_path):
+    # a folder with both families' variants, each a network of its own: the shipped stereo
+    # variant serves as the time-of-flight one too, so that each answer tells its net apart
+    for name in ("localization", "pose_dense", "pose_dense.stereo"):
         for ext in (".ot", ".json"):
             shutil.copy(root / "models" / (name + ext), tmp_path / (name + ext))
-    assert ho.Estimator(models=tmp_path, detector=False).stereo_heads == []
+    plain = tmp_path / "one"
+    plain.mkdir()
+    for name in ("localization", "pose_dense"):
+        for ext in (".ot", ".json"):
+            shutil.copy(root / "models" / (name + ext), plain / (name + ext))
+    assert ho.Estimator(models=plain, detector=False).variant_heads == {"stereo": [], "tof": []}
+    assert ho.Estimator(models=tmp_path, detector=False).variant_heads == {"stereo": ["dense"], "tof": []}
+    for ext in (".ot", ".json"):
+        shutil.copy(root / "models" / ("pose_dense.stereo" + ext), tmp_path / ("pose_dense.tof" + ext))
+    kinds = ("auto", "stereo", "tof", "other")
+    est = {k: ho.Estimator(models=tmp_path, detector=False, camera_kind=k) for k in kinds}
+    assert est["auto"].variant_heads == {"stereo": ["dense"], "tof": ["dense"]}
+    assert est["auto"].camera_kind == "auto" and est["tof"].camera_kind == "tof"
+    for sensor, family in (("d435", "stereo"), ("d415", "stereo"), ("kinect", "other"),
+                           ("azure_nfov", "tof"), ("kinect_v2", "tof"), ("astra", "other")):
+        depth, labels = ho.render_scene(7, sensor=sensor)
+        hands = [ho.Hand(labels["side"], labels["tracker_guess"])]
+        got = {k: e.estimate(depth, labels["camera"], hands)[0] for k, e in est.items()}
+        assert all(g.ok for g in got.values())
+        assert np.allclose(got["auto"].quaternion, got[family].quaternion, atol=1e-6), sensor
+        assert not np.allclose(got["auto"].quaternion, got["other" if family != "other" else "tof"].quaternion, atol=1e-4), sensor
+    with pytest.raises(ho.InputError, match="camera kind"):
+        ho.Estimator(camera_kind="realsense")

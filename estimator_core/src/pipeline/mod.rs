@@ -9,8 +9,8 @@
 //! image plane, within the same forwards, and each hand's K answers are averaged. With one
 //! view, a hand whose heads disagree by more than [`Estimator::set_second_view_above`] gets a
 //! second pose crop, turned by 180°, in one more batched forward per head.
-//! A model folder may hold a pose head's variant for the active-stereo cameras, which their
-//! frames go through instead ([`CameraKind`]).
+//! A model folder may hold a pose head's variant for one family of cameras (active stereo, time
+//! of flight), which their frames go through instead ([`CameraKind`]).
 //! A hand whose input cannot be built (behind the camera, off the image, no valid depth at the
 //! centre) gets an error of its own; the other hands of the frame are still estimated.
 
@@ -40,7 +40,7 @@ mod tests;
 mod timing;
 
 pub use crate::model::shipped_models_dir;
-pub use camera_kind::{stereo_model_file, CameraKind, STEREO_SIZES, STEREO_SUFFIX};
+pub use camera_kind::{variant_model_file, CameraFamily, CameraKind, STEREO_SIZES, TOF_SIZES};
 pub use estimate::{decode_head, palm_rotation, voted_center, HandEstimate, HeadEstimate};
 use estimate::{dense_joints, disagreement_rad, fuse_views, transpose};
 pub use published::*;
@@ -94,10 +94,10 @@ fn inference_failed(net: &StageNet, e: &ModelError) -> EstimateError {
 pub struct Estimator {
     localization: StageNet,
     pose: Vec<StageNet>,
-    /// Per pose head, its variant for the active-stereo cameras where one was loaded
-    /// ([`Self::set_stereo_variants`]).
-    stereo_pose: Vec<Option<StageNet>>,
-    /// Which frames the stereo variants see.
+    /// Per camera family (in [`CameraFamily::ALL`]'s order), per pose head, its variant where
+    /// one was loaded ([`Self::set_variants`]).
+    variants: [Vec<Option<StageNet>>; 2],
+    /// Which frames each family's variants see.
     camera_kind: CameraKind,
     /// The pose heads' shared preprocessing (aligned where one head is); none without heads.
     pose_preprocess: Option<Preprocess>,
@@ -148,7 +148,8 @@ pub fn model_file(head: Option<Head>) -> String {
 
 impl Estimator {
     /// Loads `localization.ot` and `pose_<head>.ot` for each head from `dir`, and each head's
-    /// stereo variant `pose_<head>.stereo.ot` where the folder has one ([`CameraKind`]).
+    /// variants `pose_<head>.stereo.ot` and `pose_<head>.tof.ot` where the folder has them
+    /// ([`CameraKind`]).
     pub fn load(dir: &Path, heads: &[Head]) -> Result<Self, ModelError> {
         let localization = StageNet::load(&dir.join(model_file(None)), Stage::Localization, None)?;
         let pose = heads
@@ -156,19 +157,22 @@ impl Estimator {
             .map(|&h| StageNet::load(&dir.join(model_file(Some(h))), Stage::Pose, Some(h)))
             .collect::<Result<Vec<_>, _>>()?;
         let mut this = Self::new(localization, pose)?;
-        this.set_stereo_variants(camera_kind::load_stereo_variants(dir, heads)?)?;
+        for family in CameraFamily::ALL {
+            this.set_variants(family, camera_kind::load_variants(dir, heads, family)?)?;
+        }
         Ok(this)
     }
 
-    /// Gives each pose head (in loading order) its variant for the active-stereo cameras, or
+    /// Gives each pose head (in loading order) its variant for the cameras of `family`, or
     /// none; a variant must be its head's and share its preprocessing.
-    pub fn set_stereo_variants(
+    pub fn set_variants(
         &mut self,
+        family: CameraFamily,
         variants: Vec<Option<StageNet>>,
     ) -> Result<(), ModelError> {
         if variants.len() != self.pose.len() {
             return Err(ModelError::Mismatch {
-                path: "pose models' stereo variants".into(),
+                path: format!("pose models' {} variants", family.suffix()).into(),
                 found: format!("{} variants", variants.len()),
                 expected: format!("one per pose head ({})", self.pose.len()),
             });
@@ -177,7 +181,7 @@ impl Estimator {
             if let (Some(v), Some(head)) = (variant, net.meta.head) {
                 if v.meta.head != net.meta.head || v.meta.preprocess != net.meta.preprocess {
                     return Err(ModelError::Mismatch {
-                        path: stereo_model_file(head).into(),
+                        path: variant_model_file(head, family).into(),
                         found: format!("{} with its own preprocessing", v.meta.kind()),
                         expected: format!(
                             "{} with the preprocessing of {}",
@@ -188,22 +192,22 @@ impl Estimator {
                 }
             }
         }
-        self.stereo_pose = variants;
+        self.variants[family.index()] = variants;
         Ok(())
     }
 
-    /// The heads that have a stereo variant.
-    pub fn stereo_heads(&self) -> Vec<Head> {
+    /// The heads that have a variant for the cameras of `family`.
+    pub fn variant_heads(&self, family: CameraFamily) -> Vec<Head> {
         self.pose
             .iter()
-            .zip(&self.stereo_pose)
+            .zip(&self.variants[family.index()])
             .filter(|(_, v)| v.is_some())
             .filter_map(|(n, _)| n.meta.head)
             .collect()
     }
 
-    /// Which frames go through the stereo variants (default [`CameraKind::Auto`]: those of
-    /// the RealSense D400 image sizes).
+    /// Which frames go through which family's variants (default [`CameraKind::Auto`]: by the
+    /// image size).
     pub fn set_camera_kind(&mut self, kind: CameraKind) {
         self.camera_kind = kind;
     }
@@ -212,19 +216,20 @@ impl Estimator {
         self.camera_kind
     }
 
-    /// Whether frames of `camera` go through the stereo variants (of [`Self::stereo_heads`]):
-    /// there are some, and the camera kind takes the camera for active stereo.
-    pub fn stereo_variants_serve(&self, camera: &PinholeCamera) -> bool {
-        self.stereo_pose.iter().any(Option::is_some) && self.camera_kind.is_stereo(camera)
+    /// The family whose variants frames of `camera` go through: the camera kind takes the
+    /// camera for one, and the folder has variants for it (of [`Self::variant_heads`]).
+    pub fn variants_serving(&self, camera: &PinholeCamera) -> Option<CameraFamily> {
+        self.camera_kind
+            .family(camera)
+            .filter(|f| self.variants[f.index()].iter().any(Option::is_some))
     }
 
-    /// Pose head `i`'s network for frames of `camera`: its stereo variant where it has one and
-    /// the variants serve the camera, else the one model.
+    /// Pose head `i`'s network for frames of `camera`: its variant for the camera's family
+    /// where it has one and the variants serve the camera, else the one model.
     fn pose_net(&self, i: usize, camera: &PinholeCamera) -> &StageNet {
-        match &self.stereo_pose[i] {
-            Some(v) if self.stereo_variants_serve(camera) => v,
-            _ => &self.pose[i],
-        }
+        self.variants_serving(camera)
+            .and_then(|f| self.variants[f.index()][i].as_ref())
+            .unwrap_or(&self.pose[i])
     }
 
     /// From loaded networks; the pose heads must share their preprocessing, except its
@@ -257,7 +262,7 @@ impl Estimator {
         });
         Ok(Self {
             localization,
-            stereo_pose: pose.iter().map(|_| None).collect(),
+            variants: [(); 2].map(|_| pose.iter().map(|_| None).collect()),
             camera_kind: CameraKind::Auto,
             pose,
             pose_preprocess,
@@ -294,7 +299,7 @@ impl Estimator {
     pub fn onednn(&self) -> bool {
         std::iter::once(&self.localization)
             .chain(&self.pose)
-            .chain(self.stereo_pose.iter().flatten())
+            .chain(self.variants.iter().flatten().flatten())
             .all(|n| n.inference().is_some_and(|f| f.onednn()))
     }
 

@@ -42,8 +42,8 @@ pub struct EstimatorSettings {
     pub detector: bool,
     /// The detector's weights (default: `detector.ot` in the model folder).
     pub detector_file: Option<PathBuf>,
-    /// Which frames go through the folder's stereo variants, where it has them (default
-    /// [`CameraKind::Auto`]).
+    /// Which frames go through the folder's variants for a camera family, where it has them
+    /// (default [`CameraKind::Auto`]).
     pub camera_kind: CameraKind,
 }
 
@@ -131,25 +131,29 @@ impl EstimatorSettings {
             Some(d) => format!(", detector at {:.2}", d.threshold),
             None => String::new(),
         };
-        let stereo = estimator.stereo_heads();
-        let stereo = match (stereo.is_empty(), self.camera_kind) {
-            (true, _) => String::new(),
-            (false, CameraKind::Other) => ", stereo variants not used".to_string(),
-            (false, kind) => format!(
-                ", stereo variant of {} for {}",
-                stereo
+        let variants: String = CameraFamily::ALL
+            .into_iter()
+            .filter_map(|family| {
+                let heads = estimator.variant_heads(family);
+                let names = heads
                     .iter()
                     .map(|h| h.name())
                     .collect::<Vec<_>>()
-                    .join(", "),
-                match kind {
-                    CameraKind::Stereo => "every frame",
-                    _ => "the RealSense D400 image sizes",
-                }
-            ),
-        };
+                    .join(", ");
+                let frames = match self.camera_kind {
+                    _ if heads.is_empty() => return None,
+                    CameraKind::Auto => family.sizes_in_words(),
+                    kind if kind.name() == family.suffix() => "every frame",
+                    _ => return Some(format!(", {} variants not used", family.suffix())),
+                };
+                Some(format!(
+                    ", {} variant of {names} for {frames}",
+                    family.suffix()
+                ))
+            })
+            .collect();
         format!(
-            "{} view(s), second view {second}, refine {}, {} thread(s){detector}{stereo}",
+            "{} view(s), second view {second}, refine {}, {} thread(s){detector}{variants}",
             self.views, self.refine, self.threads
         )
     }
@@ -218,8 +222,8 @@ mod tests {
     }
 
     #[test]
-    fn a_folders_stereo_variant_loads_beside_its_head_and_a_damaged_one_is_refused() {
-        let dir = std::env::temp_dir().join(format!("ho_stereo_{}", std::process::id()));
+    fn a_folders_variants_load_beside_their_head_and_a_damaged_one_is_refused() {
+        let dir = std::env::temp_dir().join(format!("ho_variants_{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         for name in ["localization", "pose_dense"] {
             for ext in ["ot", "json"] {
@@ -232,31 +236,58 @@ mod tests {
             threads: 1,
             ..EstimatorSettings::default()
         };
-        assert!(settings.build().unwrap().stereo_heads().is_empty());
-        for ext in ["ot", "json"] {
+        let e = settings.build().unwrap();
+        for family in CameraFamily::ALL {
+            assert!(e.variant_heads(family).is_empty());
+        }
+        for family in CameraFamily::ALL {
+            let file = variant_model_file(Head::Dense, family);
+            std::fs::copy(dir.join("pose_dense.ot"), dir.join(&file)).unwrap();
             std::fs::copy(
-                dir.join(format!("pose_dense.{ext}")),
-                dir.join(format!("pose_dense.{STEREO_SUFFIX}.{ext}")),
+                dir.join("pose_dense.json"),
+                dir.join(&file).with_extension("json"),
             )
             .unwrap();
         }
         let e = settings.build().unwrap();
-        assert_eq!(e.stereo_heads(), [Head::Dense]);
+        for family in CameraFamily::ALL {
+            assert_eq!(e.variant_heads(family), [Head::Dense]);
+        }
         assert_eq!(e.camera_kind(), CameraKind::Auto);
-        assert!(settings
-            .describe(&e)
-            .ends_with("stereo variant of dense for the RealSense D400 image sizes"));
-        let other = EstimatorSettings {
-            camera_kind: CameraKind::Other,
-            ..settings.clone()
-        };
-        let e = other.build().unwrap();
-        assert_eq!(e.camera_kind(), CameraKind::Other);
-        assert!(other.describe(&e).ends_with("stereo variants not used"));
-        std::fs::write(dir.join(stereo_model_file(Head::Dense)), b"not a model").unwrap();
+        assert!(
+            settings.describe(&e).ends_with(
+                "stereo variant of dense for the RealSense D400 image sizes, tof variant of \
+                 dense for the Azure Kinect, Femto and Kinect v2 image sizes"
+            ),
+            "{}",
+            settings.describe(&e)
+        );
+        for (kind, end) in [
+            (
+                CameraKind::Other,
+                "stereo variants not used, tof variants not used",
+            ),
+            (
+                CameraKind::TimeOfFlight,
+                "stereo variants not used, tof variant of dense for every frame",
+            ),
+        ] {
+            let s = EstimatorSettings {
+                camera_kind: kind,
+                ..settings.clone()
+            };
+            let e = s.build().unwrap();
+            assert_eq!(e.camera_kind(), kind);
+            assert!(s.describe(&e).ends_with(end), "{}", s.describe(&e));
+        }
+        std::fs::write(
+            dir.join(variant_model_file(Head::Dense, CameraFamily::TimeOfFlight)),
+            b"not a model",
+        )
+        .unwrap();
         let e = settings.build().unwrap_err();
         assert!(matches!(e, SetupError::Model(_)));
-        assert!(e.to_string().contains("pose_dense.stereo.ot"), "{e}");
+        assert!(e.to_string().contains("pose_dense.tof.ot"), "{e}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -759,63 +759,92 @@ fn detections_move_to_the_localized_centre_at_their_depth_and_the_weaker_of_a_pa
 }
 
 #[test]
-fn stereo_variants_see_the_frames_of_their_camera_kind_and_only_those() {
+fn each_familys_variants_see_the_frames_of_their_camera_kind_and_only_those() {
     let centre = Point3::new(0.1, -0.05, 1.2);
     let guess = HandGuess {
         side: Side::Left,
         position_in_camera: centre,
     };
-    let vga = blobs(&[centre]);
-    let d435 = blobs_seen_by(
-        PinholeCamera::new(425.0, 425.0, 423.5, 239.5, 848, 480).unwrap(),
-        &[centre],
-    );
+    let cameras = [
+        blobs(&[centre]),
+        blobs_seen_by(
+            PinholeCamera::new(425.0, 425.0, 423.5, 239.5, 848, 480).unwrap(),
+            &[centre],
+        ),
+        blobs_seen_by(
+            PinholeCamera::new(504.0, 504.0, 319.5, 287.5, 640, 576).unwrap(),
+            &[centre],
+        ),
+    ];
     let mut est = estimator();
-    assert!(est.stereo_heads().is_empty());
-    let answer = |est: &Estimator, b: &Blobs| {
-        est.estimate(&b.image.view(), &b.camera, &[guess])
-            .remove(0)
-            .unwrap()
+    for family in CameraFamily::ALL {
+        assert!(est.variant_heads(family).is_empty());
+    }
+    let answers = |est: &Estimator| {
+        cameras
+            .iter()
+            .map(|b| {
+                est.estimate(&b.image.view(), &b.camera, &[guess])
+                    .remove(0)
+                    .unwrap()
+            })
+            .collect::<Vec<_>>()
     };
-    let plain = [answer(&est, &vga), answer(&est, &d435)];
-    // the dense head's variant: another network of the same kind
-    tch::manual_seed(11);
+    let dense = |e: &HandEstimate| e.head(Head::Dense).unwrap().camera_from_hand;
+    let same = |a: &HandEstimate, b: &HandEstimate| geodesic_angle_rad(&dense(a), &dense(b)) < 1e-6;
+    let plain = answers(&est);
+    // each family's dense variant: another network of the same kind
     let pre = Preprocess::default();
-    let variants = Head::ALL
-        .iter()
-        .map(|&h| (h == Head::Dense).then(|| StageNet::new(pose_meta(h, pre))))
-        .collect();
-    est.set_stereo_variants(variants).unwrap();
-    assert_eq!(est.stereo_heads(), [Head::Dense]);
-    let differs = |a: &HandEstimate, b: &HandEstimate| {
-        let (a, b) = (a.head(Head::Dense).unwrap(), b.head(Head::Dense).unwrap());
-        geodesic_angle_rad(&a.camera_from_hand, &b.camera_from_hand) > 1e-4
-    };
-    for (kind, vga_stereo, d435_stereo) in [
-        (CameraKind::Auto, false, true),
-        (CameraKind::Stereo, true, true),
-        (CameraKind::Other, false, false),
+    let mut with_variant = Vec::new();
+    for (seed, family) in [(11, CameraFamily::Stereo), (12, CameraFamily::TimeOfFlight)] {
+        tch::manual_seed(seed);
+        let variants = Head::ALL
+            .iter()
+            .map(|&h| (h == Head::Dense).then(|| StageNet::new(pose_meta(h, pre))))
+            .collect();
+        est.set_variants(family, variants).unwrap();
+        assert_eq!(est.variant_heads(family), [Head::Dense]);
+        est.set_camera_kind(match family {
+            CameraFamily::Stereo => CameraKind::Stereo,
+            CameraFamily::TimeOfFlight => CameraKind::TimeOfFlight,
+        });
+        let now = answers(&est);
+        for (a, b) in now.iter().zip(&plain) {
+            assert!(!same(a, b), "{family:?}'s variant answers as the one model");
+        }
+        with_variant.push(now);
+    }
+    assert!(!same(&with_variant[0][0], &with_variant[1][0]));
+    // which net each camera's frames go through: 0 the one model, 1 stereo, 2 time of flight
+    for (kind, expected) in [
+        (CameraKind::Auto, [0, 1, 2]),
+        (CameraKind::Stereo, [1, 1, 1]),
+        (CameraKind::TimeOfFlight, [2, 2, 2]),
+        (CameraKind::Other, [0, 0, 0]),
     ] {
         est.set_camera_kind(kind);
-        let now = [answer(&est, &vga), answer(&est, &d435)];
-        assert_eq!(
-            differs(&now[0], &plain[0]),
-            vga_stereo,
-            "{kind:?} at 640×480"
-        );
-        assert_eq!(
-            differs(&now[1], &plain[1]),
-            d435_stereo,
-            "{kind:?} at 848×480"
-        );
-        // the other heads never change (but for float rounding)
-        for (a, b) in now.iter().zip(&plain) {
+        let now = answers(&est);
+        for (i, (a, &net)) in now.iter().zip(&expected).enumerate() {
+            let reference = match net {
+                0 => &plain[i],
+                n => &with_variant[n - 1][i],
+            };
+            assert!(same(a, reference), "{kind:?}, camera {i}: not net {net}");
+            assert_eq!(
+                est.variants_serving(&cameras[i].camera),
+                [
+                    None,
+                    Some(CameraFamily::Stereo),
+                    Some(CameraFamily::TimeOfFlight)
+                ][net]
+            );
+            // the other heads never change (but for float rounding)
             let rot6d = |e: &HandEstimate| e.head(Head::Rot6d).unwrap().camera_from_hand;
-            let d = geodesic_angle_rad(&rot6d(a), &rot6d(b));
+            let d = geodesic_angle_rad(&rot6d(a), &rot6d(&plain[i]));
             assert!(d < 1e-6, "{kind:?}: {d}");
         }
     }
-    // a variant of another head, or with other preprocessing, is refused
+    // a variant of another head, or with other preprocessing, is refused, naming its file
     let mut other = pre;
     other.pose_side_m = 0.3;
     for wrong in [
@@ -826,26 +855,45 @@ fn stereo_variants_see_the_frames_of_their_camera_kind_and_only_those() {
             .iter()
             .map(|&h| (h == Head::Dense).then(|| StageNet::new(wrong.meta.clone())))
             .collect();
-        let e = est.set_stereo_variants(variants).unwrap_err();
-        assert!(e.to_string().contains("pose_dense.stereo.ot"), "{e}");
+        let e = est
+            .set_variants(CameraFamily::TimeOfFlight, variants)
+            .unwrap_err();
+        assert!(e.to_string().contains("pose_dense.tof.ot"), "{e}");
     }
-    assert!(est.set_stereo_variants(Vec::new()).is_err());
-    assert_eq!(est.stereo_heads(), [Head::Dense]);
+    assert!(est.set_variants(CameraFamily::Stereo, Vec::new()).is_err());
+    assert_eq!(est.variant_heads(CameraFamily::Stereo), [Head::Dense]);
+    assert_eq!(est.variant_heads(CameraFamily::TimeOfFlight), [Head::Dense]);
 }
 
 #[test]
-fn camera_kinds_parse_by_name() {
-    for kind in [CameraKind::Auto, CameraKind::Stereo, CameraKind::Other] {
+fn camera_kinds_parse_by_name_and_auto_knows_each_familys_sizes() {
+    let kinds = [
+        CameraKind::Auto,
+        CameraKind::Stereo,
+        CameraKind::TimeOfFlight,
+        CameraKind::Other,
+    ];
+    for kind in kinds {
         assert_eq!(kind.name().parse::<CameraKind>().unwrap(), kind);
         assert!(CameraKind::NAMES.contains(kind.name()));
     }
     let e = "d435".parse::<CameraKind>().unwrap_err();
-    assert!(e.to_string().contains("auto, stereo, other"), "{e}");
+    assert!(e.to_string().contains("auto, stereo, tof, other"), "{e}");
     assert_eq!(CameraKind::default(), CameraKind::Auto);
-    let vga = PinholeCamera::xtion_vga();
-    assert!(!CameraKind::Auto.is_stereo(&vga));
-    for (w, h) in STEREO_SIZES {
-        let cam = PinholeCamera::new(500.0, 500.0, 0.5 * w as f64, 0.5 * h as f64, w, h).unwrap();
-        assert!(CameraKind::Auto.is_stereo(&cam));
+    let camera = |(w, h): (u32, u32)| {
+        PinholeCamera::new(500.0, 500.0, 0.5 * w as f64, 0.5 * h as f64, w, h).unwrap()
+    };
+    assert_eq!(CameraKind::Auto.family(&PinholeCamera::xtion_vga()), None);
+    for family in CameraFamily::ALL {
+        for &size in family.sizes() {
+            assert_eq!(
+                CameraKind::Auto.family(&camera(size)),
+                Some(family),
+                "{size:?}"
+            );
+            assert_eq!(CameraKind::Other.family(&camera(size)), None);
+        }
     }
+    // no size is two families'
+    assert!(STEREO_SIZES.iter().all(|s| !TOF_SIZES.contains(s)));
 }

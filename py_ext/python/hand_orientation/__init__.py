@@ -339,10 +339,13 @@ class Estimator:
     ``detector``: load the whole-frame hand detector, so that :meth:`estimate` without hands and
     :meth:`detect` find the hands themselves: ``True``, ``False``, or the path of its weights
     (default: where the model folder has a ``detector.ot``);
-    ``camera_kind``: which frames go through the model folder's variant for the active-stereo
-    cameras (``pose_dense.stereo.ot``), where it has one: ``"auto"`` (default) those of the
-    RealSense D400 image sizes (848×480, 1280×720 and the smaller D400 modes), ``"stereo"``
-    every frame (a D400 run at 640×480), ``"other"`` none.
+    ``camera_kind``: which frames go through the model folder's variants for a family of cameras,
+    where it has them: ``"auto"`` (default) by the image size, the RealSense D400 sizes
+    (848×480, 1280×720 and the smaller D400 modes) through the active-stereo variant
+    (``pose_dense.stereo.ot``), the Azure Kinect, Femto and Kinect v2 depth modes (640×576,
+    320×288, 512×512, 1024×1024, 512×424) through the time-of-flight one (``pose_dense.tof.ot``);
+    ``"stereo"`` or ``"tof"`` every frame through that family's (a D400 run at 640×480; an
+    Azure Kinect's depth registered to its colour camera); ``"other"`` none.
     Raises :class:`ModelError` if a model file is missing, corrupt or mismatched, and
     :class:`InputError` for a bad ``head``, ``extra_heads``, ``views``, ``second_view_above`` or
     ``camera_kind``.
@@ -375,13 +378,13 @@ class Estimator:
 
     @property
     def camera_kind(self) -> str:
-        """Which frames go through the stereo variants: ``"auto"``, ``"stereo"`` or ``"other"``."""
+        """Which frames go through a camera family's variants: ``"auto"``, ``"stereo"``, ``"tof"`` or ``"other"``."""
         return self._native.camera_kind
 
     @property
-    def stereo_heads(self) -> list:
-        """The heads the model folder has a variant of for the active-stereo cameras."""
-        return self._native.stereo_heads
+    def variant_heads(self) -> dict:
+        """Per camera family (``"stereo"``, ``"tof"``), the heads the model folder has a variant of for it."""
+        return dict(self._native.variant_heads)
 
     @property
     def refine(self) -> bool:

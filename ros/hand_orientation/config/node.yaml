@@ -16,8 +16,11 @@ hands_from: tracker          # tracker: a skeleton tracker's hand frames on /tf;
                             # hands and the detector's where it has none
 camera_kind: auto           # auto: frames of the RealSense D400 image sizes (848x480, 1280x720 and
                             # smaller D400 modes) go through the model folder's stereo variant
-                            # (pose_dense.stereo.ot) where it has one; stereo: every frame (a D400
-                            # at 640x480); other: none
+                            # (pose_dense.stereo.ot) where it has one, those of the Azure Kinect,
+                            # Femto and Kinect v2 depth modes (640x576, 320x288, 512x512,
+                            # 1024x1024, 512x424) through its tof variant (pose_dense.tof.ot);
+                            # stereo or tof: every frame through that family's (a D400 at
+                            # 640x480; depth registered to a colour camera); other: none
 detector: ""                # the hand detector's weights ("": detector.ot in the model folder)
 detector_frame_pattern: "{side}_hand_{id}"  # the detector's hands ({id}: the track, 1-255);
                             # with hands_from both the default is "{side}_hand_detected_{id}"

@@ -8,6 +8,7 @@
   <arg name="people" default="2"/>
   <arg name="rate" default="15"/>
   <arg name="rviz" default="false"/>
+  <arg name="camera_kind" default="tof" doc="tof: the dense net for the time-of-flight cameras at every image size (depth registered to the colour camera too); auto: by the image size; other: the one model"/>
   <arg name="hands_from" default="tracker" doc="tracker: beside a skeleton tracker; detector: the camera alone (needs a detector: detector:=PATH); both"/>
   <include if="$(arg sim)" file="$(find hand_orientation)/launch/sim_demo.launch">
     <arg name="detector" value="$(arg detector)"/>
@@ -21,6 +22,7 @@
     <arg name="camera_info" value="depth/camera_info"/>
   </include>
   <include unless="$(arg sim)" file="$(find hand_orientation)/launch/node.launch">
+    <arg name="camera_kind" value="$(arg camera_kind)"/>
     <arg name="detector" value="$(arg detector)"/>
     <arg name="hands_from" value="$(arg hands_from)"/>
     <arg name="image" value="depth/image_raw"/>

@@ -14,7 +14,7 @@
   <arg name="hands_from" default="tracker" doc="tracker, detector (no tracker needed) or both"/>
   <arg name="swap_sides" default="false" doc="true, false, or auto: the detector checks the tracker's sides"/>
   <arg name="detector" default="" doc="the hand detector's weights (empty: detector.ot in the model folder)"/>
-  <arg name="camera_kind" default="auto" doc="auto: the RealSense D400 image sizes go through the stereo variant of the dense net; stereo: every frame; other: none"/>
+  <arg name="camera_kind" default="auto" doc="auto: by the image size, the RealSense D400 sizes through the stereo variant of the dense net, the Azure Kinect, Femto and Kinect v2 depth modes through its tof variant; stereo or tof: every frame through that family's; other: none"/>
   <node pkg="hand_orientation" type="hand_orientation_node" name="hand_orientation" output="screen" required="true">
     <rosparam command="load" file="$(find hand_orientation)/config/node.yaml"/>
     <param name="head" value="$(arg head)"/>

@@ -9,7 +9,7 @@
   <arg name="people" default="2"/>
   <arg name="rate" default="15"/>
   <arg name="rviz" default="false"/>
-  <arg name="camera_kind" default="auto" doc="auto: a D400 at its default 848x480 or 1280x720 gets the dense net for stereo cameras; stereo: a D400 at 640x480 too; other: the one model"/>
+  <arg name="camera_kind" default="stereo" doc="stereo: the dense net for the active-stereo cameras at every image size (640x480 too); auto: by the image size; other: the one model"/>
   <arg name="hands_from" default="tracker" doc="tracker: beside a skeleton tracker; detector: the camera alone (needs a detector: detector:=PATH); both"/>
   <include if="$(arg sim)" file="$(find hand_orientation)/launch/sim_demo.launch">
     <arg name="detector" value="$(arg detector)"/>

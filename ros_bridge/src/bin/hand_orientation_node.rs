@@ -18,7 +18,8 @@
 //! also gets its pose crop turned by 180°; negative: never), `~refine` (true; false centres the pose crop on the tracker's positions themselves,
 //! for trackers that are exact), `~camera_kind` (auto: frames of the RealSense D400 image
 //! sizes, 848×480, 1280×720 and below, go through the model folder's stereo variant where it
-//! has one; stereo: every frame does; other: none does), `~cameras` ([""]: the node's own namespace; several namespaces
+//! has one, and those of the Azure Kinect, Femto and Kinect v2 depth modes through its tof
+//! variant; stereo or tof: every frame through that family's; other: none), `~cameras` ([""]: the node's own namespace; several namespaces
 //! share one model, each with its own topics under `~<ns>/`).
 //!
 //! Per camera: `~hands_from` (tracker: the tracker's hand frames; detector: the hand detector on
