@@ -282,7 +282,9 @@ impl Progress {
     }
 }
 
-fn sidecar(out: &Path, suffix: &str) -> PathBuf {
+/// A file beside the model `out`: `pose_dense.ot` → `pose_dense.<suffix>` (its metadata, loss
+/// curve, training state).
+pub(crate) fn sidecar(out: &Path, suffix: &str) -> PathBuf {
     let stem = out.file_stem().and_then(|s| s.to_str()).unwrap_or("model");
     out.with_file_name(format!("{stem}.{suffix}"))
 }

@@ -9,7 +9,7 @@
 
 use std::fs::OpenOptions;
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::mpsc;
 use std::time::Instant;
 
@@ -18,6 +18,8 @@ use clap::Parser;
 use estimator_core::detect::{DetectorMeta, DetectorModel, Grid};
 use hand_synth::{DetectionFrame, HandModel};
 use hand_training::detector::{self, DetectorSample, HandTarget};
+
+use crate::train::sidecar;
 use serde::{Deserialize, Serialize};
 use tch::nn::OptimizerConfig;
 
@@ -59,14 +61,6 @@ struct Progress {
     frames: u64,
     elapsed_s: f64,
     args: Args,
-}
-
-fn sidecar(out: &Path, suffix: &str) -> PathBuf {
-    let stem = out
-        .file_stem()
-        .and_then(|s| s.to_str())
-        .unwrap_or("detector");
-    out.with_file_name(format!("{stem}.{suffix}"))
 }
 
 /// The two training samples of frame `index` of the stream `seed`: a random window and the
