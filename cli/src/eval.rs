@@ -899,8 +899,13 @@ pub(crate) fn eval_end_to_end(
     let mut times = StageTimes::default();
     let mut index = 0u64;
     while attempted < n {
-        // render a chunk of scenes in parallel, estimate them one frame at a time
-        let chunk: Vec<_> = (index..index + 64)
+        // render a chunk of scenes in parallel, estimate them one frame at a time; no bigger
+        // than the hands still wanted need (a few scenes fail the visibility filter), so that
+        // a small set does not render scenes it throws away. Which scenes are used does not
+        // depend on the chunks: they are taken in index order.
+        let wanted = n - attempted;
+        let size = (wanted + wanted / 4 + 2).min(64) as u64;
+        let chunk: Vec<_> = (index..index + size)
             .into_par_iter()
             .filter_map(|i| {
                 let scene = Scene::sample(item_seed(seed, i), config, model);
@@ -921,7 +926,7 @@ pub(crate) fn eval_end_to_end(
                     .then_some((scene, image))
             })
             .collect();
-        index += 64;
+        index += size;
         for (scene, image) in chunk {
             if attempted >= n {
                 break;
