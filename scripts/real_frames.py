@@ -29,7 +29,17 @@ The real frames' hand centres were placed by eye (data/real_sr305/labels.json: t
 the middle- and ring-finger roots, good to about 15 px); each hand's guess is that centre, its
 depth the median measured within 5 px plus 1 cm (the centre lies inside the hand). A synthetic
 hand's guess is its true centre. With the labels, one figure that needs them: the published
-centre's distance (px) to the labelled centre. With --detector, the hand detector runs on the
+centre's distance (px) to the labelled centre.
+
+The real frames' wrists and index- and little-finger roots were placed by eye too
+(data/real_sr305/keypoints.json, good to about 8 px and 5 px); read with the frame's depth,
+they make a hand frame as the method defines it (the keypoint head's: y from the wrist to the
+roots' midpoint, x across to the index root), and the default's rotation is measured against it:
+
+* orientation: the angle between the estimated rotation and the labels' hand frame (deg);
+* the labels' own uncertainty: the mean angle the labels' frame turns by when each placed point
+  moves by its stated error (normal, that many px per axis; 200 seeded draws per frame). An
+  exact estimator would score about this much against such labels. With --detector, the hand detector runs on the
 real frames too: whether a detection lies within 10 cm (and 4 cm) of the labelled centre, its
 side, and the detections elsewhere.
 """
@@ -72,6 +82,8 @@ def real_frames() -> list[tuple[str, np.ndarray]]:
 
 
 LABELS = REAL / "labels.json"
+KEYPOINTS = REAL / "keypoints.json"
+KEYPOINT_NAMES = ("wrist", "index_root", "pinkie_root")
 
 
 def labelled_pixels() -> dict[str, tuple[int, int]]:
@@ -89,6 +101,57 @@ def labelled_centre(depth: np.ndarray, camera: ho.Camera, uv) -> np.ndarray | No
         return None
     z = float(np.median(window)) + 0.01
     return np.array([(u - camera.cx) / camera.fx * z, (v - camera.cy) / camera.fy * z, z])
+
+
+def labelled_keypoints() -> tuple[dict[str, list], list[float]]:
+    """Each real frame's wrist, index and little-finger roots placed by eye, [(u, v)] px in
+    KEYPOINT_NAMES order, by frame name; and each point's stated error (px)."""
+    data = json.loads(KEYPOINTS.read_text())
+    points = {k: [tuple(v[n]) for n in KEYPOINT_NAMES] for k, v in data["keypoints_px"].items()}
+    return points, [float(data["uncertainty_px"][n]) for n in KEYPOINT_NAMES]
+
+
+def keypoint_point(depth: np.ndarray, camera: ho.Camera, uv) -> np.ndarray | None:
+    """The 3-D point of a placed keypoint pixel: the median of the readings within 3 px that lie
+    within 3 cm of the nearest (a point near the hand's outline sees the background too), plus
+    1 cm (the joint lies inside the hand); None where nothing was measured there."""
+    u, v = int(round(uv[0])), int(round(uv[1]))
+    window = depth[max(v - 3, 0):v + 4, max(u - 3, 0):u + 4]
+    window = window[np.isfinite(window) & (window > 0.1)]
+    if window.size == 0:
+        return None
+    z = float(np.median(window[window < window.min() + 0.03])) + 0.01
+    return np.array([(uv[0] - camera.cx) / camera.fx * z, (uv[1] - camera.cy) / camera.fy * z, z])
+
+
+def hand_frame(wrist: np.ndarray, index_root: np.ndarray, pinkie_root: np.ndarray, side: str) -> np.ndarray:
+    """The hand frame R = [x y z] (hand → camera) of three keypoints, as the method defines it."""
+    y = (index_root + pinkie_root) / 2 - wrist
+    y = y / np.linalg.norm(y)
+    across = index_root - pinkie_root if side == "right" else pinkie_root - index_root
+    x = across - y * across.dot(y)
+    x = x / np.linalg.norm(x)
+    return np.column_stack([x, y, np.cross(x, y)])
+
+
+def labelled_frame(depth: np.ndarray, camera: ho.Camera, pixels, side: str) -> np.ndarray | None:
+    points = [keypoint_point(depth, camera, uv) for uv in pixels]
+    return None if any(p is None for p in points) else hand_frame(*points, side)
+
+
+def label_uncertainty_deg(depth: np.ndarray, camera: ho.Camera, pixels, errors_px, side: str,
+                          rng: np.random.Generator, draws: int = 200) -> float | None:
+    """The mean angle the labels' frame turns by when each placed point moves by its error."""
+    frame = labelled_frame(depth, camera, pixels, side)
+    if frame is None:
+        return None
+    turns = []
+    for _ in range(draws):
+        moved = [(u + rng.normal(0, e), v + rng.normal(0, e)) for (u, v), e in zip(pixels, errors_px)]
+        other = labelled_frame(depth, camera, moved, side)
+        if other is not None:
+            turns.append(angle_deg(frame, other))
+    return float(np.mean(turns)) if turns else None
 
 
 def pixel_of(p, camera: ho.Camera) -> np.ndarray:
@@ -155,7 +218,7 @@ def checks(est: ho.Estimator, depth: np.ndarray, camera: ho.Camera, side: str, g
 
 def summarise(rows: list[dict]) -> dict:
     def stat(key):
-        vals = [r[key] for r in rows if r is not None and r[key] is not None]
+        vals = [r[key] for r in rows if r is not None and r.get(key) is not None]
         if not vals:
             return None
         return {"mean": float(np.mean(vals)), "median": float(np.median(vals)), "n": len(vals)}
@@ -169,6 +232,8 @@ def summarise(rows: list[dict]) -> dict:
         "mirror_deg": stat("mirror_deg"),
         "turn_deg": stat("turn_deg"),
         "centre_px": stat("centre_px"),
+        "orientation_deg": stat("orientation_deg"),
+        "label_uncertainty_deg": stat("label_uncertainty_deg"),
     }
 
 
@@ -257,9 +322,16 @@ def main(argv=None) -> int:
     est = ho.Estimator(models=args.models)
     real_rows, shown = [], []
     labels = labelled_pixels()
+    keypoints, errors_px = labelled_keypoints()
+    rng = np.random.default_rng(0)
     for name, depth in real_frames():
         guess = labelled_centre(depth, REAL_CAMERA, labels[name])
         row = None if guess is None else checks(est, depth, REAL_CAMERA, "right", guess)
+        if row is not None:
+            frame = labelled_frame(depth, REAL_CAMERA, keypoints[name], "right")
+            row["orientation_deg"] = None if frame is None else angle_deg(frame, row["result"].rotation)
+            row["label_uncertainty_deg"] = label_uncertainty_deg(
+                depth, REAL_CAMERA, keypoints[name], errors_px, "right", rng)
         real_rows.append(row)
         if row is not None:
             shown.append((depth, REAL_CAMERA, row["result"]))
@@ -274,7 +346,7 @@ def main(argv=None) -> int:
     command = "scripts/real_frames.py " + " ".join(sys.argv[1:] if argv is None else argv)
     figures = {
         "command": command,
-        "real": {"frames": "data/real_sr305 (19 RealSense SR305 frames, MIT), hand centres placed by eye",
+        "real": {"frames": "data/real_sr305 (19 RealSense SR305 frames, MIT), hand centres, wrists and finger roots placed by eye",
                  **summarise(real_rows)},
         "synthetic": {"frames": f"sr305 profile, seeds {args.seed}-{args.seed + args.synthetic - 1}",
                       **summarise(synth_rows),
@@ -314,7 +386,7 @@ def markdown(f: dict) -> str:
         "folder's README says where they come from) and on synthetic frames of the `sr305` "
         "profile. Each real hand's centre was placed by eye (`data/real_sr305/labels.json`, "
         "good to about 15 px) and is its guess (no tracker); a synthetic hand's guess is its "
-        "true centre. The figures need no orientation labels. What each figure is: the docstring of "
+        "true centre. The table's figures need no orientation labels; the one below it does. What each figure is: the docstring of "
         "`scripts/real_frames.py`. The synthetic scenes are harder than these real frames "
         "(any orientation, close views, held objects, against one open or spread hand facing "
         "the camera), so a real figure better than the synthetic one is no sign that real "
@@ -339,6 +411,15 @@ def markdown(f: dict) -> str:
         lines.append(f"Mirror check (a frame flipped left-right, the side swapped, against the mirrored "
                      f"estimate): {m['mean']:.1e}° mean on the real frames; exact by construction, "
                      "since the pipeline mirrors right hands into left ones before its networks.\n")
+    o, u = f["real"].get("orientation_deg"), f["real"].get("label_uncertainty_deg")
+    if o is not None and u is not None:
+        lines.append(f"**Orientation on the real frames, against labels placed by hand.** Each real hand's wrist "
+                     "and index- and little-finger roots were placed by eye (`data/real_sr305/keypoints.json`, "
+                     "good to about 8 px for the wrist and 5 px for the roots) and read with the frame's depth; "
+                     f"the default's rotation lies {o['mean']:.1f}° from the hand frame they make (median "
+                     f"{o['median']:.1f}°, {o['n']} hands). The labels are uncertain themselves: their frame turns "
+                     f"by {u['mean']:.1f}° (mean) when the placed points move by their stated error, so an exact "
+                     "estimator would score about that much here.\n")
     lines.append(f"Hands answered: {f['real']['answered']} of {f['real']['hands']} real, "
                  f"{f['synthetic']['answered']} of {f['synthetic']['hands']} synthetic; the synthetic "
                  f"hands' orientation error against their labels: "

@@ -85,6 +85,47 @@ def test_the_real_sr305_frames_are_read_and_their_hands_answered(estimator, real
     assert on_surface >= 17, on_surface
 
 
+def test_the_real_frames_keypoint_labels_make_hand_frames_as_the_method_does(real_frames_script):
+    """The hand-placed wrists and finger roots: one set per real frame, each point on the hand
+    (measured depth near the hand's centre), and the script's hand frame is the method's: on
+    synthetic scenes it gives exactly the labels' rotation from their keypoints."""
+    rf = real_frames_script
+    points, errors = rf.labelled_keypoints()
+    frames = rf.real_frames()
+    assert sorted(points) == sorted(name for name, _ in frames)
+    assert errors == [8.0, 5.0, 5.0]
+    centres = rf.labelled_pixels()
+    for name, depth in frames:
+        centre = rf.labelled_centre(depth, rf.REAL_CAMERA, centres[name])
+        for uv in points[name]:
+            p = rf.keypoint_point(depth, rf.REAL_CAMERA, uv)
+            assert p is not None and abs(p[2] - centre[2]) < 0.08, (name, uv)
+        frame = rf.labelled_frame(depth, rf.REAL_CAMERA, points[name], "right")
+        assert np.allclose(frame.T @ frame, np.eye(3), atol=1e-9) and np.linalg.det(frame) > 0
+    for seed in range(4):
+        _, labels = ho.render_scene(seed, sensor="sr305")
+        w, i, p = np.asarray(labels["keypoints"])
+        assert rf.angle_deg(rf.hand_frame(w, i, p, labels["side"]), np.asarray(labels["rotation"])) < 1e-6
+
+
+def test_the_default_agrees_with_the_hand_placed_labels_of_the_real_frames(estimator, real_frames_script):
+    """The default's rotation against the hand frames of the placed keypoints: within 25° on
+    average (13.6° with the nets shipped today, the labels' own uncertainty about 10°; a net that
+    fails on real depth, as on the close real views it was not made for, scores 40° and more)."""
+    rf = real_frames_script
+    points, _ = rf.labelled_keypoints()
+    centres = rf.labelled_pixels()
+    errors, as_left = [], []
+    for name, depth in rf.real_frames():
+        guess = rf.labelled_centre(depth, rf.REAL_CAMERA, centres[name])
+        [hand] = estimator.estimate(depth, rf.REAL_CAMERA, [ho.Hand("right", guess)])
+        errors.append(rf.angle_deg(rf.labelled_frame(depth, rf.REAL_CAMERA, points[name], "right"), hand.rotation))
+        # the labels name the hand: the same points taken for a left hand's disagree
+        as_left.append(rf.angle_deg(rf.labelled_frame(depth, rf.REAL_CAMERA, points[name], "left"), hand.rotation))
+    assert np.mean(errors) < 25.0, errors
+    assert np.mean(as_left) > np.mean(errors) + 20.0, (np.mean(as_left), np.mean(errors))
+
+
 def test_the_shipped_detector_finds_the_labelled_hand_in_most_real_frames(root, real_frames_script):
     """The shipped detector, on the real SR305 frames it never saw: a detection within 10 cm of
     the hand centre placed by eye in at least half of them (17 of 19 with the detector shipped
