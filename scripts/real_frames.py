@@ -271,10 +271,10 @@ def detector_figures(est: ho.Estimator, frames) -> tuple[dict, list]:
     elsewhere."""
     rows, tiles = [], []
     labels = labelled_pixels()
-    for k, (name, depth) in enumerate(frames):
+    for name, depth in frames:
         hand = labelled_centre(depth, REAL_CAMERA, labels[name])
-        # stamps far apart: each frame is a view of its own, no track carries over
-        found = est.detect(depth, REAL_CAMERA, stamp=100.0 * k)
+        # each frame a view of its own: no track carries a side over
+        found = est.detect(depth, REAL_CAMERA, track=False)
         dist = [None if hand is None else float(np.linalg.norm(np.asarray(d.position) - hand)) for d in found]
         near = [d for d, m in zip(found, dist) if m is not None and m <= 0.10]
         rows.append({"frame": name, "detections": len(found), "hand_found": bool(near),

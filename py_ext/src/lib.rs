@@ -17,7 +17,7 @@ use estimator_core::pipeline::{
     HandEstimate, HandGuess, Published, BLEND_PUBLISHED, DEFAULT_HEADS, DEFAULT_PUBLISHED,
     DEFAULT_SECOND_VIEW_ABOVE_DEG,
 };
-use estimator_core::tracking::{HandTracker, TrackerSettings};
+use estimator_core::tracking::{HandTracker, TrackedHand, TrackerSettings};
 use estimator_core::{DepthView, PinholeCamera, Side};
 use hand_synth::{HandModel, KinectNoise, Scene, SceneConfig, SensorProfile, SimConfig, SimWorld};
 use nalgebra::{Matrix3, Point2, Point3, Rotation3, UnitQuaternion};
@@ -656,12 +656,16 @@ impl NativeEstimator {
     #[allow(clippy::needless_pass_by_value)]
     /// Every hand the detector finds in `depth`: (side, score, (u, v) pixel, (x, y, z) m,
     /// track id), strongest first; `stamp` (s) lets the ids follow the hands from call to call.
+    /// Without `track`, the frame's own detections: each its own side, track id 0, and the
+    /// tracks are left as they were.
+    #[pyo3(signature = (depth, camera, stamp = None, track = true))]
     fn detect<'py>(
         &self,
         py: Python<'py>,
         depth: &Bound<'py, PyAny>,
         camera: Intrinsics,
         stamp: Option<f64>,
+        track: bool,
     ) -> PyResult<Vec<DetectionTuple>> {
         let cam = self::camera(camera)?;
         let array = Depth::of(depth, &cam)?;
@@ -676,11 +680,22 @@ impl NativeEstimator {
             .map_err(|_| Failure::Other("the estimator is unusable after a panic".into()))
         })??;
         let found = found.map_err(detect_failure)?;
-        let mut tracks = self
-            .tracks
-            .lock()
-            .map_err(|_| Failure::Other("the tracker is unusable after a panic".into()))?;
-        let tracked = tracks.update(stamp.unwrap_or_else(seconds_since_start), &found);
+        let tracked = if track {
+            let mut tracks = self
+                .tracks
+                .lock()
+                .map_err(|_| Failure::Other("the tracker is unusable after a panic".into()))?;
+            tracks.update(stamp.unwrap_or_else(seconds_since_start), &found)
+        } else {
+            found
+                .iter()
+                .map(|d| TrackedHand {
+                    id: 0,
+                    side: d.side,
+                    detection: *d,
+                })
+                .collect()
+        };
         Ok(tracked
             .iter()
             .map(|t| {

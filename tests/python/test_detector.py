@@ -50,6 +50,41 @@ def test_track_ids_follow_a_hand_from_call_to_call_and_stamps_are_checked(estima
             estimator.detect(depth, labels["camera"], stamp=bad)
 
 
+def _mirrored(depth, camera):
+    w = depth.shape[1]
+    return np.ascontiguousarray(depth[:, ::-1]), ho.Camera(camera.fx, camera.fy, (w - 1) - camera.cx, camera.cy, w, depth.shape[0])
+
+
+def test_an_untracked_call_takes_its_image_alone_and_leaves_the_tracks_as_they_were(root):
+    """A hand near the image's centre, then the mirror image of the frame a moment later: the
+    mirrored hand lies where the first was, so tracking carries the first hand's side over to
+    it; ``track=False`` names it by its own image (a left hand is a right hand's mirror image),
+    as an estimator that never saw the first frame does."""
+    for seed in range(1_000_000, 1_000_060):
+        depth, labels = ho.render_scene(seed)
+        fresh = ho.Estimator(detector=str(root / DETECTOR))
+        found = fresh.detect(depth, labels["camera"], track=False)
+        if len(found) == 1 and abs(found[0].position[0]) < 0.04:
+            break
+    else:
+        pytest.fail("no frame with one hand detected near the image's centre")
+    side = found[0].side
+    other = {"left": "right", "right": "left"}[side]
+    flipped, flipped_camera = _mirrored(depth, labels["camera"])
+    [alone] = ho.Estimator(detector=str(root / DETECTOR)).detect(flipped, flipped_camera, track=False)
+    assert alone.side == other and alone.track_id == 0
+    tracked = ho.Estimator(detector=str(root / DETECTOR))
+    [first] = tracked.detect(depth, labels["camera"], stamp=10.0)
+    [untracked] = tracked.detect(flipped, flipped_camera, stamp=10.03, track=False)
+    assert (untracked.side, untracked.track_id) == (other, 0)
+    assert untracked.position == alone.position and untracked.score == alone.score
+    # the untracked call left the track alone: the next tracked frame joins it, side and all
+    [carried] = tracked.detect(flipped, flipped_camera, stamp=10.06)
+    assert (carried.side, carried.track_id) == (side, first.track_id)
+    [result] = tracked.estimate(flipped, flipped_camera, stamp=100.0, track=False)
+    assert result.side == other and result.user_id == 0 and result.ok
+
+
 def test_an_estimator_without_a_detector_says_what_is_missing(tmp_path, root):
     for name in ("localization", "pose_dense"):
         for ext in ("ot", "json"):

@@ -283,7 +283,7 @@ def _result(raw: dict, hand: Hand) -> HandResult:
 class Detection:
     """A hand the detector found: its side, score in (0, 1), centre pixel ``(u, v)``, centre
     ``position`` in the camera frame (metres) and ``track_id``, which stays the hand's while it
-    stays in view from call to call (1–255)."""
+    stays in view from call to call (1–255; 0 where the call did not track)."""
 
     side: str
     score: float
@@ -402,24 +402,29 @@ class Estimator:
     def has_detector(self) -> bool:
         return self._native.has_detector
 
-    def detect(self, depth: np.ndarray, camera: Any, *, stamp: Any = None) -> list:
+    def detect(self, depth: np.ndarray, camera: Any, *, stamp: Any = None, track: bool = True) -> list:
         """Every hand the detector finds in one depth image, strongest first, as
         :class:`Detection`; the GIL is released meanwhile. ``stamp`` (seconds or a rospy Time;
-        default: the time of the call) lets track ids follow the hands across calls. Raises
-        :class:`Error` where no detector is loaded."""
+        default: the time of the call) lets track ids follow the hands across calls, and a
+        hand's side is its track's (the detector's votes over the frames). ``track=False``
+        takes the image as a view of its own, as for the images of a dataset: each detection
+        with its own side and ``track_id`` 0, the tracks of earlier calls left as they were
+        (with tracking, unrelated images a moment apart would pass sides from one hand to
+        another at the same place). Raises :class:`Error` where no detector is loaded."""
         cam = Camera.of(camera)
         if not isinstance(depth, np.ndarray):
             raise InputError(f"depth must be a numpy array, not {type(depth).__name__}")
         if depth.ndim == 2:
             cam = cam.sized(depth.shape)
-        found = self._native.detect(depth, cam._tuple(), _stamp(stamp))
+        found = self._native.detect(depth, cam._tuple(), _stamp(stamp), bool(track))
         return [Detection(side, score, tuple(pixel), tuple(position), track) for side, score, pixel, position, track in found]
 
-    def estimate(self, depth: np.ndarray, camera: Any, hands: Optional[Iterable[Any]] = None, *, stamp: Any = None) -> list:
+    def estimate(self, depth: np.ndarray, camera: Any, hands: Optional[Iterable[Any]] = None, *, stamp: Any = None, track: bool = True) -> list:
         """Estimates every hand of one depth image; the GIL is released meanwhile.
 
-        Without ``hands``, the detector finds them (see :meth:`detect`; ``stamp`` is its): each
-        result's ``user_id`` is then its track id and ``detection_score`` the detector's score.
+        Without ``hands``, the detector finds them (see :meth:`detect`; ``stamp`` and ``track``
+        are its): each result's ``user_id`` is then its track id and ``detection_score`` the
+        detector's score.
 
         ``depth``: 2-D ``uint16`` (millimetres, 0 = no reading) or ``float32`` (metres, NaN = no
         reading) of the camera's size; C-contiguous arrays are read in place, without a copy.
@@ -428,7 +433,7 @@ class Estimator:
         4096 raise :class:`InputError`. Returns one :class:`HandResult` per guess, in order.
         """
         if hands is None:
-            found = self.detect(depth, camera, stamp=stamp)
+            found = self.detect(depth, camera, stamp=stamp, track=track)
             guesses = [Hand(d.side, d.position, d.track_id) for d in found]
             results = self.estimate(depth, camera, guesses)
             for r, d in zip(results, found):
