@@ -1323,11 +1323,14 @@ fn eval_sensors_tables_each_profile_and_sends_each_family_through_its_variant() 
 }
 
 #[test]
-fn the_shipped_stereo_variant_beats_the_one_model_on_the_stereo_cameras() {
+fn each_shipped_variant_beats_the_one_model_on_its_cameras() {
     // the CI set (seed 2 000 000, neither the report's nor the validation seed), both nets on
-    // the same scenes
+    // the same scenes; every family the shipped folder has a variant for
     let models = repo().join("models");
-    let sensors = ["--sensors", "d415,d435,d455", "--seed", "2000000"];
+    let families = [
+        ("stereo", "d415,d435,d455"),
+        ("tof", "azure_nfov,azure_wfov,kinect_v2"),
+    ];
     let mean = |v: &serde_json::Value| {
         let rows = v["rows"].as_array().unwrap();
         rows.iter()
@@ -1335,25 +1338,29 @@ fn the_shipped_stereo_variant_beats_the_one_model_on_the_stereo_cameras() {
             .sum::<f64>()
             / rows.len() as f64
     };
-    let (variant, _) = eval_sensors_with(
-        &models,
-        "variant",
-        &[&sensors[..], &["--samples", "25"]].concat(),
-    );
-    let (one, _) = eval_sensors_with(
-        &models,
-        "one",
-        &[&sensors[..], &["--samples", "25", "--camera-kind", "other"]].concat(),
-    );
-    assert!(variant["rows"]
-        .as_array()
-        .unwrap()
+    let shipped: Vec<_> = families
         .iter()
-        .all(|r| r["variant"] == "stereo"));
-    assert!(
-        mean(&variant) < mean(&one),
-        "stereo variant {:.2} deg, the one model {:.2} deg",
-        mean(&variant),
-        mean(&one)
-    );
+        .filter(|(family, _)| models.join(format!("pose_dense.{family}.ot")).is_file())
+        .collect();
+    assert!(!shipped.is_empty(), "the shipped folder has no variant");
+    for (family, sensors) in shipped {
+        let set = ["--sensors", sensors, "--seed", "2000000", "--samples", "25"];
+        let (variant, _) = eval_sensors_with(&models, family, &set);
+        let (one, _) = eval_sensors_with(
+            &models,
+            &format!("{family}_one"),
+            &[&set[..], &["--camera-kind", "other"]].concat(),
+        );
+        assert!(variant["rows"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|r| r["variant"] == *family));
+        assert!(
+            mean(&variant) < mean(&one),
+            "{family} variant {:.2} deg, the one model {:.2} deg",
+            mean(&variant),
+            mean(&one)
+        );
+    }
 }
