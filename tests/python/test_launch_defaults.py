@@ -54,3 +54,21 @@ def test_node_yaml_second_view_is_the_estimator_default():
     value = _yaml_defaults()["second_view_above_deg"]
     expected = ho.DEFAULT_SECOND_VIEW_ABOVE
     assert (value < 0 and expected is None) or value == expected
+
+
+def test_each_camera_launch_file_names_its_cameras_kind():
+    """A camera's own launch file says which family its frames are (they go through that
+    family's variant at any image size, a depth registered to a colour camera too); every
+    kind named is one the estimator takes."""
+    expected = {"realsense.launch": "stereo", "azure_kinect.launch": "tof", "kinect2.launch": "tof",
+                "node.launch": "auto"}
+    for name, kind in expected.items():
+        root = ET.parse(PKG / "launch" / name).getroot()
+        args = {a.get("name"): a.get("default") for a in root.iter("arg")}
+        assert args.get("camera_kind") == kind, (name, args.get("camera_kind"))
+        # the camera's own launch file passes it on to the node
+        if name != "node.launch":
+            passed = [a.get("value") for inc in root.iter("include") for a in inc.iter("arg")
+                      if a.get("name") == "camera_kind"]
+            assert "$(arg camera_kind)" in passed, name
+        assert ho.Estimator(camera_kind=kind, detector=False).camera_kind == kind
