@@ -64,7 +64,7 @@ def test_each_camera_launch_file_names_its_cameras_kind():
                 "node.launch": "auto"}
     for name, kind in expected.items():
         root = ET.parse(PKG / "launch" / name).getroot()
-        args = {a.get("name"): a.get("default") for a in root.iter("arg")}
+        args = {a.get("name"): a.get("default") for a in root.findall("arg")}
         assert args.get("camera_kind") == kind, (name, args.get("camera_kind"))
         # the camera's own launch file passes it on to the node
         if name != "node.launch":
