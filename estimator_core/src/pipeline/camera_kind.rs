@@ -59,6 +59,14 @@ impl CameraFamily {
         }
     }
 
+    /// The camera kind that sends every frame through the family's variants.
+    pub fn kind(self) -> CameraKind {
+        match self {
+            CameraFamily::Stereo => CameraKind::Stereo,
+            CameraFamily::TimeOfFlight => CameraKind::TimeOfFlight,
+        }
+    }
+
     /// Its index in [`Self::ALL`].
     pub(super) fn index(self) -> usize {
         self as usize

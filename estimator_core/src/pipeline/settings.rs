@@ -143,7 +143,7 @@ impl EstimatorSettings {
                 let frames = match self.camera_kind {
                     _ if heads.is_empty() => return None,
                     CameraKind::Auto => family.sizes_in_words(),
-                    kind if kind.name() == family.suffix() => "every frame",
+                    kind if kind == family.kind() => "every frame",
                     _ => return Some(format!(", {} variants not used", family.suffix())),
                 };
                 Some(format!(

@@ -804,10 +804,7 @@ fn each_familys_variants_see_the_frames_of_their_camera_kind_and_only_those() {
             .collect();
         est.set_variants(family, variants).unwrap();
         assert_eq!(est.variant_heads(family), [Head::Dense]);
-        est.set_camera_kind(match family {
-            CameraFamily::Stereo => CameraKind::Stereo,
-            CameraFamily::TimeOfFlight => CameraKind::TimeOfFlight,
-        });
+        est.set_camera_kind(family.kind());
         let now = answers(&est);
         for (a, b) in now.iter().zip(&plain) {
             assert!(!same(a, b), "{family:?}'s variant answers as the one model");
