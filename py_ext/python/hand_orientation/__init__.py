@@ -343,7 +343,7 @@ class Estimator:
     where it has them: ``"auto"`` (default) by the image size, the RealSense D400 sizes
     (848×480, 1280×720 and the smaller D400 modes) through the active-stereo variant
     (``pose_dense.stereo.ot``), the Azure Kinect, Femto and Kinect v2 depth modes (640×576,
-    320×288, 512×512, 1024×1024, 512×424) through the time-of-flight one (``pose_dense.tof.ot``);
+    320×288, 512×512, 1024×1024, 512×424) through the time-of-flight one (``pose_dense.tof.ot``, where a folder has one: the shipped folder has not);
     ``"stereo"`` or ``"tof"`` every frame through that family's (a D400 run at 640×480; an
     Azure Kinect's depth registered to its colour camera); ``"other"`` none.
     Raises :class:`ModelError` if a model file is missing, corrupt or mismatched, and

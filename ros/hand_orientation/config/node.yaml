@@ -18,7 +18,7 @@ camera_kind: auto           # auto: frames of the RealSense D400 image sizes (84
                             # smaller D400 modes) go through the model folder's stereo variant
                             # (pose_dense.stereo.ot) where it has one, those of the Azure Kinect,
                             # Femto and Kinect v2 depth modes (640x576, 320x288, 512x512,
-                            # 1024x1024, 512x424) through its tof variant (pose_dense.tof.ot);
+                            # 1024x1024, 512x424) through its tof variant (pose_dense.tof.ot; none ships);
                             # stereo or tof: every frame through that family's (a D400 at
                             # 640x480; depth registered to a colour camera); other: none
 detector: ""                # the hand detector's weights ("": detector.ot in the model folder)
