@@ -39,9 +39,10 @@ roots' midpoint, x across to the index root), and the default's rotation is meas
 * orientation: the angle between the estimated rotation and the labels' hand frame (deg);
 * the labels' own uncertainty: the mean angle the labels' frame turns by when each placed point
   moves by its stated error (normal, that many px per axis; 200 seeded draws per frame). An
-  exact estimator would score about this much against such labels. With --detector, the hand detector runs on the
-real frames too: whether a detection lies within 10 cm (and 4 cm) of the labelled centre, its
-side, and the detections elsewhere.
+  exact estimator would score about this much against such labels.
+
+With --detector, the hand detector runs on the real frames too: whether a detection lies within
+10 cm (and 4 cm) of the labelled centre, its side, and the detections elsewhere.
 """
 
 from __future__ import annotations
@@ -99,8 +100,7 @@ def labelled_centre(depth: np.ndarray, camera: ho.Camera, uv) -> np.ndarray | No
     window = window[np.isfinite(window) & (window > 0.1)]
     if window.size == 0:
         return None
-    z = float(np.median(window)) + 0.01
-    return np.array([(u - camera.cx) / camera.fx * z, (v - camera.cy) / camera.fy * z, z])
+    return point_at((u, v), float(np.median(window)) + 0.01, camera)
 
 
 def labelled_keypoints() -> tuple[dict[str, list], list[float]]:
@@ -120,8 +120,7 @@ def keypoint_point(depth: np.ndarray, camera: ho.Camera, uv) -> np.ndarray | Non
     window = window[np.isfinite(window) & (window > 0.1)]
     if window.size == 0:
         return None
-    z = float(np.median(window[window < window.min() + 0.03])) + 0.01
-    return np.array([(uv[0] - camera.cx) / camera.fx * z, (uv[1] - camera.cy) / camera.fy * z, z])
+    return point_at(uv, float(np.median(window[window < window.min() + 0.03])) + 0.01, camera)
 
 
 def hand_frame(wrist: np.ndarray, index_root: np.ndarray, pinkie_root: np.ndarray, side: str) -> np.ndarray:
@@ -152,6 +151,11 @@ def label_uncertainty_deg(depth: np.ndarray, camera: ho.Camera, pixels, errors_p
         if other is not None:
             turns.append(angle_deg(frame, other))
     return float(np.mean(turns)) if turns else None
+
+
+def point_at(uv, z: float, camera: ho.Camera) -> np.ndarray:
+    """The camera-frame point at pixel ``uv`` and depth ``z`` (the inverse of :func:`pixel_of`)."""
+    return np.array([(uv[0] - camera.cx) / camera.fx * z, (uv[1] - camera.cy) / camera.fy * z, z])
 
 
 def pixel_of(p, camera: ho.Camera) -> np.ndarray:

@@ -205,10 +205,7 @@ pub fn markdown(e: &SensorEvaluation) -> String {
                 "Rows marked *{} variant* went through the model folder's dense net for the {} \
                  cameras (`{}`), as the product does by default at their image sizes. ",
                 family.suffix(),
-                match family {
-                    CameraFamily::Stereo => "active-stereo",
-                    CameraFamily::TimeOfFlight => "time-of-flight",
-                },
+                family.cameras_in_words(),
                 variant_model_file(Head::Dense, family)
             );
         }

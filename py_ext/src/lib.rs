@@ -636,10 +636,11 @@ impl NativeEstimator {
 
     #[getter]
     fn variant_heads(&self) -> Vec<(&'static str, Vec<&'static str>)> {
+        let inner = self.inner.lock();
         CameraFamily::ALL
             .into_iter()
             .map(|f| {
-                let heads = self.inner.lock().map_or_else(
+                let heads = inner.as_ref().map_or_else(
                     |_| Vec::new(),
                     |e| e.variant_heads(f).iter().map(|h| h.name()).collect(),
                 );

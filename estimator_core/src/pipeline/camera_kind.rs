@@ -51,6 +51,14 @@ impl CameraFamily {
         }
     }
 
+    /// Its cameras' kind, in words: "active-stereo" as in "the active-stereo cameras".
+    pub fn cameras_in_words(self) -> &'static str {
+        match self {
+            CameraFamily::Stereo => "active-stereo",
+            CameraFamily::TimeOfFlight => "time-of-flight",
+        }
+    }
+
     /// Its cameras' image sizes, in words (for log lines).
     pub fn sizes_in_words(self) -> &'static str {
         match self {

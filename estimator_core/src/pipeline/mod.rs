@@ -96,7 +96,7 @@ pub struct Estimator {
     pose: Vec<StageNet>,
     /// Per camera family (in [`CameraFamily::ALL`]'s order), per pose head, its variant where
     /// one was loaded ([`Self::set_variants`]).
-    variants: [Vec<Option<StageNet>>; 2],
+    variants: [Vec<Option<StageNet>>; CameraFamily::ALL.len()],
     /// Which frames each family's variants see.
     camera_kind: CameraKind,
     /// The pose heads' shared preprocessing (aligned where one head is); none without heads.
@@ -262,7 +262,7 @@ impl Estimator {
         });
         Ok(Self {
             localization,
-            variants: [(); 2].map(|_| pose.iter().map(|_| None).collect()),
+            variants: CameraFamily::ALL.map(|_| pose.iter().map(|_| None).collect()),
             camera_kind: CameraKind::Auto,
             pose,
             pose_preprocess,
