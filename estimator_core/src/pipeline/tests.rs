@@ -634,11 +634,22 @@ fn the_second_view_goes_to_the_hands_whose_heads_disagree_and_only_to_them() {
     est.set_refine(false);
     assert_eq!(est.second_view_above(), DEFAULT_SECOND_VIEW_ABOVE_DEG);
     est.set_second_view_above(None).unwrap();
+    // one group on one intra-op thread, whatever count the tests beside this one set: the
+    // global count decides how the two hands are split into batches, and oneDNN's answers move
+    // by up to 1e-5 rad with the batch size (BATCH_SIZE_NOISE_RAD)
     let run = |est: &Estimator| -> Vec<HandEstimate> {
-        est.estimate(&image.view(), &camera, &guesses)
-            .into_iter()
-            .map(Result::unwrap)
-            .collect()
+        crate::model::with_threads(1, || {
+            est.estimate_on(
+                &image.view(),
+                &camera,
+                &guesses,
+                &mut StageTimes::default(),
+                1,
+            )
+        })
+        .into_iter()
+        .map(Result::unwrap)
+        .collect()
     };
     let same = |a: &[HandEstimate], b: &[HandEstimate]| same_answers(a, b);
     let one = run(&est);
