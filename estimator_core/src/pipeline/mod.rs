@@ -753,7 +753,13 @@ impl Estimator {
             });
         }
         if groups < 2 {
-            return self.estimate_group(depth, camera, guesses, times);
+            // on `threads` whatever another thread sets meanwhile (0: libtorch's own count)
+            return match i32::try_from(threads) {
+                Ok(t) if t > 0 => crate::model::with_threads(t, || {
+                    self.estimate_group(depth, camera, guesses, times)
+                }),
+                _ => self.estimate_group(depth, camera, guesses, times),
+            };
         }
         let per_group = i32::try_from(threads / groups).unwrap_or(1);
         let size = guesses.len().div_ceil(groups);
