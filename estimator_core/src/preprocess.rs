@@ -206,16 +206,26 @@ impl Preprocess {
         }
     }
 
-    /// The localization stage's input for a tracker guess in the camera frame.
-    pub fn localization_input(
+    /// The box the localization stage searches for a tracker guess in the camera frame.
+    ///
+    /// A hand at the image's border may have its guess beyond it (a tracker's position is a few
+    /// centimetres off, tens of pixels at arm's length). Such a guess still starts the
+    /// search as long as the box around it reaches into the image: the box is moved to the
+    /// nearest pixel of the image, where it still holds the visible hand. A guess farther out
+    /// is an error.
+    pub fn localization_start(
         &self,
-        depth: &DepthView<'_>,
         camera: &PinholeCamera,
         guess_in_camera: &Point3<f64>,
-        side: Side,
-    ) -> Result<StageInput> {
+    ) -> Result<CropBox> {
         let guess_px = camera.project(guess_in_camera)?;
-        if !camera.contains(&guess_px) {
+        let crop_box = self.localization_box(camera, guess_px, guess_in_camera.z)?;
+        if camera.contains(&guess_px) {
+            return Ok(crop_box);
+        }
+        let inside = camera.nearest_inside(&guess_px);
+        let beyond = (guess_px - inside).abs();
+        if beyond.x > crop_box.size_px.x / 2.0 || beyond.y > crop_box.size_px.y / 2.0 {
             return Err(Error::CropOutsideImage {
                 u: guess_px.x,
                 v: guess_px.y,
@@ -223,7 +233,19 @@ impl Preprocess {
                 height: camera.height,
             });
         }
-        let crop_box = self.localization_box(camera, guess_px, guess_in_camera.z)?;
+        self.localization_box(camera, inside, guess_in_camera.z)
+    }
+
+    /// The localization stage's input for a tracker guess in the camera frame, in the box of
+    /// [`Self::localization_start`].
+    pub fn localization_input(
+        &self,
+        depth: &DepthView<'_>,
+        camera: &PinholeCamera,
+        guess_in_camera: &Point3<f64>,
+        side: Side,
+    ) -> Result<StageInput> {
+        let crop_box = self.localization_start(camera, guess_in_camera)?;
         Ok(self.cut(
             depth,
             crop_box,
@@ -473,6 +495,27 @@ mod tests {
             pre.localization_input(&img.view(), &cam, &Point3::new(5.0, 0.0, 1.0), Side::Left),
             Err(Error::CropOutsideImage { .. })
         ));
+    }
+
+    #[test]
+    fn a_guess_just_beyond_the_border_starts_the_search_at_the_border() {
+        let cam = PinholeCamera::xtion_vga();
+        let img = wall(2.0);
+        let pre = Preprocess::default();
+        let at = |u: f64, v: f64| {
+            let p = cam.unproject(&Point2::new(u, v), 0.6);
+            pre.localization_input(&img.view(), &cam, &p, Side::Left)
+        };
+        // 40 px beyond the right border and above the top: the box at the nearest image pixel
+        let input = at(679.0, -40.0).unwrap();
+        let c = input.crop_box.center_px;
+        assert!((c - Point2::new(639.0, 0.0)).norm() < 1e-6, "{c:?}");
+        let inside = at(639.0, 0.0).unwrap();
+        assert_eq!(input.pixels, inside.pixels);
+        // beyond half the box (0.5 m at 0.6 m: about 480 px wide): no search
+        let half = input.crop_box.size_px.x / 2.0;
+        assert!(at(639.0 + half + 1.0, 240.0).is_err());
+        assert!(at(639.0 + half - 1.0, 240.0).is_ok());
     }
 
     #[test]

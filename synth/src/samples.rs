@@ -204,17 +204,12 @@ impl SampleConfig {
         match stage {
             Stage::Localization => {
                 let guess = hand.tracker_guess;
-                let Ok(guess_px) = cam.project(&guess) else {
-                    return out;
-                };
-                if !cam.contains(&guess_px) {
-                    return out;
-                }
-                let Ok(base) = pre.localization_box(&cam, guess_px, guess.z) else {
+                // the box the runtime searches (moved into the image for a guess beyond it)
+                let Ok(base) = pre.localization_start(&cam, &guess) else {
                     return out;
                 };
                 let (image, buffer) =
-                    scene.render(viewport_for(&scene, guess_px, base.size_px.max()));
+                    scene.render(viewport_for(&scene, base.center_px, base.size_px.max()));
                 if visible_hand_pixels(&image, &buffer) < self.min_hand_pixels {
                     return out;
                 }

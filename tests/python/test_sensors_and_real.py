@@ -54,6 +54,31 @@ def test_every_profile_renders_at_its_drivers_size_and_is_answered(estimator):
     assert answered >= 0.9 * 4 * len(DRIVER_SIZES)
 
 
+def test_a_hand_whose_guess_lies_beyond_the_border_is_answered(estimator):
+    # a hand at the image's edge: the simulated tracker's guess, a few centimetres off, may
+    # project beyond the border; the search starts at the nearest image pixel
+    answered = []
+    for seed in range(3000):
+        depth, labels = ho.render_scene(seed, sensor="kinect")
+        cam, g = labels["camera"], labels["tracker_guess"]
+        u, v = cam.fx * g[0] / g[2] + cam.cx, cam.fy * g[1] / g[2] + cam.cy
+        if -0.5 <= u < cam.width - 0.5 and -0.5 <= v < cam.height - 0.5:
+            continue
+        [h] = estimator.estimate(depth, cam, [ho.Hand(labels["side"], g)])
+        assert h.ok, (seed, h.error)
+        # the hand found, not the border: within 4 cm of the truth across the ray
+        tu, tv = labels["center_px"]
+        assert np.hypot(h.center_px[0] - tu, h.center_px[1] - tv) < cam.fx * 0.04 / g[2], seed
+        answered.append(seed)
+        if len(answered) == 3:
+            break
+    assert len(answered) == 3
+    # a guess beyond half the localization box (0.5 m) of the border: an error, as before
+    depth, labels = ho.render_scene(answered[0], sensor="kinect")
+    [far] = estimator.estimate(depth, labels["camera"], [ho.Hand("left", (2.0, 0.0, 1.0))])
+    assert not far.ok and "outside" in far.error
+
+
 def test_a_camera_without_a_size_takes_the_arrays(estimator):
     depth, labels = ho.render_scene(3, sensor="d435")
     cam = labels["camera"]

@@ -137,6 +137,14 @@ impl PinholeCamera {
             && pixel.x < f64::from(self.width) - 0.5
             && pixel.y < f64::from(self.height) - 0.5
     }
+
+    /// The centre of the image's pixel nearest to `pixel` (`pixel` itself inside the image).
+    pub fn nearest_inside(&self, pixel: &Point2<f64>) -> Point2<f64> {
+        Point2::new(
+            pixel.x.clamp(0.0, f64::from(self.width) - 1.0),
+            pixel.y.clamp(0.0, f64::from(self.height) - 1.0),
+        )
+    }
 }
 
 #[cfg(test)]
