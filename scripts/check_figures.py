@@ -76,7 +76,9 @@ def figures(root=ROOT):
     f.update(stereo_mid_lo=min(near), stereo_mid_hi=max(near), stereo_far_lo=min(far), stereo_far_hi=max(far))
     f.update(other_mid_lo=min(rest), other_mid_hi=max(rest))
     f["within_15"] = " and ".join(sorted(NAMES[s] for s in other if cell[(s, "0.8-3.5")] <= 15.0))
-    for name, head in (("dense", "dense"), ("blend", "dense:16+rot6d"), ("rot6d", "rot6d"), ("quaternion", "quaternion"), ("keypoint", "keypoint")):
+    for s in stereo:
+        f[f"{s}_variant_row"] = " | ".join(f"{cell[(s, b)]:.1f}°" for b in ("0.3-0.8", "0.8-3.5", "3.5-4.5", "beyond 2.5"))
+    for name, head in (("dense", "dense"), ("blend", "dense:16+rot6d"), ("blend1", "dense:16+rot6d, one view"), ("rot6d", "rot6d"), ("quaternion", "quaternion"), ("keypoint", "keypoint")):
         f[f"{name}_0"] = o[head]["shift_0"]["mean_deg"]
         f[f"{name}_12"] = o[head]["shift_12"]["mean_deg"]
         f[f"{name}_3m"] = o[head]["beyond_3m_mean_deg"]
@@ -92,6 +94,12 @@ PHRASES = [
     ("README.md", "| {blend_0:.1f}° | {blend_12:.1f}° | {blend_e2e:.1f}° ({blend_e2e_median:.1f}°) | {blend_3m:.1f}° |"),
     ("README.md", "localization net {loc_px:.1f} px, {loc_8px:.1f} % ≤ 8 px | {rot6d_0:.1f}° | {rot6d_12:.1f}° | {rot6d_e2e:.1f}° ({rot6d_e2e_median:.1f}°) | {rot6d_3m:.1f}° |"),
     ("README.md", "| {views2:.1f}° |"),
+    ("README.md", "(`second_view_above=None`) | | {blend1_0:.1f}° | {blend1_12:.1f}° | {blend1_e2e:.1f}° ({blend1_e2e_median:.1f}°) | {blend1_3m:.1f}° |"),
+    ("README.md", "| quaternion | | {quaternion_0:.1f}° [18.7°] | {quaternion_12:.1f}° [28.1°] | {quaternion_e2e:.1f}° | {quaternion_3m:.1f}° |"),
+    ("README.md", "| keypoint | | {keypoint_0:.1f}° [19.0°] | {keypoint_12:.1f}° [31.6°] | {keypoint_e2e:.1f}° | {keypoint_3m:.1f}° |"),
+    ("models/README.md", "| D415 | stereo variant | {d415_variant_row} |"),
+    ("models/README.md", "| D435 | stereo variant | {d435_variant_row} |"),
+    ("models/README.md", "| D455 | stereo variant | {d455_variant_row} |"),
     ("README.md", "the published centre {center_px:.1f} px, {center_8px:.1f} % within 8 px; {dense_0:.1f}° at 0 px, {dense_12:.1f}° at 12 px, {dense_e2e:.1f}° end to end (median {dense_e2e_median:.1f}°), {dense_3m:.1f}° beyond 3 m"),
     ("README.md", "({blend_e2e:.1f}° against {dense_e2e:.1f}°)"),
     ("README.md", "sgemm {sgemm:.0f} GFLOP/s in that run"),
