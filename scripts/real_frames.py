@@ -123,19 +123,9 @@ def keypoint_point(depth: np.ndarray, camera: ho.Camera, uv) -> np.ndarray | Non
     return point_at(uv, float(np.median(window[window < window.min() + 0.03])) + 0.01, camera)
 
 
-def hand_frame(wrist: np.ndarray, index_root: np.ndarray, pinkie_root: np.ndarray, side: str) -> np.ndarray:
-    """The hand frame R = [x y z] (hand → camera) of three keypoints, as the method defines it."""
-    y = (index_root + pinkie_root) / 2 - wrist
-    y = y / np.linalg.norm(y)
-    across = index_root - pinkie_root if side == "right" else pinkie_root - index_root
-    x = across - y * across.dot(y)
-    x = x / np.linalg.norm(x)
-    return np.column_stack([x, y, np.cross(x, y)])
-
-
 def labelled_frame(depth: np.ndarray, camera: ho.Camera, pixels, side: str) -> np.ndarray | None:
     points = [keypoint_point(depth, camera, uv) for uv in pixels]
-    return None if any(p is None for p in points) else hand_frame(*points, side)
+    return None if any(p is None for p in points) else np.asarray(ho.hand_frame(*points, side))
 
 
 def label_uncertainty_deg(depth: np.ndarray, camera: ho.Camera, pixels, errors_px, side: str,

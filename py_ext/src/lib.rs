@@ -18,7 +18,7 @@ use estimator_core::pipeline::{
     DEFAULT_SECOND_VIEW_ABOVE_DEG,
 };
 use estimator_core::tracking::{HandTracker, TrackedHand, TrackerSettings};
-use estimator_core::{DepthView, PinholeCamera, Side};
+use estimator_core::{DepthView, HandKeypoints, PinholeCamera, Side};
 use hand_synth::{HandModel, KinectNoise, Scene, SceneConfig, SensorProfile, SimConfig, SimWorld};
 use nalgebra::{Matrix3, Point2, Point3, Rotation3, UnitQuaternion};
 use numpy::{PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
@@ -196,6 +196,34 @@ fn geodesic_deg(predicted: [[f64; 3]; 3], truth: [[f64; 3]; 3]) -> Result<f64, F
         geodesic_angle_rad(&rotation_from_rows(predicted)?, &rotation_from_rows(truth)?)
             .to_degrees(),
     )
+}
+
+/// The method's hand frame `R = [x y z]` (hand → camera; rows of a 3×3 list) of the wrist and
+/// the index- and little-finger roots (camera-frame points, metres) of a left or right hand;
+/// InputError where a point is not finite or the points give no frame (they coincide, or lie on
+/// one line).
+#[pyfunction]
+fn hand_frame(
+    wrist: [f64; 3],
+    index_root: [f64; 3],
+    pinkie_root: [f64; 3],
+    side: &str,
+) -> Result<[[f64; 3]; 3], Failure> {
+    let point = |p: [f64; 3]| {
+        if p.iter().all(|v| v.is_finite()) {
+            Ok(Point3::from(p))
+        } else {
+            Err(Failure::Input(format!(
+                "keypoints must be finite, not {p:?}"
+            )))
+        }
+    };
+    let keypoints = HandKeypoints {
+        wrist: point(wrist)?,
+        index_root: point(index_root)?,
+        pinkie_root: point(pinkie_root)?,
+    };
+    Ok(rows(&keypoints.frame(self::side(side)?)?))
 }
 
 /// The thesis's localization error (|Δu| + |Δv|) / 2, pixels.
@@ -798,6 +826,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
         wrap_pyfunction!(unproject, m)?,
         wrap_pyfunction!(orientation_error_deg, m)?,
         wrap_pyfunction!(geodesic_deg, m)?,
+        wrap_pyfunction!(hand_frame, m)?,
         wrap_pyfunction!(localization_error, m)?,
         wrap_pyfunction!(render_scene, m)?,
         wrap_pyfunction!(render_people, m)?,

@@ -113,7 +113,8 @@ def test_the_real_sr305_frames_are_read_and_their_hands_answered(estimator, real
 def test_the_real_frames_keypoint_labels_make_hand_frames_as_the_method_does(real_frames_script):
     """The hand-placed wrists and finger roots: one set per real frame, each point on the hand
     (measured depth near the hand's centre), and the script's hand frame is the method's: on
-    synthetic scenes it gives exactly the labels' rotation from their keypoints."""
+    synthetic scenes ho.hand_frame, which the script uses, gives exactly the labels' rotation
+    from their keypoints."""
     rf = real_frames_script
     points, errors = rf.labelled_keypoints()
     frames = rf.real_frames()
@@ -130,7 +131,13 @@ def test_the_real_frames_keypoint_labels_make_hand_frames_as_the_method_does(rea
     for seed in range(4):
         _, labels = ho.render_scene(seed, sensor="sr305")
         w, i, p = np.asarray(labels["keypoints"])
-        assert rf.angle_deg(rf.hand_frame(w, i, p, labels["side"]), np.asarray(labels["rotation"])) < 1e-6
+        assert rf.angle_deg(np.asarray(ho.hand_frame(w, i, p, labels["side"])), np.asarray(labels["rotation"])) < 1e-6
+    # no frame from points that coincide or lie on one line, or are not numbers
+    for bad in (((0, 0, 1),) * 3, ((0, 0, 1), (0, 0.1, 1), (0, 0.2, 1)), ((0, 0, 1), (0.02, 0.1, 1), (np.nan, 0.1, 1))):
+        with pytest.raises(ho.InputError):
+            ho.hand_frame(*bad, "left")
+    with pytest.raises(ho.InputError):
+        ho.hand_frame((0, 0, 1), (0.02, 0.1, 1), (-0.02, 0.1, 1), "up")
 
 
 def test_the_default_agrees_with_the_hand_placed_labels_of_the_real_frames(estimator, real_frames_script):

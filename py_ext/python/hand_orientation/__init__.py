@@ -48,6 +48,7 @@ from ._native import (
     ModelError,
     __version__,
     geodesic_deg,
+    hand_frame,
     localization_error,
     orientation_error_deg,
     project,
@@ -88,6 +89,7 @@ __all__ = [
     "unproject",
     "orientation_error_deg",
     "geodesic_deg",
+    "hand_frame",
     "localization_error",
 ]
 
