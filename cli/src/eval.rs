@@ -912,8 +912,7 @@ pub(crate) fn eval_end_to_end(
                 let cam = scene.camera;
                 // every visible hand counts, its guess beyond the image's border too (the
                 // pipeline moves the search into the image, `Preprocess::localization_start`)
-                let guess = scene.hand.tracker_guess;
-                let guess_px = cam.nearest_inside(&cam.project(&guess).ok()?);
+                let guess_px = cam.nearest_inside(&cam.project(&scene.hand.tracker_guess).ok()?);
                 let r = cam.focal_px() * 0.75 / scene.hand.tracker_guess.z + 70.0;
                 let (image, buffer) = scene.render(Viewport::around(
                     &cam,

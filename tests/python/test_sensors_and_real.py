@@ -61,7 +61,7 @@ def test_a_hand_whose_guess_lies_beyond_the_border_is_answered(estimator):
     for seed in range(3000):
         depth, labels = ho.render_scene(seed, sensor="kinect")
         cam, g = labels["camera"], labels["tracker_guess"]
-        u, v = cam.fx * g[0] / g[2] + cam.cx, cam.fy * g[1] / g[2] + cam.cy
+        u, v = ho.project(g, fx=cam.fx, fy=cam.fy, cx=cam.cx, cy=cam.cy, width=cam.width, height=cam.height)
         if -0.5 <= u < cam.width - 0.5 and -0.5 <= v < cam.height - 0.5:
             continue
         [h] = estimator.estimate(depth, cam, [ho.Hand(labels["side"], g)])

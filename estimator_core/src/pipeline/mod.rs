@@ -754,11 +754,10 @@ impl Estimator {
         }
         if groups < 2 {
             // on `threads` whatever another thread sets meanwhile (0: libtorch's own count)
+            let mut run = || self.estimate_group(depth, camera, guesses, times);
             return match i32::try_from(threads) {
-                Ok(t) if t > 0 => crate::model::with_threads(t, || {
-                    self.estimate_group(depth, camera, guesses, times)
-                }),
-                _ => self.estimate_group(depth, camera, guesses, times),
+                Ok(t) if t > 0 => crate::model::with_threads(t, run),
+                _ => run(),
             };
         }
         let per_group = i32::try_from(threads / groups).unwrap_or(1);

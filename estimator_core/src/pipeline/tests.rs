@@ -638,15 +638,13 @@ fn the_second_view_goes_to_the_hands_whose_heads_disagree_and_only_to_them() {
     // global count decides how the two hands are split into batches, and oneDNN's answers move
     // by up to 1e-5 rad with the batch size (BATCH_SIZE_NOISE_RAD)
     let run = |est: &Estimator| -> Vec<HandEstimate> {
-        crate::model::with_threads(1, || {
-            est.estimate_on(
-                &image.view(),
-                &camera,
-                &guesses,
-                &mut StageTimes::default(),
-                1,
-            )
-        })
+        est.estimate_on(
+            &image.view(),
+            &camera,
+            &guesses,
+            &mut StageTimes::default(),
+            1,
+        )
         .into_iter()
         .map(Result::unwrap)
         .collect()
