@@ -33,6 +33,8 @@ pub mod normalize;
 pub mod openmp;
 pub mod pipeline;
 pub mod preprocess;
+#[cfg(test)]
+mod test_rng;
 pub mod tracking;
 
 pub use crop::{crop, crop_into, mirror_crop, CropBox, CROP_LEN, CROP_SIZE};

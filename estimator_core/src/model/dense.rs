@@ -246,6 +246,7 @@ impl ModuleT for DenseNet {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::test_rng::seeded;
     use tch::Device;
 
     fn net(vs: &nn::VarStore) -> DenseNet {
@@ -254,10 +255,12 @@ mod tests {
 
     #[test]
     fn the_flat_output_is_joints_then_spreads() {
-        tch::manual_seed(4);
         let vs = nn::VarStore::new(Device::Cpu);
-        let net = net(&vs);
-        let x = Tensor::rand(&[3, 1, 64, 64], (Kind::Float, Device::Cpu)) * 0.3 + 0.1;
+        let (net, x) = seeded(4, || {
+            let net = net(&vs);
+            let x = Tensor::rand(&[3, 1, 64, 64], (Kind::Float, Device::Cpu)) * 0.3 + 0.1;
+            (net, x)
+        });
         let flat = tch::no_grad(|| net.forward_t(&x, false));
         let out = tch::no_grad(|| net.dense(&x, false));
         assert_eq!(flat.size(), [3, 4 * JOINTS as i64]);

@@ -291,6 +291,7 @@ mod tests {
     use super::*;
     use crate::model::inference::NEGLIGIBLE_WEIGHT;
     use crate::preprocess::Preprocess;
+    use crate::test_rng::seeded;
 
     fn meta() -> ModelMeta {
         ModelMeta::new(
@@ -353,127 +354,129 @@ mod tests {
 
     #[test]
     fn the_inference_form_gives_the_training_graphs_outputs() {
-        tch::manual_seed(4);
-        // a deeper pose shape too (`train --conv-channels`): five pools leave a 2×2 map for fc1
-        let deep = ModelMeta {
-            conv_channels: vec![8, 8, 16, 16, 32],
-            conv_kernels: vec![5, 3, 3, 3, 3],
-            fc_width: 32,
-            ..meta()
-        };
-        for stage_meta in [
-            ModelMeta::new(Stage::Localization, None, Preprocess::default(), true),
-            meta(),
-            deep,
-        ] {
-            let mut net = StageNet::new(stage_meta);
-            let Network::Holistic(holistic) = &net.net else {
-                unreachable!("holistic shapes")
+        seeded(4, || {
+            // a deeper pose shape too (`train --conv-channels`): five pools leave a 2×2 map for fc1
+            let deep = ModelMeta {
+                conv_channels: vec![8, 8, 16, 16, 32],
+                conv_kernels: vec![5, 3, 3, 3, 3],
+                fc_width: 32,
+                ..meta()
             };
-            // batch-norm statistics and affine parameters away from their initial values
+            for stage_meta in [
+                ModelMeta::new(Stage::Localization, None, Preprocess::default(), true),
+                meta(),
+                deep,
+            ] {
+                let mut net = StageNet::new(stage_meta);
+                let Network::Holistic(holistic) = &net.net else {
+                    unreachable!("holistic shapes")
+                };
+                // batch-norm statistics and affine parameters away from their initial values
+                tch::no_grad(|| {
+                    for (conv, bn) in &holistic.convs {
+                        let c = conv.ws.size()[0];
+                        let mut var = bn.running_var.shallow_clone();
+                        var.copy_(&(Tensor::rand(&[c], (Kind::Float, Device::Cpu)) + 0.2));
+                        let mut mean = bn.running_mean.shallow_clone();
+                        mean.copy_(&(Tensor::randn(&[c], (Kind::Float, Device::Cpu)) * 0.3));
+                        let mut w = bn.ws.as_ref().unwrap().shallow_clone();
+                        w.copy_(&(Tensor::rand(&[c], (Kind::Float, Device::Cpu)) + 0.5));
+                    }
+                    // weights that weight decay has driven to denormals, as in the shipped nets
+                    let mut w = holistic.convs[1].0.ws.shallow_clone();
+                    let kept = Tensor::rand(&w.size(), (Kind::Float, Device::Cpu)).ge(0.5);
+                    w.copy_(&w.where_self(&kept, &(&w * 1e-39)));
+                });
+                let dense = InferenceNet::new(&net.net, false).unwrap();
+                for l in &dense.layers {
+                    let a = l.weight.abs();
+                    let negligible = a
+                        .gt(0.0)
+                        .logical_and(&a.lt(NEGLIGIBLE_WEIGHT))
+                        .sum(Kind::Int64)
+                        .int64_value(&[]);
+                    assert_eq!(
+                        negligible, 0,
+                        "the inference form keeps no denormal weights"
+                    );
+                }
+                let x = Tensor::rand(
+                    &[5, 1, CROP_SIZE as i64, CROP_SIZE as i64],
+                    (Kind::Float, Device::Cpu),
+                );
+                let expected = tch::no_grad(|| net.net.forward_t(&x, false));
+                for onednn in [false, true] {
+                    let got = InferenceNet::new(&net.net, onednn).and_then(|f| f.forward(&x));
+                    match got {
+                        Ok(y) => assert!(
+                            y.allclose(&expected, 1e-4, 1e-4, false),
+                            "onednn {onednn}: {:?}",
+                            (y - &expected).abs().max()
+                        ),
+                        Err(e) => assert!(onednn, "the dense form must always work: {e}"),
+                    }
+                }
+                net.prepare_inference().unwrap();
+                let input: Vec<f32> = Vec::<f32>::from(x.flatten(0, -1));
+                let got = Tensor::of_slice(&net.infer(&input).unwrap());
+                assert!(got.allclose(&expected.flatten(0, -1), 1e-4, 1e-4, false));
+            }
+        });
+    }
+
+    #[test]
+    fn the_dense_networks_inference_form_gives_its_training_graphs_outputs() {
+        seeded(6, || {
+            let mut net = StageNet::new(ModelMeta::new(
+                Stage::Pose,
+                Some(Head::Dense),
+                Preprocess::default(),
+                true,
+            ));
+            let Network::Dense(dense) = &net.net else {
+                unreachable!("a dense meta")
+            };
             tch::no_grad(|| {
-                for (conv, bn) in &holistic.convs {
+                for (conv, bn) in &dense.convs {
                     let c = conv.ws.size()[0];
                     let mut var = bn.running_var.shallow_clone();
                     var.copy_(&(Tensor::rand(&[c], (Kind::Float, Device::Cpu)) + 0.2));
                     let mut mean = bn.running_mean.shallow_clone();
                     mean.copy_(&(Tensor::randn(&[c], (Kind::Float, Device::Cpu)) * 0.3));
-                    let mut w = bn.ws.as_ref().unwrap().shallow_clone();
-                    w.copy_(&(Tensor::rand(&[c], (Kind::Float, Device::Cpu)) + 0.5));
                 }
-                // weights that weight decay has driven to denormals, as in the shipped nets
-                let mut w = holistic.convs[1].0.ws.shallow_clone();
-                let kept = Tensor::rand(&w.size(), (Kind::Float, Device::Cpu)).ge(0.5);
-                w.copy_(&w.where_self(&kept, &(&w * 1e-39)));
             });
-            let dense = InferenceNet::new(&net.net, false).unwrap();
-            for l in &dense.layers {
-                let a = l.weight.abs();
-                let negligible = a
-                    .gt(0.0)
-                    .logical_and(&a.lt(NEGLIGIBLE_WEIGHT))
-                    .sum(Kind::Int64)
-                    .int64_value(&[]);
-                assert_eq!(
-                    negligible, 0,
-                    "the inference form keeps no denormal weights"
-                );
-            }
-            let x = Tensor::rand(
-                &[5, 1, CROP_SIZE as i64, CROP_SIZE as i64],
+            // crops with background (1.0) around a hand, as the votes need foreground cells
+            let x = Tensor::ones(
+                &[3, 1, CROP_SIZE as i64, CROP_SIZE as i64],
                 (Kind::Float, Device::Cpu),
             );
+            let hand = Tensor::rand(&[3, 1, 30, 24], (Kind::Float, Device::Cpu)) * 0.2 + 0.3;
+            x.narrow(2, 16, 30).narrow(3, 20, 24).copy_(&hand);
             let expected = tch::no_grad(|| net.net.forward_t(&x, false));
             for onednn in [false, true] {
-                let got = InferenceNet::new(&net.net, onednn).and_then(|f| f.forward(&x));
-                match got {
-                    Ok(y) => assert!(
-                        y.allclose(&expected, 1e-4, 1e-4, false),
-                        "onednn {onednn}: {:?}",
-                        (y - &expected).abs().max()
-                    ),
-                    Err(e) => assert!(onednn, "the dense form must always work: {e}"),
+                match InferenceNet::new(&net.net, onednn) {
+                    Ok(f) => {
+                        let y = net.forward_with(&f, &x).unwrap();
+                        assert!(
+                            y.allclose(&expected, 1e-4, 1e-4, false),
+                            "onednn {onednn}: {:?}",
+                            (y - &expected).abs().max()
+                        );
+                    }
+                    Err(e) => assert!(onednn, "the plain form must always work: {e}"),
                 }
             }
             net.prepare_inference().unwrap();
+            assert!(net.inference().is_some());
             let input: Vec<f32> = Vec::<f32>::from(x.flatten(0, -1));
             let got = Tensor::of_slice(&net.infer(&input).unwrap());
             assert!(got.allclose(&expected.flatten(0, -1), 1e-4, 1e-4, false));
-        }
-    }
-
-    #[test]
-    fn the_dense_networks_inference_form_gives_its_training_graphs_outputs() {
-        tch::manual_seed(6);
-        let mut net = StageNet::new(ModelMeta::new(
-            Stage::Pose,
-            Some(Head::Dense),
-            Preprocess::default(),
-            true,
-        ));
-        let Network::Dense(dense) = &net.net else {
-            unreachable!("a dense meta")
-        };
-        tch::no_grad(|| {
-            for (conv, bn) in &dense.convs {
-                let c = conv.ws.size()[0];
-                let mut var = bn.running_var.shallow_clone();
-                var.copy_(&(Tensor::rand(&[c], (Kind::Float, Device::Cpu)) + 0.2));
-                let mut mean = bn.running_mean.shallow_clone();
-                mean.copy_(&(Tensor::randn(&[c], (Kind::Float, Device::Cpu)) * 0.3));
-            }
         });
-        // crops with background (1.0) around a hand, as the votes need foreground cells
-        let x = Tensor::ones(
-            &[3, 1, CROP_SIZE as i64, CROP_SIZE as i64],
-            (Kind::Float, Device::Cpu),
-        );
-        let hand = Tensor::rand(&[3, 1, 30, 24], (Kind::Float, Device::Cpu)) * 0.2 + 0.3;
-        x.narrow(2, 16, 30).narrow(3, 20, 24).copy_(&hand);
-        let expected = tch::no_grad(|| net.net.forward_t(&x, false));
-        for onednn in [false, true] {
-            match InferenceNet::new(&net.net, onednn) {
-                Ok(f) => {
-                    let y = net.forward_with(&f, &x).unwrap();
-                    assert!(
-                        y.allclose(&expected, 1e-4, 1e-4, false),
-                        "onednn {onednn}: {:?}",
-                        (y - &expected).abs().max()
-                    );
-                }
-                Err(e) => assert!(onednn, "the plain form must always work: {e}"),
-            }
-        }
-        net.prepare_inference().unwrap();
-        assert!(net.inference().is_some());
-        let input: Vec<f32> = Vec::<f32>::from(x.flatten(0, -1));
-        let got = Tensor::of_slice(&net.infer(&input).unwrap());
-        assert!(got.allclose(&expected.flatten(0, -1), 1e-4, 1e-4, false));
     }
 
     #[test]
     fn bad_input_lengths_are_errors() {
-        let net = StageNet::new(meta());
+        let net = seeded(1, || StageNet::new(meta()));
         assert!(matches!(
             net.infer(&[0.0; 100]),
             Err(ModelError::BadInput { len: 100 })

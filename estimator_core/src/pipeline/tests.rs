@@ -2,6 +2,7 @@ use super::*;
 use crate::metrics::geodesic_angle_rad;
 use crate::model::ModelMeta;
 use crate::preprocess::Preprocess;
+use crate::test_rng::seeded;
 use crate::{DepthData, DepthImage};
 
 /// A frame of hand-sized blobs (4.5 cm radius) in front of a wall at 2.5 m, and the camera;
@@ -61,13 +62,15 @@ fn pose_meta(head: Head, pre: Preprocess) -> ModelMeta {
 }
 
 fn estimator() -> Estimator {
-    tch::manual_seed(3);
     let pre = Preprocess::default();
-    let loc = StageNet::new(ModelMeta::new(Stage::Localization, None, pre, true));
-    let pose = Head::ALL
-        .iter()
-        .map(|&h| StageNet::new(pose_meta(h, pre)))
-        .collect();
+    let (loc, pose) = seeded(3, || {
+        let loc = StageNet::new(ModelMeta::new(Stage::Localization, None, pre, true));
+        let pose = Head::ALL
+            .iter()
+            .map(|&h| StageNet::new(pose_meta(h, pre)))
+            .collect();
+        (loc, pose)
+    });
     Estimator::new(loc, pose).unwrap()
 }
 
@@ -84,10 +87,15 @@ fn the_dense_heads_rotation_is_the_palm_fit_its_metadata_weights() {
         .collect();
     let mut wrist = vec![1.0; PALM_JOINTS.len()];
     wrist[0] = 8.0;
-    let loc = StageNet::new(ModelMeta::new(Stage::Localization, None, pre, true));
     let mut meta = ModelMeta::new(Stage::Pose, Some(Head::Dense), pre, true);
     meta.canonical_joints = canonical.clone();
-    let mut est = Estimator::new(loc, vec![StageNet::new(meta)]).unwrap();
+    let (loc, pose) = seeded(1, || {
+        (
+            StageNet::new(ModelMeta::new(Stage::Localization, None, pre, true)),
+            StageNet::new(meta),
+        )
+    });
+    let mut est = Estimator::new(loc, vec![pose]).unwrap();
     // one network, its metadata's weights changed between the two estimates
     let answers: Vec<Rotation3<f64>> = [vec![], wrist]
         .into_iter()
@@ -114,14 +122,19 @@ fn the_dense_heads_rotation_is_the_palm_fit_its_metadata_weights() {
 fn a_palm_that_fits_no_rotation_fails_its_hand_where_it_is_published() {
     let (b, guess) = one_hand();
     let pre = Preprocess::default();
-    let loc = StageNet::new(ModelMeta::new(Stage::Localization, None, pre, true));
     let mut dense = ModelMeta::new(Stage::Pose, Some(Head::Dense), pre, true);
     // a canonical palm on a line: no rotation aligns it
     dense.canonical_joints = (0..crate::JOINTS)
         .map(|j| [0.0, 0.01 * j as f64, 0.0])
         .collect();
     let rot6d = ModelMeta::new(Stage::Pose, Some(Head::Rot6d), pre, true);
-    let mut est = Estimator::new(loc, vec![StageNet::new(dense), StageNet::new(rot6d)]).unwrap();
+    let (loc, pose) = seeded(2, || {
+        (
+            StageNet::new(ModelMeta::new(Stage::Localization, None, pre, true)),
+            vec![StageNet::new(dense), StageNet::new(rot6d)],
+        )
+    });
+    let mut est = Estimator::new(loc, pose).unwrap();
     let got = est.estimate(&b.image.view(), &b.camera, &[guess]).remove(0);
     assert!(
         matches!(got, Err(EstimateError::DegenerateFit { head: "dense" })),
@@ -274,16 +287,13 @@ fn the_published_centre_is_the_dense_heads_voted_one_where_it_ran() {
     assert!((e.center_px - e.pose_input.crop_box.center_px).norm() > 1e-6);
     // without the dense head, the localization stage's centre
     let pre = Preprocess::default();
-    let holistic = Estimator::new(
-        StageNet::new(ModelMeta::new(Stage::Localization, None, pre, true)),
-        vec![StageNet::new(ModelMeta::new(
-            Stage::Pose,
-            Some(Head::Rot6d),
-            pre,
-            true,
-        ))],
-    )
-    .unwrap();
+    let (loc, pose) = seeded(6, || {
+        (
+            StageNet::new(ModelMeta::new(Stage::Localization, None, pre, true)),
+            StageNet::new(ModelMeta::new(Stage::Pose, Some(Head::Rot6d), pre, true)),
+        )
+    });
+    let holistic = Estimator::new(loc, vec![pose]).unwrap();
     let h = holistic
         .estimate(&image.view(), &cam, &[guess])
         .remove(0)
@@ -515,28 +525,30 @@ fn an_aligned_head_turns_every_heads_box_and_has_two_views() {
         side: Side::Right,
         position_in_camera: centre,
     };
-    tch::manual_seed(4);
     let pre = Preprocess::default();
     let aligned = Preprocess {
         pose_align: PoseAlign::PrincipalAxis,
         ..pre
     };
-    let loc = StageNet::new(ModelMeta::new(Stage::Localization, None, pre, true));
-    let pose = vec![
-        StageNet::new(ModelMeta::new(
-            Stage::Pose,
-            Some(Head::Rot6d),
-            aligned,
-            true,
-        )),
-        // trained on every in-plane turn: it takes the aligned boxes too
-        StageNet::new(ModelMeta::new(
-            Stage::Pose,
-            Some(Head::Quaternion),
-            pre,
-            true,
-        )),
-    ];
+    let (loc, pose) = seeded(4, || {
+        let loc = StageNet::new(ModelMeta::new(Stage::Localization, None, pre, true));
+        let pose = vec![
+            StageNet::new(ModelMeta::new(
+                Stage::Pose,
+                Some(Head::Rot6d),
+                aligned,
+                true,
+            )),
+            // trained on every in-plane turn: it takes the aligned boxes too
+            StageNet::new(ModelMeta::new(
+                Stage::Pose,
+                Some(Head::Quaternion),
+                pre,
+                true,
+            )),
+        ];
+        (loc, pose)
+    });
     let mut est = Estimator::new(loc, pose).unwrap();
     est.set_refine(false);
     est.set_second_view_above(None).unwrap();
@@ -620,16 +632,18 @@ fn the_second_view_goes_to_the_hands_whose_heads_disagree_and_only_to_them() {
             position_in_camera: *c,
         })
         .collect();
-    tch::manual_seed(5);
     let pre = Preprocess {
         pose_align: PoseAlign::PrincipalAxis,
         ..Preprocess::default()
     };
-    let loc = StageNet::new(ModelMeta::new(Stage::Localization, None, pre, true));
-    let pose = [Head::Rot6d, Head::Quaternion]
-        .into_iter()
-        .map(|head| StageNet::new(pose_meta(head, pre)))
-        .collect();
+    let (loc, pose) = seeded(5, || {
+        let loc = StageNet::new(ModelMeta::new(Stage::Localization, None, pre, true));
+        let pose = [Head::Rot6d, Head::Quaternion]
+            .into_iter()
+            .map(|head| StageNet::new(pose_meta(head, pre)))
+            .collect();
+        (loc, pose)
+    });
     let mut est = Estimator::new(loc, pose).unwrap();
     est.set_refine(false);
     assert_eq!(est.second_view_above(), DEFAULT_SECOND_VIEW_ABOVE_DEG);
@@ -713,16 +727,19 @@ fn pose_heads_with_different_preprocessing_are_refused() {
         pose_side_m: 0.3,
         ..pre
     };
-    let loc = StageNet::new(ModelMeta::new(Stage::Localization, None, pre, true));
-    let pose = vec![
-        StageNet::new(ModelMeta::new(
-            Stage::Pose,
-            Some(Head::Quaternion),
-            pre,
-            true,
-        )),
-        StageNet::new(ModelMeta::new(Stage::Pose, Some(Head::Rot6d), other, true)),
-    ];
+    let (loc, pose) = seeded(7, || {
+        let loc = StageNet::new(ModelMeta::new(Stage::Localization, None, pre, true));
+        let pose = vec![
+            StageNet::new(ModelMeta::new(
+                Stage::Pose,
+                Some(Head::Quaternion),
+                pre,
+                true,
+            )),
+            StageNet::new(ModelMeta::new(Stage::Pose, Some(Head::Rot6d), other, true)),
+        ];
+        (loc, pose)
+    });
     assert!(Estimator::new(loc, pose).is_err());
 }
 
@@ -806,11 +823,12 @@ fn each_familys_variants_see_the_frames_of_their_camera_kind_and_only_those() {
     let pre = Preprocess::default();
     let mut with_variant = Vec::new();
     for (seed, family) in [(11, CameraFamily::Stereo), (12, CameraFamily::TimeOfFlight)] {
-        tch::manual_seed(seed);
-        let variants = Head::ALL
-            .iter()
-            .map(|&h| (h == Head::Dense).then(|| StageNet::new(pose_meta(h, pre))))
-            .collect();
+        let variants = seeded(seed, || {
+            Head::ALL
+                .iter()
+                .map(|&h| (h == Head::Dense).then(|| StageNet::new(pose_meta(h, pre))))
+                .collect()
+        });
         est.set_variants(family, variants).unwrap();
         assert_eq!(est.variant_heads(family), [Head::Dense]);
         est.set_camera_kind(family.kind());
@@ -853,14 +871,13 @@ fn each_familys_variants_see_the_frames_of_their_camera_kind_and_only_those() {
     // a variant of another head, or with other preprocessing, is refused, naming its file
     let mut other = pre;
     other.pose_side_m = 0.3;
-    for wrong in [
-        StageNet::new(pose_meta(Head::Rot6d, pre)),
-        StageNet::new(pose_meta(Head::Dense, other)),
-    ] {
-        let variants = Head::ALL
-            .iter()
-            .map(|&h| (h == Head::Dense).then(|| StageNet::new(wrong.meta.clone())))
-            .collect();
+    for wrong in [pose_meta(Head::Rot6d, pre), pose_meta(Head::Dense, other)] {
+        let variants = seeded(13, || {
+            Head::ALL
+                .iter()
+                .map(|&h| (h == Head::Dense).then(|| StageNet::new(wrong.clone())))
+                .collect()
+        });
         let e = est
             .set_variants(CameraFamily::TimeOfFlight, variants)
             .unwrap_err();
