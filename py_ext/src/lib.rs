@@ -209,19 +209,10 @@ fn hand_frame(
     pinkie_root: [f64; 3],
     side: &str,
 ) -> Result<[[f64; 3]; 3], Failure> {
-    let point = |p: [f64; 3]| {
-        if p.iter().all(|v| v.is_finite()) {
-            Ok(Point3::from(p))
-        } else {
-            Err(Failure::Input(format!(
-                "keypoints must be finite, not {p:?}"
-            )))
-        }
-    };
     let keypoints = HandKeypoints {
-        wrist: point(wrist)?,
-        index_root: point(index_root)?,
-        pinkie_root: point(pinkie_root)?,
+        wrist: Point3::from(wrist),
+        index_root: Point3::from(index_root),
+        pinkie_root: Point3::from(pinkie_root),
     };
     Ok(rows(&keypoints.frame(self::side(side)?)?))
 }

@@ -74,8 +74,14 @@ pub struct HandKeypoints {
 const MIN_KEYPOINT_SPREAD_M: f64 = 1e-6;
 
 impl HandKeypoints {
-    /// The hand frame `R = [x y z]` (hand → this frame) of docs/method.md.
+    /// The hand frame `R = [x y z]` (hand → this frame) of docs/method.md; an error where a
+    /// keypoint is not a finite number or the keypoints give no frame.
     pub fn frame(&self, side: Side) -> Result<Rotation3<f64>> {
+        if !self.to_array().iter().all(|v| v.is_finite()) {
+            return Err(Error::DegenerateKeypoints {
+                reason: "a keypoint is not a finite number",
+            });
+        }
         let Self {
             wrist: w,
             index_root: i,
@@ -216,6 +222,18 @@ mod tests {
             pinkie_root: Point3::new(0.0, -0.08, 1.0),
         };
         assert!(collinear.frame(Side::Left).is_err());
+        // a point that is not a number gives no frame, where it would pass the spread checks
+        for bad in [f64::NAN, f64::INFINITY] {
+            let mut kp = HandKeypoints {
+                wrist: w,
+                index_root: Point3::new(-0.04, -0.1, 1.0),
+                pinkie_root: Point3::new(0.04, -0.1, 1.0),
+            };
+            assert!(kp.frame(Side::Left).is_ok());
+            kp.pinkie_root.z = bad;
+            let e = kp.frame(Side::Right).unwrap_err();
+            assert!(e.to_string().contains("not a finite number"), "{e}");
+        }
     }
 
     proptest! {
