@@ -517,7 +517,7 @@ fn a_dense_network_is_widened_and_trained_on_from_its_step() {
 
 #[test]
 fn eval_writes_its_report_into_a_new_folder_with_every_breakdown() {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let root = repo();
     let dir = std::env::temp_dir().join(format!("eval_report_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let eval = |views: &str| {
@@ -633,7 +633,7 @@ fn eval_writes_its_report_into_a_new_folder_with_every_breakdown() {
 /// CI's evaluation of the models in `models` (300 hands of a held-out seed that chose nothing)
 /// and the guarded figures beyond models/thresholds.json's limits.
 fn threshold_violations(models: &std::path::Path) -> Vec<String> {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let root = repo();
     let thresholds: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(root.join("models/thresholds.json")).unwrap(),
     )
@@ -691,7 +691,7 @@ fn threshold_violations(models: &std::path::Path) -> Vec<String> {
 /// thresholds in models/thresholds.json (4 standard errors above docs/evaluation.md's figures).
 #[test]
 fn the_committed_models_stay_under_their_thresholds() {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let root = repo();
     let failures = threshold_violations(&root.join("models"));
     assert!(failures.is_empty(), "regressions: {failures:#?}");
 }
@@ -703,7 +703,7 @@ fn a_damaged_model_fails_the_thresholds() {
     use estimator_core::model::{Head, StageNet};
     use hand_synth::Stage;
     use hand_training::StageNetTraining;
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let root = repo();
     let dir = std::env::temp_dir().join(format!("damaged_{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     for entry in std::fs::read_dir(root.join("models")).unwrap() {
@@ -732,6 +732,17 @@ fn a_damaged_model_fails_the_thresholds() {
 
 fn repo() -> std::path::PathBuf {
     std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// What `rosbag info` says of a bag (the ROS tool, not our reader).
+fn rosbag_info(bag: &std::path::Path) -> String {
+    let info = Command::new("rosbag")
+        .arg("info")
+        .arg(bag)
+        .output()
+        .unwrap();
+    assert!(info.status.success(), "rosbag info {}", bag.display());
+    String::from_utf8_lossy(&info.stdout).into_owned()
 }
 
 fn replay_json(bag: &std::path::Path, extra: &[&str]) -> serde_json::Value {
@@ -775,16 +786,9 @@ fn replay_reports_accuracy_on_the_demo_bag_and_writes_a_bag_that_rosbag_reads() 
         r["joint_error_hands"], r["matched_hands"],
         "the default head's joints: {r}"
     );
-    let info = Command::new("rosbag")
-        .arg("info")
-        .arg(&out_bag)
-        .output()
-        .unwrap();
-    let text = String::from_utf8_lossy(&info.stdout);
+    let text = rosbag_info(&out_bag);
     assert!(
-        info.status.success()
-            && text.contains("/hand_orientation/hands")
-            && text.contains("visualization_msgs/MarkerArray"),
+        text.contains("/hand_orientation/hands") && text.contains("visualization_msgs/MarkerArray"),
         "{text}"
     );
     std::fs::remove_file(&out_bag).unwrap();
@@ -864,12 +868,7 @@ fn sim_bag_is_a_pure_function_of_its_seed() {
     let (a, b, c) = (make("a.bag", "3"), make("b.bag", "3"), make("c.bag", "4"));
     assert_eq!(a, b);
     assert_ne!(a, c);
-    let info = Command::new("rosbag")
-        .arg("info")
-        .arg(dir.join("a.bag"))
-        .output()
-        .unwrap();
-    let text = String::from_utf8_lossy(&info.stdout);
+    let text = rosbag_info(&dir.join("a.bag"));
     assert!(
         text.contains("/camera/depth/image_raw") && text.contains("2 msgs"),
         "{text}"
@@ -894,12 +893,7 @@ fn replay_takes_other_cameras_bags_and_undoes_the_azure_kinects_distortion() {
                 .args(["sim-bag", "--seconds", "2", "--sensor", sensor, "--out"])
                 .arg(&bag),
         );
-        let info = Command::new("rosbag")
-            .arg("info")
-            .arg(&bag)
-            .output()
-            .unwrap();
-        let text = String::from_utf8_lossy(&info.stdout);
+        let text = rosbag_info(&bag);
         assert!(text.contains(topic), "{text}");
         let r = replay_json(&bag, &[]);
         assert_eq!(r["dropped_frames"], 0, "{sensor}: {r}");
