@@ -48,6 +48,7 @@ With --detector, the hand detector runs on the real frames too: whether a detect
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import sys
@@ -260,15 +261,19 @@ def frame_tile(depth: np.ndarray, found: list, hand, scale: float = 0.5) -> np.n
 
 
 def detector_figures(est: ho.Estimator, frames) -> tuple[dict, list]:
-    """The detector on each real frame: whether a detection lies within 10 cm (4 cm) of the
-    labelled hand centre, its side (the frames show a right hand), and the detections
-    elsewhere."""
+    """The detector on each real frame, its hands published as the product publishes them (each
+    detection estimated, at the pose stage's centre; one whose estimate fails is dropped):
+    whether one lies within 10 cm (4 cm) of the labelled hand centre, its side (the frames show
+    a right hand), and the hands elsewhere."""
     rows, tiles = [], []
     labels = labelled_pixels()
     for name, depth in frames:
         hand = labelled_centre(depth, REAL_CAMERA, labels[name])
         # each frame a view of its own: no track carries a side over
-        found = est.detect(depth, REAL_CAMERA, track=False)
+        detected = est.detect(depth, REAL_CAMERA, track=False)
+        estimates = est.estimate(depth, REAL_CAMERA, [(d.side, d.position) for d in detected]) if detected else []
+        found = [dataclasses.replace(d, pixel=tuple(e.center_px), position=tuple(e.center))
+                 for d, e in zip(detected, estimates) if e.ok]
         dist = [None if hand is None else float(np.linalg.norm(np.asarray(d.position) - hand)) for d in found]
         near = [d for d, m in zip(found, dist) if m is not None and m <= 0.10]
         rows.append({"frame": name, "detections": len(found), "hand_found": bool(near),
@@ -421,12 +426,13 @@ def markdown(f: dict) -> str:
     d = f.get("detector")
     if d is not None:
         lines.append(f"**The hand detector** (`{d['file']}`) on the same real frames, without their "
-                     f"labels: a detection lies within 10 cm of the labelled centre in {d['hand_found']} of "
+                     f"labels, its hands published as the product publishes them (each detection at the pose "
+                     f"stage's centre): one lies within 10 cm of the labelled centre in {d['hand_found']} of "
                      f"{d['frames']} frames (within 4 cm in {d['hand_found_within_4cm']}), named the right "
-                     f"hand in {d['side_right']} of those; {d['detections_elsewhere']} detections lie "
+                     f"hand in {d['side_right']} of those; {d['detections_elsewhere']} hands lie "
                      "elsewhere (heads, the clutter at the frame's border).\n")
         lines.append("![the real frames with the detector's hands: the labelled centre a white square, "
-                     "each detection a dot, orange left, cyan right](real_frames_detector.png)\n")
+                     "each published hand a dot, orange left, cyan right](real_frames_detector.png)\n")
     lines.append(f"`{f['command']}`\n")
     return "\n".join(lines)
 

@@ -2,7 +2,9 @@
 """Derives models/thresholds.json (CI's regression limits) from the evaluation report's JSON.
 
     hand_orientation eval --samples 300 --seed 2000000 --skip-ablations --json /tmp/ci.json
-    python3 scripts/thresholds.py docs/evaluation.json /tmp/ci.json > models/thresholds.json
+    hand_orientation eval-detector --frames 150 --seed 2000000 --skip-orientation --json /tmp/ci_detector.json
+    python3 scripts/thresholds.py docs/evaluation.json /tmp/ci.json \
+        docs/detector_evaluation.json /tmp/ci_detector.json > models/thresholds.json
 
 CI evaluates the committed models on 300 hands of another held-out seed (the check is the test
 `the_committed_models_stay_under_their_thresholds` in cli/tests/cli.rs). For each guarded mean
@@ -13,6 +15,12 @@ order statistics) scaled to each set's size; for a percentage, the binomial spre
 hand in the report's count, so that a rate of 0 still allows a hand or two). The same models
 pass with a chance of about 3 in 100 000 per figure; a real regression of a few standard errors
 fails (a test damages the published head to show it).
+
+The hand detector's recall, precision and side accuracy of its published hands at 0.3-3.5 m
+(the third argument, `eval-detector`'s report; the fourth, CI's run of it on 150 frames of the
+same seed, the test `the_committed_detector_stays_above_its_thresholds`) get lower limits the
+same way, from the binomial spread with the report's and CI's hand counts; none of them meets
+its target, so they are regression limits alone.
 
 Where the product states a target for a figure of the default (README, docs/evaluation.md), the
 limit is never looser than the target: the report's figure plus its spread, or the target,
@@ -26,7 +34,9 @@ import math
 import sys
 
 CI_SAMPLES = 300
+CI_DETECTOR_FRAMES = 150
 SIGMAS = 4.0
+DETECTOR_RATES = ("recall", "precision", "side_accuracy")
 
 # The published default's targets (README "Accuracy", docs/evaluation.md "Where the targets stand").
 DEFAULT = "dense"
@@ -129,14 +139,34 @@ def derive(report, ci=None):
     return {"max": maxima, "min": minima, "targets_missed_on_ci_set": missed}
 
 
-def main(path, ci_path=None):
+def derive_detector(report, ci):
+    """Lower limits (fractions) of the published hands' rates at 0.3-3.5 m."""
+    r, n_ci = report["target_range"], ci["target_range"]["hands"]
+    n = r["hands"]
+    minima = {}
+    for rate in DETECTOR_RATES:
+        p = max(r[rate], 1.0 / n)
+        sd = SIGMAS * math.sqrt(p * (1 - p) * (1.0 / n + 1.0 / n_ci))
+        minima[f"/target_range/{rate}"] = round(r[rate] - sd, 3)
+    return {"ci_frames": CI_DETECTOR_FRAMES, "ci_hands": n_ci, "min": minima}
+
+
+def main(path, ci_path=None, detector_path=None, detector_ci_path=None):
     ci = json.load(open(ci_path)) if ci_path else None
     t = derive(json.load(open(path)), ci)
     source = path if ci is None else (
         f"{path}, with the CI set of `hand_orientation eval --samples {CI_SAMPLES} --seed 2000000 --skip-ablations`")
-    json.dump({"derived_from": source, "ci_samples": CI_SAMPLES, "sigmas": SIGMAS, **t}, sys.stdout, indent=2)
+    out = {"derived_from": source, "ci_samples": CI_SAMPLES, "sigmas": SIGMAS, **t}
+    if detector_path:
+        out["detector"] = {
+            "derived_from": f"{detector_path}, with the CI set of `hand_orientation eval-detector --frames {CI_DETECTOR_FRAMES} --seed 2000000 --skip-orientation`",
+            **derive_detector(json.load(open(detector_path)), json.load(open(detector_ci_path))),
+        }
+    json.dump(out, sys.stdout, indent=2)
     print()
 
 
 if __name__ == "__main__":
-    main(*sys.argv[1:3])
+    if len(sys.argv) not in (2, 3, 5):
+        raise SystemExit(__doc__)
+    main(*sys.argv[1:5])

@@ -6,9 +6,11 @@
 //! A hand counts when the sensor measured at least 30 of its pixels and its centre is on the
 //! image; a detection is right when it lies within 4 cm (3-D) of such a hand's centre. A
 //! detection near a hand that does not count (hidden, off the image) is neither right nor wrong.
-//! The tables judge the hands the product reports (the detections moved by the localization
-//! stage, [`estimator_core::pipeline::Estimator::refine_detections`]); the detector's own
-//! detections are judged beside them.
+//! The tables judge the hands the product publishes: each detection moved by the localization
+//! stage ([`estimator_core::pipeline::Estimator::refine_detections`]) and estimated, at the
+//! pose stage's centre, where the node's tf frame puts it (a detection whose estimate fails is
+//! not published). The moved detections before the pose stage, and the detector's own, are
+//! judged beside them.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -44,8 +46,8 @@ pub struct Args {
     /// Write a Markdown table here.
     #[arg(long)]
     pub report: Option<PathBuf>,
-    /// Skip the pose stages' orientation (detection figures only; the localization stage still
-    /// refines the detections).
+    /// Skip the orientation from a tracker's guesses of the detected hands (the detections still
+    /// go through both stages, to be published where the pose stage puts them).
     #[arg(long)]
     pub skip_orientation: bool,
     /// Draw the first 12 frames with their hands and detections into this PNG.
@@ -120,11 +122,11 @@ fn row(group: String, c: &Counts) -> Row {
 
 #[derive(Debug, Clone, Serialize)]
 pub struct Orientation {
-    /// Hands both ways estimated (a detection within 10 cm, estimated from both positions).
+    /// Hands both ways estimated (a published hand within 10 cm, and a tracker guess).
     pub hands: usize,
-    /// Counted hands at 0.3–3.5 m with a detection within 10 cm, and the share of them.
+    /// The share of the counted hands at 0.3–3.5 m with a published hand within 10 cm.
     pub near_recall: f64,
-    /// The published centre from the detector's positions: median error (m) and the share
+    /// The published centre of those hands: median error (m) and the share
     /// within 4 cm.
     pub centre_median_m: f64,
     pub centre_within_4cm: f64,
@@ -179,9 +181,13 @@ pub struct DetectorEvaluation {
     pub seed: u64,
     pub frames: u64,
     pub threshold: f64,
-    /// The reported hands (detections moved by the localization stage) at 0.3–3.5 m, every
-    /// frame.
+    /// The published hands (the moved detections, estimated, at the pose stage's centre) at
+    /// 0.3–3.5 m, every frame.
     pub target_range: Row,
+    /// The detections moved by the localization stage, before the pose stage, at 0.3–3.5 m.
+    pub moved: Row,
+    /// The moved detections' position error, as [`DetectorEvaluation::position`].
+    pub moved_position: Option<PositionError>,
     /// The detector's own detections at 0.3–3.5 m, every frame.
     pub detections: Row,
     /// (threshold, recall, precision) of the detector's own detections at 0.3–3.5 m.
@@ -197,7 +203,7 @@ pub struct DetectorEvaluation {
     pub best_threshold: f64,
     /// Detections in frames with nobody in view, per frame.
     pub empty_room_detections_per_frame: f64,
-    /// The detected positions' error on the hands a detection lies within 10 cm of, at
+    /// The published positions' error on the hands a published hand lies within 10 cm of, at
     /// 0.3–3.5 m.
     pub position: Option<PositionError>,
     pub orientation: Option<Orientation>,
@@ -354,7 +360,7 @@ pub fn run(args: &Args) -> Result<DetectorEvaluation> {
     let published = Published::default();
     let model = HandModel::embedded()?;
     let low = SWEEP[0].min(detector.threshold);
-    let (mut reported, mut own) = (Tally::new(), Tally::new());
+    let (mut reported, mut moved, mut own) = (Tally::new(), Tally::new(), Tally::new());
     let mut by_bin = vec![Counts::default(); BINS.len()];
     let mut by_people: std::collections::BTreeMap<String, Counts> = Default::default();
     let mut by_sensor: std::collections::BTreeMap<String, Counts> = Default::default();
@@ -378,10 +384,32 @@ pub fn run(args: &Args) -> Result<DetectorEvaluation> {
         let found = estimator.refine_detections(&view, &frame.camera, raw.clone());
         refine_ms.push(started.elapsed().as_secs_f64() * 1e3);
         own.add(&frame.hands, &raw, detector.threshold);
+        moved.add(&frame.hands, &found, detector.threshold);
+        let guesses: Vec<HandGuess> = found.iter().map(Detection::guess).collect();
+        let estimates = estimator.estimate(&view, &frame.camera, &guesses);
+        // the hands published: each moved detection whose estimate succeeded, where the pose
+        // stage puts it (`from`: its estimate's index)
+        let (shown, from): (Vec<Detection>, Vec<usize>) = found
+            .iter()
+            .zip(&estimates)
+            .enumerate()
+            .filter_map(|(i, (d, e))| {
+                let e = e
+                    .as_ref()
+                    .ok()
+                    .filter(|e| published.rotation(e).is_some())?;
+                let at = Detection {
+                    pixel: e.center_px,
+                    position_in_camera: e.center_in_camera,
+                    ..*d
+                };
+                Some((at, i))
+            })
+            .unzip();
         if args.gallery.is_some() && tiles.len() < 12 {
-            tiles.push(tile(&frame, &found, detector.threshold));
+            tiles.push(tile(&frame, &shown, detector.threshold));
         }
-        let (c, matched) = reported.add(&frame.hands, &found, detector.threshold);
+        let (c, matched) = reported.add(&frame.hands, &shown, detector.threshold);
         by_sensor
             .entry(frame.sensor.name().into())
             .or_default()
@@ -397,7 +425,7 @@ pub fn run(args: &Args) -> Result<DetectorEvaluation> {
             by_bin[b].add(
                 &judge(
                     &frame.hands,
-                    &found,
+                    &shown,
                     detector.threshold,
                     (*lo, *hi),
                     MATCH_M,
@@ -407,14 +435,13 @@ pub fn run(args: &Args) -> Result<DetectorEvaluation> {
         }
         if frame.kind == FrameKind::Empty {
             empty_frames += 1;
-            empty_detections += found
+            empty_detections += shown
                 .iter()
                 .filter(|d| d.score >= detector.threshold)
                 .count();
         }
         if !args.skip_orientation {
             let hands: Vec<&HandTruth> = matched.iter().map(|(h, _)| &frame.hands[*h]).collect();
-            let detected: Vec<HandGuess> = matched.iter().map(|(_, d)| found[*d].guess()).collect();
             let tracked: Vec<HandGuess> = hands
                 .iter()
                 .map(|h| HandGuess {
@@ -422,14 +449,14 @@ pub fn run(args: &Args) -> Result<DetectorEvaluation> {
                     position_in_camera: h.tracker_guess,
                 })
                 .collect();
-            let a = estimator.estimate(&view, &frame.camera, &detected);
+            let a = matched.iter().map(|(_, d)| &estimates[from[*d]]);
             let b = estimator.estimate(&view, &frame.camera, &tracked);
-            for ((h, a), b) in hands.iter().zip(a).zip(b) {
+            for ((h, a), b) in hands.iter().zip(a).zip(&b) {
                 let rot = |e: &Result<_, _>| e.as_ref().ok().and_then(|e| published.rotation(e));
-                if let Ok(e) = &a {
+                if let Ok(e) = a {
                     centre_m.push((e.center_in_camera - h.center).norm());
                 }
-                if let (Some(ra), Some(rb)) = (rot(&a), rot(&b)) {
+                if let (Some(ra), Some(rb)) = (rot(a), rot(b)) {
                     from_det.push(orientation_error_rad(&ra, &h.camera_from_hand).to_degrees());
                     from_tracker.push(orientation_error_rad(&rb, &h.camera_from_hand).to_degrees());
                 }
@@ -448,6 +475,8 @@ pub fn run(args: &Args) -> Result<DetectorEvaluation> {
         frames: args.frames,
         threshold: detector.threshold,
         target_range: row("0.3-3.5 m".into(), &reported.at_threshold),
+        moved: row("0.3-3.5 m".into(), &moved.at_threshold),
+        moved_position: PositionError::of(&moved.position_errors),
         detections: row("0.3-3.5 m".into(), &own.at_threshold),
         detections_sweep: own.sweep(),
         detections_position: PositionError::of(&own.position_errors),
@@ -547,7 +576,9 @@ pub fn markdown(e: &DetectorEvaluation) -> String {
     };
     let _ = writeln!(
         s,
-        "The tables judge the hands the product reports: the detections moved by the localization stage. The detector's own detections, before that stage: recall {:.1} %, precision {:.1} %, side {:.1} % at 0.3–3.5 m.\n",
+        "The tables judge the hands the product publishes: each detection moved by the localization stage and estimated, at the pose stage's centre, where the node's tf frame puts it. At 0.3–3.5 m, the moved detections before the pose stage: recall {:.1} %, precision {:.1} %; the detector's own detections: recall {:.1} %, precision {:.1} %, side {:.1} %.\n",
+        100.0 * e.moved.recall,
+        100.0 * e.moved.precision,
         100.0 * e.detections.recall,
         100.0 * e.detections.precision,
         100.0 * e.detections.side_accuracy
@@ -556,7 +587,8 @@ pub fn markdown(e: &DetectorEvaluation) -> String {
     table(&mut s, "frame", &e.by_people);
     table(&mut s, "sensor", &e.by_sensor);
     for (what, p) in [
-        ("reported hand", &e.position),
+        ("published hand", &e.position),
+        ("moved detection", &e.moved_position),
         ("detection of the detector's own", &e.detections_position),
     ] {
         if let Some(p) = p {
@@ -575,7 +607,7 @@ pub fn markdown(e: &DetectorEvaluation) -> String {
     if let Some(o) = &e.orientation {
         let _ = writeln!(
             s,
-            "A detection lies within 10 cm of {:.1} % of the hands at 0.3–3.5 m. On those {} hands, through the localization stage: the published centre {:.1} cm from the truth (median), {:.1} % within 4 cm; end to end {:.1}° mean ({:.1}° median) from the detector's positions, {:.1}° ({:.1}°) from a tracker's guesses of the same hands.\n",
+            "A published hand lies within 10 cm of {:.1} % of the hands at 0.3–3.5 m. On those {} hands: the published centre {:.1} cm from the truth (median), {:.1} % within 4 cm; end to end {:.1}° mean ({:.1}° median) from the detector's positions, {:.1}° ({:.1}°) from a tracker's guesses of the same hands.\n",
             100.0 * o.near_recall,
             o.hands,
             100.0 * o.centre_median_m,

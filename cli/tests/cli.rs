@@ -665,25 +665,31 @@ fn threshold_violations(models: &std::path::Path) -> Vec<String> {
     );
     let got: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    std::fs::remove_file(&json).ok();
+    beyond_limits(&got, &thresholds)
+}
+
+/// The figures of an evaluation's JSON `got` beyond `limits`' "max" and "min" (JSON pointers to
+/// their limits; a figure that is missing fails too).
+fn beyond_limits(got: &serde_json::Value, limits: &serde_json::Value) -> Vec<String> {
     let value = |pointer: &str| {
         got.pointer(pointer)
             .and_then(serde_json::Value::as_f64)
             .unwrap_or(f64::NAN)
     };
     let mut failures = Vec::new();
-    for (pointer, limit) in thresholds["max"].as_object().unwrap() {
+    for (pointer, limit) in limits["max"].as_object().into_iter().flatten() {
         let (v, limit) = (value(pointer), limit.as_f64().unwrap());
         if v.is_nan() || v > limit {
-            failures.push(format!("{pointer} = {v:.2} > {limit}"));
+            failures.push(format!("{pointer} = {v:.3} > {limit}"));
         }
     }
-    for (pointer, limit) in thresholds["min"].as_object().unwrap() {
+    for (pointer, limit) in limits["min"].as_object().into_iter().flatten() {
         let (v, limit) = (value(pointer), limit.as_f64().unwrap());
         if v.is_nan() || v < limit {
-            failures.push(format!("{pointer} = {v:.2} < {limit}"));
+            failures.push(format!("{pointer} = {v:.3} < {limit}"));
         }
     }
-    std::fs::remove_file(&json).ok();
     failures
 }
 
@@ -693,6 +699,40 @@ fn threshold_violations(models: &std::path::Path) -> Vec<String> {
 fn the_committed_models_stay_under_their_thresholds() {
     let root = repo();
     let failures = threshold_violations(&root.join("models"));
+    assert!(failures.is_empty(), "regressions: {failures:#?}");
+}
+
+/// The shipped detector on CI's small held-out set (150 frames of a seed that chose nothing)
+/// keeps the recall, precision and side accuracy of its published hands above the limits in
+/// models/thresholds.json ("detector": 4 standard errors below docs/detector_evaluation.md's
+/// figures).
+#[test]
+fn the_committed_detector_stays_above_its_thresholds() {
+    let root = repo();
+    let thresholds: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(root.join("models/thresholds.json")).unwrap(),
+    )
+    .unwrap();
+    let limits = &thresholds["detector"];
+    let frames = limits["ci_frames"].as_u64().unwrap().to_string();
+    let json = std::env::temp_dir().join(format!("eval_ci_detector_{}.json", std::process::id()));
+    succeeds(
+        cli()
+            .args(["eval-detector", "--frames", &frames, "--seed", "2000000"])
+            .args(["--skip-orientation", "--models"])
+            .arg(root.join("models"))
+            .arg("--json")
+            .arg(&json),
+    );
+    let got: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    std::fs::remove_file(&json).ok();
+    assert_eq!(
+        limits["min"].as_object().map(|m| m.len()),
+        Some(3),
+        "{limits}"
+    );
+    let failures = beyond_limits(&got, limits);
     assert!(failures.is_empty(), "regressions: {failures:#?}");
 }
 

@@ -37,3 +37,14 @@ def test_a_target_caps_its_limit_only_where_the_ci_set_meets_it(root):
     missed = t.derive(loose, {"end_to_end": {"dense": {"mean_deg": 15.5}}})
     assert missed["max"][pointer] > 15.0
     assert missed["targets_missed_on_ci_set"][pointer] == {"target_at_most": 15.0, "ci_set": 15.5}
+
+
+def test_the_detector_limits_are_derived_from_its_report_and_lie_below_it(root):
+    t = load_script("thresholds")
+    committed = json.loads((root / "models/thresholds.json").read_text())["detector"]
+    report = json.loads((root / "docs/detector_evaluation.json").read_text())
+    derived = t.derive_detector(report, {"target_range": {"hands": committed["ci_hands"]}})
+    assert derived["min"] == committed["min"] and committed["ci_frames"] == t.CI_DETECTOR_FRAMES
+    for rate in t.DETECTOR_RATES:
+        limit = committed["min"][f"/target_range/{rate}"]
+        assert 0.0 < limit < report["target_range"][rate], rate
