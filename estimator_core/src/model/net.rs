@@ -352,6 +352,22 @@ mod tests {
         assert!(!serde_json::to_string(&meta()).unwrap().contains("palm_fit"));
     }
 
+    /// Batch-norm statistics and affine parameters away from their initial values, as training
+    /// leaves them (drawn from libtorch's generator: call inside [`seeded`]).
+    fn trained_batch_norms(convs: &[(nn::Conv2D, nn::BatchNorm)]) {
+        tch::no_grad(|| {
+            for (conv, bn) in convs {
+                let c = conv.ws.size()[0];
+                let mut var = bn.running_var.shallow_clone();
+                var.copy_(&(Tensor::rand(&[c], (Kind::Float, Device::Cpu)) + 0.2));
+                let mut mean = bn.running_mean.shallow_clone();
+                mean.copy_(&(Tensor::randn(&[c], (Kind::Float, Device::Cpu)) * 0.3));
+                let mut w = bn.ws.as_ref().unwrap().shallow_clone();
+                w.copy_(&(Tensor::rand(&[c], (Kind::Float, Device::Cpu)) + 0.5));
+            }
+        });
+    }
+
     #[test]
     fn the_inference_form_gives_the_training_graphs_outputs() {
         seeded(4, || {
@@ -371,17 +387,8 @@ mod tests {
                 let Network::Holistic(holistic) = &net.net else {
                     unreachable!("holistic shapes")
                 };
-                // batch-norm statistics and affine parameters away from their initial values
+                trained_batch_norms(&holistic.convs);
                 tch::no_grad(|| {
-                    for (conv, bn) in &holistic.convs {
-                        let c = conv.ws.size()[0];
-                        let mut var = bn.running_var.shallow_clone();
-                        var.copy_(&(Tensor::rand(&[c], (Kind::Float, Device::Cpu)) + 0.2));
-                        let mut mean = bn.running_mean.shallow_clone();
-                        mean.copy_(&(Tensor::randn(&[c], (Kind::Float, Device::Cpu)) * 0.3));
-                        let mut w = bn.ws.as_ref().unwrap().shallow_clone();
-                        w.copy_(&(Tensor::rand(&[c], (Kind::Float, Device::Cpu)) + 0.5));
-                    }
                     // weights that weight decay has driven to denormals, as in the shipped nets
                     let mut w = holistic.convs[1].0.ws.shallow_clone();
                     let kept = Tensor::rand(&w.size(), (Kind::Float, Device::Cpu)).ge(0.5);
@@ -436,15 +443,7 @@ mod tests {
             let Network::Dense(dense) = &net.net else {
                 unreachable!("a dense meta")
             };
-            tch::no_grad(|| {
-                for (conv, bn) in &dense.convs {
-                    let c = conv.ws.size()[0];
-                    let mut var = bn.running_var.shallow_clone();
-                    var.copy_(&(Tensor::rand(&[c], (Kind::Float, Device::Cpu)) + 0.2));
-                    let mut mean = bn.running_mean.shallow_clone();
-                    mean.copy_(&(Tensor::randn(&[c], (Kind::Float, Device::Cpu)) * 0.3));
-                }
-            });
+            trained_batch_norms(&dense.convs);
             // crops with background (1.0) around a hand, as the votes need foreground cells
             let x = Tensor::ones(
                 &[3, 1, CROP_SIZE as i64, CROP_SIZE as i64],
