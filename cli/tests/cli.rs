@@ -1235,10 +1235,11 @@ fn a_short_detector_training_lowers_its_loss_and_eval_detector_reports_every_tab
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(e["by_distance"].as_array().unwrap().len(), 5);
     assert_eq!(e["sweep"].as_array().unwrap().len(), 11);
-    // the reported hands (moved by the localization stage) and the detector's own detections
+    // the published hands, the moved detections and the detector's own detections
     assert_eq!(e["detections_sweep"].as_array().unwrap().len(), 11);
     assert!(
-        e["detections"]["hands"] == e["target_range"]["hands"],
+        e["detections"]["hands"] == e["target_range"]["hands"]
+            && e["moved"]["hands"] == e["target_range"]["hands"],
         "{e}"
     );
     let md = std::fs::read_to_string(&report).unwrap();
