@@ -61,16 +61,19 @@ fn pose_meta(head: Head, pre: Preprocess) -> ModelMeta {
     meta
 }
 
+/// Random networks drawn inside `seeded(seed, ..)`: a localization net with `loc_pre`, then one
+/// pose net per metadata of `pose`, in order.
+fn random_nets(seed: i64, loc_pre: Preprocess, pose: Vec<ModelMeta>) -> (StageNet, Vec<StageNet>) {
+    seeded(seed, || {
+        let loc = StageNet::new(ModelMeta::new(Stage::Localization, None, loc_pre, true));
+        (loc, pose.into_iter().map(StageNet::new).collect())
+    })
+}
+
 fn estimator() -> Estimator {
     let pre = Preprocess::default();
-    let (loc, pose) = seeded(3, || {
-        let loc = StageNet::new(ModelMeta::new(Stage::Localization, None, pre, true));
-        let pose = Head::ALL
-            .iter()
-            .map(|&h| StageNet::new(pose_meta(h, pre)))
-            .collect();
-        (loc, pose)
-    });
+    let pose = Head::ALL.iter().map(|&h| pose_meta(h, pre)).collect();
+    let (loc, pose) = random_nets(3, pre, pose);
     Estimator::new(loc, pose).unwrap()
 }
 
@@ -89,13 +92,8 @@ fn the_dense_heads_rotation_is_the_palm_fit_its_metadata_weights() {
     wrist[0] = 8.0;
     let mut meta = ModelMeta::new(Stage::Pose, Some(Head::Dense), pre, true);
     meta.canonical_joints = canonical.clone();
-    let (loc, pose) = seeded(1, || {
-        (
-            StageNet::new(ModelMeta::new(Stage::Localization, None, pre, true)),
-            StageNet::new(meta),
-        )
-    });
-    let mut est = Estimator::new(loc, vec![pose]).unwrap();
+    let (loc, pose) = random_nets(1, pre, vec![meta]);
+    let mut est = Estimator::new(loc, pose).unwrap();
     // one network, its metadata's weights changed between the two estimates
     let answers: Vec<Rotation3<f64>> = [vec![], wrist]
         .into_iter()
@@ -128,12 +126,7 @@ fn a_palm_that_fits_no_rotation_fails_its_hand_where_it_is_published() {
         .map(|j| [0.0, 0.01 * j as f64, 0.0])
         .collect();
     let rot6d = ModelMeta::new(Stage::Pose, Some(Head::Rot6d), pre, true);
-    let (loc, pose) = seeded(2, || {
-        (
-            StageNet::new(ModelMeta::new(Stage::Localization, None, pre, true)),
-            vec![StageNet::new(dense), StageNet::new(rot6d)],
-        )
-    });
+    let (loc, pose) = random_nets(2, pre, vec![dense, rot6d]);
     let mut est = Estimator::new(loc, pose).unwrap();
     let got = est.estimate(&b.image.view(), &b.camera, &[guess]).remove(0);
     assert!(
@@ -287,13 +280,9 @@ fn the_published_centre_is_the_dense_heads_voted_one_where_it_ran() {
     assert!((e.center_px - e.pose_input.crop_box.center_px).norm() > 1e-6);
     // without the dense head, the localization stage's centre
     let pre = Preprocess::default();
-    let (loc, pose) = seeded(6, || {
-        (
-            StageNet::new(ModelMeta::new(Stage::Localization, None, pre, true)),
-            StageNet::new(ModelMeta::new(Stage::Pose, Some(Head::Rot6d), pre, true)),
-        )
-    });
-    let holistic = Estimator::new(loc, vec![pose]).unwrap();
+    let rot6d = ModelMeta::new(Stage::Pose, Some(Head::Rot6d), pre, true);
+    let (loc, pose) = random_nets(6, pre, vec![rot6d]);
+    let holistic = Estimator::new(loc, pose).unwrap();
     let h = holistic
         .estimate(&image.view(), &cam, &[guess])
         .remove(0)
@@ -530,25 +519,12 @@ fn an_aligned_head_turns_every_heads_box_and_has_two_views() {
         pose_align: PoseAlign::PrincipalAxis,
         ..pre
     };
-    let (loc, pose) = seeded(4, || {
-        let loc = StageNet::new(ModelMeta::new(Stage::Localization, None, pre, true));
-        let pose = vec![
-            StageNet::new(ModelMeta::new(
-                Stage::Pose,
-                Some(Head::Rot6d),
-                aligned,
-                true,
-            )),
-            // trained on every in-plane turn: it takes the aligned boxes too
-            StageNet::new(ModelMeta::new(
-                Stage::Pose,
-                Some(Head::Quaternion),
-                pre,
-                true,
-            )),
-        ];
-        (loc, pose)
-    });
+    let pose = vec![
+        ModelMeta::new(Stage::Pose, Some(Head::Rot6d), aligned, true),
+        // trained on every in-plane turn: it takes the aligned boxes too
+        ModelMeta::new(Stage::Pose, Some(Head::Quaternion), pre, true),
+    ];
+    let (loc, pose) = random_nets(4, pre, pose);
     let mut est = Estimator::new(loc, pose).unwrap();
     est.set_refine(false);
     est.set_second_view_above(None).unwrap();
@@ -636,14 +612,11 @@ fn the_second_view_goes_to_the_hands_whose_heads_disagree_and_only_to_them() {
         pose_align: PoseAlign::PrincipalAxis,
         ..Preprocess::default()
     };
-    let (loc, pose) = seeded(5, || {
-        let loc = StageNet::new(ModelMeta::new(Stage::Localization, None, pre, true));
-        let pose = [Head::Rot6d, Head::Quaternion]
-            .into_iter()
-            .map(|head| StageNet::new(pose_meta(head, pre)))
-            .collect();
-        (loc, pose)
-    });
+    let pose = [Head::Rot6d, Head::Quaternion]
+        .into_iter()
+        .map(|head| pose_meta(head, pre))
+        .collect();
+    let (loc, pose) = random_nets(5, pre, pose);
     let mut est = Estimator::new(loc, pose).unwrap();
     est.set_refine(false);
     assert_eq!(est.second_view_above(), DEFAULT_SECOND_VIEW_ABOVE_DEG);
@@ -727,19 +700,11 @@ fn pose_heads_with_different_preprocessing_are_refused() {
         pose_side_m: 0.3,
         ..pre
     };
-    let (loc, pose) = seeded(7, || {
-        let loc = StageNet::new(ModelMeta::new(Stage::Localization, None, pre, true));
-        let pose = vec![
-            StageNet::new(ModelMeta::new(
-                Stage::Pose,
-                Some(Head::Quaternion),
-                pre,
-                true,
-            )),
-            StageNet::new(ModelMeta::new(Stage::Pose, Some(Head::Rot6d), other, true)),
-        ];
-        (loc, pose)
-    });
+    let pose = vec![
+        ModelMeta::new(Stage::Pose, Some(Head::Quaternion), pre, true),
+        ModelMeta::new(Stage::Pose, Some(Head::Rot6d), other, true),
+    ];
+    let (loc, pose) = random_nets(7, pre, pose);
     assert!(Estimator::new(loc, pose).is_err());
 }
 
