@@ -54,9 +54,9 @@ def spread(sd, n):
     return SIGMAS * sd * math.sqrt(1.0 / n + 1.0 / CI_SAMPLES)
 
 
-def rate_spread(pct, n):
+def rate_spread(pct, n, n_ci=CI_SAMPLES):
     p = max(pct / 100.0, 1.0 / n)
-    return 100.0 * SIGMAS * math.sqrt(p * (1 - p) * (1.0 / n + 1.0 / CI_SAMPLES))
+    return 100.0 * SIGMAS * math.sqrt(p * (1 - p) * (1.0 / n + 1.0 / n_ci))
 
 
 def at(report, pointer):
@@ -142,12 +142,10 @@ def derive(report, ci=None):
 def derive_detector(report, ci):
     """Lower limits (fractions) of the published hands' rates at 0.3-3.5 m."""
     r, n_ci = report["target_range"], ci["target_range"]["hands"]
-    n = r["hands"]
-    minima = {}
-    for rate in DETECTOR_RATES:
-        p = max(r[rate], 1.0 / n)
-        sd = SIGMAS * math.sqrt(p * (1 - p) * (1.0 / n + 1.0 / n_ci))
-        minima[f"/target_range/{rate}"] = round(r[rate] - sd, 3)
+    minima = {
+        f"/target_range/{rate}": round(r[rate] - rate_spread(100.0 * r[rate], r["hands"], n_ci) / 100.0, 3)
+        for rate in DETECTOR_RATES
+    }
     return {"ci_frames": CI_DETECTOR_FRAMES, "ci_hands": n_ci, "min": minima}
 
 
