@@ -48,7 +48,6 @@ With --detector, the hand detector runs on the real frames too: whether a detect
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import math
 import sys
@@ -270,10 +269,8 @@ def detector_figures(est: ho.Estimator, frames) -> tuple[dict, list]:
     for name, depth in frames:
         hand = labelled_centre(depth, REAL_CAMERA, labels[name])
         # each frame a view of its own: no track carries a side over
-        detected = est.detect(depth, REAL_CAMERA, track=False)
-        estimates = est.estimate(depth, REAL_CAMERA, [(d.side, d.position) for d in detected]) if detected else []
-        found = [dataclasses.replace(d, pixel=tuple(e.center_px), position=tuple(e.center))
-                 for d, e in zip(detected, estimates) if e.ok]
+        found = [ho.Detection(r.side, r.detection_score, tuple(r.center_px), tuple(r.center), 0)
+                 for r in est.estimate(depth, REAL_CAMERA, track=False) if r.ok]
         dist = [None if hand is None else float(np.linalg.norm(np.asarray(d.position) - hand)) for d in found]
         near = [d for d, m in zip(found, dist) if m is not None and m <= 0.10]
         rows.append({"frame": name, "detections": len(found), "hand_found": bool(near),
