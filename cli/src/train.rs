@@ -12,6 +12,7 @@ use std::sync::mpsc;
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
+use estimator_core::crop::Smoothing;
 use estimator_core::geometry::joints::PALM_JOINTS;
 use estimator_core::geometry::{mirror_matrix, PinholeCamera, Side};
 use estimator_core::model::{Head, ModelMeta, StageNet};
@@ -182,6 +183,13 @@ pub struct Args {
     #[arg(long, default_value_t = 0.0, requires = "sensors")]
     #[serde(default)]
     pub default_scenes: f64,
+    /// The pose crops smoothed before their window: `RADIUS_PX,GATE_M`, each valid cell the
+    /// mean of the cells within RADIUS_PX image pixels whose depth is within GATE_M of its own
+    /// (`estimator_core::crop::Smoothing`), stored in the network's metadata for the runtime.
+    /// Left out, none. A resumed run may change it.
+    #[arg(long, value_delimiter = ',', value_name = "RADIUS_PX,GATE_M")]
+    #[serde(default)]
+    pub smooth_pose: Option<Vec<f64>>,
     /// libtorch intra-op threads (the data generator uses one more).
     #[arg(long, default_value_t = 1)]
     pub threads: i32,
@@ -212,6 +220,16 @@ impl Args {
             c.scene.default_scene_share = self.default_scenes;
         }
         c.preprocess.pose_align = self.align.into();
+        if let Some(v) = &self.smooth_pose {
+            let smoothing = match v[..] {
+                [radius_px, gate_m] => Smoothing { radius_px, gate_m },
+                _ => bail!("--smooth-pose {v:?}: RADIUS_PX,GATE_M"),
+            };
+            if !smoothing.is_valid() {
+                bail!("--smooth-pose {v:?}: RADIUS_PX (0–64) and GATE_M (0–1 m), both above 0");
+            }
+            c.preprocess.pose_smoothing = Some(smoothing);
+        }
         if self.fixed_box {
             c.preprocess = Preprocess {
                 localization_box: LocalizationBox::Fixed { side_px: 200.0 },
@@ -537,6 +555,9 @@ pub fn run(args: &Args) -> Result<()> {
     if stage == Stage::Localization && args.align != Align::None {
         bail!("--align turns the pose stage's boxes; the localization stage has none to turn");
     }
+    if stage == Stage::Localization && args.smooth_pose.is_some() {
+        bail!("--smooth-pose smooths the pose stage's crops; train a pose network with it");
+    }
     if args.seed >= 1_000_000 {
         bail!("--seed {} is in the held-out range (≥ 1 000 000) that evaluation uses; train with seeds < 1000", args.seed);
     }
@@ -575,6 +596,7 @@ pub fn run(args: &Args) -> Result<()> {
             .widened(&meta.conv_channels)
             .with_context(|| format!("--widen-from {}", from.display()))?;
         net.meta.preprocess.pose_align = config.preprocess.pose_align;
+        net.meta.preprocess.pose_smoothing = config.preprocess.pose_smoothing;
         if let Some(dir) = args.out.parent() {
             std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         }
@@ -615,6 +637,13 @@ pub fn run(args: &Args) -> Result<()> {
                 config.preprocess.pose_align, net.meta.preprocess.pose_align
             );
             net.meta.preprocess.pose_align = config.preprocess.pose_align;
+        }
+        if net.meta.preprocess.pose_smoothing != config.preprocess.pose_smoothing {
+            println!(
+                "--smooth-pose: {:?} from here on (the checkpoint was trained on {:?})",
+                config.preprocess.pose_smoothing, net.meta.preprocess.pose_smoothing
+            );
+            net.meta.preprocess.pose_smoothing = config.preprocess.pose_smoothing;
         }
         net.vs.unfreeze();
         truncate_loss_log(&loss_path, p.step)?;

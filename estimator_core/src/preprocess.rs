@@ -17,8 +17,9 @@
 use nalgebra::{Point2, Point3, Rotation3};
 use serde::{Deserialize, Serialize};
 
-use crate::crop::{crop_into, mirror_crop, CropBox, CROP_LEN, CROP_SIZE};
+use crate::crop::{crop_into, mirror_crop, CropBox, Smoothing, CROP_LEN, CROP_SIZE};
 use crate::geometry::{camera_from_ray, mirror_rotation};
+use crate::model::Stage;
 use crate::{DepthView, DepthWindow, Error, PinholeCamera, Result, Side};
 
 /// How the localization stage sizes its box around the tracker's guess.
@@ -64,6 +65,10 @@ pub struct Preprocess {
     pub hand_depth_gate_m: f64,
     /// The pose box's in-plane turn (networks saved before it existed: upright boxes).
     pub pose_align: PoseAlign,
+    /// The pose crop smoothed before its window ([`Smoothing`]; none unless a network was
+    /// trained with it).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pose_smoothing: Option<Smoothing>,
 }
 
 impl Default for Preprocess {
@@ -85,6 +90,7 @@ impl Default for Preprocess {
             // the generator's own test of a depth "off the hand", ~3σ of the tracker's depth
             hand_depth_gate_m: 0.1,
             pose_align: PoseAlign::None,
+            pose_smoothing: None,
         }
     }
 }
@@ -250,7 +256,7 @@ impl Preprocess {
             depth,
             crop_box,
             guess_in_camera.z,
-            &self.localization_window,
+            Stage::Localization,
             side,
         ))
     }
@@ -295,7 +301,7 @@ impl Preprocess {
     ) -> Result<StageInput> {
         let crop_box = CropBox::metric(camera, center_px, self.pose_side_m, hand_depth_m)?;
         let crop_box = self.pose_aligned(depth, crop_box, hand_depth_m);
-        Ok(self.cut(depth, crop_box, hand_depth_m, &self.pose_window, side))
+        Ok(self.cut(depth, crop_box, hand_depth_m, Stage::Pose, side))
     }
 
     /// `crop_box` turned as [`Self::pose_align`] asks (unchanged for [`PoseAlign::None`]):
@@ -310,31 +316,38 @@ impl Preprocess {
         match self.pose_align {
             PoseAlign::None => crop_box,
             PoseAlign::PrincipalAxis => {
-                let upright = self.cut(
-                    depth,
-                    crop_box,
-                    reference_depth_m,
-                    &self.pose_window,
-                    Side::Left,
-                );
+                let upright = self.cut(depth, crop_box, reference_depth_m, Stage::Pose, Side::Left);
                 let turn = principal_axis_turn(&upright.pixels, self.pose_window.background);
                 crop_box.rotated(turn)
             }
         }
     }
 
-    /// Crop, window and mirror: the common tail of both stages (also used with augmented boxes).
+    /// `stage`'s depth window.
+    pub fn window(&self, stage: Stage) -> &DepthWindow {
+        match stage {
+            Stage::Localization => &self.localization_window,
+            Stage::Pose => &self.pose_window,
+        }
+    }
+
+    /// Crop, smooth (the pose stage, where [`Self::pose_smoothing`] asks), window and mirror:
+    /// the common tail of both stages (also used with augmented boxes).
     pub fn cut(
         &self,
         depth: &DepthView<'_>,
         crop_box: CropBox,
         reference_depth_m: f64,
-        window: &DepthWindow,
+        stage: Stage,
         side: Side,
     ) -> StageInput {
         let mut pixels = vec![0.0; CROP_LEN];
         crop_into(depth, &crop_box, &mut pixels);
-        window.apply(&mut pixels, reference_depth_m as f32);
+        if let (Stage::Pose, Some(smoothing)) = (stage, &self.pose_smoothing) {
+            smoothing.apply(&mut pixels, &crop_box);
+        }
+        self.window(stage)
+            .apply(&mut pixels, reference_depth_m as f32);
         if side == Side::Right {
             mirror_crop(&mut pixels);
         }

@@ -220,7 +220,7 @@ impl SampleConfig {
                         &image.view(),
                         crop_box,
                         reference,
-                        &pre.localization_window,
+                        Stage::Localization,
                         hand.side,
                     );
                     let c = input.image_to_crop(&center_px);
@@ -291,13 +291,7 @@ impl SampleConfig {
                             }
                         }
                     };
-                    let input = pre.cut(
-                        &image.view(),
-                        crop_box,
-                        reference,
-                        &pre.pose_window,
-                        hand.side,
-                    );
+                    let input = pre.cut(&image.view(), crop_box, reference, Stage::Pose, hand.side);
                     let mut keypoints_target = [0.0f32; 9];
                     let kps = [
                         hand.keypoints.wrist,

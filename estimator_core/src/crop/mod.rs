@@ -32,8 +32,10 @@ use nalgebra::{Point2, Rotation2, Rotation3, Vector2, Vector3};
 use crate::{DepthView, Error, PinholeCamera, Result};
 
 mod filter;
+mod smooth;
 
 use filter::{crop_into_portable, samples_fit_i32};
+pub use smooth::{smooth_into, Smoothing, MAX_RADIUS_CELLS};
 
 /// Side of the network input in pixels.
 pub const CROP_SIZE: usize = 64;

@@ -218,6 +218,7 @@ impl ModelMeta {
             || !(0.0..100.0).contains(&p.hand_depth_gate_m)
             || !window(&p.localization_window)
             || !window(&p.pose_window)
+            || p.pose_smoothing.is_some_and(|s| !s.is_valid())
         {
             return Err(MetaError(format!("preprocessing out of range: {p:?}")));
         }

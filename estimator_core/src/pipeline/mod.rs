@@ -28,7 +28,7 @@ use crate::metrics::largest_angle_rad;
 use crate::model::Stage;
 use crate::model::{Head, HeadOutput, ModelError, ModelMeta, StageNet};
 use crate::preprocess::{PoseAlign, Preprocess, StageInput};
-use crate::{DepthView, DepthWindow, HandKeypoints, PinholeCamera, Side};
+use crate::{DepthView, HandKeypoints, PinholeCamera, Side};
 
 mod camera_kind;
 mod detected;
@@ -164,7 +164,8 @@ impl Estimator {
     }
 
     /// Gives each pose head (in loading order) its variant for the cameras of `family`, or
-    /// none; a variant must be its head's and share its preprocessing.
+    /// none; a variant must be its head's and share its preprocessing but for the smoothing of its
+    /// crops (the frames it serves are cut with its own).
     pub fn set_variants(
         &mut self,
         family: CameraFamily,
@@ -177,9 +178,15 @@ impl Estimator {
                 expected: format!("one per pose head ({})", self.pose.len()),
             });
         }
+        // a variant may smooth its crops where its head does not (it was trained so); the rest
+        // of the preprocessing is its head's
+        let unsmoothed = |p: &StageNet| Preprocess {
+            pose_smoothing: None,
+            ..p.meta.preprocess
+        };
         for (net, variant) in self.pose.iter().zip(&variants) {
             if let (Some(v), Some(head)) = (variant, net.meta.head) {
-                if v.meta.head != net.meta.head || v.meta.preprocess != net.meta.preprocess {
+                if v.meta.head != net.meta.head || unsmoothed(v) != unsmoothed(net) {
                     return Err(ModelError::Mismatch {
                         path: variant_model_file(head, family).into(),
                         found: format!("{} with its own preprocessing", v.meta.kind()),
@@ -222,6 +229,22 @@ impl Estimator {
         self.camera_kind
             .family(camera)
             .filter(|f| self.variants[f.index()].iter().any(Option::is_some))
+    }
+
+    /// The pose stage's preprocessing for frames of `camera`: the pose heads', with the
+    /// smoothing of the first variant that serves the camera where one does (a net that
+    /// smooths otherwise gets its crops cut again, [`Self::pose_heads`]).
+    fn pose_preprocess_for(&self, camera: &PinholeCamera) -> Option<Preprocess> {
+        let pre = self.pose_preprocess?;
+        Some(match self.variants_serving(camera) {
+            Some(family) => Preprocess {
+                pose_smoothing: (0..self.pose.len())
+                    .find_map(|i| self.variants[family.index()][i].as_ref())
+                    .and_then(|v| v.meta.preprocess.pose_smoothing),
+                ..pre
+            },
+            None => pre,
+        })
     }
 
     /// Pose head `i`'s network for frames of `camera`: its variant for the camera's family
@@ -387,36 +410,36 @@ impl Estimator {
     }
 
     /// `first` and its `views − 1` in-plane turns (by 360°/`views`) about the same centre, cut
-    /// with `window`.
+    /// as `stage`'s input.
     fn views_of(
         first: StageInput,
         views: usize,
         depth: &DepthView<'_>,
         pre: &Preprocess,
-        window: &DepthWindow,
+        stage: Stage,
     ) -> Vec<StageInput> {
         let turns: Vec<StageInput> = (1..views)
             .map(|j| {
                 let angle = std::f64::consts::TAU * j as f64 / views as f64;
-                Self::turned(&first, angle, depth, pre, window)
+                Self::turned(&first, angle, depth, pre, stage)
             })
             .collect();
         std::iter::once(first).chain(turns).collect()
     }
 
-    /// `input`'s crop turned by `angle` about its centre, cut with `window`.
+    /// `input`'s crop turned by `angle` about its centre, cut as `stage`'s input.
     fn turned(
         input: &StageInput,
         angle: f64,
         depth: &DepthView<'_>,
         pre: &Preprocess,
-        window: &DepthWindow,
+        stage: Stage,
     ) -> StageInput {
         pre.cut(
             depth,
             input.crop_box.rotated(angle),
             input.reference_depth_m,
-            window,
+            stage,
             input.side,
         )
     }
@@ -439,7 +462,7 @@ impl Estimator {
                     self.views,
                     depth,
                     pre,
-                    &pre.localization_window,
+                    Stage::Localization,
                 ))
             })
             .collect();
@@ -496,7 +519,7 @@ impl Estimator {
         times: &mut StageTimes,
     ) -> Vec<Result<HandEstimate, EstimateError>> {
         let started = Instant::now();
-        let Some(pre) = self.pose_preprocess else {
+        let Some(pre) = self.pose_preprocess_for(camera) else {
             return hands
                 .iter()
                 .map(|_| Err(EstimateError::NoPoseModel))
@@ -516,7 +539,7 @@ impl Estimator {
                         views,
                         depth,
                         &pre,
-                        &pre.pose_window,
+                        Stage::Pose,
                     ),
                     depth_m,
                 ))
@@ -535,7 +558,7 @@ impl Estimator {
                 .map(|_| Err(inference_failed(net, &e)))
                 .collect()
         };
-        let mut answers = match self.pose_heads(&crops, camera, times) {
+        let mut answers = match self.pose_heads(&crops, depth, camera, &pre, times) {
             Ok(a) => a.into_iter(),
             Err(e) => return failed(e),
         };
@@ -567,13 +590,13 @@ impl Estimator {
                 .iter()
                 .filter_map(|&i| per_hand[i].as_ref().ok())
                 .map(|(v, _, _)| {
-                    Self::turned(&v[0], std::f64::consts::PI, depth, &pre, &pre.pose_window)
+                    Self::turned(&v[0], std::f64::consts::PI, depth, &pre, Stage::Pose)
                 })
                 .collect();
             times.pose_input_ms += ms_since(started);
             times.second_views += turned.len();
             let crops: Vec<&StageInput> = turned.iter().collect();
-            let second = match self.pose_heads(&crops, camera, times) {
+            let second = match self.pose_heads(&crops, depth, camera, &pre, times) {
                 Ok(a) => a,
                 Err(e) => return failed(e),
             };
@@ -626,11 +649,15 @@ impl Estimator {
     }
 
     /// Every pose head's answer for each of `crops` (per crop, the heads in loading order), in
-    /// one batched forward per head; or the index of the network that failed and why.
+    /// one batched forward per head; or the index of the network that failed and why. `crops`
+    /// were cut from `depth` with `pre`; a network trained with other smoothing gets them cut
+    /// again with its own.
     fn pose_heads(
         &self,
         crops: &[&StageInput],
+        depth: &DepthView<'_>,
         camera: &PinholeCamera,
+        pre: &Preprocess,
         times: &mut StageTimes,
     ) -> Result<Vec<Vec<HeadEstimate>>, (usize, ModelError)> {
         let mut out: Vec<Vec<HeadEstimate>> = crops
@@ -648,8 +675,28 @@ impl Estimator {
         times.pose_input_ms += ms_since(started);
         for i in 0..self.pose.len() {
             let net = self.pose_net(i, camera);
+            let smoothing = net.meta.preprocess.pose_smoothing;
+            let recut: Vec<f32>;
+            let pixels = if smoothing == pre.pose_smoothing {
+                &pixels
+            } else {
+                let started = Instant::now();
+                let own = Preprocess {
+                    pose_smoothing: smoothing,
+                    ..*pre
+                };
+                recut = crops
+                    .iter()
+                    .flat_map(|c| {
+                        own.cut(depth, c.crop_box, c.reference_depth_m, Stage::Pose, c.side)
+                            .pixels
+                    })
+                    .collect();
+                times.pose_input_ms += ms_since(started);
+                &recut
+            };
             let started = Instant::now();
-            let raw = net.infer(&pixels).map_err(|e| (i, e))?;
+            let raw = net.infer(pixels).map_err(|e| (i, e))?;
             let Some(head) = net.meta.head else { continue };
             times.combine_pose_forward(head, ms_since(started), |a, b| a + b);
             let started = Instant::now();

@@ -384,7 +384,7 @@ fn in_plane_views_average_the_answers_of_the_turned_crops() {
     let got = both[0].as_ref().unwrap();
 
     // by hand, one crop at a time
-    let turned = |first: &StageInput, window: &DepthWindow, pre: &Preprocess| -> Vec<StageInput> {
+    let turned = |first: &StageInput, stage: Stage, pre: &Preprocess| -> Vec<StageInput> {
         (0..3)
             .map(|j| {
                 pre.cut(
@@ -393,7 +393,7 @@ fn in_plane_views_average_the_answers_of_the_turned_crops() {
                         .crop_box
                         .rotated(std::f64::consts::TAU * f64::from(j) / 3.0),
                     first.reference_depth_m,
-                    window,
+                    stage,
                     first.side,
                 )
             })
@@ -403,7 +403,7 @@ fn in_plane_views_average_the_answers_of_the_turned_crops() {
     let first = pre
         .localization_input(&depth, &cam, &guess.position_in_camera, guess.side)
         .unwrap();
-    let centres: Vec<Point2<f64>> = turned(&first, &pre.localization_window, &pre)
+    let centres: Vec<Point2<f64>> = turned(&first, Stage::Localization, &pre)
         .iter()
         .map(|input| {
             let raw = est.localization.infer(&input.pixels).unwrap();
@@ -435,7 +435,7 @@ fn in_plane_views_average_the_answers_of_the_turned_crops() {
     let views = turned(
         &pre.pose_input(&depth, &cam, centre, depth_m, guess.side)
             .unwrap(),
-        &pre.pose_window,
+        Stage::Pose,
         &pre,
     );
     for net in &est.pose {
@@ -884,4 +884,72 @@ fn camera_kinds_parse_by_name_and_auto_knows_each_familys_sizes() {
     }
     // no size is two families'
     assert!(STEREO_SIZES.iter().all(|s| !TOF_SIZES.contains(s)));
+}
+
+#[test]
+fn a_variant_trained_on_smoothed_crops_gets_them_and_the_one_models_heads_do_not() {
+    // far from a D435: the smoothing's window spans several cells of the pose crop
+    let centre = Point3::new(0.05, 0.0, 2.4);
+    let guess = HandGuess {
+        side: Side::Right,
+        position_in_camera: centre,
+    };
+    let b = blobs_seen_by(
+        PinholeCamera::new(425.0, 425.0, 423.5, 239.5, 848, 480).unwrap(),
+        &[centre],
+    );
+    let mut est = estimator();
+    est.set_camera_kind(CameraKind::Stereo);
+    let estimate = |est: &Estimator| {
+        est.estimate(&b.image.view(), &b.camera, &[guess])
+            .remove(0)
+            .unwrap()
+    };
+    let plain = estimate(&est);
+    let smoothed = Preprocess {
+        pose_smoothing: Some(crate::crop::Smoothing {
+            radius_px: 2.0,
+            gate_m: 0.08,
+        }),
+        ..Preprocess::default()
+    };
+    let variants = seeded(21, || {
+        Head::ALL
+            .iter()
+            .map(|&h| (h == Head::Dense).then(|| StageNet::new(pose_meta(h, smoothed))))
+            .collect()
+    });
+    est.set_variants(CameraFamily::Stereo, variants).unwrap();
+    let got = estimate(&est);
+    // the crop is the variant's: smoothed, and so not the one model's
+    let input = &got.pose_input;
+    let cut = |pre: &Preprocess| {
+        pre.cut(
+            &b.image.view(),
+            input.crop_box,
+            input.reference_depth_m,
+            Stage::Pose,
+            input.side,
+        )
+        .pixels
+    };
+    assert_eq!(input.pixels, cut(&smoothed));
+    let unsmoothed = cut(&Preprocess::default());
+    let changed = input
+        .pixels
+        .iter()
+        .zip(&unsmoothed)
+        .filter(|(a, b)| (*a - *b).abs() > 1e-4)
+        .count();
+    assert!(changed > 50, "{changed} cells changed by the smoothing");
+    // the heads without a variant still see the crops they were trained on
+    for head in [Head::Rot6d, Head::Quaternion, Head::Keypoint] {
+        let r = |e: &HandEstimate| e.head(head).unwrap().camera_from_hand;
+        let d = geodesic_angle_rad(&r(&got), &r(&plain));
+        assert!(d < 1e-6, "{head:?} moved by {d} rad");
+    }
+    // other cameras: no smoothing
+    est.set_camera_kind(CameraKind::Other);
+    let other = estimate(&est);
+    assert_eq!(other.pose_input.pixels, plain.pose_input.pixels);
 }
