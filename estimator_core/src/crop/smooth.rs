@@ -65,27 +65,37 @@ impl Smoothing {
 pub fn smooth_into(crop: &[f32], radius: usize, gate: f32, out: &mut [f32]) {
     assert_eq!(crop.len(), CROP_LEN, "crop must hold 64×64 values");
     assert_eq!(out.len(), CROP_LEN, "output must hold 64×64 values");
-    for y in 0..CROP_SIZE {
-        let rows = y.saturating_sub(radius)..(y + radius + 1).min(CROP_SIZE);
-        for x in 0..CROP_SIZE {
-            let centre = crop[y * CROP_SIZE + x];
-            if !centre.is_finite() {
-                out[y * CROP_SIZE + x] = f32::NAN;
-                continue;
-            }
-            let cols = x.saturating_sub(radius)..(x + radius + 1).min(CROP_SIZE);
-            let (mut sum, mut n) = (0.0f32, 0u32);
-            for yy in rows.clone() {
-                for &v in &crop[yy * CROP_SIZE + cols.start..yy * CROP_SIZE + cols.end] {
+    let r = radius.min(CROP_SIZE - 1) as isize;
+    for (y, out_row) in out.chunks_exact_mut(CROP_SIZE).enumerate() {
+        let centre = &crop[y * CROP_SIZE..(y + 1) * CROP_SIZE];
+        // per cell the sum and count of its window's cells within the gate, one window offset
+        // at a time over the whole row (the same order of additions as cell by cell: rows, then
+        // columns, ascending), so that the loop over the row vectorises
+        let mut sum = [0.0f32; CROP_SIZE];
+        let mut n = [0.0f32; CROP_SIZE];
+        for yy in y.saturating_sub(radius)..(y + radius + 1).min(CROP_SIZE) {
+            let row = &crop[yy * CROP_SIZE..(yy + 1) * CROP_SIZE];
+            for dx in -r..=r {
+                // the cells x whose neighbour x + dx lies in the row
+                let lo = (-dx).max(0) as usize;
+                let hi = (CROP_SIZE as isize - dx).min(CROP_SIZE as isize) as usize;
+                let shifted = &row[(lo as isize + dx) as usize..(hi as isize + dx) as usize];
+                for (((s, k), &c), &v) in sum[lo..hi]
+                    .iter_mut()
+                    .zip(&mut n[lo..hi])
+                    .zip(&centre[lo..hi])
+                    .zip(shifted)
+                {
                     // NaN fails the comparison and is left out
-                    if (v - centre).abs() <= gate {
-                        sum += v;
-                        n += 1;
-                    }
+                    let inside = (v - c).abs() <= gate;
+                    *s += if inside { v } else { 0.0 };
+                    *k += if inside { 1.0 } else { 0.0 };
                 }
             }
-            // n ≥ 1: the centre itself passes
-            out[y * CROP_SIZE + x] = sum / n as f32;
+        }
+        for (((o, &c), &s), &k) in out_row.iter_mut().zip(centre).zip(&sum).zip(&n) {
+            // k ≥ 1 for a finite centre: it passes itself
+            *o = if c.is_finite() { s / k } else { f32::NAN };
         }
     }
 }
@@ -155,6 +165,54 @@ mod tests {
             for (x, want) in [(31, 3.0), (32, 3.3)] {
                 let v = crop[y * CROP_SIZE + x];
                 assert!(v.is_nan() || (v - want).abs() < 0.05, "({x}, {y}): {v}");
+            }
+        }
+    }
+
+    /// [`smooth_into`] cell by cell, as its docs say.
+    fn smooth_cell_by_cell(crop: &[f32], radius: usize, gate: f32) -> Vec<f32> {
+        let mut out = vec![f32::NAN; CROP_LEN];
+        for y in 0..CROP_SIZE {
+            for x in 0..CROP_SIZE {
+                let c = crop[y * CROP_SIZE + x];
+                if !c.is_finite() {
+                    continue;
+                }
+                let (mut sum, mut n) = (0.0f32, 0u32);
+                for yy in y.saturating_sub(radius)..(y + radius + 1).min(CROP_SIZE) {
+                    for xx in x.saturating_sub(radius)..(x + radius + 1).min(CROP_SIZE) {
+                        let v = crop[yy * CROP_SIZE + xx];
+                        if (v - c).abs() <= gate {
+                            sum += v;
+                            n += 1;
+                        }
+                    }
+                }
+                out[y * CROP_SIZE + x] = sum / n as f32;
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn the_row_at_a_time_smoother_is_the_cell_by_cell_one_bit_for_bit() {
+        let noise: Vec<f32> = crate::test_rng::seeded(6, || {
+            Vec::<f32>::from(tch::Tensor::rand(&[CROP_LEN as i64], tch::kind::FLOAT_CPU))
+        });
+        // depths 1–1.3 m with holes
+        let crop: Vec<f32> = noise
+            .iter()
+            .map(|&u| if u < 0.1 { f32::NAN } else { 1.0 + 0.3 * u })
+            .collect();
+        for radius in [0, 1, 4, MAX_RADIUS_CELLS, CROP_SIZE + 3] {
+            let mut out = vec![0.0; CROP_LEN];
+            smooth_into(&crop, radius, 0.05, &mut out);
+            let want = smooth_cell_by_cell(&crop, radius, 0.05);
+            for (i, (a, b)) in out.iter().zip(&want).enumerate() {
+                assert!(
+                    a.to_bits() == b.to_bits(),
+                    "radius {radius}, cell {i}: {a} against {b}"
+                );
             }
         }
     }
