@@ -22,8 +22,9 @@ use serde::Serialize;
 
 use estimator_core::detect::{Detection, Detector, Grid, DETECTOR_FILE};
 use estimator_core::metrics::orientation_error_rad;
-use estimator_core::pipeline::HandGuess;
+use estimator_core::pipeline::{EstimateError, Estimator, HandEstimate, HandGuess};
 use estimator_core::pipeline::{EstimatorSettings, Published};
+use estimator_core::tracking::{HandTracker, TrackerSettings};
 use hand_synth::{DetectionFrame, FrameKind, HandModel, HandTruth};
 use hand_training::detector::MIN_VISIBLE_PX;
 
@@ -53,7 +54,16 @@ pub struct Args {
     /// Draw the first 12 frames with their hands and detections into this PNG.
     #[arg(long)]
     pub gallery: Option<PathBuf>,
+    /// Streams of people judged as the node publishes them, tracked (0: none).
+    #[arg(long, default_value_t = 0)]
+    pub clips: u64,
+    /// Frames of each stream, at 30 frames per second.
+    #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u64).range(2..=300))]
+    pub clip_frames: u64,
 }
+
+/// Frames per second of the streams.
+pub const CLIP_FPS: f64 = 30.0;
 
 /// Hands within this of a detection are found by it (m).
 pub const MATCH_M: f64 = 0.04;
@@ -211,6 +221,20 @@ pub struct DetectorEvaluation {
     pub ms_per_frame: Vec<(String, f64)>,
     /// The localization stage's time per frame moving the detections, one thread (median ms).
     pub refine_ms_per_frame: f64,
+    /// Streams of people, tracked as the node tracks them.
+    pub streams: Option<Stream>,
+}
+
+/// Streams of people ([`DetectionFrame::people_clip`]) judged frame by frame as the node
+/// publishes them: tracked ([`Estimator::detect_tracked`], the node's track settings), each
+/// tracked hand estimated and placed where the pose stage puts it, with its
+/// track's side; from each stream's second frame on (a track is published from its second
+/// detection), every published hand judged at 0.3–3.5 m.
+#[derive(Debug, Clone, Serialize)]
+pub struct Stream {
+    pub clips: u64,
+    pub frames_per_clip: u64,
+    pub counts: Row,
 }
 
 /// The counts of one frame's detections against its hands (within `range` m for the hands;
@@ -354,6 +378,8 @@ pub fn run(args: &Args) -> Result<DetectorEvaluation> {
     let estimator = EstimatorSettings {
         models: args.models.clone(),
         threads: 1,
+        detector: args.clips > 0,
+        detector_file: Some(path.clone()),
         ..EstimatorSettings::default()
     }
     .build()?;
@@ -387,25 +413,7 @@ pub fn run(args: &Args) -> Result<DetectorEvaluation> {
         moved.add(&frame.hands, &found, detector.threshold);
         let guesses: Vec<HandGuess> = found.iter().map(Detection::guess).collect();
         let estimates = estimator.estimate(&view, &frame.camera, &guesses);
-        // the hands published: each moved detection whose estimate succeeded, where the pose
-        // stage puts it (`from`: its estimate's index)
-        let (shown, from): (Vec<Detection>, Vec<usize>) = found
-            .iter()
-            .zip(&estimates)
-            .enumerate()
-            .filter_map(|(i, (d, e))| {
-                let e = e
-                    .as_ref()
-                    .ok()
-                    .filter(|e| published.rotation(e).is_some())?;
-                let at = Detection {
-                    pixel: e.center_px,
-                    position_in_camera: e.center_in_camera,
-                    ..*d
-                };
-                Some((at, i))
-            })
-            .unzip();
+        let (shown, from) = published_at(&found, &estimates, &published);
         if args.gallery.is_some() && tiles.len() < 12 {
             tiles.push(tile(&frame, &shown, detector.threshold));
         }
@@ -463,6 +471,9 @@ pub fn run(args: &Args) -> Result<DetectorEvaluation> {
             }
         }
     }
+    let streams = (args.clips > 0)
+        .then(|| streams(args, &estimator, &published, &model))
+        .transpose()?;
     let sweep = reported.sweep();
     let best_threshold = sweep
         .iter()
@@ -504,6 +515,7 @@ pub fn run(args: &Args) -> Result<DetectorEvaluation> {
         }),
         ms_per_frame: times.iter().map(|(k, v)| (k.clone(), median(v))).collect(),
         refine_ms_per_frame: median(&refine_ms),
+        streams,
     };
     if let Some(path) = &args.gallery {
         ros_bridge::draw::sheet(&tiles, 4)
@@ -520,6 +532,76 @@ pub fn run(args: &Args) -> Result<DetectorEvaluation> {
     }
     println!("{}", headline(&out));
     Ok(out)
+}
+
+/// The hands published from `found`: each whose estimate succeeded, where the pose stage puts
+/// it, with `found`'s side and score (`from`: its estimate's index).
+fn published_at(
+    found: &[Detection],
+    estimates: &[Result<HandEstimate, EstimateError>],
+    published: &Published,
+) -> (Vec<Detection>, Vec<usize>) {
+    found
+        .iter()
+        .zip(estimates)
+        .enumerate()
+        .filter_map(|(i, (d, e))| {
+            let e = e
+                .as_ref()
+                .ok()
+                .filter(|e| published.rotation(e).is_some())?;
+            let at = Detection {
+                pixel: e.center_px,
+                position_in_camera: e.center_in_camera,
+                ..*d
+            };
+            Some((at, i))
+        })
+        .unzip()
+}
+
+/// [`Stream`]: `args.clips` streams of `args.clip_frames` frames.
+fn streams(
+    args: &Args,
+    estimator: &Estimator,
+    published: &Published,
+    model: &HandModel,
+) -> Result<Stream> {
+    let mut counts = Counts::default();
+    for k in 0..args.clips {
+        // seeds of their own, apart from the single frames'
+        let clip = DetectionFrame::people_clip(
+            hand_synth::item_seed(args.seed + 500_000, k),
+            &[],
+            CLIP_FPS,
+        );
+        let mut tracks = HandTracker::new(TrackerSettings::default());
+        for i in 0..args.clip_frames {
+            let frame = clip.frame(i, model);
+            let view = frame.image.view();
+            let (_, tracked) =
+                estimator.detect_tracked(&view, &frame.camera, &mut tracks, i as f64 / CLIP_FPS)?;
+            let hands: Vec<Detection> = tracked
+                .iter()
+                .map(|t| Detection {
+                    side: t.side,
+                    ..t.detection
+                })
+                .collect();
+            let guesses: Vec<HandGuess> = hands.iter().map(Detection::guess).collect();
+            let estimates = estimator.estimate(&view, &frame.camera, &guesses);
+            let (shown, _) = published_at(&hands, &estimates, published);
+            if i == 0 {
+                continue;
+            }
+            counts.add(&judge(&frame.hands, &shown, 0.0, TARGET_RANGE_M, MATCH_M).0);
+        }
+    }
+    Ok(Stream {
+        clips: args.clips,
+        frames_per_clip: args.clip_frames,
+        counts: row("0.3-3.5 m".into(), &counts),
+    })
 }
 
 /// One line: the target range's figures.
@@ -545,6 +627,15 @@ pub fn headline(e: &DetectorEvaluation) -> String {
             o.from_detections_mean_deg,
             o.from_tracker_mean_deg,
             o.hands
+        );
+    }
+    if let Some(st) = &e.streams {
+        let _ = write!(
+            s,
+            "; streams, tracked: recall {:.1} %, precision {:.1} %, side {:.1} %",
+            100.0 * st.counts.recall,
+            100.0 * st.counts.precision,
+            100.0 * st.counts.side_accuracy
         );
     }
     s
@@ -616,6 +707,19 @@ pub fn markdown(e: &DetectorEvaluation) -> String {
             o.from_detections_median_deg,
             o.from_tracker_mean_deg,
             o.from_tracker_median_deg
+        );
+    }
+    if let Some(st) = &e.streams {
+        let r = &st.counts;
+        let _ = writeln!(
+            s,
+            "Streams of people ({} streams of {} frames at 30 frames per second, seeds of their own, every sensor profile), judged as the node publishes them: tracked, each tracked hand estimated at the pose stage's centre with its track's side, a track published from its second detection; every frame from each stream's second on, at 0.3–3.5 m: {} hands, recall {:.1} %, precision {:.1} %, side {:.1} %.\n",
+            st.clips,
+            st.frames_per_clip,
+            r.hands,
+            100.0 * r.recall,
+            100.0 * r.precision,
+            100.0 * r.side_accuracy
         );
     }
     let _ = writeln!(

@@ -1214,6 +1214,10 @@ fn a_short_detector_training_lowers_its_loss_and_eval_detector_reports_every_tab
             "eval-detector",
             "--frames",
             "6",
+            "--clips",
+            "2",
+            "--clip-frames",
+            "3",
             "--skip-orientation",
             "--detector",
         ])
@@ -1242,9 +1246,22 @@ fn a_short_detector_training_lowers_its_loss_and_eval_detector_reports_every_tab
             && e["moved"]["hands"] == e["target_range"]["hands"],
         "{e}"
     );
+    // the streams: two of three frames, judged from the second frame on
+    let streams = &e["streams"];
+    assert_eq!(
+        (
+            streams["clips"].as_u64(),
+            streams["frames_per_clip"].as_u64()
+        ),
+        (Some(2), Some(3)),
+        "{e}"
+    );
+    assert!(streams["counts"]["hands"].as_u64().unwrap() > 0, "{e}");
     let md = std::fs::read_to_string(&report).unwrap();
     assert!(
-        md.contains("| distance |") && md.contains("| sensor |"),
+        md.contains("| distance |")
+            && md.contains("| sensor |")
+            && md.contains("Streams of people"),
         "{md}"
     );
     std::fs::remove_dir_all(&dir).ok();

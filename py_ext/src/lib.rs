@@ -690,32 +690,31 @@ impl NativeEstimator {
         let cam = self::camera(camera)?;
         let array = Depth::of(depth, &cam)?;
         let inner = &self.inner;
+        let stamp = stamp.unwrap_or_else(seconds_since_start);
+        let tracks = &self.tracks;
         let found = array.with_view(&cam, |view| {
-            py.detach(|| {
-                inner
-                    .lock()
-                    .map(|est| est.detect(view, &cam))
-                    .map_err(|_| ())
+            py.detach(|| -> Result<Result<Vec<TrackedHand>, DetectError>, &str> {
+                let est = inner.lock().map_err(|_| "estimator")?;
+                if !track {
+                    return Ok(est.detect(view, &cam).map(|found| {
+                        found
+                            .iter()
+                            .map(|d| TrackedHand {
+                                id: 0,
+                                side: d.side,
+                                detection: *d,
+                            })
+                            .collect()
+                    }));
+                }
+                let mut tracks = tracks.lock().map_err(|_| "tracker")?;
+                Ok(est
+                    .detect_tracked(view, &cam, &mut tracks, stamp)
+                    .map(|(_, tracked)| tracked))
             })
-            .map_err(|_| Failure::Other("the estimator is unusable after a panic".into()))
+            .map_err(|what| Failure::Other(format!("the {what} is unusable after a panic")))
         })??;
-        let found = found.map_err(detect_failure)?;
-        let tracked = if track {
-            let mut tracks = self
-                .tracks
-                .lock()
-                .map_err(|_| Failure::Other("the tracker is unusable after a panic".into()))?;
-            tracks.update(stamp.unwrap_or_else(seconds_since_start), &found)
-        } else {
-            found
-                .iter()
-                .map(|d| TrackedHand {
-                    id: 0,
-                    side: d.side,
-                    detection: *d,
-                })
-                .collect()
-        };
+        let tracked: Vec<TrackedHand> = found.map_err(detect_failure)?;
         Ok(tracked
             .iter()
             .map(|t| {

@@ -49,6 +49,32 @@ pub enum FrameKind {
     Empty,
 }
 
+/// Consecutive frames of one world of people ([`DetectionFrame::people_clip`]).
+#[derive(Debug, Clone)]
+pub struct PeopleClip {
+    world: SimWorld,
+    pub profile: SensorProfile,
+    pub people: usize,
+    start_s: f64,
+    first_frame: u64,
+    pub fps: f64,
+}
+
+impl PeopleClip {
+    /// Frame `i`, `i / fps` s into the clip.
+    pub fn frame(&self, i: u64, model: &HandModel) -> DetectionFrame {
+        let t = self.start_s + i as f64 / self.fps;
+        DetectionFrame::people_frame(
+            &self.world,
+            self.profile,
+            self.people,
+            t,
+            self.first_frame + i,
+            model,
+        )
+    }
+}
+
 /// A whole frame with every hand's truth.
 #[derive(Debug, Clone)]
 pub struct DetectionFrame {
@@ -82,13 +108,7 @@ impl DetectionFrame {
     /// Pure function of its arguments.
     pub fn sample(seed: u64, sensors: &[SensorProfile], model: &HandModel) -> Self {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let all = SensorProfile::ALL;
-        let sensors = if sensors.is_empty() {
-            &all[..]
-        } else {
-            sensors
-        };
-        let profile = sensors[rng.gen_range(0..sensors.len())];
+        let profile = Self::pick(&mut rng, sensors);
         let draw: f64 = rng.gen();
         if draw < 0.37 {
             return Self::one_hand(rng.gen(), profile, model);
@@ -98,21 +118,71 @@ impl DetectionFrame {
         if draw < 0.45 {
             return Self::empty(&mut rng, profile, camera, drawn.noise);
         }
+        let (world, people) = Self::people_world(&mut rng, profile, drawn);
+        let t = rng.gen_range(0.0..120.0);
+        Self::people_frame(&world, profile, people, t, rng.gen_range(0..1 << 20), model)
+    }
+
+    /// A stream of one world of people seen by a camera of one of `sensors` (all profiles
+    /// where empty), as the node would get it ([`PeopleClip::frame`]). Pure function of its
+    /// arguments.
+    pub fn people_clip(seed: u64, sensors: &[SensorProfile], fps: f64) -> PeopleClip {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let profile = Self::pick(&mut rng, sensors);
+        let drawn = profile.draw(&mut rng);
+        let (world, people) = Self::people_world(&mut rng, profile, drawn);
+        PeopleClip {
+            world,
+            profile,
+            people,
+            start_s: rng.gen_range(0.0..120.0),
+            first_frame: rng.gen_range(0..1 << 20),
+            fps,
+        }
+    }
+
+    /// One of `sensors` (of every profile where empty).
+    fn pick(rng: &mut ChaCha8Rng, sensors: &[SensorProfile]) -> SensorProfile {
+        if sensors.is_empty() {
+            SensorProfile::ALL[rng.gen_range(0..SensorProfile::ALL.len())]
+        } else {
+            sensors[rng.gen_range(0..sensors.len())]
+        }
+    }
+
+    /// One to four people of `profile` within its hand range, each hand somewhere a person
+    /// puts hands, furniture around (`SimWorld`, varied), and how many people.
+    fn people_world(
+        rng: &mut ChaCha8Rng,
+        profile: SensorProfile,
+        drawn: super::sensors::DrawnSensor,
+    ) -> (SimWorld, usize) {
         let people = [1, 1, 1, 2, 2, 2, 3, 3, 4][rng.gen_range(0..9)];
         let (near, far) = profile.hand_range_m();
         // the body stands about 0.35 m behind the hands it holds out
         let c = rng.gen_range(near + 0.3..far + 0.2);
         let config = SimConfig {
-            camera,
+            camera: drawn.camera,
             noise: drawn.noise,
             people,
             distance_m: ((c - 0.3).max(0.5), c + 0.3),
             varied: true,
             ..SimConfig::default()
         };
-        let world = SimWorld::new(rng.gen(), config);
-        let t = rng.gen_range(0.0..120.0);
-        let (image, buffer, hands) = world.frame_with_buffer(t, rng.gen_range(0..1 << 20), model);
+        (SimWorld::new(rng.gen(), config), people)
+    }
+
+    /// `world` at time `t` (its noise drawn by `frame`), with every hand's truth.
+    fn people_frame(
+        world: &SimWorld,
+        profile: SensorProfile,
+        people: usize,
+        t: f64,
+        frame: u64,
+        model: &HandModel,
+    ) -> Self {
+        let camera = world.config.camera;
+        let (image, buffer, hands) = world.frame_with_buffer(t, frame, model);
         let hands = hands
             .iter()
             .enumerate()
@@ -264,5 +334,39 @@ mod tests {
         }
         assert!(kinds.len() >= 2, "{kinds:?}");
         assert!(shown >= 10, "{shown} hands shown in 24 frames");
+    }
+
+    #[test]
+    fn a_clip_is_one_world_moving_a_little_from_frame_to_frame() {
+        let model = HandModel::embedded().unwrap();
+        let clip = DetectionFrame::people_clip(crate::item_seed(11, 0), &[], 30.0);
+        let frames: Vec<DetectionFrame> = (0..3).map(|i| clip.frame(i, &model)).collect();
+        let again =
+            DetectionFrame::people_clip(crate::item_seed(11, 0), &[], 30.0).frame(1, &model);
+        assert_eq!(again.hands, frames[1].hands);
+        assert_eq!(
+            again.image.to_millimetres(),
+            frames[1].image.to_millimetres()
+        );
+        for w in frames.windows(2) {
+            let (a, b) = (&w[0], &w[1]);
+            assert_eq!(a.camera, b.camera);
+            assert_eq!(a.kind, FrameKind::People(clip.people));
+            assert_eq!(a.hands.len(), b.hands.len());
+            // the same hands, a thirtieth of a second on: moved, by less than 10 cm
+            let moved: Vec<f64> = a
+                .hands
+                .iter()
+                .zip(&b.hands)
+                .map(|(p, q)| (p.center - q.center).norm())
+                .collect();
+            assert!(moved.iter().all(|&m| m < 0.1), "{moved:?}");
+            // the sensor's noise is drawn anew each frame
+            assert_ne!(a.image.to_millimetres(), b.image.to_millimetres());
+        }
+        // another seed, another world
+        let other =
+            DetectionFrame::people_clip(crate::item_seed(11, 1), &[], 30.0).frame(0, &model);
+        assert_ne!(other.hands, frames[0].hands);
     }
 }

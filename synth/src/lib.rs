@@ -24,7 +24,7 @@ pub mod scene;
 pub mod sensors;
 pub mod shapes;
 
-pub use detection::{DetectionFrame, FrameKind, HandTruth};
+pub use detection::{DetectionFrame, FrameKind, HandTruth, PeopleClip};
 pub use noise::KinectNoise;
 pub use people::{SimConfig, SimHand, SimWorld, HAND_IDS};
 pub use raster::{DepthBuffer, Viewport};

@@ -11,6 +11,7 @@
 
 use crate::detect::{DetectError, Detection, SAME_HAND_M};
 use crate::pipeline::{Estimator, HandGuess, StageTimes};
+use crate::tracking::{HandTracker, TrackedHand};
 use crate::{DepthView, PinholeCamera};
 
 impl Estimator {
@@ -69,5 +70,20 @@ impl Estimator {
             }
         }
         kept
+    }
+
+    /// Frame `stamp_s`'s hands as the tracks report them ([`HandTracker::update`] of
+    /// [`Self::detect`]'s detections), and the detections (for checking a tracker's sides):
+    /// what the node, replay and Python publish from a stream.
+    pub fn detect_tracked(
+        &self,
+        view: &DepthView<'_>,
+        camera: &PinholeCamera,
+        tracks: &mut HandTracker,
+        stamp_s: f64,
+    ) -> Result<(Vec<Detection>, Vec<TrackedHand>), DetectError> {
+        let found = self.detect(view, camera)?;
+        let hands = tracks.update(stamp_s, &found);
+        Ok((found, hands))
     }
 }

@@ -26,7 +26,7 @@ use crate::msg::visualization_msgs::MarkerArray;
 use crate::tf::{frame_id, nanos, LookupError, Nanos, TfBuffer};
 use crate::{camera_from_info, depth_of_image, distortion_from_info, point_msg, quaternion_msg};
 use estimator_core::geometry::{Distortion, Undistorter};
-use estimator_core::tracking::HandTracker;
+use estimator_core::tracking::{HandTracker, TrackedHand};
 
 mod hands;
 mod markers;
@@ -364,12 +364,16 @@ impl FrameProcessor {
         let mut notes = Vec::new();
         let checking = self.config.check_sides && self.side_check.decided.is_none();
         if self.config.hands_from != HandsFrom::Tracker || checking {
-            let detections = estimator.detect(&view, &camera)?;
+            let (detections, tracked) = if self.config.hands_from == HandsFrom::Tracker {
+                (estimator.detect(&view, &camera)?, Vec::new())
+            } else {
+                estimator.detect_tracked(&view, &camera, &mut self.tracks, stamp as f64 * 1e-9)?
+            };
             if checking {
                 notes.extend(self.check_sides(&found, &detections));
             }
             if self.config.hands_from != HandsFrom::Tracker {
-                let detected = self.tracked(stamp, &detections);
+                let detected = self.tracked(&tracked);
                 let beside_tracker: Vec<Point3<f64>> =
                     found.iter().map(|(_, g)| g.position_in_camera).collect();
                 found.extend(detected.into_iter().filter(|(_, g)| {
@@ -514,13 +518,8 @@ impl FrameProcessor {
         })
     }
 
-    /// The detections as tracked hands with frame names of their ids.
-    fn tracked(
-        &mut self,
-        stamp: Nanos,
-        detections: &[estimator_core::detect::Detection],
-    ) -> Vec<(TrackerFrame, HandGuess)> {
-        let tracked = self.tracks.update(stamp as f64 * 1e-9, detections);
+    /// The tracked hands with frame names of their ids.
+    fn tracked(&self, tracked: &[TrackedHand]) -> Vec<(TrackerFrame, HandGuess)> {
         tracked
             .iter()
             .map(|t| {
