@@ -140,6 +140,7 @@ PHRASES = [
     ("docs/detector.md", "pose stage puts it, {det_pub_across:.1f} cm across the ray and {det_pub_along:.1f} cm along it"),
     ("docs/detector.md", "| precision | {det_precision:.1f} % |"),
     ("docs/detector.md", "recall {det_stream_recall:.1f} %, precision {det_stream_precision:.1f} % and side\n{det_stream_side:.1f} % on {det_stream_hands} hands"),
+    ("README.md", "finds {det_stream_recall:.1f} % of the hands, {det_stream_precision:.1f} % of what it publishes is a hand, and the tracks' sides are\nright for {det_stream_side:.1f} %"),
     ("docs/detector.md", "| side right | {det_side:.1f} % |"),
     ("docs/detector.md", "before the localization stage | {det_own_recall:.1f} %, {det_own_precision:.1f} % |"),
     ("docs/detector.md", "| a published hand within 10 cm | {det_near:.1f} % |"),

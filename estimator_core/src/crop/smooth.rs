@@ -52,7 +52,8 @@ impl Smoothing {
     pub fn apply(&self, crop: &mut [f32], crop_box: &CropBox) {
         let radius = self.radius_cells(crop_box);
         if radius > 0 {
-            let mut out = vec![0.0; CROP_LEN];
+            // 16 KB on the stack, not one more allocation per crop
+            let mut out = [0.0; CROP_LEN];
             smooth_into(crop, radius, self.gate_m as f32, &mut out);
             crop.copy_from_slice(&out);
         }
