@@ -10,7 +10,8 @@
 //! stage ([`estimator_core::pipeline::Estimator::refine_detections`]) and estimated, at the
 //! pose stage's centre, where the node's tf frame puts it (a detection whose estimate fails is
 //! not published). The moved detections before the pose stage, and the detector's own, are
-//! judged beside them.
+//! judged beside them. With `--clips`, streams of people are judged too, tracked as the node
+//! tracks them ([`Stream`]).
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
