@@ -25,7 +25,7 @@ use estimator_core::detect::{Detection, Detector, Grid, DETECTOR_FILE};
 use estimator_core::metrics::orientation_error_rad;
 use estimator_core::pipeline::{EstimateError, Estimator, HandEstimate, HandGuess};
 use estimator_core::pipeline::{EstimatorSettings, Published};
-use estimator_core::tracking::{HandTracker, TrackerSettings};
+use estimator_core::tracking::{HandTracker, TrackedHand, TrackerSettings};
 use hand_synth::{DetectionFrame, FrameKind, HandModel, HandTruth};
 use hand_training::detector::MIN_VISIBLE_PX;
 
@@ -582,13 +582,7 @@ fn streams(
             let view = frame.image.view();
             let (_, tracked) =
                 estimator.detect_tracked(&view, &frame.camera, &mut tracks, i as f64 / CLIP_FPS)?;
-            let hands: Vec<Detection> = tracked
-                .iter()
-                .map(|t| Detection {
-                    side: t.side,
-                    ..t.detection
-                })
-                .collect();
+            let hands: Vec<Detection> = tracked.iter().map(TrackedHand::hand).collect();
             let guesses: Vec<HandGuess> = hands.iter().map(Detection::guess).collect();
             let estimates = estimator.estimate(&view, &frame.camera, &guesses);
             let (shown, _) = published_at(&hands, &estimates, published);

@@ -67,6 +67,17 @@ pub struct TrackedHand {
     pub detection: Detection,
 }
 
+impl TrackedHand {
+    /// This frame's detection named with the track's side: the hand the pose stages get and
+    /// the node publishes.
+    pub fn hand(&self) -> Detection {
+        Detection {
+            side: self.side,
+            ..self.detection
+        }
+    }
+}
+
 /// The tracks of one camera.
 #[derive(Debug, Clone, Default)]
 pub struct HandTracker {

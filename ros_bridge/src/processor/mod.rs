@@ -528,10 +528,7 @@ impl FrameProcessor {
                     .detector_pattern
                     .replace("{side}", t.side.as_str())
                     .replace("{id}", &t.id.to_string());
-                let guess = HandGuess {
-                    side: t.side,
-                    ..t.detection.guess()
-                };
+                let guess = t.hand().guess();
                 let user = u8::try_from(t.id).unwrap_or(u8::MAX);
                 (
                     TrackerFrame {
