@@ -2,13 +2,13 @@
 //! simulator node and of the demo bags.
 //!
 //! ```text
-//!  person k: torso + head facing the camera, shoulders at ±0.19 m
+//!  person k: torso, neck, head, legs and feet facing the camera, shoulders at ±0.19 m
 //!    each hand: wrist path = shoulder + reach + sum of slow sinusoids (0.1–0.4 Hz)
 //!               elbow by two-link inverse kinematics (upper arm 0.29 m, forearm 0.26 m)
 //!               hand y along the forearm, bent at the wrist, rolled about the forearm
 //!               articulation blended between two sampled poses
 //!    tracker guess: centre + 2 cm towards the wrist + slowly drifting error + jitter
-//!  room: wall behind the people, floor
+//!  room: wall behind the people, floor under their feet
 //! ```
 //! Everything is a pure function of `(seed, t)`: the same seed replays the same motion.
 
@@ -22,7 +22,7 @@ use super::hand_model::{HandModel, JointAngles};
 use super::noise::KinectNoise;
 use super::raster::Viewport;
 use super::scene::{
-    arm_meshes, body_meshes, object, render_meshes, HandLabel, PlacedHand, FOREARM_M, UPPER_ARM_M,
+    arm_meshes, object, render_meshes, HandLabel, PlacedHand, FOREARM_M, UPPER_ARM_M,
 };
 use super::sensors::{SensorNoise, SensorProfile};
 use super::shapes::{self, Mesh};
@@ -84,6 +84,86 @@ pub struct SimHand {
     /// The tracker's user number (1, 2, …).
     pub user: u8,
     pub label: HandLabel,
+}
+
+/// A person's body without its arms, standing on the floor at `floor_y` (the camera frame's y
+/// points down), turned by `yaw` about the vertical: a rounded torso with its shoulders, a neck,
+/// a head of a head's proportions (15 cm wide, 19 cm deep, 21 cm from chin to crown), and legs
+/// with feet down to the floor. The shoulders' centres, where the arms hang, are at
+/// `torso + yaw·(±0.19, −0.26, −0.02)`. Seen by a depth camera, a head on its neck and a foot at
+/// the end of its leg are blobs at the end of a narrower limb, as hands are: the distractors a
+/// hand detector must learn to tell from hands.
+pub fn figure_meshes(torso: Point3<f64>, yaw: &Rotation3<f64>, floor_y: f64) -> Vec<(Mesh, u8)> {
+    let at = |x: f64, y: f64, z: f64| torso + yaw * Vector3::new(x, y, z);
+    let across = yaw * Vector3::x();
+    let mut meshes = vec![
+        // torso: waist to chest, wider and deeper at the chest
+        shapes::limb(
+            at(0.0, 0.22, 0.0),
+            at(0.0, -0.17, 0.0),
+            across,
+            (0.15, 0.1),
+            (0.17, 0.11),
+        ),
+        // shoulders
+        shapes::limb(
+            at(-0.17, -0.25, -0.01),
+            at(0.17, -0.25, -0.01),
+            yaw * Vector3::z(),
+            (0.06, 0.06),
+            (0.06, 0.06),
+        ),
+        shapes::limb(
+            at(0.0, -0.27, 0.0),
+            at(0.0, -0.35, 0.01),
+            across,
+            (0.055, 0.05),
+            (0.05, 0.05),
+        ),
+        // head: the domes add 0.8 × 0.09 m above and below
+        shapes::limb(
+            at(0.0, -0.40, 0.0),
+            at(0.0, -0.47, 0.0),
+            across,
+            (0.075, 0.09),
+            (0.075, 0.09),
+        ),
+        // nose
+        shapes::limb(
+            at(0.0, -0.43, -0.085),
+            at(0.0, -0.40, -0.1),
+            across,
+            (0.012, 0.01),
+            (0.015, 0.012),
+        ),
+    ];
+    let hip_y = 0.26;
+    let ankle_y = (floor_y - torso.y - 0.08).max(hip_y + 0.2);
+    let knee_y = hip_y + (ankle_y - hip_y) * 0.52;
+    for side in [-1.0, 1.0] {
+        let (hip, knee, ankle) = (
+            at(side * 0.085, hip_y, 0.0),
+            at(side * 0.095, knee_y, -0.02),
+            at(side * 0.1, ankle_y, 0.0),
+        );
+        meshes.push(shapes::limb(
+            hip,
+            knee,
+            across,
+            (0.075, 0.075),
+            (0.05, 0.05),
+        ));
+        meshes.push(shapes::limb(
+            knee,
+            ankle,
+            across,
+            (0.05, 0.05),
+            (0.035, 0.035),
+        ));
+        let foot = at(side * 0.105, ankle_y + 0.04, -0.07);
+        meshes.push(shapes::cuboid(foot, Vector3::new(0.045, 0.035, 0.12), yaw));
+    }
+    meshes.into_iter().map(|m| (m, object::BODY)).collect()
 }
 
 /// A slow sinusoid: `amplitude · sin(2π f t + phase)`.
@@ -247,22 +327,19 @@ impl SimWorld {
             });
         }
         let mut still = Vec::new();
-        for p in &people {
-            still.extend(body_meshes(p.torso, &p.yaw));
-        }
         let wall_z = farthest + rng.gen_range(0.6..1.5);
         still.push((
             shapes::plane(Point3::new(0.0, 0.0, wall_z), -Vector3::z(), 12.0),
             object::ROOM,
         ));
+        let floor_y = rng.gen_range(1.0..1.3);
         still.push((
-            shapes::plane(
-                Point3::new(0.0, rng.gen_range(1.0..1.3), 2.0),
-                -Vector3::y(),
-                12.0,
-            ),
+            shapes::plane(Point3::new(0.0, floor_y, 2.0), -Vector3::y(), 12.0),
             object::ROOM,
         ));
+        for p in &people {
+            still.extend(figure_meshes(p.torso, &p.yaw, floor_y));
+        }
         let mut world = Self {
             config,
             seed,
@@ -481,7 +558,7 @@ mod tests {
         for k in 0..60u64 {
             let (hands, meshes) = world.pose_at(k as f64 * dt, k, &model);
             assert_eq!(hands.len(), 4);
-            assert_eq!(meshes.len(), 4 + 2 + 4 * 3);
+            assert_eq!(meshes.len(), 2 * 11 + 2 + 4 * 3);
             for h in &hands {
                 let px = world.config.camera.project(&h.label.center).unwrap();
                 if world.config.camera.contains(&px) {
@@ -505,6 +582,52 @@ mod tests {
             previous = Some(hands);
         }
         assert!(visible >= 200, "{visible}/240 hand centres in view");
+    }
+
+    #[test]
+    fn a_person_stands_on_the_floor_with_the_head_on_the_neck() {
+        let torso = Point3::new(0.3, 0.1, 3.5);
+        let floor_y = 1.15;
+        let meshes = figure_meshes(torso, &Rotation3::identity(), floor_y);
+        let ys = || {
+            meshes
+                .iter()
+                .flat_map(|(m, _)| m.vertices.iter().map(|v| v.y))
+        };
+        let lowest = ys().fold(f64::MIN, f64::max);
+        let highest = ys().fold(f64::MAX, f64::min);
+        assert!(
+            (floor_y - 0.01..=floor_y).contains(&lowest),
+            "feet at {lowest}"
+        );
+        assert!(
+            (-0.6..-0.5).contains(&(highest - torso.y)),
+            "crown at {highest}"
+        );
+        // seen from the front, the body is one piece: the image column through its middle
+        // meets it in every row from the crown to the waist, and the one through a leg from
+        // the waist to the foot
+        let camera = PinholeCamera::xtion_vga();
+        let buffer = super::super::scene::rasterize_meshes(
+            &camera,
+            &meshes,
+            super::super::raster::Viewport::full(&camera),
+        );
+        let pixel = |x: f64, y: f64| camera.project(&Point3::new(x, y, torso.z)).unwrap();
+        let mut rows = 0;
+        for (x, from, to) in [
+            (torso.x, highest + 0.01, torso.y + 0.28),
+            (torso.x + 0.09, torso.y + 0.25, lowest - 0.01),
+        ] {
+            let (top, bottom) = (pixel(x, from), pixel(x, to));
+            for v in top.y.ceil() as i64..bottom.y.floor() as i64 {
+                let i = buffer.index(top.x.round() as i64, v).unwrap();
+                assert_eq!(buffer.object[i], object::BODY, "a gap at row {v}, x {x}");
+                rows += 1;
+            }
+        }
+        assert!(rows > 200, "{rows} rows");
+        assert!(meshes.iter().all(|(_, id)| *id == object::BODY));
     }
 
     #[test]
