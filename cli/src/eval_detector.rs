@@ -214,6 +214,9 @@ pub struct DetectorEvaluation {
     pub best_threshold: f64,
     /// Detections in frames with nobody in view, per frame.
     pub empty_room_detections_per_frame: f64,
+    /// The published hands at 0.3–3.5 m that lie within 4 cm of no hand, by what the camera
+    /// sees at their pixel: (what, share of them), the most common first.
+    pub false_hands_on: Vec<(String, f64)>,
     /// The published positions' error on the hands a published hand lies within 10 cm of, at
     /// 0.3–3.5 m.
     pub position: Option<PositionError>,
@@ -236,6 +239,8 @@ pub struct Stream {
     pub clips: u64,
     pub frames_per_clip: u64,
     pub counts: Row,
+    /// As [`DetectorEvaluation::false_hands_on`].
+    pub false_hands_on: Vec<(String, f64)>,
 }
 
 /// The counts of one frame's detections against its hands (within `range` m for the hands;
@@ -246,7 +251,7 @@ fn judge(
     threshold: f64,
     range: (f64, f64),
     match_m: f64,
-) -> (Counts, Vec<(usize, usize)>) {
+) -> (Counts, Vec<(usize, usize)>, Vec<usize>) {
     let counted = |h: &HandTruth| {
         h.visible_px >= MIN_VISIBLE_PX && h.pixel.is_some() && {
             let p = h.pixel.unwrap_or_default();
@@ -274,7 +279,13 @@ fn judge(
     }
     let in_range = |h: &HandTruth| h.center.z >= range.0 && h.center.z < range.1;
     let mut c = Counts::default();
-    let mut matched = Vec::new();
+    let (mut matched, mut false_at) = (Vec::new(), Vec::new());
+    let index_of = |d: &Detection| {
+        found
+            .iter()
+            .position(|f| std::ptr::eq(f, d))
+            .unwrap_or_default()
+    };
     for h in hands.iter() {
         if counted(h) && in_range(h) {
             c.hands += 1;
@@ -293,11 +304,7 @@ fn judge(
                     if d.side == h.side {
                         c.side_right += 1;
                     }
-                    let index = found
-                        .iter()
-                        .position(|f| std::ptr::eq(f, *d))
-                        .unwrap_or_default();
-                    matched.push((hi, index));
+                    matched.push((hi, index_of(d)));
                 }
             }
             None => {
@@ -310,11 +317,64 @@ fn judge(
                 if !near_uncounted && z >= range.0 && z < range.1 {
                     c.detections += 1;
                     c.false_detections += 1;
+                    false_at.push(index_of(d));
                 }
             }
         }
     }
-    (c, matched)
+    (c, matched, false_at)
+}
+
+/// What a false hand lies on: the simulator's object at its pixel, in words.
+fn surface(id: u8) -> &'static str {
+    use hand_synth::scene::object;
+    match id {
+        object::HAND => "a hand, beyond 10 cm of its centre",
+        id if id >= hand_synth::HAND_IDS => "a hand, beyond 10 cm of its centre",
+        object::ARM => "an arm",
+        object::BODY => "a torso",
+        object::HEAD => "a head or neck",
+        object::LEG => "a leg or foot",
+        object::OCCLUDER => "furniture or an object",
+        object::ROOM => "the wall or the floor",
+        _ => "no surface (a hole, or out of range)",
+    }
+}
+
+/// Adds the false hands `false_at` of `shown` in `frame` to `tally`, by what they lie on.
+fn tally_surfaces(
+    tally: &mut std::collections::BTreeMap<&'static str, usize>,
+    frame: &DetectionFrame,
+    shown: &[Detection],
+    false_at: &[usize],
+) {
+    for &i in false_at {
+        let at = shown[i].position_in_camera;
+        let nearest = frame
+            .hands
+            .iter()
+            .map(|h| (h.center - at).norm())
+            .fold(f64::INFINITY, f64::min);
+        let what = if nearest <= MATCH_M {
+            "a hand another published hand was matched to"
+        } else if nearest <= NEAR_M {
+            "within 10 cm of a hand's centre"
+        } else {
+            surface(frame.object_at(&shown[i].pixel))
+        };
+        *tally.entry(what).or_default() += 1;
+    }
+}
+
+/// `tally` as (what, share of the false hands), the most common first.
+fn surface_shares(tally: &std::collections::BTreeMap<&'static str, usize>) -> Vec<(String, f64)> {
+    let total = tally.values().sum::<usize>().max(1) as f64;
+    let mut out: Vec<(String, f64)> = tally
+        .iter()
+        .map(|(k, &n)| (k.to_string(), n as f64 / total))
+        .collect();
+    out.sort_by(|a, b| b.1.total_cmp(&a.1));
+    out
 }
 
 /// One list of detections judged frame by frame: the sweep, the counts at the threshold (within
@@ -343,12 +403,12 @@ impl Tally {
         hands: &[HandTruth],
         found: &[Detection],
         threshold: f64,
-    ) -> (Counts, Vec<(usize, usize)>) {
+    ) -> (Counts, Vec<(usize, usize)>, Vec<usize>) {
         for (i, &t) in SWEEP.iter().enumerate() {
             self.sweep[i].add(&judge(hands, found, t, TARGET_RANGE_M, MATCH_M).0);
         }
-        let (c, _) = judge(hands, found, threshold, TARGET_RANGE_M, MATCH_M);
-        let (near, matched) = judge(hands, found, threshold, TARGET_RANGE_M, NEAR_M);
+        let (c, _, false_at) = judge(hands, found, threshold, TARGET_RANGE_M, MATCH_M);
+        let (near, matched, _) = judge(hands, found, threshold, TARGET_RANGE_M, NEAR_M);
         self.at_threshold.add(&c);
         self.near.add(&near);
         self.position_errors.extend(
@@ -356,7 +416,7 @@ impl Tally {
                 .iter()
                 .map(|&(h, d)| position_error(&found[d], &hands[h])),
         );
-        (c, matched)
+        (c, matched, false_at)
     }
 
     /// (threshold, recall, precision) of the sweep.
@@ -397,6 +457,7 @@ pub fn run(args: &Args) -> Result<DetectorEvaluation> {
     let (mut from_det, mut from_tracker) = (Vec::new(), Vec::new());
     let mut centre_m = Vec::new();
     let mut tiles = Vec::new();
+    let mut false_on = Default::default();
     for k in 0..args.frames {
         let frame = DetectionFrame::sample(hand_synth::item_seed(args.seed, k), &[], &model);
         let view = frame.image.view();
@@ -418,7 +479,8 @@ pub fn run(args: &Args) -> Result<DetectorEvaluation> {
         if args.gallery.is_some() && tiles.len() < 12 {
             tiles.push(tile(&frame, &shown, detector.threshold));
         }
-        let (c, matched) = reported.add(&frame.hands, &shown, detector.threshold);
+        let (c, matched, false_at) = reported.add(&frame.hands, &shown, detector.threshold);
+        tally_surfaces(&mut false_on, &frame, &shown, &false_at);
         by_sensor
             .entry(frame.sensor.name().into())
             .or_default()
@@ -502,6 +564,7 @@ pub fn run(args: &Args) -> Result<DetectorEvaluation> {
         sweep,
         best_threshold,
         empty_room_detections_per_frame: empty_detections as f64 / empty_frames.max(1) as f64,
+        false_hands_on: surface_shares(&false_on),
         position: PositionError::of(&reported.position_errors),
         orientation: (!from_det.is_empty()).then(|| Orientation {
             hands: from_det.len(),
@@ -569,6 +632,7 @@ fn streams(
     model: &HandModel,
 ) -> Result<Stream> {
     let mut counts = Counts::default();
+    let mut false_on = Default::default();
     for k in 0..args.clips {
         // seeds of their own, apart from the single frames'
         let clip = DetectionFrame::people_clip(
@@ -589,13 +653,16 @@ fn streams(
             if i == 0 {
                 continue;
             }
-            counts.add(&judge(&frame.hands, &shown, 0.0, TARGET_RANGE_M, MATCH_M).0);
+            let (c, _, false_at) = judge(&frame.hands, &shown, 0.0, TARGET_RANGE_M, MATCH_M);
+            counts.add(&c);
+            tally_surfaces(&mut false_on, &frame, &shown, &false_at);
         }
     }
     Ok(Stream {
         clips: args.clips,
         frames_per_clip: args.clip_frames,
         counts: row("0.3-3.5 m".into(), &counts),
+        false_hands_on: surface_shares(&false_on),
     })
 }
 
@@ -717,6 +784,21 @@ pub fn markdown(e: &DetectorEvaluation) -> String {
             100.0 * r.side_accuracy
         );
     }
+    let shares = |v: &[(String, f64)]| {
+        v.iter()
+            .map(|(k, f)| format!("{k} {:.0} %", 100.0 * f))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let _ = write!(
+        s,
+        "What the published hands at 0.3–3.5 m that lie within 4 cm of no hand lie on (the simulator's object at their pixel): in single frames {}",
+        shares(&e.false_hands_on)
+    );
+    if let Some(st) = &e.streams {
+        let _ = write!(s, "; in the streams {}", shares(&st.false_hands_on));
+    }
+    let _ = writeln!(s, ".\n");
     let _ = writeln!(
         s,
         "Detections per empty room: {:.2}. Detector time per frame, one thread (median ms): {}; the localization stage moving its detections {:.2} ms more.",

@@ -83,6 +83,27 @@ pub struct DetectionFrame {
     pub image: DepthImage,
     pub hands: Vec<HandTruth>,
     pub kind: FrameKind,
+    /// What the camera sees at each pixel, row-major at the image's size: the exact z-buffer's
+    /// object ids ([`object`]; in a frame of people, hand `k` of `hands` is
+    /// [`HAND_IDS`]` + k`), [`super::raster::EMPTY`] where nothing is.
+    pub objects: Vec<u8>,
+}
+
+/// `buffer`'s object ids at the size of its camera's image, [`super::raster::EMPTY`] outside
+/// its viewport.
+fn objects(buffer: &DepthBuffer) -> Vec<u8> {
+    let (w, h) = (buffer.camera.width as usize, buffer.camera.height as usize);
+    let mut out = vec![super::raster::EMPTY; w * h];
+    let (vw, x0, y0) = (
+        buffer.viewport.width(),
+        buffer.viewport.x0 as usize,
+        buffer.viewport.y0 as usize,
+    );
+    for (row, ids) in buffer.object.chunks_exact(vw.max(1)).enumerate() {
+        let start = (y0 + row) * w + x0;
+        out[start..start + vw].copy_from_slice(ids);
+    }
+    out
 }
 
 /// Pixels of object `id` that the sensor measured.
@@ -104,6 +125,21 @@ fn measured(buffer: &DepthBuffer, image: &DepthImage, id: u8) -> usize {
 }
 
 impl DetectionFrame {
+    /// The object seen at `pixel` ([`Self::objects`]; [`super::raster::EMPTY`] outside the
+    /// image).
+    pub fn object_at(&self, pixel: &Point2<f64>) -> u8 {
+        let (w, h) = (self.camera.width as i64, self.camera.height as i64);
+        let (x, y) = (pixel.x.floor(), pixel.y.floor());
+        if !(x.is_finite() && y.is_finite()) || x < 0.0 || y < 0.0 {
+            return super::raster::EMPTY;
+        }
+        let (x, y) = (x as i64, y as i64);
+        if x >= w || y >= h {
+            return super::raster::EMPTY;
+        }
+        self.objects[(y * w + x) as usize]
+    }
+
     /// Frame `seed`, seen by a camera of one of `sensors` (all profiles where empty).
     /// Pure function of its arguments.
     pub fn sample(seed: u64, sensors: &[SensorProfile], model: &HandModel) -> Self {
@@ -202,6 +238,7 @@ impl DetectionFrame {
             image,
             hands,
             kind: FrameKind::People(people),
+            objects: objects(&buffer),
         }
     }
 
@@ -224,6 +261,7 @@ impl DetectionFrame {
             image,
             hands: vec![hand],
             kind: FrameKind::OneHand,
+            objects: objects(&buffer),
         }
     }
 
@@ -287,7 +325,7 @@ impl DetectionFrame {
             };
             meshes.push((mesh, object::OCCLUDER));
         }
-        let (image, _) =
+        let (image, buffer) =
             render_meshes(&camera, &noise, &meshes, rng.gen(), Viewport::full(&camera));
         Self {
             sensor: profile,
@@ -295,6 +333,7 @@ impl DetectionFrame {
             image,
             hands: Vec::new(),
             kind: FrameKind::Empty,
+            objects: objects(&buffer),
         }
     }
 }
@@ -319,6 +358,24 @@ mod tests {
             assert_eq!(
                 (a.image.view().width(), a.image.view().height()),
                 (a.camera.width, a.camera.height)
+            );
+            let (w, h) = (a.camera.width as usize, a.camera.height as usize);
+            assert_eq!(a.objects.len(), w * h);
+            for (k, hand) in a.hands.iter().enumerate() {
+                // the pixels the z-buffer names this hand's are at least those it shows
+                let id = match a.kind {
+                    FrameKind::People(_) => HAND_IDS + k as u8,
+                    _ => object::HAND,
+                };
+                let named = a.objects.iter().filter(|&&o| o == id).count();
+                assert!(named >= hand.visible_px, "{named} {}", hand.visible_px);
+            }
+            let centre = Point2::new(w as f64 / 2.0, h as f64 / 2.0);
+            assert_eq!(a.object_at(&centre), a.objects[h / 2 * w + w / 2]);
+            assert_eq!(a.object_at(&Point2::new(-1.0, 0.0)), crate::raster::EMPTY);
+            assert_eq!(
+                a.object_at(&Point2::new(f64::NAN, 0.0)),
+                crate::raster::EMPTY
             );
             for h in &a.hands {
                 if h.visible_px >= 30 {

@@ -92,49 +92,54 @@ pub struct SimHand {
 /// with feet down to the floor. The shoulders' centres, where the arms hang, are at
 /// `torso + yaw·(±0.19, −0.26, −0.02)`. Seen by a depth camera, a head on its neck and a foot at
 /// the end of its leg are blobs at the end of a narrower limb, as hands are: the distractors a
-/// hand detector must learn to tell from hands.
+/// hand detector must learn to tell from hands. The torso and shoulders are [`object::BODY`],
+/// the neck and head [`object::HEAD`], the legs and feet [`object::LEG`].
 pub fn figure_meshes(torso: Point3<f64>, yaw: &Rotation3<f64>, floor_y: f64) -> Vec<(Mesh, u8)> {
     let at = |x: f64, y: f64, z: f64| torso + yaw * Vector3::new(x, y, z);
     let across = yaw * Vector3::x();
+    let limb = |from: (f64, f64, f64), to: (f64, f64, f64), radii: [(f64, f64); 2], id: u8| {
+        let (from, to) = (at(from.0, from.1, from.2), at(to.0, to.1, to.2));
+        (shapes::limb(from, to, across, radii[0], radii[1]), id)
+    };
+    let (body, head, leg) = (object::BODY, object::HEAD, object::LEG);
     let mut meshes = vec![
         // torso: waist to chest, wider and deeper at the chest
-        shapes::limb(
-            at(0.0, 0.22, 0.0),
-            at(0.0, -0.17, 0.0),
-            across,
-            (0.15, 0.1),
-            (0.17, 0.11),
+        limb(
+            (0.0, 0.22, 0.0),
+            (0.0, -0.17, 0.0),
+            [(0.15, 0.1), (0.17, 0.11)],
+            body,
         ),
-        // shoulders
-        shapes::limb(
-            at(-0.17, -0.25, -0.01),
-            at(0.17, -0.25, -0.01),
-            yaw * Vector3::z(),
-            (0.06, 0.06),
-            (0.06, 0.06),
+        // shoulders: a bar across, its first semi-axis along the camera's view
+        (
+            shapes::limb(
+                at(-0.17, -0.25, -0.01),
+                at(0.17, -0.25, -0.01),
+                yaw * Vector3::z(),
+                (0.06, 0.06),
+                (0.06, 0.06),
+            ),
+            body,
         ),
-        shapes::limb(
-            at(0.0, -0.27, 0.0),
-            at(0.0, -0.35, 0.01),
-            across,
-            (0.055, 0.05),
-            (0.05, 0.05),
+        limb(
+            (0.0, -0.27, 0.0),
+            (0.0, -0.35, 0.01),
+            [(0.055, 0.05), (0.05, 0.05)],
+            head,
         ),
         // head: the domes add 0.8 × 0.09 m above and below
-        shapes::limb(
-            at(0.0, -0.40, 0.0),
-            at(0.0, -0.47, 0.0),
-            across,
-            (0.075, 0.09),
-            (0.075, 0.09),
+        limb(
+            (0.0, -0.40, 0.0),
+            (0.0, -0.47, 0.0),
+            [(0.075, 0.09); 2],
+            head,
         ),
         // nose
-        shapes::limb(
-            at(0.0, -0.43, -0.085),
-            at(0.0, -0.40, -0.1),
-            across,
-            (0.012, 0.01),
-            (0.015, 0.012),
+        limb(
+            (0.0, -0.43, -0.085),
+            (0.0, -0.40, -0.1),
+            [(0.012, 0.01), (0.015, 0.012)],
+            head,
         ),
     ];
     let hip_y = 0.26;
@@ -142,28 +147,19 @@ pub fn figure_meshes(torso: Point3<f64>, yaw: &Rotation3<f64>, floor_y: f64) -> 
     let knee_y = hip_y + (ankle_y - hip_y) * 0.52;
     for side in [-1.0, 1.0] {
         let (hip, knee, ankle) = (
-            at(side * 0.085, hip_y, 0.0),
-            at(side * 0.095, knee_y, -0.02),
-            at(side * 0.1, ankle_y, 0.0),
+            (side * 0.085, hip_y, 0.0),
+            (side * 0.095, knee_y, -0.02),
+            (side * 0.1, ankle_y, 0.0),
         );
-        meshes.push(shapes::limb(
-            hip,
-            knee,
-            across,
-            (0.075, 0.075),
-            (0.05, 0.05),
-        ));
-        meshes.push(shapes::limb(
-            knee,
-            ankle,
-            across,
-            (0.05, 0.05),
-            (0.035, 0.035),
-        ));
+        meshes.push(limb(hip, knee, [(0.075, 0.075), (0.05, 0.05)], leg));
+        meshes.push(limb(knee, ankle, [(0.05, 0.05), (0.035, 0.035)], leg));
         let foot = at(side * 0.105, ankle_y + 0.04, -0.07);
-        meshes.push(shapes::cuboid(foot, Vector3::new(0.045, 0.035, 0.12), yaw));
+        meshes.push((
+            shapes::cuboid(foot, Vector3::new(0.045, 0.035, 0.12), yaw),
+            leg,
+        ));
     }
-    meshes.into_iter().map(|m| (m, object::BODY)).collect()
+    meshes
 }
 
 /// A slow sinusoid: `amplitude · sin(2π f t + phase)`.
@@ -622,12 +618,16 @@ mod tests {
             let (top, bottom) = (pixel(x, from), pixel(x, to));
             for v in top.y.ceil() as i64..bottom.y.floor() as i64 {
                 let i = buffer.index(top.x.round() as i64, v).unwrap();
-                assert_eq!(buffer.object[i], object::BODY, "a gap at row {v}, x {x}");
+                let id = buffer.object[i];
+                let parts = [object::BODY, object::HEAD, object::LEG];
+                assert!(parts.contains(&id), "a gap at row {v}, x {x}");
                 rows += 1;
             }
         }
         assert!(rows > 200, "{rows} rows");
-        assert!(meshes.iter().all(|(_, id)| *id == object::BODY));
+        let count = |id: u8| meshes.iter().filter(|(_, i)| *i == id).count();
+        let counts = (count(object::BODY), count(object::HEAD), count(object::LEG));
+        assert_eq!(counts, (2, 3, 6));
     }
 
     #[test]

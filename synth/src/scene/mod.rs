@@ -31,6 +31,10 @@ pub mod object {
     pub const BODY: u8 = 3;
     pub const ROOM: u8 = 4;
     pub const OCCLUDER: u8 = 5;
+    /// A simulated person's head and neck.
+    pub const HEAD: u8 = 6;
+    /// A simulated person's legs and feet.
+    pub const LEG: u8 = 7;
 }
 
 /// How hand orientations are drawn.
@@ -329,7 +333,7 @@ pub fn body_meshes(torso_center: Point3<f64>, yaw: &Rotation3<f64>) -> [(Mesh, u
         ),
         (
             shapes::sphere(torso_center + yaw * Vector3::new(0.0, -0.42, 0.0), 0.1),
-            object::BODY,
+            object::HEAD,
         ),
     ]
 }
