@@ -23,8 +23,8 @@ use serde::Serialize;
 
 use estimator_core::detect::{Detection, Detector, Grid, DETECTOR_FILE};
 use estimator_core::metrics::orientation_error_rad;
+use estimator_core::pipeline::{distinct_hands, EstimatorSettings, Published, DISTINCT_HANDS_M};
 use estimator_core::pipeline::{EstimateError, Estimator, HandEstimate, HandGuess};
-use estimator_core::pipeline::{EstimatorSettings, Published};
 use estimator_core::tracking::{HandTracker, TrackedHand, TrackerSettings};
 use hand_synth::{DetectionFrame, FrameKind, HandModel, HandTruth};
 use hand_training::detector::MIN_VISIBLE_PX;
@@ -61,6 +61,44 @@ pub struct Args {
     /// Frames of each stream, at 30 frames per second.
     #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u64).range(2..=300))]
     pub clip_frames: u64,
+    /// Also judge the published hands with each of these radii for dropping a second hand on
+    /// one hand (m, comma-separated; the product's is `DISTINCT_HANDS_M`), on the same frames.
+    #[arg(long, value_delimiter = ',', value_parser = radius_m)]
+    pub distinct_m: Vec<f64>,
+}
+
+/// A radius of `--distinct-m`: 0 to 1 m.
+fn radius_m(s: &str) -> Result<f64, String> {
+    let r: f64 = s.trim().parse().map_err(|e| format!("{s}: {e}"))?;
+    if (0.0..=1.0).contains(&r) {
+        Ok(r)
+    } else {
+        Err(format!("{s}: a radius from 0 to 1 m"))
+    }
+}
+
+/// The published hands judged with one radius of `--distinct-m`.
+#[derive(Debug, Clone, Serialize)]
+pub struct DistinctCandidate {
+    pub radius_m: f64,
+    /// Single frames at 0.3–3.5 m, at the detector's threshold.
+    pub frames: Row,
+    /// The streams, where `--clips` asked for them.
+    pub streams: Option<Row>,
+}
+
+/// `shown` (strongest first) and their estimates' indexes `from`, less each hand within
+/// `radius_m` of one before it ([`distinct_hands`]).
+fn distinct(shown: &[Detection], from: &[usize], radius_m: f64) -> (Vec<Detection>, Vec<usize>) {
+    let centres: Vec<_> = shown.iter().map(|d| Some(d.position_in_camera)).collect();
+    let keep = distinct_hands(&centres, &vec![true; shown.len()], radius_m);
+    shown
+        .iter()
+        .zip(from)
+        .zip(keep)
+        .filter(|(_, k)| *k)
+        .map(|((d, f), _)| (*d, *f))
+        .unzip()
 }
 
 /// Frames per second of the streams.
@@ -227,6 +265,11 @@ pub struct DetectorEvaluation {
     pub refine_ms_per_frame: f64,
     /// Streams of people, tracked as the node tracks them.
     pub streams: Option<Stream>,
+    /// The radius within which a second published hand on one hand is dropped, as the
+    /// product does (m; `DISTINCT_HANDS_M`).
+    pub distinct_m: f64,
+    /// The figures with each radius of `--distinct-m`.
+    pub distinct_candidates: Vec<DistinctCandidate>,
 }
 
 /// Streams of people ([`DetectionFrame::people_clip`]) judged frame by frame as the node
@@ -458,6 +501,7 @@ pub fn run(args: &Args) -> Result<DetectorEvaluation> {
     let mut centre_m = Vec::new();
     let mut tiles = Vec::new();
     let mut false_on = Default::default();
+    let mut single_candidates = vec![Counts::default(); args.distinct_m.len()];
     for k in 0..args.frames {
         let frame = DetectionFrame::sample(hand_synth::item_seed(args.seed, k), &[], &model);
         let view = frame.image.view();
@@ -475,7 +519,21 @@ pub fn run(args: &Args) -> Result<DetectorEvaluation> {
         moved.add(&frame.hands, &found, detector.threshold);
         let guesses: Vec<HandGuess> = found.iter().map(Detection::guess).collect();
         let estimates = estimator.estimate(&view, &frame.camera, &guesses);
-        let (shown, from) = published_at(&found, &estimates, &published);
+        let (all, all_from) = published_at(&found, &estimates, &published);
+        for (c, &r) in single_candidates.iter_mut().zip(&args.distinct_m) {
+            let (s, _) = distinct(&all, &all_from, r);
+            c.add(
+                &judge(
+                    &frame.hands,
+                    &s,
+                    detector.threshold,
+                    TARGET_RANGE_M,
+                    MATCH_M,
+                )
+                .0,
+            );
+        }
+        let (shown, from) = distinct(&all, &all_from, DISTINCT_HANDS_M);
         if args.gallery.is_some() && tiles.len() < 12 {
             tiles.push(tile(&frame, &shown, detector.threshold));
         }
@@ -534,9 +592,24 @@ pub fn run(args: &Args) -> Result<DetectorEvaluation> {
             }
         }
     }
-    let streams = (args.clips > 0)
-        .then(|| streams(args, &estimator, &published, &model))
-        .transpose()?;
+    let (streams, stream_candidates) = if args.clips > 0 {
+        let (st, c) = streams(args, &estimator, &published, &model)?;
+        (Some(st), Some(c))
+    } else {
+        (None, None)
+    };
+    let distinct_candidates = args
+        .distinct_m
+        .iter()
+        .enumerate()
+        .map(|(i, &radius_m)| DistinctCandidate {
+            radius_m,
+            frames: row("0.3-3.5 m".into(), &single_candidates[i]),
+            streams: stream_candidates
+                .as_ref()
+                .map(|c: &Vec<Counts>| row("0.3-3.5 m".into(), &c[i])),
+        })
+        .collect();
     let sweep = reported.sweep();
     let best_threshold = sweep
         .iter()
@@ -580,6 +653,8 @@ pub fn run(args: &Args) -> Result<DetectorEvaluation> {
         ms_per_frame: times.iter().map(|(k, v)| (k.clone(), median(v))).collect(),
         refine_ms_per_frame: median(&refine_ms),
         streams,
+        distinct_m: DISTINCT_HANDS_M,
+        distinct_candidates,
     };
     if let Some(path) = &args.gallery {
         ros_bridge::draw::sheet(&tiles, 4)
@@ -630,8 +705,9 @@ fn streams(
     estimator: &Estimator,
     published: &Published,
     model: &HandModel,
-) -> Result<Stream> {
+) -> Result<(Stream, Vec<Counts>)> {
     let mut counts = Counts::default();
+    let mut candidates = vec![Counts::default(); args.distinct_m.len()];
     let mut false_on = Default::default();
     for k in 0..args.clips {
         // seeds of their own, apart from the single frames'
@@ -649,21 +725,27 @@ fn streams(
             let hands: Vec<Detection> = tracked.iter().map(TrackedHand::hand).collect();
             let guesses: Vec<HandGuess> = hands.iter().map(Detection::guess).collect();
             let estimates = estimator.estimate(&view, &frame.camera, &guesses);
-            let (shown, _) = published_at(&hands, &estimates, published);
+            let (all, all_from) = published_at(&hands, &estimates, published);
             if i == 0 {
                 continue;
             }
+            for (c, &r) in candidates.iter_mut().zip(&args.distinct_m) {
+                let (s, _) = distinct(&all, &all_from, r);
+                c.add(&judge(&frame.hands, &s, 0.0, TARGET_RANGE_M, MATCH_M).0);
+            }
+            let (shown, _) = distinct(&all, &all_from, DISTINCT_HANDS_M);
             let (c, _, false_at) = judge(&frame.hands, &shown, 0.0, TARGET_RANGE_M, MATCH_M);
             counts.add(&c);
             tally_surfaces(&mut false_on, &frame, &shown, &false_at);
         }
     }
-    Ok(Stream {
+    let stream = Stream {
         clips: args.clips,
         frames_per_clip: args.clip_frames,
         counts: row("0.3-3.5 m".into(), &counts),
         false_hands_on: surface_shares(&false_on),
-    })
+    };
+    Ok((stream, candidates))
 }
 
 /// One line: the target range's figures.
@@ -699,6 +781,23 @@ pub fn headline(e: &DetectorEvaluation) -> String {
             100.0 * st.counts.precision,
             100.0 * st.counts.side_accuracy
         );
+    }
+    for c in &e.distinct_candidates {
+        let _ = write!(
+            s,
+            "; a second hand dropped within {:.2} m: recall {:.1} %, precision {:.1} %",
+            c.radius_m,
+            100.0 * c.frames.recall,
+            100.0 * c.frames.precision
+        );
+        if let Some(st) = &c.streams {
+            let _ = write!(
+                s,
+                ", streams {:.1} %, {:.1} %",
+                100.0 * st.recall,
+                100.0 * st.precision
+            );
+        }
     }
     s
 }

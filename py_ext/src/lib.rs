@@ -267,6 +267,30 @@ fn default_threads() -> i64 {
     i64::from(estimator_core::model::default_threads())
 }
 
+/// Which of one frame's detected hands to publish, in order (strongest first): a hand whose
+/// estimated centre (m; `None` where its estimate failed) lies within `DISTINCT_HANDS_M` of one
+/// kept before it is that hand (`estimator_core::pipeline::distinct_hands`).
+#[pyfunction]
+fn distinct_hands(centres: Vec<Option<[f64; 3]>>) -> PyResult<Vec<bool>> {
+    if centres.len() > MAX_DISTINCT {
+        return Err(InputError::new_err(format!(
+            "{} centres: at most {MAX_DISTINCT}",
+            centres.len()
+        )));
+    }
+    let centres: Vec<Option<Point3<f64>>> =
+        centres.into_iter().map(|c| c.map(Point3::from)).collect();
+    let droppable = vec![true; centres.len()];
+    Ok(estimator_core::pipeline::distinct_hands(
+        &centres,
+        &droppable,
+        estimator_core::pipeline::DISTINCT_HANDS_M,
+    ))
+}
+
+/// The most centres [`distinct_hands`] takes (its work grows with their square).
+const MAX_DISTINCT: usize = 4096;
+
 /// The most libtorch threads an `Estimator` accepts (4 per core available).
 #[pyfunction]
 fn max_threads() -> i64 {
@@ -792,6 +816,10 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("DEFAULT_SECOND_VIEW_ABOVE", DEFAULT_SECOND_VIEW_ABOVE_DEG)?;
     m.add("JOINT_NAMES", estimator_core::JOINT_NAMES.to_vec())?;
     m.add("MAX_HANDS", estimator_core::pipeline::MAX_HANDS)?;
+    m.add(
+        "DISTINCT_HANDS_M",
+        estimator_core::pipeline::DISTINCT_HANDS_M,
+    )?;
     let sensors: Vec<&str> = SensorProfile::ALL.iter().map(|p| p.name()).collect();
     m.add("SENSORS", sensors)?;
     // the joints the dense head's palm fit aligns, in the order of `palm_fit_weights`
@@ -823,6 +851,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
         wrap_pyfunction!(read_depth_png, m)?,
         wrap_pyfunction!(max_threads, m)?,
         wrap_pyfunction!(default_threads, m)?,
+        wrap_pyfunction!(distinct_hands, m)?,
     ] {
         m.add_function(f)?;
     }

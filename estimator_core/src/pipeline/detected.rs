@@ -8,6 +8,10 @@
 //! ```
 //! The detector's own centre is a cell's guess, a few centimetres beside the hand across the
 //! ray (docs/detector.md); the stage that refines a tracker's guess does the same for it.
+//! Two detections still apart after the localization stage may be put on one hand by the pose
+//! stage: [`distinct_hands`] publishes that hand once.
+
+use nalgebra::Point3;
 
 use crate::detect::{DetectError, Detection, SAME_HAND_M};
 use crate::pipeline::{Estimator, HandGuess, StageTimes};
@@ -85,5 +89,68 @@ impl Estimator {
         let found = self.detect(view, camera)?;
         let hands = tracks.update(stamp_s, &found);
         Ok((found, hands))
+    }
+}
+
+/// Hands of one frame whose estimated centres lie nearer than this are one hand (m): the one
+/// later in the frame's list, if it came from the detector, is not published
+/// ([`distinct_hands`]; 0: every hand is). Chosen by the rule in models/SELECTION.md.
+pub const DISTINCT_HANDS_M: f64 = 0.04;
+
+/// Which of one frame's estimated hands to publish, in the order they were estimated (a
+/// tracker's hands first, then the detector's, strongest first): each hand whose `centres`
+/// entry lies within `radius_m` of a published hand's before it is dropped where `droppable`
+/// (a detector's hand; a tracker's hand is always published). A hand without a centre (its
+/// estimate failed) is kept, for its error to be reported, and keeps no other hand out.
+pub fn distinct_hands(
+    centres: &[Option<Point3<f64>>],
+    droppable: &[bool],
+    radius_m: f64,
+) -> Vec<bool> {
+    let mut published: Vec<Point3<f64>> = Vec::with_capacity(centres.len());
+    centres
+        .iter()
+        .enumerate()
+        .map(|(i, centre)| {
+            let Some(c) = centre else {
+                return true;
+            };
+            let near = published.iter().any(|p| (p - c).norm() < radius_m);
+            let keep = !(near && droppable.get(i).copied().unwrap_or(false));
+            if keep {
+                published.push(*c);
+            }
+            keep
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_detected_hand_on_a_published_hand_is_dropped_and_a_trackers_never_is() {
+        let p = |x: f64| Some(Point3::new(x, 0.0, 1.0));
+        // a tracker's hand, a detection 3 cm from it, one 30 cm away, a failed estimate, a
+        // detection 2 cm from the far one, and a tracker's hand 1 cm from the first
+        let centres = [p(0.0), p(0.03), p(0.3), None, p(0.32), p(0.01)];
+        let droppable = [false, true, true, true, true, false];
+        assert_eq!(
+            distinct_hands(&centres, &droppable, 0.04),
+            [true, false, true, true, false, true]
+        );
+        // nearer than the radius only
+        assert_eq!(
+            distinct_hands(&centres, &droppable, 0.015),
+            [true, true, true, true, true, true]
+        );
+        assert!(distinct_hands(&centres, &droppable, 0.0).iter().all(|&k| k));
+        // a dropped hand keeps no other out: the third lies 3 cm from the dropped second only
+        let chain = [p(0.0), p(0.03), p(0.06)];
+        assert_eq!(
+            distinct_hands(&chain, &[true; 3], 0.04),
+            [true, false, true]
+        );
     }
 }

@@ -41,6 +41,7 @@ mod timing;
 
 pub use crate::model::shipped_models_dir;
 pub use camera_kind::{variant_model_file, CameraFamily, CameraKind, STEREO_SIZES, TOF_SIZES};
+pub use detected::{distinct_hands, DISTINCT_HANDS_M};
 pub use estimate::{decode_head, palm_rotation, voted_center, HandEstimate, HeadEstimate};
 use estimate::{dense_joints, disagreement_rad, fuse_views, transpose};
 pub use published::*;

@@ -41,6 +41,7 @@ from ._native import (
     JOINT_PARENTS,
     PALM_JOINTS,
     MAX_HANDS,
+    DISTINCT_HANDS_M,
     SENSORS,
     CameraError,
     Error,
@@ -69,6 +70,7 @@ __all__ = [
     "JOINT_PARENTS",
     "PALM_JOINTS",
     "MAX_HANDS",
+    "DISTINCT_HANDS_M",
     "SENSORS",
     "read_depth_png",
     "Camera",
@@ -440,7 +442,9 @@ class Estimator:
             results = self.estimate(depth, camera, guesses)
             for r, d in zip(results, found):
                 r.detection_score = d.score
-            return results
+            # two detections the pose stage put on one hand are that hand, once
+            keep = _native.distinct_hands([tuple(r.center) if r.ok else None for r in results])
+            return [r for r, k in zip(results, keep) if k]
         cam = Camera.of(camera)
         # beyond MAX_HANDS a hand gets its own error; an endless iterable is refused
         try:

@@ -13,6 +13,8 @@ JOINT_NAMES: list[str]
 JOINT_PARENTS: list[int]
 PALM_JOINTS: list[int]
 MAX_HANDS: int
+# detected hands whose estimated centres lie nearer than this (m) are one hand
+DISTINCT_HANDS_M: float
 SENSORS: list[str]
 
 class Error(Exception): ...
@@ -33,6 +35,7 @@ def render_people(seed: int, *, people: int = 2, sensor: Optional[str] = None, t
 def read_depth_png(path: str | PathLike) -> np.ndarray: ...
 def default_threads() -> int: ...
 def max_threads() -> int: ...
+def distinct_hands(centres: list[Optional[tuple[float, float, float]]]) -> list[bool]: ...
 
 # (side, score, (u, v) pixel, (x, y, z) m, track id)
 Detection = tuple[str, float, tuple[float, float], tuple[float, float, float], int]

@@ -14,7 +14,8 @@ use std::time::Instant;
 
 use crate::depth::RosDepth;
 use estimator_core::pipeline::{
-    ms_since, Estimator, HandEstimate, HandGuess, Published, StageTimes,
+    distinct_hands, ms_since, Estimator, HandEstimate, HandGuess, Published, StageTimes,
+    DISTINCT_HANDS_M,
 };
 use estimator_core::PinholeCamera;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion};
@@ -360,6 +361,7 @@ impl FrameProcessor {
             self.guesses(tf, &image_frame, stamp)
         };
         times.tf_ms = ms_since(started);
+        let from_tracker = found.len();
         let started = Instant::now();
         let mut notes = Vec::new();
         let checking = self.config.check_sides && self.side_check.decided.is_none();
@@ -400,7 +402,17 @@ impl FrameProcessor {
         let mut hands = Vec::new();
         let mut estimates = Vec::new();
         let mut transforms = Vec::new();
-        for ((frame, guess), result) in found.iter().zip(results) {
+        // a detector's hand that the pose stage put on a hand published before it is that hand
+        let centres: Vec<_> = results
+            .iter()
+            .map(|r| r.as_ref().ok().map(|e| e.center_in_camera))
+            .collect();
+        let droppable: Vec<bool> = (0..found.len()).map(|i| i >= from_tracker).collect();
+        let distinct = distinct_hands(&centres, &droppable, DISTINCT_HANDS_M);
+        for (((frame, guess), result), distinct) in found.iter().zip(results).zip(distinct) {
+            if !distinct {
+                continue;
+            }
             let estimate = match result {
                 Ok(e) => e,
                 Err(e) => {
