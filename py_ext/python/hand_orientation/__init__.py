@@ -428,7 +428,8 @@ class Estimator:
 
         Without ``hands``, the detector finds them (see :meth:`detect`; ``stamp`` and ``track``
         are its): each result's ``user_id`` is then its track id and ``detection_score`` the
-        detector's score.
+        detector's score, and a hand whose estimated centre lies within
+        :data:`DISTINCT_HANDS_M` of a stronger one's is that hand, returned once.
 
         ``depth``: 2-D ``uint16`` (millimetres, 0 = no reading) or ``float32`` (metres, NaN = no
         reading) of the camera's size; C-contiguous arrays are read in place, without a copy.
