@@ -604,11 +604,8 @@ mod tests {
         // meets it in every row from the crown to the waist, and the one through a leg from
         // the waist to the foot
         let camera = PinholeCamera::xtion_vga();
-        let buffer = super::super::scene::rasterize_meshes(
-            &camera,
-            &meshes,
-            super::super::raster::Viewport::full(&camera),
-        );
+        let buffer =
+            super::super::scene::rasterize_meshes(&camera, &meshes, Viewport::full(&camera));
         let pixel = |x: f64, y: f64| camera.project(&Point3::new(x, y, torso.z)).unwrap();
         let mut rows = 0;
         for (x, from, to) in [
