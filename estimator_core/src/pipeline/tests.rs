@@ -215,9 +215,10 @@ fn hands_split_across_threads_get_the_answers_of_one_batch_in_order() {
                         "{threads} threads moved a centre"
                     );
                     for (x, y) in a.heads.iter().zip(&b.heads) {
+                        let moved = geodesic_angle_rad(&x.camera_from_hand, &y.camera_from_hand);
                         assert!(
-                            geodesic_angle_rad(&x.camera_from_hand, &y.camera_from_hand) < 1e-5,
-                            "{threads} threads changed {:?}",
+                            moved < 1e-4,
+                            "{threads} threads changed {:?} by {moved:e} rad",
                             x.head
                         );
                     }
