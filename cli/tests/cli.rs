@@ -1173,11 +1173,23 @@ fn replay_finds_the_hands_of_the_demo_bag_without_its_tracker() {
         r["hands"].as_u64().unwrap() <= matched + matched / 10,
         "detections that are no hand: {r}"
     );
-    // from the detector's positions about as accurate as from the tracker's
+    // from the detector's positions about as accurate as from the tracker's, on the hands it
+    // names with the right side (one named with the wrong side is mirrored, docs/detector.md;
+    // the sides are checked below)
+    let named_right: Vec<f64> = r["per_frame"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|f| f["hands"].as_array().unwrap().iter())
+        .filter(|h| h["truth_side"].is_string() && h["side"] == h["truth_side"])
+        .filter_map(|h| h["orientation_error_deg"].as_f64())
+        .collect();
+    let named_right_mean = named_right.iter().sum::<f64>() / named_right.len().max(1) as f64;
     assert!(
-        r["orientation_mean_deg"].as_f64().unwrap()
-            < tracked["orientation_mean_deg"].as_f64().unwrap() + 3.0,
-        "{r}"
+        named_right.len() as f64 >= 0.6 * in_view as f64
+            && named_right_mean < tracked["orientation_mean_deg"].as_f64().unwrap() + 3.0,
+        "{named_right_mean} deg on {} hands named right: {r}",
+        named_right.len()
     );
     assert!(
         r["center_mean_px"].as_f64().unwrap() < 4.0,
