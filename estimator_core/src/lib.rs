@@ -26,6 +26,7 @@ pub mod depth;
 pub mod detect;
 mod error;
 pub mod files;
+pub mod frame;
 pub mod geometry;
 pub mod metrics;
 pub mod model;

@@ -9,7 +9,7 @@
 //!        left and a right peak within 8 cm is dropped)
 //! ```
 //! A detection's position goes through the localization stage as a tracker's guess does
-//! ([`crate::pipeline::HandGuess`]); [`crate::tracking`] gives detections ids that persist.
+//! ([`crate::geometry::HandGuess`]); [`crate::tracking`] gives detections ids that persist.
 
 mod grid;
 mod net;
@@ -23,8 +23,8 @@ pub use net::{
     OUTPUTS, POOLS,
 };
 
+use crate::geometry::HandGuess;
 use crate::model::ModelError;
-use crate::pipeline::HandGuess;
 use crate::{DepthView, PinholeCamera, Side};
 
 /// The most hands one frame reports (the highest scores).

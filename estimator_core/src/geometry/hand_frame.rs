@@ -40,6 +40,14 @@ impl Side {
     }
 }
 
+/// A rough hand position with its side: a tracker's hand frame, or a detection, in the camera
+/// frame; what the localization stage starts from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HandGuess {
+    pub side: Side,
+    pub position_in_camera: Point3<f64>,
+}
+
 impl std::fmt::Display for Side {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(self.as_str())

@@ -9,7 +9,7 @@ mod rotation;
 
 pub use camera::{PinholeCamera, MIN_DEPTH_M};
 pub use distortion::{Distortion, Undistorter};
-pub use hand_frame::{angle_between, HandKeypoints, Side};
+pub use hand_frame::{angle_between, HandGuess, HandKeypoints, Side};
 pub use ray::{camera_from_hand, camera_from_ray, ray_from_hand, rotation_from_optical_axis};
 pub use rotation::{
     chordal_mean, matrix_from_quaternion, mirror_matrix, mirror_point, mirror_quaternion,

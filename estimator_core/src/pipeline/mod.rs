@@ -24,6 +24,7 @@ use crate::geometry::joints::{
     align_rotation, canonical_for_side, INDEX_ROOT, MIDDLE_ROOT, PALM_JOINTS, PINKIE_ROOT,
     RING_ROOT, WRIST,
 };
+pub use crate::geometry::HandGuess;
 use crate::metrics::largest_angle_rad;
 use crate::model::Stage;
 use crate::model::{Head, HeadOutput, ModelError, ModelMeta, StageNet};
@@ -36,7 +37,7 @@ mod estimate;
 mod published;
 mod settings;
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;
 mod timing;
 
 pub use crate::model::shipped_models_dir;
@@ -53,13 +54,6 @@ pub use timing::{ms_since, StageTimes};
 pub fn never_if_negative(degrees: f64) -> Option<f64> {
     let never = degrees.partial_cmp(&0.0) == Some(std::cmp::Ordering::Less);
     (!never).then_some(degrees)
-}
-
-/// A tracker's rough hand position.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct HandGuess {
-    pub side: Side,
-    pub position_in_camera: Point3<f64>,
 }
 
 /// Why a hand got no estimate.

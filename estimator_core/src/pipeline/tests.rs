@@ -7,13 +7,13 @@ use crate::{DepthData, DepthImage};
 
 /// A frame of hand-sized blobs (4.5 cm radius) in front of a wall at 2.5 m, and the camera;
 /// enough for untrained networks, whose answers the tests compare with each other.
-struct Blobs {
-    image: DepthImage,
-    camera: PinholeCamera,
-    centres: Vec<Point3<f64>>,
+pub(crate) struct Blobs {
+    pub(crate) image: DepthImage,
+    pub(crate) camera: PinholeCamera,
+    pub(crate) centres: Vec<Point3<f64>>,
 }
 
-fn blobs(centres: &[Point3<f64>]) -> Blobs {
+pub(crate) fn blobs(centres: &[Point3<f64>]) -> Blobs {
     blobs_seen_by(PinholeCamera::xtion_vga(), centres)
 }
 
@@ -70,7 +70,7 @@ fn random_nets(seed: i64, loc_pre: Preprocess, pose: Vec<ModelMeta>) -> (StageNe
     })
 }
 
-fn estimator() -> Estimator {
+pub(crate) fn estimator() -> Estimator {
     let pre = Preprocess::default();
     let pose = Head::ALL.iter().map(|&h| pose_meta(h, pre)).collect();
     let (loc, pose) = random_nets(3, pre, pose);
