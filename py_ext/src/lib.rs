@@ -10,6 +10,8 @@ use std::path::PathBuf;
 use std::sync::Mutex;
 
 use estimator_core::detect::{DetectError, DETECTOR_FILE};
+use estimator_core::frame::{Detect, FrameInput, FramePath, HandOrigin};
+use estimator_core::geometry::Distortion;
 use estimator_core::metrics::{geodesic_angle_rad, localization_error_px, orientation_error_rad};
 use estimator_core::model::{max_threads as core_max_threads, Head};
 use estimator_core::pipeline::{
@@ -17,7 +19,7 @@ use estimator_core::pipeline::{
     HandEstimate, HandGuess, Published, BLEND_PUBLISHED, DEFAULT_HEADS, DEFAULT_PUBLISHED,
     DEFAULT_SECOND_VIEW_ABOVE_DEG,
 };
-use estimator_core::tracking::{HandTracker, TrackedHand, TrackerSettings};
+use estimator_core::tracking::{TrackedHand, TrackerSettings};
 use estimator_core::{DepthView, HandKeypoints, PinholeCamera, Side};
 use hand_synth::{HandModel, KinectNoise, Scene, SceneConfig, SensorProfile, SimConfig, SimWorld};
 use nalgebra::{Matrix3, Point2, Point3, Rotation3, UnitQuaternion};
@@ -443,8 +445,8 @@ fn render_scene<'py>(
 #[pyclass(name = "_Estimator", module = "hand_orientation._native")]
 struct NativeEstimator {
     inner: Mutex<CoreEstimator>,
-    /// Ids for the detector's hands across calls.
-    tracks: Mutex<HandTracker>,
+    /// The stream's state across calls: the undistortion map and the detected hands' tracks.
+    path: Mutex<FramePath>,
     views: usize,
     head: Published,
     heads: Vec<Head>,
@@ -628,7 +630,7 @@ impl NativeEstimator {
         Ok(Self {
             inner: Mutex::new(inner),
             // every detection is reported at once: a call is not necessarily one of a stream
-            tracks: Mutex::new(HandTracker::new(TrackerSettings {
+            path: Mutex::new(FramePath::new(TrackerSettings {
                 confirm_hits: 1,
                 ..TrackerSettings::default()
             })),
@@ -715,7 +717,7 @@ impl NativeEstimator {
         let array = Depth::of(depth, &cam)?;
         let inner = &self.inner;
         let stamp = stamp.unwrap_or_else(seconds_since_start);
-        let tracks = &self.tracks;
+        let path = &self.path;
         let found = array.with_view(&cam, |view| {
             py.detach(|| -> Result<Result<Vec<TrackedHand>, DetectError>, &str> {
                 let est = inner.lock().map_err(|_| "estimator")?;
@@ -731,9 +733,9 @@ impl NativeEstimator {
                             .collect()
                     }));
                 }
-                let mut tracks = tracks.lock().map_err(|_| "tracker")?;
+                let mut path = path.lock().map_err(|_| "tracker")?;
                 Ok(est
-                    .detect_tracked(view, &cam, &mut tracks, stamp)
+                    .detect_tracked(view, &cam, path.tracks_mut(), stamp)
                     .map(|(_, tracked)| tracked))
             })
             .map_err(|what| Failure::Other(format!("the {what} is unusable after a panic")))
@@ -759,19 +761,33 @@ impl NativeEstimator {
     }
 
     #[allow(clippy::needless_pass_by_value)] // pyo3 extracts arguments as owned values
+    /// One frame through the core's frame path ([`FramePath::process`]), as the node takes it.
     /// `depth`: 2-D uint16 (mm, 0 = invalid) or float32 (m, NaN = invalid), C-contiguous arrays
-    /// are read in place; `camera`: intrinsics tuple; `hands`: (side, (x, y, z)) guesses.
+    /// are read in place; `camera`: intrinsics tuple; `distortion`: (distortion_model, D) as a
+    /// camera_info gives them, or none; `hands`: (side, (x, y, z)) guesses, or none for the
+    /// detector to find them (`stamp` in s and `track` as in `detect`). One dict per hand:
+    /// the given hands in order, then the detected ones (`track_id`, `detection_score`).
+    #[pyo3(signature = (depth, camera, hands = None, distortion = None, stamp = None, track = true))]
+    #[allow(clippy::too_many_arguments)]
     fn estimate<'py>(
         &self,
         py: Python<'py>,
         depth: &Bound<'py, PyAny>,
         camera: Intrinsics,
-        hands: Vec<(String, [f64; 3])>,
+        hands: Option<Vec<(String, [f64; 3])>>,
+        distortion: Option<(String, Vec<f64>)>,
+        stamp: Option<f64>,
+        track: bool,
     ) -> PyResult<Vec<Bound<'py, PyDict>>> {
         let cam = self::camera(camera)?;
         let array = Depth::of(depth, &cam)?;
-        let guesses = hands
+        let distortion = match &distortion {
+            Some((model, d)) => Distortion::from_camera_info(model, d).map_err(Failure::Camera)?,
+            None => Distortion::None,
+        };
+        let given = hands
             .iter()
+            .flatten()
             .map(|(s, p)| {
                 Ok(HandGuess {
                     side: side(s)?,
@@ -779,29 +795,65 @@ impl NativeEstimator {
                 })
             })
             .collect::<PyResult<Vec<_>>>()?;
-        let inner = &self.inner;
-        let results = array.with_view(&cam, |view| {
+        let detect = match (&hands, track) {
+            (Some(_), _) => Detect::Off,
+            (None, true) => Detect::Tracked,
+            (None, false) => Detect::Untracked,
+        };
+        let stamp_s = stamp.unwrap_or_else(seconds_since_start);
+        let (inner, path) = (&self.inner, &self.path);
+        let frame = array.with_view(&cam, |view| {
             py.detach(|| {
-                inner
-                    .lock()
-                    .map(|est| est.estimate(view, &cam, &guesses))
-                    .map_err(|_| ())
+                let input = FrameInput {
+                    depth: *view,
+                    camera: cam,
+                    distortion,
+                    stamp_s,
+                    given: &given,
+                    detect,
+                };
+                match (inner.lock(), path.lock()) {
+                    (Ok(est), Ok(mut path)) => Ok(path.process(&est, &input)),
+                    _ => Err(()),
+                }
             })
         })?;
-        let results = results.map_err(|_| {
+        let frame = frame.map_err(|()| {
             Failure::Other("the estimator is unusable after a panic in another thread".into())
         })?;
-        results
+        let frame = frame.map_err(|e| match e {
+            estimator_core::frame::FrameError::Detector(d) => detect_failure(d),
+            estimator_core::frame::FrameError::Undistort(e) => Failure::from(e),
+        })?;
+        frame
+            .hands
             .iter()
-            .zip(&guesses)
-            .map(|(r, g)| match r {
-                Ok(e) => result_dict(py, e, &self.head),
-                Err(err) => {
-                    let d = PyDict::new(py);
-                    d.set_item("side", g.side.as_str())?;
-                    d.set_item("error", err.to_string())?;
-                    Ok(d)
+            .map(|hand| {
+                let d = match &hand.estimate {
+                    Ok(e) => result_dict(py, e, &self.head)?,
+                    Err(err) => {
+                        let d = PyDict::new(py);
+                        d.set_item("error", err.to_string())?;
+                        d
+                    }
+                };
+                d.set_item("side", hand.guess.side.as_str())?;
+                match hand.origin {
+                    HandOrigin::Given(i) => d.set_item("given", i)?,
+                    HandOrigin::Detected { track_id, score } => {
+                        d.set_item("track_id", track_id)?;
+                        d.set_item("detection_score", score)?;
+                        d.set_item(
+                            "position",
+                            [
+                                hand.guess.position_in_camera.x,
+                                hand.guess.position_in_camera.y,
+                                hand.guess.position_in_camera.z,
+                            ],
+                        )?;
+                    }
                 }
+                Ok(d)
             })
             .collect()
     }

@@ -312,30 +312,76 @@ def test_depth_from_image_is_a_view_of_the_message_bytes():
     assert ho.depth_from_image(Msg())[0, 0] == 256  # 0x0001 read big-endian
 
 
-def test_agrees_with_the_rust_cli_on_the_demo_bag(root, demo_bag, estimator, tmp_path):
-    """The same frames and guesses through Python and through `hand_orientation replay`."""
+def _bag(root, tmp_path, demo_bag, sensor):
+    """The demo bag (Kinect), or one second of the simulator seen by ``sensor``, as its driver
+    publishes it (the Azure Kinect's raw depth with rational_polynomial distortion)."""
+    if sensor == "kinect":
+        return demo_bag
+    bag = tmp_path / f"{sensor}.bag"
+    subprocess.run([str(root / "target/release/hand_orientation"), "sim-bag", "--out", str(bag), "--sensor", sensor,
+                    "--seconds", "1", "--rate", "10"], check=True, capture_output=True)
+    return bag
+
+
+@pytest.mark.parametrize("sensor", ["kinect", "d435", "azure_nfov"])
+def test_python_and_the_replay_give_one_answer_on_each_cameras_bag(root, demo_bag, estimator, tmp_path, sensor):
+    """The same frames and guesses through Python (``estimate`` from the bag's messages, with
+    the camera_info's distortion) and through `hand_orientation replay` (the node's path): the
+    same hands to 1e-5 in the quaternion and 0.01 mm in the centre."""
     import rosbag
 
+    bag_path = _bag(root, tmp_path, demo_bag, sensor)
     out = tmp_path / "replay.json"
-    subprocess.run([str(root / "target/release/hand_orientation"), "replay", str(demo_bag), "--quiet", "--json", str(out)], check=True)
+    subprocess.run([str(root / "target/release/hand_orientation"), "replay", str(bag_path), "--quiet", "--json", str(out)], check=True)
     replay = json.loads(out.read_text())
     frames = {f["stamp_ns"]: f for f in replay["per_frame"]}
     info = None
-    compared = 0
-    with rosbag.Bag(str(demo_bag)) as bag:
-        for topic, msg, _ in bag.read_messages(topics=["/camera/depth/camera_info", "/camera/depth/image_raw"]):
-            if topic.endswith("camera_info"):
+    compared = distorted = 0
+    with rosbag.Bag(str(bag_path)) as bag:
+        types = bag.get_type_and_topic_info().topics
+        image_topic = next(t for t, v in sorted(types.items()) if v.msg_type == "sensor_msgs/Image")
+        info_topic = next(t for t, v in types.items() if v.msg_type == "sensor_msgs/CameraInfo")
+        for topic, msg, _ in bag.read_messages(topics=[info_topic, image_topic]):
+            if topic == info_topic:
                 info = msg
                 continue
+            if msg.header.stamp.to_nsec() not in frames:
+                continue  # a frame the replay dropped (its camera_info came after it)
             frame = frames[msg.header.stamp.to_nsec()]
+            cam = ho.camera_from_info(info)
+            distorted += any(cam.D)
             hands = [ho.Hand(h["side"], h["tracker_position"]) for h in frame["hands"]]
-            results = estimator.estimate(ho.depth_from_image(msg), ho.camera_from_info(info), hands)
+            results = estimator.estimate(ho.depth_from_image(msg), cam, hands)
             for r, h in zip(results, frame["hands"]):
                 q, p = np.array(r.quaternion), np.array(h["orientation_xyzw"])
                 assert min(np.abs(q - p).max(), np.abs(q + p).max()) < 1e-5
                 assert np.abs(r.center - np.array(h["center"])).max() < 1e-5
                 compared += 1
-    assert compared == replay["hands"] >= 200
+    assert compared == replay["hands"] >= (200 if sensor == "kinect" else 10)
+    assert (distorted > 0) == (sensor == "azure_nfov")
+
+
+def test_a_distorted_frame_is_undistorted_before_the_networks_see_it(estimator):
+    """A camera_info's distortion is undone, as the node does: the answer differs from the one
+    that ignores it, and zero coefficients are no distortion."""
+    depth, labels = ho.render_scene(seed=11, sensor="azure_nfov")
+    pinhole = labels["camera"]
+    hand = [ho.Hand(labels["side"], labels["tracker_guess"])]
+    d = (0.54, -0.06, 0.0001, -0.0001, -0.003, 0.88, 0.08, -0.02)
+    lens = ho.Camera(pinhole.fx, pinhole.fy, pinhole.cx, pinhole.cy, pinhole.width, pinhole.height, "rational_polynomial", d)
+    [plain] = estimator.estimate(depth, pinhole, hand)
+    [undone] = estimator.estimate(depth, lens, hand)
+    [zero] = estimator.estimate(depth, ho.Camera(pinhole.fx, pinhole.fy, pinhole.cx, pinhole.cy, pinhole.width, pinhole.height, "plumb_bob", (0.0,) * 5), hand)
+    assert plain.ok and undone.ok
+    assert np.abs(np.array(plain.quaternion) - np.array(zero.quaternion)).max() == 0
+    assert np.abs(plain.center - undone.center).max() > 1e-4
+    as_dict = dict(fx=pinhole.fx, fy=pinhole.fy, cx=pinhole.cx, cy=pinhole.cy, distortion_model="rational_polynomial", D=d)
+    [from_dict] = estimator.estimate(depth, as_dict, hand)
+    assert np.abs(from_dict.center - undone.center).max() == 0
+    with pytest.raises(ho.CameraError, match="equidistant"):
+        estimator.estimate(depth, ho.Camera(pinhole.fx, pinhole.fy, pinhole.cx, pinhole.cy, None, None, "equidistant", (0.1,)), hand)
+    with pytest.raises(ho.CameraError, match="not numbers"):
+        estimator.estimate(depth, ho.Camera(pinhole.fx, pinhole.fy, pinhole.cx, pinhole.cy, None, None, "plumb_bob", ("x",)), hand)
 
 
 def test_the_gil_is_released_while_estimating(estimator, scene):

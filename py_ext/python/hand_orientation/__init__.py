@@ -98,8 +98,12 @@ __all__ = [
 
 @dataclass(frozen=True)
 class Camera:
-    """Pinhole intrinsics in pixels (no distortion), and the image size (``None``: the depth
-    array's, where one is given)."""
+    """Pinhole intrinsics in pixels, the image size (``None``: the depth array's, where one is
+    given) and the lens distortion as a ``sensor_msgs/CameraInfo`` gives it
+    (``distortion_model`` ``"plumb_bob"`` or ``"rational_polynomial"`` and its coefficients
+    ``D``; empty or all-zero ``D``: a rectified image). A distorted image (the Azure Kinect
+    driver's raw depth) is resampled onto the pinhole camera of the same intrinsics before the
+    networks see it, as the node does."""
 
     fx: float
     fy: float
@@ -107,6 +111,8 @@ class Camera:
     cy: float
     width: Optional[int] = None
     height: Optional[int] = None
+    distortion_model: str = ""
+    D: tuple = ()
 
     @staticmethod
     def xtion_vga() -> "Camera":
@@ -115,7 +121,8 @@ class Camera:
 
     @staticmethod
     def of(camera: Any) -> "Camera":
-        """A :class:`Camera` from a Camera, a dict (fx, fy, cx, cy, width, height), a
+        """A :class:`Camera` from a Camera, a dict (fx, fy, cx, cy, width, height[,
+        distortion_model, D]), a
         ``sensor_msgs/CameraInfo`` (its ``K``) or any object with those attributes.
         Raises :class:`CameraError` for anything else, or for values that are not numbers."""
         try:
@@ -124,7 +131,8 @@ class Camera:
             elif isinstance(camera, Mapping):
                 try:
                     cam = Camera(float(camera["fx"]), float(camera["fy"]), float(camera["cx"]), float(camera["cy"]),
-                                 _size(camera.get("width")), _size(camera.get("height")))
+                                 _size(camera.get("width")), _size(camera.get("height")),
+                                 str(camera.get("distortion_model", "")), tuple(camera.get("D", ())))
                 except KeyError as e:
                     raise CameraError(f"camera dict lacks {e.args[0]!r} (needs fx, fy, cx, cy; width, height)") from None
             elif hasattr(camera, "K") and hasattr(camera, "width"):
@@ -147,7 +155,23 @@ class Camera:
         rows, cols = int(shape[0]), int(shape[1])
         return Camera(self.fx, self.fy, self.cx, self.cy,
                       cols if self.width is None else self.width,
-                      rows if self.height is None else self.height)
+                      rows if self.height is None else self.height,
+                      self.distortion_model, self.D)
+
+    def _distortion(self):
+        """``(distortion_model, D)`` for the native layer, or ``None`` without distortion."""
+        try:
+            d = [float(c) for c in self.D]
+        except (TypeError, ValueError, OverflowError) as e:
+            raise CameraError(f"distortion coefficients D are not numbers: {e}") from None
+        if not any(d):
+            return None
+        if len(d) > 64:
+            raise CameraError(f"{len(d)} distortion coefficients: a camera_info has at most 8 non-zero")
+        if not isinstance(self.distortion_model, str):
+            raise CameraError(f"distortion_model must be a str, not {type(self.distortion_model).__name__}")
+        _check_text("distortion_model", self.distortion_model)
+        return (self.distortion_model, d)
 
     def _tuple(self):
         # a camera without a size is 640×480 only where no array tells it (project, unproject)
@@ -262,9 +286,9 @@ class HandResult:
         return self.error is None
 
 
-def _result(raw: dict, hand: Hand) -> HandResult:
+def _result(raw: dict, hand: Hand, detection_score: Optional[float] = None) -> HandResult:
     if raw.get("error") is not None:
-        return HandResult(side=raw["side"], user_id=hand.user_id, tracker_frame=hand.tracker_frame, error=raw["error"])
+        return HandResult(side=raw["side"], user_id=hand.user_id, tracker_frame=hand.tracker_frame, error=raw["error"], detection_score=detection_score)
     return HandResult(
         side=raw["side"],
         user_id=hand.user_id,
@@ -280,6 +304,7 @@ def _result(raw: dict, hand: Hand) -> HandResult:
         heads={k: tuple(v) for k, v in raw["heads"].items()},
         disagreement_deg=raw["disagreement_deg"],
         confidence=raw["confidence"],
+        detection_score=detection_score,
     )
 
 
@@ -437,30 +462,26 @@ class Estimator:
         :data:`MAX_HANDS` are estimated, each one beyond gets its own error, and more than
         4096 raise :class:`InputError`. Returns one :class:`HandResult` per guess, in order.
         """
-        if hands is None:
-            found = self.detect(depth, camera, stamp=stamp, track=track)
-            guesses = [Hand(d.side, d.position, d.track_id) for d in found]
-            results = self.estimate(depth, camera, guesses)
-            for r, d in zip(results, found):
-                r.detection_score = d.score
-            # two detections the pose stage put on one hand are that hand, once
-            keep = _native.distinct_hands([tuple(r.center) if r.ok else None for r in results])
-            return [r for r, k in zip(results, keep) if k]
         cam = Camera.of(camera)
-        # beyond MAX_HANDS a hand gets its own error; an endless iterable is refused
-        try:
-            hands = iter(hands)
-        except TypeError:
-            raise InputError(f"hands must be an iterable of hand guesses, not {type(hands).__name__}") from None
-        guesses = [Hand.of(h) for h in itertools.islice(hands, _MAX_GUESSES + 1)]
-        if len(guesses) > _MAX_GUESSES:
-            raise InputError(f"more than {_MAX_GUESSES} hand guesses in one call")
+        if hands is not None:
+            # beyond MAX_HANDS a hand gets its own error; an endless iterable is refused
+            try:
+                hands = iter(hands)
+            except TypeError:
+                raise InputError(f"hands must be an iterable of hand guesses, not {type(hands).__name__}") from None
+            guesses = [Hand.of(h) for h in itertools.islice(hands, _MAX_GUESSES + 1)]
+            if len(guesses) > _MAX_GUESSES:
+                raise InputError(f"more than {_MAX_GUESSES} hand guesses in one call")
         if not isinstance(depth, np.ndarray):
             raise InputError(f"depth must be a numpy array, not {type(depth).__name__}")
         if depth.ndim == 2:
             cam = cam.sized(depth.shape)
-        raw = self._native.estimate(depth, cam._tuple(), [(h.side, tuple(float(v) for v in h.position)) for h in guesses])
-        return [_result(r, h) for r, h in zip(raw, guesses)]
+        distortion = cam._distortion()
+        if hands is None:
+            raw = self._native.estimate(depth, cam._tuple(), None, distortion, _stamp(stamp), bool(track))
+            return [_result(r, Hand(r["side"], tuple(r["position"]), r["track_id"]), r["detection_score"]) for r in raw]
+        raw = self._native.estimate(depth, cam._tuple(), [(h.side, tuple(float(v) for v in h.position)) for h in guesses], distortion)
+        return [_result(r, guesses[r["given"]]) for r in raw]
 
     def estimate_ros(self, image: Any, info: Any, tf_buffer: Any = None, **tracker) -> list:
         """:meth:`estimate` from a ``sensor_msgs/Image``, its ``sensor_msgs/CameraInfo`` and a
@@ -518,13 +539,16 @@ def depth_from_image(msg: Any) -> np.ndarray:
 
 
 def camera_from_info(msg: Any) -> Camera:
-    """A ``sensor_msgs/CameraInfo`` as a :class:`Camera` (from ``K``); :class:`CameraError` if
-    the camera is uncalibrated (all-zero ``K``)."""
+    """A ``sensor_msgs/CameraInfo`` as a :class:`Camera`: ``K``, the size, and the distortion
+    (``distortion_model``, ``D``) that the estimate undoes as the node does; :class:`CameraError`
+    if the camera is uncalibrated (all-zero ``K``)."""
     k = list(msg.K)
     if len(k) != 9 or k[0] <= 0 or k[4] <= 0:
         frame = getattr(getattr(msg, "header", None), "frame_id", "?")
         raise CameraError(f"camera_info of frame {frame!r} has no calibration (K = {k})")
-    return Camera(k[0], k[4], k[2], k[5], int(msg.width), int(msg.height))
+    model = getattr(msg, "distortion_model", "") or ""
+    d = tuple(itertools.islice(getattr(msg, "D", ()) or (), 65))
+    return Camera(k[0], k[4], k[2], k[5], int(msg.width), int(msg.height), str(model), d)
 
 
 def hands_from_tf(tf_buffer: Any, image_frame: str, stamp: Any, *,

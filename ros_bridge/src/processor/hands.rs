@@ -128,7 +128,7 @@ pub const DETECTOR_PATTERN: &str = "{side}_hand_{id}";
 /// Beside a tracker, the detector's own hands get names a tracker does not use.
 pub const DETECTOR_PATTERN_BESIDE_TRACKER: &str = "{side}_hand_detected_{id}";
 /// A tracker hand and a detection nearer than this are the same hand (m).
-pub const SAME_HAND_M: f64 = 0.12;
+pub const SAME_HAND_M: f64 = estimator_core::frame::SAME_AS_GIVEN_M;
 /// Pairs of a tracker hand and a detection the side check counts before it decides.
 pub const SIDE_CHECK_PAIRS: u32 = 30;
 

@@ -13,9 +13,11 @@ use std::collections::HashMap;
 use std::time::Instant;
 
 use crate::depth::RosDepth;
+use estimator_core::frame::{
+    Detect, FrameError as CoreFrameError, FrameHand, FrameInput, FramePath, HandOrigin,
+};
 use estimator_core::pipeline::{
-    distinct_hands, ms_since, Estimator, HandEstimate, HandGuess, Published, StageTimes,
-    DISTINCT_HANDS_M,
+    ms_since, EstimateError, Estimator, HandEstimate, HandGuess, Published, StageTimes,
 };
 use estimator_core::PinholeCamera;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion};
@@ -26,8 +28,7 @@ use crate::msg::std_msgs::Header;
 use crate::msg::visualization_msgs::MarkerArray;
 use crate::tf::{frame_id, nanos, LookupError, Nanos, TfBuffer};
 use crate::{camera_from_info, depth_of_image, distortion_from_info, point_msg, quaternion_msg};
-use estimator_core::geometry::{Distortion, Undistorter};
-use estimator_core::tracking::{HandTracker, TrackedHand};
+use estimator_core::geometry::Distortion;
 
 mod hands;
 mod markers;
@@ -148,6 +149,16 @@ impl From<&LookupError> for TfProblem {
     }
 }
 
+/// The kind of problem an estimate's error is.
+fn skip_kind(e: &EstimateError) -> SkipKind {
+    match e {
+        EstimateError::Input(e) => SkipKind::Input(e.kind()),
+        EstimateError::TooManyHands { .. } => SkipKind::Input("too_many_hands"),
+        EstimateError::DegenerateFit { .. } => SkipKind::Input("degenerate_fit"),
+        _ => SkipKind::Model,
+    }
+}
+
 /// A hand of the tracker that got no estimate this frame, and why.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Skipped {
@@ -203,20 +214,17 @@ struct Filtered {
 pub struct FrameProcessor {
     pub config: ProcessorConfig,
     filtered: HashMap<String, Filtered>,
-    /// The resampling of the last distorted camera's images onto its pinhole image.
-    undistorter: Option<Undistorter>,
-    /// Ids of the detector's hands.
-    tracks: HandTracker,
+    /// The core's frame path: the undistortion map and the tracks of detected hands.
+    path: FramePath,
     pub side_check: SideCheck,
 }
 
 impl FrameProcessor {
     pub fn new(config: ProcessorConfig) -> Self {
         Self {
-            tracks: HandTracker::new(config.tracking),
+            path: FramePath::new(config.tracking),
             config,
             filtered: HashMap::new(),
-            undistorter: None,
             side_check: SideCheck::default(),
         }
     }
@@ -326,191 +334,73 @@ impl FrameProcessor {
         let mut times = FrameTimes::default();
         let started = Instant::now();
         let (depth, camera) = Self::frame_inputs(image, info)?;
-        // a distorted image (the Azure Kinect's raw depth) is resampled onto its pinhole camera
         let distortion = match info {
             Some(info) => distortion_from_info(info)?,
             None => Distortion::None,
-        };
-        let undistorted = if distortion.is_none() {
-            None
-        } else {
-            let u = match self.undistorter.take() {
-                Some(u) if u.is_for(&camera, &distortion) => u,
-                _ => Undistorter::new(camera, distortion),
-            };
-            let out = u
-                .apply(&depth.view())
-                .map_err(|source| crate::Error::Image {
-                    frame_id: image.header.frame_id.clone(),
-                    source,
-                });
-            self.undistorter = Some(u);
-            Some(out?)
-        };
-        let view = match &undistorted {
-            Some(image) => image.view(),
-            None => depth.view(),
         };
         times.decode_ms = ms_since(started);
         let started = Instant::now();
         let image_frame = frame_id(&image.header.frame_id).to_string();
         let stamp = nanos(&image.header.stamp);
-        let (mut found, mut skipped) = if self.config.hands_from == HandsFrom::Detector {
+        let (tracker, mut skipped) = if self.config.hands_from == HandsFrom::Detector {
             (Vec::new(), Vec::new())
         } else {
             self.guesses(tf, &image_frame, stamp)
         };
         times.tf_ms = ms_since(started);
-        let from_tracker = found.len();
-        let started = Instant::now();
-        let mut notes = Vec::new();
         let checking = self.config.check_sides && self.side_check.decided.is_none();
-        if self.config.hands_from != HandsFrom::Tracker || checking {
-            let (detections, tracked) = if self.config.hands_from == HandsFrom::Tracker {
-                (estimator.detect(&view, &camera)?, Vec::new())
-            } else {
-                estimator.detect_tracked(&view, &camera, &mut self.tracks, stamp as f64 * 1e-9)?
-            };
-            if checking {
-                notes.extend(self.check_sides(&found, &detections));
-            }
-            if self.config.hands_from != HandsFrom::Tracker {
-                let detected = self.tracked(&tracked);
-                let beside_tracker: Vec<Point3<f64>> =
-                    found.iter().map(|(_, g)| g.position_in_camera).collect();
-                found.extend(detected.into_iter().filter(|(_, g)| {
-                    beside_tracker
-                        .iter()
-                        .all(|p| (p - g.position_in_camera).norm() >= SAME_HAND_M)
-                }));
-            }
-        }
-        times.detect_ms = ms_since(started);
-        let guesses: Vec<HandGuess> = found.iter().map(|(_, g)| *g).collect();
-        let results = if guesses.is_empty() {
-            Vec::new()
-        } else {
-            estimator.estimate_timed(&view, &camera, &guesses, &mut times.estimate)
+        let detect = match self.config.hands_from {
+            HandsFrom::Tracker if checking => Detect::Compare,
+            HandsFrom::Tracker => Detect::Off,
+            HandsFrom::Detector | HandsFrom::Both => Detect::Tracked,
         };
+        let given: Vec<HandGuess> = tracker.iter().map(|(_, g)| *g).collect();
+        let input = FrameInput {
+            depth: depth.view(),
+            camera,
+            distortion,
+            stamp_s: stamp as f64 * 1e-9,
+            given: &given,
+            detect,
+        };
+        let frame = self.path.process(estimator, &input).map_err(|e| match e {
+            CoreFrameError::Undistort(source) => FrameError::Image(crate::Error::Image {
+                frame_id: image.header.frame_id.clone(),
+                source,
+            }),
+            CoreFrameError::Detector(e) => FrameError::Detector(e),
+        })?;
+        times.decode_ms += frame.times.undistort_ms;
+        times.detect_ms = frame.times.detect_ms;
+        times.estimate = frame.times.estimate;
+        let mut notes = Vec::new();
+        if checking {
+            notes.extend(self.check_sides(&tracker, &frame.detections));
+        }
         let started = Instant::now();
-
         let header = Header {
             seq: 0,
             stamp: image.header.stamp,
-            frame_id: image_frame.clone(),
+            frame_id: image_frame,
         };
         let mut hands = Vec::new();
         let mut estimates = Vec::new();
         let mut transforms = Vec::new();
-        // a detector's hand that the pose stage put on a hand published before it is that hand
-        let centres: Vec<_> = results
-            .iter()
-            .map(|r| r.as_ref().ok().map(|e| e.center_in_camera))
-            .collect();
-        let droppable: Vec<bool> = (0..found.len()).map(|i| i >= from_tracker).collect();
-        let distinct = distinct_hands(&centres, &droppable, DISTINCT_HANDS_M);
-        for (((frame, guess), result), distinct) in found.iter().zip(results).zip(distinct) {
-            if !distinct {
-                continue;
-            }
-            let estimate = match result {
-                Ok(e) => e,
-                Err(e) => {
-                    let kind = match &e {
-                        estimator_core::pipeline::EstimateError::Input(e) => {
-                            SkipKind::Input(e.kind())
-                        }
-                        estimator_core::pipeline::EstimateError::TooManyHands { .. } => {
-                            SkipKind::Input("too_many_hands")
-                        }
-                        estimator_core::pipeline::EstimateError::DegenerateFit { .. } => {
-                            SkipKind::Input("degenerate_fit")
-                        }
-                        _ => SkipKind::Model,
-                    };
-                    skipped.push(Skipped {
-                        frame: frame.name.clone(),
-                        kind,
-                        reason: e.to_string(),
-                        expected: false,
-                    });
+        for hand in frame.hands {
+            let name = match hand.origin {
+                HandOrigin::Given(i) => tracker[i].0.clone(),
+                HandOrigin::Detected { track_id, .. } => self.detected_frame(track_id, &hand),
+            };
+            match self.published(&header, stamp, &name, &hand, &mut transforms) {
+                Ok(h) => hands.push(h),
+                Err(s) => {
+                    skipped.push(s);
                     continue;
                 }
-            };
-            let Some(published) = self.config.head.rotation(&estimate) else {
-                skipped.push(Skipped {
-                    frame: frame.name.clone(),
-                    kind: SkipKind::Head,
-                    reason: format!("head {} is not loaded", self.config.head),
-                    expected: false,
-                });
-                continue;
-            };
-            let raw_rotation = UnitQuaternion::from_rotation_matrix(&published);
-            let (rotation, center) =
-                self.filter(&frame.name, stamp, raw_rotation, estimate.center_in_camera);
-            let child = format!("{}{}", frame.name, self.config.frame_suffix);
-            transforms.push(TransformStamped {
-                header: header.clone(),
-                child_frame_id: child.clone(),
-                transform: crate::tf::transform_msg(&Isometry3::from_parts(
-                    Translation3::from(center.coords),
-                    rotation,
-                )),
-            });
-            let keypoints = estimate
-                .heads
-                .iter()
-                .find_map(|h| h.keypoints)
-                .map(|k| {
-                    vec![
-                        point_msg(&k.wrist),
-                        point_msg(&k.index_root),
-                        point_msg(&k.pinkie_root),
-                    ]
-                })
-                .unwrap_or_default();
-            let joints = estimate.joints().unwrap_or_default();
-            if self.config.joint_frames {
-                for ((p, _), name) in joints.iter().zip(estimator_core::JOINT_NAMES) {
-                    transforms.push(TransformStamped {
-                        header: header.clone(),
-                        child_frame_id: format!("{child}_{}", name.replace('-', "_")),
-                        transform: crate::tf::transform_msg(&Isometry3::from_parts(
-                            Translation3::from(p.coords),
-                            rotation,
-                        )),
-                    });
-                }
             }
-            hands.push(HandOrientation {
-                side: frame.side.as_str().into(),
-                user_id: frame.user,
-                tracker_frame: frame.name.clone(),
-                frame: child,
-                tracker_position: point_msg(&guess.position_in_camera),
-                center: point_msg(&center),
-                center_u: estimate.center_px.x,
-                center_v: estimate.center_px.y,
-                orientation: quaternion_msg(&rotation),
-                head: self.config.head.name(),
-                keypoints,
-                joints: joints.iter().map(|(p, _)| point_msg(p)).collect(),
-                joint_spread: joints.iter().map(|(_, s)| *s).collect(),
-                heads: estimate
-                    .heads
-                    .iter()
-                    .map(|h| HeadResult {
-                        head: h.head.name().into(),
-                        orientation: quaternion_msg(&UnitQuaternion::from_rotation_matrix(
-                            &h.camera_from_hand,
-                        )),
-                    })
-                    .collect(),
-                disagreement_deg: estimate.disagreement_rad.to_degrees(),
-                confidence: estimate.confidence(),
-            });
-            estimates.push(estimate);
+            if let Ok(e) = hand.estimate {
+                estimates.push(e);
+            }
         }
         let markers = self.markers(&header, &hands);
         let array = HandOrientationArray {
@@ -530,28 +420,106 @@ impl FrameProcessor {
         })
     }
 
-    /// The tracked hands with frame names of their ids.
-    fn tracked(&self, tracked: &[TrackedHand]) -> Vec<(TrackerFrame, HandGuess)> {
-        tracked
+    /// One hand's message and tf frames (pushed to `transforms`), or why it has none.
+    fn published(
+        &mut self,
+        header: &Header,
+        stamp: Nanos,
+        frame: &TrackerFrame,
+        hand: &FrameHand,
+        transforms: &mut Vec<TransformStamped>,
+    ) -> Result<HandOrientation, Skipped> {
+        let skip = |kind, reason| Skipped {
+            frame: frame.name.clone(),
+            kind,
+            reason,
+            expected: false,
+        };
+        let estimate = match &hand.estimate {
+            Ok(e) => e,
+            Err(e) => return Err(skip(skip_kind(e), e.to_string())),
+        };
+        let Some(published) = self.config.head.rotation(estimate) else {
+            return Err(skip(
+                SkipKind::Head,
+                format!("head {} is not loaded", self.config.head),
+            ));
+        };
+        let raw_rotation = UnitQuaternion::from_rotation_matrix(&published);
+        let (rotation, center) =
+            self.filter(&frame.name, stamp, raw_rotation, estimate.center_in_camera);
+        let child = format!("{}{}", frame.name, self.config.frame_suffix);
+        let at = |p: &Point3<f64>| TransformStamped {
+            header: header.clone(),
+            child_frame_id: child.clone(),
+            transform: crate::tf::transform_msg(&Isometry3::from_parts(
+                Translation3::from(p.coords),
+                rotation,
+            )),
+        };
+        transforms.push(at(&center));
+        let joints = estimate.joints().unwrap_or_default();
+        if self.config.joint_frames {
+            for ((p, _), name) in joints.iter().zip(estimator_core::JOINT_NAMES) {
+                transforms.push(TransformStamped {
+                    child_frame_id: format!("{child}_{}", name.replace('-', "_")),
+                    ..at(p)
+                });
+            }
+        }
+        let keypoints = estimate
+            .heads
             .iter()
-            .map(|t| {
-                let name = self
-                    .config
-                    .detector_pattern
-                    .replace("{side}", t.side.as_str())
-                    .replace("{id}", &t.id.to_string());
-                let guess = t.hand().guess();
-                let user = u8::try_from(t.id).unwrap_or(u8::MAX);
-                (
-                    TrackerFrame {
-                        name,
-                        side: t.side,
-                        user,
-                    },
-                    guess,
-                )
+            .find_map(|h| h.keypoints)
+            .map(|k| {
+                vec![
+                    point_msg(&k.wrist),
+                    point_msg(&k.index_root),
+                    point_msg(&k.pinkie_root),
+                ]
             })
-            .collect()
+            .unwrap_or_default();
+        Ok(HandOrientation {
+            side: frame.side.as_str().into(),
+            user_id: frame.user,
+            tracker_frame: frame.name.clone(),
+            frame: child,
+            tracker_position: point_msg(&hand.guess.position_in_camera),
+            center: point_msg(&center),
+            center_u: estimate.center_px.x,
+            center_v: estimate.center_px.y,
+            orientation: quaternion_msg(&rotation),
+            head: self.config.head.name(),
+            keypoints,
+            joints: joints.iter().map(|(p, _)| point_msg(p)).collect(),
+            joint_spread: joints.iter().map(|(_, s)| *s).collect(),
+            heads: estimate
+                .heads
+                .iter()
+                .map(|h| HeadResult {
+                    head: h.head.name().into(),
+                    orientation: quaternion_msg(&UnitQuaternion::from_rotation_matrix(
+                        &h.camera_from_hand,
+                    )),
+                })
+                .collect(),
+            disagreement_deg: estimate.disagreement_rad.to_degrees(),
+            confidence: estimate.confidence(),
+        })
+    }
+
+    /// A detected hand's frame name, from its track's id.
+    fn detected_frame(&self, track_id: u32, hand: &FrameHand) -> TrackerFrame {
+        let side = hand.guess.side;
+        TrackerFrame {
+            name: self
+                .config
+                .detector_pattern
+                .replace("{side}", side.as_str())
+                .replace("{id}", &track_id.to_string()),
+            side,
+            user: u8::try_from(track_id).unwrap_or(u8::MAX),
+        }
     }
 
     /// Counts the tracker hands that a detection lies near, by whether the two name the same
