@@ -295,7 +295,21 @@ fn checked_by_position(core: &RosCore) -> serde_json::Value {
 /// finds the hands with the detector and publishes a frame per hand, named by its track.
 #[test]
 fn the_camera_only_launch_file_publishes_hand_frames_from_the_depth_alone() {
-    let core = RosCore::start("camera_only");
+    camera_only_on("kinect", 0.6, 35.0);
+}
+
+/// The camera-only launch file with another simulated camera than the Kinect (its driver
+/// publishes on other topics): the simulator publishes where the node listens, and the node
+/// answers.
+#[test]
+fn the_camera_only_launch_file_runs_with_every_simulated_camera() {
+    // the D435's frames at 2.5 m and beyond are the detector's hardest (docs/detector.md)
+    camera_only_on("d435", 0.3, 60.0);
+}
+
+fn camera_only_on(sensor: &str, min_found: f64, max_error_deg: f64) {
+    let core = RosCore::start(&format!("camera_only_{sensor}"));
+    let sensor_arg = format!("sensor:={sensor}");
     let mut roslaunch = core.spawn(
         "roslaunch",
         "roslaunch",
@@ -304,6 +318,7 @@ fn the_camera_only_launch_file_publishes_hand_frames_from_the_depth_alone() {
             "camera_only.launch",
             "sim:=true",
             "rate:=10",
+            &sensor_arg,
             &detector_arg(),
         ],
     );
@@ -321,19 +336,47 @@ fn the_camera_only_launch_file_publishes_hand_frames_from_the_depth_alone() {
         live["truth_hands"].as_u64().unwrap_or(0),
     );
     assert!(
-        seen >= 40 && found as f64 >= 0.6 * seen as f64,
-        "{live}\n{}",
+        seen >= 40 && found as f64 >= min_found * seen as f64,
+        "{sensor}: {live}\n{}",
         roslaunch.output()
     );
     assert!(
         live["same_side_share"].as_f64().unwrap_or(0.0) >= 0.9,
-        "{live}"
+        "{sensor}: {live}"
     );
     assert!(
-        live["orientation_mean_deg"].as_f64().unwrap_or(90.0) < 35.0,
-        "{live}"
+        live["orientation_mean_deg"].as_f64().unwrap_or(90.0) < max_error_deg,
+        "{sensor}: {live}"
+    );
+    assert!(
+        !roslaunch.output().contains("no depth image"),
+        "{}",
+        roslaunch.output()
     );
     assert!(roslaunch.is_running());
+}
+
+/// A node that gets no depth image says so every few seconds, naming the topic it listens on
+/// (remapped), so a launch line with the wrong topic does not idle in silence.
+#[test]
+fn a_node_without_frames_warns_naming_its_topic() {
+    let core = RosCore::start("silence");
+    let mut node = core.spawn(
+        "node",
+        release_bin("hand_orientation_node"),
+        &[
+            "depth/image_raw:=/nowhere/depth/image_raw",
+            "__name:=hand_orientation",
+        ],
+    );
+    assert!(
+        node.saw(
+            "no depth image yet on /nowhere/depth/image_raw",
+            Duration::from_secs(40)
+        ),
+        "{}",
+        node.output()
+    );
 }
 
 /// A tracker that names every hand by the other side (`~tracker_swaps_sides` of the simulator):

@@ -5,7 +5,7 @@
 <launch>
   <arg name="detector" default="" doc="the hand detector's weights (empty: detector.ot in the model folder)"/>
   <arg name="sensor" default="kinect" doc="the simulated camera: kinect, astra, sr305, d415, d435, d455, azure_nfov, azure_wfov, kinect_v2"/>
-  <arg name="image" default="camera/depth/image_raw" doc="the topic the simulated driver publishes depth on"/>
+  <arg name="image" default="camera/depth/image_raw" doc="the topic the simulated camera publishes depth on and the node listens to"/>
   <arg name="camera_info" default="camera/depth/camera_info"/>
   <arg name="people" default="2"/>
   <arg name="rate" default="15"/>
@@ -24,6 +24,9 @@
     <param name="sensor" value="$(arg sensor)"/>
     <param name="tracker" value="$(arg tracker)"/>
     <param name="tracker_swaps_sides" value="$(arg tracker_swaps_sides)"/>
+    <!-- the simulated camera publishes where the node listens, whichever sensor it is -->
+    <param name="image_topic" value="$(arg image)"/>
+    <param name="camera_info_topic" value="$(arg camera_info)"/>
   </node>
   <include file="$(find hand_orientation)/launch/node.launch">
     <arg name="detector" value="$(arg detector)"/>

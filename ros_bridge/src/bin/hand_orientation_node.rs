@@ -118,6 +118,10 @@ struct Camera {
     answered: AtomicU64,
     dropped: AtomicU64,
     throttle: Throttle,
+    /// The depth topic as the node resolved it (remappings applied), for the silence warning.
+    image_topic: String,
+    /// When the last depth image arrived (ms since the node started; 0: none yet).
+    last_frame_ms: AtomicU64,
 }
 
 impl Camera {
@@ -207,6 +211,9 @@ fn handle_image(
 ) {
     let received = Instant::now();
     camera.frames.fetch_add(1, Ordering::Relaxed);
+    camera
+        .last_frame_ms
+        .store(since_start_ms().max(1), Ordering::Relaxed);
     let info = camera.info.lock().map(|i| i.clone()).unwrap_or(None);
     // wait (at most the tolerance) for the tracker's answer to this frame
     let stamp = ros_bridge::tf::nanos(&image.header.stamp);
@@ -332,6 +339,51 @@ fn handle_image(
     ros_info_throttle!(60.0, "{}", camera.counts());
 }
 
+/// A camera that sends no depth image for this long gets a warning naming its topic (s).
+const SILENCE_WARN_S: u64 = 5;
+
+/// Milliseconds since the node started.
+fn since_start_ms() -> u64 {
+    static START: std::sync::OnceLock<Instant> = std::sync::OnceLock::new();
+    let ms = START.get_or_init(Instant::now).elapsed().as_millis();
+    u64::try_from(ms).unwrap_or(u64::MAX)
+}
+
+/// `topic` as the node resolves it: its namespace and the remappings of the command line.
+fn resolved(topic: &str) -> String {
+    // rosrust resolves a parameter's name as it does a topic's (namespace, remappings)
+    rosrust::param(topic).map_or_else(|| topic.to_string(), |p| p.name().to_string())
+}
+
+/// Warns, every [`SILENCE_WARN_S`] seconds while it lasts, about each camera that has sent no
+/// depth image for that long: a node listening on the wrong topic says so. Ends with the node.
+fn watch_silence(cameras: Vec<Arc<Camera>>) -> std::thread::JoinHandle<()> {
+    std::thread::spawn(move || {
+        let mut warned_ms = vec![0u64; cameras.len()];
+        while rosrust::is_ok() {
+            std::thread::sleep(std::time::Duration::from_millis(200));
+            let now = since_start_ms();
+            for (camera, warned) in cameras.iter().zip(&mut warned_ms) {
+                let last = camera.last_frame_ms.load(Ordering::Relaxed);
+                let quiet = now.saturating_sub(last.max(*warned));
+                if quiet >= SILENCE_WARN_S * 1000 {
+                    *warned = now;
+                    let what = if last == 0 {
+                        "no depth image yet".to_string()
+                    } else {
+                        format!("no depth image for {} s", now.saturating_sub(last) / 1000)
+                    };
+                    ros_warn!(
+                        "{}: {what} on {} (is the camera running, and publishing on that topic?)",
+                        camera.name,
+                        camera.image_topic
+                    );
+                }
+            }
+        }
+    })
+}
+
 /// `~max_message_mb`: the largest message (MiB) a connection may announce before it is cut.
 const DEFAULT_MAX_MESSAGE_MB: usize = 128;
 
@@ -347,7 +399,8 @@ const TF_QUEUE: usize = 64;
 
 fn run() -> Result<()> {
     rosrust::init("hand_orientation_node");
-    // a sender may announce up to 4 GiB per message; refuse beyond twice a 4096² float image
+    since_start_ms(); // the silence watch counts from here
+                      // a sender may announce up to 4 GiB per message; refuse beyond twice a 4096² float image
     let max_mb: usize = param("~max_message_mb", DEFAULT_MAX_MESSAGE_MB);
     rosrust::set_max_message_len(max_mb.clamp(1, 4096) << 20);
     // tf messages are small (openni_tracker sends one transform each, tf2 a few dozen): a
@@ -491,6 +544,8 @@ fn run() -> Result<()> {
             answered: AtomicU64::new(0),
             dropped: AtomicU64::new(0),
             throttle: Throttle::default(),
+            image_topic: resolved(&join(ns, "depth/image_raw")),
+            last_frame_ms: AtomicU64::new(0),
         });
         let cam = Arc::clone(&camera);
         keep.push(
@@ -526,14 +581,16 @@ fn run() -> Result<()> {
         ros_info!(
             "{}: depth from {} (queue {queue}), hands from {}, head {} (of {:?}), {settings}, models {models}",
             camera.name,
-            join(ns, "depth/image_raw"),
+            camera.image_topic,
             hands_from.name(),
             head,
             heads.iter().map(|h| h.name()).collect::<Vec<_>>()
         );
         counted.push(camera);
     }
+    let watch = watch_silence(counted.clone());
     rosrust::spin();
+    watch.join().ok();
     for camera in &counted {
         // after shutdown rosout is gone: the final count goes to stdout (the soak test reads it)
         println!("hand_orientation_node: {}", camera.counts());

@@ -11,7 +11,9 @@
 //! `~people` (2), `~seed` (7), `~tracker_latency` (0.033 s), `~truth_frames` (true), `~clean`
 //! (false: the Kinect noise model on), `~tracker` (true; false: a depth camera alone, no hand
 //! frames on /tf), `~tracker_swaps_sides` (false; true names every hand frame by the other side,
-//! as a tracker that mirrors the user does).
+//! as a tracker that mirrors the user does), `~image_topic` and `~camera_info_topic` (the
+//! simulated camera's driver's topics: `camera/depth/image_raw` for the Kinect,
+//! `camera/depth/image_rect_raw` for a RealSense, ...).
 
 use std::time::{Duration, Instant};
 
@@ -49,8 +51,11 @@ fn run() -> Result<()> {
     let world = SimWorld::new(seed, config);
 
     let driver = sim::driver(sensor);
-    let image_pub = rosrust::publish::<Image>(driver.image_topic, 2).map_err(ros_error)?;
-    let info_pub = rosrust::publish::<CameraInfo>(driver.info_topic, 2).map_err(ros_error)?;
+    // the launch files name the topics the node listens on; alone, the driver's own
+    let image_topic: String = param("~image_topic", driver.image_topic.to_string());
+    let info_topic: String = param("~camera_info_topic", driver.info_topic.to_string());
+    let image_pub = rosrust::publish::<Image>(&image_topic, 2).map_err(ros_error)?;
+    let info_pub = rosrust::publish::<CameraInfo>(&info_topic, 2).map_err(ros_error)?;
     let tf_pub = rosrust::publish::<TFMessage>("/tf", 100).map_err(ros_error)?;
     let mut static_pub = rosrust::publish::<TFMessage>("/tf_static", 1).map_err(ros_error)?;
     static_pub.set_latching(true);
@@ -62,7 +67,7 @@ fn run() -> Result<()> {
     ros_info!(
         "simulating {people} people (seed {seed}) at up to {rate} Hz seen by a {sensor} as {} publishes it ({}, frame {})",
         driver.package,
-        driver.image_topic,
+        image_topic,
         driver.optical_frame
     );
 
