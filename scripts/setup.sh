@@ -5,7 +5,8 @@
 #
 # Steps: Debian packages (libtorch, OpenBLAS, ROS 1, Python), the project venv (.venv, made from
 # Debian's /usr/bin/python3 with system site packages so rospy and torch import beside our
-# module), and the hand mesh asset. Each step names itself; the first failure stops the script
+# module), the hand mesh asset, the release binaries, and the Python module built into .venv.
+# Each step names itself; the first failure stops the script
 # with that step's name.
 set -euo pipefail
 
@@ -103,5 +104,21 @@ echo "hand_orientation_msgs for Python in ${msgs_out#"${root}/"}"
 # ---------------------------------------------------------------------------------------------
 say "build (release): hand_orientation, hand_orientation_node, hand_orientation_sim"
 (cd "${root}" && cargo build --quiet --release -p hand_orientation_cli -p ros_bridge -p ros_sim --bins)
+
+# ---------------------------------------------------------------------------------------------
+say "python module (hand_orientation, maturin develop --release into .venv)"
+# rebuilt when a source it is made of is newer than the last build; `import hand_orientation`
+# then works in .venv after this script alone
+stamp="${venv}/.hand_orientation_built"
+if [[ ! -f "${stamp}" ]] || ! "${venv}/bin/python" -c "import hand_orientation" 2>/dev/null \
+    || [[ -n "$(find "${root}/py_ext" "${root}/estimator_core" "${root}/synth" "${root}/Cargo.lock" \
+        -newer "${stamp}" -type f -print -quit)" ]]; then
+    (cd "${root}" && VIRTUAL_ENV="${venv}" PATH="${venv}/bin:${PATH}" PYO3_PYTHON="${venv}/bin/python" \
+        maturin develop --quiet --release --manifest-path py_ext/Cargo.toml)
+    touch "${stamp}"
+fi
+"${venv}/bin/python" -c "import hand_orientation" \
+    || { echo "the hand_orientation module does not import in .venv" >&2; false; }
+echo "hand_orientation for Python in .venv"
 
 echo "==> setup complete; for a shell with the ROS packages and tools:  source scripts/env.sh"

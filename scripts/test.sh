@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Runs every test of hand_orientation: set-up check, rustfmt, clippy, rustdoc, Rust unit / property / integration
-# tests, the Python extension built into .venv and its pytest suite.
+# tests, and the pytest suite of the Python extension that setup.sh built into .venv.
 #
 #   bash scripts/test.sh
 set -euo pipefail
@@ -24,9 +24,6 @@ echo "==> cargo test"
 # default-members: everything but py_ext, whose cdylib links against the interpreter that loads it
 cargo test --quiet
 
-echo "==> python extension (maturin develop --release into .venv)"
-VIRTUAL_ENV="${venv}" PATH="${venv}/bin:${PATH}" \
-    maturin develop --quiet --release --manifest-path py_ext/Cargo.toml
-
+# setup.sh built the Python extension into .venv (rebuilt there when its sources changed)
 echo "==> pytest"
 "${venv}/bin/python" -m pytest -q tests/python
