@@ -19,8 +19,15 @@ use serde::{Deserialize, Serialize};
 
 use crate::crop::{crop_into, mirror_crop, CropBox, Smoothing, CROP_LEN, CROP_SIZE};
 use crate::geometry::{camera_from_ray, mirror_rotation};
-use crate::model::Stage;
 use crate::{DepthView, DepthWindow, Error, PinholeCamera, Result, Side};
+
+/// The two stages: localization (the hand centre) and pose (the orientation).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Stage {
+    Localization,
+    Pose,
+}
 
 /// How the localization stage sizes its box around the tracker's guess.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

@@ -6,9 +6,8 @@ use tch::{Device, Kind, Tensor};
 use crate::CROP_SIZE;
 
 use super::meta::*;
-use super::net::Network;
 
-/// The inference form of a [`Network`], built once from its weights: every layer a convolution
+/// The inference form of a [`Network`](super::Network), built once from its weights: every layer a convolution
 /// (each batch norm folded into the convolution before it; the fully connected layers as
 /// convolutions whose kernel covers their whole input), and where libtorch has oneDNN (mkldnn),
 /// the weights reordered once into oneDNN's blocked layout, so that a forward runs on oneDNN from
@@ -83,7 +82,7 @@ fn flush_negligible(t: &Tensor) -> Result<Tensor, ModelError> {
     Ok(t * t.f_abs()?.f_ge(NEGLIGIBLE_WEIGHT)?.f_to_kind(Kind::Float)?)
 }
 
-/// `nn::BatchNormConfig::default().eps`, which [`Network`] uses.
+/// `nn::BatchNormConfig::default().eps`, which [`Network`](super::Network) uses.
 const BATCH_NORM_EPS: f64 = 1e-5;
 
 /// The weight and bias of `conv` followed by `bn` in evaluation mode, as one convolution.
@@ -103,48 +102,41 @@ fn fold_batch_norm(conv: &nn::Conv2D, bn: &nn::BatchNorm) -> Result<(Tensor, Ten
 }
 
 impl InferenceNet {
-    /// Folds and (with `onednn`) prepacks the weights of `net`. For the dense network the
-    /// form ends at the vote maps ([`crate::model::DenseNet::vote`] turns them into joints).
-    pub fn new(net: &Network, onednn: bool) -> Result<Self, ModelError> {
+    /// The inference form of the holistic shape: `convs` (each with its batch norm, a 2×2
+    /// max-pool and ReLU), then `fc1` (ReLU) and `fc2`, as convolutions over their whole input.
+    /// Its outputs are a vector per crop.
+    pub fn holistic(
+        convs: &[(nn::Conv2D, nn::BatchNorm)],
+        fc1: &nn::Linear,
+        fc2: &nn::Linear,
+        onednn: bool,
+    ) -> Result<Self, ModelError> {
         tch::no_grad(|| {
             let layer =
                 |weight: Tensor, bias: Tensor, dilation: Option<i64>, pool: bool, relu: bool| {
                     Layer::new(&weight, &bias, dilation, pool, relu, onednn)
                 };
             let mut layers = Vec::new();
-            match net {
-                Network::Holistic(net) => {
-                    for (conv, bn) in &net.convs {
-                        let (weight, bias) = fold_batch_norm(conv, bn)?;
-                        layers.push(layer(weight, bias, Some(1), true, true)?);
-                    }
-                    let channels = net.convs.last().map_or(1, |(c, _)| c.ws.size()[0]);
-                    let size = CROP_SIZE as i64 >> net.convs.len();
-                    for (fc, input, relu) in [
-                        (&net.fc1, [channels, size, size], true),
-                        (&net.fc2, [net.fc1.ws.size()[0], 1, 1], false),
-                    ] {
-                        let outputs = fc.ws.size()[0];
-                        let bias = fc.bs.as_ref().map_or_else(
-                            || Tensor::zeros(&[outputs], (Kind::Float, Device::Cpu)),
-                            Tensor::copy,
-                        );
-                        let weight = fc
-                            .ws
-                            .f_reshape(&[outputs, input[0], input[1], input[2]])?
-                            .f_contiguous()?;
-                        layers.push(layer(weight, bias, None, false, relu)?);
-                    }
-                }
-                Network::Dense(net) => {
-                    return Self::conv_stack(
-                        &net.convs,
-                        &net.dilations,
-                        super::dense::POOLS,
-                        &net.head,
-                        onednn,
-                    );
-                }
+            for (conv, bn) in convs {
+                let (weight, bias) = fold_batch_norm(conv, bn)?;
+                layers.push(layer(weight, bias, Some(1), true, true)?);
+            }
+            let channels = convs.last().map_or(1, |(c, _)| c.ws.size()[0]);
+            let size = CROP_SIZE as i64 >> convs.len();
+            for (fc, input, relu) in [
+                (fc1, [channels, size, size], true),
+                (fc2, [fc1.ws.size()[0], 1, 1], false),
+            ] {
+                let outputs = fc.ws.size()[0];
+                let bias = fc.bs.as_ref().map_or_else(
+                    || Tensor::zeros(&[outputs], (Kind::Float, Device::Cpu)),
+                    Tensor::copy,
+                );
+                let weight = fc
+                    .ws
+                    .f_reshape(&[outputs, input[0], input[1], input[2]])?
+                    .f_contiguous()?;
+                layers.push(layer(weight, bias, None, false, relu)?);
             }
             Ok(Self {
                 layers,

@@ -24,15 +24,9 @@ pub use heads::{Head, HeadOutput, KEYPOINT_DEPTH_SCALE_M};
 pub use inference::InferenceNet;
 pub use meta::{MetaError, ModelError, ModelMeta};
 pub use net::{Holistic, Network, StageNet};
+// the stages are the preprocessing's (each cuts its own crop); the networks are built per stage
+pub use crate::preprocess::Stage;
 pub use shipped::{find_shipped_models, shipped_models_dir};
-
-/// The two stages: localization (the hand centre) and pose (the orientation).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Stage {
-    Localization,
-    Pose,
-}
 
 use std::cell::Cell;
 use std::sync::atomic::{AtomicI32, Ordering};

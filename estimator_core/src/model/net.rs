@@ -21,6 +21,21 @@ pub enum Network {
 }
 
 impl Network {
+    /// Its inference form: batch norm folded and (with `onednn`) the weights prepacked. For the
+    /// dense network the form ends at the vote maps ([`DenseNet::vote`] turns them into joints).
+    pub fn inference(&self, onednn: bool) -> Result<InferenceNet, ModelError> {
+        match self {
+            Self::Holistic(net) => InferenceNet::holistic(&net.convs, &net.fc1, &net.fc2, onednn),
+            Self::Dense(net) => InferenceNet::conv_stack(
+                &net.convs,
+                &net.dilations,
+                super::dense::POOLS,
+                &net.head,
+                onednn,
+            ),
+        }
+    }
+
     fn new(root: &nn::Path<'_>, meta: &ModelMeta) -> Self {
         if meta.is_dense() {
             Self::Dense(DenseNet::new(
@@ -243,10 +258,10 @@ impl StageNet {
                 .map(|y| y.allclose(&expected, 1e-4, 1e-4, false))
                 .unwrap_or(false)
         };
-        let onednn = InferenceNet::new(&self.net, true).ok().filter(agrees);
+        let onednn = self.net.inference(true).ok().filter(agrees);
         let inference = match onednn {
             Some(f) => f,
-            None => InferenceNet::new(&self.net, false)?,
+            None => self.net.inference(false)?,
         };
         self.inference = Some(inference);
         Ok(())
@@ -394,7 +409,7 @@ mod tests {
                     let kept = Tensor::rand(&w.size(), (Kind::Float, Device::Cpu)).ge(0.5);
                     w.copy_(&w.where_self(&kept, &(&w * 1e-39)));
                 });
-                let dense = InferenceNet::new(&net.net, false).unwrap();
+                let dense = net.net.inference(false).unwrap();
                 for l in &dense.layers {
                     let a = l.weight.abs();
                     let negligible = a
@@ -413,7 +428,7 @@ mod tests {
                 );
                 let expected = tch::no_grad(|| net.net.forward_t(&x, false));
                 for onednn in [false, true] {
-                    let got = InferenceNet::new(&net.net, onednn).and_then(|f| f.forward(&x));
+                    let got = net.net.inference(onednn).and_then(|f| f.forward(&x));
                     match got {
                         Ok(y) => assert!(
                             y.allclose(&expected, 1e-4, 1e-4, false),
@@ -453,7 +468,7 @@ mod tests {
             x.narrow(2, 16, 30).narrow(3, 20, 24).copy_(&hand);
             let expected = tch::no_grad(|| net.net.forward_t(&x, false));
             for onednn in [false, true] {
-                match InferenceNet::new(&net.net, onednn) {
+                match net.net.inference(onednn) {
                     Ok(f) => {
                         let y = net.forward_with(&f, &x).unwrap();
                         assert!(
