@@ -22,8 +22,8 @@ use estimator_core::detect::DETECTOR_FILE;
 use estimator_core::metrics::geodesic_angle_rad;
 use estimator_core::model::{set_threads, Head};
 use estimator_core::pipeline::{
-    ms_since, select_heads, shipped_models_dir, Estimator, EstimatorSettings, Published,
-    StageTimes, DEFAULT_PUBLISHED, DEFAULT_SECOND_VIEW_ABOVE_DEG,
+    ms_since, select_heads, Estimator, EstimatorSettings, Published, StageTimes, DEFAULT_PUBLISHED,
+    DEFAULT_SECOND_VIEW_ABOVE_DEG,
 };
 use ros_bridge::bag::read_messages;
 use ros_bridge::msg::sensor_msgs::{CameraInfo, Image};
@@ -386,7 +386,10 @@ pub fn run(args: &Args) -> Result<()> {
         .bag
         .clone()
         .unwrap_or_else(|| crate::repo_root().join("bags/demo.bag"));
-    let models = args.models.clone().unwrap_or_else(shipped_models_dir);
+    let models = args
+        .models
+        .clone()
+        .unwrap_or_else(ros_bridge::shipped_models_dir);
     let threads: Vec<i32> = match &args.threads {
         Some(list) => list
             .split(',')

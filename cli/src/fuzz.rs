@@ -22,7 +22,7 @@ use std::time::{Duration, Instant};
 use anyhow::{bail, Context, Result};
 use clap::Args as ClapArgs;
 use estimator_core::model::{Head, ModelMeta, StageNet};
-use estimator_core::pipeline::{shipped_models_dir, Estimator, HandGuess};
+use estimator_core::pipeline::{Estimator, HandGuess};
 use estimator_core::preprocess::Preprocess;
 use estimator_core::{Side, CROP_LEN};
 use hand_synth::Stage;
@@ -698,7 +698,10 @@ pub fn run(args: &Args) -> Result<()> {
             bail!("--classes: unknown class {c:?} (of {CLASSES:?})");
         }
     }
-    let models = args.models.clone().unwrap_or_else(shipped_models_dir);
+    let models = args
+        .models
+        .clone()
+        .unwrap_or_else(ros_bridge::shipped_models_dir);
     let dir = std::env::temp_dir().join(format!("ho_fuzz_{}", std::process::id()));
     let fx = Fixture::new(&models, dir.clone())?;
     // panics are counted, not printed case by case

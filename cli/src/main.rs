@@ -77,7 +77,7 @@ enum Command {
 
 fn main() -> Result<()> {
     // idle OpenMP workers sleep instead of spinning on the core another thread needs
-    estimator_core::openmp::restart_with_passive_openmp()
+    ros_bridge::openmp::restart_with_passive_openmp()
         .map_err(|e| anyhow::anyhow!("restarting with OMP_WAIT_POLICY=PASSIVE: {e}"))?;
     match Cli::parse().command {
         Command::Doctor(args) => doctor::run(&args),

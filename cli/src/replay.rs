@@ -12,8 +12,7 @@ use anyhow::{bail, Context, Result};
 use clap::Args as ClapArgs;
 use estimator_core::metrics::{geodesic_angle_rad, localization_error_px, orientation_error_rad};
 use estimator_core::pipeline::{
-    shipped_models_dir, CameraKind, EstimatorSettings, DEFAULT_HEADS, DEFAULT_PUBLISHED,
-    DEFAULT_SECOND_VIEW_ABOVE_DEG,
+    CameraKind, EstimatorSettings, DEFAULT_HEADS, DEFAULT_PUBLISHED, DEFAULT_SECOND_VIEW_ABOVE_DEG,
 };
 use nalgebra::{Point2, Rotation3};
 use ros_bridge::bag::{BagMessage, BagReader, BagWriter};
@@ -99,7 +98,10 @@ impl Args {
     /// The estimator these arguments ask for.
     pub fn settings(&self) -> Result<EstimatorSettings> {
         Ok(EstimatorSettings {
-            models: self.models.clone().unwrap_or_else(shipped_models_dir),
+            models: self
+                .models
+                .clone()
+                .unwrap_or_else(ros_bridge::shipped_models_dir),
             threads: self.threads,
             views: self.views,
             refine: self.refine,

@@ -1,5 +1,5 @@
-//! Depth images as depth drivers give them (`depth_image_proc/depth_traits.h`):
-//! `16UC1` is millimetres with 0 invalid, `32FC1` is metres with non-finite invalid.
+//! Depth images in the two forms depth cameras give them: unsigned 16-bit millimetres with 0
+//! invalid, or 32-bit float metres with non-finite values invalid.
 //!
 //! [`DepthView`] borrows the pixels (a ROS message buffer, a numpy array) without copying;
 //! [`DepthImage`] owns them. Both read as metres with `None` for invalid pixels.
@@ -11,18 +11,18 @@ use crate::{Error, Result};
 /// A depth image encoding.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum Encoding {
-    /// `16UC1` (or `mono16`): unsigned millimetres, 0 = no measurement.
+    /// Unsigned 16-bit millimetres, 0 = no measurement.
     Millimetres16,
-    /// `32FC1`: metres, NaN / ±inf = no measurement.
+    /// 32-bit float metres, NaN / ±inf = no measurement.
     Metres32,
 }
 
 impl Encoding {
-    /// The OpenCV type name of the encoding (`sensor_msgs/Image`'s `encoding` string).
+    /// What the pixels are, in words.
     pub fn name(self) -> &'static str {
         match self {
-            Self::Millimetres16 => "16UC1",
-            Self::Metres32 => "32FC1",
+            Self::Millimetres16 => "u16 millimetres",
+            Self::Metres32 => "f32 metres",
         }
     }
 
@@ -71,7 +71,7 @@ fn check_size(width: u32, height: u32, actual: usize) -> Result<()> {
     Ok(())
 }
 
-/// Metres of a 16UC1 pixel, `None` for 0.
+/// Metres of a millimetre pixel, `None` for 0.
 #[inline]
 pub(crate) fn mm_to_m(mm: u16) -> Option<f32> {
     (mm != 0).then(|| f32::from(mm) / 1000.0)
@@ -262,7 +262,7 @@ impl DepthImage {
         self.data
     }
 
-    /// As 16UC1 millimetres (rounded; invalid and out-of-range → 0), as a Kinect driver sends.
+    /// As u16 millimetres (rounded; invalid and out-of-range → 0), as a Kinect driver sends.
     pub fn to_millimetres(&self) -> Vec<u16> {
         match &self.data {
             DepthData::Millimetres(p) => p.clone(),

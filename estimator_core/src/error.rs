@@ -1,7 +1,5 @@
 //! The one error type of `estimator_core`.
 
-use crate::depth::Encoding;
-
 /// Everything that can go wrong in the core, with the values that made it go wrong.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum Error {
@@ -37,17 +35,6 @@ pub enum Error {
         limit: usize,
     },
 
-    #[error("unsupported depth encoding {0:?} (expected 16UC1 / mono16 in mm, or 32FC1 in m)")]
-    UnknownEncoding(String),
-
-    #[error("{encoding} image row step {step} bytes is shorter than {width} pixels × {bytes_per_pixel} bytes")]
-    BadStep {
-        encoding: Encoding,
-        step: usize,
-        width: u32,
-        bytes_per_pixel: usize,
-    },
-
     #[error("crop size {size_px:.1} px is not positive and finite")]
     BadCropSize { size_px: f64 },
 
@@ -78,8 +65,6 @@ impl Error {
             Self::WrongLength { .. } => "wrong_length",
             Self::ZeroSize { .. } => "zero_size",
             Self::FrameTooLarge { .. } => "frame_too_large",
-            Self::UnknownEncoding(_) => "unknown_encoding",
-            Self::BadStep { .. } => "bad_step",
             Self::BadCropSize { .. } => "bad_crop_size",
             Self::CropOutsideImage { .. } => "outside_image",
             Self::BadDepth { .. } => "bad_depth",

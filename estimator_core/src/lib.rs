@@ -31,7 +31,6 @@ pub mod geometry;
 pub mod metrics;
 pub mod model;
 pub mod normalize;
-pub mod openmp;
 pub mod pipeline;
 pub mod preprocess;
 #[cfg(test)]

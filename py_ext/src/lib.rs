@@ -15,8 +15,8 @@ use estimator_core::geometry::Distortion;
 use estimator_core::metrics::{geodesic_angle_rad, localization_error_px, orientation_error_rad};
 use estimator_core::model::{max_threads as core_max_threads, Head};
 use estimator_core::pipeline::{
-    shipped_models_dir, CameraFamily, CameraKind, Estimator as CoreEstimator, EstimatorSettings,
-    HandEstimate, HandGuess, Published, BLEND_PUBLISHED, DEFAULT_HEADS, DEFAULT_PUBLISHED,
+    CameraFamily, CameraKind, Estimator as CoreEstimator, EstimatorSettings, HandEstimate,
+    HandGuess, Published, BLEND_PUBLISHED, DEFAULT_HEADS, DEFAULT_PUBLISHED,
     DEFAULT_SECOND_VIEW_ABOVE_DEG,
 };
 use estimator_core::tracking::{TrackedHand, TrackerSettings};
@@ -609,7 +609,12 @@ impl NativeEstimator {
         camera_kind: &str,
     ) -> PyResult<Self> {
         let camera_kind: CameraKind = camera_kind.parse().map_err(Failure::from)?;
-        let models = models.unwrap_or_else(shipped_models_dir);
+        // a rospy node's package path finds the models of the hand_orientation package
+        let models = models.unwrap_or_else(|| {
+            estimator_core::model::shipped_models_dir_with(
+                std::env::var_os("ROS_PACKAGE_PATH").as_deref(),
+            )
+        });
         // by default the detector is loaded where there is one
         let explicit = detector_file.is_some();
         let file = detector_file.unwrap_or_else(|| models.join(DETECTOR_FILE));

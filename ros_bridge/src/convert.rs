@@ -54,7 +54,7 @@ pub enum Error {
     #[error("depth image of frame {frame_id:?}: {source}")]
     Image {
         frame_id: String,
-        source: estimator_core::Error,
+        source: crate::depth::ImageError,
     },
 }
 

@@ -1,14 +1,52 @@
 //! Depth images from the fields of a `sensor_msgs/Image`: the encoding string, rows of `step`
 //! bytes, either endianness; read in place where the layout is the host's.
 
-use estimator_core::{DepthData, DepthImage, DepthView, Encoding, Error, Result};
+use estimator_core::{DepthData, DepthImage, DepthView, Encoding};
+
+/// What can be wrong with the depth of a `sensor_msgs/Image`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ImageError {
+    #[error("unsupported depth encoding {0:?} (expected 16UC1 / mono16 in mm, or 32FC1 in m)")]
+    UnknownEncoding(String),
+    #[error("{encoding} image row step {step} bytes is shorter than {width} pixels × {bytes_per_pixel} bytes")]
+    BadStep {
+        encoding: &'static str,
+        step: usize,
+        width: u32,
+        bytes_per_pixel: usize,
+    },
+    /// The pixels' count or the image's size.
+    #[error(transparent)]
+    Depth(#[from] estimator_core::Error),
+}
+
+impl ImageError {
+    /// The problem's name, for grouping errors (logs are throttled per kind of problem).
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Self::UnknownEncoding(_) => "unknown_encoding",
+            Self::BadStep { .. } => "bad_step",
+            Self::Depth(e) => e.kind(),
+        }
+    }
+}
+
+type Result<T, E = ImageError> = std::result::Result<T, E>;
 
 /// The encoding a `sensor_msgs/Image` names: `16UC1` (or `mono16`) millimetres, `32FC1` metres.
 pub fn encoding(encoding: &str) -> Result<Encoding> {
     match encoding {
         "16UC1" | "mono16" => Ok(Encoding::Millimetres16),
         "32FC1" => Ok(Encoding::Metres32),
-        other => Err(Error::UnknownEncoding(other.to_owned())),
+        other => Err(ImageError::UnknownEncoding(other.to_owned())),
+    }
+}
+
+/// The `sensor_msgs/Image` encoding string of `encoding`.
+pub fn encoding_name(encoding: Encoding) -> &'static str {
+    match encoding {
+        Encoding::Millimetres16 => "16UC1",
+        Encoding::Metres32 => "32FC1",
     }
 }
 
@@ -23,13 +61,13 @@ pub fn image_from_bytes(
 ) -> Result<DepthImage> {
     let encoding = self::encoding(encoding)?;
     if width == 0 || height == 0 {
-        return Err(Error::ZeroSize { width, height });
+        return Err(estimator_core::Error::ZeroSize { width, height }.into());
     }
     let bpp = encoding.bytes_per_pixel();
     let row_bytes = width as usize * bpp;
     if step < row_bytes {
-        return Err(Error::BadStep {
-            encoding,
+        return Err(ImageError::BadStep {
+            encoding: encoding_name(encoding),
             step,
             width,
             bytes_per_pixel: bpp,
@@ -37,12 +75,13 @@ pub fn image_from_bytes(
     }
     let needed = step * (height as usize - 1) + row_bytes;
     if bytes.len() < needed || bytes.len() > step * height as usize {
-        return Err(Error::WrongLength {
+        return Err(estimator_core::Error::WrongLength {
             width,
             height,
             expected: step * height as usize / bpp,
             actual: bytes.len() / bpp,
-        });
+        }
+        .into());
     }
     let rows = (0..height as usize).map(|r| &bytes[r * step..r * step + row_bytes]);
     let data = match encoding {
@@ -71,7 +110,7 @@ pub fn image_from_bytes(
                 .collect(),
         ),
     };
-    DepthImage::new(width, height, data)
+    Ok(DepthImage::new(width, height, data)?)
 }
 
 /// A depth image read from ROS bytes: borrowed where their layout is the host's (little-endian
@@ -109,7 +148,7 @@ impl<'a> RosDepth<'a> {
                     .map(|p| DepthView::metres(width, height, p)),
             };
             if let Some(view) = view {
-                return Ok(Self::Borrowed(view?));
+                return Ok(Self::Borrowed(view.map_err(ImageError::Depth)?));
             }
         }
         image_from_bytes(encoding, width, height, step, is_bigendian, bytes).map(Self::Owned)
@@ -137,7 +176,7 @@ mod tests {
         for name in ["rgb8", "16SC1", "32FC3", ""] {
             assert_eq!(
                 encoding(name).unwrap_err(),
-                Error::UnknownEncoding(name.into())
+                ImageError::UnknownEncoding(name.into())
             );
         }
         let err = image_from_bytes("bgr8", 1, 1, 3, false, &[0, 0, 0]).unwrap_err();
@@ -187,11 +226,11 @@ mod tests {
         // the same errors as the owned path
         assert!(matches!(
             RosDepth::from_bytes("16UC1", 3, 2, 6, false, &bytes[..10]),
-            Err(Error::WrongLength { .. })
+            Err(ImageError::Depth(estimator_core::Error::WrongLength { .. }))
         ));
         assert!(matches!(
             RosDepth::from_bytes("rgb8", 3, 2, 9, false, &bytes),
-            Err(Error::UnknownEncoding(_))
+            Err(ImageError::UnknownEncoding(_))
         ));
         let f: Vec<u8> = [1.5f32, f32::NAN]
             .iter()
@@ -215,15 +254,15 @@ mod tests {
         let short = [0u8; 7];
         assert!(matches!(
             image_from_bytes("16UC1", 2, 2, 4, false, &short),
-            Err(Error::WrongLength { .. })
+            Err(ImageError::Depth(estimator_core::Error::WrongLength { .. }))
         ));
         assert!(matches!(
             image_from_bytes("16UC1", 2, 2, 3, false, &[0u8; 8]),
-            Err(Error::BadStep { .. })
+            Err(ImageError::BadStep { .. })
         ));
         assert!(matches!(
             image_from_bytes("32FC1", 0, 2, 0, false, &[]),
-            Err(Error::ZeroSize { .. })
+            Err(ImageError::Depth(estimator_core::Error::ZeroSize { .. }))
         ));
     }
 }

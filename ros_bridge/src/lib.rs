@@ -30,6 +30,7 @@ pub mod bag;
 mod convert;
 pub mod depth;
 pub mod draw;
+pub mod openmp;
 pub mod processor;
 pub mod tf;
 pub mod wire;
@@ -38,6 +39,13 @@ pub use convert::{
     camera_from_info, depth_from_image, depth_of_image, distortion_from_info, point, point_msg,
     quaternion_msg, unit_quaternion, Error,
 };
+
+/// The shipped models as a ROS program finds them: `$HAND_ORIENTATION_MODELS`, beside the
+/// binary, then the `hand_orientation` package on `ROS_PACKAGE_PATH` (and the checkout it sits
+/// in); see [`estimator_core::model::find_shipped_models`].
+pub fn shipped_models_dir() -> std::path::PathBuf {
+    estimator_core::model::shipped_models_dir_with(std::env::var_os("ROS_PACKAGE_PATH").as_deref())
+}
 
 /// A parameter, or `default` when it is not set; a value of the wrong type is reported and
 /// replaced by the default (for the binaries, after `rosrust::init`).

@@ -26,7 +26,7 @@ pub use meta::{MetaError, ModelError, ModelMeta};
 pub use net::{Holistic, Network, StageNet};
 // the stages are the preprocessing's (each cuts its own crop); the networks are built per stage
 pub use crate::preprocess::Stage;
-pub use shipped::{find_shipped_models, shipped_models_dir};
+pub use shipped::{find_shipped_models, shipped_models_dir, shipped_models_dir_with};
 
 use std::cell::Cell;
 use std::sync::atomic::{AtomicI32, Ordering};
@@ -55,8 +55,8 @@ pub fn set_threads(n: i32) {
 /// The intra-op threads the node, replay, bench and the Python module use unless told: the cores
 /// available, at most 2. Two threads bring a frame of four hands from about 8.6 ms to 4.9 ms on
 /// 2 cores (docs/performance.md); more were not measured to help. Between frames the workers
-/// sleep (`OMP_WAIT_POLICY=PASSIVE`, [`crate::openmp`]), so the camera driver on the same
-/// cores loses only the frame's own compute time.
+/// sleep (`OMP_WAIT_POLICY=PASSIVE`, which the binaries set: `ros_bridge::openmp`), so the
+/// camera driver on the same cores loses only the frame's own compute time.
 pub fn default_threads() -> i32 {
     i32::try_from(cores().min(2)).unwrap_or(1)
 }

@@ -5,28 +5,33 @@ use std::path::{Path, PathBuf};
 /// The file every model folder holds.
 const MARKER: &str = "localization.json";
 
-/// The shipped models: `$HAND_ORIENTATION_MODELS` if set, else the first folder found
-/// (see [`find_shipped_models`]), else `models` in the working directory (whose absence the
-/// loader then reports).
+/// The shipped models: `$HAND_ORIENTATION_MODELS` if set, else the first folder found beside
+/// the executable (see [`find_shipped_models`]), else `models` in the working directory (whose
+/// absence the loader then reports). The ROS adapters also search the package path
+/// ([`shipped_models_dir_with`]).
 pub fn shipped_models_dir() -> PathBuf {
+    shipped_models_dir_with(None)
+}
+
+/// [`shipped_models_dir`], also searching `package_path`, a search path of package folders (a
+/// ROS package path, which the ROS adapters pass).
+pub fn shipped_models_dir_with(package_path: Option<&std::ffi::OsStr>) -> PathBuf {
     match std::env::var_os("HAND_ORIENTATION_MODELS") {
         Some(dir) => dir.into(),
-        None => find_shipped_models(
-            std::env::current_exe().ok().as_deref(),
-            std::env::var_os("ROS_PACKAGE_PATH").as_deref(),
-        )
-        .unwrap_or_else(|| PathBuf::from("models")),
+        None => find_shipped_models(std::env::current_exe().ok().as_deref(), package_path)
+            .unwrap_or_else(|| PathBuf::from("models")),
     }
 }
 
 /// The first model folder among, in this order: `models/` or `share/hand_orientation/models/`
 /// beside the executable or in a folder above it (a checkout's `target/release/`, an install
-/// prefix's `bin/`); then, for the `hand_orientation` package on the ROS package path, its
-/// `models/` or the `models/` of the checkout it sits in (`<checkout>/ros/hand_orientation`).
+/// prefix's `bin/`); then, for the `hand_orientation` package on `package_path` (a search path
+/// of package folders), its `models/` or the `models/` of the checkout it sits in
+/// (`<checkout>/ros/hand_orientation`).
 /// Never the folder the binary was built in: a moved or installed binary finds its own.
 pub fn find_shipped_models(
     exe: Option<&Path>,
-    ros_package_path: Option<&std::ffi::OsStr>,
+    package_path: Option<&std::ffi::OsStr>,
 ) -> Option<PathBuf> {
     let is_models = |dir: &Path| dir.join(MARKER).is_file();
     let beside_exe = exe
@@ -38,7 +43,7 @@ pub fn find_shipped_models(
                 .flat_map(|d| [d.join("models"), d.join("share/hand_orientation/models")])
                 .collect::<Vec<_>>()
         });
-    let in_ros_packages = ros_package_path
+    let in_packages = package_path
         .into_iter()
         .flat_map(std::env::split_paths)
         .flat_map(|entry| {
@@ -48,7 +53,7 @@ pub fn find_shipped_models(
                 .flat_map(|p| [p.join("models"), p.join("../../models")])
                 .collect::<Vec<_>>()
         });
-    beside_exe.chain(in_ros_packages).find(|d| is_models(d))
+    beside_exe.chain(in_packages).find(|d| is_models(d))
 }
 
 /// Whether `dir` holds the `package.xml` of the `hand_orientation` package.

@@ -53,8 +53,8 @@ use std::time::Instant;
 use anyhow::Result;
 use estimator_core::model::default_threads;
 use estimator_core::pipeline::{
-    shipped_models_dir, CameraKind, ConfigError, Estimator, EstimatorSettings, SetupError,
-    DEFAULT_HEADS, DEFAULT_PUBLISHED, DEFAULT_SECOND_VIEW_ABOVE_DEG,
+    CameraKind, ConfigError, Estimator, EstimatorSettings, SetupError, DEFAULT_HEADS,
+    DEFAULT_PUBLISHED, DEFAULT_SECOND_VIEW_ABOVE_DEG,
 };
 use ros_bridge::draw::{estimates_sheet, SheetHand};
 use ros_bridge::msg::hand_orientation_msgs::HandOrientationArray;
@@ -415,7 +415,11 @@ fn run() -> Result<()> {
         );
     }
     let setup = EstimatorSettings {
-        models: param("~models", shipped_models_dir().display().to_string()).into(),
+        models: param(
+            "~models",
+            ros_bridge::shipped_models_dir().display().to_string(),
+        )
+        .into(),
         threads: param("~threads", i64::from(default_threads())),
         views: param("~views", 1usize),
         refine: param("~refine", true),
@@ -616,7 +620,7 @@ fn setup_error(e: SetupError, setup: &EstimatorSettings) -> anyhow::Error {
 }
 
 fn main() {
-    if let Err(e) = estimator_core::openmp::restart_with_passive_openmp() {
+    if let Err(e) = ros_bridge::openmp::restart_with_passive_openmp() {
         eprintln!("hand_orientation_node: restarting with OMP_WAIT_POLICY=PASSIVE: {e}");
         std::process::exit(1);
     }

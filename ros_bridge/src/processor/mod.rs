@@ -366,7 +366,7 @@ impl FrameProcessor {
         let frame = self.path.process(estimator, &input).map_err(|e| match e {
             CoreFrameError::Undistort(source) => FrameError::Image(crate::Error::Image {
                 frame_id: image.header.frame_id.clone(),
-                source,
+                source: source.into(),
             }),
             CoreFrameError::Detector(e) => FrameError::Detector(e),
         })?;

@@ -1,4 +1,5 @@
-//! libgomp's wait policy for the processes that run the networks.
+//! libgomp's wait policy for the processes that run the networks (the node and the CLI; the
+//! library leaves the process alone).
 //!
 //! After each parallel region libgomp keeps its idle OpenMP workers spinning for a while, unless
 //! `OMP_WAIT_POLICY=PASSIVE` puts them to sleep at once; it reads the variable once, when it is
