@@ -1,9 +1,16 @@
 #!/usr/bin/env python3
 """Checks the layering of the runtime crates: no import circle among the modules of
 estimator_core, ros_bridge and py_ext, no ROS name in estimator_core, no source file over
-600 lines outside tests. Exits 1 naming what it found.
+600 lines of code outside tests, and no function over clippy's 150 lines. Exits 1 naming what
+it found.
 
-    python3 scripts/check_layers.py [--max-lines 600]
+    python3 scripts/check_layers.py [--max-lines 600] [--sizes]
+
+clippy's `too_many_lines` (Cargo.toml, clippy.toml) holds every function at 150 lines; the few
+longer ones carry `#[allow(clippy::too_many_lines)]`, and this script holds each of them, and
+each file of LONG_FILES, at the size it has in LONG_FUNCTIONS / LONG_FILES: they may shrink
+(then lower the figure, or drop the entry), never grow, and no other function may take the
+attribute. `--sizes` prints the sizes as measured here, for updating the tables.
 
 A module is a source file; an edge is a `use crate::…` / `use super::…` / `crate::…::` path
 naming another module. A parent's `mod`/`pub use` of its own children is not an edge (that is
@@ -20,6 +27,31 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 CRATES = {"estimator_core": "estimator_core/src", "ros_bridge": "ros_bridge/src", "py_ext": "py_ext/src"}
 # names of ROS that belong to its adapter, not to the core
 ROS_NAMES = ["16UC1", "32FC1", "mono16", "ROS_PACKAGE_PATH", "sensor_msgs", "rosrust"]
+# files over the limit, each held at its lines of code (as counted here)
+LONG_FILES = {
+    "cli/src/bench.rs": 719,
+    "cli/src/eval.rs": 1182,
+    "cli/src/eval_detector.rs": 969,
+    "cli/src/fuzz.rs": 820,
+    "cli/src/train.rs": 930,
+    "estimator_core/src/pipeline/mod.rs": 886,
+    "py_ext/src/lib.rs": 916,
+    "ros_bridge/src/bin/hand_orientation_node.rs": 632,
+    "synth/src/scene/mod.rs": 701,
+}
+# functions over clippy's limit, each held at its lines of code (as counted here)
+LONG_FUNCTIONS = {
+    "cli/src/bench.rs::run": 214,
+    "cli/src/eval_detector.rs::run": 199,
+    "cli/src/eval_report.rs::markdown": 487,
+    "cli/src/replay.rs::run": 272,
+    "cli/src/synth_report.rs::run": 218,
+    "cli/src/train.rs::run": 264,
+    "ros_bridge/src/bin/hand_orientation_node.rs::run": 195,
+    "synth/src/samples.rs::scene_samples": 180,
+    "synth/src/scene/mod.rs::sample": 205,
+}
+ALLOW = "#[allow(clippy::too_many_lines)]"
 PATH = re.compile(r"\b(crate|super|self)((?:::[A-Za-z_][A-Za-z0-9_]*)+)")
 GROUP = re.compile(r"\buse\s+(crate|super|self)((?:::[A-Za-z_][A-Za-z0-9_]*)*)::\{([^;]*)\}", re.S)
 
@@ -117,6 +149,29 @@ def cycles(graph):
     return found
 
 
+def long_functions(f):
+    """{function name: lines of code} of the functions of `f` that carry ALLOW."""
+    text = f.read_text()
+    out = {}
+    for m in re.finditer(re.escape(ALLOW), text):
+        rest = code_of(text[m.end():])
+        fn = re.search(r"\bfn\s+(\w+)", rest)
+        if fn is None:
+            continue
+        depth, body = 0, None
+        for i, c in enumerate(rest[fn.end():], fn.end()):
+            if c == "{":
+                depth += 1
+                body = i if body is None else body
+            elif c == "}":
+                depth -= 1
+                if depth == 0:
+                    lines = [l for l in rest[fn.start():i].split("\n") if l.strip()]
+                    out[fn.group(1)] = len(lines)
+                    break
+    return out
+
+
 def name(crate, m):
     return "::".join((crate,) + m)
 
@@ -124,6 +179,7 @@ def name(crate, m):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--max-lines", type=int, default=600)
+    ap.add_argument("--sizes", action="store_true", help="print the measured sizes and stop")
     args = ap.parse_args()
     problems = []
     for crate, src in CRATES.items():
@@ -147,18 +203,33 @@ def main():
         for n in ROS_NAMES:
             if re.search(rf"\b{re.escape(n)}\b", code) or f'"{n}"' in f.read_text():
                 problems.append(f"ROS name {n!r} in {f.relative_to(ROOT)}")
+    sizes = {}
     for f in sorted(ROOT.glob("*/src/**/*.rs")):
-        rel = f.relative_to(ROOT)
+        rel = str(f.relative_to(ROOT))
+        for fn, n in long_functions(f).items():
+            sizes[f"{rel}::{fn}"] = n
+            held = LONG_FUNCTIONS.get(f"{rel}::{fn}")
+            if held is None:
+                problems.append(f"{rel}: {fn} takes {ALLOW}, which only LONG_FUNCTIONS' functions may")
+            elif n > held:
+                problems.append(f"{rel}: {fn} grew to {n} lines (held at {held}); split it by idea")
         if f.name == "tests.rs" or "tests" in f.parts[:-1]:
             continue
         lines = code_of(f.read_text()).count("\n")
-        if lines > args.max_lines:
-            problems.append(f"{rel}: {lines} lines outside its tests (at most {args.max_lines})")
+        sizes[rel] = lines
+        limit = max(args.max_lines, LONG_FILES.get(rel, 0))
+        if lines > limit:
+            problems.append(f"{rel}: {lines} lines outside its tests (at most {limit})")
+    if args.sizes:
+        for k, v in sorted(sizes.items()):
+            print(f"{v:6d}  {k}")
+        return
     for p in problems:
         print(p)
     if problems:
         sys.exit(1)
-    print("layers ok: no import circle, no ROS name in the core, no file over", args.max_lines, "lines")
+    print(f"layers ok: no import circle, no ROS name in the core, no file over {args.max_lines} lines "
+          f"and no function over 150 but the {len(LONG_FILES)} files and {len(LONG_FUNCTIONS)} functions held at their size")
 
 
 if __name__ == "__main__":

@@ -14,6 +14,9 @@ export PYO3_PYTHON="${venv}/bin/python"
 echo "==> rustfmt"
 cargo fmt --all --check
 
+echo "==> layers (import circles, ROS names in the core, file and function sizes)"
+python3 scripts/check_layers.py
+
 echo "==> clippy"
 cargo clippy --workspace --all-targets --quiet -- -D warnings
 

@@ -381,6 +381,7 @@ fn agreement(run: &Run, reference: &Value) -> (f64, f64, usize) {
     )
 }
 
+#[allow(clippy::too_many_lines)] // held at its size by scripts/check_layers.py
 pub fn run(args: &Args) -> Result<()> {
     let bag = args
         .bag

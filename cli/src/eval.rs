@@ -479,6 +479,29 @@ struct PoseStage {
     shifts_hist: Vec<(String, Vec<f64>)>,
 }
 
+/// How many of each set's hands were kept although the depth read at their shifted centre is
+/// not the hand's, and how many got no crop at all.
+fn test_set_counts(sets: &[ShiftSet]) -> ByShift<TestSetCounts> {
+    ByShift(
+        sets.iter()
+            .map(|(shift, set)| {
+                let off = set
+                    .iter()
+                    .flatten()
+                    .filter(|s| s.meta.depth_off_hand)
+                    .count();
+                let counts = TestSetCounts {
+                    scenes: set.len(),
+                    depth_off_hand: off,
+                    depth_off_hand_pct: 100.0 * off as f64 / set.len().max(1) as f64,
+                    no_crop: set.iter().filter(|s| s.is_none()).count(),
+                };
+                (*shift, counts)
+            })
+            .collect(),
+    )
+}
+
 fn eval_pose_stage(
     args: &Args,
     base: &SampleConfig,
@@ -508,27 +531,7 @@ fn eval_pose_stage(
         (PoseAlign::PrincipalAxis, Some(a)) => a,
         _ => &upright_sets,
     };
-    // how many of each set's hands were kept although the depth read at their shifted centre
-    // is not the hand's, and how many got no crop at all
-    let pose_test_sets = ByShift(
-        upright_sets
-            .iter()
-            .map(|(shift, set)| {
-                let off = set
-                    .iter()
-                    .flatten()
-                    .filter(|s| s.meta.depth_off_hand)
-                    .count();
-                let counts = TestSetCounts {
-                    scenes: set.len(),
-                    depth_off_hand: off,
-                    depth_off_hand_pct: 100.0 * off as f64 / set.len().max(1) as f64,
-                    no_crop: set.iter().filter(|s| s.is_none()).count(),
-                };
-                (*shift, counts)
-            })
-            .collect(),
-    );
+    let pose_test_sets = test_set_counts(&upright_sets);
     // hand pose and side of the test scenes' hands (their labels, sampled again from the
     // seeds), for the breakdowns of every head
     let labels: Vec<[String; 2]> = truth

@@ -472,6 +472,7 @@ impl Tally {
     }
 }
 
+#[allow(clippy::too_many_lines)] // held at its size by scripts/check_layers.py
 pub fn run(args: &Args) -> Result<DetectorEvaluation> {
     let path = args
         .detector

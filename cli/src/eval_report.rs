@@ -84,6 +84,7 @@ fn sorted_budgets(
 }
 
 /// The report of `out`; `command` regenerates it.
+#[allow(clippy::too_many_lines)] // held at its size by scripts/check_layers.py
 pub fn markdown(out: &Evaluation, command: &str) -> String {
     let mut md = String::new();
     let cmd = command;

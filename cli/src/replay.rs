@@ -170,6 +170,7 @@ fn is_tf(topic: &str) -> bool {
     topic.trim_start_matches('/') == "tf"
 }
 
+#[allow(clippy::too_many_lines)] // held at its size by scripts/check_layers.py
 pub fn run(args: &Args) -> Result<()> {
     let setup = args.settings()?;
     let estimator = setup.build()?;

@@ -94,6 +94,7 @@ fn robust_sigma(v: &mut [f64]) -> f64 {
     1.4826 * dev[dev.len() / 2]
 }
 
+#[allow(clippy::too_many_lines)] // held at its size by scripts/check_layers.py
 pub fn run(args: &Args) -> Result<()> {
     let model = HandModel::embedded().context("loading the embedded hand mesh")?;
     fs::create_dir_all(&args.out)?;

@@ -532,6 +532,7 @@ pub fn loss(net: &StageNet, x: &Tensor, y: &Tensor, train: bool, kind: Loss) -> 
     }
 }
 
+#[allow(clippy::too_many_lines)] // held at its size by scripts/check_layers.py
 pub fn run(args: &Args) -> Result<()> {
     let (stage, head) = args.stage.stage_head();
     if !(args.shift_sigma_px >= 0.0 && args.shift_sigma_px.is_finite()) {

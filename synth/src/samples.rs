@@ -160,6 +160,7 @@ fn viewport_for(scene: &Scene, center: Point2<f64>, side_px: f64) -> Viewport {
 
 impl SampleConfig {
     /// The samples of scene `index` of stream `stream_seed` (possibly none).
+    #[allow(clippy::too_many_lines)] // held at its size by scripts/check_layers.py
     pub fn scene_samples(
         &self,
         stage: Stage,

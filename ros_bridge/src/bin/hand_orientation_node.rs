@@ -397,6 +397,7 @@ const MAX_TF_MESSAGE_BYTES: usize = 1 << 20;
 /// tf messages waiting for the buffer: with [`MAX_TF_MESSAGE_BYTES`], at most 64 MiB.
 const TF_QUEUE: usize = 64;
 
+#[allow(clippy::too_many_lines)] // held at its size by scripts/check_layers.py
 fn run() -> Result<()> {
     rosrust::init("hand_orientation_node");
     since_start_ms(); // the silence watch counts from here

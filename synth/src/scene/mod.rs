@@ -447,6 +447,7 @@ fn held_object(
 
 impl Scene {
     /// Samples scene `seed` with one hand. Pure function of `(seed, config, model)`.
+    #[allow(clippy::too_many_lines)] // held at its size by scripts/check_layers.py
     pub fn sample(seed: u64, config: &SceneConfig, model: &HandModel) -> Self {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         // What the sensor profiles add draws from a stream of its own, so that a config without
