@@ -26,11 +26,14 @@ use rayon::prelude::*;
 
 use crate::evaluation::{
     Ablation, Bin, Breakdowns, ByShift, EndToEnd, EndToEndHead, Evaluation, Group, JointFigures,
-    Localization, Paired, PoseFigures, Row, Summary, Tail, TestSetCounts, TrainingRecord,
-    VotedCenter, FAILURE_DEG, SHIFTS,
+    Localization, Paired, PoseFigures, Row, Summary, TestSetCounts, TrainingRecord, VotedCenter,
+    FAILURE_DEG, SHIFTS,
 };
 use crate::plot;
 use crate::stats::{mean, mean_of, median, median_se, sigma, spearman};
+use crate::tail::{
+    across_sight_m, breakdown, hole_share, no_answer, pose_stage_tail, Answer, TailKind,
+};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -278,46 +281,6 @@ fn summary(thesis: &[f64], geodesic: &[f64]) -> Summary {
     }
 }
 
-/// The large errors: the share of hands beyond 45° and 90° and how much of the mean they
-/// make, and how many of those beyond 90° are a palm-for-back flip — the hand turned by more
-/// than 120° about an axis within 30° of its y (the finger direction), which reverses both its
-/// thumb side and its palm normal.
-fn tail(pred: &[Rotation3<f64>], truth: &[Rotation3<f64>], thesis: &[f64]) -> Tail {
-    let n = thesis.len().max(1) as f64;
-    let over = |t: f64| {
-        thesis
-            .iter()
-            .filter(|&&e| e > t)
-            .fold((0usize, 0.0), |(k, sum), e| (k + 1, sum + e))
-    };
-    let ((n45, sum45), (n90, sum90)) = (over(45.0), over(90.0));
-    let flips = pred
-        .iter()
-        .zip(truth)
-        .zip(thesis)
-        .filter(|(_, &e)| e > 90.0)
-        .filter(|((p, t), _)| {
-            // the error as a turn in the hand's own frame
-            (t.inverse() * **p)
-                .axis_angle()
-                .is_some_and(|(axis, angle)| {
-                    angle > 120f64.to_radians() && axis.y.abs() > 30f64.to_radians().cos()
-                })
-        })
-        .count();
-    Tail {
-        over_45_pct: 100.0 * n45 as f64 / n,
-        over_45_share_deg: sum45 / n,
-        over_90_pct: 100.0 * n90 as f64 / n,
-        over_90_share_deg: sum90 / n,
-        over_90_finger_axis_flip_pct: if n90 == 0 {
-            f64::NAN
-        } else {
-            100.0 * flips as f64 / n90 as f64
-        },
-    }
-}
-
 /// The breakdowns of the heads' (and the blend's) errors on the shift sets,
 /// with the series of the plots.
 struct BreakdownBuilder<'a> {
@@ -399,7 +362,7 @@ impl BreakdownBuilder<'_> {
             by_distance,
             by_pose_class,
             by_side,
-            tail_shift_0: tail(pred, self.truth_rotations, thesis),
+            tail_shift_0: pose_stage_tail(pred, self.truth_rotations, thesis),
             beyond_3m_mean_deg: mean(&beyond_3),
             beyond_3m_sd_deg: sigma(&beyond_3),
             beyond_3m_samples: beyond_3.len(),
@@ -876,6 +839,35 @@ fn eval_localization(
     })
 }
 
+/// The scenes of `seed` at `indexes` whose hand shows (rendered in parallel, in index order):
+/// the part of the image around the tracker's guess each.
+fn visible_scenes(
+    base: &SampleConfig,
+    seed: u64,
+    indexes: std::ops::Range<u64>,
+    model: &HandModel,
+) -> Vec<(Scene, estimator_core::DepthImage)> {
+    indexes
+        .into_par_iter()
+        .filter_map(|i| {
+            let scene = Scene::sample(item_seed(seed, i), &base.scene, model);
+            let cam = scene.camera;
+            // every visible hand counts, its guess beyond the image's border too (the
+            // pipeline moves the search into the image, `Preprocess::localization_start`)
+            let guess_px = cam.nearest_inside(&cam.project(&scene.hand.tracker_guess).ok()?);
+            let r = cam.focal_px() * 0.75 / scene.hand.tracker_guess.z + 70.0;
+            let (image, buffer) = scene.render(Viewport::around(
+                &cam,
+                guess_px.x - r,
+                guess_px.y - r,
+                guess_px.x + r + 60.0,
+                guess_px.y + r,
+            ));
+            (visible_hand_pixels(&image, &buffer) >= base.min_hand_pixels).then_some((scene, image))
+        })
+        .collect()
+}
+
 /// `estimator` on `n` scenes from `seed`: a row per head it runs and one for `blend`, the
 /// weighted mean of some of them; the centre and the confidence are the default pipeline's.
 pub(crate) fn eval_end_to_end(
@@ -886,7 +878,6 @@ pub(crate) fn eval_end_to_end(
     n: usize,
     model: &HandModel,
 ) -> Result<EndToEnd> {
-    let config = &base.scene;
     let default = Published::default();
     let blend_name = blend.name();
     let mut per_head: BTreeMap<String, (Vec<f64>, Vec<f64>)> = BTreeMap::new();
@@ -894,6 +885,8 @@ pub(crate) fn eval_end_to_end(
     // and the orientation error, to rank the spread against the error
     let mut joints: BTreeMap<&'static str, Vec<(f64, f64, f64)>> = BTreeMap::new();
     let mut confidence_and_error = Vec::new();
+    // the default's error and its kind, hand by hand (crate::tail)
+    let mut tail = Vec::new();
     let mut center_px = Vec::new();
     // the hand centre as the dense head votes it (midpoint of the middle and ring roots)
     let mut voted_center_px = Vec::new();
@@ -908,26 +901,7 @@ pub(crate) fn eval_end_to_end(
         // depend on the chunks: they are taken in index order.
         let wanted = n - attempted;
         let size = (wanted + wanted / 4 + 2).min(64) as u64;
-        let chunk: Vec<_> = (index..index + size)
-            .into_par_iter()
-            .filter_map(|i| {
-                let scene = Scene::sample(item_seed(seed, i), config, model);
-                let cam = scene.camera;
-                // every visible hand counts, its guess beyond the image's border too (the
-                // pipeline moves the search into the image, `Preprocess::localization_start`)
-                let guess_px = cam.nearest_inside(&cam.project(&scene.hand.tracker_guess).ok()?);
-                let r = cam.focal_px() * 0.75 / scene.hand.tracker_guess.z + 70.0;
-                let (image, buffer) = scene.render(Viewport::around(
-                    &cam,
-                    guess_px.x - r,
-                    guess_px.y - r,
-                    guess_px.x + r + 60.0,
-                    guess_px.y + r,
-                ));
-                (visible_hand_pixels(&image, &buffer) >= base.min_hand_pixels)
-                    .then_some((scene, image))
-            })
-            .collect();
+        let chunk = visible_scenes(base, seed, index..index + size, model);
         index += size;
         for (scene, image) in chunk {
             if attempted >= n {
@@ -993,9 +967,20 @@ pub(crate) fn eval_end_to_end(
                     if let Some(rotation) = default.rotation(&est) {
                         let (thesis, _) = error_deg(&rotation, &scene.hand.camera_from_hand);
                         confidence_and_error.push((est.confidence_among(default.heads()), thesis));
+                        let answer = Answer {
+                            estimate: rotation,
+                            truth: scene.hand.camera_from_hand,
+                            centre_off_m: across_sight_m(&est.center_in_camera, &scene.hand.center),
+                            holes: hole_share(&image.view(), &est.pose_input.crop_box),
+                            side_wrong: est.side != scene.hand.side,
+                        };
+                        tail.push((thesis, TailKind::of(Some(&answer))));
                     }
                 }
-                _ => failed += 1,
+                _ => {
+                    failed += 1;
+                    tail.push(no_answer());
+                }
             }
         }
     }
@@ -1046,6 +1031,7 @@ pub(crate) fn eval_end_to_end(
             sd_px: sigma(&voted_center_px),
             within_8px_pct: within_8(&voted_center_px),
         }),
+        tail: (!tail.is_empty()).then(|| breakdown(&tail)),
         heads,
     })
 }
@@ -1184,33 +1170,6 @@ fn plot_losses(models: &Path, out_dir: &Path) -> Result<()> {
 mod tests {
     use super::*;
 
-    #[test]
-    fn the_tail_counts_large_errors_and_tells_palm_for_back_flips_from_other_turns() {
-        let truth = vec![Rotation3::from_euler_angles(0.4, -0.9, 2.0); 4];
-        // in the hand frame: small, a flip about y (fingers), the same about x, 80° about y
-        let turns = [
-            Rotation3::from_euler_angles(0.1, 0.0, 0.0),
-            Rotation3::from_euler_angles(0.0, 3.0, 0.0),
-            Rotation3::from_euler_angles(3.0, 0.0, 0.0),
-            Rotation3::from_euler_angles(0.0, 1.4, 0.0),
-        ];
-        let pred: Vec<_> = truth.iter().zip(&turns).map(|(t, d)| t * d).collect();
-        let thesis: Vec<f64> = pred
-            .iter()
-            .zip(&truth)
-            .map(|(p, t)| orientation_error_rad(p, t).to_degrees())
-            .collect();
-        let t = tail(&pred, &truth, &thesis);
-        let close = |a: f64, b: f64| (a - b).abs() < 1e-9;
-        assert!(close(t.over_45_pct, 75.0), "{thesis:?}");
-        assert!(close(t.over_90_pct, 50.0), "{thesis:?}");
-        assert!(close(t.over_90_share_deg, (thesis[1] + thesis[2]) / 4.0));
-        assert!(
-            close(t.over_90_finger_axis_flip_pct, 50.0),
-            "the flip about x is no palm-for-back flip"
-        );
-    }
-
     fn run(rows: &[(&str, &[f64])]) -> EndToEnd {
         let heads = rows
             .iter()
@@ -1233,6 +1192,7 @@ mod tests {
             center_within_8px_pct: 90.0,
             confidence_error_spearman: None,
             dense_voted_center: None,
+            tail: None,
             heads,
         }
     }

@@ -17,6 +17,7 @@ use estimator_core::pipeline::{
 use hand_synth::{HandModel, SampleConfig, SceneConfig, SensorProfile};
 
 use crate::eval::eval_end_to_end;
+use crate::tail::{TailBreakdown, TailKind};
 
 #[derive(Debug, Clone, ClapArgs)]
 pub struct Args {
@@ -67,6 +68,8 @@ pub struct Row {
     /// The camera family whose variant the profile's frames went through (`stereo`, `tof`),
     /// if any (`CameraKind::Auto`: by the profile's image size).
     pub variant: Option<&'static str>,
+    /// The large errors by kind ([`crate::tail`]).
+    pub tail: Option<TailBreakdown>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -125,6 +128,7 @@ pub fn run(args: &Args) -> Result<SensorEvaluation> {
                 median_deg: head.summary.median_deg,
                 center_mean_px: e.dense_voted_center.as_ref().map(|c| c.mean_px),
                 variant,
+                tail: e.tail.clone(),
             });
             let r = rows.last().context("a row")?;
             println!(
@@ -244,5 +248,57 @@ pub fn markdown(e: &SensorEvaluation) -> String {
         }
         md.push('\n');
     }
+    tail_table(&mut md, e);
     md
+}
+
+/// The large errors of every profile and bin by kind ([`crate::tail`]).
+fn tail_table(md: &mut String, e: &SensorEvaluation) {
+    let _ = writeln!(
+        md,
+        "\n## The large errors by kind\n\nPer profile and bin, the same hands: the share of hands \
+         beyond 45° and the degrees of the mean they make, then each kind's part of those (share \
+         of all hands, degrees of the mean), and the share beyond 90°. A far-off hand gets the \
+         first kind that applies: *holes* (more than half of the pose crop's centre half without \
+         a reading), *off the hand* (the published centre more than 4 cm from the hand's), *side \
+         wrong*, *turned over* (the error a turn of more than 120° about an axis within 30° of \
+         the fingers: palm taken for back), *about the palm normal* (its axis within 30° of the \
+         palm normal), *other*; *no answer* counts 90°.\n"
+    );
+    let kinds: Vec<TailKind> = TailKind::ALL
+        .into_iter()
+        .filter(|k| {
+            e.rows.iter().any(|r| {
+                r.tail
+                    .as_ref()
+                    .and_then(|t| t.beyond.get("45"))
+                    .is_some_and(|b| b.kinds.get(k.name()).is_some_and(|p| p.0 > 0.0))
+            })
+        })
+        .collect();
+    let _ = write!(md, "| profile | bin | mean | beyond 45° |");
+    for k in &kinds {
+        let _ = write!(md, " {} |", k.name());
+    }
+    let _ = writeln!(
+        md,
+        " beyond 90° |\n|---|---|---|---|{}---|",
+        "---|".repeat(kinds.len())
+    );
+    for r in &e.rows {
+        let Some(t) = &r.tail else { continue };
+        let (Some(b45), Some(b90)) = (t.beyond.get("45"), t.beyond.get("90")) else {
+            continue;
+        };
+        let _ = write!(
+            md,
+            "| {} | {} m | {:.1}° | {:.1} % ({:.1}°) |",
+            r.sensor, r.bin, t.mean_deg, b45.pct, b45.share_deg
+        );
+        for k in &kinds {
+            let (pct, deg) = b45.kinds.get(k.name()).copied().unwrap_or_default();
+            let _ = write!(md, " {pct:.1} % ({deg:.1}°) |");
+        }
+        let _ = writeln!(md, " {:.1} % ({:.1}°) |", b90.pct, b90.share_deg);
+    }
 }

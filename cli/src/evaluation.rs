@@ -217,6 +217,9 @@ pub struct EndToEnd {
     /// The dense head's voted centre, where it ran.
     #[serde(flatten, skip_serializing_if = "Option::is_none")]
     pub dense_voted_center: Option<VotedCenter>,
+    /// The default's large errors by kind ([`crate::tail`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tail: Option<crate::tail::TailBreakdown>,
     /// By head name and for the published combination.
     #[serde(flatten)]
     pub heads: BTreeMap<String, EndToEndHead>,
@@ -342,6 +345,7 @@ mod tests {
             center_sd_px: 1.0,
             center_within_8px_pct: f64::NAN,
             confidence_error_spearman: Some(-0.5),
+            tail: None,
             dense_voted_center: Some(VotedCenter {
                 mean_px: 2.5,
                 sd_px: 1.0,

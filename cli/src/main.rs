@@ -17,6 +17,7 @@ mod sim_bag;
 mod stats;
 mod synth;
 mod synth_report;
+mod tail;
 mod train;
 mod train_detector;
 
