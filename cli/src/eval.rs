@@ -32,7 +32,8 @@ use crate::evaluation::{
 use crate::plot;
 use crate::stats::{mean, mean_of, median, median_se, sigma, spearman};
 use crate::tail::{
-    across_sight_m, breakdown, hole_share, no_answer, pose_stage_tail, Answer, TailKind,
+    across_sight_m, breakdown, check_ceiling, hole_share, no_answer, pose_stage_tail, Answer,
+    TailHand, TailKind,
 };
 
 #[derive(Debug, clap::Args)]
@@ -974,7 +975,12 @@ pub(crate) fn eval_end_to_end(
                             holes: hole_share(&image.view(), &est.pose_input.crop_box),
                             side_wrong: est.side != scene.hand.side,
                         };
-                        tail.push((thesis, TailKind::of(Some(&answer))));
+                        let crop = &est.pose_input.crop_box;
+                        tail.push(TailHand {
+                            error_deg: thesis,
+                            kind: TailKind::of(Some(&answer)),
+                            check: check_ceiling(&scene, &image.view(), crop, &rotation, thesis),
+                        });
                     }
                 }
                 _ => {

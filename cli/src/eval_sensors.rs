@@ -263,7 +263,12 @@ fn tail_table(md: &mut String, e: &SensorEvaluation) {
          a reading), *off the hand* (the published centre more than 4 cm from the hand's), *side \
          wrong*, *turned over* (the error a turn of more than 120° about an axis within 30° of \
          the fingers: palm taken for back), *about the palm normal* (its axis within 30° of the \
-         palm normal), *other*; *no answer* counts 90°.\n"
+         palm normal), *other*; *no answer* counts 90°. The last two columns are the ceiling \
+         of a check of each answer against its depth (render and compare, `cli/src/tail.rs`), \
+         with the scene known exactly but for the hand's orientation: of the hands beyond 45°, \
+         the share whose true orientation explains the observed depth better than the \
+         estimate; of those within 30°, the share whose estimate explains it better than the \
+         estimate turned over about its fingers.\n"
     );
     let kinds: Vec<TailKind> = TailKind::ALL
         .into_iter()
@@ -282,7 +287,7 @@ fn tail_table(md: &mut String, e: &SensorEvaluation) {
     }
     let _ = writeln!(
         md,
-        " beyond 90° |\n|---|---|---|---|{}---|",
+        " beyond 90° | check: truth wins beyond 45° | check: estimate wins within 30° |\n|---|---|---|---|{}---|---|---|",
         "---|".repeat(kinds.len())
     );
     for r in &e.rows {
@@ -299,6 +304,14 @@ fn tail_table(md: &mut String, e: &SensorEvaluation) {
             let (pct, deg) = b45.kinds.get(k.name()).copied().unwrap_or_default();
             let _ = write!(md, " {pct:.1} % ({deg:.1}°) |");
         }
-        let _ = writeln!(md, " {:.1} % ({:.1}°) |", b90.pct, b90.share_deg);
+        let pct = |p: Option<f64>| p.map_or("–".to_string(), |p| format!("{p:.1} %"));
+        let _ = writeln!(
+            md,
+            " {:.1} % ({:.1}°) | {} | {} |",
+            b90.pct,
+            b90.share_deg,
+            pct(b45.check_prefers_truth_pct),
+            pct(t.check_keeps_good_pct)
+        );
     }
 }

@@ -6,15 +6,29 @@
 //! The kinds are tried in that order and the first that applies names the hand: a crop of
 //! holes or a centre off the hand explains any orientation, a wrong side explains a mirrored
 //! one, and the two turns are told apart by the axis of the error in the hand's own frame.
+//!
+//! Beside the kinds, the ceiling of a check of each answer against its depth ([`depth_cost`]):
+//! with the scene known exactly but for the hand's orientation (its articulation, the arm and
+//! the room as rendered), does the hand rendered at the true orientation explain the observed
+//! depth better than the hand rendered at the estimate? And on the hands answered well, does
+//! the estimate explain it better than the estimate turned over about its fingers? A check
+//! that fails these with the scene known cannot pass them with the scene estimated.
 
 use std::collections::BTreeMap;
 
 use estimator_core::crop::CropBox;
 use estimator_core::DepthView;
+use hand_synth::{Scene, Viewport};
 use nalgebra::{Point2, Point3, Rotation3, Vector3};
 use serde::Serialize;
 
 use crate::evaluation::{Tail, FAILURE_DEG};
+
+/// A pixel's depth disagreement counts at most this (m): a pixel the hypothesis puts on
+/// another surface costs the same however far that surface is.
+pub const CHECK_TOLERANCE_M: f64 = 0.03;
+/// The hands "answered well" for the check's false alarms (degrees).
+pub const GOOD_DEG: f64 = 30.0;
 
 /// The thresholds of the breakdown (degrees).
 pub const TAIL_DEG: [f64; 2] = [45.0, 90.0];
@@ -154,6 +168,71 @@ pub fn hole_share(depth: &DepthView<'_>, crop_box: &CropBox) -> f64 {
     holes as f64 / (N * N) as f64
 }
 
+/// The mean disagreement of `rendered` (an exact z-buffer) with the `observed` depth over the
+/// buffer's viewport, per observed pixel: `min(|rendered − observed|, CHECK_TOLERANCE_M)`, a
+/// pixel the hypothesis leaves empty costing the tolerance; pixels without a reading say
+/// nothing. Lower is better.
+pub fn depth_cost(observed: &DepthView<'_>, rendered: &hand_synth::DepthBuffer) -> f64 {
+    let vp = rendered.viewport;
+    let (mut sum, mut n) = (0.0, 0usize);
+    for j in 0..vp.height() {
+        for i in 0..vp.width() {
+            let (x, y) = (i64::from(vp.x0) + i as i64, i64::from(vp.y0) + j as i64);
+            let Some(o) = observed.depth_m(x, y) else {
+                continue;
+            };
+            let r = rendered.depth[j * vp.width() + i];
+            sum += if r.is_finite() {
+                f64::from((r - o).abs()).min(CHECK_TOLERANCE_M)
+            } else {
+                CHECK_TOLERANCE_M
+            };
+            n += 1;
+        }
+    }
+    if n == 0 {
+        f64::NAN
+    } else {
+        sum / n as f64
+    }
+}
+
+/// The ceiling of the depth check on one answer, as the module says: for a far-off answer
+/// whether the true orientation explains the depth better than `estimate`; for a good one
+/// whether `estimate` explains it better than `estimate` turned over about its fingers.
+pub fn check_ceiling(
+    scene: &Scene,
+    observed: &DepthView<'_>,
+    crop_box: &CropBox,
+    estimate: &Rotation3<f64>,
+    error_deg: f64,
+) -> Option<bool> {
+    let (c, r) = (
+        crop_box.center_px,
+        0.5 * crop_box.size_px.x.max(crop_box.size_px.y),
+    );
+    let viewport = Viewport::around(&scene.camera, c.x - r, c.y - r, c.x + r, c.y + r);
+    let cost = |rotation: &Rotation3<f64>| {
+        depth_cost(observed, &scene.rasterize_with_hand_at(rotation, viewport))
+    };
+    if error_deg > TAIL_DEG[0] {
+        Some(cost(&scene.hand.camera_from_hand) < cost(estimate))
+    } else if error_deg < GOOD_DEG {
+        let over = estimate * Rotation3::from_axis_angle(&Vector3::y_axis(), std::f64::consts::PI);
+        Some(cost(estimate) < cost(&over))
+    } else {
+        None
+    }
+}
+
+/// One hand of a breakdown: its error (degrees), its kind, and [`check_ceiling`]'s answer.
+#[derive(Debug, Clone, Copy)]
+pub struct TailHand {
+    pub error_deg: f64,
+    pub kind: TailKind,
+    pub check: Option<bool>,
+}
+
 /// Beyond one threshold: the share of hands, how many degrees of the mean they make, and each
 /// kind's part of both.
 #[derive(Debug, Clone, Serialize)]
@@ -162,6 +241,9 @@ pub struct Beyond {
     pub share_deg: f64,
     /// By [`TailKind::name`]: (share of all hands %, degrees of the mean).
     pub kinds: BTreeMap<&'static str, (f64, f64)>,
+    /// Of these hands, the share whose true orientation the depth check prefers to the
+    /// estimate, with the scene known but for it (%; [`check_ceiling`]).
+    pub check_prefers_truth_pct: Option<f64>,
 }
 
 /// The large errors of a set of hands by kind.
@@ -171,19 +253,34 @@ pub struct TailBreakdown {
     pub mean_deg: f64,
     /// By threshold (`"45"`, `"90"`).
     pub beyond: BTreeMap<String, Beyond>,
+    /// Of the hands within [`GOOD_DEG`], the share whose estimate the depth check prefers to
+    /// the estimate turned over about its fingers (%; [`check_ceiling`]).
+    pub check_keeps_good_pct: Option<f64>,
 }
 
-/// The breakdown of `hands`: each hand's error (degrees) and kind.
-pub fn breakdown(hands: &[(f64, TailKind)]) -> TailBreakdown {
+/// The share of `Some(true)` among the `Some` answers (%).
+fn share_true(answers: impl Iterator<Item = Option<bool>>) -> Option<f64> {
+    let (yes, n) = answers
+        .flatten()
+        .fold((0usize, 0usize), |(y, n), a| (y + usize::from(a), n + 1));
+    (n > 0).then(|| 100.0 * yes as f64 / n as f64)
+}
+
+/// The breakdown of `hands`.
+pub fn breakdown(hands: &[TailHand]) -> TailBreakdown {
     let n = hands.len().max(1) as f64;
     let beyond = TAIL_DEG
         .iter()
         .map(|&t| {
-            let over: Vec<&(f64, TailKind)> = hands.iter().filter(|(e, _)| *e > t).collect();
+            let over: Vec<&TailHand> = hands.iter().filter(|h| h.error_deg > t).collect();
             let kinds = TailKind::ALL
                 .iter()
                 .map(|&k| {
-                    let of: Vec<f64> = over.iter().filter(|h| h.1 == k).map(|h| h.0).collect();
+                    let of: Vec<f64> = over
+                        .iter()
+                        .filter(|h| h.kind == k)
+                        .map(|h| h.error_deg)
+                        .collect();
                     // + 0.0: the sum of nothing is -0.0
                     let part = (
                         100.0 * of.len() as f64 / n,
@@ -194,22 +291,33 @@ pub fn breakdown(hands: &[(f64, TailKind)]) -> TailBreakdown {
                 .collect();
             let b = Beyond {
                 pct: 100.0 * over.len() as f64 / n,
-                share_deg: over.iter().map(|h| h.0).sum::<f64>() / n + 0.0,
+                share_deg: over.iter().map(|h| h.error_deg).sum::<f64>() / n + 0.0,
                 kinds,
+                check_prefers_truth_pct: share_true(over.iter().map(|h| h.check)),
             };
             (format!("{t:.0}"), b)
         })
         .collect();
     TailBreakdown {
         hands: hands.len(),
-        mean_deg: hands.iter().map(|h| h.0).sum::<f64>() / n,
+        mean_deg: hands.iter().map(|h| h.error_deg).sum::<f64>() / n,
         beyond,
+        check_keeps_good_pct: share_true(
+            hands
+                .iter()
+                .filter(|h| h.error_deg < GOOD_DEG)
+                .map(|h| h.check),
+        ),
     }
 }
 
 /// A hand without an answer in a breakdown.
-pub fn no_answer() -> (f64, TailKind) {
-    (FAILURE_DEG, TailKind::NoAnswer)
+pub fn no_answer() -> TailHand {
+    TailHand {
+        error_deg: FAILURE_DEG,
+        kind: TailKind::NoAnswer,
+        check: None,
+    }
 }
 
 /// The pose stage's large errors (the crops cut at the true centre, so only the two turns
@@ -307,7 +415,16 @@ mod tests {
         assert_eq!(TailKind::of(Some(&a)), Holes);
         assert_eq!(TailKind::of(None), NoAnswer);
 
-        let mut hands: Vec<(f64, TailKind)> = thesis.iter().copied().zip(kinds).collect();
+        let mut hands: Vec<TailHand> = thesis
+            .iter()
+            .zip(kinds)
+            .enumerate()
+            .map(|(i, (&error_deg, kind))| TailHand {
+                error_deg,
+                kind,
+                check: Some(i % 2 == 0),
+            })
+            .collect();
         hands.push(no_answer());
         let b = breakdown(&hands);
         assert_eq!(b.hands, 6);
@@ -326,6 +443,10 @@ mod tests {
         );
         assert!((b.beyond["45"].kinds["no answer"].0 - 100.0 / 6.0).abs() < 1e-9);
         assert!(over_90.kinds["turned over"].0 > 0.0 && over_90.kinds["no answer"].0 == 0.0);
+        // the check: hands 1 and 2 beyond 90° (one yes), hand 0 the only good one (yes); the
+        // failure has no answer of the check
+        assert_eq!(over_90.check_prefers_truth_pct, Some(50.0));
+        assert_eq!(b.check_keeps_good_pct, Some(100.0));
     }
 
     #[test]

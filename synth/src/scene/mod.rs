@@ -22,7 +22,7 @@ use super::raster::{DepthBuffer, Viewport};
 use super::sensors::{SensorNoise, SensorProfile};
 use super::shapes::{self, Mesh};
 use estimator_core::geometry::{mirror_point, quaternion_to_xyzw, HandKeypoints, Side};
-use estimator_core::{DepthData, DepthImage, PinholeCamera};
+use estimator_core::PinholeCamera;
 
 /// Object ids in the z-buffer.
 pub mod object {
@@ -338,43 +338,6 @@ pub fn body_meshes(torso_center: Point3<f64>, yaw: &Rotation3<f64>) -> [(Mesh, u
     ]
 }
 
-/// The exact z-buffer of `meshes` (with their object ids) in `viewport`.
-pub fn rasterize_meshes(
-    camera: &PinholeCamera,
-    meshes: &[(Mesh, u8)],
-    viewport: Viewport,
-) -> DepthBuffer {
-    let mut buffer = DepthBuffer::new(*camera, viewport);
-    for (mesh, id) in meshes {
-        buffer.mesh(&mesh.vertices, &mesh.triangles, *id);
-    }
-    buffer
-}
-
-/// The sensor's image of `meshes` in `viewport`, as a full-size 32FC1 image (`NaN` outside the
-/// viewport and where the sensor measures nothing), and the exact z-buffer it came from.
-pub fn render_meshes(
-    camera: &PinholeCamera,
-    noise: &SensorNoise,
-    meshes: &[(Mesh, u8)],
-    noise_seed: u64,
-    viewport: Viewport,
-) -> (DepthImage, DepthBuffer) {
-    let buffer = rasterize_meshes(camera, meshes, viewport);
-    let mut rng = ChaCha8Rng::seed_from_u64(noise_seed);
-    let noisy = noise.apply(&buffer, &mut rng);
-    let (w, h) = (camera.width as usize, camera.height as usize);
-    let mut metres = vec![f32::NAN; w * h];
-    let vw = viewport.width();
-    for (row, chunk) in noisy.chunks_exact(vw.max(1)).enumerate() {
-        let start = (viewport.y0 as usize + row) * w + viewport.x0 as usize;
-        metres[start..start + vw].copy_from_slice(chunk);
-    }
-    let image = DepthImage::new(camera.width, camera.height, DepthData::Metres(metres))
-        .unwrap_or_else(|_| unreachable!("the buffer has the camera's size"));
-    (image, buffer)
-}
-
 /// An object held by a hand of `class` (grasp: a cylinder, a box or a tool's handle across
 /// the palm; pinch: a small piece between thumb and index tips), `joints` in the camera frame.
 fn held_object(
@@ -678,24 +641,10 @@ impl Scene {
     pub fn rasterize(&self, viewport: Viewport) -> DepthBuffer {
         rasterize_meshes(&self.camera, &self.meshes, viewport)
     }
-
-    /// The sensor's image of `viewport` as a full-size 32FC1 image (`NaN` outside the viewport
-    /// and where the sensor measures nothing), and the exact z-buffer it came from.
-    pub fn render(&self, viewport: Viewport) -> (DepthImage, DepthBuffer) {
-        render_meshes(
-            &self.camera,
-            &self.noise,
-            &self.meshes,
-            self.noise_seed,
-            viewport,
-        )
-    }
-
-    /// The whole frame.
-    pub fn render_frame(&self) -> (DepthImage, DepthBuffer) {
-        self.render(Viewport::full(&self.camera))
-    }
 }
+
+mod render;
+pub use render::{rasterize_meshes, render_meshes};
 
 #[cfg(test)]
 mod tests;

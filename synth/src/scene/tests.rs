@@ -143,3 +143,46 @@ fn a_profiles_nearest_hands_lie_wholly_within_its_sensors_range() {
         }
     }
 }
+
+#[test]
+fn a_hand_turned_to_its_own_orientation_is_the_scene_and_turned_over_moves_only_the_hand() {
+    for s in scenes(5, &SceneConfig::default()) {
+        let px = s.camera.project(&s.hand.center).unwrap();
+        let vp = Viewport::around(
+            &s.camera,
+            px.x - 60.0,
+            px.y - 60.0,
+            px.x + 60.0,
+            px.y + 60.0,
+        );
+        let exact = s.rasterize(vp);
+        let same = s.rasterize_with_hand_at(&s.hand.camera_from_hand, vp);
+        // both empty (infinite) or within float rounding
+        let close = |a: f32, b: f32| (a.is_infinite() && b.is_infinite()) || (a - b).abs() < 1e-5;
+        assert!(exact
+            .depth
+            .iter()
+            .zip(&same.depth)
+            .all(|(a, b)| close(*a, *b)));
+        let over = s.hand.camera_from_hand
+            * Rotation3::from_axis_angle(&Vector3::y_axis(), std::f64::consts::PI);
+        let turned = s.rasterize_with_hand_at(&over, vp);
+        let mut changed = 0;
+        for ((a, b), (ia, ib)) in exact
+            .depth
+            .iter()
+            .zip(&turned.depth)
+            .zip(exact.object.iter().zip(&turned.object))
+        {
+            if !close(*a, *b) {
+                changed += 1;
+                // a pixel changes only where the hand was or now is
+                assert!(*ia == object::HAND || *ib == object::HAND);
+            }
+        }
+        assert!(
+            changed > 20,
+            "turning the hand over changed {changed} pixels"
+        );
+    }
+}
