@@ -33,7 +33,7 @@ use crate::plot;
 use crate::stats::{mean, mean_of, median, median_se, sigma, spearman};
 use crate::tail::{
     across_sight_m, breakdown, check_ceiling, hole_share, no_answer, pose_stage_tail, Answer,
-    TailHand, TailKind,
+    Articulation, TailHand, TailKind,
 };
 
 #[derive(Debug, clap::Args)]
@@ -976,10 +976,13 @@ pub(crate) fn eval_end_to_end(
                             side_wrong: est.side != scene.hand.side,
                         };
                         let crop = &est.pose_input.crop_box;
+                        let check =
+                            |a| check_ceiling(&scene, &image.view(), crop, &rotation, thesis, a);
                         tail.push(TailHand {
                             error_deg: thesis,
                             kind: TailKind::of(Some(&answer)),
-                            check: check_ceiling(&scene, &image.view(), crop, &rotation, thesis),
+                            check: check(Articulation::Known),
+                            check_flat: check(Articulation::Flat(model)),
                         });
                     }
                 }

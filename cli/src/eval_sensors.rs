@@ -268,7 +268,8 @@ fn tail_table(md: &mut String, e: &SensorEvaluation) {
          with the scene known exactly but for the hand's orientation: of the hands beyond 45°, \
          the share whose true orientation explains the observed depth better than the \
          estimate; of those within 30°, the share whose estimate explains it better than the \
-         estimate turned over about its fingers.\n"
+         estimate turned over about its fingers; in brackets the same with the articulation \
+         unknown (every hypothesis rendered as the flat, open hand).\n"
     );
     let kinds: Vec<TailKind> = TailKind::ALL
         .into_iter()
@@ -305,13 +306,17 @@ fn tail_table(md: &mut String, e: &SensorEvaluation) {
             let _ = write!(md, " {pct:.1} % ({deg:.1}°) |");
         }
         let pct = |p: Option<f64>| p.map_or("–".to_string(), |p| format!("{p:.1} %"));
+        let pct2 = |a, b| format!("{} ({})", pct(a), pct(b));
         let _ = writeln!(
             md,
             " {:.1} % ({:.1}°) | {} | {} |",
             b90.pct,
             b90.share_deg,
-            pct(b45.check_prefers_truth_pct),
-            pct(t.check_keeps_good_pct)
+            pct2(
+                b45.check_prefers_truth_pct,
+                b45.flat_check_prefers_truth_pct
+            ),
+            pct2(t.check_keeps_good_pct, t.flat_check_keeps_good_pct)
         );
     }
 }

@@ -12,13 +12,15 @@
 //! the room as rendered), does the hand rendered at the true orientation explain the observed
 //! depth better than the hand rendered at the estimate? And on the hands answered well, does
 //! the estimate explain it better than the estimate turned over about its fingers? A check
-//! that fails these with the scene known cannot pass them with the scene estimated.
+//! that fails these with the scene known cannot pass them with the scene estimated. The same
+//! again with the articulation unknown: every hypothesis rendered as the flat, open hand at the
+//! hand's centre and scale.
 
 use std::collections::BTreeMap;
 
 use estimator_core::crop::CropBox;
 use estimator_core::DepthView;
-use hand_synth::{Scene, Viewport};
+use hand_synth::{HandModel, JointAngles, PlacedHand, Scene, Viewport};
 use nalgebra::{Point2, Point3, Rotation3, Vector3};
 use serde::Serialize;
 
@@ -197,6 +199,15 @@ pub fn depth_cost(observed: &DepthView<'_>, rendered: &hand_synth::DepthBuffer) 
     }
 }
 
+/// How the hypotheses of [`check_ceiling`] are rendered.
+#[derive(Debug, Clone, Copy)]
+pub enum Articulation<'a> {
+    /// The scene's own hand, turned.
+    Known,
+    /// The flat, open hand of this model at the hand's side, centre and scale.
+    Flat(&'a HandModel),
+}
+
 /// The ceiling of the depth check on one answer, as the module says: for a far-off answer
 /// whether the true orientation explains the depth better than `estimate`; for a good one
 /// whether `estimate` explains it better than `estimate` turned over about its fingers.
@@ -206,6 +217,7 @@ pub fn check_ceiling(
     crop_box: &CropBox,
     estimate: &Rotation3<f64>,
     error_deg: f64,
+    articulation: Articulation<'_>,
 ) -> Option<bool> {
     let (c, r) = (
         crop_box.center_px,
@@ -213,7 +225,16 @@ pub fn check_ceiling(
     );
     let viewport = Viewport::around(&scene.camera, c.x - r, c.y - r, c.x + r, c.y + r);
     let cost = |rotation: &Rotation3<f64>| {
-        depth_cost(observed, &scene.rasterize_with_hand_at(rotation, viewport))
+        let rendered = match articulation {
+            Articulation::Known => scene.rasterize_with_hand_at(rotation, viewport),
+            Articulation::Flat(model) => {
+                let h = &scene.hand;
+                let flat = JointAngles::default();
+                let placed = PlacedHand::new(model, &flat, h.side, h.scale, h.center, *rotation);
+                scene.rasterize_with_hand(&placed.mesh, viewport)
+            }
+        };
+        depth_cost(observed, &rendered)
     };
     if error_deg > TAIL_DEG[0] {
         Some(cost(&scene.hand.camera_from_hand) < cost(estimate))
@@ -225,12 +246,14 @@ pub fn check_ceiling(
     }
 }
 
-/// One hand of a breakdown: its error (degrees), its kind, and [`check_ceiling`]'s answer.
+/// One hand of a breakdown: its error (degrees), its kind, and [`check_ceiling`]'s answers
+/// with the articulation known and flat.
 #[derive(Debug, Clone, Copy)]
 pub struct TailHand {
     pub error_deg: f64,
     pub kind: TailKind,
     pub check: Option<bool>,
+    pub check_flat: Option<bool>,
 }
 
 /// Beyond one threshold: the share of hands, how many degrees of the mean they make, and each
@@ -244,6 +267,8 @@ pub struct Beyond {
     /// Of these hands, the share whose true orientation the depth check prefers to the
     /// estimate, with the scene known but for it (%; [`check_ceiling`]).
     pub check_prefers_truth_pct: Option<f64>,
+    /// The same with the articulation unknown (the flat hand).
+    pub flat_check_prefers_truth_pct: Option<f64>,
 }
 
 /// The large errors of a set of hands by kind.
@@ -256,6 +281,8 @@ pub struct TailBreakdown {
     /// Of the hands within [`GOOD_DEG`], the share whose estimate the depth check prefers to
     /// the estimate turned over about its fingers (%; [`check_ceiling`]).
     pub check_keeps_good_pct: Option<f64>,
+    /// The same with the articulation unknown (the flat hand).
+    pub flat_check_keeps_good_pct: Option<f64>,
 }
 
 /// The share of `Some(true)` among the `Some` answers (%).
@@ -294,20 +321,18 @@ pub fn breakdown(hands: &[TailHand]) -> TailBreakdown {
                 share_deg: over.iter().map(|h| h.error_deg).sum::<f64>() / n + 0.0,
                 kinds,
                 check_prefers_truth_pct: share_true(over.iter().map(|h| h.check)),
+                flat_check_prefers_truth_pct: share_true(over.iter().map(|h| h.check_flat)),
             };
             (format!("{t:.0}"), b)
         })
         .collect();
+    let good = hands.iter().filter(|h| h.error_deg < GOOD_DEG);
     TailBreakdown {
         hands: hands.len(),
         mean_deg: hands.iter().map(|h| h.error_deg).sum::<f64>() / n,
         beyond,
-        check_keeps_good_pct: share_true(
-            hands
-                .iter()
-                .filter(|h| h.error_deg < GOOD_DEG)
-                .map(|h| h.check),
-        ),
+        check_keeps_good_pct: share_true(good.clone().map(|h| h.check)),
+        flat_check_keeps_good_pct: share_true(good.map(|h| h.check_flat)),
     }
 }
 
@@ -317,6 +342,7 @@ pub fn no_answer() -> TailHand {
         error_deg: FAILURE_DEG,
         kind: TailKind::NoAnswer,
         check: None,
+        check_flat: None,
     }
 }
 
@@ -423,6 +449,7 @@ mod tests {
                 error_deg,
                 kind,
                 check: Some(i % 2 == 0),
+                check_flat: None,
             })
             .collect();
         hands.push(no_answer());
@@ -447,6 +474,7 @@ mod tests {
         // failure has no answer of the check
         assert_eq!(over_90.check_prefers_truth_pct, Some(50.0));
         assert_eq!(b.check_keeps_good_pct, Some(100.0));
+        assert_eq!(b.flat_check_keeps_good_pct, None);
     }
 
     #[test]

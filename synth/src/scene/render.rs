@@ -76,19 +76,27 @@ impl Scene {
     ) -> DepthBuffer {
         let turn = camera_from_hand * self.hand.camera_from_hand.inverse();
         let c = self.hand.center;
-        let meshes: Vec<(Mesh, u8)> = self
+        let mut hand = self
             .meshes
             .iter()
-            .map(|(mesh, id)| {
-                let mut mesh = mesh.clone();
-                if *id == object::HAND {
-                    for v in &mut mesh.vertices {
-                        *v = c + turn * (*v - c);
-                    }
-                }
-                (mesh, *id)
-            })
+            .find(|(_, id)| *id == object::HAND)
+            .map(|(m, _)| m.clone())
+            .unwrap_or_default();
+        for v in &mut hand.vertices {
+            *v = c + turn * (*v - c);
+        }
+        self.rasterize_with_hand(&hand, viewport)
+    }
+
+    /// The exact z-buffer of `viewport` with `hand` in place of the scene's hand.
+    pub fn rasterize_with_hand(&self, hand: &Mesh, viewport: Viewport) -> DepthBuffer {
+        let mut meshes: Vec<(Mesh, u8)> = self
+            .meshes
+            .iter()
+            .filter(|(_, id)| *id != object::HAND)
+            .cloned()
             .collect();
+        meshes.push((hand.clone(), object::HAND));
         rasterize_meshes(&self.camera, &meshes, viewport)
     }
 }
