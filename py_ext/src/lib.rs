@@ -91,7 +91,7 @@ impl From<estimator_core::pipeline::SetupError> for Failure {
         use estimator_core::pipeline::SetupError;
         match e {
             SetupError::Config(c) => c.into(),
-            SetupError::Threads(t) => Self::Input(t),
+            SetupError::Threads(t) => Self::Input(t.to_string()),
             SetupError::Model(m) => m.into(),
         }
     }

@@ -65,7 +65,13 @@ pub fn param<T: serde::de::DeserializeOwned>(name: &str, default: T) -> T {
     }
 }
 
-/// rosrust's errors are not `Sync`; binaries turn them into `anyhow` errors with this.
-pub fn ros_error<E: std::fmt::Display>(e: E) -> anyhow::Error {
-    anyhow::anyhow!("{e}")
+/// A rosrust error, kept as its message: rosrust's errors are not `Sync`, so they cannot be
+/// kept as a cause in an error that crosses threads.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct RosError(pub String);
+
+/// `e` as a [`RosError`] (for `map_err`).
+pub fn ros_error<E: std::fmt::Display>(e: E) -> RosError {
+    RosError(e.to_string())
 }

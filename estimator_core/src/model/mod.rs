@@ -73,12 +73,20 @@ pub fn max_threads() -> i32 {
 }
 
 /// `n` as a thread count, if it is one from 1 to [`max_threads`].
-pub fn checked_threads(n: i64) -> Result<i32, String> {
+pub fn checked_threads(n: i64) -> Result<i32, ThreadsError> {
     let max = max_threads();
     i32::try_from(n)
         .ok()
         .filter(|n| (1..=max).contains(n))
-        .ok_or_else(|| format!("threads must be 1 to {max} (4 per core available), not {n}"))
+        .ok_or(ThreadsError { asked: n, max })
+}
+
+/// A thread count out of its range.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("threads must be 1 to {max} (4 per core available), not {asked}")]
+pub struct ThreadsError {
+    pub asked: i64,
+    pub max: i32,
 }
 
 /// The count [`set_threads`] recorded (0: never set).

@@ -13,8 +13,8 @@ pub enum SetupError {
     #[error(transparent)]
     Config(#[from] ConfigError),
     /// A thread count out of its range.
-    #[error("{0}")]
-    Threads(String),
+    #[error(transparent)]
+    Threads(#[from] crate::model::ThreadsError),
     /// A model file missing, damaged or mismatched.
     #[error(transparent)]
     Model(#[from] ModelError),
@@ -100,7 +100,7 @@ impl EstimatorSettings {
 
     /// Checks every setting, sets the process's thread count and loads the models.
     pub fn build(&self) -> Result<Estimator, SetupError> {
-        let threads = checked_threads(self.threads).map_err(SetupError::Threads)?;
+        let threads = checked_threads(self.threads)?;
         let mut estimator = Estimator::load(&self.models, &self.heads())?;
         estimator.set_views(self.views)?;
         estimator.set_second_view_above(self.second_view_above)?;

@@ -522,7 +522,7 @@ fn run() -> Result<()> {
             })
             .map_err(ros_error)
         })
-        .collect::<Result<Vec<_>>>()?;
+        .collect::<Result<Vec<_>, ros_bridge::RosError>>()?;
     let tf_pub = Arc::new(rosrust::publish::<TFMessage>("/tf", 100).map_err(ros_error)?);
 
     let mut keep = Vec::new();
