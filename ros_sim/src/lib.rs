@@ -94,10 +94,33 @@ pub fn driver(profile: SensorProfile) -> Driver {
 }
 
 /// What a distorting lens makes of a pinhole image: each distorted pixel reads the pinhole
-/// pixel its ray hits (nearest neighbour), `0` where none.
+/// pixel its ray hits (nearest neighbour), `0` where none. The map from distorted to pinhole
+/// pixels is made once per camera and lens (inverting the lens per pixel costs about 200 ms for
+/// an Azure Kinect frame; reading the map, a millisecond).
 pub fn distort_image(millimetres: &[u16], camera: &PinholeCamera, d: &Distortion) -> Vec<u16> {
+    let map = distort_map(camera, d);
+    map.iter()
+        .map(|&i| millimetres.get(i as usize).copied().unwrap_or(0))
+        .collect()
+}
+
+/// For each distorted pixel the pinhole pixel it reads (`u32::MAX`: none), kept for the last
+/// camera and lens asked for.
+fn distort_map(camera: &PinholeCamera, d: &Distortion) -> std::sync::Arc<Vec<u32>> {
+    use std::sync::{Arc, Mutex, OnceLock};
+    type Cached = Option<(PinholeCamera, Distortion, Arc<Vec<u32>>)>;
+    static LAST: OnceLock<Mutex<Cached>> = OnceLock::new();
+    let mut last = LAST
+        .get_or_init(|| Mutex::new(None))
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
+    if let Some((c, l, map)) = last.as_ref() {
+        if c == camera && l == d {
+            return Arc::clone(map);
+        }
+    }
     let (w, h) = (camera.width as usize, camera.height as usize);
-    let mut out = vec![0u16; w * h];
+    let mut map = vec![u32::MAX; w * h];
     for v in 0..h {
         for u in 0..w {
             let (xd, yd) = (
@@ -110,12 +133,14 @@ pub fn distort_image(millimetres: &[u16], camera: &PinholeCamera, d: &Distortion
                     (camera.fy * y + camera.cy).round(),
                 );
                 if up >= 0.0 && vp >= 0.0 && up < w as f64 && vp < h as f64 {
-                    out[v * w + u] = millimetres[vp as usize * w + up as usize];
+                    map[v * w + u] = (vp as usize * w + up as usize) as u32;
                 }
             }
         }
     }
-    out
+    let map = Arc::new(map);
+    *last = Some((*camera, *d, Arc::clone(&map)));
+    map
 }
 
 /// `camera_depth_frame` from `camera_depth_optical_frame`.
@@ -340,6 +365,29 @@ mod tests {
     use hand_synth::SimConfig;
     use nalgebra::{Point3, Vector3};
     use ros_bridge::tf::TfBuffer;
+
+    #[test]
+    fn the_distortion_map_is_the_lens_pixel_by_pixel_and_follows_a_new_lens() {
+        let camera = PinholeCamera::new(120.0, 110.0, 40.0, 30.0, 80, 60).unwrap();
+        let pinhole: Vec<u16> = (0..80 * 60).map(|i| 500 + i as u16).collect();
+        for k1 in [0.5, -0.2, 0.5] {
+            let lens = Distortion::from_camera_info(
+                "rational_polynomial",
+                &[k1, -0.05, 0.0, 0.0, 0.0, 0.8, 0.0, 0.0],
+            )
+            .unwrap();
+            let got = distort_image(&pinhole, &camera, &lens);
+            for (i, &mm) in got.iter().enumerate() {
+                let (u, v) = ((i % 80) as f64, (i / 80) as f64);
+                let want = lens
+                    .undistort((u - 40.0) / 120.0, (v - 30.0) / 110.0)
+                    .map(|(x, y)| ((120.0 * x + 40.0).round(), (110.0 * y + 30.0).round()))
+                    .filter(|&(x, y)| (0.0..80.0).contains(&x) && (0.0..60.0).contains(&y))
+                    .map_or(0, |(x, y)| pinhole[y as usize * 80 + x as usize]);
+                assert_eq!(mm, want, "k1 {k1}, pixel {i}");
+            }
+        }
+    }
 
     #[test]
     fn the_tracker_frames_come_back_to_the_guess_in_the_optical_frame() {

@@ -305,6 +305,9 @@ fn the_camera_only_launch_file_publishes_hand_frames_from_the_depth_alone() {
 fn the_camera_only_launch_file_runs_with_every_simulated_camera() {
     // the D435's frames at 2.5 m and beyond are the detector's hardest (docs/detector.md)
     camera_only_on("d435", 0.3, 60.0);
+    // the Azure Kinect's raw depth is distorted (rational_polynomial): the simulator distorts
+    // each frame at the asked rate and the node undoes it
+    camera_only_on("azure_nfov", 0.3, 60.0);
 }
 
 fn camera_only_on(sensor: &str, min_found: f64, max_error_deg: f64) {
