@@ -23,7 +23,7 @@
 //! nearer the truth). `perfect check` flips exactly the hands whose flip is nearer the truth.
 
 use estimator_core::metrics::orientation_error_rad;
-use estimator_core::pipeline::{Estimator, HandGuess, Published};
+use estimator_core::pipeline::{EstimatorSettings, HandGuess, Published};
 use estimator_core::{DepthImage, PinholeCamera, Side};
 use hand_synth::articulation::sample_angles;
 use hand_synth::raster::DepthBuffer;
@@ -97,8 +97,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let model = HandModel::embedded()?;
     let config = SceneConfig::default();
     let published = Published::default();
-    let mut estimator = Estimator::load(&ros_bridge::shipped_models_dir(), published.heads())?;
-    estimator.set_refine(false);
+    let estimator = EstimatorSettings {
+        models: ros_bridge::shipped_models_dir(),
+        refine: false,
+        ..EstimatorSettings::default()
+    }
+    .build()?;
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     let templates: Vec<JointAngles> = PoseClass::ALL
         .iter()

@@ -11,7 +11,7 @@ use serde::Serialize;
 
 use estimator_core::model::Head;
 use estimator_core::pipeline::{
-    select_heads, variant_model_file, CameraFamily, CameraKind, Estimator, DEFAULT_HEADS,
+    variant_model_file, CameraFamily, CameraKind, EstimatorSettings, DEFAULT_HEADS,
     DEFAULT_PUBLISHED,
 };
 use hand_synth::{HandModel, SampleConfig, SceneConfig, SensorProfile};
@@ -90,10 +90,13 @@ fn within(profile: SensorProfile, lo: f64, hi: f64) -> Option<(f64, f64)> {
 
 pub fn run(args: &Args) -> Result<SensorEvaluation> {
     let model = HandModel::embedded()?;
-    let (published, heads) =
-        select_heads(None, DEFAULT_HEADS).map_err(|e| anyhow::anyhow!("default heads: {e}"))?;
-    let mut estimator = Estimator::load(&args.models, &heads)?;
-    estimator.set_camera_kind(args.camera_kind);
+    let settings = EstimatorSettings {
+        models: args.models.clone(),
+        camera_kind: args.camera_kind,
+        ..EstimatorSettings::with_heads(None, DEFAULT_HEADS)?
+    };
+    let estimator = settings.build()?;
+    let published = settings.published.clone();
     let sensors = args
         .sensors
         .clone()

@@ -21,8 +21,8 @@ use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context, Result};
 use clap::Args as ClapArgs;
-use estimator_core::model::{Head, ModelMeta, StageNet};
-use estimator_core::pipeline::{Estimator, HandGuess};
+use estimator_core::model::{ModelMeta, StageNet};
+use estimator_core::pipeline::{Estimator, EstimatorSettings, HandGuess};
 use estimator_core::preprocess::Preprocess;
 use estimator_core::{Side, CROP_LEN};
 use hand_synth::Stage;
@@ -135,7 +135,7 @@ struct Fixture {
 
 impl Fixture {
     fn new(models: &Path, dir: PathBuf) -> Result<Self> {
-        let estimator = Estimator::load(models, &[Head::Rot6d, Head::Dense])?;
+        let estimator = EstimatorSettings::with_models(models).build()?;
         let bag = crate::repo_root().join("bags/demo.bag");
         let messages = read_messages(&bag)?;
         let mut tf = TfBuffer::default();

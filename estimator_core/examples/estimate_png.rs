@@ -13,7 +13,7 @@
 use std::path::PathBuf;
 
 use estimator_core::metrics::orientation_error_rad;
-use estimator_core::pipeline::{shipped_models_dir, Estimator, HandGuess, Published};
+use estimator_core::pipeline::{EstimatorSettings, HandGuess};
 use estimator_core::{DepthData, DepthImage, PinholeCamera, Side, JOINT_NAMES};
 use nalgebra::{Point3, Quaternion, UnitQuaternion};
 
@@ -65,8 +65,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     )?;
 
     // the default pipeline: localization, then the dense and rot6d heads
-    let published = Published::default();
-    let estimator = Estimator::load(&shipped_models_dir(), published.heads())?;
+    let settings = EstimatorSettings::default();
+    let (estimator, published) = (settings.build()?, settings.published);
     for result in estimator.estimate(&depth.view(), &camera, &[guess]) {
         let hand = result?;
         println!(

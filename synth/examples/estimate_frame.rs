@@ -6,7 +6,7 @@
 //! ```
 
 use estimator_core::metrics::orientation_error_rad;
-use estimator_core::pipeline::{shipped_models_dir, Estimator, HandGuess, Published};
+use estimator_core::pipeline::{EstimatorSettings, HandGuess};
 use estimator_core::JOINT_NAMES;
 use hand_synth::{HandModel, Scene, SceneConfig};
 
@@ -17,7 +17,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .transpose()?
         .unwrap_or(3);
     // localization + the published heads (dense, which gives every joint, and rot6d)
-    let estimator = Estimator::load(&shipped_models_dir(), Published::default().heads())?;
+    let estimator = EstimatorSettings::default().build()?;
     let scene = Scene::sample(seed, &SceneConfig::default(), &HandModel::embedded()?);
     let (depth, _) = scene.render_frame();
     // the tracker's rough position of the hand, in the camera frame (metres)

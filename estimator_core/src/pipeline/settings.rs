@@ -65,6 +65,14 @@ impl Default for EstimatorSettings {
 }
 
 impl EstimatorSettings {
+    /// The defaults with the models of `dir`.
+    pub fn with_models(dir: impl Into<PathBuf>) -> Self {
+        Self {
+            models: dir.into(),
+            ..Self::default()
+        }
+    }
+
     /// The defaults with what is published and the heads beside it given by name (`None`:
     /// [`DEFAULT_PUBLISHED`]; `extra` a [`parse_heads`] list).
     pub fn with_heads(published: Option<&str>, extra: &str) -> Result<Self, ConfigError> {
