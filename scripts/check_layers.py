@@ -35,7 +35,7 @@ LONG_FILES = {
     "cli/src/fuzz.rs": 820,
     "cli/src/train.rs": 930,
     "estimator_core/src/pipeline/mod.rs": 886,
-    "py_ext/src/lib.rs": 916,
+    "py_ext/src/lib.rs": 831,
     "ros_bridge/src/bin/hand_orientation_node.rs": 632,
     "synth/src/scene/mod.rs": 701,
 }

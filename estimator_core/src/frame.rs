@@ -22,7 +22,7 @@ use crate::geometry::{Distortion, HandGuess, Undistorter};
 use crate::pipeline::{
     distinct_hands, ms_since, EstimateError, Estimator, HandEstimate, StageTimes, DISTINCT_HANDS_M,
 };
-use crate::tracking::{HandTracker, TrackerSettings};
+use crate::tracking::{HandTracker, TrackedHand, TrackerSettings};
 use crate::{DepthImage, DepthView, PinholeCamera};
 
 /// A given hand and a detection nearer than this are the same hand (m): the detection is not
@@ -209,6 +209,57 @@ impl FramePath {
         })
     }
 
+    /// The detector's hands of one frame, not estimated: undistorted as [`Self::process`]
+    /// undistorts it, then as `input.detect` says (`Off`: none; `Compare` and `Untracked`: each
+    /// detection on its own, track id 0; `Tracked`: through the stream's tracks).
+    /// `input.given` is not looked at.
+    pub fn detect(
+        &mut self,
+        estimator: &Estimator,
+        input: &FrameInput<'_>,
+    ) -> Result<Vec<TrackedHand>, FrameError> {
+        let undistorted = self.undistort(input)?;
+        let depth = undistorted.as_ref().map_or(input.depth, DepthImage::view);
+        let detect = match input.detect {
+            Detect::Compare => Detect::Untracked,
+            d => d,
+        };
+        Ok(self.detections(estimator, &depth, input, detect)?.1)
+    }
+
+    /// The detector's detections of `depth` (moved by the localization stage) and the hands
+    /// they give as `detect` says ([`Self::detect`]; `Compare`: none).
+    fn detections(
+        &mut self,
+        estimator: &Estimator,
+        depth: &DepthView<'_>,
+        input: &FrameInput<'_>,
+        detect: Detect,
+    ) -> Result<(Vec<Detection>, Vec<TrackedHand>), FrameError> {
+        let own = |found: &[Detection]| {
+            found
+                .iter()
+                .map(|d| TrackedHand {
+                    id: 0,
+                    side: d.side,
+                    detection: *d,
+                })
+                .collect()
+        };
+        Ok(match detect {
+            Detect::Off => (Vec::new(), Vec::new()),
+            Detect::Compare => (estimator.detect(depth, &input.camera)?, Vec::new()),
+            Detect::Untracked => {
+                let found = estimator.detect(depth, &input.camera)?;
+                let hands = own(&found);
+                (found, hands)
+            }
+            Detect::Tracked => {
+                estimator.detect_tracked(depth, &input.camera, &mut self.tracks, input.stamp_s)?
+            }
+        })
+    }
+
     /// The detector's detections, and the hands to estimate from them.
     fn detected(
         &mut self,
@@ -216,32 +267,18 @@ impl FramePath {
         depth: &DepthView<'_>,
         input: &FrameInput<'_>,
     ) -> Result<(Vec<Detection>, Vec<Candidate>), FrameError> {
-        let origin = |track_id: u32, d: &Detection| HandOrigin::Detected {
-            track_id,
-            score: d.score,
-        };
-        Ok(match input.detect {
-            Detect::Off => (Vec::new(), Vec::new()),
-            Detect::Compare => (estimator.detect(depth, &input.camera)?, Vec::new()),
-            Detect::Untracked => {
-                let found = estimator.detect(depth, &input.camera)?;
-                let hands = found.iter().map(|d| (origin(0, d), d.guess())).collect();
-                (found, hands)
-            }
-            Detect::Tracked => {
-                let (found, tracked) = estimator.detect_tracked(
-                    depth,
-                    &input.camera,
-                    &mut self.tracks,
-                    input.stamp_s,
-                )?;
-                let hands = tracked
-                    .iter()
-                    .map(|t| (origin(t.id, &t.detection), t.hand().guess()))
-                    .collect();
-                (found, hands)
-            }
-        })
+        let (found, tracked) = self.detections(estimator, depth, input, input.detect)?;
+        let hands = tracked
+            .iter()
+            .map(|t| {
+                let origin = HandOrigin::Detected {
+                    track_id: t.id,
+                    score: t.detection.score,
+                };
+                (origin, t.hand().guess())
+            })
+            .collect();
+        Ok((found, hands))
     }
 }
 
@@ -331,5 +368,11 @@ mod tests {
             path.process(&est, &detecting),
             Err(FrameError::Detector(DetectError::NotLoaded))
         ));
+        assert!(matches!(
+            path.detect(&est, &detecting),
+            Err(FrameError::Detector(DetectError::NotLoaded))
+        ));
+        // without the detector on, nothing is looked for
+        assert!(path.detect(&est, &input).unwrap().is_empty());
     }
 }

@@ -6,10 +6,13 @@
 
 #![allow(unsafe_code)] // pyo3's macros expand to unsafe FFI glue
 
+mod errors;
+use errors::{frame_failure, CameraError, Error, Failure, InputError, ModelError};
+
 use std::path::PathBuf;
 use std::sync::Mutex;
 
-use estimator_core::detect::{DetectError, DETECTOR_FILE};
+use estimator_core::detect::DETECTOR_FILE;
 use estimator_core::frame::{Detect, FrameInput, FramePath, HandOrigin};
 use estimator_core::geometry::Distortion;
 use estimator_core::metrics::{geodesic_angle_rad, localization_error_px, orientation_error_rad};
@@ -24,90 +27,8 @@ use estimator_core::{DepthView, HandKeypoints, PinholeCamera, Side};
 use hand_synth::{HandModel, KinectNoise, Scene, SceneConfig, SensorProfile, SimConfig, SimWorld};
 use nalgebra::{Matrix3, Point2, Point3, Rotation3, UnitQuaternion};
 use numpy::{PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
-use pyo3::create_exception;
-use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-
-create_exception!(
-    hand_orientation,
-    Error,
-    PyException,
-    "Base class of every hand_orientation error."
-);
-create_exception!(
-    hand_orientation,
-    InputError,
-    Error,
-    "A depth array of the wrong dtype, ndim or shape, or a bad hand guess."
-);
-create_exception!(
-    hand_orientation,
-    CameraError,
-    Error,
-    "Camera intrinsics that are not a valid pinhole camera."
-);
-create_exception!(
-    hand_orientation,
-    ModelError,
-    Error,
-    "A missing, corrupt or mismatched model file."
-);
-
-/// Every failure of this module, raised as its Python class by the one conversion below: the
-/// core's errors keep their type up to here.
-#[derive(Debug, thiserror::Error)]
-enum Failure {
-    /// Bad intrinsics (CameraError).
-    #[error("{0}")]
-    Camera(estimator_core::Error),
-    /// Bad input: arrays, guesses, points, options (InputError).
-    #[error("{0}")]
-    Input(String),
-    #[error(transparent)]
-    Model(#[from] estimator_core::model::ModelError),
-    /// Anything else (Error).
-    #[error("{0}")]
-    Other(String),
-}
-
-impl From<estimator_core::Error> for Failure {
-    fn from(e: estimator_core::Error) -> Self {
-        match e {
-            estimator_core::Error::BadIntrinsics { .. } => Self::Camera(e),
-            other => Self::Input(other.to_string()),
-        }
-    }
-}
-
-impl From<estimator_core::pipeline::ConfigError> for Failure {
-    fn from(e: estimator_core::pipeline::ConfigError) -> Self {
-        Self::Input(e.to_string())
-    }
-}
-
-impl From<estimator_core::pipeline::SetupError> for Failure {
-    fn from(e: estimator_core::pipeline::SetupError) -> Self {
-        use estimator_core::pipeline::SetupError;
-        match e {
-            SetupError::Config(c) => c.into(),
-            SetupError::Threads(t) => Self::Input(t.to_string()),
-            SetupError::Model(m) => m.into(),
-        }
-    }
-}
-
-impl From<Failure> for PyErr {
-    fn from(f: Failure) -> Self {
-        let text = f.to_string();
-        match f {
-            Failure::Camera(_) => CameraError::new_err(text),
-            Failure::Input(_) => InputError::new_err(text),
-            Failure::Model(_) => ModelError::new_err(text),
-            Failure::Other(_) => Error::new_err(text),
-        }
-    }
-}
 
 /// Intrinsics as the Python layer passes them: (fx, fy, cx, cy, width, height).
 type Intrinsics = (f64, f64, f64, f64, u32, u32);
@@ -441,6 +362,14 @@ fn render_scene<'py>(
     Ok((depth, labels))
 }
 
+/// A camera_info's `(distortion_model, D)` as the core's lens (`None`: no distortion).
+fn distortion(given: Option<&(String, Vec<f64>)>) -> Result<Distortion, Failure> {
+    match given {
+        Some((model, d)) => Distortion::from_camera_info(model, d).map_err(Failure::Camera),
+        None => Ok(Distortion::None),
+    }
+}
+
 /// The two-stage estimator with its networks loaded once.
 #[pyclass(name = "_Estimator", module = "hand_orientation._native")]
 struct NativeEstimator {
@@ -578,18 +507,6 @@ fn seconds_since_start() -> f64 {
         .as_secs_f64()
 }
 
-/// A detector failure as its Python class.
-fn detect_failure(e: DetectError) -> Failure {
-    match e {
-        DetectError::Input(e) => Failure::from(e),
-        DetectError::Model(m) => Failure::Model(m),
-        DetectError::NotLoaded => Failure::Other(
-            "no hand detector is loaded: give hands, or models with a detector.ot".into(),
-        ),
-        other => Failure::Other(other.to_string()),
-    }
-}
-
 #[pymethods]
 impl NativeEstimator {
     #[new]
@@ -708,8 +625,9 @@ impl NativeEstimator {
     /// Every hand the detector finds in `depth`: (side, score, (u, v) pixel, (x, y, z) m,
     /// track id), strongest first; `stamp` (s) lets the ids follow the hands from call to call.
     /// Without `track`, the frame's own detections: each its own side, track id 0, and the
-    /// tracks are left as they were.
-    #[pyo3(signature = (depth, camera, stamp = None, track = true))]
+    /// tracks are left as they were. Through the core's frame path ([`FramePath::detect`]):
+    /// `distortion` is undone first, as [`Self::estimate`] undoes it.
+    #[pyo3(signature = (depth, camera, stamp = None, track = true, distortion = None))]
     fn detect<'py>(
         &self,
         py: Python<'py>,
@@ -717,35 +635,38 @@ impl NativeEstimator {
         camera: Intrinsics,
         stamp: Option<f64>,
         track: bool,
+        distortion: Option<(String, Vec<f64>)>,
     ) -> PyResult<Vec<DetectionTuple>> {
         let cam = self::camera(camera)?;
         let array = Depth::of(depth, &cam)?;
-        let inner = &self.inner;
-        let stamp = stamp.unwrap_or_else(seconds_since_start);
-        let path = &self.path;
+        let distortion = self::distortion(distortion.as_ref())?;
+        let stamp_s = stamp.unwrap_or_else(seconds_since_start);
+        let (inner, path) = (&self.inner, &self.path);
         let found = array.with_view(&cam, |view| {
-            py.detach(|| -> Result<Result<Vec<TrackedHand>, DetectError>, &str> {
-                let est = inner.lock().map_err(|_| "estimator")?;
-                if !track {
-                    return Ok(est.detect(view, &cam).map(|found| {
-                        found
-                            .iter()
-                            .map(|d| TrackedHand {
-                                id: 0,
-                                side: d.side,
-                                detection: *d,
-                            })
-                            .collect()
-                    }));
+            py.detach(|| {
+                let input = FrameInput {
+                    depth: *view,
+                    camera: cam,
+                    distortion,
+                    stamp_s,
+                    given: &[],
+                    detect: if track {
+                        Detect::Tracked
+                    } else {
+                        Detect::Untracked
+                    },
+                };
+                match (inner.lock(), path.lock()) {
+                    (Ok(est), Ok(mut path)) => Ok(path.detect(&est, &input)),
+                    _ => Err(()),
                 }
-                let mut path = path.lock().map_err(|_| "tracker")?;
-                Ok(est
-                    .detect_tracked(view, &cam, path.tracks_mut(), stamp)
-                    .map(|(_, tracked)| tracked))
             })
-            .map_err(|what| Failure::Other(format!("the {what} is unusable after a panic")))
-        })??;
-        let tracked: Vec<TrackedHand> = found.map_err(detect_failure)?;
+        })?;
+        let tracked: Vec<TrackedHand> = found
+            .map_err(|()| {
+                Failure::Other("the estimator is unusable after a panic in another thread".into())
+            })?
+            .map_err(frame_failure)?;
         Ok(tracked
             .iter()
             .map(|t| {
@@ -786,10 +707,7 @@ impl NativeEstimator {
     ) -> PyResult<Vec<Bound<'py, PyDict>>> {
         let cam = self::camera(camera)?;
         let array = Depth::of(depth, &cam)?;
-        let distortion = match &distortion {
-            Some((model, d)) => Distortion::from_camera_info(model, d).map_err(Failure::Camera)?,
-            None => Distortion::None,
-        };
+        let distortion = self::distortion(distortion.as_ref())?;
         let given = hands
             .iter()
             .flatten()
@@ -826,10 +744,7 @@ impl NativeEstimator {
         let frame = frame.map_err(|()| {
             Failure::Other("the estimator is unusable after a panic in another thread".into())
         })?;
-        let frame = frame.map_err(|e| match e {
-            estimator_core::frame::FrameError::Detector(d) => detect_failure(d),
-            estimator_core::frame::FrameError::Undistort(e) => Failure::from(e),
-        })?;
+        let frame = frame.map_err(frame_failure)?;
         frame
             .hands
             .iter()

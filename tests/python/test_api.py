@@ -384,6 +384,21 @@ def test_a_distorted_frame_is_undistorted_before_the_networks_see_it(estimator):
         estimator.estimate(depth, ho.Camera(pinhole.fx, pinhole.fy, pinhole.cx, pinhole.cy, None, None, "plumb_bob", ("x",)), hand)
 
 
+def test_detect_undoes_the_distortion_as_estimate_does(estimator):
+    """The detector's hands of a distorted frame are those `estimate` starts from on it (one
+    frame path for both), and not those of the frame taken as pinhole."""
+    depth, labels = ho.render_people(seed=5, people=2, sensor="azure_nfov")
+    pinhole = labels["camera"]
+    d = (0.54, -0.06, 0.0001, -0.0001, -0.003, 0.88, 0.08, -0.02)
+    lens = ho.Camera(pinhole.fx, pinhole.fy, pinhole.cx, pinhole.cy, pinhole.width, pinhole.height, "rational_polynomial", d)
+    found = estimator.detect(depth, lens, track=False)
+    plain = estimator.detect(depth, pinhole, track=False)
+    assert found and plain
+    estimated = {tuple(np.round(r["position"], 9)) for r in estimator._native.estimate(depth, lens._tuple(), None, lens._distortion(), None, False)}
+    assert estimated and estimated <= {tuple(np.round(f.position, 9)) for f in found}
+    assert [f.position for f in found] != [f.position for f in plain]
+
+
 def test_the_gil_is_released_while_estimating(estimator, scene):
     """Another Python thread keeps running during a long estimate (it could not if the native
     call held the GIL: its longest pause would be the whole call). On a busy machine the

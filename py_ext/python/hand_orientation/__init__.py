@@ -439,13 +439,14 @@ class Estimator:
         takes the image as a view of its own, as for the images of a dataset: each detection
         with its own side and ``track_id`` 0, the tracks of earlier calls left as they were
         (with tracking, unrelated images a moment apart would pass sides from one hand to
-        another at the same place). Raises :class:`Error` where no detector is loaded."""
+        another at the same place). The camera's distortion is undone first, as :meth:`estimate`
+        undoes it. Raises :class:`Error` where no detector is loaded."""
         cam = Camera.of(camera)
         if not isinstance(depth, np.ndarray):
             raise InputError(f"depth must be a numpy array, not {type(depth).__name__}")
         if depth.ndim == 2:
             cam = cam.sized(depth.shape)
-        found = self._native.detect(depth, cam._tuple(), _stamp(stamp), bool(track))
+        found = self._native.detect(depth, cam._tuple(), _stamp(stamp), bool(track), cam._distortion())
         return [Detection(side, score, tuple(pixel), tuple(position), track) for side, score, pixel, position, track in found]
 
     def estimate(self, depth: np.ndarray, camera: Any, hands: Optional[Iterable[Any]] = None, *, stamp: Any = None, track: bool = True) -> list:
