@@ -30,13 +30,13 @@ ROS_NAMES = ["16UC1", "32FC1", "mono16", "ROS_PACKAGE_PATH", "sensor_msgs", "ros
 # files over the limit, each held at its lines of code (as counted here)
 LONG_FILES = {
     "cli/src/bench.rs": 719,
-    "cli/src/eval.rs": 1182,
+    "cli/src/eval.rs": 1173,
     "cli/src/eval_detector.rs": 969,
     "cli/src/fuzz.rs": 820,
     "cli/src/train.rs": 930,
-    "estimator_core/src/pipeline/mod.rs": 886,
-    "py_ext/src/lib.rs": 831,
-    "ros_bridge/src/bin/hand_orientation_node.rs": 632,
+    "estimator_core/src/pipeline/mod.rs": 794,
+    "py_ext/src/lib.rs": 697,
+    "ros_bridge/src/bin/hand_orientation_node.rs": 601,
     "synth/src/scene/mod.rs": 701,
 }
 # functions over clippy's limit, each held at its lines of code (as counted here)
@@ -44,10 +44,10 @@ LONG_FUNCTIONS = {
     "cli/src/bench.rs::run": 214,
     "cli/src/eval_detector.rs::run": 199,
     "cli/src/eval_report.rs::markdown": 487,
-    "cli/src/replay.rs::run": 272,
+    "cli/src/replay.rs::run": 271,
     "cli/src/synth_report.rs::run": 218,
     "cli/src/train.rs::run": 264,
-    "ros_bridge/src/bin/hand_orientation_node.rs::run": 195,
+    "ros_bridge/src/bin/hand_orientation_node.rs::run": 191,
     "synth/src/samples.rs::scene_samples": 180,
     "synth/src/scene/mod.rs::sample": 205,
 }

@@ -64,8 +64,8 @@ fi
 
 # ---------------------------------------------------------------------------------------------
 say "hand mesh asset"
-# Vendored (see synth/assets/PROVENANCE.md): the npm tarball it comes from is 93 MB.
-mesh="${root}/synth/assets/left.glb"
+# Vendored (see hand_mesh/assets/PROVENANCE.md): the npm tarball it comes from is 93 MB.
+mesh="${root}/hand_mesh/assets/left.glb"
 mesh_sha256="bc67783144944ea1cda54d9247885825ea5fb9d4651469fe7d00be517a5c2b87"
 echo "${mesh_sha256}  ${mesh}" | sha256sum --check --quiet \
     || { echo "hand mesh ${mesh} is missing or not the vendored file" >&2; false; }
@@ -111,7 +111,7 @@ say "python module (hand_orientation, maturin develop --release into .venv)"
 # then works in .venv after this script alone
 stamp="${venv}/.hand_orientation_built"
 if [[ ! -f "${stamp}" ]] || ! "${venv}/bin/python" -c "import hand_orientation" 2>/dev/null \
-    || [[ -n "$(find "${root}/py_ext" "${root}/estimator_core" "${root}/synth" "${root}/Cargo.lock" \
+    || [[ -n "$(find "${root}/py_ext" "${root}/estimator_core" "${root}/hand_mesh" "${root}/synth" "${root}/Cargo.lock" \
         -newer "${stamp}" -type f -print -quit)" ]]; then
     (cd "${root}" && VIRTUAL_ENV="${venv}" PATH="${venv}/bin:${PATH}" PYO3_PYTHON="${venv}/bin/python" \
         maturin develop --quiet --release --manifest-path py_ext/Cargo.toml)

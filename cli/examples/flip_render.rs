@@ -123,7 +123,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             continue;
         };
         let half = camera.focal_px() * HALF_SIDE_M / truth.center.z;
-        let viewport = Viewport::around(&camera, c.x - half, c.y - half, c.x + half, c.y + half);
+        let viewport = Viewport::around(camera, c.x - half, c.y - half, c.x + half, c.y + half);
         let (image, _) = scene.render(viewport);
         let guess = HandGuess {
             side: truth.side,

@@ -165,15 +165,14 @@ fn run_config(
     hands: usize,
     repeat: usize,
 ) -> Result<Run> {
-    let config = ProcessorConfig {
+    let mut processor = FrameProcessor::new(ProcessorConfig {
         head: head.clone(),
         tracker: TrackerConfig {
             frames: tracker_frames(hands),
             ..Default::default()
         },
         ..Default::default()
-    };
-    let mut processor = FrameProcessor::new(config);
+    })?;
     let mut run = Run::default();
     for pass in 0..=repeat {
         let last = pass == repeat;
@@ -242,6 +241,7 @@ fn stage_means(run: &Run) -> Value {
         "pose_crop_ms": e(&|s| s.pose_input_ms),
         "pose_forward_ms": pose,
         "decode_heads_ms": e(&|s| s.decode_ms),
+        "depth_check_ms": e(&|s| s.check_ms),
         "output_ms": mean(run.times.iter().zip(&run.encode_ms).map(|(t, enc)| t.output_ms + enc)),
     })
 }

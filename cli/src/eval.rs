@@ -31,10 +31,7 @@ use crate::evaluation::{
 };
 use crate::plot;
 use crate::stats::{mean, mean_of, median, median_se, sigma, spearman};
-use crate::tail::{
-    across_sight_m, breakdown, check_ceiling, hole_share, no_answer, pose_stage_tail, Answer,
-    Articulation, TailHand, TailKind,
-};
+use crate::tail::{breakdown, no_answer, pose_stage_tail, tail_hand};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -858,7 +855,7 @@ fn visible_scenes(
             let guess_px = cam.nearest_inside(&cam.project(&scene.hand.tracker_guess).ok()?);
             let r = cam.focal_px() * 0.75 / scene.hand.tracker_guess.z + 70.0;
             let (image, buffer) = scene.render(Viewport::around(
-                &cam,
+                cam,
                 guess_px.x - r,
                 guess_px.y - r,
                 guess_px.x + r + 60.0,
@@ -886,6 +883,8 @@ pub(crate) fn eval_end_to_end(
     // and the orientation error, to rank the spread against the error
     let mut joints: BTreeMap<&'static str, Vec<(f64, f64, f64)>> = BTreeMap::new();
     let mut confidence_and_error = Vec::new();
+    // the default's vote confidence, depth check margin (m) and error, for the calibration
+    let mut checked = Vec::new();
     // the default's error and its kind, hand by hand (crate::tail)
     let mut tail = Vec::new();
     let mut center_px = Vec::new();
@@ -968,22 +967,18 @@ pub(crate) fn eval_end_to_end(
                     if let Some(rotation) = default.rotation(&est) {
                         let (thesis, _) = error_deg(&rotation, &scene.hand.camera_from_hand);
                         confidence_and_error.push((est.confidence_among(default.heads()), thesis));
-                        let answer = Answer {
-                            estimate: rotation,
-                            truth: scene.hand.camera_from_hand,
-                            centre_off_m: across_sight_m(&est.center_in_camera, &scene.hand.center),
-                            holes: hole_share(&image.view(), &est.pose_input.crop_box),
-                            side_wrong: est.side != scene.hand.side,
-                        };
-                        let crop = &est.pose_input.crop_box;
-                        let check =
-                            |a| check_ceiling(&scene, &image.view(), crop, &rotation, thesis, a);
-                        tail.push(TailHand {
-                            error_deg: thesis,
-                            kind: TailKind::of(Some(&answer)),
-                            check: check(Articulation::Known),
-                            check_flat: check(Articulation::Flat(model)),
-                        });
+                        if let Some(check) = &est.check {
+                            let votes = est.confidence_among(default.heads());
+                            checked.push((votes, check.margin_m(), thesis));
+                        }
+                        tail.push(tail_hand(
+                            &scene,
+                            &image.view(),
+                            &est,
+                            &rotation,
+                            thesis,
+                            model,
+                        ));
                     }
                 }
                 _ => {
@@ -1042,6 +1037,7 @@ pub(crate) fn eval_end_to_end(
         }),
         tail: (!tail.is_empty()).then(|| breakdown(&tail)),
         heads,
+        checked,
     })
 }
 
@@ -1203,6 +1199,7 @@ mod tests {
             dense_voted_center: None,
             tail: None,
             heads,
+            checked: Vec::new(),
         }
     }
 

@@ -16,6 +16,7 @@ use estimator_core::pipeline::{
 };
 use hand_synth::{HandModel, SampleConfig, SceneConfig, SensorProfile};
 
+use crate::confidence::ConfidenceFigures;
 use crate::eval::eval_end_to_end;
 use crate::tail::{TailBreakdown, TailKind};
 
@@ -42,6 +43,10 @@ pub struct Args {
     /// through that family's) or other (none: the one model everywhere).
     #[arg(long, default_value = "auto")]
     pub camera_kind: CameraKind,
+    /// Fit the published confidence's calibration to this run's hands and write it here
+    /// (`models/confidence.json`; on the validation seed).
+    #[arg(long)]
+    pub fit_confidence: Option<PathBuf>,
 }
 
 /// The distance bins of the sensor table (m): near (wrist, head and tabletop cameras), the
@@ -79,6 +84,8 @@ pub struct SensorEvaluation {
     pub seed: u64,
     pub published: String,
     pub rows: Vec<Row>,
+    /// The calibrated confidence on this run's hands, where a calibration was loaded or fitted.
+    pub confidence: Option<ConfidenceFigures>,
 }
 
 /// The bin's part of the profile's range, if the profile measures there.
@@ -102,6 +109,8 @@ pub fn run(args: &Args) -> Result<SensorEvaluation> {
         .clone()
         .unwrap_or_else(|| SensorProfile::ALL.to_vec());
     let mut rows = Vec::new();
+    // every checked hand of the disjoint bins (not "beyond 2.5", which repeats others' range)
+    let mut checked = Vec::new();
     for (k, &sensor) in sensors.iter().enumerate() {
         let variant = estimator
             .variants_serving(&sensor.camera())
@@ -117,6 +126,9 @@ pub fn run(args: &Args) -> Result<SensorEvaluation> {
             // each profile and bin its own scenes, the same for every model folder
             let seed = args.seed + 10_000 * (1 + sensor as u64) + 100 * b as u64;
             let e = eval_end_to_end(&estimator, &published, &base, seed, args.samples, &model)?;
+            if hi <= 3.5 || lo >= 3.5 {
+                checked.extend_from_slice(&e.checked);
+            }
             let head = e
                 .heads
                 .get(DEFAULT_PUBLISHED)
@@ -147,12 +159,17 @@ pub fn run(args: &Args) -> Result<SensorEvaluation> {
             );
         }
     }
+    let calibration = match &args.fit_confidence {
+        Some(path) => Some(crate::confidence::fit_and_write(&checked, path)?),
+        None => estimator.calibration().copied(),
+    };
     let out = SensorEvaluation {
         command: regenerate_command(args),
         models: args.models.display().to_string(),
         seed: args.seed,
         published: DEFAULT_PUBLISHED.to_string(),
         rows,
+        confidence: calibration.map(|c| crate::confidence::figures(&c, &checked)),
     };
     std::fs::write(&args.json, serde_json::to_string_pretty(&out)?)
         .with_context(|| format!("writing {}", args.json.display()))?;
@@ -180,6 +197,9 @@ fn regenerate_command(args: &Args) -> String {
     }
     if args.camera_kind != CameraKind::Auto {
         let _ = write!(c, " --camera-kind {}", args.camera_kind.name());
+    }
+    if let Some(f) = &args.fit_confidence {
+        let _ = write!(c, " --fit-confidence {}", f.display());
     }
     c
 }
@@ -252,6 +272,9 @@ pub fn markdown(e: &SensorEvaluation) -> String {
         md.push('\n');
     }
     tail_table(&mut md, e);
+    if let Some(c) = &e.confidence {
+        crate::confidence::markdown(&mut md, c);
+    }
     md
 }
 

@@ -223,6 +223,10 @@ pub struct EndToEnd {
     /// By head name and for the published combination.
     #[serde(flatten)]
     pub heads: BTreeMap<String, EndToEndHead>,
+    /// Per hand the default answered and checked: its vote confidence, the depth check's
+    /// margin (m) and its error (degrees), for the confidence's calibration.
+    #[serde(skip)]
+    pub checked: Vec<(f64, f64, f64)>,
 }
 
 /// The dense head's voted hand centre (midpoint of the middle and ring roots) against the truth.
@@ -352,6 +356,7 @@ mod tests {
                 within_8px_pct: 95.0,
             }),
             heads,
+            checked: Vec::new(),
         };
         let v = serde_json::to_value(&e2e).unwrap();
         assert_eq!(v["dense"]["mean_deg"], 20.0);

@@ -170,7 +170,7 @@ impl Fixture {
             image.context("demo bag: no 30th image")?,
             info.context("demo bag: no camera_info")?,
         );
-        let mut processor = FrameProcessor::new(ProcessorConfig::default());
+        let mut processor = FrameProcessor::new(ProcessorConfig::default())?;
         let out = processor.process(&estimator, &image, Some(&info), &tf, Instant::now())?;
         if out.array.hands.len() < 2 {
             bail!("the fixture frame has {} hands", out.array.hands.len());
@@ -732,7 +732,7 @@ pub fn run(args: &Args) -> Result<()> {
     for class in &classes {
         let mut rng =
             Rng(args.seed ^ (CLASSES.iter().position(|c| c == class).unwrap_or(0) as u64) << 56);
-        let mut processor = FrameProcessor::new(ProcessorConfig::default());
+        let mut processor = FrameProcessor::new(ProcessorConfig::default())?;
         let mut tf = fx.tf.clone();
         let mut outcomes: BTreeMap<String, usize> = BTreeMap::new();
         let (mut panics, mut slow, mut max_ms, mut total_ms) = (0usize, 0usize, 0f64, 0f64);

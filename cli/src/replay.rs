@@ -83,6 +83,10 @@ pub struct Args {
     /// compared with the nearest ground-truth hand within 10 cm.
     #[arg(long, default_value = "tracker", value_parser = ["tracker", "detector", "both"])]
     pub hands_from: String,
+    /// A detected hand answered with a lower confidence is not published (0 to 1; the node's
+    /// `~min_confidence`).
+    #[arg(long, default_value_t = 0.0)]
+    pub min_confidence: f64,
     /// The detector's weights (default: `detector.ot` in the model folder).
     #[arg(long)]
     pub detector: Option<PathBuf>,
@@ -183,9 +187,7 @@ pub fn run(args: &Args) -> Result<()> {
     let mut tf_messages: Vec<BagMessage> = Vec::new();
     for m in BagReader::open(&args.bag)? {
         let m = m?;
-        if !types.contains_key(&m.topic) {
-            types.insert(m.topic.clone(), m.tp.clone());
-        }
+        types.entry(m.topic.clone()).or_insert_with(|| m.tp.clone());
         if m.topic == args.truth_topic {
             let t: HandOrientationArray = m.decode(&args.bag)?;
             truth.insert(nanos(&t.header.stamp), t);
@@ -216,10 +218,11 @@ pub fn run(args: &Args) -> Result<()> {
             ..Default::default()
         },
         hands_from: HandsFrom::parse(&args.hands_from).map_err(anyhow::Error::msg)?,
+        min_confidence: args.min_confidence,
         ..Default::default()
     };
     let hands_from = config.hands_from;
-    let mut processor = FrameProcessor::new(config);
+    let mut processor = FrameProcessor::new(config)?;
     let mut tf = TfBuffer::default();
     let mut info: Option<CameraInfo> = None;
     let mut out_bag = match &args.out_bag {

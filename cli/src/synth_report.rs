@@ -292,7 +292,7 @@ pub fn run(args: &Args) -> Result<()> {
         (0..frames).for_each(|i| drop(Scene::sample(item_seed(7, i), &config, &model)));
         1000.0 * start.elapsed().as_secs_f64() / frames as f64
     };
-    let raster_ms = per_frame_ms(&|s| drop(s.rasterize(hand_synth::Viewport::full(&s.camera))));
+    let raster_ms = per_frame_ms(&|s| drop(s.rasterize(hand_synth::Viewport::full(s.camera))));
     let render_ms = per_frame_ms(&|s| drop(s.render_frame()));
     writeln!(md, "One VGA frame on one core: scene sampling with skinning {sample_ms:.2} ms, rasterising {raster_ms:.1} ms, noise model {:.1} ms.\n", render_ms - raster_ms)?;
     writeln!(md, "| what | 1 core | all cores |\n|---|---|---|")?;

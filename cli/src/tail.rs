@@ -19,6 +19,7 @@
 use std::collections::BTreeMap;
 
 use estimator_core::crop::CropBox;
+use estimator_core::pipeline::HandEstimate;
 use estimator_core::DepthView;
 use hand_synth::{HandModel, JointAngles, PlacedHand, Scene, Viewport};
 use nalgebra::{Point2, Point3, Rotation3, Vector3};
@@ -223,7 +224,7 @@ pub fn check_ceiling(
         crop_box.center_px,
         0.5 * crop_box.size_px.x.max(crop_box.size_px.y),
     );
-    let viewport = Viewport::around(&scene.camera, c.x - r, c.y - r, c.x + r, c.y + r);
+    let viewport = Viewport::around(scene.camera, c.x - r, c.y - r, c.x + r, c.y + r);
     let cost = |rotation: &Rotation3<f64>| {
         let rendered = match articulation {
             Articulation::Known => scene.rasterize_with_hand_at(rotation, viewport),
@@ -333,6 +334,32 @@ pub fn breakdown(hands: &[TailHand]) -> TailBreakdown {
         beyond,
         check_keeps_good_pct: share_true(good.clone().map(|h| h.check)),
         flat_check_keeps_good_pct: share_true(good.map(|h| h.check_flat)),
+    }
+}
+
+/// The tail's record of one answered hand: its error, its kind and the check's ceiling.
+pub fn tail_hand(
+    scene: &Scene,
+    observed: &DepthView<'_>,
+    est: &HandEstimate,
+    rotation: &Rotation3<f64>,
+    thesis: f64,
+    model: &HandModel,
+) -> TailHand {
+    let answer = Answer {
+        estimate: *rotation,
+        truth: scene.hand.camera_from_hand,
+        centre_off_m: across_sight_m(&est.center_in_camera, &scene.hand.center),
+        holes: hole_share(observed, &est.pose_input.crop_box),
+        side_wrong: est.side != scene.hand.side,
+    };
+    let crop = &est.pose_input.crop_box;
+    let check = |a| check_ceiling(scene, observed, crop, rotation, thesis, a);
+    TailHand {
+        error_deg: thesis,
+        kind: TailKind::of(Some(&answer)),
+        check: check(Articulation::Known),
+        check_flat: check(Articulation::Flat(model)),
     }
 }
 

@@ -374,8 +374,7 @@ fn label_frame(
 /// The joints of the unarticulated hand model in its hand frame: the dense network's canonical
 /// hand, stored in its metadata.
 fn canonical_joints(model: &HandModel) -> Vec<[f64; 3]> {
-    model
-        .canonical_joints()
+    estimator_core::hand_shape::canonical_joints(model)
         .iter()
         .map(|p| [p.x, p.y, p.z])
         .collect()

@@ -115,6 +115,8 @@ type Candidate = (HandOrigin, HandGuess);
 pub struct FramePath {
     undistorter: Option<Undistorter>,
     tracks: HandTracker,
+    /// A detected hand answered with a lower [`HandEstimate::confidence`] is not published.
+    min_confidence: f64,
 }
 
 impl FramePath {
@@ -122,7 +124,22 @@ impl FramePath {
         Self {
             undistorter: None,
             tracks: HandTracker::new(tracking),
+            min_confidence: 0.0,
         }
+    }
+
+    /// The confidence below which a detected hand is not published (0, the default: every
+    /// one is). A given (tracker's) hand is always published, with its confidence.
+    pub fn set_min_confidence(&mut self, min: f64) -> Result<(), crate::pipeline::ConfigError> {
+        if !(0.0..=1.0).contains(&min) {
+            return Err(crate::pipeline::ConfigError::MinConfidence(min.to_string()));
+        }
+        self.min_confidence = min;
+        Ok(())
+    }
+
+    pub fn min_confidence(&self) -> f64 {
+        self.min_confidence
     }
 
     /// The stream's tracks of detected hands.
@@ -195,7 +212,9 @@ impl FramePath {
             .into_iter()
             .zip(results)
             .zip(distinct)
-            .filter(|(_, keep)| *keep)
+            .filter(|(((origin, _), estimate), keep)| {
+                *keep && (matches!(origin, HandOrigin::Given(_)) || self.confident(estimate))
+            })
             .map(|(((origin, guess), estimate), _)| FrameHand {
                 origin,
                 guess,
@@ -207,6 +226,14 @@ impl FramePath {
             detections,
             times,
         })
+    }
+
+    /// Whether a detected hand's answer is published: an error always is (it says why), an
+    /// estimate where its confidence reaches [`Self::set_min_confidence`].
+    fn confident(&self, estimate: &Result<HandEstimate, EstimateError>) -> bool {
+        estimate
+            .as_ref()
+            .map_or(true, |e| e.confidence() >= self.min_confidence)
     }
 
     /// The detector's hands of one frame, not estimated: undistorted as [`Self::process`]

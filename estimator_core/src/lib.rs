@@ -21,6 +21,7 @@
 //! frame `R = [x y z]` maps hand → camera (see [`geometry::HandKeypoints::frame`]). Units are
 //! metres and radians; degrees only in reports.
 
+pub mod check;
 pub mod crop;
 pub mod depth;
 pub mod detect;
@@ -28,6 +29,7 @@ mod error;
 pub mod files;
 pub mod frame;
 pub mod geometry;
+pub mod hand_shape;
 pub mod metrics;
 pub mod model;
 pub mod normalize;

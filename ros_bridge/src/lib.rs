@@ -30,7 +30,9 @@ pub mod bag;
 mod convert;
 pub mod depth;
 pub mod draw;
+pub mod limits;
 pub mod openmp;
+pub mod params;
 pub mod processor;
 pub mod tf;
 pub mod wire;
@@ -39,30 +41,13 @@ pub use convert::{
     camera_from_info, depth_from_image, depth_of_image, distortion_from_info, point, point_msg,
     quaternion_msg, unit_quaternion, Error,
 };
+pub use params::param;
 
 /// The shipped models as a ROS program finds them: `$HAND_ORIENTATION_MODELS`, beside the
 /// binary, then the `hand_orientation` package on `ROS_PACKAGE_PATH` (and the checkout it sits
 /// in); see [`estimator_core::model::find_shipped_models`].
 pub fn shipped_models_dir() -> std::path::PathBuf {
     estimator_core::model::shipped_models_dir_with(std::env::var_os("ROS_PACKAGE_PATH").as_deref())
-}
-
-/// A parameter, or `default` when it is not set; a value of the wrong type is reported and
-/// replaced by the default (for the binaries, after `rosrust::init`).
-pub fn param<T: serde::de::DeserializeOwned>(name: &str, default: T) -> T {
-    let Some(p) = rosrust::param(name) else {
-        return default;
-    };
-    if !p.exists().unwrap_or(false) {
-        return default;
-    }
-    match p.get::<T>() {
-        Ok(v) => v,
-        Err(e) => {
-            rosrust::ros_warn!("parameter {name} has the wrong type ({e}); using the default");
-            default
-        }
-    }
 }
 
 /// A rosrust error, kept as its message: rosrust's errors are not `Sync`, so they cannot be

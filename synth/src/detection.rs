@@ -326,7 +326,7 @@ impl DetectionFrame {
             meshes.push((mesh, object::OCCLUDER));
         }
         let (image, buffer) =
-            render_meshes(&camera, &noise, &meshes, rng.gen(), Viewport::full(&camera));
+            render_meshes(&camera, &noise, &meshes, rng.gen(), Viewport::full(camera));
         Self {
             sensor: profile,
             camera,

@@ -2,24 +2,22 @@
 //!
 //! Synthetic depth frames of articulated hands with exact labels: the training and test data of
 //! hand_orientation. The embedded WebXR hand mesh, posed by linear-blend skinning
-//! ([`hand_model`]); scenes of a hand, its arm and body, a room, occluders and held objects
+//! ([`hand_model`], from the `hand_mesh` crate the estimator's depth check shares); scenes of a hand, its arm and body, a room, occluders and held objects
 //! ([`scene`]), rasterised ([`raster`]) through a depth camera's noise model (the Kinect's,
 //! [`noise`], or another camera's, [`sensors`]); people moving over time
 //! for the simulator ([`people`]); the seeded training sample stream ([`samples`]).
 //!
 //! The runtime (`estimator_core`) does not depend on this crate.
 
-pub mod assets;
+pub use hand_mesh::{assets, model as hand_model, raster};
 
 pub mod articulation;
-pub mod hand_model;
 
 pub use articulation::{sample_angles, PoseClass};
 pub use hand_model::{HandModel, JointAngles, PosedHand};
 pub mod detection;
 pub mod noise;
 pub mod people;
-pub mod raster;
 pub mod scene;
 pub mod sensors;
 pub mod shapes;

@@ -339,7 +339,7 @@ mod tests {
 
     fn wall_with_box(z_wall: f64, z_box: f64) -> DepthBuffer {
         let cam = PinholeCamera::xtion_vga();
-        let mut buf = DepthBuffer::new(cam, Viewport::full(&cam));
+        let mut buf = DepthBuffer::new(cam, Viewport::full(cam));
         let wall = shapes::plane(Point3::new(0.0, 0.0, z_wall), Vector3::z(), 10.0);
         buf.mesh(&wall.vertices, &wall.triangles, 1);
         let b = shapes::cuboid(

@@ -517,19 +517,9 @@ impl SimWorld {
             &self.config.noise,
             &meshes,
             super::item_seed(self.seed, frame),
-            Viewport::full(&cam),
+            Viewport::full(cam),
         );
         (image, buffer, hands)
-    }
-}
-
-impl PlacedHand {
-    /// Moves the hand by `v`.
-    pub fn translate(&mut self, v: &Vector3<f64>) {
-        self.mesh.vertices.iter_mut().for_each(|p| *p += v);
-        self.keypoints = self.keypoints.map(|p| p + v);
-        self.joints.iter_mut().for_each(|p| *p += v);
-        self.center += v;
     }
 }
 
@@ -605,7 +595,7 @@ mod tests {
         // the waist to the foot
         let camera = PinholeCamera::xtion_vga();
         let buffer =
-            super::super::scene::rasterize_meshes(&camera, &meshes, Viewport::full(&camera));
+            super::super::scene::rasterize_meshes(&camera, &meshes, Viewport::full(camera));
         let pixel = |x: f64, y: f64| camera.project(&Point3::new(x, y, torso.z)).unwrap();
         let mut rows = 0;
         for (x, from, to) in [

@@ -537,8 +537,7 @@ mod tests {
     #[test]
     fn dense_labels_give_back_the_orientation_and_the_stream_is_unchanged() {
         let model = HandModel::embedded().unwrap();
-        let canonical: Vec<[f64; 3]> = model
-            .canonical_joints()
+        let canonical: Vec<[f64; 3]> = estimator_core::hand_shape::canonical_joints(&model)
             .iter()
             .map(|p| [p.x, p.y, p.z])
             .collect();

@@ -606,7 +606,7 @@ mod tests {
     use rand_chacha::ChaCha8Rng;
 
     fn wall(camera: PinholeCamera, z: f64) -> DepthBuffer {
-        let mut buf = DepthBuffer::new(camera, Viewport::full(&camera));
+        let mut buf = DepthBuffer::new(camera, Viewport::full(camera));
         let m = shapes::plane(Point3::new(0.0, 0.0, z), Vector3::z(), 30.0);
         buf.mesh(&m.vertices, &m.triangles, 1);
         buf

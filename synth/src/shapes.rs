@@ -2,14 +2,15 @@
 
 use nalgebra::{Point3, Rotation3, Vector3};
 
-/// An indexed triangle mesh in the camera frame.
-#[derive(Debug, Clone, Default)]
-pub struct Mesh {
-    pub vertices: Vec<Point3<f64>>,
-    pub triangles: Vec<[u32; 3]>,
+pub use hand_mesh::Mesh;
+
+/// How the shapes below are built, vertex by vertex and quad by quad.
+trait Build {
+    fn push_vertex(&mut self, p: Point3<f64>) -> u32;
+    fn quad(&mut self, a: u32, b: u32, c: u32, d: u32);
 }
 
-impl Mesh {
+impl Build for Mesh {
     fn push_vertex(&mut self, p: Point3<f64>) -> u32 {
         self.vertices.push(p);
         (self.vertices.len() - 1) as u32

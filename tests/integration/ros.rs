@@ -782,3 +782,49 @@ fn the_bag_demo_launch_file_plays_the_demo_bag_into_the_node() {
     );
     assert!(launch.is_running());
 }
+
+#[test]
+fn idle_connections_beyond_the_limit_leave_the_nodes_threads_memory_and_rate_alone() {
+    let core = RosCore::start("connection_flood");
+    let mut args = vec!["hand_orientation", "hand_orientation_node"];
+    args.extend(node_args());
+    let mut node = core.spawn("node", "rosrun", &args);
+    node.wait_for("depth from", Duration::from_secs(30));
+    let pid = node.pid().to_string();
+    let mut flood = core.spawn(
+        "flood",
+        "/usr/bin/python3",
+        &["tests/ros/connection_flood.py", "bags/demo.bag", &pid],
+    );
+    assert!(
+        flood.wait(Duration::from_secs(120)).success(),
+        "{}",
+        flood.output()
+    );
+    let r = json_line(&flood.output());
+    eprintln!("connection flood: {r}");
+    let log = node.output();
+    let f = |k: &str| r[k].as_f64().unwrap_or(f64::NAN);
+    // upstream served every connection on a thread of its own: 2 000 more threads, +237 MB
+    assert!(f("connections_opened") >= 2000.0, "{r}");
+    // ~max_connections (16) threads serve XML-RPC; the TCPROS handshakes take at most
+    // rosrust::MAX_HANDSHAKES more, each for at most the idle timeout
+    assert!(
+        f("threads_max_xmlrpc") - f("threads_before") <= 20.0,
+        "{r}\n{log}"
+    );
+    let handshakes = rosrust::MAX_HANDSHAKES as f64;
+    assert!(
+        f("threads_max") - f("threads_before") <= 20.0 + handshakes,
+        "{r}\n{log}"
+    );
+    assert!(f("new_subscriber_messages") >= 5.0, "{r}\n{log}");
+    assert!(f("rss_max_mb") - f("rss_before_mb") <= 30.0, "{r}\n{log}");
+    assert!(
+        f("answered_per_s_held") >= 0.9 * f("answered_per_s_before"),
+        "{r}\n{log}"
+    );
+    assert_eq!(r["xmlrpc_alive_after"], true, "{r}\n{log}");
+    assert!(log.contains("beyond ~max_connections"), "{log}");
+    assert!(node.is_running(), "{log}");
+}

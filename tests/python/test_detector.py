@@ -127,3 +127,28 @@ def test_an_estimator_without_a_detector_says_what_is_missing(tmp_path, root):
     # with hands given it works as before
     guess = ("left" if labels["side"] == "left" else "right", labels["tracker_guess"])
     assert plain.estimate(depth, labels["camera"], [guess])[0].ok
+
+
+def test_min_confidence_leaves_out_the_detected_hands_below_it_and_keeps_the_given_ones(root):
+    every = ho.Estimator(detector=str(root / DETECTOR))
+    none_below = ho.Estimator(detector=str(root / DETECTOR), min_confidence=0.6)
+    kept = found = 0
+    for seed in range(1_000_000, 1_000_006):
+        depth, labels = ho.render_people(seed, people=2, t=1.0)
+        camera = labels["camera"]
+        all_hands = [r for r in every.estimate(depth, camera, track=False) if r.ok]
+        confident = [r for r in none_below.estimate(depth, camera, track=False) if r.ok]
+        for r in all_hands:
+            assert 0.0 <= r.confidence <= 1.0 and 0.0 <= r.vote_confidence <= 1.0
+            assert r.check_margin_mm is not None and math.isfinite(r.check_margin_mm)
+        # the same hands, less those under 0.6
+        assert sorted(r.confidence for r in confident) == sorted(r.confidence for r in all_hands if r.confidence >= 0.6)
+        found += len(all_hands)
+        kept += len(confident)
+        # a given hand is answered whatever its confidence
+        given = [ho.Hand(side=r.side, position=r.center) for r in all_hands]
+        assert len([r for r in none_below.estimate(depth, camera, hands=given) if r.ok]) == len(given)
+    assert 0 < kept < found, f"{kept} of {found} kept: the threshold should keep some and drop some"
+    for bad in (-0.1, 1.5, math.nan, "high"):
+        with pytest.raises(ho.InputError):
+            ho.Estimator(min_confidence=bad)

@@ -32,6 +32,8 @@ pub enum ModelError {
     Torch(#[from] tch::TchError),
     #[error("input of {len} values is not a whole number of 64×64 crops")]
     BadInput { len: usize },
+    #[error("the depth check's hand mesh: {0}")]
+    HandMesh(#[from] hand_mesh::MeshError),
 }
 
 impl ModelError {

@@ -1,6 +1,7 @@
 //! What the estimator gives per hand and head, and how network outputs become it.
 
 use super::*;
+use crate::check::DepthCheck;
 
 /// One head's answer.
 #[derive(Debug, Clone, PartialEq)]
@@ -32,19 +33,34 @@ pub struct HandEstimate {
     /// The largest geodesic angle between two heads' rotations (0 with one head).
     pub disagreement_rad: f64,
     pub pose_input: StageInput,
+    /// The depth check of the published rotation ([`crate::check`]), where it ran.
+    pub check: Option<DepthCheck>,
+    /// The calibration [`Self::confidence`] applies, where the model folder has one.
+    pub calibration: Option<Calibration>,
 }
 
 impl HandEstimate {
-    /// A confidence in [0, 1]: how much of the pose crop holds depth inside the hand's window
+    /// The published confidence: with a calibration and a depth check, the probability that
+    /// the published rotation is within [`Calibration::within_deg`] of the truth, as
+    /// calibrated on held-out scenes from [`Self::vote_confidence`] and the check's margin
+    /// ([`Calibration::probability`]); without them, the vote confidence itself.
+    pub fn confidence(&self) -> f64 {
+        let votes = self.vote_confidence();
+        match (&self.calibration, &self.check) {
+            (Some(c), Some(check)) => c.probability(votes, check),
+            _ => votes,
+        }
+    }
+
+    /// A heuristic in [0, 1]: how much of the pose crop holds depth inside the hand's window
     /// (a hand fills about a quarter of it), times how well the heads agree (1 with one head),
     /// times, where the dense head ran, how tightly its palm votes cluster
-    /// (`exp(-spread / 2 cm)`, the spread averaged over the palm joints). A heuristic; the
-    /// replay and the evaluation report its rank correlation with the error.
-    pub fn confidence(&self) -> f64 {
+    /// (`exp(-spread / 2 cm)`, the spread averaged over the palm joints).
+    pub fn vote_confidence(&self) -> f64 {
         self.confidence_with(self.disagreement_rad)
     }
 
-    /// [`Self::confidence`] as a pipeline that runs only `heads` would give it: their
+    /// [`Self::vote_confidence`] as a pipeline that runs only `heads` would give it: their
     /// disagreement, not that of every head that ran (the evaluation runs every head at once).
     pub fn confidence_among(&self, heads: &[Head]) -> f64 {
         self.confidence_with(disagreement_rad(

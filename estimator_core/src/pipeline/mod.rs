@@ -19,6 +19,7 @@ use std::time::Instant;
 
 use nalgebra::{Point2, Point3, Rotation3};
 
+use crate::check::HandShape;
 use crate::detect::Detector;
 use crate::geometry::joints::{
     align_rotation, canonical_for_side, INDEX_ROOT, MIDDLE_ROOT, PALM_JOINTS, PINKIE_ROOT,
@@ -32,8 +33,10 @@ use crate::preprocess::{PoseAlign, Preprocess, StageInput};
 use crate::{DepthView, HandKeypoints, PinholeCamera, Side};
 
 mod camera_kind;
+mod checked;
 mod detected;
 mod estimate;
+mod groups;
 mod published;
 mod settings;
 #[cfg(test)]
@@ -42,6 +45,7 @@ mod timing;
 
 pub use crate::model::shipped_models_dir;
 pub use camera_kind::{variant_model_file, CameraFamily, CameraKind, STEREO_SIZES, TOF_SIZES};
+pub use checked::{Calibration, CALIBRATION_FILE, MARGIN_LIMIT_MM};
 pub use detected::{distinct_hands, DISTINCT_HANDS_M};
 pub use estimate::{decode_head, palm_rotation, voted_center, HandEstimate, HeadEstimate};
 use estimate::{dense_joints, disagreement_rad, fuse_views, transpose};
@@ -100,9 +104,13 @@ pub struct Estimator {
     /// With one view: the heads' disagreement (degrees) beyond which a hand gets the second
     /// view.
     second_view_above_deg: Option<f64>,
-    /// The heads whose rotations are published: their disagreement decides the second view,
-    /// and a degenerate fit of one of them fails the hand.
-    published_heads: Vec<Head>,
+    /// The rotation published: its heads' disagreement decides the second view, a degenerate
+    /// fit of one of them fails the hand, and the depth check checks it.
+    published: Published,
+    /// The depth check's hand ([`crate::check`]); `None`: no check.
+    check: Option<HandShape>,
+    /// The published confidence's calibration, where the model folder has one.
+    calibration: Option<Calibration>,
     refine: bool,
     /// The whole-frame hand detector, where loaded ([`Estimator::set_detector`]).
     detector: Option<Detector>,
@@ -117,21 +125,6 @@ pub const DEFAULT_SECOND_VIEW_ABOVE_DEG: Option<f64> = Some(30.0);
 
 /// The most in-plane views [`Estimator::set_views`] takes.
 pub const MAX_VIEWS: usize = 16;
-
-/// The estimator lent to the threads of one [`Estimator::estimate_timed`] call.
-///
-/// tch's `Tensor` is `Send` but not `Sync`, because in-place operations can write a tensor
-/// through a shared handle. These threads only run forwards without gradients: they read the
-/// weights (which nothing writes while the call borrows the estimator) and write tensors of
-/// their own. libtorch supports forwards on several threads that read the same weights (the
-/// way PyTorch serves one model from many threads).
-#[derive(Clone, Copy)]
-struct ReadOnlyEstimator<'a>(&'a Estimator);
-
-// SAFETY: see `ReadOnlyEstimator`: the threads it is sent to only read the estimator's tensors, and
-// the scope they run in ends before the borrow does.
-#[allow(unsafe_code)]
-unsafe impl Send for ReadOnlyEstimator<'_> {}
 
 /// File name of a model inside a model folder: the localization net, or a pose head's.
 pub fn model_file(head: Option<Head>) -> String {
@@ -152,6 +145,7 @@ impl Estimator {
             .map(|&h| StageNet::load(&dir.join(model_file(Some(h))), Stage::Pose, Some(h)))
             .collect::<Result<Vec<_>, _>>()?;
         let mut this = Self::new(localization, pose)?;
+        this.calibration = Calibration::load(dir)?;
         for family in CameraFamily::ALL {
             this.set_variants(family, camera_kind::load_variants(dir, heads, family)?)?;
         }
@@ -286,7 +280,9 @@ impl Estimator {
             pose_preprocess,
             views: 1,
             second_view_above_deg: DEFAULT_SECOND_VIEW_ABOVE_DEG,
-            published_heads: Published::default().heads().to_vec(),
+            published: Published::default(),
+            check: Some(HandShape::embedded()?),
+            calibration: None,
             refine: true,
             detector: None,
         })
@@ -378,7 +374,7 @@ impl Estimator {
             .filter(|n| {
                 n.meta
                     .head
-                    .is_some_and(|h| self.published_heads.contains(&h))
+                    .is_some_and(|h| self.published.heads().contains(&h))
             })
             .count();
         self.second_view_above_deg
@@ -390,7 +386,12 @@ impl Estimator {
     /// them loaded: no second view), and a hand where one of them fits no rotation is an
     /// [`EstimateError::DegenerateFit`]. Heads run beside them for diagnosis count for neither.
     pub fn set_published_heads(&mut self, heads: &[Head]) {
-        self.published_heads = heads.to_vec();
+        self.published = Published::of(heads);
+    }
+
+    /// [`Self::set_published_heads`] with the heads' weights.
+    pub fn set_published(&mut self, published: Published) {
+        self.published = published;
     }
 
     /// Whether the localization stage refines each hand position (the default). Off, the pose
@@ -577,7 +578,7 @@ impl Estimator {
                     let (_, _, each) = r.as_ref().ok()?;
                     let among = each[0]
                         .iter()
-                        .filter(|h| self.published_heads.contains(&h.head));
+                        .filter(|h| self.published.heads().contains(&h.head));
                     (disagreement_rad(among).to_degrees() > limit).then_some(i)
                 })
                 .collect();
@@ -603,7 +604,7 @@ impl Estimator {
             }
         }
         let started = Instant::now();
-        let estimates = per_hand
+        let estimates: Vec<_> = per_hand
             .into_iter()
             .map(|r| {
                 let (views, depth_m, each) = r?;
@@ -615,7 +616,7 @@ impl Estimator {
                 // a published head without a rotation: no answer rather than the identity
                 if let Some(h) = heads
                     .iter()
-                    .find(|h| h.fit_failed && self.published_heads.contains(&h.head))
+                    .find(|h| h.fit_failed && self.published.heads().contains(&h.head))
                 {
                     return Err(EstimateError::DegenerateFit {
                         head: h.head.name(),
@@ -636,11 +637,13 @@ impl Estimator {
                     disagreement_rad: disagreement_rad(&heads),
                     heads,
                     pose_input: input,
+                    check: None,
+                    calibration: self.calibration,
                 })
             })
             .collect();
         times.decode_ms += ms_since(started);
-        estimates
+        self.check_all(estimates, depth, camera, times)
     }
 
     /// Every pose head's answer for each of `crops` (per crop, the heads in loading order), in
@@ -742,103 +745,8 @@ impl Estimator {
         self.estimate_timed(depth, camera, guesses, &mut StageTimes::default())
     }
 
-    /// [`Estimator::estimate`], adding the time of each stage to `times`.
-    ///
-    /// With `t` intra-op threads ([`crate::model::set_threads`]) and several hands, the hands
-    /// are split into up to `t` groups that run the whole pipeline side by side, each on
-    /// `t / groups` threads: two one-thread forwards of two hands take less time than one
-    /// two-thread forward of four (these networks are too small for OpenMP to split well,
-    /// docs/performance.md). The answers are the same. `times` then gets, stage by stage, the
-    /// slowest group's time (the stage's wall time).
-    pub fn estimate_timed(
-        &self,
-        depth: &DepthView<'_>,
-        camera: &PinholeCamera,
-        guesses: &[HandGuess],
-        times: &mut StageTimes,
-    ) -> Vec<Result<HandEstimate, EstimateError>> {
-        self.estimate_on(
-            depth,
-            camera,
-            guesses,
-            times,
-            usize::try_from(crate::model::threads()).unwrap_or(0),
-        )
-    }
-
-    /// [`Estimator::estimate_timed`] on `threads` intra-op threads.
-    fn estimate_on(
-        &self,
-        depth: &DepthView<'_>,
-        camera: &PinholeCamera,
-        guesses: &[HandGuess],
-        times: &mut StageTimes,
-        threads: usize,
-    ) -> Vec<Result<HandEstimate, EstimateError>> {
-        if guesses.len() > MAX_HANDS {
-            // the first MAX_HANDS are answered; each one beyond gets its own error
-            let mut results =
-                self.estimate_on(depth, camera, &guesses[..MAX_HANDS], times, threads);
-            results.extend(
-                (MAX_HANDS..guesses.len())
-                    .map(|_| Err(EstimateError::TooManyHands { max: MAX_HANDS })),
-            );
-            return results;
-        }
-        let groups = threads.min(guesses.len());
-        if guesses.len() == 1 && threads != 1 {
-            // one hand's crops are too little work to split: a second intra-op thread only
-            // waits for its core (bench, 2 threads against 1 for one hand: 2.58 against 2.60 ms
-            // on a quiet 2-core machine, 6.3 against 2.7 ms on a busy one)
-            return crate::model::with_threads(1, || {
-                self.estimate_group(depth, camera, guesses, times)
-            });
-        }
-        if groups < 2 {
-            // on `threads` whatever another thread sets meanwhile (0: libtorch's own count)
-            let mut run = || self.estimate_group(depth, camera, guesses, times);
-            return match i32::try_from(threads) {
-                Ok(t) if t > 0 => crate::model::with_threads(t, run),
-                _ => run(),
-            };
-        }
-        let per_group = i32::try_from(threads / groups).unwrap_or(1);
-        let size = guesses.len().div_ceil(groups);
-        let run = |this: ReadOnlyEstimator<'_>, g: &[HandGuess]| {
-            let mut t = StageTimes::default();
-            let r = crate::model::with_threads(per_group, || {
-                this.0.estimate_group(depth, camera, g, &mut t)
-            });
-            (r, t)
-        };
-        let parts: Vec<_> = std::thread::scope(|s| {
-            let shared = ReadOnlyEstimator(self);
-            let others: Vec<_> = guesses
-                .chunks(size)
-                .skip(1)
-                .map(|g| s.spawn(move || run(shared, g)))
-                .collect();
-            let first = run(shared, &guesses[..size]);
-            std::iter::once(first)
-                .chain(
-                    others
-                        .into_iter()
-                        .map(|h| h.join().expect("an estimate thread panicked")),
-                )
-                .collect()
-        });
-        let mut slowest = StageTimes::default();
-        let mut results = Vec::with_capacity(guesses.len());
-        for (r, t) in parts {
-            slowest.max_with(&t);
-            results.extend(r);
-        }
-        times.add(&slowest);
-        results
-    }
-
     /// [`Estimator::estimate_timed`] for one group of hands on the calling thread.
-    fn estimate_group(
+    pub(super) fn estimate_group(
         &self,
         depth: &DepthView<'_>,
         camera: &PinholeCamera,

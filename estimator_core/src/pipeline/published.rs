@@ -54,6 +54,17 @@ impl Published {
         Ok(Self { heads, weights })
     }
 
+    /// The unweighted mean of `heads`' rotations (the default's where `heads` is empty).
+    pub fn of(heads: &[Head]) -> Self {
+        if heads.is_empty() {
+            return Self::default();
+        }
+        Self {
+            heads: heads.to_vec(),
+            weights: vec![1.0; heads.len()],
+        }
+    }
+
     /// One head's rotation.
     pub fn head(head: Head) -> Self {
         Self {
@@ -135,6 +146,8 @@ pub enum ConfigError {
     SecondView(String),
     #[error("unknown camera kind {0:?} ({names})", names = CameraKind::NAMES)]
     UnknownCameraKind(String),
+    #[error("min_confidence must be 0 to 1, not {0}")]
+    MinConfidence(String),
 }
 
 /// Parses a comma-separated list of heads, "all" (the three holistic heads; the dense head

@@ -112,7 +112,7 @@ impl EstimatorSettings {
         let mut estimator = Estimator::load(&self.models, &self.heads())?;
         estimator.set_views(self.views)?;
         estimator.set_second_view_above(self.second_view_above)?;
-        estimator.set_published_heads(self.published.heads());
+        estimator.set_published(self.published.clone());
         estimator.set_refine(self.refine);
         estimator.set_camera_kind(self.camera_kind);
         if self.detector {

@@ -14,6 +14,8 @@ pub struct StageTimes {
     pub pose_forward_ms: Vec<(Head, f64)>,
     /// Network outputs → rotations in the camera frame, keypoints, disagreement.
     pub decode_ms: f64,
+    /// The depth check of each published answer ([`crate::check`]).
+    pub check_ms: f64,
     /// Hands that got the second view ([`Estimator::set_second_view_above`]): a count, summed
     /// over the hands' groups.
     pub second_views: usize,
@@ -39,6 +41,7 @@ impl StageTimes {
             self.combine_pose_forward(head, ms, &f);
         }
         self.decode_ms = f(self.decode_ms, other.decode_ms);
+        self.check_ms = f(self.check_ms, other.check_ms);
         self.second_views += other.second_views;
     }
 

@@ -277,7 +277,11 @@ class HandResult:
     joint_spread: Optional[np.ndarray] = None  # 25: the spread of each joint's votes (m)
     heads: dict = field(default_factory=dict)  # head name → (x, y, z, w)
     disagreement_deg: Optional[float] = None
+    # the probability that ``rotation`` is within 30° of the truth, calibrated on held-out scenes
+    # from the vote confidence and the depth check (docs/method.md, "The depth check")
     confidence: Optional[float] = None
+    vote_confidence: Optional[float] = None  # the dense head's vote spread and the heads' agreement
+    check_margin_mm: Optional[float] = None  # how much better the answer explains the depth than its twin turned over
     error: Optional[str] = None
     detection_score: Optional[float] = None  # the detector's score, for hands it found
 
@@ -304,6 +308,8 @@ def _result(raw: dict, hand: Hand, detection_score: Optional[float] = None) -> H
         heads={k: tuple(v) for k, v in raw["heads"].items()},
         disagreement_deg=raw["disagreement_deg"],
         confidence=raw["confidence"],
+        vote_confidence=raw["vote_confidence"],
+        check_margin_mm=raw["check_margin_mm"],
         detection_score=detection_score,
     )
 
@@ -368,6 +374,9 @@ class Estimator:
     ``detector``: load the whole-frame hand detector, so that :meth:`estimate` without hands and
     :meth:`detect` find the hands themselves: ``True``, ``False``, or the path of its weights
     (default: where the model folder has a ``detector.ot``);
+    ``min_confidence``: a hand the detector found whose ``confidence`` is below this (0 to 1) is
+    not returned (default 0: every one is); a hand you give is always returned, with its
+    confidence;
     ``camera_kind``: which frames go through the model folder's variants for a family of cameras,
     where it has them: ``"auto"`` (default) by the image size, the RealSense D400 sizes
     (848×480, 1280×720 and the smaller D400 modes) through the active-stereo variant
@@ -376,11 +385,11 @@ class Estimator:
     ``"stereo"`` or ``"tof"`` every frame through that family's (a D400 run at 640×480; an
     Azure Kinect's depth registered to its colour camera); ``"other"`` none.
     Raises :class:`ModelError` if a model file is missing, corrupt or mismatched, and
-    :class:`InputError` for a bad ``head``, ``extra_heads``, ``views``, ``second_view_above`` or
-    ``camera_kind``.
+    :class:`InputError` for a bad ``head``, ``extra_heads``, ``views``, ``second_view_above``,
+    ``min_confidence`` or ``camera_kind``.
     """
 
-    def __init__(self, head: Optional[str] = None, models: Optional[str] = None, extra_heads: Optional[str] = None, threads: Optional[int] = None, views: int = 1, refine: bool = True, second_view_above: Optional[float] = DEFAULT_SECOND_VIEW_ABOVE, detector: Any = None, camera_kind: str = "auto"):
+    def __init__(self, head: Optional[str] = None, models: Optional[str] = None, extra_heads: Optional[str] = None, threads: Optional[int] = None, views: int = 1, refine: bool = True, second_view_above: Optional[float] = DEFAULT_SECOND_VIEW_ABOVE, detector: Any = None, camera_kind: str = "auto", min_confidence: float = 0.0):
         threads = _native.default_threads() if threads is None else _checked_int("threads", threads, 1, _native.max_threads())
         views = _checked_int("views", views, 1, 1 << 16)
         for name, text in (("head", head), ("extra_heads", extra_heads)):
@@ -395,7 +404,11 @@ class Estimator:
             second = None if second_view_above is None else float(second_view_above)
         except (TypeError, ValueError, OverflowError) as e:
             raise InputError(f"second_view_above must be a number or None: {e}") from None
-        self._native = _native._Estimator(head=head, models=shipped_models() if models is None else str(models), extra_heads=extra_heads, threads=threads, views=views, refine=bool(refine), second_view_above=second, camera_kind=camera_kind, **_detector_args(detector))
+        try:
+            least = float(min_confidence)
+        except (TypeError, ValueError, OverflowError) as e:
+            raise InputError(f"min_confidence must be a number: {e}") from None
+        self._native = _native._Estimator(head=head, models=shipped_models() if models is None else str(models), extra_heads=extra_heads, threads=threads, views=views, refine=bool(refine), second_view_above=second, camera_kind=camera_kind, min_confidence=least, **_detector_args(detector))
 
     @property
     def second_view_above(self) -> Optional[float]:

@@ -10,6 +10,8 @@ queue_size: 1               # depth images queued; 1 drops old frames when proce
 # threads: 2                (default: the cores available, at most 2) libtorch threads
 views: 1                    # test-time in-plane views per crop (1-16; the shipped pose networks' crops have 2): more accurate, views x the network work
 second_view_above_deg: 30.0  # with 1 view and two published heads: a hand whose heads disagree by more also gets its crop turned by 180 deg (<0: never)
+min_confidence: 0.0         # a detected hand whose confidence (the probability that it is within 30 deg)
+                            # is lower is not published; a tracker's hand always is, with its confidence
 smoothing: 0.0              # temporal filter on SO(3): fraction of the previous estimate kept (0 = off)
 hands_from: tracker          # tracker: a skeleton tracker's hand frames on /tf; detector: the hand
                             # detector on the depth alone (no tracker needed); both: the tracker's
@@ -34,3 +36,5 @@ frame_suffix: _orientation
 joint_frames: false         # a tf frame per joint of the dense head (<hand frame>_<joint>)
 cameras: [""]               # namespaces of depth cameras served by this one process
 max_message_mb: 128         # a connection announcing a larger message is closed (whole process)
+max_connections: 16         # XML-RPC connections served at once, and subscribers per topic; more are closed
+idle_timeout: 10.0          # s: a connection whose peer sends (a subscriber: reads) nothing this long is closed

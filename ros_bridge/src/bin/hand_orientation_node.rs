@@ -26,7 +26,8 @@
 //! the depth alone, frames `~detector_frame_pattern` ("{side}_hand_{id}"), an id per hand while it
 //! stays in view; both: the tracker's hands, and the detector's, "{side}_hand_detected_{id}",
 //! where the tracker has none), `~tolerance` (0.1 s), `~queue_size` (1, at most 8: a slow frame drops the older ones),
-//! `~smoothing` (0 = off), `~tracker_parent` (openni_depth_frame), `~hand_frame_pattern`
+//! `~min_confidence` (0; a detected hand of a lower confidence is not published, a tracker's
+//! always is), `~smoothing` (0 = off), `~tracker_parent` (openni_depth_frame), `~hand_frame_pattern`
 //! ("{side}_hand_{user}"), `~hand_frames` ([]), `~max_users` (15), `~swap_sides` (false; auto:
 //! the detector compares its sides with the tracker's over the first 30 hands and exchanges the
 //! tracker's where it names them mirrored, logged once),
@@ -41,6 +42,9 @@
 //! the message, where rosrust's own decoder would size a buffer by it. A connection that
 //! announces a message beyond `~max_message_mb` (128 MiB), or a connection header beyond
 //! 1 MiB, is closed before anything is allocated for it (the patched rosrust in `vendor/`).
+//! The XML-RPC server and each topic serve at most `~max_connections` (16) connections at once
+//! and close one idle for `~idle_timeout` (10 s); the excess is closed at once (patched
+//! tiny_http and rosrust in `vendor/`).
 //!
 //! A bad frame (wrong encoding, size not matching camera_info, no valid depth) or a hand that
 //! cannot be estimated (missing or stale tf, out of view, behind the camera) is logged at most
@@ -48,7 +52,7 @@
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use anyhow::Result;
 use estimator_core::model::default_threads;
@@ -57,10 +61,12 @@ use estimator_core::pipeline::{
     DEFAULT_PUBLISHED, DEFAULT_SECOND_VIEW_ABOVE_DEG,
 };
 use ros_bridge::draw::{estimates_sheet, SheetHand};
+use ros_bridge::limits::PeerLimits;
 use ros_bridge::msg::hand_orientation_msgs::HandOrientationArray;
 use ros_bridge::msg::sensor_msgs::{CameraInfo, Image};
 use ros_bridge::msg::tf2_msgs::TFMessage;
 use ros_bridge::msg::visualization_msgs::MarkerArray;
+use ros_bridge::params::{camera_param, join, private, swap_sides_param};
 use ros_bridge::processor::{
     FrameProcessor, HandsFrom, ProcessorConfig, SkipKind, TrackerConfig, DETECTOR_PATTERN,
     DETECTOR_PATTERN_BESIDE_TRACKER,
@@ -149,59 +155,6 @@ impl Camera {
     }
 }
 
-fn join(ns: &str, topic: &str) -> String {
-    if ns.is_empty() {
-        topic.to_string()
-    } else {
-        format!("{}/{topic}", ns.trim_end_matches('/'))
-    }
-}
-
-fn private(ns: &str, topic: &str) -> String {
-    if ns.is_empty() {
-        format!("~{topic}")
-    } else {
-        format!("~{}/{topic}", ns.trim_matches('/'))
-    }
-}
-
-/// `~swap_sides` of the camera in `ns`: `true` / `false`, or `"auto"` (`None`): the detector
-/// decides.
-fn swap_sides_param(ns: &str) -> Result<Option<bool>> {
-    let read = |name: &str| -> Option<Result<Option<bool>>> {
-        let p = rosrust::param(name)?;
-        if !p.exists().unwrap_or(false) {
-            return None;
-        }
-        if let Ok(b) = p.get::<bool>() {
-            return Some(Ok(Some(b)));
-        }
-        Some(match p.get::<String>().as_deref() {
-            Ok("auto") => Ok(None),
-            Ok("true") => Ok(Some(true)),
-            Ok("false") => Ok(Some(false)),
-            _ => Err(anyhow::anyhow!("{name} must be true, false or auto")),
-        })
-    };
-    let own = (!ns.is_empty())
-        .then(|| read(&private(ns, "swap_sides")))
-        .flatten();
-    own.or_else(|| read("~swap_sides"))
-        .unwrap_or(Ok(Some(false)))
-}
-
-/// The setting `name` of the camera in namespace `ns`: `~<ns>/<name>` where set, else `~<name>`,
-/// else `default` (a second camera may see another tracker, or the same tracker's frames through
-/// its own extrinsics, and then needs a `frame_suffix` of its own).
-fn camera_param<T: serde::de::DeserializeOwned>(ns: &str, name: &str, default: T) -> T {
-    let shared = param(&format!("~{name}"), default);
-    if ns.is_empty() {
-        shared
-    } else {
-        param(&private(ns, name), shared)
-    }
-}
-
 fn handle_image(
     camera: &Camera,
     estimator: &Mutex<Estimator>,
@@ -233,7 +186,7 @@ fn handle_image(
         if ready {
             break;
         }
-        std::thread::sleep(std::time::Duration::from_millis(3));
+        std::thread::sleep(Duration::from_millis(3));
     }
     let output = {
         let (Ok(estimator), Ok(tf), Ok(mut processor)) =
@@ -356,12 +309,24 @@ fn resolved(topic: &str) -> String {
 }
 
 /// Warns, every [`SILENCE_WARN_S`] seconds while it lasts, about each camera that has sent no
-/// depth image for that long: a node listening on the wrong topic says so. Ends with the node.
+/// depth image for that long: a node listening on the wrong topic says so; and, at most every
+/// 10 s, about connections refused beyond `~max_connections`. Ends with the node.
 fn watch_silence(cameras: Vec<Arc<Camera>>) -> std::thread::JoinHandle<()> {
     std::thread::spawn(move || {
         let mut warned_ms = vec![0u64; cameras.len()];
+        let mut refused = ros_bridge::limits::refused_connections();
         while rosrust::is_ok() {
-            std::thread::sleep(std::time::Duration::from_millis(200));
+            std::thread::sleep(Duration::from_millis(200));
+            let now_refused = ros_bridge::limits::refused_connections();
+            if now_refused > refused {
+                ros_warn_throttle!(
+                    10.0,
+                    "refused {} connection(s) beyond ~max_connections ({} at once); is a peer leaking sockets?",
+                    now_refused - refused,
+                    ros_bridge::limits::max_connections()
+                );
+                refused = now_refused;
+            }
             let now = since_start_ms();
             for (camera, warned) in cameras.iter().zip(&mut warned_ms) {
                 let last = camera.last_frame_ms.load(Ordering::Relaxed);
@@ -384,8 +349,17 @@ fn watch_silence(cameras: Vec<Arc<Camera>>) -> std::thread::JoinHandle<()> {
     })
 }
 
-/// `~max_message_mb`: the largest message (MiB) a connection may announce before it is cut.
-const DEFAULT_MAX_MESSAGE_MB: usize = 128;
+/// What a peer may announce and hold open: `~max_message_mb`, `~max_connections`,
+/// `~idle_timeout` ([`PeerLimits`]; [`watch_silence`] warns about refused connections).
+fn set_peer_limits() {
+    let d = PeerLimits::default();
+    PeerLimits {
+        max_message_mb: param("~max_message_mb", d.max_message_mb),
+        max_connections: param("~max_connections", d.max_connections),
+        idle_timeout_s: param("~idle_timeout", d.idle_timeout_s),
+    }
+    .apply();
+}
 
 /// The most cameras one process serves (each holds its queue of frames).
 const MAX_CAMERAS: usize = 16;
@@ -401,9 +375,7 @@ const TF_QUEUE: usize = 64;
 fn run() -> Result<()> {
     rosrust::init("hand_orientation_node");
     since_start_ms(); // the silence watch counts from here
-                      // a sender may announce up to 4 GiB per message; refuse beyond twice a 4096² float image
-    let max_mb: usize = param("~max_message_mb", DEFAULT_MAX_MESSAGE_MB);
-    rosrust::set_max_message_len(max_mb.clamp(1, 4096) << 20);
+    set_peer_limits();
     // tf messages are small (openni_tracker sends one transform each, tf2 a few dozen): a
     // larger one ends its publisher's connection, and the queue holds at most TF_QUEUE of them
     for topic in ["/tf", "/tf_static"] {
@@ -467,6 +439,7 @@ fn run() -> Result<()> {
             detector_pattern: camera_param(ns, "detector_frame_pattern", pattern.to_string()),
             check_sides: swap.is_none() && hands_from != HandsFrom::Detector,
             tracking: d.tracking,
+            min_confidence: camera_param(ns, "min_confidence", d.min_confidence),
         })
     };
     let cameras: Vec<String> = param("~cameras", vec![String::new()]);
@@ -535,13 +508,9 @@ fn run() -> Result<()> {
         }
         let info = Arc::new(Mutex::new(None));
         let camera = Arc::new(Camera {
-            name: if ns.is_empty() {
-                "camera".into()
-            } else {
-                ns.to_string()
-            },
+            name: (if ns.is_empty() { "camera" } else { ns }).to_string(),
             info: Arc::clone(&info),
-            processor: Mutex::new(FrameProcessor::new(config)),
+            processor: Mutex::new(FrameProcessor::new(config)?),
             hands: rosrust::publish(&private(ns, "hands"), 10).map_err(ros_error)?,
             markers: rosrust::publish(&private(ns, "markers"), 10).map_err(ros_error)?,
             debug: rosrust::publish(&private(ns, "debug_image"), 2).map_err(ros_error)?,

@@ -17,7 +17,7 @@ use estimator_core::frame::{
     Detect, FrameError as CoreFrameError, FrameHand, FrameInput, FramePath, HandOrigin,
 };
 use estimator_core::pipeline::{
-    ms_since, EstimateError, Estimator, HandEstimate, HandGuess, Published, StageTimes,
+    ms_since, EstimateError, Estimator, HandEstimate, HandGuess, StageTimes,
 };
 use estimator_core::PinholeCamera;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion};
@@ -30,55 +30,16 @@ use crate::tf::{frame_id, nanos, LookupError, Nanos, TfBuffer};
 use crate::{camera_from_info, depth_of_image, distortion_from_info, point_msg, quaternion_msg};
 use estimator_core::geometry::Distortion;
 
+mod config;
 mod hands;
 mod markers;
+
+pub use config::ProcessorConfig;
 
 pub use hands::{
     HandsFrom, SideCheck, TrackerConfig, TrackerFrame, DETECTOR_PATTERN,
     DETECTOR_PATTERN_BESIDE_TRACKER, SAME_HAND_M, SIDE_CHECK_PAIRS,
 };
-
-/// Everything that shapes the output besides the networks.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ProcessorConfig {
-    pub tracker: TrackerConfig,
-    /// Whose rotation is published: one head's or the mean of several (each must be loaded).
-    pub head: Published,
-    /// Appended to the tracker frame's name for the published frame.
-    pub frame_suffix: String,
-    /// Temporal filter on SO(3) and the centre: 0 = off; `s` in (0, 1) keeps `s` of the previous
-    /// estimate each frame (exponential smoothing by slerp).
-    pub smoothing: f64,
-    /// Marker lifetime (s): markers of a lost hand disappear after it.
-    pub marker_lifetime_s: f64,
-    /// Also publish a tf frame per joint of the dense head (`<hand's frame>_<joint name>` with
-    /// `_` for `-`, e.g. `left_hand_1_orientation_index_finger_tip`), oriented like the hand.
-    pub joint_frames: bool,
-    pub hands_from: HandsFrom,
-    /// Names of the detector's hands, with `{side}` and `{id}`.
-    pub detector_pattern: String,
-    /// Compare the tracker's sides with the detector's and exchange them where the tracker names
-    /// them mirrored (`~swap_sides: auto`; needs the detector).
-    pub check_sides: bool,
-    pub tracking: estimator_core::tracking::TrackerSettings,
-}
-
-impl Default for ProcessorConfig {
-    fn default() -> Self {
-        Self {
-            tracker: TrackerConfig::default(),
-            head: Published::default(),
-            frame_suffix: "_orientation".into(),
-            smoothing: 0.0,
-            marker_lifetime_s: 0.25,
-            joint_frames: false,
-            hands_from: HandsFrom::Tracker,
-            detector_pattern: DETECTOR_PATTERN.into(),
-            check_sides: false,
-            tracking: estimator_core::tracking::TrackerSettings::default(),
-        }
-    }
-}
 
 /// A frame that could not be used at all.
 #[derive(Debug, thiserror::Error)]
@@ -220,13 +181,16 @@ pub struct FrameProcessor {
 }
 
 impl FrameProcessor {
-    pub fn new(config: ProcessorConfig) -> Self {
-        Self {
-            path: FramePath::new(config.tracking),
+    /// A processor for one camera; a `min_confidence` outside 0 to 1 is refused.
+    pub fn new(config: ProcessorConfig) -> Result<Self, estimator_core::pipeline::ConfigError> {
+        let mut path = FramePath::new(config.tracking);
+        path.set_min_confidence(config.min_confidence)?;
+        Ok(Self {
+            path,
             config,
             filtered: HashMap::new(),
             side_check: SideCheck::default(),
-        }
+        })
     }
 
     /// Whether every current tracker frame has a transform at or after `stamp` — openni_tracker
@@ -607,7 +571,8 @@ mod tests {
         let mut p = FrameProcessor::new(ProcessorConfig {
             smoothing: 0.5,
             ..Default::default()
-        });
+        })
+        .unwrap();
         let r = UnitQuaternion::identity();
         for i in 0..100_000i64 {
             // the same instant: nothing is old, the bound alone keeps the map small

@@ -9,19 +9,20 @@
 //!     └── room      wall, floor, sometimes a table and an occluding object
 //! ```
 
-use nalgebra::{Isometry3, Point3, Rotation3, Translation3, Unit, UnitQuaternion, Vector3};
+use nalgebra::{Point3, Rotation3, Unit, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal, StandardNormal};
 use serde::{Deserialize, Serialize};
 
 use super::articulation::{sample_angles, PoseClass};
-use super::hand_model::{HandModel, JointAngles};
+use super::hand_model::HandModel;
 use super::noise::KinectNoise;
 use super::raster::{DepthBuffer, Viewport};
 use super::sensors::{SensorNoise, SensorProfile};
 use super::shapes::{self, Mesh};
-use estimator_core::geometry::{mirror_point, quaternion_to_xyzw, HandKeypoints, Side};
+use estimator_core::geometry::{quaternion_to_xyzw, HandKeypoints, Side};
+pub use estimator_core::hand_shape::PlacedHand;
 use estimator_core::PinholeCamera;
 
 /// Object ids in the z-buffer.
@@ -222,73 +223,6 @@ fn natural_rotation(rng: &mut impl Rng) -> Rotation3<f64> {
     );
     let x = roll * x0;
     Rotation3::from_matrix_unchecked(nalgebra::Matrix3::from_columns(&[x, y, x.cross(&y)]))
-}
-
-/// A skinned hand posed and placed in the camera frame, with its exact labels.
-#[derive(Debug, Clone)]
-pub struct PlacedHand {
-    pub mesh: Mesh,
-    pub keypoints: HandKeypoints,
-    pub center: Point3<f64>,
-    /// The hand frame of the placed keypoints (equal to the requested rotation up to rounding).
-    pub camera_from_hand: Rotation3<f64>,
-    /// Every joint, in [`estimator_core::JOINT_NAMES`] order.
-    pub joints: Vec<Point3<f64>>,
-}
-
-impl PlacedHand {
-    /// Poses `model` with `angles`, mirrors it for a right hand, scales it and puts its centre
-    /// at `center` with the hand frame turned to `camera_from_hand`.
-    pub fn new(
-        model: &HandModel,
-        angles: &JointAngles,
-        side: Side,
-        scale: f64,
-        center: Point3<f64>,
-        camera_from_hand: Rotation3<f64>,
-    ) -> Self {
-        let posed = model.pose(angles);
-        let mirror = |p: &Point3<f64>| {
-            if side == Side::Right {
-                mirror_point(p)
-            } else {
-                *p
-            }
-        };
-        let model_keypoints = posed.keypoints(model).map(mirror);
-        let model_center = mirror(&posed.center(model));
-        let model_from_hand = model_keypoints
-            .frame(side)
-            .unwrap_or_else(|_| Rotation3::identity());
-        let rotation = camera_from_hand * model_from_hand.inverse();
-        let camera_from_model = Isometry3::from_parts(
-            Translation3::from(center.coords - rotation * model_center.coords * scale),
-            UnitQuaternion::from_rotation_matrix(&rotation),
-        );
-        let place = |p: &Point3<f64>| camera_from_model * Point3::from(p.coords * scale);
-        let keypoints = model_keypoints.map(place);
-        let mut mesh = Mesh {
-            vertices: posed.vertices.iter().map(|v| place(&mirror(v))).collect(),
-            triangles: model.triangles().to_vec(),
-        };
-        if side == Side::Right {
-            // a mirror turns the winding inside out; keep normals pointing out of the skin
-            mesh.triangles.iter_mut().for_each(|t| t.swap(1, 2));
-        }
-        let camera_from_hand = keypoints.frame(side).unwrap_or(camera_from_hand);
-        let joints = model
-            .joints_in_order(&posed)
-            .iter()
-            .map(|p| place(&mirror(p)))
-            .collect();
-        Self {
-            mesh,
-            keypoints,
-            center,
-            camera_from_hand,
-            joints,
-        }
-    }
 }
 
 /// Forearm and upper arm lengths (m); the forearm scales with the hand.

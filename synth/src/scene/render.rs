@@ -63,7 +63,7 @@ impl Scene {
 
     /// The whole frame.
     pub fn render_frame(&self) -> (DepthImage, DepthBuffer) {
-        self.render(Viewport::full(&self.camera))
+        self.render(Viewport::full(self.camera))
     }
 
     /// The exact z-buffer of `viewport` with the hand turned about its centre to

@@ -1,4 +1,6 @@
 use super::*;
+use crate::hand_model::{JointAngles, PosedHand};
+use estimator_core::hand_shape::keypoints;
 use estimator_core::metrics::orientation_error_rad;
 
 fn scenes(n: u64, config: &SceneConfig) -> Vec<Scene> {
@@ -20,7 +22,7 @@ fn labels_sit_on_the_rendered_hand() {
         let px = s.camera.project(&s.hand.center).unwrap();
         let r = 3.0;
         let buf = s.rasterize(Viewport::around(
-            &s.camera,
+            s.camera,
             px.x - r,
             px.y - r,
             px.x + r,
@@ -148,13 +150,7 @@ fn a_profiles_nearest_hands_lie_wholly_within_its_sensors_range() {
 fn a_hand_turned_to_its_own_orientation_is_the_scene_and_turned_over_moves_only_the_hand() {
     for s in scenes(5, &SceneConfig::default()) {
         let px = s.camera.project(&s.hand.center).unwrap();
-        let vp = Viewport::around(
-            &s.camera,
-            px.x - 60.0,
-            px.y - 60.0,
-            px.x + 60.0,
-            px.y + 60.0,
-        );
+        let vp = Viewport::around(s.camera, px.x - 60.0, px.y - 60.0, px.x + 60.0, px.y + 60.0);
         let exact = s.rasterize(vp);
         let same = s.rasterize_with_hand_at(&s.hand.camera_from_hand, vp);
         // both empty (infinite) or within float rounding
@@ -185,4 +181,33 @@ fn a_hand_turned_to_its_own_orientation_is_the_scene_and_turned_over_moves_only_
             "turning the hand over changed {changed} pixels"
         );
     }
+}
+
+#[test]
+fn rest_keypoints_span_a_human_hand_and_the_palm_faces_the_flexion() {
+    let m = HandModel::embedded().unwrap();
+    let rest = m.pose(&JointAngles::default());
+    let kp = keypoints(&rest, &m);
+    let knuckle_width = (kp.index_root - kp.pinkie_root).norm();
+    let palm_length = (nalgebra::center(&kp.index_root, &kp.pinkie_root) - kp.wrist).norm();
+    assert!((0.05..0.10).contains(&knuckle_width), "{knuckle_width}");
+    assert!((0.06..0.12).contains(&palm_length), "{palm_length}");
+    // Flexing the index finger's knuckle (positive rotation about x, see flexion in
+    // `articulation`) must move its tip out of the palm side, along +z of the hand frame.
+    let frame = kp.frame(Side::Left).unwrap();
+    let palm_normal = frame.matrix().column(2).into_owned();
+    let tip = |p: &PosedHand| p.joint(&m, "index-finger-tip").unwrap();
+    let mut angles = JointAngles::default();
+    angles.rotations.push((
+        "index-finger-phalanx-proximal".into(),
+        Vector3::new(crate::articulation::FLEX_SIGN * 1.2, 0.0, 0.0),
+    ));
+    let flexed = m.pose(&angles);
+    let moved = tip(&flexed) - tip(&rest);
+    assert!(
+        moved.dot(&palm_normal) > 0.03,
+        "tip moved {moved:?}, palm normal {palm_normal:?}"
+    );
+    // The knuckles themselves stay: the labels do not depend on the articulation.
+    assert!((keypoints(&flexed, &m).index_root - kp.index_root).norm() < 1e-9);
 }

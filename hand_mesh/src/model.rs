@@ -8,7 +8,34 @@
 
 use nalgebra::{Matrix4, Point3, Rotation3, Vector3};
 
-use estimator_core::geometry::HandKeypoints;
+/// The joints of the skeleton, in the order every joint list of the product uses.
+pub const JOINT_NAMES: [&str; 25] = [
+    "wrist",
+    "thumb-metacarpal",
+    "thumb-phalanx-proximal",
+    "thumb-phalanx-distal",
+    "thumb-tip",
+    "index-finger-metacarpal",
+    "index-finger-phalanx-proximal",
+    "index-finger-phalanx-intermediate",
+    "index-finger-phalanx-distal",
+    "index-finger-tip",
+    "middle-finger-metacarpal",
+    "middle-finger-phalanx-proximal",
+    "middle-finger-phalanx-intermediate",
+    "middle-finger-phalanx-distal",
+    "middle-finger-tip",
+    "ring-finger-metacarpal",
+    "ring-finger-phalanx-proximal",
+    "ring-finger-phalanx-intermediate",
+    "ring-finger-phalanx-distal",
+    "ring-finger-tip",
+    "pinky-finger-metacarpal",
+    "pinky-finger-phalanx-proximal",
+    "pinky-finger-phalanx-intermediate",
+    "pinky-finger-phalanx-distal",
+    "pinky-finger-tip",
+];
 
 /// The fingers, in the order their joints are listed.
 pub const FINGERS: [&str; 5] = [
@@ -153,10 +180,7 @@ impl HandModel {
             rest_global,
             inverse_bind,
         };
-        for name in Self::keypoint_joints()
-            .into_iter()
-            .chain(estimator_core::JOINT_NAMES)
-        {
+        for name in JOINT_NAMES {
             model
                 .joint(name)
                 .ok_or_else(|| missing(&format!("joint {name}")))?;
@@ -164,40 +188,15 @@ impl HandModel {
         Ok(model)
     }
 
-    fn keypoint_joints() -> [&'static str; 5] {
-        [
-            "wrist",
-            "index-finger-phalanx-proximal",
-            "pinky-finger-phalanx-proximal",
-            "middle-finger-phalanx-proximal",
-            "ring-finger-phalanx-proximal",
-        ]
-    }
-
-    /// The joints of `posed` in [`estimator_core::JOINT_NAMES`] order (all of them exist: checked at load).
+    /// The joints of `posed` in [`JOINT_NAMES`] order (all of them exist: checked at load).
     pub fn joints_in_order(&self, posed: &PosedHand) -> Vec<Point3<f64>> {
-        estimator_core::JOINT_NAMES
+        JOINT_NAMES
             .iter()
             .map(|name| {
                 self.joint(name)
                     .map_or_else(Point3::origin, |j| posed.joints[j])
             })
             .collect()
-    }
-
-    /// Every joint of the unarticulated hand, scale 1, in its own (left) hand frame: the
-    /// canonical hand the dense pose network's palm is aligned with.
-    pub fn canonical_joints(&self) -> Vec<Point3<f64>> {
-        use crate::scene::PlacedHand;
-        let placed = PlacedHand::new(
-            self,
-            &JointAngles::default(),
-            estimator_core::Side::Left,
-            1.0,
-            Point3::origin(),
-            Rotation3::identity(),
-        );
-        placed.joints
     }
 
     /// Index of a joint by its WebXR name.
@@ -284,20 +283,6 @@ impl HandModel {
 }
 
 impl PosedHand {
-    /// Wrist, index root and pinkie root (docs/method.md, conventions), from the skeleton: points inside the hand.
-    pub fn keypoints(&self, model: &HandModel) -> HandKeypoints {
-        let at = |name: &str| {
-            model
-                .joint(name)
-                .map_or_else(Point3::origin, |j| self.joints[j])
-        };
-        HandKeypoints {
-            wrist: at("wrist"),
-            index_root: at("index-finger-phalanx-proximal"),
-            pinkie_root: at("pinky-finger-phalanx-proximal"),
-        }
-    }
-
     /// The hand centre: midpoint of the middle- and ring-finger roots.
     pub fn center(&self, model: &HandModel) -> Point3<f64> {
         let at = |name: &str| {
@@ -320,7 +305,6 @@ impl PosedHand {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use estimator_core::Side;
 
     #[test]
     fn the_embedded_mesh_loads_with_its_skeleton() {
@@ -341,34 +325,5 @@ mod tests {
             .map(|(a, b)| (a - b).norm())
             .fold(0.0, f64::max);
         assert!(max < 1e-5, "rest pose moved a vertex by {max} m");
-    }
-
-    #[test]
-    fn rest_keypoints_span_a_human_hand_and_the_palm_faces_the_flexion() {
-        let m = HandModel::embedded().unwrap();
-        let rest = m.pose(&JointAngles::default());
-        let kp = rest.keypoints(&m);
-        let knuckle_width = (kp.index_root - kp.pinkie_root).norm();
-        let palm_length = (nalgebra::center(&kp.index_root, &kp.pinkie_root) - kp.wrist).norm();
-        assert!((0.05..0.10).contains(&knuckle_width), "{knuckle_width}");
-        assert!((0.06..0.12).contains(&palm_length), "{palm_length}");
-        // Flexing the index finger's knuckle (positive rotation about x, see flexion in
-        // `articulation`) must move its tip out of the palm side, along +z of the hand frame.
-        let frame = kp.frame(Side::Left).unwrap();
-        let palm_normal = frame.matrix().column(2).into_owned();
-        let tip = |p: &PosedHand| p.joint(&m, "index-finger-tip").unwrap();
-        let mut angles = JointAngles::default();
-        angles.rotations.push((
-            "index-finger-phalanx-proximal".into(),
-            Vector3::new(super::super::articulation::FLEX_SIGN * 1.2, 0.0, 0.0),
-        ));
-        let flexed = m.pose(&angles);
-        let moved = tip(&flexed) - tip(&rest);
-        assert!(
-            moved.dot(&palm_normal) > 0.03,
-            "tip moved {moved:?}, palm normal {palm_normal:?}"
-        );
-        // The knuckles themselves stay: the labels do not depend on the articulation.
-        assert!((flexed.keypoints(&m).index_root - kp.index_root).norm() < 1e-9);
     }
 }

@@ -8,7 +8,17 @@
 
 use nalgebra::{Point2, Point3, Vector3};
 
-use estimator_core::PinholeCamera;
+/// What the rasteriser needs of a camera: a pinhole's intrinsics and its image size (pixels).
+/// Pixel `(x, y)` is the ray through `((x - cx) / fx, (y - cy) / fy, 1)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Intrinsics {
+    pub fx: f64,
+    pub fy: f64,
+    pub cx: f64,
+    pub cy: f64,
+    pub width: u32,
+    pub height: u32,
+}
 
 /// Geometry closer than this to the camera is clipped away.
 pub const NEAR_M: f64 = 0.05;
@@ -23,7 +33,8 @@ pub struct Viewport {
 }
 
 impl Viewport {
-    pub fn full(camera: &PinholeCamera) -> Self {
+    pub fn full(camera: impl Into<Intrinsics>) -> Self {
+        let camera = camera.into();
         Self {
             x0: 0,
             y0: 0,
@@ -33,7 +44,8 @@ impl Viewport {
     }
 
     /// The pixels within `margin_px` of a box `[u0, u1] × [v0, v1]`, clipped to the image.
-    pub fn around(camera: &PinholeCamera, u0: f64, v0: f64, u1: f64, v1: f64) -> Self {
+    pub fn around(camera: impl Into<Intrinsics>, u0: f64, v0: f64, u1: f64, v1: f64) -> Self {
+        let camera = camera.into();
         let clip = |x: f64, max: u32| x.clamp(0.0, f64::from(max)) as u32;
         Self {
             x0: clip(u0.floor(), camera.width),
@@ -58,7 +70,7 @@ pub const EMPTY: u8 = 0;
 /// The rendered surfaces of one viewport.
 #[derive(Debug, Clone)]
 pub struct DepthBuffer {
-    pub camera: PinholeCamera,
+    pub camera: Intrinsics,
     pub viewport: Viewport,
     /// Depth along the optical axis in metres, `INFINITY` where nothing was drawn.
     pub depth: Vec<f32>,
@@ -69,7 +81,8 @@ pub struct DepthBuffer {
 }
 
 impl DepthBuffer {
-    pub fn new(camera: PinholeCamera, viewport: Viewport) -> Self {
+    pub fn new(camera: impl Into<Intrinsics>, viewport: Viewport) -> Self {
+        let camera = camera.into();
         let n = viewport.width() * viewport.height();
         Self {
             camera,
@@ -192,6 +205,18 @@ mod tests {
     use super::*;
     use approx::assert_relative_eq;
 
+    /// A 640 × 480 camera with the Xtion's focal length.
+    fn vga() -> Intrinsics {
+        Intrinsics {
+            fx: 570.3422,
+            fy: 570.3422,
+            cx: 319.5,
+            cy: 239.5,
+            width: 640,
+            height: 480,
+        }
+    }
+
     fn square(z: f64, half: f64) -> [Point3<f64>; 4] {
         [
             Point3::new(-half, -half, z),
@@ -203,8 +228,8 @@ mod tests {
 
     #[test]
     fn a_fronto_parallel_square_renders_at_its_depth_and_size() {
-        let cam = PinholeCamera::xtion_vga();
-        let mut buf = DepthBuffer::new(cam, Viewport::full(&cam));
+        let cam = vga();
+        let mut buf = DepthBuffer::new(cam, Viewport::full(cam));
         let s = square(2.0, 0.1);
         buf.mesh(&s, &[[0, 1, 2], [0, 2, 3]], 1);
         let drawn: Vec<f32> = buf
@@ -226,8 +251,8 @@ mod tests {
 
     #[test]
     fn a_tilted_plane_has_perspective_correct_depth() {
-        let cam = PinholeCamera::xtion_vga();
-        let mut buf = DepthBuffer::new(cam, Viewport::full(&cam));
+        let cam = vga();
+        let mut buf = DepthBuffer::new(cam, Viewport::full(cam));
         // Plane z = 2 + 0.5·x, seen across the image.
         let quad = [
             Point3::new(-1.0, -1.0, 1.5),
@@ -239,15 +264,15 @@ mod tests {
         for (x, y) in [(100, 100), (320, 240), (600, 400)] {
             let z = f64::from(buf.depth[buf.index(x, y).unwrap()]);
             // The ray through the pixel hits the plane at the rendered depth.
-            let p = cam.unproject(&Point2::new(x as f64, y as f64), z);
-            assert_relative_eq!(p.z, 2.0 + 0.5 * p.x, epsilon = 1e-5);
+            let px = (x as f64 - cam.cx) / cam.fx * z;
+            assert_relative_eq!(z, 2.0 + 0.5 * px, epsilon = 1e-5);
         }
     }
 
     #[test]
     fn the_nearer_surface_wins_and_the_near_plane_clips() {
-        let cam = PinholeCamera::xtion_vga();
-        let mut buf = DepthBuffer::new(cam, Viewport::full(&cam));
+        let cam = vga();
+        let mut buf = DepthBuffer::new(cam, Viewport::full(cam));
         let far = square(3.0, 5.0);
         let near = square(1.0, 0.05);
         buf.mesh(&near, &[[0, 1, 2], [0, 2, 3]], 2);
@@ -261,7 +286,7 @@ mod tests {
             Point3::new(5.0, 1.0, 10.0),
             Point3::new(-5.0, 1.0, 10.0),
         ];
-        let mut buf = DepthBuffer::new(cam, Viewport::full(&cam));
+        let mut buf = DepthBuffer::new(cam, Viewport::full(cam));
         buf.mesh(&floor, &[[0, 1, 2], [0, 2, 3]], 3);
         let bottom = buf.depth[buf.index(320, 479).unwrap()];
         let expected = cam.fy * 1.0 / (479.0 - cam.cy);
@@ -277,7 +302,7 @@ mod tests {
 
     #[test]
     fn a_viewport_renders_only_its_pixels() {
-        let cam = PinholeCamera::xtion_vga();
+        let cam = vga();
         let vp = Viewport {
             x0: 300,
             y0: 220,

@@ -1,0 +1,281 @@
+//! The depth check: an answer rendered as a hand into the frame and compared with the depth it
+//! came from.
+//!
+//! A hypothesis (side, centre, orientation) is drawn as the open hand of the vendored mesh
+//! ([`hand_mesh`]), placed by [`crate::hand_shape::PlacedHand`], into the square of pixels
+//! around the pose crop. It is first slid along the line of sight onto the observed surface
+//! (the median disagreement of the pixels both show): the published centre lies on the surface,
+//! the mesh's centre inside the hand. Then every pixel with a reading costs
+//!
+//! - where the hand is drawn: its disagreement with the reading, at most [`TOLERANCE_M`];
+//! - where it is not, but the reading lies within [`BAND_M`] of the hand's depth: the
+//!   tolerance (a surface near the hand that the hypothesis leaves unexplained);
+//! - elsewhere nothing (background the hypothesis rightly leaves empty);
+//!
+//! and the cost is their mean (m). Lower is better.
+//!
+//! What it is used for, and what not (docs/method.md, "The depth check"): the estimate is
+//! scored against its twin turned over about the finger axis (palm for back). How much better
+//! the estimate explains the depth than its twin ([`DepthCheck::margin_m`]) tells good answers
+//! from far ones about as well as the dense head's vote spread does, and the two together
+//! better than either; the published confidence is calibrated on both. Taking the twin where it
+//! scores better was measured and makes the answers worse (the open hand is not the hand's own
+//! articulation), so the check never changes an orientation.
+
+use nalgebra::{Point3, Rotation3, Vector3};
+
+use crate::crop::CropBox;
+use crate::geometry::Side;
+use crate::hand_shape::PlacedHand;
+use crate::{DepthView, PinholeCamera};
+use hand_mesh::{DepthBuffer, HandModel, JointAngles, MeshError, Viewport};
+
+/// A pixel's disagreement counts at most this (m): a pixel the hypothesis puts on another
+/// surface costs the same however far that surface is.
+pub const TOLERANCE_M: f64 = 0.03;
+/// A reading this close to the hand's depth (m) is a surface the hypothesis should explain.
+pub const BAND_M: f64 = 0.08;
+/// Pixels whose disagreement is beyond this (m) do not move the slide onto the surface.
+const SLIDE_WINDOW_M: f32 = 0.1;
+
+/// The check of one answer: its cost and its turned-over twin's (m, [`cost`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DepthCheck {
+    pub cost_m: f64,
+    pub turned_over_cost_m: f64,
+}
+
+impl DepthCheck {
+    /// How much better the answer explains the depth than its twin turned over about the
+    /// finger axis (m): positive where the answer is the better of the two.
+    pub fn margin_m(&self) -> f64 {
+        self.turned_over_cost_m - self.cost_m
+    }
+}
+
+/// The open hand of each side at the origin in its own hand frame, scale 1: a hypothesis is
+/// this turned and moved.
+#[derive(Debug, Clone)]
+pub struct HandShape {
+    left: PlacedHand,
+    right: PlacedHand,
+}
+
+impl HandShape {
+    /// The vendored mesh, open.
+    pub fn embedded() -> Result<Self, MeshError> {
+        Ok(Self::new(&HandModel::embedded()?))
+    }
+
+    pub fn new(model: &HandModel) -> Self {
+        let open = JointAngles::default();
+        let at_origin = |side| {
+            PlacedHand::new(
+                model,
+                &open,
+                side,
+                1.0,
+                Point3::origin(),
+                Rotation3::identity(),
+            )
+        };
+        Self {
+            left: at_origin(Side::Left),
+            right: at_origin(Side::Right),
+        }
+    }
+
+    /// The vertices and triangles of the `side` hand with its centre at `center` and its hand
+    /// frame at `camera_from_hand`.
+    pub fn placed(
+        &self,
+        side: Side,
+        center: &Point3<f64>,
+        camera_from_hand: &Rotation3<f64>,
+    ) -> (Vec<Point3<f64>>, &[[u32; 3]]) {
+        let hand = match side {
+            Side::Left => &self.left,
+            Side::Right => &self.right,
+        };
+        // the placed frame is the identity up to rounding: turn about the centre, then move
+        let turn = camera_from_hand * hand.camera_from_hand.inverse();
+        let vertices = hand
+            .mesh
+            .vertices
+            .iter()
+            .map(|v| center + turn * (v - hand.center))
+            .collect();
+        (vertices, &hand.mesh.triangles)
+    }
+
+    /// The check of the answer `camera_from_hand` for a `side` hand at `center` whose pose
+    /// crop was `crop_box`; `None` where no pixel around the crop has a reading.
+    pub fn check(
+        &self,
+        depth: &DepthView<'_>,
+        camera: &PinholeCamera,
+        crop_box: &CropBox,
+        side: Side,
+        center: &Point3<f64>,
+        camera_from_hand: &Rotation3<f64>,
+    ) -> Option<DepthCheck> {
+        let cost_of = |rotation: &Rotation3<f64>| {
+            let (vertices, triangles) = self.placed(side, center, rotation);
+            cost(depth, camera, crop_box, &vertices, triangles, center.z)
+        };
+        let over = camera_from_hand * turned_over();
+        Some(DepthCheck {
+            cost_m: cost_of(camera_from_hand)?,
+            turned_over_cost_m: cost_of(&over)?,
+        })
+    }
+}
+
+/// The turn about the hand's own finger axis (y) that swaps palm and back.
+pub fn turned_over() -> Rotation3<f64> {
+    Rotation3::from_axis_angle(&Vector3::y_axis(), std::f64::consts::PI)
+}
+
+/// The square of pixels around `crop_box` (its longer side), within the image.
+fn viewport_of(camera: &PinholeCamera, crop_box: &CropBox) -> Viewport {
+    let c = crop_box.center_px;
+    let r = 0.5 * crop_box.size_px.x.max(crop_box.size_px.y);
+    Viewport::around(camera, c.x - r, c.y - r, c.x + r, c.y + r)
+}
+
+/// The cost of the mesh `vertices`/`triangles` (camera frame) against `depth` around
+/// `crop_box`, as the module says; `hand_z` is the hand's depth (m). `None` where no pixel
+/// there has a reading.
+pub fn cost(
+    depth: &DepthView<'_>,
+    camera: &PinholeCamera,
+    crop_box: &CropBox,
+    vertices: &[Point3<f64>],
+    triangles: &[[u32; 3]],
+    hand_z: f64,
+) -> Option<f64> {
+    let viewport = viewport_of(camera, crop_box);
+    let mut drawn = DepthBuffer::new(camera, viewport);
+    drawn.mesh(vertices, triangles, 1);
+    let width = viewport.width();
+    // (observed, drawn) of every pixel with a reading
+    let mut pixels = Vec::with_capacity(width * viewport.height());
+    for j in 0..viewport.height() {
+        for i in 0..width {
+            let (x, y) = (
+                i64::from(viewport.x0) + i as i64,
+                i64::from(viewport.y0) + j as i64,
+            );
+            if let Some(o) = depth.depth_m(x, y) {
+                pixels.push((o, drawn.depth[j * width + i]));
+            }
+        }
+    }
+    if pixels.is_empty() {
+        return None;
+    }
+    let mut both: Vec<f32> = pixels
+        .iter()
+        .filter(|(o, d)| d.is_finite() && (d - o).abs() < SLIDE_WINDOW_M)
+        .map(|(o, d)| d - o)
+        .collect();
+    let slide = if both.is_empty() {
+        0.0
+    } else {
+        let mid = both.len() / 2;
+        *both.select_nth_unstable_by(mid, f32::total_cmp).1
+    };
+    let (tolerance, band, hand_z) = (TOLERANCE_M as f32, BAND_M as f32, hand_z as f32);
+    let sum: f64 = pixels
+        .iter()
+        .map(|&(o, d)| {
+            let c = if d.is_finite() {
+                (d - slide - o).abs().min(tolerance)
+            } else if (o - hand_z).abs() < band {
+                tolerance
+            } else {
+                0.0
+            };
+            f64::from(c)
+        })
+        .sum();
+    Some(sum / pixels.len() as f64)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{DepthData, DepthImage};
+    use nalgebra::Vector2;
+
+    /// The depth image of `vertices` alone (NaN where nothing is drawn).
+    fn rendered(
+        camera: &PinholeCamera,
+        vertices: &[Point3<f64>],
+        triangles: &[[u32; 3]],
+    ) -> DepthImage {
+        let mut buffer = DepthBuffer::new(camera, Viewport::full(camera));
+        buffer.mesh(vertices, triangles, 1);
+        let data = buffer
+            .depth
+            .iter()
+            .map(|&z| if z.is_finite() { z } else { f32::NAN })
+            .collect();
+        DepthImage::new(camera.width, camera.height, DepthData::Metres(data)).unwrap()
+    }
+
+    fn crop_at(camera: &PinholeCamera, center: &Point3<f64>) -> CropBox {
+        let px = camera.project(center).unwrap();
+        let side = camera.focal_px() * 0.3 / center.z;
+        CropBox {
+            center_px: px,
+            size_px: Vector2::new(side, side),
+            angle_rad: 0.0,
+        }
+    }
+
+    #[test]
+    fn the_true_hypothesis_costs_nothing_and_its_twin_turned_over_costs_more() {
+        let shape = HandShape::embedded().unwrap();
+        let camera = PinholeCamera::xtion_vga();
+        let center = Point3::new(0.05, -0.02, 1.2);
+        // the back of a curled hand would tell palm from back; the open hand's thumb does
+        let truth = Rotation3::from_euler_angles(0.4, -0.3, 0.8);
+        let (v, t) = shape.placed(Side::Left, &center, &truth);
+        let image = rendered(&camera, &v, t);
+        let crop = crop_at(&camera, &center);
+        let check = shape
+            .check(&image.view(), &camera, &crop, Side::Left, &center, &truth)
+            .unwrap();
+        assert!(check.cost_m < 1e-4, "{check:?}");
+        assert!(check.margin_m() > 1e-3, "{check:?}");
+        // the twin as the answer: the margin changes sign
+        let twin = truth * turned_over();
+        let flipped = shape
+            .check(&image.view(), &camera, &crop, Side::Left, &center, &twin)
+            .unwrap();
+        assert!(flipped.margin_m() < -1e-3, "{flipped:?}");
+    }
+
+    #[test]
+    fn a_hand_slid_along_its_ray_still_costs_nothing_and_a_crop_of_holes_has_no_check() {
+        let shape = HandShape::embedded().unwrap();
+        let camera = PinholeCamera::xtion_vga();
+        let center = Point3::new(0.0, 0.0, 2.0);
+        let r = Rotation3::from_euler_angles(0.2, 0.1, -0.5);
+        let (v, t) = shape.placed(Side::Right, &center, &r);
+        let image = rendered(&camera, &v, t);
+        let crop = crop_at(&camera, &center);
+        let surface = center - Vector3::new(0.0, 0.0, 0.012);
+        let check = shape
+            .check(&image.view(), &camera, &crop, Side::Right, &surface, &r)
+            .unwrap();
+        assert!(check.cost_m < 3e-3, "{check:?}");
+        let empty =
+            DepthImage::new(640, 480, DepthData::Metres(vec![f32::NAN; 640 * 480])).unwrap();
+        assert_eq!(
+            shape.check(&empty.view(), &camera, &crop, Side::Right, &center, &r),
+            None
+        );
+    }
+}
