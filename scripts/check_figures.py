@@ -97,11 +97,24 @@ def figures(root=ROOT):
         f[f"{name}_3m"] = o[head]["beyond_3m_mean_deg"]
         f[f"{name}_e2e"] = e[head]["mean_deg"]
         f[f"{name}_e2e_median"] = e[head]["median_deg"]
+    # the calibrated confidence on the camera table's hands
+    conf = json.loads((root / "docs/evaluation_sensors.json").read_text())["confidence"]
+    keep = {round(k["threshold"], 1): k for k in conf["coverage"]}
+    f.update({
+        "conf_auc_votes": conf["auc_votes"], "conf_auc_margin": conf["auc_margin"],
+        "conf_auc": conf["auc_calibrated"], "conf_gap": conf["largest_gap_pts"],
+        "conf_beyond": conf["beyond_45_pct"],
+        "keep_05": keep[0.5]["kept_pct"], "beyond_05": keep[0.5]["beyond_45_pct"],
+        "keep_09": keep[0.9]["kept_pct"], "beyond_09": keep[0.9]["beyond_45_pct"],
+    })
     return f
 
 
 # (file, phrase): the phrase formatted with figures() must appear in the file
 PHRASES = [
+    ("docs/method.md", "as well as the vote\nconfidence does (AUC {conf_auc_margin:.2f} and {conf_auc_votes:.2f}), and the two together better ({conf_auc:.2f})"),
+    ("docs/method.md", "its bins are within {conf_gap:.1f} points of the share they\nclaim, and keeping the hands with a confidence of at least 0.5 keeps {keep_05:.0f} % of them with {beyond_05:.1f} %\nbeyond 45° ({conf_beyond:.1f} % of all), at least 0.9 keeps {keep_09:.0f} % with {beyond_09:.1f} %"),
+    ("docs/ros.md", "0.5 keeps {keep_05:.0f} % of the hands and takes the share beyond 45° from {conf_beyond:.1f} % to {beyond_05:.1f} %, 0.9 keeps {keep_09:.0f} % with {beyond_09:.1f} % beyond 45°"),
     ("README.md", "{dense_e2e:.1f}° end to end on held-out synthetic Kinect scenes"),
     ("README.md", "published centre {center_px:.2f} px, {center_8px:.1f} % ≤ 8 px [4.2 px, 92.2 %] | {dense_0:.1f}° | {dense_12:.1f}° | {dense_e2e:.1f}° ({dense_e2e_median:.1f}°) | {dense_3m:.1f}° |"),
     ("README.md", "| {blend_0:.1f}° | {blend_12:.1f}° | {blend_e2e:.1f}° ({blend_e2e_median:.1f}°) | {blend_3m:.1f}° |"),

@@ -29,25 +29,24 @@ CRATES = {"estimator_core": "estimator_core/src", "ros_bridge": "ros_bridge/src"
 ROS_NAMES = ["16UC1", "32FC1", "mono16", "ROS_PACKAGE_PATH", "sensor_msgs", "rosrust"]
 # files over the limit, each held at its lines of code (as counted here)
 LONG_FILES = {
-    "cli/src/bench.rs": 719,
+    "cli/src/bench.rs": 634,
     "cli/src/eval.rs": 1173,
     "cli/src/eval_detector.rs": 969,
     "cli/src/fuzz.rs": 820,
     "cli/src/train.rs": 930,
     "estimator_core/src/pipeline/mod.rs": 794,
     "py_ext/src/lib.rs": 697,
-    "ros_bridge/src/bin/hand_orientation_node.rs": 601,
     "synth/src/scene/mod.rs": 701,
 }
 # functions over clippy's limit, each held at its lines of code (as counted here)
 LONG_FUNCTIONS = {
-    "cli/src/bench.rs::run": 214,
+    "cli/src/bench.rs::run": 208,
     "cli/src/eval_detector.rs::run": 199,
     "cli/src/eval_report.rs::markdown": 487,
     "cli/src/replay.rs::run": 271,
     "cli/src/synth_report.rs::run": 218,
     "cli/src/train.rs::run": 264,
-    "ros_bridge/src/bin/hand_orientation_node.rs::run": 191,
+    "ros_bridge/src/bin/hand_orientation_node.rs::run": 186,
     "synth/src/samples.rs::scene_samples": 180,
     "synth/src/scene/mod.rs::sample": 205,
 }

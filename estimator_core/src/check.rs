@@ -2,8 +2,10 @@
 //! came from.
 //!
 //! A hypothesis (side, centre, orientation) is drawn as the open hand of the vendored mesh
-//! ([`hand_mesh`]), placed by [`crate::hand_shape::PlacedHand`], into the square of pixels
-//! around the pose crop. It is first slid along the line of sight onto the observed surface
+//! ([`hand_mesh`]), placed by [`crate::hand_shape::PlacedHand`] and merged into cubes of
+//! [`CLUSTER_M`] (its faces turned away from the camera skipped), into the square of pixels
+//! around the pose crop, sampled at about [`CHECK_PX`] pixels across. It is first slid along
+//! the line of sight onto the observed surface
 //! (the median disagreement of the pixels both show): the published centre lies on the surface,
 //! the mesh's centre inside the hand. Then every pixel with a reading costs
 //!
@@ -22,13 +24,15 @@
 //! scores better was measured and makes the answers worse (the open hand is not the hand's own
 //! articulation), so the check never changes an orientation.
 
+use std::collections::{HashMap, HashSet};
+
 use nalgebra::{Point3, Rotation3, Vector3};
 
 use crate::crop::CropBox;
 use crate::geometry::Side;
 use crate::hand_shape::PlacedHand;
 use crate::{DepthView, PinholeCamera};
-use hand_mesh::{DepthBuffer, HandModel, JointAngles, MeshError, Viewport};
+use hand_mesh::{DepthBuffer, HandModel, Intrinsics, JointAngles, Mesh, MeshError, Viewport};
 
 /// A pixel's disagreement counts at most this (m): a pixel the hypothesis puts on another
 /// surface costs the same however far that surface is.
@@ -70,14 +74,10 @@ impl HandShape {
     pub fn new(model: &HandModel) -> Self {
         let open = JointAngles::default();
         let at_origin = |side| {
-            PlacedHand::new(
-                model,
-                &open,
-                side,
-                1.0,
-                Point3::origin(),
-                Rotation3::identity(),
-            )
+            let origin = Point3::origin();
+            let mut hand = PlacedHand::new(model, &open, side, 1.0, origin, Rotation3::identity());
+            hand.mesh = clustered(&hand.mesh, CLUSTER_M);
+            hand
         };
         Self {
             left: at_origin(Side::Left),
@@ -131,21 +131,77 @@ impl HandShape {
     }
 }
 
+/// The check's mesh keeps one vertex per cube of this side (m): a pixel of a VGA depth camera
+/// is 3.5 mm wide at 2 m, and the sensors' noise is larger.
+pub const CLUSTER_M: f64 = 0.01;
+
+/// `mesh` with its vertices merged per cube of side `cell_m` (each cube's mean), the triangles
+/// that collapse dropped: the same surface, to within a cube, in fewer triangles.
+pub fn clustered(mesh: &Mesh, cell_m: f64) -> Mesh {
+    let mut cells: HashMap<[i64; 3], usize> = HashMap::new();
+    let mut sums: Vec<(Vector3<f64>, f64)> = Vec::new();
+    let index: Vec<usize> = mesh
+        .vertices
+        .iter()
+        .map(|v| {
+            let key = [v.x, v.y, v.z].map(|c| (c / cell_m).floor() as i64);
+            let i = *cells.entry(key).or_insert_with(|| {
+                sums.push((Vector3::zeros(), 0.0));
+                sums.len() - 1
+            });
+            sums[i].0 += v.coords;
+            sums[i].1 += 1.0;
+            i
+        })
+        .collect();
+    let vertices = sums.iter().map(|(sum, n)| Point3::from(sum / *n)).collect();
+    let mut seen = HashSet::new();
+    let triangles = mesh
+        .triangles
+        .iter()
+        .map(|t| t.map(|k| index[k as usize] as u32))
+        .filter(|t| t[0] != t[1] && t[1] != t[2] && t[0] != t[2])
+        .filter(|t| {
+            // the same triangle twice (from any of its corners) is drawn once
+            let mut key = *t;
+            let first = (0..3).min_by_key(|&i| key[i]).unwrap_or(0);
+            key.rotate_left(first);
+            seen.insert(key)
+        })
+        .collect();
+    Mesh {
+        vertices,
+        triangles,
+    }
+}
+
 /// The turn about the hand's own finger axis (y) that swaps palm and back.
 pub fn turned_over() -> Rotation3<f64> {
     Rotation3::from_axis_angle(&Vector3::y_axis(), std::f64::consts::PI)
 }
 
-/// The square of pixels around `crop_box` (its longer side), within the image.
-fn viewport_of(camera: &PinholeCamera, crop_box: &CropBox) -> Viewport {
-    let c = crop_box.center_px;
-    let r = 0.5 * crop_box.size_px.x.max(crop_box.size_px.y);
-    Viewport::around(camera, c.x - r, c.y - r, c.x + r, c.y + r)
+/// The check looks at about this many pixels across the crop (the pose network sees 64):
+/// a larger crop is sampled every `side / CHECK_PX`-th pixel, rendered at that resolution.
+pub const CHECK_PX: f64 = 64.0;
+
+/// The camera sampled every `step`-th pixel: pixel `(i, j)` of it is pixel `(i·step, j·step)`
+/// of `camera`.
+fn sampled(camera: &PinholeCamera, step: u32) -> Intrinsics {
+    let s = f64::from(step);
+    Intrinsics {
+        fx: camera.fx / s,
+        fy: camera.fy / s,
+        cx: camera.cx / s,
+        cy: camera.cy / s,
+        width: camera.width.div_ceil(step),
+        height: camera.height.div_ceil(step),
+    }
 }
 
 /// The cost of the mesh `vertices`/`triangles` (camera frame) against `depth` around
-/// `crop_box`, as the module says; `hand_z` is the hand's depth (m). `None` where no pixel
-/// there has a reading.
+/// `crop_box`, as the module says, on the square of pixels around the crop (its longer side,
+/// within the image) sampled every [`CHECK_PX`]-th of it; `hand_z` is the hand's depth (m).
+/// `None` where no pixel there has a reading.
 pub fn cost(
     depth: &DepthView<'_>,
     camera: &PinholeCamera,
@@ -154,17 +210,27 @@ pub fn cost(
     triangles: &[[u32; 3]],
     hand_z: f64,
 ) -> Option<f64> {
-    let viewport = viewport_of(camera, crop_box);
-    let mut drawn = DepthBuffer::new(camera, viewport);
-    drawn.mesh(vertices, triangles, 1);
+    let side = crop_box.size_px.x.max(crop_box.size_px.y);
+    let step = (side / CHECK_PX).floor().clamp(1.0, 64.0) as u32;
+    let grid = sampled(camera, step);
+    let (c, r, s) = (crop_box.center_px, 0.5 * side, f64::from(step));
+    let viewport = Viewport::around(
+        grid,
+        (c.x - r) / s,
+        (c.y - r) / s,
+        (c.x + r) / s,
+        (c.y + r) / s,
+    );
+    let mut drawn = DepthBuffer::new(grid, viewport);
+    drawn.mesh_front(vertices, triangles, 1);
     let width = viewport.width();
     // (observed, drawn) of every pixel with a reading
     let mut pixels = Vec::with_capacity(width * viewport.height());
     for j in 0..viewport.height() {
         for i in 0..width {
             let (x, y) = (
-                i64::from(viewport.x0) + i as i64,
-                i64::from(viewport.y0) + j as i64,
+                i64::from(step) * (i64::from(viewport.x0) + i as i64),
+                i64::from(step) * (i64::from(viewport.y0) + j as i64),
             );
             if let Some(o) = depth.depth_m(x, y) {
                 pixels.push((o, drawn.depth[j * width + i]));
@@ -255,6 +321,70 @@ mod tests {
             .check(&image.view(), &camera, &crop, Side::Left, &center, &twin)
             .unwrap();
         assert!(flipped.margin_m() < -1e-3, "{flipped:?}");
+    }
+
+    #[test]
+    fn the_clustered_mesh_is_the_hand_in_fewer_triangles() {
+        let model = HandModel::embedded().unwrap();
+        let origin = Point3::origin();
+        let flat = JointAngles::default();
+        let full = PlacedHand::new(
+            &model,
+            &flat,
+            Side::Left,
+            1.0,
+            origin,
+            Rotation3::identity(),
+        )
+        .mesh;
+        let coarse = clustered(&full, CLUSTER_M);
+        assert!(
+            coarse.triangles.len() * 2 < full.triangles.len(),
+            "{}",
+            coarse.triangles.len()
+        );
+        // every vertex of the full mesh lies within a cube's diagonal of a coarse one
+        for v in &full.vertices {
+            let nearest = coarse
+                .vertices
+                .iter()
+                .map(|c| (c - v).norm())
+                .fold(f64::MAX, f64::min);
+            assert!(nearest <= CLUSTER_M * 3f64.sqrt(), "{nearest}");
+        }
+    }
+
+    #[test]
+    fn the_faces_turned_towards_the_camera_draw_the_same_hand_as_the_whole_mesh() {
+        let shape = HandShape::embedded().unwrap();
+        let camera = PinholeCamera::xtion_vga();
+        let center = Point3::new(0.02, 0.03, 0.9);
+        for side in [Side::Left, Side::Right] {
+            for k in 0..8 {
+                let r = Rotation3::from_euler_angles(0.7 * f64::from(k), -0.4 * f64::from(k), 1.1);
+                let (v, t) = shape.placed(side, &center, &r);
+                let (mut all, mut front) = (
+                    DepthBuffer::new(camera, Viewport::full(camera)),
+                    DepthBuffer::new(camera, Viewport::full(camera)),
+                );
+                all.mesh(&v, t, 1);
+                front.mesh_front(&v, t, 1);
+                let drawn = all.depth.iter().filter(|z| z.is_finite()).count();
+                let differ = all
+                    .depth
+                    .iter()
+                    .zip(&front.depth)
+                    .filter(|(a, b)| {
+                        !(a.is_infinite() && b.is_infinite()) && (*a - *b).abs() > 1e-4
+                    })
+                    .count();
+                // a few pixels on silhouette edges where a back face peeks past rounding
+                assert!(
+                    drawn > 500 && differ * 100 <= drawn,
+                    "{side:?} {k}: {differ} of {drawn}"
+                );
+            }
+        }
     }
 
     #[test]

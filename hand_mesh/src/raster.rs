@@ -187,6 +187,23 @@ impl DepthBuffer {
         }
     }
 
+    /// Draws the triangles of a closed mesh whose outward normals (the winding's
+    /// `(b − a) × (c − a)`) face the camera: where the mesh is closed and its winding
+    /// consistent, the same picture as [`Self::mesh`] for about half the work (the faces turned
+    /// away lie behind the ones turned towards the camera).
+    pub fn mesh_front(&mut self, vertices: &[Point3<f64>], triangles: &[[u32; 3]], id: u8) {
+        for t in triangles {
+            let (a, b, c) = (
+                &vertices[t[0] as usize],
+                &vertices[t[1] as usize],
+                &vertices[t[2] as usize],
+            );
+            if (b - a).cross(&(c - a)).dot(&a.coords) < 0.0 {
+                self.triangle(a, b, c, id);
+            }
+        }
+    }
+
     /// Draws an indexed mesh.
     pub fn mesh(&mut self, vertices: &[Point3<f64>], triangles: &[[u32; 3]], id: u8) {
         for t in triangles {

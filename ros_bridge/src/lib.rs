@@ -35,6 +35,7 @@ pub mod openmp;
 pub mod params;
 pub mod processor;
 pub mod tf;
+pub mod throttle;
 pub mod wire;
 
 pub use convert::{

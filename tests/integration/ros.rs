@@ -3,6 +3,7 @@
 //! and bad input between good frames.
 #![allow(clippy::unwrap_used)] // test helpers outside #[test] functions
 
+use std::process::Command;
 use std::time::Duration;
 
 use integration_tests::ros_procs::{release_bin, repo_root, Proc, RosCore};
@@ -35,7 +36,7 @@ fn node_args() -> Vec<&'static str> {
 /// The replay's figures for the demo bag (the same processing, offline).
 fn replay_demo() -> serde_json::Value {
     let out = std::env::temp_dir().join(format!("ho_replay_{}.json", std::process::id()));
-    let status = std::process::Command::new(release_bin("hand_orientation"))
+    let status = Command::new(release_bin("hand_orientation"))
         .args(["replay", "bags/demo.bag", "--quiet", "--json"])
         .arg(&out)
         .current_dir(repo_root())
@@ -552,7 +553,7 @@ fn rosrust_and_genpy_agree_on_our_message_md5sums() {
             ros_bridge::msg::hand_orientation_msgs::HeadResult::md5sum(),
         ),
     ] {
-        let out = std::process::Command::new("/usr/bin/python3")
+        let out = Command::new("/usr/bin/python3")
             .args([
                 "-c",
                 &format!("from hand_orientation_msgs.msg import {name}; print({name}._md5sum)"),
@@ -578,7 +579,7 @@ fn the_message_package_builds_in_a_catkin_workspace_with_debians_catkin() {
     let ws = std::env::temp_dir().join(format!("ho_catkin_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&ws);
     std::fs::create_dir_all(ws.join("src")).unwrap();
-    let copied = std::process::Command::new("cp")
+    let copied = Command::new("cp")
         .arg("-r")
         .arg(repo_root().join("msg/hand_orientation_msgs"))
         .arg(ws.join("src"))
@@ -586,7 +587,7 @@ fn the_message_package_builds_in_a_catkin_workspace_with_debians_catkin() {
         .unwrap();
     assert!(copied.success());
     // Debian's catkin runs with Debian's Python (the first python3 on PATH may lack catkin_pkg)
-    let out = std::process::Command::new("catkin_make")
+    let out = Command::new("catkin_make")
         .arg("-C")
         .arg(&ws)
         .arg("-DPYTHON_EXECUTABLE=/usr/bin/python3")
@@ -827,4 +828,43 @@ fn idle_connections_beyond_the_limit_leave_the_nodes_threads_memory_and_rate_alo
     assert_eq!(r["xmlrpc_alive_after"], true, "{r}\n{log}");
     assert!(log.contains("beyond ~max_connections"), "{log}");
     assert!(node.is_running(), "{log}");
+}
+
+/// Start–stream–SIGINT cycles per mode in the test (the longer measurement is in
+/// docs/reliability.md).
+const STOP_CYCLES: usize = 5;
+
+#[test]
+fn a_node_stopped_while_it_streams_exits_with_status_0_every_time() {
+    let core = RosCore::start("stop_cycles");
+    let modes: [(&str, &[&str]); 2] = [
+        ("detector", &["_rate:=30", "_people:=3", "_tracker:=false"]),
+        ("tracker", &["_rate:=30", "_people:=2"]),
+    ];
+    for (mode, sim_params) in modes {
+        let mut sim_args = vec!["hand_orientation", "hand_orientation_sim"];
+        sim_args.extend_from_slice(sim_params);
+        let _sim = core.spawn(&format!("sim_{mode}"), "rosrun", &sim_args);
+        let hands_from = format!("_hands_from:={mode}");
+        for cycle in 0..STOP_CYCLES {
+            let mut args = vec!["hand_orientation", "hand_orientation_node", &hands_from];
+            args.extend(node_args());
+            let mut node = core.spawn(&format!("node_{mode}_{cycle}"), "rosrun", &args);
+            node.wait_for("depth from", Duration::from_secs(30));
+            // stopped in the middle of the stream, frames in the networks
+            std::thread::sleep(Duration::from_secs(2));
+            let pid = node.pid().to_string();
+            assert!(Command::new("kill")
+                .args(["-INT", &pid])
+                .status()
+                .unwrap()
+                .success());
+            let status = node.wait(Duration::from_secs(20));
+            assert!(
+                status.success(),
+                "{mode} cycle {cycle}: {status}\n{}",
+                node.output()
+            );
+        }
+    }
 }

@@ -77,10 +77,8 @@ use ros_bridge::{param, point, ros_error, unit_quaternion};
 use rosrust::RawMessage;
 use rosrust::{ros_err, ros_info, ros_info_throttle, ros_warn, ros_warn_throttle};
 
-/// Logs each kind of problem at most once per period (rosrust's throttle is per source line,
-/// which would hide a second kind of bad input behind the first).
-#[derive(Debug, Default)]
-struct Throttle(Mutex<std::collections::HashMap<LogKey, Instant>>);
+/// Logs each kind of problem at most once per period ([`ros_bridge::throttle`]).
+type Throttle = ros_bridge::throttle::Throttle<LogKey>;
 
 /// What a throttled log line is about: a closed set, whatever senders send (frame names and
 /// numbers stay in the message, out of the key).
@@ -93,22 +91,6 @@ enum LogKey {
     /// A hand without an estimate, by kind, expected (a user who left) or not.
     Skipped(SkipKind, bool),
     NoHands,
-}
-
-impl Throttle {
-    fn due(&self, key: LogKey, period_s: f64) -> bool {
-        let Ok(mut last) = self.0.lock() else {
-            return true;
-        };
-        let now = Instant::now();
-        match last.get(&key) {
-            Some(t) if now.duration_since(*t).as_secs_f64() < period_s => false,
-            _ => {
-                last.insert(key, now);
-                true
-            }
-        }
-    }
 }
 
 #[allow(missing_debug_implementations)] // rosrust's publishers have no Debug
@@ -564,13 +546,29 @@ fn run() -> Result<()> {
     }
     let watch = watch_silence(counted.clone());
     rosrust::spin();
+    exit_when_idle(watch, &estimator, &counted, (tf_subscribers, keep))
+}
+
+/// After shutdown (SIGINT, SIGTERM, rosnode kill): waits for the frame in the networks, prints
+/// each camera's counts and ends the process with status 0, the networks still locked.
+/// libtorch and oneDNN tear their statics down while the process exits, and a frame that a
+/// subscriber's thread started then crashed the node (a segmentation fault after the counts, in
+/// 3 of 12 stops of a camera-only node at 30 Hz); with the lock held no frame can start.
+fn exit_when_idle<T>(
+    watch: std::thread::JoinHandle<()>,
+    estimator: &Mutex<Estimator>,
+    cameras: &[Arc<Camera>],
+    subscribers: T,
+) -> ! {
     watch.join().ok();
-    for camera in &counted {
+    // poisoned or not, the guard is held until the process ends
+    let _networks = estimator.lock();
+    for camera in cameras {
         // after shutdown rosout is gone: the final count goes to stdout (the soak test reads it)
         println!("hand_orientation_node: {}", camera.counts());
     }
-    drop((tf_subscribers, keep));
-    Ok(())
+    drop(subscribers);
+    std::process::exit(0)
 }
 
 /// A setup error with the parameter it comes from.
