@@ -32,6 +32,7 @@ def read_bag(path):
                 info = msg
                 break
         for topic, raw, _ in bag.read_messages(raw=True):
-            if raw[0] == "sensor_msgs/Image" and (topic.endswith("depth/image_raw") or topic.endswith("depth/image")):
+            # the drivers' depth topics: openni and Azure Kinect, Kinect v2, RealSense
+            if raw[0] == "sensor_msgs/Image" and topic.endswith(("depth/image_raw", "depth/image", "depth/image_rect_raw")):
                 images.append(bytes(raw[1]))
     return buffer, info, statics, images
