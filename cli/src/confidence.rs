@@ -7,7 +7,6 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use estimator_core::check::DepthCheck;
 use estimator_core::pipeline::Calibration;
 use serde::Serialize;
 
@@ -39,11 +38,7 @@ pub fn fit_and_write(points: &[Point], path: &Path) -> Result<Calibration> {
 
 /// The calibrated probability of a point.
 fn probability(c: &Calibration, &(votes, margin_m, _): &Point) -> f64 {
-    let check = DepthCheck {
-        cost_m: 0.0,
-        turned_over_cost_m: margin_m,
-    };
-    c.probability(votes, &check)
+    c.probability_of(votes, margin_m)
 }
 
 /// A bin of the reliability table.

@@ -966,9 +966,9 @@ pub(crate) fn eval_end_to_end(
                     // ranked against its error
                     if let Some(rotation) = default.rotation(&est) {
                         let (thesis, _) = error_deg(&rotation, &scene.hand.camera_from_hand);
-                        confidence_and_error.push((est.confidence_among(default.heads()), thesis));
+                        let votes = est.confidence_among(default.heads());
+                        confidence_and_error.push((votes, thesis));
                         if let Some(check) = &est.check {
-                            let votes = est.confidence_among(default.heads());
                             checked.push((votes, check.margin_m(), thesis));
                         }
                         tail.push(tail_hand(

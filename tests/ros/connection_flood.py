@@ -16,7 +16,6 @@ kernel accepted (the node may close them at once); whether XML-RPC answered afte
 how many messages the new subscriber got.
 """
 
-import copy
 import json
 import resource
 import socket
@@ -27,7 +26,7 @@ import urllib.parse
 import xmlrpc.client
 import os
 
-from demo_frame import first_frame
+from demo_frame import first_frame, restamped
 import rospy
 from hand_orientation_msgs.msg import HandOrientationArray
 from sensor_msgs.msg import CameraInfo, Image
@@ -80,13 +79,7 @@ def main():
 
     def good_frames():
         while not stop[0] and not rospy.is_shutdown():
-            now = rospy.Time.now()
-            image = copy.deepcopy(frame["/camera/depth/image_raw"])
-            info = copy.deepcopy(frame["/camera/depth/camera_info"])
-            tf = copy.deepcopy(frame["/tf"])
-            image.header.stamp = info.header.stamp = now
-            for t in tf.transforms:
-                t.header.stamp = now
+            image, info, tf = restamped(frame, rospy.Time.now())
             tf_pub.publish(tf)
             info_pub.publish(info)
             image_pub.publish(image)

@@ -1,6 +1,8 @@
 """The first frame of a bag (depth image, camera_info, the tracker's tf after it) and its
 static tf, for the feeders of tests/ros/ that restamp and resend one frame."""
 
+import copy
+
 import rosbag
 
 
@@ -18,3 +20,15 @@ def first_frame(bag_path):
                 frame["/tf"] = msg
                 break
     return frame, static
+
+
+def restamped(frame, stamp):
+    """Copies of `frame`'s depth image, camera_info and tracker tf (from `first_frame`), each
+    stamped `stamp`: the frame as a live camera and tracker would send it now."""
+    image = copy.deepcopy(frame["/camera/depth/image_raw"])
+    info = copy.deepcopy(frame["/camera/depth/camera_info"])
+    tf = copy.deepcopy(frame["/tf"])
+    image.header.stamp = info.header.stamp = stamp
+    for t in tf.transforms:
+        t.header.stamp = stamp
+    return image, info, tf

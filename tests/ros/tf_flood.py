@@ -26,7 +26,7 @@ import threading
 import time
 
 import numpy as np
-from demo_frame import first_frame
+from demo_frame import first_frame, restamped
 import rospy
 from hand_orientation_msgs.msg import HandOrientationArray
 from sensor_msgs.msg import CameraInfo, Image
@@ -121,13 +121,7 @@ def main():
     def good_frames():
         k = 0
         while not stop[0] and not rospy.is_shutdown():
-            now = rospy.Time.now()
-            image = copy.deepcopy(frame["/camera/depth/image_raw"])
-            info = copy.deepcopy(frame["/camera/depth/camera_info"])
-            tf = copy.deepcopy(frame["/tf"])
-            image.header.stamp = info.header.stamp = now
-            for t in tf.transforms:
-                t.header.stamp = now
+            image, info, tf = restamped(frame, rospy.Time.now())
             if phase[0] == "during" and k % 3 == 1:
                 # between the good frames: a camera_info of another size, then an image whose
                 # frame id is 10^6 characters long (both dropped, the next good frame answered)

@@ -39,8 +39,12 @@ pub struct Calibration {
 impl Calibration {
     /// The probability that the answer is within [`Self::within_deg`].
     pub fn probability(&self, vote_confidence: f64, check: &DepthCheck) -> f64 {
-        let z = self.logit(&features(vote_confidence, check.margin_m()));
-        1.0 / (1.0 + (-z).exp())
+        self.probability_of(vote_confidence, check.margin_m())
+    }
+
+    /// [`Self::probability`] from the check's margin itself (m).
+    pub fn probability_of(&self, vote_confidence: f64, margin_m: f64) -> f64 {
+        sigmoid(self.logit(&features(vote_confidence, margin_m)))
     }
 
     fn logit(&self, x: &[f64; 3]) -> f64 {
@@ -94,7 +98,7 @@ impl Calibration {
             let mut grad = nalgebra::Vector3::zeros();
             let mut hess = nalgebra::Matrix3::identity() * 1e-6;
             for (x, y) in &rows {
-                let p = 1.0 / (1.0 + (-c.logit(x)).exp());
+                let p = sigmoid(c.logit(x));
                 let x = nalgebra::Vector3::from(*x);
                 grad += x * (y - p);
                 hess += x * x.transpose() * (p * (1.0 - p));
@@ -112,6 +116,10 @@ impl Calibration {
             .all(|w| w.is_finite())
             .then_some(c)
     }
+}
+
+fn sigmoid(z: f64) -> f64 {
+    1.0 / (1.0 + (-z).exp())
 }
 
 /// The calibration's inputs: 1, the vote confidence, the margin in mm within its limit.
