@@ -16,6 +16,12 @@ live camera, not a replay. Measures:
     python3 scripts/soak.py --rate 0 --minutes 10 --json out/soak/max.json
     python3 scripts/soak.py --rate 30 --minutes 30 --faults --json out/soak/faults.json
 
+With --clutter N, every frame of the bag gets N hand-sized domes (ellipses of 18 × 9 cm rising
+3 cm, 0.8–3 m away, seeded) pasted in front of the scene before the loop starts: a camera-only
+node's detector takes many of them for hands, so each frame has many more hands to localize and
+estimate; the report has the node's count of frames in which the detector reached its cap of
+32 and of its throttled warnings.
+
 With --faults, one fault every --fault-every seconds, in turn: the tracker's tf stops for 10 s;
 camera_info switches to half the resolution for 5 s (the images do not: those frames are bad);
 a burst of 1000 bad depth frames (wrong encoding, truncated, empty) as fast as they go;
@@ -63,6 +69,47 @@ def quantile(values, q):
     return s[round((len(s) - 1) * q)]
 
 
+def cluttered(raw, width, height, fx, count, seed):
+    """The 16UC1 Image message bytes `raw` with `count` hand-sized domes pasted over its depth,
+    in front of whatever the frame shows: ellipses of 18 × 9 cm at any angle, 0.8–3 m away,
+    rising 3 cm towards their middle in three steps (a flat disc the detector takes for a wall,
+    a dome for a hand)."""
+    import array
+    import math
+    import random
+    rng = random.Random(seed)
+    out = bytearray(raw)
+    start = len(out) - width * height * 2
+    depth = memoryview(out)[start:].cast("H")
+
+    def ellipse(u, v, a, b, angle, value):
+        c, s = math.cos(angle), math.sin(angle)
+        half_h = math.sqrt((a * s) ** 2 + (b * c) ** 2)
+        # (dx c + dy s)²/a² + (−dx s + dy c)²/b² ≤ 1: per row a quadratic in dx
+        qa = c * c / (a * a) + s * s / (b * b)
+        for y in range(max(0, int(v - half_h)), min(height, int(v + half_h) + 1)):
+            dy = y - v
+            qb = 2 * dy * (c * s / (a * a) - s * c / (b * b))
+            qc = dy * dy * (s * s / (a * a) + c * c / (b * b)) - 1
+            disc = qb * qb - 4 * qa * qc
+            if disc < 0:
+                continue
+            r = math.sqrt(disc)
+            x0 = max(0, int(u + (-qb - r) / (2 * qa)))
+            x1 = min(width, int(u + (-qb + r) / (2 * qa)) + 1)
+            if x1 > x0:
+                depth[y * width + x0:y * width + x1] = array.array("H", [value]) * (x1 - x0)
+
+    for _ in range(count):
+        z = rng.uniform(0.8, 3.0)
+        a, b = 0.5 * 0.18 * fx / z, 0.5 * 0.09 * fx / z
+        u, v, angle = rng.uniform(0, width), rng.uniform(0, height), rng.uniform(0, math.pi)
+        for scale, rise in ((1.0, 0.0), (0.75, 0.015), (0.45, 0.03)):
+            ellipse(u, v, a * scale, b * scale, angle, int((z - rise) * 1000))
+    depth.release()
+    return out
+
+
 def _serialized(msg):
     import io
 
@@ -80,6 +127,7 @@ def main():
     ap.add_argument("--json", type=pathlib.Path, required=True)
     ap.add_argument("--faults", action="store_true", help="inject faults on a schedule (see above)")
     ap.add_argument("--fault-every", type=float, default=30.0, help="seconds between faults")
+    ap.add_argument("--clutter", type=int, default=0, help="hand-sized blobs pasted into every frame (see above)")
     args = ap.parse_args()
 
     port = free_port()
@@ -126,6 +174,11 @@ def main():
                     tracker.append(buffer.lookup_transform_core("openni_depth_frame", hand, stamp))
                 except tf2_ros.TransformException:
                     pass
+            if args.clutter:
+                msg = Image().deserialize(raw)
+                if msg.encoding != "16UC1" or msg.step != 2 * msg.width:
+                    sys.exit(f"--clutter needs 16UC1 frames without padding, not {msg.encoding}")
+                raw = cluttered(raw, msg.width, msg.height, info.K[0], args.clutter, seed=len(frames))
             frames.append((bytearray(raw), tracker))
 
         rospy.init_node("soak", anonymous=True, disable_signals=True)
@@ -251,6 +304,8 @@ def main():
         accepted = int(final[-1].split("frames accepted")[0].split()[-1]) if final else None
         node_answered = int(final[-1].split(" answered")[0].split()[-1]) if final else None
         node_bad = int(final[-1].split(" dropped as bad")[0].split()[-1]) if final and "dropped as bad" in final[-1] else 0
+        cap = " with the detector at its cap"
+        node_capped = int(final[-1].split(cap)[0].split()[-1]) if final and cap in final[-1] else 0
         with lock:
             e2e = [a[0] for a in answers]
             node_latency = [a[1] for a in answers]
@@ -273,6 +328,10 @@ def main():
             "node_latency_ms": {"p50": quantile(node_latency, 0.5), "p99": quantile(node_latency, 0.99), "max": quantile(node_latency, 1.0)},
             "rss_mb": {"first_minute_mean": sum(first) / max(len(first), 1), "last_minute_mean": sum(last) / max(len(last), 1),
                        "max": max((r for _, r in rss if r), default=None), "samples": rss},
+            "clutter": args.clutter,
+            "capped_frames_by_node": node_capped,
+            # the node's throttled warning of a frame in which its detector reached the cap
+            "capped_warnings": sum("strongest" in l and "hands in a frame" in l for l in log),
             "node_log_tail": log[-5:],
         }
         if args.faults:

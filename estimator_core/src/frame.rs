@@ -95,6 +95,9 @@ pub struct FrameOutput {
     /// The detector's detections of the frame, moved by the localization stage (empty where it
     /// did not run).
     pub detections: Vec<Detection>,
+    /// Whether the detector reached its cap of [`crate::detect::MAX_DETECTIONS`] hands: weaker
+    /// ones may have been left out (a frame full of hand-like shapes).
+    pub detections_capped: bool,
     pub times: FrameStepTimes,
 }
 
@@ -178,7 +181,7 @@ impl FramePath {
         times.undistort_ms = ms_since(started);
 
         let started = Instant::now();
-        let (detections, detected) = self.detected(estimator, &depth, input)?;
+        let (detections, detected, detections_capped) = self.detected(estimator, &depth, input)?;
         times.detect_ms = ms_since(started);
 
         let mut hands: Vec<Candidate> = input
@@ -224,6 +227,7 @@ impl FramePath {
         Ok(FrameOutput {
             hands,
             detections,
+            detections_capped,
             times,
         })
     }
@@ -251,51 +255,53 @@ impl FramePath {
             Detect::Compare => Detect::Untracked,
             d => d,
         };
-        Ok(self.detections(estimator, &depth, input, detect)?.1)
+        Ok(self.detections(estimator, &depth, input, detect)?.hands)
     }
 
-    /// The detector's detections of `depth` (moved by the localization stage) and the hands
-    /// they give as `detect` says ([`Self::detect`]; `Compare`: none).
+    /// The detector's detections of `depth` (moved by the localization stage), the hands
+    /// they give as `detect` says ([`Self::detect`]; `Compare`: none), and whether the
+    /// detector reached its cap.
     fn detections(
         &mut self,
         estimator: &Estimator,
         depth: &DepthView<'_>,
         input: &FrameInput<'_>,
         detect: Detect,
-    ) -> Result<(Vec<Detection>, Vec<TrackedHand>), FrameError> {
-        let own = |found: &[Detection]| {
-            found
+    ) -> Result<Detected, FrameError> {
+        if detect == Detect::Off {
+            return Ok(Detected::default());
+        }
+        let (found, capped) = estimator.detect_capped(depth, &input.camera)?;
+        let hands = match detect {
+            Detect::Off | Detect::Compare => Vec::new(),
+            Detect::Untracked => found
                 .iter()
                 .map(|d| TrackedHand {
                     id: 0,
                     side: d.side,
                     detection: *d,
                 })
-                .collect()
+                .collect(),
+            Detect::Tracked => self.tracks.update(input.stamp_s, &found),
         };
-        Ok(match detect {
-            Detect::Off => (Vec::new(), Vec::new()),
-            Detect::Compare => (estimator.detect(depth, &input.camera)?, Vec::new()),
-            Detect::Untracked => {
-                let found = estimator.detect(depth, &input.camera)?;
-                let hands = own(&found);
-                (found, hands)
-            }
-            Detect::Tracked => {
-                estimator.detect_tracked(depth, &input.camera, &mut self.tracks, input.stamp_s)?
-            }
+        Ok(Detected {
+            found,
+            hands,
+            capped,
         })
     }
 
-    /// The detector's detections, and the hands to estimate from them.
+    /// The detector's detections, the hands to estimate from them, and whether the detector
+    /// reached its cap.
     fn detected(
         &mut self,
         estimator: &Estimator,
         depth: &DepthView<'_>,
         input: &FrameInput<'_>,
-    ) -> Result<(Vec<Detection>, Vec<Candidate>), FrameError> {
-        let (found, tracked) = self.detections(estimator, depth, input, input.detect)?;
-        let hands = tracked
+    ) -> Result<(Vec<Detection>, Vec<Candidate>, bool), FrameError> {
+        let d = self.detections(estimator, depth, input, input.detect)?;
+        let hands = d
+            .hands
             .iter()
             .map(|t| {
                 let origin = HandOrigin::Detected {
@@ -305,8 +311,17 @@ impl FramePath {
                 (origin, t.hand().guess())
             })
             .collect();
-        Ok((found, hands))
+        Ok((d.found, hands, d.capped))
     }
+}
+
+/// What the detector gave one frame: its detections, the hands to estimate (tracked or
+/// not), and whether it reached its cap.
+#[derive(Debug, Default)]
+struct Detected {
+    found: Vec<Detection>,
+    hands: Vec<TrackedHand>,
+    capped: bool,
 }
 
 #[cfg(test)]
@@ -401,5 +416,39 @@ mod tests {
         ));
         // without the detector on, nothing is looked for
         assert!(path.detect(&est, &input).unwrap().is_empty());
+    }
+
+    #[test]
+    fn a_frame_in_which_the_detector_reaches_its_cap_says_so() {
+        use crate::detect::{Detector, MAX_DETECTIONS};
+        use crate::pipeline::EstimatorSettings;
+        let settings = EstimatorSettings {
+            detector: true,
+            threads: 1,
+            ..EstimatorSettings::default()
+        };
+        let mut est = settings.build().unwrap();
+        let b = blobs(&[Point3::new(0.1, -0.05, 1.2), Point3::new(-0.3, 0.1, 1.6)]);
+        let input = FrameInput {
+            depth: b.image.view(),
+            camera: b.camera,
+            distortion: Distortion::None,
+            stamp_s: 0.0,
+            given: &[],
+            detect: Detect::Untracked,
+        };
+        let mut path = FramePath::default();
+        let out = path.process(&est, &input).unwrap();
+        assert!(out.detections.len() < MAX_DETECTIONS);
+        assert!(!out.detections_capped);
+        // at a threshold every local maximum passes: far more peaks than the cap
+        let file = crate::model::shipped_models_dir().join(crate::detect::DETECTOR_FILE);
+        let mut loose = Detector::load(&file).unwrap();
+        loose.threshold = 1e-6;
+        est.set_detector(Some(loose));
+        let out = path.process(&est, &input).unwrap();
+        assert!(out.detections_capped);
+        assert!(out.detections.len() <= MAX_DETECTIONS);
+        assert!(out.hands.len() <= MAX_DETECTIONS);
     }
 }

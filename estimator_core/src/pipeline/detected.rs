@@ -13,7 +13,7 @@
 
 use nalgebra::Point3;
 
-use crate::detect::{DetectError, Detection, SAME_HAND_M};
+use crate::detect::{DetectError, Detection, MAX_DETECTIONS, SAME_HAND_M};
 use crate::pipeline::{Estimator, HandGuess, StageTimes};
 use crate::tracking::{HandTracker, TrackedHand};
 use crate::{DepthView, PinholeCamera};
@@ -31,12 +31,23 @@ impl Estimator {
         view: &DepthView<'_>,
         camera: &PinholeCamera,
     ) -> Result<Vec<Detection>, DetectError> {
+        Ok(self.detect_capped(view, camera)?.0)
+    }
+
+    /// [`Self::detect`], and whether the detector reached its cap of [`MAX_DETECTIONS`] (then
+    /// weaker hands of the frame may have been left out).
+    pub fn detect_capped(
+        &self,
+        view: &DepthView<'_>,
+        camera: &PinholeCamera,
+    ) -> Result<(Vec<Detection>, bool), DetectError> {
         let Some(detector) = self.detector() else {
             return Err(DetectError::NotLoaded);
         };
         crate::model::with_threads(1, || {
             let found = detector.detect(view, camera)?;
-            Ok(self.refine_detections(view, camera, found))
+            let capped = found.len() >= MAX_DETECTIONS;
+            Ok((self.refine_detections(view, camera, found), capped))
         })
     }
 

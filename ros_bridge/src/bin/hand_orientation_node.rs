@@ -55,6 +55,7 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use anyhow::Result;
+use estimator_core::detect::MAX_DETECTIONS;
 use estimator_core::model::default_threads;
 use estimator_core::pipeline::{
     CameraKind, ConfigError, Estimator, EstimatorSettings, SetupError, DEFAULT_HEADS,
@@ -91,6 +92,8 @@ enum LogKey {
     /// A hand without an estimate, by kind, expected (a user who left) or not.
     Skipped(SkipKind, bool),
     NoHands,
+    /// A frame in which the detector reached its cap of hands.
+    Capped,
 }
 
 #[allow(missing_debug_implementations)] // rosrust's publishers have no Debug
@@ -105,6 +108,8 @@ struct Camera {
     frames: AtomicU64,
     answered: AtomicU64,
     dropped: AtomicU64,
+    /// Frames in which the detector reached its cap of hands.
+    capped: AtomicU64,
     throttle: Throttle,
     /// The depth topic as the node resolved it (remappings applied), for the silence warning.
     image_topic: String,
@@ -128,11 +133,12 @@ impl Camera {
     fn counts(&self) -> String {
         let load = |c: &AtomicU64| c.load(Ordering::Relaxed);
         format!(
-            "{}: {} frames accepted, {} answered, {} dropped as bad input",
+            "{}: {} frames accepted, {} answered, {} dropped as bad input, {} with the detector at its cap",
             self.name,
             load(&self.frames),
             load(&self.answered),
-            load(&self.dropped)
+            load(&self.dropped),
+            load(&self.capped)
         )
     }
 }
@@ -192,6 +198,15 @@ fn handle_image(
             return;
         }
     };
+    if output.detections_capped {
+        let capped = camera.capped.fetch_add(1, Ordering::Relaxed) + 1;
+        if camera.throttle.due(LogKey::Capped, 10.0) {
+            ros_warn!(
+                "{}: the hand detector found more than {MAX_DETECTIONS} hands in a frame and kept the {MAX_DETECTIONS} strongest ({capped} frames so far); is the scene full of hand-like shapes?",
+                camera.name
+            );
+        }
+    }
     for note in &output.notes {
         ros_info!("{}: {note}", camera.name);
     }
@@ -499,6 +514,7 @@ fn run() -> Result<()> {
             frames: AtomicU64::new(0),
             answered: AtomicU64::new(0),
             dropped: AtomicU64::new(0),
+            capped: AtomicU64::new(0),
             throttle: Throttle::default(),
             image_topic: resolved(&join(ns, "depth/image_raw")),
             last_frame_ms: AtomicU64::new(0),

@@ -158,6 +158,8 @@ pub struct FrameOutput {
     pub times: FrameTimes,
     /// What this frame decided that is worth one log line (the side check's verdict).
     pub notes: Vec<String>,
+    /// Whether the hand detector reached its cap of hands in this frame.
+    pub detections_capped: bool,
 }
 
 /// The most hands the temporal filter remembers.
@@ -381,6 +383,7 @@ impl FrameProcessor {
             skipped,
             times,
             notes,
+            detections_capped: frame.detections_capped,
         })
     }
 
