@@ -47,6 +47,10 @@ pub struct Args {
     /// (`models/confidence.json`; on the validation seed).
     #[arg(long)]
     pub fit_confidence: Option<PathBuf>,
+    /// Whether the depth check bends its hand's fingers to the voted joints (default: as the
+    /// product does).
+    #[arg(long)]
+    pub check_bent: Option<bool>,
 }
 
 /// The distance bins of the sensor table (m): near (wrist, head and tabletop cameras), the
@@ -102,7 +106,10 @@ pub fn run(args: &Args) -> Result<SensorEvaluation> {
         camera_kind: args.camera_kind,
         ..EstimatorSettings::with_heads(None, DEFAULT_HEADS)?
     };
-    let estimator = settings.build()?;
+    let mut estimator = settings.build()?;
+    if let Some(bent) = args.check_bent {
+        estimator.set_check_bent(bent);
+    }
     let published = settings.published.clone();
     let sensors = args
         .sensors
@@ -200,6 +207,9 @@ fn regenerate_command(args: &Args) -> String {
     }
     if let Some(f) = &args.fit_confidence {
         let _ = write!(c, " --fit-confidence {}", f.display());
+    }
+    if let Some(b) = args.check_bent {
+        let _ = write!(c, " --check-bent {b}");
     }
     c
 }

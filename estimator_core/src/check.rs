@@ -29,8 +29,9 @@ use std::collections::{HashMap, HashSet};
 use nalgebra::{Point3, Rotation3, Vector3};
 
 use crate::crop::CropBox;
+use crate::geometry::mirror_point;
 use crate::geometry::Side;
-use crate::hand_shape::PlacedHand;
+use crate::hand_shape::{keypoints, PlacedHand};
 use crate::{DepthView, PinholeCamera};
 use hand_mesh::{DepthBuffer, HandModel, Intrinsics, JointAngles, Mesh, MeshError, Viewport};
 
@@ -57,12 +58,70 @@ impl DepthCheck {
     }
 }
 
-/// The open hand of each side at the origin in its own hand frame, scale 1: a hypothesis is
-/// this turned and moved.
+/// The hand of each side at the origin in its own hand frame, scale 1: a hypothesis is this
+/// turned and moved, open or with its fingers bent as the answer's joints say.
 #[derive(Debug, Clone)]
 pub struct HandShape {
     left: PlacedHand,
     right: PlacedHand,
+    model: HandModel,
+    /// Draw an answer with joints (the dense head's) with its fingers bent to them
+    /// ([`HandModel::reaching`]) instead of open.
+    pub articulated: bool,
+}
+
+/// How the mesh of one side sits in its hand frame: a mesh point `m` (mirrored for a right
+/// hand) of the hand with centre `c` and frame `R` is at `c + R·model_from_hand⁻¹·(m − center)`.
+#[derive(Debug, Clone, Copy)]
+struct Placement {
+    model_from_hand: Rotation3<f64>,
+    center: Point3<f64>,
+    side: Side,
+}
+
+impl Placement {
+    fn of(model: &HandModel, side: Side) -> Self {
+        let posed = model.pose(&JointAngles::default());
+        let mirror = |p: &Point3<f64>| match side {
+            Side::Right => mirror_point(p),
+            Side::Left => *p,
+        };
+        let model_from_hand = keypoints(&posed, model)
+            .map(mirror)
+            .frame(side)
+            .unwrap_or_else(|_| Rotation3::identity());
+        Self {
+            model_from_hand,
+            center: mirror(&posed.center(model)),
+            side,
+        }
+    }
+
+    fn mirror(&self, p: &Point3<f64>) -> Point3<f64> {
+        match self.side {
+            Side::Right => mirror_point(p),
+            Side::Left => *p,
+        }
+    }
+
+    /// A point of the hand at `center` with frame `camera_from_hand` in the mesh's own space.
+    fn to_model(
+        &self,
+        p: &Point3<f64>,
+        center: &Point3<f64>,
+        turn: &Rotation3<f64>,
+    ) -> Point3<f64> {
+        self.mirror(&(self.center + turn.inverse() * (p - center)))
+    }
+
+    fn to_camera(
+        &self,
+        m: &Point3<f64>,
+        center: &Point3<f64>,
+        turn: &Rotation3<f64>,
+    ) -> Point3<f64> {
+        center + turn * (self.mirror(m) - self.center)
+    }
 }
 
 impl HandShape {
@@ -82,11 +141,13 @@ impl HandShape {
         Self {
             left: at_origin(Side::Left),
             right: at_origin(Side::Right),
+            model: model.clone(),
+            articulated: false,
         }
     }
 
-    /// The vertices and triangles of the `side` hand with its centre at `center` and its hand
-    /// frame at `camera_from_hand`.
+    /// The vertices and triangles of the open `side` hand with its centre at `center` and its
+    /// hand frame at `camera_from_hand`.
     pub fn placed(
         &self,
         side: Side,
@@ -108,8 +169,44 @@ impl HandShape {
         (vertices, &hand.mesh.triangles)
     }
 
+    /// The `side` hand at `center` with frame `camera_from_hand`, its fingers bent so that
+    /// they point at `joints` (camera frame, [`crate::JOINT_NAMES`] order), merged per
+    /// [`CLUSTER_M`] cube.
+    pub fn bent(
+        &self,
+        side: Side,
+        center: &Point3<f64>,
+        camera_from_hand: &Rotation3<f64>,
+        joints: &[Point3<f64>],
+    ) -> Mesh {
+        let place = Placement::of(&self.model, side);
+        let turn = camera_from_hand * place.model_from_hand.inverse();
+        let targets: Vec<Point3<f64>> = joints
+            .iter()
+            .map(|p| place.to_model(p, center, &turn))
+            .collect();
+        let posed = self.model.reaching(&targets);
+        let mut triangles = self.model.triangles().to_vec();
+        if side == Side::Right {
+            // a mirror turns the winding inside out; keep normals pointing out of the skin
+            triangles.iter_mut().for_each(|t| t.swap(1, 2));
+        }
+        let mesh = Mesh {
+            vertices: posed
+                .vertices
+                .iter()
+                .map(|v| place.to_camera(v, center, &turn))
+                .collect(),
+            triangles,
+        };
+        clustered(&mesh, CLUSTER_M)
+    }
+
     /// The check of the answer `camera_from_hand` for a `side` hand at `center` whose pose
-    /// crop was `crop_box`; `None` where no pixel around the crop has a reading.
+    /// crop was `crop_box`; `joints`, where the answer has them and [`Self::articulated`] is
+    /// set, bend its fingers (and its twin's, turned over with it). `None` where no pixel
+    /// around the crop has a reading.
+    #[allow(clippy::too_many_arguments)]
     pub fn check(
         &self,
         depth: &DepthView<'_>,
@@ -118,16 +215,43 @@ impl HandShape {
         side: Side,
         center: &Point3<f64>,
         camera_from_hand: &Rotation3<f64>,
+        joints: Option<&[Point3<f64>]>,
     ) -> Option<DepthCheck> {
-        let cost_of = |rotation: &Rotation3<f64>| {
-            let (vertices, triangles) = self.placed(side, center, rotation);
-            cost(depth, camera, crop_box, &vertices, triangles, center.z)
-        };
         let over = camera_from_hand * turned_over();
-        Some(DepthCheck {
-            cost_m: cost_of(camera_from_hand)?,
-            turned_over_cost_m: cost_of(&over)?,
-        })
+        let cost_of = |mesh: &Mesh| {
+            cost(
+                depth,
+                camera,
+                crop_box,
+                &mesh.vertices,
+                &mesh.triangles,
+                center.z,
+            )
+        };
+        match joints.filter(|j| self.articulated && j.len() == crate::JOINTS) {
+            Some(joints) => {
+                // the twin: the same bent hand turned over about its finger axis
+                let flip = over * camera_from_hand.inverse();
+                let flipped: Vec<Point3<f64>> = joints
+                    .iter()
+                    .map(|p| center + flip * (p - center))
+                    .collect();
+                Some(DepthCheck {
+                    cost_m: cost_of(&self.bent(side, center, camera_from_hand, joints))?,
+                    turned_over_cost_m: cost_of(&self.bent(side, center, &over, &flipped))?,
+                })
+            }
+            None => {
+                let open = |rotation: &Rotation3<f64>| {
+                    let (vertices, triangles) = self.placed(side, center, rotation);
+                    cost(depth, camera, crop_box, &vertices, triangles, center.z)
+                };
+                Some(DepthCheck {
+                    cost_m: open(camera_from_hand)?,
+                    turned_over_cost_m: open(&over)?,
+                })
+            }
+        }
     }
 }
 
@@ -311,16 +435,92 @@ mod tests {
         let image = rendered(&camera, &v, t);
         let crop = crop_at(&camera, &center);
         let check = shape
-            .check(&image.view(), &camera, &crop, Side::Left, &center, &truth)
+            .check(
+                &image.view(),
+                &camera,
+                &crop,
+                Side::Left,
+                &center,
+                &truth,
+                None,
+            )
             .unwrap();
         assert!(check.cost_m < 1e-4, "{check:?}");
         assert!(check.margin_m() > 1e-3, "{check:?}");
         // the twin as the answer: the margin changes sign
         let twin = truth * turned_over();
         let flipped = shape
-            .check(&image.view(), &camera, &crop, Side::Left, &center, &twin)
+            .check(
+                &image.view(),
+                &camera,
+                &crop,
+                Side::Left,
+                &center,
+                &twin,
+                None,
+            )
             .unwrap();
         assert!(flipped.margin_m() < -1e-3, "{flipped:?}");
+    }
+
+    #[test]
+    fn a_bent_hand_is_explained_by_its_joints_better_than_by_the_open_hand() {
+        let model = HandModel::embedded().unwrap();
+        let mut shape = HandShape::new(&model);
+        shape.articulated = true;
+        let camera = PinholeCamera::xtion_vga();
+        let center = Point3::new(-0.04, 0.02, 1.0);
+        let mut fist = JointAngles::default();
+        for finger in ["index", "middle", "ring", "pinky"] {
+            for joint in ["proximal", "intermediate", "distal"] {
+                fist.rotations.push((
+                    format!("{finger}-finger-phalanx-{joint}"),
+                    Vector3::new(1.2, 0.0, 0.0),
+                ));
+            }
+        }
+        fist.rotations
+            .push(("thumb-metacarpal".into(), Vector3::new(0.4, 0.6, 0.0)));
+        for side in [Side::Left, Side::Right] {
+            let truth = Rotation3::from_euler_angles(0.3, 0.5, -0.6);
+            let hand = PlacedHand::new(&model, &fist, side, 1.0, center, truth);
+            let image = rendered(&camera, &hand.mesh.vertices, &hand.mesh.triangles);
+            let crop = crop_at(&camera, &center);
+            let check = |joints| {
+                shape
+                    .check(
+                        &image.view(),
+                        &camera,
+                        &crop,
+                        side,
+                        &hand.center,
+                        &hand.camera_from_hand,
+                        joints,
+                    )
+                    .unwrap()
+            };
+            let bent = check(Some(&hand.joints));
+            let open = check(None);
+            // what is left is the merged cubes and the thumb's roll, which joints do not fix
+            assert!(bent.cost_m < 4e-3, "{side:?}: {bent:?} {open:?}");
+            assert!(
+                bent.cost_m < 0.5 * open.cost_m,
+                "{side:?}: {bent:?} {open:?}"
+            );
+            assert!(bent.margin_m() > 1e-3, "{side:?}: {bent:?}");
+            // the bent hand's own joints: the mesh reaches them
+            let mesh = shape.bent(side, &hand.center, &hand.camera_from_hand, &hand.joints);
+            let tip = hand.joints[9];
+            let nearest = mesh
+                .vertices
+                .iter()
+                .map(|v| (v - tip).norm())
+                .fold(f64::MAX, f64::min);
+            assert!(
+                nearest < 0.015,
+                "{side:?}: the index tip is {nearest} m from the mesh"
+            );
+        }
     }
 
     #[test]
@@ -398,13 +598,29 @@ mod tests {
         let crop = crop_at(&camera, &center);
         let surface = center - Vector3::new(0.0, 0.0, 0.012);
         let check = shape
-            .check(&image.view(), &camera, &crop, Side::Right, &surface, &r)
+            .check(
+                &image.view(),
+                &camera,
+                &crop,
+                Side::Right,
+                &surface,
+                &r,
+                None,
+            )
             .unwrap();
         assert!(check.cost_m < 3e-3, "{check:?}");
         let empty =
             DepthImage::new(640, 480, DepthData::Metres(vec![f32::NAN; 640 * 480])).unwrap();
         assert_eq!(
-            shape.check(&empty.view(), &camera, &crop, Side::Right, &center, &r),
+            shape.check(
+                &empty.view(),
+                &camera,
+                &crop,
+                Side::Right,
+                &center,
+                &r,
+                None
+            ),
             None
         );
     }

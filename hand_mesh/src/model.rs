@@ -253,8 +253,19 @@ impl HandModel {
             posed[j] = Some(g);
             g
         }
-        let skinning: Vec<Matrix4<f64>> = (0..n)
-            .map(|j| resolve(self, j, &local_rotation, &mut posed) * self.inverse_bind[j])
+        let global: Vec<Matrix4<f64>> = (0..n)
+            .map(|j| resolve(self, j, &local_rotation, &mut posed))
+            .collect();
+        self.skinned(&global)
+    }
+
+    /// The mesh and joints of the skeleton whose joints' posed (armature-space) transforms are
+    /// `global`, one per joint.
+    fn skinned(&self, global: &[Matrix4<f64>]) -> PosedHand {
+        let skinning: Vec<Matrix4<f64>> = global
+            .iter()
+            .zip(&self.inverse_bind)
+            .map(|(g, inverse_bind)| g * inverse_bind)
             .collect();
         let vertices = self
             .rest_vertices
@@ -271,14 +282,58 @@ impl HandModel {
                 Point3::from(out)
             })
             .collect();
-        let joints = posed
+        let joints = global
             .iter()
-            .map(|g| {
-                let g = g.unwrap_or_else(Matrix4::identity);
-                Point3::new(g[(0, 3)], g[(1, 3)], g[(2, 3)])
-            })
+            .map(|g| Point3::new(g[(0, 3)], g[(1, 3)], g[(2, 3)]))
             .collect();
         PosedHand { vertices, joints }
+    }
+
+    /// The hand whose finger bones point where `targets` (every joint in [`JOINT_NAMES`]
+    /// order, armature space) say, its palm as it rests: along each finger from the root, every
+    /// joint but the four long fingers' metacarpals is turned (by the shortest turn, no roll)
+    /// so that its bone points from where the chain put the joint to its child's target. Bone
+    /// lengths stay the mesh's; a target set of a smaller or larger hand gives this hand with
+    /// its fingers bent the same way.
+    pub fn reaching(&self, targets: &[Point3<f64>]) -> PosedHand {
+        let mut global: Vec<Matrix4<f64>> = self.rest_global.clone();
+        let target_of = |j: usize| {
+            JOINT_NAMES
+                .iter()
+                .position(|name| *name == self.names[j])
+                .and_then(|k| targets.get(k))
+        };
+        let local = |a: usize, b: usize| {
+            self.rest_global[a]
+                .try_inverse()
+                .unwrap_or_else(Matrix4::identity)
+                * self.rest_global[b]
+        };
+        for finger in FINGERS {
+            let chain: Vec<usize> = FINGER_JOINTS
+                .iter()
+                .filter_map(|joint| self.joint(&format!("{finger}-{joint}")))
+                .collect();
+            let mut parent = self.joint("wrist").unwrap_or(0);
+            for (k, &j) in chain.iter().enumerate() {
+                let mut g = global[parent] * local(parent, j);
+                let turns = finger == "thumb" || k > 0;
+                if let (true, Some(&child)) = (turns, chain.get(k + 1)) {
+                    if let Some(target) = target_of(child) {
+                        let bone = local(j, child).fixed_view::<3, 1>(0, 3).into_owned();
+                        let at = Point3::new(g[(0, 3)], g[(1, 3)], g[(2, 3)]);
+                        let frame = g.fixed_view::<3, 3>(0, 0).into_owned();
+                        let wanted = frame.transpose() * (target - at);
+                        if let Some(turn) = Rotation3::rotation_between(&bone, &wanted) {
+                            g *= turn.to_homogeneous();
+                        }
+                    }
+                }
+                global[j] = g;
+                parent = j;
+            }
+        }
+        self.skinned(&global)
     }
 }
 
@@ -312,6 +367,43 @@ mod tests {
         assert_eq!(m.vertex_count(), 1360);
         assert_eq!(m.joint_names().len(), 25);
         assert_eq!(m.triangles().len(), 6942 / 3);
+    }
+
+    #[test]
+    fn reaching_a_posed_hands_own_joints_gives_that_hand_back() {
+        let m = HandModel::embedded().unwrap();
+        let mut angles = JointAngles::default();
+        for (name, flex) in [
+            ("index-finger-phalanx-proximal", 0.9),
+            ("index-finger-phalanx-intermediate", 1.1),
+            ("middle-finger-phalanx-proximal", 0.4),
+            ("pinky-finger-phalanx-distal", 0.7),
+            ("thumb-metacarpal", 0.5),
+        ] {
+            angles
+                .rotations
+                .push((name.to_owned(), Vector3::new(flex, 0.2 * flex, 0.0)));
+        }
+        let posed = m.pose(&angles);
+        let targets = m.joints_in_order(&posed);
+        let reached = m.reaching(&targets);
+        let worst = m
+            .joints_in_order(&reached)
+            .iter()
+            .zip(&targets)
+            .map(|(a, b)| (a - b).norm())
+            .fold(0.0, f64::max);
+        assert!(worst < 1e-6, "a joint is {worst} m from its target");
+        // the rest pose's joints give the rest pose
+        let rest = m.pose(&JointAngles::default());
+        let again = m.reaching(&m.joints_in_order(&rest));
+        let moved = again
+            .vertices
+            .iter()
+            .zip(&rest.vertices)
+            .map(|(a, b)| (a - b).norm())
+            .fold(0.0, f64::max);
+        assert!(moved < 1e-6, "{moved}");
     }
 
     #[test]

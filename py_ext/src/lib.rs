@@ -288,6 +288,7 @@ fn result_dict<'py>(
     d.set_item("confidence", e.confidence())?;
     d.set_item("vote_confidence", e.vote_confidence())?;
     d.set_item("check_margin_mm", e.check.map(|c| 1000.0 * c.margin_m()))?;
+    d.set_item("check_cost_mm", e.check.map(|c| 1000.0 * c.cost_m))?;
     d.set_item("error", py.None())?;
     Ok(d)
 }

@@ -4,6 +4,7 @@
 use std::path::Path;
 use std::time::Instant;
 
+use nalgebra::Point3;
 use serde::{Deserialize, Serialize};
 
 use super::{ms_since, EstimateError, Estimator, HandEstimate, StageTimes};
@@ -145,6 +146,19 @@ impl Estimator {
     }
 
     /// Whether answers are checked ([`Self::set_check`]).
+    /// Whether the check bends its hand's fingers to the dense head's voted joints
+    /// ([`crate::check::HandShape::articulated`]); no effect without the check.
+    pub fn set_check_bent(&mut self, bent: bool) {
+        if let Some(shape) = self.check.as_mut() {
+            shape.articulated = bent;
+        }
+    }
+
+    /// Whether the check bends its hand's fingers (false without the check).
+    pub fn check_bent(&self) -> bool {
+        self.check.as_ref().is_some_and(|s| s.articulated)
+    }
+
     pub fn checks(&self) -> bool {
         self.check.is_some()
     }
@@ -183,6 +197,9 @@ impl Estimator {
     ) -> Option<DepthCheck> {
         let shape = self.check.as_ref()?;
         let rotation = self.published.rotation(estimate)?;
+        let joints: Option<Vec<Point3<f64>>> = estimate
+            .joints()
+            .map(|j| j.iter().map(|(p, _)| *p).collect());
         shape.check(
             depth,
             camera,
@@ -190,6 +207,7 @@ impl Estimator {
             estimate.side,
             &estimate.center_in_camera,
             &rotation,
+            joints.as_deref(),
         )
     }
 }

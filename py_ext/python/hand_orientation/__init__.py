@@ -282,6 +282,7 @@ class HandResult:
     confidence: Optional[float] = None
     vote_confidence: Optional[float] = None  # the dense head's vote spread and the heads' agreement
     check_margin_mm: Optional[float] = None  # how much better the answer explains the depth than its twin turned over
+    check_cost_mm: Optional[float] = None  # the depth check's cost of the answer: its mean unexplained depth
     error: Optional[str] = None
     detection_score: Optional[float] = None  # the detector's score, for hands it found
 
@@ -310,6 +311,7 @@ def _result(raw: dict, hand: Hand, detection_score: Optional[float] = None) -> H
         confidence=raw["confidence"],
         vote_confidence=raw["vote_confidence"],
         check_margin_mm=raw["check_margin_mm"],
+        check_cost_mm=raw["check_cost_mm"],
         detection_score=detection_score,
     )
 
