@@ -6,7 +6,7 @@
 #
 # detector: a camera-only node (`_hands_from:=detector`) beside three simulated people without a
 # tracker; tracker: the node on the simulated tracker's two people. The simulator renders at
-# 30 Hz; each node is stopped SECONDS (6) after it starts. Runs a roscore of its own on a free
+# 30 Hz; each node is stopped SECONDS (6) after it has set up its camera and streams. Runs a roscore of its own on a free
 # port and stops everything it started. Needs the release binaries (scripts/setup.sh).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -46,6 +46,12 @@ for i in $(seq 1 "${n}"); do
         depth/image_raw:=/camera/depth/image_raw depth/camera_info:=/camera/depth/camera_info \
         __name:=hand_orientation >"${logs}/node.log" 2>&1 &
     node=$!
+    # streaming: the node has set up its cameras (at most 60 s), then SECONDS more
+    for _ in $(seq 1 600); do
+        grep -q "depth from" "${logs}/node.log" 2>/dev/null && break
+        kill -0 "${node}" 2>/dev/null || break
+        sleep 0.1
+    done
     sleep "${seconds}"
     start=$(date +%s.%N)
     kill "-${sig}" "${node}"

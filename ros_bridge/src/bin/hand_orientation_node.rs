@@ -50,7 +50,7 @@
 //! cannot be estimated (missing or stale tf, out of view, behind the camera) is logged at most
 //! every few seconds and dropped; the node keeps running.
 
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -369,8 +369,77 @@ const MAX_TF_MESSAGE_BYTES: usize = 1 << 20;
 const TF_QUEUE: usize = 64;
 
 #[allow(clippy::too_many_lines)] // held at its size by scripts/check_layers.py
+/// Set when SIGINT, SIGTERM or SIGHUP arrives, whenever it arrives.
+static STOP: AtomicBool = AtomicBool::new(false);
+
+/// Makes SIGINT, SIGTERM and SIGHUP set [`STOP`] and, once connected, shut the node down.
+/// Installed first thing in `main`, before the OpenMP re-exec too: the exec resets a handled
+/// signal to its default action, so a signal before the new image installs its own ends the
+/// process instead of being lost. (A node that a shell starts in the background inherits
+/// SIGINT ignored; rosrust's own handler, installed only once connected, left a SIGINT of the
+/// first seconds unseen, and the node ran on until it was killed.)
+fn handle_stop_signals() {
+    if let Err(e) = ctrlc::set_handler(|| {
+        STOP.store(true, Ordering::SeqCst);
+        if rosrust::is_initialized() {
+            rosrust::shutdown();
+        }
+    }) {
+        eprintln!("hand_orientation_node: cannot handle SIGINT / SIGTERM: {e}");
+    }
+}
+
+/// Connects to the ROS master, retrying while there is none. A stop signal that arrives before
+/// or while it connects ends the node with status 0 once the connection exists (`false`: it
+/// arrived before any connection; nothing has started).
+fn connect(name: &str) -> bool {
+    let uri = rosrust::master_uri();
+    let mut said = false;
+    while !STOP.load(Ordering::SeqCst) {
+        // each failed `try_init` leaves an XML-RPC server and its threads behind: try it only
+        // once the master's port answers
+        let result = if master_answers(&uri) {
+            rosrust::try_init_with_options(name, false).map_err(|e| e.to_string())
+        } else {
+            Err(format!("nothing answers at {uri}"))
+        };
+        match result {
+            Ok(()) => {
+                if STOP.load(Ordering::SeqCst) {
+                    rosrust::shutdown();
+                }
+                return true;
+            }
+            Err(e) => {
+                if !said {
+                    eprintln!("hand_orientation_node: no ROS master yet ({e}); waiting for it");
+                    said = true;
+                }
+                std::thread::sleep(Duration::from_millis(500));
+            }
+        }
+    }
+    false
+}
+
+/// Whether a TCP connection to the host and port of the master's `uri` (`http://host:port/`)
+/// opens within half a second.
+fn master_answers(uri: &str) -> bool {
+    use std::net::{TcpStream, ToSocketAddrs};
+    let rest = uri.split_once("://").map_or(uri, |(_, r)| r);
+    let authority = rest.split('/').next().unwrap_or(rest);
+    let Ok(addresses) = authority.to_socket_addrs() else {
+        return false;
+    };
+    addresses
+        .into_iter()
+        .any(|a| TcpStream::connect_timeout(&a, Duration::from_millis(500)).is_ok())
+}
+
 fn run() -> Result<()> {
-    rosrust::init("hand_orientation_node");
+    if !connect("hand_orientation_node") {
+        return Ok(());
+    }
     since_start_ms(); // the silence watch counts from here
     set_peer_limits();
     // tf messages are small (openni_tracker sends one transform each, tf2 a few dozen): a
@@ -604,11 +673,16 @@ fn setup_error(e: SetupError, setup: &EstimatorSettings) -> anyhow::Error {
 }
 
 fn main() {
+    handle_stop_signals();
     if let Err(e) = ros_bridge::openmp::restart_with_passive_openmp() {
         eprintln!("hand_orientation_node: restarting with OMP_WAIT_POLICY=PASSIVE: {e}");
         std::process::exit(1);
     }
     if let Err(e) = run() {
+        if STOP.load(Ordering::SeqCst) {
+            // stopped while it set up (a publisher refused after shutdown): a stop, not a failure
+            std::process::exit(0);
+        }
         eprintln!("hand_orientation_node: {e:#}");
         std::process::exit(1);
     }
