@@ -398,6 +398,26 @@ fn without_check(
     Ok(s)
 }
 
+/// The depth check's time in a frame of 4 hands (ms, the stage's mean) with its hand open and
+/// with its fingers bent to the voted joints, in the same run.
+fn check_hands(
+    setup: &EstimatorSettings,
+    head: &Published,
+    frames: &Frames,
+    repeat: usize,
+) -> Result<Value> {
+    let mut out = serde_json::Map::new();
+    for (name, bent) in [("open", false), ("bent", true)] {
+        let mut estimator = setup.build()?;
+        estimator.set_check_bent(bent);
+        let run = run_config(&estimator, head, frames, 4, repeat)?;
+        let ms = mean(run.times.iter().map(|t| t.estimate.check_ms));
+        eprintln!("4 hands, the depth check's hand {name}: {ms:.3} ms");
+        out.insert(name.into(), json!(ms));
+    }
+    Ok(Value::Object(out))
+}
+
 #[allow(clippy::too_many_lines)] // held at its size by scripts/check_layers.py
 pub fn run(args: &Args) -> Result<()> {
     let bag = args
@@ -564,6 +584,7 @@ pub fn run(args: &Args) -> Result<()> {
     let [ratio, ratio_optimized] = ratio;
     let detector = crate::bench_detector::timings(args, &models, headline_threads)?;
     let unchecked = without_check(&setup, &head, &frames, args.repeat, headline_threads)?;
+    let check_hand_ms = check_hands(&setup, &head, &frames, args.repeat)?;
     let report = json!({
         "command": crate::command_line(),
         "bag": bag.display().to_string(),
@@ -593,6 +614,7 @@ pub fn run(args: &Args) -> Result<()> {
         "python_optimized": python_optimized,
         "detector": detector,
         "without_depth_check": unchecked,
+        "depth_check_ms_by_hand": check_hand_ms,
     });
     if let Some(d) = detector.as_object() {
         for (k, v) in d {

@@ -24,8 +24,6 @@
 //! scores better was measured and makes the answers worse (the open hand is not the hand's own
 //! articulation), so the check never changes an orientation.
 
-use std::collections::{HashMap, HashSet};
-
 use nalgebra::{Point3, Rotation3, Vector3};
 
 use crate::crop::CropBox;
@@ -65,6 +63,7 @@ pub struct HandShape {
     left: PlacedHand,
     right: PlacedHand,
     model: HandModel,
+    placements: [Placement; 2],
     /// Draw an answer with joints (the dense head's) with its fingers bent to them
     /// ([`HandModel::reaching`]) instead of open.
     pub articulated: bool,
@@ -142,6 +141,10 @@ impl HandShape {
             left: at_origin(Side::Left),
             right: at_origin(Side::Right),
             model: model.clone(),
+            placements: [
+                Placement::of(model, Side::Left),
+                Placement::of(model, Side::Right),
+            ],
             articulated: false,
         }
     }
@@ -171,15 +174,16 @@ impl HandShape {
 
     /// The `side` hand at `center` with frame `camera_from_hand`, its fingers bent so that
     /// they point at `joints` (camera frame, [`crate::JOINT_NAMES`] order), merged per
-    /// [`CLUSTER_M`] cube.
+    /// [`CLUSTER_M`] cube ([`merged`]); and its twin, the same bent hand turned over about its
+    /// finger axis.
     pub fn bent(
         &self,
         side: Side,
         center: &Point3<f64>,
         camera_from_hand: &Rotation3<f64>,
         joints: &[Point3<f64>],
-    ) -> Mesh {
-        let place = Placement::of(&self.model, side);
+    ) -> (Mesh, Mesh) {
+        let place = self.placements[usize::from(side == Side::Right)];
         let turn = camera_from_hand * place.model_from_hand.inverse();
         let targets: Vec<Point3<f64>> = joints
             .iter()
@@ -191,15 +195,19 @@ impl HandShape {
             // a mirror turns the winding inside out; keep normals pointing out of the skin
             triangles.iter_mut().for_each(|t| t.swap(1, 2));
         }
-        let mesh = Mesh {
-            vertices: posed
-                .vertices
-                .iter()
-                .map(|v| place.to_camera(v, center, &turn))
-                .collect(),
-            triangles,
+        let placed = |turn: &Rotation3<f64>| {
+            let mesh = Mesh {
+                vertices: posed
+                    .vertices
+                    .iter()
+                    .map(|v| place.to_camera(v, center, turn))
+                    .collect(),
+                triangles: triangles.clone(),
+            };
+            merged(&mesh, CLUSTER_M)
         };
-        clustered(&mesh, CLUSTER_M)
+        let over = camera_from_hand * turned_over() * place.model_from_hand.inverse();
+        (placed(&turn), placed(&over))
     }
 
     /// The check of the answer `camera_from_hand` for a `side` hand at `center` whose pose
@@ -230,15 +238,10 @@ impl HandShape {
         };
         match joints.filter(|j| self.articulated && j.len() == crate::JOINTS) {
             Some(joints) => {
-                // the twin: the same bent hand turned over about its finger axis
-                let flip = over * camera_from_hand.inverse();
-                let flipped: Vec<Point3<f64>> = joints
-                    .iter()
-                    .map(|p| center + flip * (p - center))
-                    .collect();
+                let (answer, twin) = self.bent(side, center, camera_from_hand, joints);
                 Some(DepthCheck {
-                    cost_m: cost_of(&self.bent(side, center, camera_from_hand, joints))?,
-                    turned_over_cost_m: cost_of(&self.bent(side, center, &over, &flipped))?,
+                    cost_m: cost_of(&answer)?,
+                    turned_over_cost_m: cost_of(&twin)?,
                 })
             }
             None => {
@@ -262,41 +265,85 @@ pub const CLUSTER_M: f64 = 0.01;
 /// `mesh` with its vertices merged per cube of side `cell_m` (each cube's mean), the triangles
 /// that collapse dropped: the same surface, to within a cube, in fewer triangles.
 pub fn clustered(mesh: &Mesh, cell_m: f64) -> Mesh {
-    let mut cells: HashMap<[i64; 3], usize> = HashMap::new();
-    let mut sums: Vec<(Vector3<f64>, f64)> = Vec::new();
-    let index: Vec<usize> = mesh
-        .vertices
-        .iter()
-        .map(|v| {
-            let key = [v.x, v.y, v.z].map(|c| (c / cell_m).floor() as i64);
-            let i = *cells.entry(key).or_insert_with(|| {
-                sums.push((Vector3::zeros(), 0.0));
-                sums.len() - 1
-            });
-            sums[i].0 += v.coords;
-            sums[i].1 += 1.0;
-            i
-        })
-        .collect();
-    let vertices = sums.iter().map(|(sum, n)| Point3::from(sum / *n)).collect();
-    let mut seen = HashSet::new();
-    let triangles = mesh
+    let mut merged = merged(mesh, cell_m);
+    // the same triangle twice (from any of its corners, same winding) is drawn once: the first
+    let mut keyed: Vec<([u32; 3], usize)> = merged
         .triangles
         .iter()
-        .map(|t| t.map(|k| index[k as usize] as u32))
-        .filter(|t| t[0] != t[1] && t[1] != t[2] && t[0] != t[2])
-        .filter(|t| {
-            // the same triangle twice (from any of its corners) is drawn once
+        .enumerate()
+        .map(|(i, t)| {
             let mut key = *t;
-            let first = (0..3).min_by_key(|&i| key[i]).unwrap_or(0);
+            let first = (0..3).min_by_key(|&c| key[c]).unwrap_or(0);
             key.rotate_left(first);
-            seen.insert(key)
+            (key, i)
+        })
+        .collect();
+    keyed.sort_unstable();
+    keyed.dedup_by_key(|(key, _)| *key);
+    let mut kept: Vec<usize> = keyed.into_iter().map(|(_, i)| i).collect();
+    kept.sort_unstable();
+    merged.triangles = kept.into_iter().map(|i| merged.triangles[i]).collect();
+    merged
+}
+
+/// [`clustered`] with a triangle that several collapse into drawn as often (the same depth
+/// drawn again changes no pixel): for a mesh drawn once. The cubes' vertices come in the order
+/// their first vertex has in `mesh`, and each cube's mean sums its vertices in that order.
+pub fn merged(mesh: &Mesh, cell_m: f64) -> Mesh {
+    let keys: Vec<[i64; 3]> = mesh
+        .vertices
+        .iter()
+        .map(|v| [v.x, v.y, v.z].map(|c| floor(c / cell_m)))
+        .collect();
+    let lo = keys
+        .iter()
+        .fold([i64::MAX; 3], |a, k| [0, 1, 2].map(|i| a[i].min(k[i])));
+    let hi = keys
+        .iter()
+        .fold([i64::MIN; 3], |a, k| [0, 1, 2].map(|i| a[i].max(k[i])));
+    let dims = [0, 1, 2].map(|i| usize::try_from(hi[i] - lo[i] + 1).unwrap_or(0));
+    // a hand is about 25 cubes across: its cubes fit a dense grid, each cube numbered as its
+    // first vertex comes (a mesh far larger than a hand is grown as far as this allows)
+    let cells = dims.iter().try_fold(1usize, |a, &d| a.checked_mul(d));
+    let mut grid = vec![u32::MAX; cells.filter(|&c| c <= 1 << 22).unwrap_or(0)];
+    let mut sparse = std::collections::HashMap::new();
+    let mut sums: Vec<(Vector3<f64>, f64)> = Vec::new();
+    let index: Vec<u32> = keys
+        .iter()
+        .zip(&mesh.vertices)
+        .map(|(k, v)| {
+            let slot = if grid.is_empty() {
+                sparse.entry(*k).or_insert(u32::MAX)
+            } else {
+                let at = [0, 1, 2].map(|i| (k[i] - lo[i]) as usize);
+                &mut grid[(at[0] * dims[1] + at[1]) * dims[2] + at[2]]
+            };
+            if *slot == u32::MAX {
+                *slot = sums.len() as u32;
+                sums.push((Vector3::zeros(), 0.0));
+            }
+            let c = *slot as usize;
+            sums[c].0 += v.coords;
+            sums[c].1 += 1.0;
+            *slot
         })
         .collect();
     Mesh {
-        vertices,
-        triangles,
+        vertices: sums.iter().map(|(sum, n)| Point3::from(sum / *n)).collect(),
+        triangles: mesh
+            .triangles
+            .iter()
+            .map(|t| t.map(|k| index[k as usize]))
+            .filter(|t| t[0] != t[1] && t[1] != t[2] && t[0] != t[2])
+            .collect(),
     }
+}
+
+/// `x.floor() as i64` without a call into the maths library (the baseline x86-64 target has
+/// no rounding instruction), for |x| < 2⁶³.
+fn floor(x: f64) -> i64 {
+    let t = x as i64;
+    t - i64::from((t as f64) > x)
 }
 
 /// The turn about the hand's own finger axis (y) that swaps palm and back.
@@ -509,7 +556,7 @@ mod tests {
             );
             assert!(bent.margin_m() > 1e-3, "{side:?}: {bent:?}");
             // the bent hand's own joints: the mesh reaches them
-            let mesh = shape.bent(side, &hand.center, &hand.camera_from_hand, &hand.joints);
+            let (mesh, _) = shape.bent(side, &hand.center, &hand.camera_from_hand, &hand.joints);
             let tip = hand.joints[9];
             let nearest = mesh
                 .vertices
@@ -520,6 +567,24 @@ mod tests {
                 nearest < 0.015,
                 "{side:?}: the index tip is {nearest} m from the mesh"
             );
+        }
+    }
+
+    #[test]
+    fn the_fast_floor_is_the_floor() {
+        for x in [
+            -2.5,
+            -2.0,
+            -1e-12,
+            -0.0,
+            0.0,
+            1e-12,
+            0.999_999,
+            1.0,
+            3.7,
+            1e12 + 0.5,
+        ] {
+            assert_eq!(floor(x), x.floor() as i64, "{x}");
         }
     }
 

@@ -81,6 +81,8 @@ pub struct HandModel {
     names: Vec<String>,
     parent: Vec<Option<usize>>,
     rest_global: Vec<Matrix4<f64>>,
+    /// Each joint's rest transform in its parent's frame (the root's: its rest transform).
+    rest_local: Vec<Matrix4<f64>>,
     inverse_bind: Vec<Matrix4<f64>>,
 }
 
@@ -170,7 +172,19 @@ impl HandModel {
                 }
             }
         }
+        let rest_local = (0..names.len())
+            .map(|j| match parent[j] {
+                None => rest_global[j],
+                Some(p) => {
+                    rest_global[p]
+                        .try_inverse()
+                        .unwrap_or_else(Matrix4::identity)
+                        * rest_global[j]
+                }
+            })
+            .collect();
         let model = Self {
+            rest_local,
             rest_vertices,
             skin_joints,
             skin_weights,
@@ -241,14 +255,7 @@ impl HandModel {
             }
             let g = match m.parent[j] {
                 None => m.rest_global[j] * rot[j],
-                Some(p) => {
-                    let parent_posed = resolve(m, p, rot, posed);
-                    let rest_local = m.rest_global[p]
-                        .try_inverse()
-                        .unwrap_or_else(Matrix4::identity)
-                        * m.rest_global[j];
-                    parent_posed * rest_local * rot[j]
-                }
+                Some(p) => resolve(m, p, rot, posed) * m.rest_local[j] * rot[j],
             };
             posed[j] = Some(g);
             g
@@ -303,12 +310,6 @@ impl HandModel {
                 .position(|name| *name == self.names[j])
                 .and_then(|k| targets.get(k))
         };
-        let local = |a: usize, b: usize| {
-            self.rest_global[a]
-                .try_inverse()
-                .unwrap_or_else(Matrix4::identity)
-                * self.rest_global[b]
-        };
         for finger in FINGERS {
             let chain: Vec<usize> = FINGER_JOINTS
                 .iter()
@@ -316,11 +317,11 @@ impl HandModel {
                 .collect();
             let mut parent = self.joint("wrist").unwrap_or(0);
             for (k, &j) in chain.iter().enumerate() {
-                let mut g = global[parent] * local(parent, j);
+                let mut g = global[parent] * self.rest_local[j];
                 let turns = finger == "thumb" || k > 0;
                 if let (true, Some(&child)) = (turns, chain.get(k + 1)) {
                     if let Some(target) = target_of(child) {
-                        let bone = local(j, child).fixed_view::<3, 1>(0, 3).into_owned();
+                        let bone = self.rest_local[child].fixed_view::<3, 1>(0, 3).into_owned();
                         let at = Point3::new(g[(0, 3)], g[(1, 3)], g[(2, 3)]);
                         let frame = g.fixed_view::<3, 3>(0, 0).into_owned();
                         let wanted = frame.transpose() * (target - at);
