@@ -29,18 +29,17 @@ CRATES = {"estimator_core": "estimator_core/src", "ros_bridge": "ros_bridge/src"
 ROS_NAMES = ["16UC1", "32FC1", "mono16", "ROS_PACKAGE_PATH", "sensor_msgs", "rosrust"]
 # files over the limit, each held at its lines of code (as counted here)
 LONG_FILES = {
-    "cli/src/bench.rs": 634,
+    "cli/src/bench.rs": 621,
     "cli/src/eval.rs": 1173,
     "cli/src/eval_detector.rs": 969,
     "cli/src/fuzz.rs": 820,
     "cli/src/train.rs": 930,
     "estimator_core/src/pipeline/mod.rs": 794,
-    "py_ext/src/lib.rs": 697,
     "synth/src/scene/mod.rs": 701,
 }
 # functions over clippy's limit, each held at its lines of code (as counted here)
 LONG_FUNCTIONS = {
-    "cli/src/bench.rs::run": 208,
+    "cli/src/bench.rs::run": 196,
     "cli/src/eval_detector.rs::run": 199,
     "cli/src/eval_report.rs::markdown": 487,
     "cli/src/replay.rs::run": 271,

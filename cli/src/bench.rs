@@ -33,6 +33,7 @@ use ros_bridge::unit_quaternion;
 use rosrust::RosMsg;
 use serde_json::{json, Value};
 
+use crate::bench_check;
 use crate::stats::{mean_of as mean, quantile};
 
 #[derive(Debug, Clone, ClapArgs)]
@@ -97,7 +98,7 @@ fn tracker_frames(hands: usize) -> Vec<String> {
         .collect()
 }
 
-struct Frames {
+pub(crate) struct Frames {
     images: Vec<Vec<u8>>,
     info: CameraInfo,
     tf: TfBuffer,
@@ -147,17 +148,17 @@ type HandResult = (String, [f64; 4], [f64; 2]);
 
 /// Latency samples and the mean time of every stage.
 #[derive(Default)]
-struct Run {
+pub(crate) struct Run {
     latency_ms: Vec<f64>,
     bytes_decode_ms: Vec<f64>,
     encode_ms: Vec<f64>,
-    times: Vec<FrameTimes>,
+    pub(crate) times: Vec<FrameTimes>,
     hands: Vec<usize>,
     /// Per frame of the last pass: (tracker frame, quaternion xyzw, centre px).
     results: Vec<Vec<HandResult>>,
 }
 
-fn run_config(
+pub(crate) fn run_config(
     estimator: &Estimator,
     head: &Published,
     frames: &Frames,
@@ -245,7 +246,7 @@ fn stage_means(run: &Run) -> Value {
     })
 }
 
-fn summary(run: &Run) -> Value {
+pub(crate) fn summary(run: &Run) -> Value {
     let m = mean(run.latency_ms.iter().copied());
     json!({
         "latency_ms": {"p50": quantile(&run.latency_ms, 0.5), "p95": quantile(&run.latency_ms, 0.95), "p99": quantile(&run.latency_ms, 0.99), "mean": m, "max": quantile(&run.latency_ms, 1.0)},
@@ -380,42 +381,20 @@ fn agreement(run: &Run, reference: &Value) -> (f64, f64, usize) {
     )
 }
 
-/// The headline (4 hands) with the depth check off, in the same run: what the check costs.
-fn without_check(
-    setup: &EstimatorSettings,
-    head: &Published,
-    frames: &Frames,
-    repeat: usize,
-    threads: i32,
-) -> Result<Value> {
-    let mut estimator = setup.build()?;
-    estimator.set_check(false)?;
-    let s = summary(&run_config(&estimator, head, frames, 4, repeat)?);
-    eprintln!(
-        "threads {threads}, 4 hands, without the depth check: p50 {:.2} ms",
-        s["latency_ms"]["p50"].as_f64().unwrap_or(f64::NAN)
-    );
-    Ok(s)
-}
-
-/// The depth check's time in a frame of 4 hands (ms, the stage's mean) with its hand open and
-/// with its fingers bent to the voted joints, in the same run.
-fn check_hands(
-    setup: &EstimatorSettings,
-    head: &Published,
-    frames: &Frames,
-    repeat: usize,
-) -> Result<Value> {
-    let mut out = serde_json::Map::new();
-    for (name, bent) in [("open", false), ("bent", true)] {
-        let mut estimator = setup.build()?;
-        estimator.set_check_bent(bent);
-        let run = run_config(&estimator, head, frames, 4, repeat)?;
-        let ms = mean(run.times.iter().map(|t| t.estimate.check_ms));
-        eprintln!("4 hands, the depth check's hand {name}: {ms:.3} ms");
-        out.insert(name.into(), json!(ms));
-    }
-    Ok(Value::Object(out))
+/// `--threads`: its comma-separated list, or 1 and the default of the node, replay and Python.
+fn thread_counts(list: Option<&str>) -> Result<Vec<i32>> {
+    let Some(list) = list else {
+        let mut t = vec![1, estimator_core::model::default_threads()];
+        t.dedup();
+        return Ok(t);
+    };
+    list.split(',')
+        .map(|t| {
+            t.trim()
+                .parse()
+                .context("--threads: a comma-separated list of numbers")
+        })
+        .collect()
 }
 
 #[allow(clippy::too_many_lines)] // held at its size by scripts/check_layers.py
@@ -428,21 +407,7 @@ pub fn run(args: &Args) -> Result<()> {
         .models
         .clone()
         .unwrap_or_else(ros_bridge::shipped_models_dir);
-    let threads: Vec<i32> = match &args.threads {
-        Some(list) => list
-            .split(',')
-            .map(|t| {
-                t.trim()
-                    .parse()
-                    .context("--threads: a comma-separated list of numbers")
-            })
-            .collect::<Result<_>>()?,
-        None => {
-            let mut t = vec![1, estimator_core::model::default_threads()];
-            t.dedup();
-            t
-        }
-    };
+    let threads = thread_counts(args.threads.as_deref())?;
     let Some(&headline_threads) = threads.last() else {
         bail!("--threads is empty")
     };
@@ -583,8 +548,8 @@ pub fn run(args: &Args) -> Result<()> {
     let [python, python_optimized] = python;
     let [ratio, ratio_optimized] = ratio;
     let detector = crate::bench_detector::timings(args, &models, headline_threads)?;
-    let unchecked = without_check(&setup, &head, &frames, args.repeat, headline_threads)?;
-    let check_hand_ms = check_hands(&setup, &head, &frames, args.repeat)?;
+    let unchecked = bench_check::without(&setup, &head, &frames, args.repeat, headline_threads)?;
+    let check_hand_ms = bench_check::by_hand(&setup, &head, &frames, args.repeat)?;
     let report = json!({
         "command": crate::command_line(),
         "bag": bag.display().to_string(),

@@ -4,6 +4,7 @@ use anyhow::Result;
 use clap::{Parser, Subcommand};
 
 mod bench;
+mod bench_check;
 mod bench_detector;
 mod confidence;
 mod doctor;

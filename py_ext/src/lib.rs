@@ -7,8 +7,13 @@
 #![allow(unsafe_code)] // pyo3's macros expand to unsafe FFI glue
 
 mod errors;
+mod geometry;
 mod sim;
 use errors::{frame_failure, CameraError, Error, Failure, InputError, ModelError};
+use geometry::{
+    camera, geodesic_deg, hand_frame, localization_error, orientation_error_deg, project, rows,
+    side, unproject, xyzw, Intrinsics,
+};
 use hand_synth::SensorProfile;
 use sim::{render_people, render_scene};
 
@@ -18,7 +23,6 @@ use std::sync::Mutex;
 use estimator_core::detect::DETECTOR_FILE;
 use estimator_core::frame::{Detect, FrameInput, FramePath, HandOrigin};
 use estimator_core::geometry::Distortion;
-use estimator_core::metrics::{geodesic_angle_rad, localization_error_px, orientation_error_rad};
 use estimator_core::model::{max_threads as core_max_threads, Head};
 use estimator_core::pipeline::{
     CameraFamily, CameraKind, Estimator as CoreEstimator, EstimatorSettings, HandEstimate,
@@ -26,130 +30,11 @@ use estimator_core::pipeline::{
     DEFAULT_SECOND_VIEW_ABOVE_DEG,
 };
 use estimator_core::tracking::{TrackedHand, TrackerSettings};
-use estimator_core::{DepthView, HandKeypoints, PinholeCamera, Side};
-use nalgebra::{Matrix3, Point2, Point3, Rotation3, UnitQuaternion};
+use estimator_core::{DepthView, PinholeCamera};
+use nalgebra::Point3;
 use numpy::{PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-
-/// Intrinsics as the Python layer passes them: (fx, fy, cx, cy, width, height).
-type Intrinsics = (f64, f64, f64, f64, u32, u32);
-
-fn camera(k: Intrinsics) -> Result<PinholeCamera, Failure> {
-    Ok(PinholeCamera::new(k.0, k.1, k.2, k.3, k.4, k.5)?)
-}
-
-fn side(name: &str) -> Result<Side, Failure> {
-    name.parse().map_err(Failure::Input)
-}
-
-fn xyzw(r: &Rotation3<f64>) -> [f64; 4] {
-    let q = UnitQuaternion::from_rotation_matrix(r);
-    [q.i, q.j, q.k, q.w]
-}
-
-fn rows(r: &Rotation3<f64>) -> [[f64; 3]; 3] {
-    let m = r.matrix();
-    [
-        [m[(0, 0)], m[(0, 1)], m[(0, 2)]],
-        [m[(1, 0)], m[(1, 1)], m[(1, 2)]],
-        [m[(2, 0)], m[(2, 1)], m[(2, 2)]],
-    ]
-}
-
-fn rotation_from_rows(m: [[f64; 3]; 3]) -> Result<Rotation3<f64>, Failure> {
-    let m = Matrix3::from_fn(|i, j| m[i][j]);
-    let orthonormal = (m.transpose() * m - Matrix3::identity()).norm() < 1e-4
-        && (m.determinant() - 1.0).abs() < 1e-4;
-    if !orthonormal {
-        return Err(Failure::Input(
-            "not a rotation matrix (orthonormal, determinant 1)".into(),
-        ));
-    }
-    Ok(Rotation3::from_matrix_unchecked(m))
-}
-
-/// Pixel (u, v) of a camera-frame point (thesis eq. 4.2); InputError at or behind the camera.
-#[pyfunction]
-#[pyo3(signature = (point, *, fx, fy, cx, cy, width = 640, height = 480))]
-#[allow(clippy::too_many_arguments)]
-fn project(
-    point: [f64; 3],
-    fx: f64,
-    fy: f64,
-    cx: f64,
-    cy: f64,
-    width: u32,
-    height: u32,
-) -> Result<(f64, f64), Failure> {
-    let px = camera((fx, fy, cx, cy, width, height))?.project(&Point3::from(point))?;
-    Ok((px.x, px.y))
-}
-
-/// Camera-frame point of pixel (u, v) at depth z (metres along the optical axis).
-#[pyfunction]
-#[pyo3(signature = (pixel, depth_m, *, fx, fy, cx, cy, width = 640, height = 480))]
-#[allow(clippy::too_many_arguments)]
-fn unproject(
-    pixel: (f64, f64),
-    depth_m: f64,
-    fx: f64,
-    fy: f64,
-    cx: f64,
-    cy: f64,
-    width: u32,
-    height: u32,
-) -> Result<(f64, f64, f64), Failure> {
-    let p =
-        camera((fx, fy, cx, cy, width, height))?.unproject(&Point2::new(pixel.0, pixel.1), depth_m);
-    Ok((p.x, p.y, p.z))
-}
-
-/// The thesis's orientation error (mean of the three axis angles, eq. 5.2–5.5), degrees.
-#[pyfunction]
-fn orientation_error_deg(predicted: [[f64; 3]; 3], truth: [[f64; 3]; 3]) -> Result<f64, Failure> {
-    Ok(
-        orientation_error_rad(&rotation_from_rows(predicted)?, &rotation_from_rows(truth)?)
-            .to_degrees(),
-    )
-}
-
-/// The geodesic angle between two rotations, degrees.
-#[pyfunction]
-fn geodesic_deg(predicted: [[f64; 3]; 3], truth: [[f64; 3]; 3]) -> Result<f64, Failure> {
-    Ok(
-        geodesic_angle_rad(&rotation_from_rows(predicted)?, &rotation_from_rows(truth)?)
-            .to_degrees(),
-    )
-}
-
-/// The method's hand frame `R = [x y z]` (hand → camera; rows of a 3×3 list) of the wrist and
-/// the index- and little-finger roots (camera-frame points, metres) of a left or right hand;
-/// InputError where a point is not finite or the points give no frame (they coincide, or lie on
-/// one line).
-#[pyfunction]
-fn hand_frame(
-    wrist: [f64; 3],
-    index_root: [f64; 3],
-    pinkie_root: [f64; 3],
-    side: &str,
-) -> Result<[[f64; 3]; 3], Failure> {
-    let keypoints = HandKeypoints {
-        wrist: Point3::from(wrist),
-        index_root: Point3::from(index_root),
-        pinkie_root: Point3::from(pinkie_root),
-    };
-    Ok(rows(&keypoints.frame(self::side(side)?)?))
-}
-
-/// The thesis's localization error (|Δu| + |Δv|) / 2, pixels.
-#[pyfunction]
-fn localization_error(predicted: (f64, f64), truth: (f64, f64)) -> f64 {
-    localization_error_px(
-        &Point2::new(predicted.0, predicted.1),
-        &Point2::new(truth.0, truth.1),
-    )
-}
 
 /// The largest depth PNG read (bytes of the file).
 const MAX_PNG_BYTES: u64 = 64 << 20;

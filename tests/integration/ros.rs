@@ -868,3 +868,37 @@ fn a_node_stopped_while_it_streams_exits_with_status_0_every_time() {
         }
     }
 }
+
+#[test]
+fn a_node_stopped_before_it_finds_a_master_exits_with_status_0_even_if_its_shell_ignored_sigint() {
+    // a shell's background job starts with SIGINT ignored; the node's own handler must still
+    // see the stop while it waits for a master that is not there
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .map(|a| a.port())
+        .unwrap_or(9);
+    let dir = std::env::temp_dir().join(format!("ho_no_master_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let node = release_bin("hand_orientation_node");
+    let mut cmd = Command::new("sh");
+    cmd.args([
+        "-c",
+        "trap '' INT; exec \"$0\"",
+        &node.display().to_string(),
+    ]);
+    let env = [(
+        "ROS_MASTER_URI".to_string(),
+        format!("http://127.0.0.1:{port}/"),
+    )];
+    let mut proc = Proc::spawn("node", cmd, &env, &dir);
+    proc.wait_for("no ROS master yet", Duration::from_secs(60));
+    let pid = proc.pid().to_string();
+    assert!(Command::new("kill")
+        .args(["-INT", &pid])
+        .status()
+        .unwrap()
+        .success());
+    let status = proc.wait(Duration::from_secs(10));
+    assert!(status.success(), "{status}\n{}", proc.output());
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -347,7 +347,8 @@ fn watch_silence(cameras: Vec<Arc<Camera>>) -> std::thread::JoinHandle<()> {
 }
 
 /// What a peer may announce and hold open: `~max_message_mb`, `~max_connections`,
-/// `~idle_timeout` ([`PeerLimits`]; [`watch_silence`] warns about refused connections).
+/// `~idle_timeout` ([`PeerLimits`]; [`watch_silence`] warns about refused connections), and
+/// the largest tf message.
 fn set_peer_limits() {
     let d = PeerLimits::default();
     PeerLimits {
@@ -356,6 +357,11 @@ fn set_peer_limits() {
         idle_timeout_s: param("~idle_timeout", d.idle_timeout_s),
     }
     .apply();
+    // tf messages are small (openni_tracker sends one transform each, tf2 a few dozen): a
+    // larger one ends its publisher's connection, and the queue holds at most TF_QUEUE of them
+    for topic in ["/tf", "/tf_static"] {
+        rosrust::set_max_message_len_for(topic, MAX_TF_MESSAGE_BYTES);
+    }
 }
 
 /// The most cameras one process serves (each holds its queue of frames).
@@ -368,7 +374,6 @@ const MAX_TF_MESSAGE_BYTES: usize = 1 << 20;
 /// tf messages waiting for the buffer: with [`MAX_TF_MESSAGE_BYTES`], at most 64 MiB.
 const TF_QUEUE: usize = 64;
 
-#[allow(clippy::too_many_lines)] // held at its size by scripts/check_layers.py
 /// Set when SIGINT, SIGTERM or SIGHUP arrives, whenever it arrives.
 static STOP: AtomicBool = AtomicBool::new(false);
 
@@ -436,17 +441,13 @@ fn master_answers(uri: &str) -> bool {
         .any(|a| TcpStream::connect_timeout(&a, Duration::from_millis(500)).is_ok())
 }
 
+#[allow(clippy::too_many_lines)] // held at its size by scripts/check_layers.py
 fn run() -> Result<()> {
     if !connect("hand_orientation_node") {
         return Ok(());
     }
     since_start_ms(); // the silence watch counts from here
     set_peer_limits();
-    // tf messages are small (openni_tracker sends one transform each, tf2 a few dozen): a
-    // larger one ends its publisher's connection, and the queue holds at most TF_QUEUE of them
-    for topic in ["/tf", "/tf_static"] {
-        rosrust::set_max_message_len_for(topic, MAX_TF_MESSAGE_BYTES);
-    }
     let head_name: String = param("~head", DEFAULT_PUBLISHED.to_string());
     if rosrust::param("~heads").is_some_and(|p| p.exists().unwrap_or(false)) {
         anyhow::bail!(
