@@ -96,7 +96,7 @@ impl Placement {
         }
     }
 
-    fn mirror(&self, p: &Point3<f64>) -> Point3<f64> {
+    fn mirror(self, p: &Point3<f64>) -> Point3<f64> {
         match self.side {
             Side::Right => mirror_point(p),
             Side::Left => *p,
@@ -104,8 +104,8 @@ impl Placement {
     }
 
     /// A point of the hand at `center` with frame `camera_from_hand` in the mesh's own space.
-    fn to_model(
-        &self,
+    fn model_point(
+        self,
         p: &Point3<f64>,
         center: &Point3<f64>,
         turn: &Rotation3<f64>,
@@ -113,8 +113,9 @@ impl Placement {
         self.mirror(&(self.center + turn.inverse() * (p - center)))
     }
 
-    fn to_camera(
-        &self,
+    /// A point of the mesh's own space placed with the hand at `center`, turned by `turn`.
+    fn camera_point(
+        self,
         m: &Point3<f64>,
         center: &Point3<f64>,
         turn: &Rotation3<f64>,
@@ -187,7 +188,7 @@ impl HandShape {
         let turn = camera_from_hand * place.model_from_hand.inverse();
         let targets: Vec<Point3<f64>> = joints
             .iter()
-            .map(|p| place.to_model(p, center, &turn))
+            .map(|p| place.model_point(p, center, &turn))
             .collect();
         let posed = self.model.reaching(&targets);
         let mut triangles = self.model.triangles().to_vec();
@@ -200,7 +201,7 @@ impl HandShape {
                 vertices: posed
                     .vertices
                     .iter()
-                    .map(|v| place.to_camera(v, center, turn))
+                    .map(|v| place.camera_point(v, center, turn))
                     .collect(),
                 triangles: triangles.clone(),
             };
