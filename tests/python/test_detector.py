@@ -141,6 +141,8 @@ def test_min_confidence_leaves_out_the_detected_hands_below_it_and_keeps_the_giv
         for r in all_hands:
             assert 0.0 <= r.confidence <= 1.0 and 0.0 <= r.vote_confidence <= 1.0
             assert r.check_margin_mm is not None and math.isfinite(r.check_margin_mm)
+            # the answer's own cost: a mean disagreement, at most the check's 3 cm tolerance
+            assert r.check_cost_mm is not None and 0.0 <= r.check_cost_mm <= 30.0
         # the same hands, less those under 0.6
         assert sorted(r.confidence for r in confident) == sorted(r.confidence for r in all_hands if r.confidence >= 0.6)
         found += len(all_hands)
