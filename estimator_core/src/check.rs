@@ -64,6 +64,8 @@ pub struct HandShape {
     right: PlacedHand,
     model: HandModel,
     placements: [Placement; 2],
+    /// The mesh's triangles as each side draws them (a right hand's wound the other way).
+    triangles: [Vec<[u32; 3]>; 2],
     /// Draw an answer with joints (the dense head's) with its fingers bent to them
     /// ([`HandModel::reaching`]) instead of open.
     pub articulated: bool,
@@ -81,10 +83,7 @@ struct Placement {
 impl Placement {
     fn of(model: &HandModel, side: Side) -> Self {
         let posed = model.pose(&JointAngles::default());
-        let mirror = |p: &Point3<f64>| match side {
-            Side::Right => mirror_point(p),
-            Side::Left => *p,
-        };
+        let mirror = |p: &Point3<f64>| mirrored_for(side, p);
         let model_from_hand = keypoints(&posed, model)
             .map(mirror)
             .frame(side)
@@ -97,10 +96,7 @@ impl Placement {
     }
 
     fn mirror(self, p: &Point3<f64>) -> Point3<f64> {
-        match self.side {
-            Side::Right => mirror_point(p),
-            Side::Left => *p,
-        }
+        mirrored_for(self.side, p)
     }
 
     /// A point of the hand at `center` with frame `camera_from_hand` in the mesh's own space.
@@ -121,6 +117,14 @@ impl Placement {
         turn: &Rotation3<f64>,
     ) -> Point3<f64> {
         center + turn * (self.mirror(m) - self.center)
+    }
+}
+
+/// `p` of a left hand's mesh as the `side` hand has it (a right hand is its mirror image).
+fn mirrored_for(side: Side, p: &Point3<f64>) -> Point3<f64> {
+    match side {
+        Side::Right => mirror_point(p),
+        Side::Left => *p,
     }
 }
 
@@ -145,6 +149,15 @@ impl HandShape {
             placements: [
                 Placement::of(model, Side::Left),
                 Placement::of(model, Side::Right),
+            ],
+            triangles: [
+                model.triangles().to_vec(),
+                // a mirror turns the winding inside out; keep normals pointing out of the skin
+                model
+                    .triangles()
+                    .iter()
+                    .map(|t| [t[0], t[2], t[1]])
+                    .collect(),
             ],
             articulated: false,
         }
@@ -184,28 +197,21 @@ impl HandShape {
         camera_from_hand: &Rotation3<f64>,
         joints: &[Point3<f64>],
     ) -> (Mesh, Mesh) {
-        let place = self.placements[usize::from(side == Side::Right)];
+        let which = usize::from(side == Side::Right);
+        let place = self.placements[which];
         let turn = camera_from_hand * place.model_from_hand.inverse();
         let targets: Vec<Point3<f64>> = joints
             .iter()
             .map(|p| place.model_point(p, center, &turn))
             .collect();
         let posed = self.model.reaching(&targets);
-        let mut triangles = self.model.triangles().to_vec();
-        if side == Side::Right {
-            // a mirror turns the winding inside out; keep normals pointing out of the skin
-            triangles.iter_mut().for_each(|t| t.swap(1, 2));
-        }
         let placed = |turn: &Rotation3<f64>| {
-            let mesh = Mesh {
-                vertices: posed
-                    .vertices
-                    .iter()
-                    .map(|v| place.camera_point(v, center, turn))
-                    .collect(),
-                triangles: triangles.clone(),
-            };
-            merged(&mesh, CLUSTER_M)
+            let vertices: Vec<Point3<f64>> = posed
+                .vertices
+                .iter()
+                .map(|v| place.camera_point(v, center, turn))
+                .collect();
+            merged(&vertices, &self.triangles[which], CLUSTER_M)
         };
         let over = camera_from_hand * turned_over() * place.model_from_hand.inverse();
         (placed(&turn), placed(&over))
@@ -227,28 +233,21 @@ impl HandShape {
         joints: Option<&[Point3<f64>]>,
     ) -> Option<DepthCheck> {
         let over = camera_from_hand * turned_over();
-        let cost_of = |mesh: &Mesh| {
-            cost(
-                depth,
-                camera,
-                crop_box,
-                &mesh.vertices,
-                &mesh.triangles,
-                center.z,
-            )
+        let cost_of = |vertices: &[Point3<f64>], triangles: &[[u32; 3]]| {
+            cost(depth, camera, crop_box, vertices, triangles, center.z)
         };
         match joints.filter(|j| self.articulated && j.len() == crate::JOINTS) {
             Some(joints) => {
                 let (answer, twin) = self.bent(side, center, camera_from_hand, joints);
                 Some(DepthCheck {
-                    cost_m: cost_of(&answer)?,
-                    turned_over_cost_m: cost_of(&twin)?,
+                    cost_m: cost_of(&answer.vertices, &answer.triangles)?,
+                    turned_over_cost_m: cost_of(&twin.vertices, &twin.triangles)?,
                 })
             }
             None => {
                 let open = |rotation: &Rotation3<f64>| {
                     let (vertices, triangles) = self.placed(side, center, rotation);
-                    cost(depth, camera, crop_box, &vertices, triangles, center.z)
+                    cost_of(&vertices, triangles)
                 };
                 Some(DepthCheck {
                     cost_m: open(camera_from_hand)?,
@@ -266,7 +265,7 @@ pub const CLUSTER_M: f64 = 0.01;
 /// `mesh` with its vertices merged per cube of side `cell_m` (each cube's mean), the triangles
 /// that collapse dropped: the same surface, to within a cube, in fewer triangles.
 pub fn clustered(mesh: &Mesh, cell_m: f64) -> Mesh {
-    let mut merged = merged(mesh, cell_m);
+    let mut merged = merged(&mesh.vertices, &mesh.triangles, cell_m);
     // the same triangle twice (from any of its corners, same winding) is drawn once: the first
     let mut keyed: Vec<([u32; 3], usize)> = merged
         .triangles
@@ -287,12 +286,12 @@ pub fn clustered(mesh: &Mesh, cell_m: f64) -> Mesh {
     merged
 }
 
-/// [`clustered`] with a triangle that several collapse into drawn as often (the same depth
-/// drawn again changes no pixel): for a mesh drawn once. The cubes' vertices come in the order
-/// their first vertex has in `mesh`, and each cube's mean sums its vertices in that order.
-pub fn merged(mesh: &Mesh, cell_m: f64) -> Mesh {
-    let keys: Vec<[i64; 3]> = mesh
-        .vertices
+/// [`clustered`] of the mesh `vertices`/`triangles`, with a triangle that several collapse into
+/// drawn as often (the same depth drawn again changes no pixel): for a mesh drawn once. The
+/// cubes' vertices come in the order their first vertex has, and each cube's mean sums its
+/// vertices in that order.
+pub fn merged(vertices: &[Point3<f64>], triangles: &[[u32; 3]], cell_m: f64) -> Mesh {
+    let keys: Vec<[i64; 3]> = vertices
         .iter()
         .map(|v| [v.x, v.y, v.z].map(|c| floor(c / cell_m)))
         .collect();
@@ -311,7 +310,7 @@ pub fn merged(mesh: &Mesh, cell_m: f64) -> Mesh {
     let mut sums: Vec<(Vector3<f64>, f64)> = Vec::new();
     let index: Vec<u32> = keys
         .iter()
-        .zip(&mesh.vertices)
+        .zip(vertices)
         .map(|(k, v)| {
             let slot = if grid.is_empty() {
                 sparse.entry(*k).or_insert(u32::MAX)
@@ -331,8 +330,7 @@ pub fn merged(mesh: &Mesh, cell_m: f64) -> Mesh {
         .collect();
     Mesh {
         vertices: sums.iter().map(|(sum, n)| Point3::from(sum / *n)).collect(),
-        triangles: mesh
-            .triangles
+        triangles: triangles
             .iter()
             .map(|t| t.map(|k| index[k as usize]))
             .filter(|t| t[0] != t[1] && t[1] != t[2] && t[0] != t[2])

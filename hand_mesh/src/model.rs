@@ -83,6 +83,11 @@ pub struct HandModel {
     rest_global: Vec<Matrix4<f64>>,
     /// Each joint's rest transform in its parent's frame (the root's: its rest transform).
     rest_local: Vec<Matrix4<f64>>,
+    /// Each finger's joints from its root, in [`FINGERS`] order.
+    chains: Vec<Vec<usize>>,
+    wrist: usize,
+    /// Each joint's place in [`JOINT_NAMES`].
+    order: Vec<Option<usize>>,
     inverse_bind: Vec<Matrix4<f64>>,
 }
 
@@ -162,16 +167,27 @@ impl HandModel {
             .collect();
         let index_of = |name: &str| names.iter().position(|n| n == name);
         let wrist = index_of("wrist").ok_or_else(|| missing("joint wrist"))?;
+        let chains: Vec<Vec<usize>> = FINGERS
+            .iter()
+            .map(|finger| {
+                FINGER_JOINTS
+                    .iter()
+                    .filter_map(|joint| index_of(&format!("{finger}-{joint}")))
+                    .collect()
+            })
+            .collect();
         let mut parent = vec![None; names.len()];
-        for finger in FINGERS {
+        for chain in &chains {
             let mut previous = wrist;
-            for joint in FINGER_JOINTS {
-                if let Some(j) = index_of(&format!("{finger}-{joint}")) {
-                    parent[j] = Some(previous);
-                    previous = j;
-                }
+            for &j in chain {
+                parent[j] = Some(previous);
+                previous = j;
             }
         }
+        let order = names
+            .iter()
+            .map(|n| JOINT_NAMES.iter().position(|name| name == n))
+            .collect();
         let rest_local = (0..names.len())
             .map(|j| match parent[j] {
                 None => rest_global[j],
@@ -185,6 +201,9 @@ impl HandModel {
             .collect();
         let model = Self {
             rest_local,
+            chains,
+            wrist,
+            order,
             rest_vertices,
             skin_joints,
             skin_weights,
@@ -304,30 +323,20 @@ impl HandModel {
     /// its fingers bent the same way.
     pub fn reaching(&self, targets: &[Point3<f64>]) -> PosedHand {
         let mut global: Vec<Matrix4<f64>> = self.rest_global.clone();
-        let target_of = |j: usize| {
-            JOINT_NAMES
-                .iter()
-                .position(|name| *name == self.names[j])
-                .and_then(|k| targets.get(k))
-        };
-        for finger in FINGERS {
-            let chain: Vec<usize> = FINGER_JOINTS
-                .iter()
-                .filter_map(|joint| self.joint(&format!("{finger}-{joint}")))
-                .collect();
-            let mut parent = self.joint("wrist").unwrap_or(0);
+        for (finger, chain) in FINGERS.iter().zip(&self.chains) {
+            let mut parent = self.wrist;
             for (k, &j) in chain.iter().enumerate() {
                 let mut g = global[parent] * self.rest_local[j];
-                let turns = finger == "thumb" || k > 0;
-                if let (true, Some(&child)) = (turns, chain.get(k + 1)) {
-                    if let Some(target) = target_of(child) {
-                        let bone = self.rest_local[child].fixed_view::<3, 1>(0, 3).into_owned();
-                        let at = Point3::new(g[(0, 3)], g[(1, 3)], g[(2, 3)]);
-                        let frame = g.fixed_view::<3, 3>(0, 0).into_owned();
-                        let wanted = frame.transpose() * (target - at);
-                        if let Some(turn) = Rotation3::rotation_between(&bone, &wanted) {
-                            g *= turn.to_homogeneous();
-                        }
+                let turns = *finger == "thumb" || k > 0;
+                let child = chain.get(k + 1).filter(|_| turns);
+                let target = child.and_then(|&c| Some((c, targets.get(self.order[c]?)?)));
+                if let Some((child, target)) = target {
+                    let bone = self.rest_local[child].fixed_view::<3, 1>(0, 3).into_owned();
+                    let at = Point3::new(g[(0, 3)], g[(1, 3)], g[(2, 3)]);
+                    let frame = g.fixed_view::<3, 3>(0, 0).into_owned();
+                    let wanted = frame.transpose() * (target - at);
+                    if let Some(turn) = Rotation3::rotation_between(&bone, &wanted) {
+                        g *= turn.to_homogeneous();
                     }
                 }
                 global[j] = g;

@@ -145,7 +145,6 @@ impl Estimator {
         Ok(())
     }
 
-    /// Whether answers are checked ([`Self::set_check`]).
     /// Whether the check bends its hand's fingers to the dense head's voted joints
     /// ([`crate::check::HandShape::articulated`]); no effect without the check.
     pub fn set_check_bent(&mut self, bent: bool) {
@@ -154,11 +153,7 @@ impl Estimator {
         }
     }
 
-    /// Whether the check bends its hand's fingers (false without the check).
-    pub fn check_bent(&self) -> bool {
-        self.check.as_ref().is_some_and(|s| s.articulated)
-    }
-
+    /// Whether answers are checked ([`Self::set_check`]).
     pub fn checks(&self) -> bool {
         self.check.is_some()
     }
@@ -197,8 +192,10 @@ impl Estimator {
     ) -> Option<DepthCheck> {
         let shape = self.check.as_ref()?;
         let rotation = self.published.rotation(estimate)?;
+        // the open hand needs no joints: none are copied for it
         let joints: Option<Vec<Point3<f64>>> = estimate
             .joints()
+            .filter(|_| shape.articulated)
             .map(|j| j.iter().map(|(p, _)| *p).collect());
         shape.check(
             depth,
