@@ -830,6 +830,16 @@ fn idle_connections_beyond_the_limit_leave_the_nodes_threads_memory_and_rate_alo
     assert!(node.is_running(), "{log}");
 }
 
+/// Sends SIGINT to `proc`, as Ctrl-C and roslaunch stop a node.
+fn interrupt(proc: &Proc) {
+    let pid = proc.pid().to_string();
+    assert!(Command::new("kill")
+        .args(["-INT", &pid])
+        .status()
+        .unwrap()
+        .success());
+}
+
 /// Start–stream–SIGINT cycles per mode in the test (the longer measurement is in
 /// docs/reliability.md).
 const STOP_CYCLES: usize = 5;
@@ -853,12 +863,7 @@ fn a_node_stopped_while_it_streams_exits_with_status_0_every_time() {
             node.wait_for("depth from", Duration::from_secs(30));
             // stopped in the middle of the stream, frames in the networks
             std::thread::sleep(Duration::from_secs(2));
-            let pid = node.pid().to_string();
-            assert!(Command::new("kill")
-                .args(["-INT", &pid])
-                .status()
-                .unwrap()
-                .success());
+            interrupt(&node);
             let status = node.wait(Duration::from_secs(20));
             assert!(
                 status.success(),
@@ -892,12 +897,7 @@ fn a_node_stopped_before_it_finds_a_master_exits_with_status_0_even_if_its_shell
     )];
     let mut proc = Proc::spawn("node", cmd, &env, &dir);
     proc.wait_for("no ROS master yet", Duration::from_secs(60));
-    let pid = proc.pid().to_string();
-    assert!(Command::new("kill")
-        .args(["-INT", &pid])
-        .status()
-        .unwrap()
-        .success());
+    interrupt(&proc);
     let status = proc.wait(Duration::from_secs(10));
     assert!(status.success(), "{status}\n{}", proc.output());
     std::fs::remove_dir_all(&dir).ok();
