@@ -45,7 +45,7 @@ LONG_FUNCTIONS = {
     "cli/src/replay.rs::run": 271,
     "cli/src/synth_report.rs::run": 218,
     "cli/src/train.rs::run": 264,
-    "ros_bridge/src/bin/hand_orientation_node.rs::run": 186,
+    "ros_bridge/src/bin/hand_orientation_node/main.rs::run": 186,
     "synth/src/samples.rs::scene_samples": 180,
     "synth/src/scene/mod.rs::sample": 205,
 }
@@ -56,8 +56,9 @@ GROUP = re.compile(r"\buse\s+(crate|super|self)((?:::[A-Za-z_][A-Za-z0-9_]*)*)::
 
 def code_of(text):
     """`text` less comments, strings and `#[cfg(test)]` modules at the end of files."""
-    text = re.sub(r"//[^\n]*", "", text)
-    text = re.sub(r'"(?:\\.|[^"\\])*"', '""', text)
+    # one pass, left to right: a `//` inside a string ("http://...") is no comment, and a quote
+    # inside a comment starts no string
+    text = re.sub(r'"(?:\\.|[^"\\])*"|//[^\n]*', lambda m: '""' if m.group(0)[0] == '"' else "", text)
     cut = re.search(r"#\[cfg\(test\)\]\s*(pub(\([a-z]+\))?\s+)?mod\s+\w+\s*\{", text)
     return text[: cut.start()] if cut else text
 

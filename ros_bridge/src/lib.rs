@@ -34,6 +34,7 @@ pub mod limits;
 pub mod openmp;
 pub mod params;
 pub mod processor;
+pub mod startup;
 pub mod tf;
 pub mod throttle;
 pub mod wire;

@@ -31,6 +31,17 @@ impl Default for PeerLimits {
 }
 
 impl PeerLimits {
+    /// The node's limits: `~max_message_mb`, `~max_connections` and `~idle_timeout`, each the
+    /// default where it is not set.
+    pub fn from_params() -> Self {
+        let d = Self::default();
+        Self {
+            max_message_mb: crate::param("~max_message_mb", d.max_message_mb),
+            max_connections: crate::param("~max_connections", d.max_connections),
+            idle_timeout_s: crate::param("~idle_timeout", d.idle_timeout_s),
+        }
+    }
+
     /// The limits within their ranges: the largest message (bytes), the connections at once
     /// and the idle timeout.
     pub fn clamped(&self) -> (usize, usize, Duration) {

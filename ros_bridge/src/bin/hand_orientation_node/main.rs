@@ -50,244 +50,34 @@
 //! cannot be estimated (missing or stale tf, out of view, behind the camera) is logged at most
 //! every few seconds and dropped; the node keeps running.
 
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+mod camera;
+
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use anyhow::Result;
-use estimator_core::detect::MAX_DETECTIONS;
 use estimator_core::model::default_threads;
 use estimator_core::pipeline::{
     CameraKind, ConfigError, Estimator, EstimatorSettings, SetupError, DEFAULT_HEADS,
     DEFAULT_PUBLISHED, DEFAULT_SECOND_VIEW_ABOVE_DEG,
 };
-use ros_bridge::draw::{estimates_sheet, SheetHand};
 use ros_bridge::limits::PeerLimits;
-use ros_bridge::msg::hand_orientation_msgs::HandOrientationArray;
 use ros_bridge::msg::sensor_msgs::{CameraInfo, Image};
 use ros_bridge::msg::tf2_msgs::TFMessage;
-use ros_bridge::msg::visualization_msgs::MarkerArray;
 use ros_bridge::params::{camera_param, join, private, swap_sides_param};
 use ros_bridge::processor::{
-    FrameProcessor, HandsFrom, ProcessorConfig, SkipKind, TrackerConfig, DETECTOR_PATTERN,
+    FrameProcessor, HandsFrom, ProcessorConfig, TrackerConfig, DETECTOR_PATTERN,
     DETECTOR_PATTERN_BESIDE_TRACKER,
 };
+use ros_bridge::startup;
 use ros_bridge::tf::{TfBuffer, MAX_FRAME_ID_BYTES};
 use ros_bridge::wire::decode_checked;
-use ros_bridge::{param, point, ros_error, unit_quaternion};
+use ros_bridge::{param, ros_error};
 use rosrust::RawMessage;
-use rosrust::{ros_err, ros_info, ros_info_throttle, ros_warn, ros_warn_throttle};
+use rosrust::{ros_info, ros_warn, ros_warn_throttle};
 
-/// Logs each kind of problem at most once per period ([`ros_bridge::throttle`]).
-type Throttle = ros_bridge::throttle::Throttle<LogKey>;
-
-/// What a throttled log line is about: a closed set, whatever senders send (frame names and
-/// numbers stay in the message, out of the key).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-enum LogKey {
-    /// A dropped depth frame, by its error's kind.
-    Dropped(&'static str),
-    /// A message whose bytes do not fit its type, by the kind of message.
-    Malformed(&'static str),
-    /// A hand without an estimate, by kind, expected (a user who left) or not.
-    Skipped(SkipKind, bool),
-    NoHands,
-    /// A frame in which the detector reached its cap of hands.
-    Capped,
-}
-
-#[allow(missing_debug_implementations)] // rosrust's publishers have no Debug
-struct Camera {
-    name: String,
-    info: Arc<Mutex<Option<CameraInfo>>>,
-    processor: Mutex<FrameProcessor>,
-    hands: rosrust::Publisher<HandOrientationArray>,
-    markers: rosrust::Publisher<MarkerArray>,
-    debug: rosrust::Publisher<Image>,
-    /// Frames taken from the subscriber queue, answered on `~hands`, and dropped as bad input.
-    frames: AtomicU64,
-    answered: AtomicU64,
-    dropped: AtomicU64,
-    /// Frames in which the detector reached its cap of hands.
-    capped: AtomicU64,
-    throttle: Throttle,
-    /// The depth topic as the node resolved it (remappings applied), for the silence warning.
-    image_topic: String,
-    /// When the last depth image arrived (ms since the node started; 0: none yet).
-    last_frame_ms: AtomicU64,
-}
-
-impl Camera {
-    /// A message on this camera's topics whose bytes do not fit its type: counted (a depth
-    /// image as a dropped frame) and logged at most every few seconds.
-    fn malformed(&self, what: &'static str, e: &str) {
-        if what == "depth image" {
-            self.frames.fetch_add(1, Ordering::Relaxed);
-            self.dropped.fetch_add(1, Ordering::Relaxed);
-        }
-        if self.throttle.due(LogKey::Malformed(what), 5.0) {
-            ros_warn!("{}: dropped a malformed {what} message: {e}", self.name);
-        }
-    }
-
-    fn counts(&self) -> String {
-        let load = |c: &AtomicU64| c.load(Ordering::Relaxed);
-        format!(
-            "{}: {} frames accepted, {} answered, {} dropped as bad input, {} with the detector at its cap",
-            self.name,
-            load(&self.frames),
-            load(&self.answered),
-            load(&self.dropped),
-            load(&self.capped)
-        )
-    }
-}
-
-fn handle_image(
-    camera: &Camera,
-    estimator: &Mutex<Estimator>,
-    tf: &Mutex<TfBuffer>,
-    tf_pub: &rosrust::Publisher<TFMessage>,
-    image: &Image,
-) {
-    let received = Instant::now();
-    camera.frames.fetch_add(1, Ordering::Relaxed);
-    camera
-        .last_frame_ms
-        .store(since_start_ms().max(1), Ordering::Relaxed);
-    let info = camera.info.lock().map(|i| i.clone()).unwrap_or(None);
-    // wait (at most the tolerance) for the tracker's answer to this frame
-    let stamp = ros_bridge::tf::nanos(&image.header.stamp);
-    let wait = camera
-        .processor
-        .lock()
-        .map(|p| match p.config.hands_from {
-            HandsFrom::Detector => 0.0,
-            _ => p.config.tracker.tolerance_s,
-        })
-        .unwrap_or(0.0);
-    while received.elapsed().as_secs_f64() < wait {
-        let ready = match (tf.lock(), camera.processor.lock()) {
-            (Ok(tf), Ok(p)) => p.tracker_ready(&tf, stamp),
-            _ => true,
-        };
-        if ready {
-            break;
-        }
-        std::thread::sleep(Duration::from_millis(3));
-    }
-    let output = {
-        let (Ok(estimator), Ok(tf), Ok(mut processor)) =
-            (estimator.lock(), tf.lock(), camera.processor.lock())
-        else {
-            ros_err!("a previous frame panicked; dropping this one");
-            return;
-        };
-        processor.process(&estimator, image, info.as_ref(), &tf, received)
-    };
-    let output = match output {
-        Ok(o) => o,
-        Err(e) => {
-            let dropped = camera.dropped.fetch_add(1, Ordering::Relaxed) + 1;
-            if camera.throttle.due(LogKey::Dropped(e.kind()), 5.0) {
-                ros_warn!(
-                    "{}: dropped a depth frame: {e} ({dropped} dropped so far)",
-                    camera.name
-                );
-            }
-            return;
-        }
-    };
-    if output.detections_capped {
-        let capped = camera.capped.fetch_add(1, Ordering::Relaxed) + 1;
-        if camera.throttle.due(LogKey::Capped, 10.0) {
-            ros_warn!(
-                "{}: the hand detector found more than {MAX_DETECTIONS} hands in a frame and kept the {MAX_DETECTIONS} strongest ({capped} frames so far); is the scene full of hand-like shapes?",
-                camera.name
-            );
-        }
-    }
-    for note in &output.notes {
-        ros_info!("{}: {note}", camera.name);
-    }
-    for s in &output.skipped {
-        let key = LogKey::Skipped(s.kind, s.expected);
-        if s.expected {
-            // the stale frame of a user openni_tracker no longer tracks: normal, said quietly
-            if camera.throttle.due(key, 30.0) {
-                ros_info!(
-                    "{}: skipping {} (user no longer tracked?): {}",
-                    camera.name,
-                    s.frame,
-                    s.reason
-                );
-            }
-        } else if camera.throttle.due(key, 5.0) {
-            ros_warn!("{}: no estimate for {}: {}", camera.name, s.frame, s.reason);
-        }
-    }
-    if output.array.hands.is_empty()
-        && output.skipped.is_empty()
-        && camera.throttle.due(LogKey::NoHands, 10.0)
-    {
-        let from = camera
-            .processor
-            .lock()
-            .map_or(HandsFrom::Tracker, |p| p.config.hands_from);
-        if from == HandsFrom::Tracker {
-            ros_info!(
-                "{}: no tracker hand frames on /tf (is openni_tracker running? ~hands_from: detector needs none)",
-                camera.name
-            );
-        } else {
-            ros_info!("{}: no hand in view", camera.name);
-        }
-    }
-    if !output.transforms.is_empty() {
-        if let Err(e) = tf_pub.send(TFMessage {
-            transforms: output.transforms,
-        }) {
-            ros_warn_throttle!(5.0, "publishing tf failed: {e}");
-        }
-    }
-    if camera.debug.subscriber_count() > 0 {
-        if let Ok((depth, cam)) = FrameProcessor::frame_inputs(image, info.as_ref()) {
-            let hands: Vec<_> = output
-                .array
-                .hands
-                .iter()
-                .zip(&output.estimates)
-                .map(|(h, e)| SheetHand {
-                    center: point(&h.center),
-                    camera_from_hand: unit_quaternion(&h.orientation).to_rotation_matrix(),
-                    tracker_guess: point(&h.tracker_position),
-                    box_px: e.pose_input.crop_box.size_px.x,
-                })
-                .collect();
-            let sheet = estimates_sheet(&depth.view(), &cam, &hands);
-            let msg = Image {
-                header: output.array.header.clone(),
-                height: sheet.height(),
-                width: sheet.width(),
-                encoding: "rgb8".into(),
-                is_bigendian: 0,
-                step: sheet.width() * 3,
-                data: sheet.into_raw(),
-            };
-            camera.debug.send(msg).ok();
-        }
-    }
-    match camera.hands.send(output.array) {
-        Ok(()) => {
-            camera.answered.fetch_add(1, Ordering::Relaxed);
-        }
-        Err(e) => {
-            ros_warn_throttle!(5.0, "publishing hands failed: {e}");
-        }
-    }
-    camera.markers.send(output.markers).ok();
-    ros_info_throttle!(60.0, "{}", camera.counts());
-}
+use camera::{handle_image, Camera, Throttle};
 
 /// A camera that sends no depth image for this long gets a warning naming its topic (s).
 const SILENCE_WARN_S: u64 = 5;
@@ -346,17 +136,10 @@ fn watch_silence(cameras: Vec<Arc<Camera>>) -> std::thread::JoinHandle<()> {
     })
 }
 
-/// What a peer may announce and hold open: `~max_message_mb`, `~max_connections`,
-/// `~idle_timeout` ([`PeerLimits`]; [`watch_silence`] warns about refused connections), and
-/// the largest tf message.
+/// What a peer may announce and hold open ([`PeerLimits::from_params`]; [`watch_silence`]
+/// warns about refused connections), and the largest tf message.
 fn set_peer_limits() {
-    let d = PeerLimits::default();
-    PeerLimits {
-        max_message_mb: param("~max_message_mb", d.max_message_mb),
-        max_connections: param("~max_connections", d.max_connections),
-        idle_timeout_s: param("~idle_timeout", d.idle_timeout_s),
-    }
-    .apply();
+    PeerLimits::from_params().apply();
     // tf messages are small (openni_tracker sends one transform each, tf2 a few dozen): a
     // larger one ends its publisher's connection, and the queue holds at most TF_QUEUE of them
     for topic in ["/tf", "/tf_static"] {
@@ -374,76 +157,9 @@ const MAX_TF_MESSAGE_BYTES: usize = 1 << 20;
 /// tf messages waiting for the buffer: with [`MAX_TF_MESSAGE_BYTES`], at most 64 MiB.
 const TF_QUEUE: usize = 64;
 
-/// Set when SIGINT, SIGTERM or SIGHUP arrives, whenever it arrives.
-static STOP: AtomicBool = AtomicBool::new(false);
-
-/// Makes SIGINT, SIGTERM and SIGHUP set [`STOP`] and, once connected, shut the node down.
-/// Installed first thing in `main`, before the OpenMP re-exec too: the exec resets a handled
-/// signal to its default action, so a signal before the new image installs its own ends the
-/// process instead of being lost. (A node that a shell starts in the background inherits
-/// SIGINT ignored; rosrust's own handler, installed only once connected, left a SIGINT of the
-/// first seconds unseen, and the node ran on until it was killed.)
-fn handle_stop_signals() {
-    if let Err(e) = ctrlc::set_handler(|| {
-        STOP.store(true, Ordering::SeqCst);
-        if rosrust::is_initialized() {
-            rosrust::shutdown();
-        }
-    }) {
-        eprintln!("hand_orientation_node: cannot handle SIGINT / SIGTERM: {e}");
-    }
-}
-
-/// Connects to the ROS master, retrying while there is none. A stop signal that arrives before
-/// or while it connects ends the node with status 0 once the connection exists (`false`: it
-/// arrived before any connection; nothing has started).
-fn connect(name: &str) -> bool {
-    let uri = rosrust::master_uri();
-    let mut said = false;
-    while !STOP.load(Ordering::SeqCst) {
-        // each failed `try_init` leaves an XML-RPC server and its threads behind: try it only
-        // once the master's port answers
-        let result = if master_answers(&uri) {
-            rosrust::try_init_with_options(name, false).map_err(|e| e.to_string())
-        } else {
-            Err(format!("nothing answers at {uri}"))
-        };
-        match result {
-            Ok(()) => {
-                if STOP.load(Ordering::SeqCst) {
-                    rosrust::shutdown();
-                }
-                return true;
-            }
-            Err(e) => {
-                if !said {
-                    eprintln!("hand_orientation_node: no ROS master yet ({e}); waiting for it");
-                    said = true;
-                }
-                std::thread::sleep(Duration::from_millis(500));
-            }
-        }
-    }
-    false
-}
-
-/// Whether a TCP connection to the host and port of the master's `uri` (`http://host:port/`)
-/// opens within half a second.
-fn master_answers(uri: &str) -> bool {
-    use std::net::{TcpStream, ToSocketAddrs};
-    let rest = uri.split_once("://").map_or(uri, |(_, r)| r);
-    let authority = rest.split('/').next().unwrap_or(rest);
-    let Ok(addresses) = authority.to_socket_addrs() else {
-        return false;
-    };
-    addresses
-        .into_iter()
-        .any(|a| TcpStream::connect_timeout(&a, Duration::from_millis(500)).is_ok())
-}
-
 #[allow(clippy::too_many_lines)] // held at its size by scripts/check_layers.py
 fn run() -> Result<()> {
-    if !connect("hand_orientation_node") {
+    if !startup::connect("hand_orientation_node") {
         return Ok(());
     }
     since_start_ms(); // the silence watch counts from here
@@ -674,13 +390,13 @@ fn setup_error(e: SetupError, setup: &EstimatorSettings) -> anyhow::Error {
 }
 
 fn main() {
-    handle_stop_signals();
+    startup::handle_stop_signals("hand_orientation_node");
     if let Err(e) = ros_bridge::openmp::restart_with_passive_openmp() {
         eprintln!("hand_orientation_node: restarting with OMP_WAIT_POLICY=PASSIVE: {e}");
         std::process::exit(1);
     }
     if let Err(e) = run() {
-        if STOP.load(Ordering::SeqCst) {
+        if startup::stopped() {
             // stopped while it set up (a publisher refused after shutdown): a stop, not a failure
             std::process::exit(0);
         }
